@@ -1,0 +1,73 @@
+"""The ``talon`` command line: one subcommand per module in :mod:`talon.commands`.
+
+Each subcommand module defines ``HELP`` (one line), ``configure(parser)`` and ``run(args) -> int``
+and imports its heavy dependencies inside ``run`` so that ``talon --help`` stays instant.
+Errors of the project (``RobustnessError``, ``TalonError``) become one line on stderr and exit
+status 2; Ctrl-C exits with status 130 after the command has closed what it was writing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+SUBCOMMANDS = {
+    "analyze": "talon.commands.analyze",
+    "snapshot": "talon.commands.snapshot",
+    "run": "talon.commands.run",
+}
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="talon",
+        description="Contact and grasp robustness testbed: the Instrumented Talon in MuJoCo, "
+        "the CR/PCR/PGR measures, and Rerun recordings.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, module_name in SUBCOMMANDS.items():
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exn:
+            if exn.name != module_name:
+                raise
+            continue  # subcommand not installed in this checkout
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        module.configure(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def _project_errors() -> tuple[type[BaseException], ...]:
+    errors: list[type[BaseException]] = []
+    from robustness.errors import RobustnessError
+
+    errors.append(RobustnessError)
+    try:
+        from talon.errors import TalonError
+    except ModuleNotFoundError:
+        pass
+    else:
+        errors.append(TalonError)
+    return tuple(errors)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except _project_errors() as exn:
+        print(f"talon {args.command}: error: {exn}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"talon {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())
