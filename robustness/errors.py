@@ -1,0 +1,49 @@
+"""The one root error of the robustness engine and its specific subclasses.
+
+Every error keeps its data as attributes (``field``, ``value``, ``allowed``) as well as in its
+message, so a caller can react to it without parsing text.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["RobustnessError", "SnapshotError", "MissingDataError", "SolverError"]
+
+
+class RobustnessError(Exception):
+    """Root of every error raised by :mod:`robustness`."""
+
+
+class SnapshotError(RobustnessError, ValueError):
+    """A grasp snapshot field is invalid.
+
+    Attributes:
+        field: Path of the field in the snapshot file format, e.g. ``contacts[2].friction``.
+        value: The offending value (as given, possibly abbreviated).
+        allowed: What would have been accepted.
+    """
+
+    def __init__(self, field: str, value: Any, allowed: str) -> None:
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field}: got {_short(value)}; {allowed}")
+
+
+class MissingDataError(RobustnessError):
+    """A measure needs a snapshot field that was not given (e.g. ``max_force`` for PCR/PGR)."""
+
+    def __init__(self, field: str, needed_by: str) -> None:
+        self.field = field
+        self.needed_by = needed_by
+        super().__init__(f"{field} is required by {needed_by} but the snapshot has none")
+
+
+class SolverError(RobustnessError):
+    """A conic or linear solver failed on a problem that should have a solution."""
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."

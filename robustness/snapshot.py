@@ -1,0 +1,373 @@
+"""The grasp snapshot: everything the measures need about one grasp at one instant.
+
+A :class:`GraspSnapshot` is built from numpy arrays (the simulator does this every step) or from
+the JSON file format (users' own grasps). It is validated on construction: a bad value raises
+:class:`~robustness.errors.SnapshotError` naming the field in the file format
+(``contacts[2].friction``), the value and what is allowed.
+
+Conventions (SI units, world frame):
+
+* ``normals`` point *into* the object; ``forces`` are the forces the hand applies *on* the object.
+* ``hand_jacobian`` rows ``3i..3i+2`` are the world velocity [m/s] of the hand's material point at
+  contact ``i`` per unit joint velocity [rad/s]; ``q`` columns, possibly zero.
+* ``joint_stiffness`` is the servo stiffness ``R_q`` [N·m/rad], ``None`` for rigid joints.
+* ``wrench`` is the external wrench on the object about ``reference_point`` (forces [N] first,
+  then moments [N·m]); ``None`` means "estimate it from the contact forces", ``w = -G t``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import SnapshotError
+
+__all__ = ["GraspSnapshot", "load_snapshot", "FRICTION_MODELS", "paper_grasp_path"]
+
+FRICTION_MODELS = ("elliptic", "pyramidal")
+"""Friction cone models: the exact cone, or MuJoCo-style inscribed pyramid (see README)."""
+
+NORMAL_MIN_NORM = 1e-12
+"""Smallest accepted norm of a given contact normal before normalisation [same unit as given]."""
+
+SYMMETRY_RTOL = 1e-9
+"""Relative tolerance for the symmetry of ``joint_stiffness`` [-]."""
+
+DEFAULT_PYRAMID_SIDES = 4
+"""Sides of the friction pyramid, as MuJoCo's ``cone="pyramidal"`` for condim 3 [-]."""
+
+_CONTACT_FIELDS = {"position", "normal", "force", "friction", "max_force", "stiffness"}
+_TOP_FIELDS = {
+    "contacts",
+    "reference_point",
+    "hand_jacobian",
+    "joint_stiffness",
+    "wrench",
+    "wrench_scale",
+    "friction_model",
+    "pyramid_sides",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class GraspSnapshot:
+    """One grasp at one instant, validated.
+
+    Attributes:
+        positions: Contact points ``c_i``. Shape (n, 3) [m].
+        normals: Unit inward normals. Shape (n, 3) [-].
+        forces: Force of the hand on the object at each contact, world frame. Shape (n, 3) [N].
+        friction: Coulomb friction coefficients ``mu_i > 0``. Shape (n,) [-].
+        max_force: Force limits ``f_i,max > 0``, or ``None`` (then PCR/PGR cannot be computed).
+            Shape (n,) [N].
+        stiffness: Contact stiffness ``(k_t, k_n)`` per contact, both > 0. Shape (n, 2) [N/m].
+        reference_point: Point ``o`` about which moments are taken. Shape (3,) [m].
+        hand_jacobian: World-frame hand Jacobian. Shape (3n, q) [m/rad].
+        joint_stiffness: Servo stiffness ``R_q``, symmetric positive definite, or ``None`` for
+            rigid joints. Shape (q, q) [N·m/rad].
+        wrench: External wrench on the object, or ``None`` for ``-G t``. Shape (6,) [N, N·m].
+        wrench_scale: Nominal disturbance magnitudes ``s``; disturbances are measured as
+            ``diag(s)^-1 dw``. Shape (6,) [N, N·m].
+        friction_model: ``"elliptic"`` or ``"pyramidal"``.
+        pyramid_sides: Number of sides of the friction pyramid (pyramidal model only), >= 3.
+    """
+
+    positions: np.ndarray
+    normals: np.ndarray
+    forces: np.ndarray
+    friction: np.ndarray
+    max_force: np.ndarray | None = None
+    stiffness: np.ndarray | None = None
+    reference_point: np.ndarray | None = None
+    hand_jacobian: np.ndarray | None = None
+    joint_stiffness: np.ndarray | None = None
+    wrench: np.ndarray | None = None
+    wrench_scale: np.ndarray | None = None
+    friction_model: str = "elliptic"
+    pyramid_sides: int = DEFAULT_PYRAMID_SIDES
+    _validated: bool = field(default=True, repr=False)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        positions = _array(self.positions, "position", per_contact=True)
+        n = positions.shape[0] if positions.ndim == 2 else -1
+        if positions.ndim != 2 or positions.shape[1] != 3:
+            raise SnapshotError("contacts[*].position", _shape(positions), "shape must be (n, 3)")
+        set_(self, "positions", positions)
+        set_(self, "normals", _normals(self.normals, n))
+        set_(self, "forces", _vectors(self.forces, n, "force"))
+        set_(self, "friction", _positive_per_contact(self.friction, n, "friction"))
+        if self.max_force is not None:
+            set_(self, "max_force", _positive_per_contact(self.max_force, n, "max_force"))
+        if self.stiffness is None:
+            set_(self, "stiffness", np.ones((n, 2)))
+        else:
+            k = _array(self.stiffness, "stiffness", per_contact=True)
+            if k.shape != (n, 2):
+                raise SnapshotError("contacts[*].stiffness", _shape(k), f"shape must be ({n}, 2)")
+            for i in range(n):
+                if np.any(k[i] <= 0.0):
+                    raise SnapshotError(
+                        f"contacts[{i}].stiffness", k[i].tolist(), "both [k_t, k_n] must be > 0 N/m"
+                    )
+            set_(self, "stiffness", k)
+        if self.reference_point is None:
+            ref = positions.mean(axis=0) if n > 0 else np.zeros(3)
+        else:
+            ref = _array(self.reference_point, "reference_point")
+            if ref.shape != (3,):
+                raise SnapshotError("reference_point", _shape(ref), "shape must be (3,)")
+        set_(self, "reference_point", ref)
+        set_(self, "hand_jacobian", _jacobian(self.hand_jacobian, n))
+        q = self.hand_jacobian.shape[1]
+        set_(self, "joint_stiffness", _joint_stiffness(self.joint_stiffness, q))
+        if self.wrench is not None:
+            w = _array(self.wrench, "wrench")
+            if w.shape != (6,):
+                raise SnapshotError("wrench", _shape(w), "shape must be (6,): [fx, fy, fz, mx, my, mz]")
+            set_(self, "wrench", w)
+        if self.wrench_scale is None:
+            set_(self, "wrench_scale", np.ones(6))
+        else:
+            s = _array(self.wrench_scale, "wrench_scale")
+            if s.shape != (6,) or np.any(s <= 0.0):
+                raise SnapshotError("wrench_scale", s.tolist(), "must be 6 numbers > 0")
+            set_(self, "wrench_scale", s)
+        if self.friction_model not in FRICTION_MODELS:
+            raise SnapshotError("friction_model", self.friction_model, f"must be one of {FRICTION_MODELS}")
+        sides = self.pyramid_sides
+        if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or sides < 3:
+            raise SnapshotError("pyramid_sides", sides, "must be an integer >= 3")
+        set_(self, "pyramid_sides", int(sides))
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_contacts(self) -> int:
+        """Number of contacts ``n``."""
+        return self.positions.shape[0]
+
+    @property
+    def n_joints(self) -> int:
+        """Number of controllable (coupled) joint coordinates ``q``."""
+        return self.hand_jacobian.shape[1]
+
+    @property
+    def rigid_joints(self) -> bool:
+        """True when the joints are rigid (``R_q -> inf``)."""
+        return self.joint_stiffness is None
+
+    # ------------------------------------------------------------------ JSON
+    @classmethod
+    def from_dict(cls, data: Any) -> GraspSnapshot:
+        """Build from the JSON file format (a parsed ``dict``); unknown fields are errors."""
+        if not isinstance(data, dict):
+            raise SnapshotError("(top level)", type(data).__name__, "must be a JSON object")
+        unknown = sorted(set(data) - _TOP_FIELDS)
+        if unknown:
+            raise SnapshotError(unknown[0], data[unknown[0]], f"unknown field; allowed: {sorted(_TOP_FIELDS)}")
+        contacts = data.get("contacts")
+        if not isinstance(contacts, list):
+            raise SnapshotError("contacts", contacts, "must be a list of contact objects")
+        cols: dict[str, list] = {k: [] for k in _CONTACT_FIELDS}
+        for i, c in enumerate(contacts):
+            if not isinstance(c, dict):
+                raise SnapshotError(f"contacts[{i}]", c, "must be an object")
+            unknown = sorted(set(c) - _CONTACT_FIELDS)
+            if unknown:
+                raise SnapshotError(
+                    f"contacts[{i}].{unknown[0]}", c[unknown[0]], f"unknown field; allowed: {sorted(_CONTACT_FIELDS)}"
+                )
+            for key in ("position", "normal", "force", "friction"):
+                if key not in c:
+                    raise SnapshotError(f"contacts[{i}].{key}", None, "required field is missing")
+                cols[key].append(_contact_value(c[key], f"contacts[{i}].{key}", 1 if key == "friction" else 3))
+            cols["stiffness"].append(
+                _contact_value(c.get("stiffness", [1.0, 1.0]), f"contacts[{i}].stiffness", 2)
+            )
+            cols["max_force"].append(
+                None if c.get("max_force") is None else _contact_value(c["max_force"], f"contacts[{i}].max_force", 1)
+            )
+        n = len(contacts)
+        have_fmax = [m is not None for m in cols["max_force"]]
+        if any(have_fmax) and not all(have_fmax):
+            i = have_fmax.index(False)
+            raise SnapshotError(f"contacts[{i}].max_force", None, "give max_force for every contact or for none")
+        jac = data.get("hand_jacobian")
+        jac = np.zeros((3 * n, 0)) if jac is None or (isinstance(jac, list) and len(jac) == 0) else jac
+        return cls(
+            positions=np.reshape(np.asarray(cols["position"], dtype=float), (n, 3)),
+            normals=np.reshape(np.asarray(cols["normal"], dtype=float), (n, 3)),
+            forces=np.reshape(np.asarray(cols["force"], dtype=float), (n, 3)),
+            friction=np.asarray(cols["friction"], dtype=float).reshape(n),
+            max_force=np.asarray(cols["max_force"], dtype=float).reshape(n) if n and all(have_fmax) else None,
+            stiffness=np.reshape(np.asarray(cols["stiffness"], dtype=float), (n, 2)),
+            reference_point=_json_array(data.get("reference_point"), "reference_point"),
+            hand_jacobian=_json_array(jac, "hand_jacobian"),
+            joint_stiffness=_json_array(data.get("joint_stiffness"), "joint_stiffness"),
+            wrench=_json_array(data.get("wrench"), "wrench"),
+            wrench_scale=_json_array(data.get("wrench_scale"), "wrench_scale"),
+            friction_model=data.get("friction_model", "elliptic"),
+            pyramid_sides=data.get("pyramid_sides", DEFAULT_PYRAMID_SIDES),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON file format (plain Python lists and floats)."""
+        contacts = []
+        for i in range(self.n_contacts):
+            c: dict[str, Any] = {
+                "position": self.positions[i].tolist(),
+                "normal": self.normals[i].tolist(),
+                "force": self.forces[i].tolist(),
+                "friction": float(self.friction[i]),
+            }
+            if self.max_force is not None:
+                c["max_force"] = float(self.max_force[i])
+            c["stiffness"] = self.stiffness[i].tolist()
+            contacts.append(c)
+        out: dict[str, Any] = {
+            "contacts": contacts,
+            "reference_point": self.reference_point.tolist(),
+            "hand_jacobian": self.hand_jacobian.tolist(),
+            "joint_stiffness": None if self.joint_stiffness is None else self.joint_stiffness.tolist(),
+            "wrench": None if self.wrench is None else self.wrench.tolist(),
+            "wrench_scale": self.wrench_scale.tolist(),
+            "friction_model": self.friction_model,
+        }
+        if self.friction_model == "pyramidal":
+            out["pyramid_sides"] = self.pyramid_sides
+        return out
+
+    def to_json(self, path: str | Path | None = None, indent: int = 1) -> str:
+        """Serialise to the JSON file format; also write it to ``path`` when given."""
+        text = json.dumps(self.to_dict(), indent=indent)
+        if path is not None:
+            Path(path).write_text(text + "\n")
+        return text
+
+    def replace(self, **changes: Any) -> GraspSnapshot:
+        """A copy with some fields changed (validated again)."""
+        fields = {
+            name: getattr(self, name)
+            for name in (
+                "positions", "normals", "forces", "friction", "max_force", "stiffness",
+                "reference_point", "hand_jacobian", "joint_stiffness", "wrench",
+                "wrench_scale", "friction_model", "pyramid_sides",
+            )
+        }
+        fields.update(changes)
+        return GraspSnapshot(**fields)
+
+
+def load_snapshot(path: str | Path) -> GraspSnapshot:
+    """Read a grasp snapshot JSON file.
+
+    Raises:
+        SnapshotError: the file is missing, is not JSON, or a field is invalid.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exn:
+        raise SnapshotError("(file)", str(path), f"must be a readable file ({exn.strerror})") from exn
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exn:
+        raise SnapshotError("(file)", str(path), f"must be valid JSON (line {exn.lineno}: {exn.msg})") from exn
+    return GraspSnapshot.from_dict(data)
+
+
+def paper_grasp_path() -> Path:
+    """Path of the paper's reconstructed Instrumented Talon grasp shipped with the package."""
+    return Path(__file__).parent / "data" / "paper_talon_grasp.json"
+
+
+# ---------------------------------------------------------------------- helpers
+def _shape(a: np.ndarray) -> str:
+    return f"shape {a.shape}"
+
+
+def _array(value: Any, name: str, per_contact: bool = False) -> np.ndarray:
+    label = f"contacts[*].{name}" if per_contact else name
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exn:
+        raise SnapshotError(label, value, "must be numbers") from exn
+    if not np.all(np.isfinite(a)):
+        bad = np.argwhere(~np.isfinite(a))[0]
+        where = f"contacts[{bad[0]}].{name}" if per_contact and a.ndim >= 1 else label
+        raise SnapshotError(where, a[tuple(bad)].item(), "must be finite (no NaN or inf)")
+    return a
+
+
+def _vectors(value: Any, n: int, name: str) -> np.ndarray:
+    a = _array(value, name, per_contact=True)
+    if a.shape != (n, 3):
+        raise SnapshotError(f"contacts[*].{name}", _shape(a), f"shape must be ({n}, 3)")
+    return a
+
+
+def _normals(value: Any, n: int) -> np.ndarray:
+    a = _vectors(value, n, "normal")
+    norms = np.linalg.norm(a, axis=1)
+    for i in np.flatnonzero(norms < NORMAL_MIN_NORM):
+        raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
+    return a / norms[:, None]
+
+
+def _positive_per_contact(value: Any, n: int, name: str) -> np.ndarray:
+    a = _array(value, name, per_contact=True).reshape(-1)
+    if a.shape != (n,):
+        raise SnapshotError(f"contacts[*].{name}", _shape(a), f"must have one value per contact ({n})")
+    for i in np.flatnonzero(a <= 0.0):
+        raise SnapshotError(f"contacts[{i}].{name}", float(a[i]), "must be > 0")
+    return a
+
+
+def _jacobian(value: Any, n: int) -> np.ndarray:
+    if value is None:
+        return np.zeros((3 * n, 0))
+    a = _array(value, "hand_jacobian")
+    if a.ndim == 1 and a.size == 0:
+        a = a.reshape(3 * n, 0)
+    if a.ndim != 2 or a.shape[0] != 3 * n:
+        raise SnapshotError("hand_jacobian", _shape(a), f"must have 3n = {3 * n} rows of q numbers each")
+    return a
+
+
+def _joint_stiffness(value: Any, q: int) -> np.ndarray | None:
+    if value is None:
+        return None
+    a = _array(value, "joint_stiffness")
+    if a.shape != (q, q):
+        raise SnapshotError("joint_stiffness", _shape(a), f"must be a {q}x{q} matrix (q = hand_jacobian columns)")
+    if q == 0:
+        return a
+    scale = max(np.abs(a).max(), np.finfo(float).tiny)
+    if np.abs(a - a.T).max() > SYMMETRY_RTOL * scale:
+        raise SnapshotError("joint_stiffness", a.tolist(), "must be symmetric")
+    eig = np.linalg.eigvalsh(a)
+    if eig[0] <= 0.0:
+        raise SnapshotError(
+            "joint_stiffness", a.tolist(), f"must be positive definite (smallest eigenvalue {eig[0]:.3g})"
+        )
+    return a
+
+
+def _contact_value(value: Any, name: str, size: int) -> Any:
+    """Check one per-contact JSON value has the right size and is numeric, finite."""
+    a = _array(value, name)
+    if a.size != size or (size > 1 and a.ndim != 1):
+        want = "a number" if size == 1 else f"a list of {size} numbers"
+        raise SnapshotError(name, value, f"must be {want}")
+    return a.item() if size == 1 else a.tolist()
+
+
+def _json_array(value: Any, name: str) -> Any:
+    if value is None:
+        return None
+    return _array(value, name)
+
