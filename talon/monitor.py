@@ -1,0 +1,215 @@
+"""The online monitor: CR, PCR and PGR of the grasp at every analysed control step.
+
+The monitor is the bridge between a stream of grasp snapshots and the robustness engine. At
+each analysed step it evaluates the three measures, passes the previous PGR arg-max contact
+state to the next PGR call as a warm start (when the same pads are in contact), and scatters the
+per-contact results onto the hand's fixed list of pads so that a recorder can keep one column
+per pad even while contacts come and go.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "STATE_CODES",
+    "STATE_DETACH",
+    "STATE_NONE",
+    "STATE_SLIP",
+    "STATE_STICK",
+    "STATE_UNKNOWN",
+    "Monitor",
+    "MonitorSample",
+    "period_steps",
+]
+
+STATE_NONE = -1
+"""Pad code: the pad is not in contact with the block."""
+STATE_STICK = 0
+"""Pad code: sticking contact in PGR's arg-max state."""
+STATE_SLIP = 1
+"""Pad code: slipping contact in PGR's arg-max state."""
+STATE_DETACH = 2
+"""Pad code: detached contact in PGR's arg-max state."""
+STATE_UNKNOWN = 3
+"""Pad code: in contact, but PGR has no arg-max state (grasp not immobilised, or not analysed)."""
+
+STATE_CODES = {"stick": STATE_STICK, "slip": STATE_SLIP, "detach": STATE_DETACH}
+"""PGR contact state name -> pad code."""
+
+PERIOD_RTOL = 1e-9
+"""Relative tolerance when converting an analysis period to a whole number of steps [-]."""
+
+
+def period_steps(analysis_period: float | None, dt: float) -> int:
+    """Whole number of control steps between two analyses (>= 1); ``None`` means every step.
+
+    Args:
+        analysis_period: Time between analyses [s], or ``None``.
+        dt: Control step [s].
+    """
+    if analysis_period is None:
+        return 1
+    return max(1, int(math.floor(analysis_period / dt * (1.0 + PERIOD_RTOL))))
+
+
+def _value(result: Any) -> float:
+    v = getattr(result, "value", None)
+    return float("nan") if v is None else float(v)
+
+
+@dataclass(frozen=True, eq=False)
+class MonitorSample:
+    """The measures of one analysed step, with per-pad data on the hand's fixed pad list.
+
+    Attributes:
+        step: Control step index [-].
+        t: Simulated time [s].
+        cr, pcr, pgr: The measures, NaN when the grasp is not immobilised (or no contact).
+        pad_index: Pad index of each snapshot contact. Shape (k,).
+        pgr_states: PGR arg-max state of each snapshot contact ("stick"/"slip"/"detach"),
+            empty when PGR has no value.
+        pad_state: Code of each pad (``STATE_*``). Shape (n_pads,).
+        pad_normal_force: Sensed normal force of each pad, NaN when not in contact. Shape
+            (n_pads,) [N].
+        pad_distance: Distance to the nearest violated constraint (min of d_c, d_f) at the sensed
+            force, NaN when not in contact. Shape (n_pads,) [N].
+        pad_force_star: PGR's optimised force of each pad in the world frame, NaN where none.
+            Shape (n_pads, 3) [N].
+        y_star: PGR's maximiser (internal-force coordinates), empty when none. Shape (m,) [N].
+        cr_result, pcr_result, pgr_result: The engine's full results (``None`` without contacts).
+        reason: Why the measures are NaN, ``None`` when they are not.
+        analysis_time: Wall time spent in the three measures [s].
+    """
+
+    step: int
+    t: float
+    cr: float
+    pcr: float
+    pgr: float
+    pad_index: np.ndarray
+    pgr_states: tuple[str, ...]
+    pad_state: np.ndarray
+    pad_normal_force: np.ndarray
+    pad_distance: np.ndarray
+    pad_force_star: np.ndarray
+    y_star: np.ndarray
+    cr_result: Any = None
+    pcr_result: Any = None
+    pgr_result: Any = None
+    reason: str | None = None
+    analysis_time: float = 0.0
+
+
+class Monitor:
+    """Evaluates CR, PCR and PGR on a stream of snapshots.
+
+    Args:
+        pad_names: The hand's pads, in a fixed order; a snapshot's contacts are mapped onto it.
+        analysis_every: Analyse one step in this many (>= 1; 1 = every control step).
+        measures: ``(cr, pcr, pgr)`` functions to use instead of the engine's (tests, studies).
+            ``pgr`` must accept ``warm_start=``.
+    """
+
+    def __init__(
+        self,
+        pad_names: Sequence[str],
+        *,
+        analysis_every: int = 1,
+        measures: tuple[Callable, Callable, Callable] | None = None,
+    ) -> None:
+        if isinstance(analysis_every, bool) or int(analysis_every) != analysis_every or analysis_every < 1:
+            raise ValueError(f"analysis_every: got {analysis_every!r}; must be an integer >= 1")
+        self.pad_names = tuple(pad_names)
+        self.analysis_every = int(analysis_every)
+        if measures is None:
+            from robustness import (
+                contact_robustness,
+                potential_contact_robustness,
+                potential_grasp_robustness,
+            )
+
+            measures = (contact_robustness, potential_contact_robustness, potential_grasp_robustness)
+        self._cr, self._pcr, self._pgr = measures
+        self._prev_pads: tuple[int, ...] | None = None
+        self._prev_states: tuple[str, ...] | None = None
+        self.n_analysed = 0
+        self.n_warm = 0
+        self.analysis_time = 0.0
+
+    @property
+    def n_pads(self) -> int:
+        """Number of pads of the hand."""
+        return len(self.pad_names)
+
+    def due(self, step: int) -> bool:
+        """True when ``step`` is an analysed step."""
+        return step % self.analysis_every == 0
+
+    def reset(self) -> None:
+        """Forget the warm start (e.g. after a simulator reset)."""
+        self._prev_pads = None
+        self._prev_states = None
+
+    def analyse(self, snap: Any, pad_index: Sequence[int], *, step: int, t: float) -> MonitorSample:
+        """Evaluate the three measures on one snapshot.
+
+        Args:
+            snap: The step's :class:`robustness.GraspSnapshot` (``None`` when no pad touches).
+            pad_index: Pad index of each snapshot contact, in snapshot order. Shape (k,).
+            step: Control step index.
+            t: Simulated time [s].
+        """
+        n_pads = self.n_pads
+        pads = np.asarray(pad_index, dtype=np.int64).reshape(-1)
+        pad_state = np.full(n_pads, STATE_NONE, dtype=np.int8)
+        pad_fn = np.full(n_pads, np.nan)
+        pad_d = np.full(n_pads, np.nan)
+        pad_star = np.full((n_pads, 3), np.nan)
+        nan = float("nan")
+        if snap is None or snap.n_contacts == 0:
+            self.reset()
+            return MonitorSample(step, t, nan, nan, nan, pads, (), pad_state, pad_fn, pad_d, pad_star,
+                                 np.zeros(0), reason="no contact")
+        if pads.shape[0] != snap.n_contacts:
+            raise ValueError(f"pad_index: got {pads.shape[0]} pads for {snap.n_contacts} contacts")
+
+        key = tuple(pads.tolist())
+        warm = self._prev_states if key == self._prev_pads else None
+        t0 = time.perf_counter()
+        cr = self._cr(snap)
+        pcr = self._pcr(snap)
+        pgr = self._pgr(snap, warm_start=warm)
+        elapsed = time.perf_counter() - t0
+        self.analysis_time += elapsed
+        self.n_analysed += 1
+        self.n_warm += warm is not None
+
+        states = tuple(pgr.states) if pgr.value is not None and pgr.states else ()
+        self._prev_pads, self._prev_states = (key, states) if states else (None, None)
+
+        pad_fn[pads] = np.einsum("ij,ij->i", snap.forces, snap.normals)
+        dist = np.asarray(cr.distances, dtype=float)  # (k, 3): d_c, d_f, d_max
+        pad_d[pads] = np.nanmin(dist[:, :2], axis=1) if dist.size else np.nan
+        if states:
+            pad_state[pads] = [STATE_CODES[s] for s in states]
+        else:
+            pad_state[pads] = STATE_UNKNOWN
+        star = getattr(pgr, "forces_star_world", None)
+        if pgr.value is not None and star is not None and np.shape(star) == (pads.shape[0], 3):
+            pad_star[pads] = star
+        y = getattr(pgr, "y_star", None)
+        y_star = np.zeros(0) if (y is None or pgr.value is None) else np.asarray(y, dtype=float)
+        reason = None
+        if pgr.value is None:
+            reason = pgr.reason or "not immobilised"
+        return MonitorSample(
+            step, t, _value(cr), _value(pcr), _value(pgr), pads, states, pad_state, pad_fn, pad_d,
+            pad_star, y_star, cr, pcr, pgr, reason, elapsed,
+        )

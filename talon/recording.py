@@ -1,0 +1,496 @@
+"""Rerun recording of a run: the talon and block in 3D, contact forces, and the measure traces.
+
+Everything that changes over time is buffered in preallocated numpy arrays and sent with
+``send_columns`` in batches (every ``batch`` steps and at close), so recording costs a few
+microseconds per step; shapes are logged once, static. Entity layout:
+
+* ``/world/geoms/<body>/<geom>`` — one shape per MuJoCo geom (static) with a per-step transform;
+* ``/world/contacts`` — contact points; ``/world/forces`` — the force each pad applies on the
+  block, as an arrow ending at the contact point and coloured by PGR's arg-max state of that
+  contact (green stick, orange slip, grey detach, blue not analysed / not immobilised);
+* ``/world/forces_star`` — PGR's optimised contact forces (the maximiser's force distribution);
+* ``/world/disturbance/force`` and ``/world/disturbance/moment`` — the applied wrench at the
+  block's centre of mass;
+* ``/measures/{cr,pcr,pgr}`` — the measures (NaN gaps where the grasp is not immobilised);
+* ``/contacts/normal_force``, ``/contacts/distance``, ``/contacts/pgr_state`` — one series per pad;
+* ``/disturbance/{force,moment}`` — magnitudes; ``/joints/{angles,setpoint}``;
+  ``/block/displacement``.
+
+Timelines: ``sim_time`` (a duration, seconds) and ``step`` (the control step, a sequence).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .monitor import (
+    STATE_DETACH,
+    STATE_NONE,
+    STATE_SLIP,
+    STATE_STICK,
+    STATE_UNKNOWN,
+    MonitorSample,
+)
+
+__all__ = [
+    "DEFAULT_BATCH",
+    "FORCE_ARROW_SCALE",
+    "JsonlWriter",
+    "MEASURE_ENTITIES",
+    "Recorder",
+    "TIMELINE_STEP",
+    "TIMELINE_TIME",
+    "build_blueprint",
+]
+
+TIMELINE_TIME = "sim_time"
+"""Timeline of simulated time (a duration) [s]."""
+TIMELINE_STEP = "step"
+"""Timeline of control steps (a sequence) [-]."""
+
+DEFAULT_BATCH = 1000
+"""Steps buffered between two ``send_columns`` flushes [-]."""
+
+FORCE_ARROW_SCALE = 0.004
+"""Length of a contact-force arrow per newton [m/N] (the block's weight, 9.8 N, is 4 cm)."""
+MOMENT_ARROW_SCALE = 0.2
+"""Length of the disturbance-moment arrow per newton-metre [m/(N·m)]."""
+CONTACT_POINT_RADIUS = 0.002
+"""Radius of the contact points [m]."""
+ARROW_RADIUS = 0.0012
+"""Radius of the force arrows [m]."""
+
+MEASURE_ENTITIES = {"cr": "/measures/cr", "pcr": "/measures/pcr", "pgr": "/measures/pgr"}
+"""Measure name -> entity path of its time series."""
+
+_MEASURE_COLORS = {"cr": (230, 80, 60), "pcr": (60, 140, 230), "pgr": (40, 180, 90)}
+
+_STATE_COLORS = np.zeros((STATE_UNKNOWN + 2, 4), dtype=np.uint8)  # indexed by code + 1
+_STATE_COLORS[STATE_NONE + 1] = (120, 120, 120, 255)
+_STATE_COLORS[STATE_STICK + 1] = (40, 190, 80, 255)
+_STATE_COLORS[STATE_SLIP + 1] = (250, 150, 20, 255)
+_STATE_COLORS[STATE_DETACH + 1] = (150, 150, 150, 255)
+_STATE_COLORS[STATE_UNKNOWN + 1] = (90, 140, 250, 255)
+_STAR_COLOR = (200, 200, 255, 120)
+_DISTURBANCE_COLOR = (230, 40, 200, 255)
+_MOMENT_COLOR = (140, 40, 230, 255)
+
+
+def build_blueprint(pad_names: Sequence[str]) -> Any:
+    """The default layout: the 3D view beside the time series (measures on top)."""
+    import rerun.blueprint as rrb
+
+    del pad_names  # the series carry their own names
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="/world", name="Talon and block"),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="/measures", name="CR, PCR, PGR"),
+                rrb.TimeSeriesView(origin="/contacts/normal_force", name="Normal force per pad [N]"),
+                rrb.TimeSeriesView(origin="/contacts/distance", name="Distance to violation per pad [N]"),
+                rrb.Tabs(
+                    rrb.TimeSeriesView(origin="/disturbance", name="Disturbance [N, N·m]"),
+                    rrb.TimeSeriesView(origin="/contacts/pgr_state",
+                                       name="PGR state per pad (0 stick, 1 slip, 2 detach, 3 none)"),
+                    rrb.TimeSeriesView(origin="/joints", name="Joint angles [rad]"),
+                    rrb.TimeSeriesView(origin="/block", name="Block displacement [mm]"),
+                ),
+                row_shares=[3, 2, 2, 2],
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
+    """The static shape of one MuJoCo geom in its own frame, or ``None`` if not drawable."""
+    kind = str(geom.get("type", "")).lower()
+    size = np.asarray(geom.get("size", (0, 0, 0)), dtype=float)
+    rgba = np.asarray(geom.get("rgba", (0.7, 0.7, 0.7, 1.0)), dtype=float)
+    color = np.clip(np.round(rgba * 255.0), 0, 255).astype(np.uint8)
+    if kind == "box":
+        return rr.Boxes3D(half_sizes=[size[:3]], colors=[color], fill_mode="solid")
+    if kind == "capsule":
+        r, h = size[0], size[1]
+        return rr.Capsules3D(lengths=[2 * h], radii=[r], translations=[[0, 0, -h]], colors=[color])
+    if kind == "cylinder":
+        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color], fill_mode="solid")
+    if kind == "sphere":
+        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
+    if kind == "ellipsoid":
+        return rr.Ellipsoids3D(half_sizes=[size[:3]], colors=[color], fill_mode="solid")
+    return None
+
+
+def _entity_name(text: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in str(text)) or "unnamed"
+
+
+class Recorder:
+    """Buffers a run's state step by step and writes it to an ``.rrd`` file (and a viewer).
+
+    Args:
+        rrd_path: Output file; its directory is created.
+        pad_names: The hand's pads in the fixed order the monitor uses.
+        geometry: One dict per drawn geom (``body``, ``name``, ``type``, ``size``, ``rgba``), in
+            the order of the per-step geom poses.
+        spawn: Also open a Rerun viewer and stream to it.
+        batch: Steps buffered between flushes.
+        application_id: Rerun application id.
+        recording_name: Shown in the viewer (e.g. the scenario's name).
+        properties: Extra static text shown under ``/run`` (scenario description, options).
+    """
+
+    def __init__(
+        self,
+        rrd_path: str | Path,
+        *,
+        pad_names: Sequence[str],
+        geometry: Sequence[dict[str, Any]],
+        spawn: bool = False,
+        batch: int = DEFAULT_BATCH,
+        application_id: str = "talon_robustness",
+        recording_name: str | None = None,
+        properties: dict[str, Any] | None = None,
+    ) -> None:
+        import rerun as rr
+
+        self._rr = rr
+        self.path = Path(rrd_path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.pad_names = tuple(pad_names)
+        self.geometry = list(geometry)
+        self.batch = int(batch)
+        if self.batch < 1:
+            raise ValueError(f"batch: got {batch!r}; must be >= 1")
+        self.rec = rr.RecordingStream(application_id)
+        if recording_name:
+            self.rec.send_recording_name(recording_name)
+        blueprint = build_blueprint(self.pad_names)
+        if spawn:
+            self.rec.spawn(connect=False)
+            self.rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=blueprint)
+        else:
+            self.rec.save(str(self.path), default_blueprint=blueprint)
+        self._closed = False
+        self.steps_recorded = 0
+        self.samples_recorded = 0
+        self._alloc()
+        self._log_static(properties or {})
+
+    # ----------------------------------------------------------------- buffers
+    def _alloc(self) -> None:
+        B, P, Gn = self.batch, len(self.pad_names), len(self.geometry)
+        self._n = 0  # steps buffered
+        self._step = np.zeros(B, dtype=np.int64)
+        self._t = np.zeros(B)
+        self._geom_pos = np.zeros((B, Gn, 3), dtype=np.float32)
+        self._geom_quat = np.zeros((B, Gn, 4), dtype=np.float32)  # xyzw
+        self._block = np.zeros((B, 3))
+        self._wrench = np.zeros((B, 6))
+        self._joints = np.zeros((B, 3))
+        self._setpoint = np.zeros(B)
+        self._disp = np.zeros(B)
+        self._in_contact = np.zeros((B, P), dtype=bool)
+        self._cpos = np.zeros((B, P, 3))
+        self._cforce = np.zeros((B, P, 3))
+        self._state = np.full((B, P), STATE_NONE, dtype=np.int8)
+        # analysed steps (a subset)
+        self._m = 0
+        self._s_step = np.zeros(B, dtype=np.int64)
+        self._s_t = np.zeros(B)
+        self._s_meas = np.zeros((B, 3))
+        self._s_fn = np.zeros((B, P))
+        self._s_d = np.zeros((B, P))
+        self._s_state = np.zeros((B, P))
+        self._s_star = np.zeros((B, P, 3))
+        self._last_state = np.full(P, STATE_UNKNOWN, dtype=np.int8)
+
+    def _log_static(self, properties: dict[str, Any]) -> None:
+        rr, rec = self._rr, self.rec
+        rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for i, g in enumerate(self.geometry):
+            arch = _geom_archetype(rr, g)
+            if arch is not None:
+                rec.log(self._geom_path(i), arch, static=True)
+        rec.log("/world/forces", rr.Arrows3D.from_fields(radii=ARROW_RADIUS), static=True)
+        rec.log("/world/forces_star", rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 0.6,
+                                                              colors=[_STAR_COLOR]), static=True)
+        rec.log("/world/contacts", rr.Points3D.from_fields(radii=CONTACT_POINT_RADIUS,
+                                                           colors=[(250, 250, 60)]), static=True)
+        rec.log("/world/disturbance/force",
+                rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 2, colors=[_DISTURBANCE_COLOR]), static=True)
+        rec.log("/world/disturbance/moment",
+                rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 2, colors=[_MOMENT_COLOR]), static=True)
+        for name, path in MEASURE_ENTITIES.items():
+            rec.log(path, rr.SeriesLines(names=name.upper(), colors=[_MEASURE_COLORS[name]], widths=2),
+                    static=True)
+        pads = list(self.pad_names)
+        rec.log("/contacts/normal_force", rr.SeriesLines(names=pads), static=True)
+        rec.log("/contacts/distance", rr.SeriesLines(names=pads), static=True)
+        rec.log("/contacts/pgr_state", rr.SeriesPoints(names=pads, marker_sizes=[2.0] * len(pads)),
+                static=True)
+        rec.log("/disturbance/force", rr.SeriesLines(names="|force| [N]", colors=[_DISTURBANCE_COLOR]),
+                static=True)
+        rec.log("/disturbance/moment", rr.SeriesLines(names="|moment| [N·m]", colors=[_MOMENT_COLOR]),
+                static=True)
+        rec.log("/joints/angles", rr.SeriesLines(names=["thumb", "finger A", "finger B"]), static=True)
+        rec.log("/joints/setpoint", rr.SeriesLines(names="grip set-point", colors=[(0, 0, 0)]), static=True)
+        rec.log("/block/displacement", rr.SeriesLines(names="displacement [mm]"), static=True)
+        if properties:
+            text = "\n".join(f"- **{k}**: {v}" for k, v in properties.items())
+            rec.log("/run", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+
+    def _geom_path(self, i: int) -> str:
+        g = self.geometry[i]
+        return f"/world/geoms/{_entity_name(g.get('body', 'world'))}/{_entity_name(g.get('name') or f'geom{i}')}"
+
+    # ------------------------------------------------------------------ logging
+    def log_step(
+        self,
+        step: int,
+        t: float,
+        *,
+        geom_positions: np.ndarray,
+        geom_quats_wxyz: np.ndarray,
+        block_position: np.ndarray,
+        disturbance: np.ndarray,
+        joint_angles: np.ndarray,
+        grip_setpoint: float,
+        displacement: float,
+        contact_pads: np.ndarray,
+        contact_positions: np.ndarray,
+        contact_forces: np.ndarray,
+        sample: MonitorSample | None = None,
+    ) -> None:
+        """Buffer one control step.
+
+        Args:
+            step: Control step index; t: simulated time [s].
+            geom_positions: World position of each geom. Shape (g, 3) [m].
+            geom_quats_wxyz: World orientation of each geom (MuJoCo's w, x, y, z). Shape (g, 4).
+            block_position: Block's centre of mass. Shape (3,) [m].
+            disturbance: Applied external wrench at the block's COM. Shape (6,) [N, N·m].
+            joint_angles: Thumb, finger A, finger B. Shape (3,) [rad].
+            grip_setpoint: Commanded grip angle [rad].
+            displacement: Block's distance from its held pose [m].
+            contact_pads: Pad index of each contact. Shape (k,).
+            contact_positions: Contact points. Shape (k, 3) [m].
+            contact_forces: Force of each pad on the block, world frame. Shape (k, 3) [N].
+            sample: The monitor's result when this step was analysed.
+        """
+        if self._closed:
+            raise RuntimeError("Recorder is closed")
+        i = self._n
+        self._step[i] = step
+        self._t[i] = t
+        self._geom_pos[i] = geom_positions
+        q = self._geom_quat[i]
+        q[:, :3] = geom_quats_wxyz[:, 1:]
+        q[:, 3] = geom_quats_wxyz[:, 0]
+        self._block[i] = block_position
+        self._wrench[i] = disturbance
+        self._joints[i] = joint_angles
+        self._setpoint[i] = grip_setpoint
+        self._disp[i] = displacement
+        inc = self._in_contact[i]
+        inc[:] = False
+        if len(contact_pads):
+            inc[contact_pads] = True
+            self._cpos[i, contact_pads] = contact_positions
+            self._cforce[i, contact_pads] = contact_forces
+        if sample is not None:
+            self._add_sample(sample)
+            self._last_state = sample.pad_state
+        self._state[i] = self._last_state
+        self._n = i + 1
+        self.steps_recorded += 1
+        if self._n == self.batch:
+            self.flush()
+
+    def _add_sample(self, s: MonitorSample) -> None:
+        j = self._m
+        self._s_step[j] = s.step
+        self._s_t[j] = s.t
+        self._s_meas[j] = (s.cr, s.pcr, s.pgr)
+        self._s_fn[j] = s.pad_normal_force
+        self._s_d[j] = s.pad_distance
+        st = s.pad_state.astype(float)
+        st[s.pad_state == STATE_NONE] = np.nan
+        self._s_state[j] = st
+        self._s_star[j] = s.pad_force_star
+        self._m = j + 1
+        self.samples_recorded += 1
+
+    # ------------------------------------------------------------------- flush
+    def flush(self) -> None:
+        """Send the buffered steps with ``send_columns`` and empty the buffers."""
+        rr, rec = self._rr, self.rec
+        n, m = self._n, self._m
+        if n:
+            idx = [rr.TimeColumn(TIMELINE_TIME, duration=self._t[:n]),
+                   rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n])]
+            for g in range(len(self.geometry)):
+                rec.send_columns(self._geom_path(g), indexes=idx, columns=rr.Transform3D.columns(
+                    translation=self._geom_pos[:n, g], quaternion=self._geom_quat[:n, g]))
+            inc = self._in_contact[:n]
+            counts = inc.sum(axis=1)
+            pos = self._cpos[:n][inc]  # (total, 3)
+            force = self._cforce[:n][inc]
+            vec = force * FORCE_ARROW_SCALE
+            colors = _STATE_COLORS[self._state[:n][inc].astype(np.int64) + 1]
+            rec.send_columns("/world/contacts", indexes=idx,
+                             columns=rr.Points3D.columns(positions=pos).partition(counts))
+            rec.send_columns("/world/forces", indexes=idx, columns=rr.Arrows3D.columns(
+                origins=pos - vec, vectors=vec, colors=colors).partition(counts))
+            w = self._wrench[:n]
+            block = self._block[:n]
+            fvec = w[:, :3] * FORCE_ARROW_SCALE
+            mvec = w[:, 3:] * MOMENT_ARROW_SCALE
+            rec.send_columns("/world/disturbance/force", indexes=idx,
+                             columns=rr.Arrows3D.columns(origins=block - fvec, vectors=fvec))
+            rec.send_columns("/world/disturbance/moment", indexes=idx,
+                             columns=rr.Arrows3D.columns(origins=block, vectors=mvec))
+            rec.send_columns("/disturbance/force", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, :3], axis=1)))
+            rec.send_columns("/disturbance/moment", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, 3:], axis=1)))
+            rec.send_columns("/joints/angles", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=self._joints[:n]).partition(np.full(n, 3)))
+            rec.send_columns("/joints/setpoint", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=self._setpoint[:n]))
+            rec.send_columns("/block/displacement", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=self._disp[:n] * 1e3))
+        if m:
+            P = len(self.pad_names)
+            sidx = [rr.TimeColumn(TIMELINE_TIME, duration=self._s_t[:m]),
+                    rr.TimeColumn(TIMELINE_STEP, sequence=self._s_step[:m])]
+            for k, path in enumerate(MEASURE_ENTITIES.values()):
+                rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=self._s_meas[:m, k]))
+            per_pad = np.full(m, P)
+            for path, data in (("/contacts/normal_force", self._s_fn), ("/contacts/distance", self._s_d),
+                               ("/contacts/pgr_state", self._s_state)):
+                rec.send_columns(path, indexes=sidx,
+                                 columns=rr.Scalars.columns(scalars=data[:m].reshape(-1)).partition(per_pad))
+            star = self._s_star[:m]
+            have = ~np.isnan(star[:, :, 0])
+            if have.any():
+                cpos = self._contact_positions_for_samples(m)
+                vec = star[have] * FORCE_ARROW_SCALE
+                rec.send_columns("/world/forces_star", indexes=sidx, columns=rr.Arrows3D.columns(
+                    origins=cpos[have] - vec, vectors=vec).partition(have.sum(axis=1)))
+        self._n = 0
+        self._m = 0
+
+    def _contact_positions_for_samples(self, m: int) -> np.ndarray:
+        """Contact positions at each buffered analysed step. Shape (m, P, 3) [m]."""
+        row = np.searchsorted(self._step[: self._n], self._s_step[:m])
+        row = np.clip(row, 0, max(self._n - 1, 0))
+        return self._cpos[row]
+
+    def close(self) -> None:
+        """Flush what is buffered and close the file (its footer is written: it is readable)."""
+        if self._closed:
+            return
+        try:
+            self.flush()
+        finally:
+            self._closed = True
+            self.rec.flush()
+            self.rec.disconnect()
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class JsonlWriter:
+    """Writes one JSON object per analysed step, in batches.
+
+    Each line has ``step``, ``t`` [s], ``cr``, ``pcr``, ``pgr`` (``null`` when not immobilised),
+    ``reason``, ``pgr_states`` (per contact), ``y_star``, ``contacts`` (pad, position [m], normal,
+    force [N], world frame), ``block_position`` [m], ``block_displacement`` [m],
+    ``disturbance`` (6 numbers [N, N·m]), ``joint_angles`` [rad], ``grip_setpoint`` [rad] and,
+    when something happened at that step, ``events`` (e.g. a measure first reaching zero).
+    """
+
+    def __init__(self, path: str | Path, *, pad_names: Sequence[str], batch: int = DEFAULT_BATCH) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.pad_names = tuple(pad_names)
+        self._file = self.path.open("w", encoding="utf-8")
+        self._lines: list[str] = []
+        self.batch = int(batch)
+        self.lines_written = 0
+        self._encode = json.JSONEncoder(allow_nan=False, separators=(",", ":")).encode
+
+    def write(
+        self,
+        sample: MonitorSample,
+        *,
+        normals: np.ndarray,
+        positions: np.ndarray,
+        forces: np.ndarray,
+        block_position: np.ndarray,
+        displacement: float,
+        disturbance: np.ndarray,
+        joint_angles: np.ndarray,
+        grip_setpoint: float,
+        events: list[dict[str, Any]] | None = None,
+    ) -> None:
+        """Buffer the line of one analysed step (the snapshot's contacts: positions, normals, forces)."""
+        pads = sample.pad_index.tolist()
+        pos, nor, frc = positions.tolist(), normals.tolist(), forces.tolist()
+        obj: dict[str, Any] = {
+            "step": int(sample.step),
+            "t": float(sample.t),
+            "cr": _num(sample.cr),
+            "pcr": _num(sample.pcr),
+            "pgr": _num(sample.pgr),
+            "reason": sample.reason,
+            "pgr_states": list(sample.pgr_states),
+            "y_star": sample.y_star.tolist(),
+            "contacts": [
+                {"pad": self.pad_names[p], "position": pos[k], "normal": nor[k], "force": frc[k]}
+                for k, p in enumerate(pads)
+            ],
+            "block_position": np.asarray(block_position, dtype=float).tolist(),
+            "block_displacement": float(displacement),
+            "disturbance": np.asarray(disturbance, dtype=float).tolist(),
+            "joint_angles": np.asarray(joint_angles, dtype=float).tolist(),
+            "grip_setpoint": float(grip_setpoint),
+        }
+        if events:
+            obj["events"] = events
+        self._lines.append(self._encode(obj))
+        if len(self._lines) >= self.batch:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the buffered lines."""
+        if self._lines:
+            self._file.write("\n".join(self._lines) + "\n")
+            self.lines_written += len(self._lines)
+            self._lines.clear()
+        self._file.flush()
+
+    def close(self) -> None:
+        """Flush and close the file."""
+        if not self._file.closed:
+            try:
+                self.flush()
+            finally:
+                self._file.close()
+
+
+def _num(x: float) -> float | None:
+    return None if not math.isfinite(x) else float(x)
