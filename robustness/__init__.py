@@ -4,10 +4,55 @@ Pure numerics: numpy, scipy and the conic solvers; never MuJoCo or Rerun. The in
 :class:`GraspSnapshot`; the outputs are frozen result objects that explain themselves.
 """
 
+from .distances import CONSTRAINT_NAMES, constraint_distances
+from .engine import GraspModel
 from .errors import MissingDataError, RobustnessError, SnapshotError, SolverError
+from .maps import (
+    STATES,
+    composite_stiffness,
+    contact_frames,
+    contact_jacobian,
+    contact_stiffness,
+    grasp_matrix,
+    internal_force_basis,
+    is_immobilising,
+    sigma_max,
+    to_contact_frame,
+    weighted_right_inverse,
+)
+from .measures import (
+    analyze,
+    contact_robustness,
+    potential_contact_robustness,
+    potential_grasp_robustness,
+)
+from .results import Binding, CRResult, GraspAnalysis, PCRResult, PGRResult
 from .snapshot import FRICTION_MODELS, GraspSnapshot, load_snapshot, paper_grasp_path
 
 __all__ = [
+    "Binding",
+    "CONSTRAINT_NAMES",
+    "CRResult",
+    "GraspAnalysis",
+    "GraspModel",
+    "PCRResult",
+    "PGRResult",
+    "STATES",
+    "analyze",
+    "composite_stiffness",
+    "constraint_distances",
+    "contact_frames",
+    "contact_jacobian",
+    "contact_robustness",
+    "contact_stiffness",
+    "grasp_matrix",
+    "internal_force_basis",
+    "is_immobilising",
+    "potential_contact_robustness",
+    "potential_grasp_robustness",
+    "sigma_max",
+    "to_contact_frame",
+    "weighted_right_inverse",
     "FRICTION_MODELS",
     "GraspSnapshot",
     "MissingDataError",

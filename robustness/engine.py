@@ -1,0 +1,153 @@
+"""The grasp prepared for evaluation, and the maps of many contact states at once.
+
+:class:`GraspModel` computes once per snapshot what every measure shares (contact frames, ``G``,
+the contact-frame Jacobian and forces, the wrench, the constraint rows) and evaluates batches of
+contact states with numpy: eq. 12, ``sigma_max(G_K^R)``, ``t0 = -G_K^R w`` and ``E``. The
+single-state functions of :mod:`robustness.maps` say the same thing one state at a time; the
+tests check that both agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .distances import constraint_rows
+from .maps import (
+    DETACH,
+    RANK_RTOL,
+    SLIP,
+    contact_frames,
+    contact_jacobian,
+    grasp_matrix,
+    to_contact_frame,
+)
+from .snapshot import GraspSnapshot
+
+__all__ = ["GraspModel", "StateBatch"]
+
+
+@dataclass(frozen=True, eq=False)
+class StateBatch:
+    """Maps of S contact states (rows of ``codes``) that pass eq. 12.
+
+    Attributes:
+        codes: Contact states. Shape (S, n).
+        sigma: ``sigma_max(G_K^R diag(s))`` per state. Shape (S,).
+        t0: ``-G_K^R w`` in contact frames. Shape (S, 3n) [N].
+        E: Orthonormal bases of ``F_a`` padded to q columns. Shape (S, 3n, q).
+        m: ``dim F_a`` per state (columns of ``E`` beyond ``m`` are zero). Shape (S,).
+    """
+
+    codes: np.ndarray
+    sigma: np.ndarray
+    t0: np.ndarray
+    E: np.ndarray
+    m: np.ndarray
+
+
+class GraspModel:
+    """A snapshot turned into the arrays every measure needs.
+
+    Attributes:
+        snapshot: The grasp.
+        n, q: Numbers of contacts and controllable joints.
+        frames: Contact frames. Shape (n, 3, 3).
+        G: Grasp matrix. Shape (6, 3n).
+        J: Contact-frame hand Jacobian. Shape (3n, q) [m/rad].
+        t: Measured contact-frame forces. Shape (3n,) [N].
+        w: External wrench (given, or ``-G t``). Shape (6,) [N, N·m].
+        ks: Stick stiffness per direction ``(k_t, k_t, k_n)``. Shape (n, 3) [N/m].
+        rows: Every constraint in common form (:func:`robustness.distances.constraint_rows`).
+    """
+
+    def __init__(self, snapshot: GraspSnapshot) -> None:
+        self.snapshot = snapshot
+        self.n = snapshot.n_contacts
+        self.q = snapshot.n_joints
+        self.frames = contact_frames(snapshot.normals)  # (n, 3, 3)
+        self.G = grasp_matrix(snapshot.positions, self.frames, snapshot.reference_point)  # (6, 3n)
+        self.J = contact_jacobian(snapshot.hand_jacobian, self.frames)  # (3n, q)
+        self.t = to_contact_frame(snapshot.forces, self.frames).reshape(-1)  # (3n,)
+        self.w = -self.G @ self.t if snapshot.wrench is None else snapshot.wrench  # (6,)
+        self.scale = snapshot.wrench_scale  # (6,)
+        k = snapshot.stiffness
+        self.ks = np.stack([k[:, 0], k[:, 0], k[:, 1]], axis=1)  # (n, 3)
+        self.rows = (
+            constraint_rows(snapshot.friction, snapshot.max_force, snapshot.friction_model,
+                            snapshot.pyramid_sides)
+            if snapshot.max_force is not None
+            else None
+        )
+        self.rows_cr = constraint_rows(snapshot.friction, None, snapshot.friction_model, snapshot.pyramid_sides)
+        # Column outer products of G, for G K G^T = sum_a k_a g_a g_a^T.
+        self._outer = np.einsum("ia,ja->aij", self.G, self.G).reshape(3 * self.n, 36)  # (3n, 36)
+        self.Gs = self.G / self.scale[:, None]  # (6, 3n): scaled wrench space
+
+    # -------------------------------------------------------------------- states
+    def stiffness_weights(self, codes: np.ndarray) -> np.ndarray:
+        """Diagonal of ``K_s(C)`` for states (S, n) -> (S, 3n) [N/m]."""
+        w = np.broadcast_to(self.ks, codes.shape + (3,)).copy()  # (S, n, 3)
+        w[codes == SLIP, :2] = 0.0
+        w[codes == DETACH] = 0.0
+        return w.reshape(codes.shape[0], 3 * self.n)
+
+    def evaluate(self, codes: np.ndarray) -> tuple[np.ndarray, StateBatch]:
+        """Eq. 12 and the maps of S states.
+
+        Args:
+            codes: Contact states. Shape (S, n).
+
+        Returns:
+            ``(feasible, batch)``: which states pass eq. 12 (S,), and their maps.
+        """
+        codes = np.asarray(codes, dtype=np.int8).reshape(-1, self.n)
+        S = codes.shape[0]
+        wts = self.stiffness_weights(codes)  # (S, 3n)
+        M = (wts @ self._outer).reshape(S, 6, 6)  # G K_s G^T
+        GT = self.G.T  # (3n, 6)
+        KGt = wts[:, :, None] * GT[None]  # (S, 3n, 6): K_s G^T
+        KJ = wts[:, :, None] * self.J[None]  # (S, 3n, q): K_s J
+        Rq = self.snapshot.joint_stiffness
+        if Rq is not None and self.q:
+            # K = K_s - K_s J N^-1 J^T K_s, N = J^T K_s J + R_q
+            N = np.einsum("aq,sap->sqp", self.J, KJ) + Rq  # (S, q, q)
+            GKJ = np.einsum("ia,saq->siq", self.G, KJ)  # (S, 6, q)
+            NinvB = np.linalg.solve(N, GKJ.transpose(0, 2, 1))  # (S, q, 6)
+            M = M - GKJ @ NinvB
+            KGt = KGt - KJ @ NinvB
+            NinvJKJ = np.linalg.solve(N, np.einsum("aq,sap->sqp", self.J, KJ))  # (S, q, q)
+            KJ = KJ - KJ @ NinvJKJ
+        M = 0.5 * (M + M.transpose(0, 2, 1))
+        lam = np.linalg.eigvalsh(M)  # (S, 6) ascending
+        feasible = (lam[:, -1] > 0.0) & (lam[:, 0] > RANK_RTOL * lam[:, -1])
+        idx = np.flatnonzero(feasible)
+        codes_f = codes[idx]
+        Minv = np.linalg.inv(M[idx])  # (F, 6, 6)
+        GKR = KGt[idx] @ Minv  # (F, 3n, 6)
+        GKRs = GKR * self.scale[None, None, :]
+        sig = np.sqrt(np.linalg.eigvalsh(GKRs.transpose(0, 2, 1) @ GKRs)[:, -1])
+        t0 = -(GKR @ self.w)  # (F, 3n)
+        KJf = KJ[idx]
+        A = KJf - GKR @ (self.G @ KJf)  # (F, 3n, q): (I - G_K^R G) K J
+        E, m = _orthonormal_columns(A, KJf)
+        return feasible, StateBatch(codes_f, sig, t0, E, m)
+
+
+def _orthonormal_columns(A: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Orthonormal bases of im(A) for a stack (F, 3n, q), rank relative to ||ref||_2."""
+    F, n3, q = A.shape
+    if q == 0 or F == 0:
+        return np.zeros((F, n3, q)), np.zeros(F, dtype=int)
+    if q == 1:
+        a = A[:, :, 0]
+        norm = np.linalg.norm(a, axis=1)
+        refn = np.linalg.norm(ref[:, :, 0], axis=1)
+        m = (norm > RANK_RTOL * refn).astype(int)
+        E = np.where(m[:, None] > 0, a / np.where(norm > 0, norm, 1.0)[:, None], 0.0)
+        return E[:, :, None], m
+    U, s, _ = np.linalg.svd(A, full_matrices=False)  # U (F, 3n, q), s (F, q)
+    refn = np.linalg.norm(ref, ord=2, axis=(1, 2))
+    keep = s > RANK_RTOL * refn[:, None]
+    return U * keep[:, None, :], keep.sum(axis=1)
