@@ -1,0 +1,81 @@
+"""``talon analyze FILE [--json]``: CR, PCR and PGR of a grasp snapshot file."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+HELP = "Analyse a grasp snapshot JSON file: CR, PCR, PGR, binding constraint and arg-max states."
+
+EXIT_NOT_IMMOBILISED = 1
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", metavar="FILE", help="grasp snapshot JSON file (see README, 'Grasp snapshot file')")
+    parser.add_argument("--json", action="store_true", help="print the analysis as one JSON object instead of a table")
+    parser.add_argument(
+        "--solver",
+        choices=("auto", "socp", "lp"),
+        default="auto",
+        help="inner solver: fastest exact path (auto), Clarabel SOCP for every case, or LP (pyramidal model only)",
+    )
+    parser.epilog = (
+        "Exit status: 0 analysed, 1 the grasp is not immobilised (measures are null), "
+        "2 the file is missing or invalid."
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    import robustness as rb
+
+    snapshot = rb.load_snapshot(args.file)
+    analysis = rb.analyze(snapshot, solver=args.solver)
+    if args.json:
+        print(json.dumps(analysis.to_dict(), indent=1))
+    else:
+        print(format_table(analysis, snapshot))
+    if not analysis.cr.immobilised:
+        if not args.json:
+            print(f"talon analyze: {analysis.cr.reason}", file=sys.stderr)
+        return EXIT_NOT_IMMOBILISED
+    return 0
+
+
+def _fmt(x: float | None, spec: str = ".6g") -> str:
+    return "—" if x is None or x != x else format(x, spec)
+
+
+def format_table(analysis, snapshot) -> str:
+    """A readable report: measures, binding constraints, per-contact states and distances."""
+    cr, pcr, pgr = analysis.cr, analysis.pcr, analysis.pgr
+    lines = [f"Grasp: {snapshot.n_contacts} contacts, {snapshot.n_joints} controllable joint(s), "
+             f"{'rigid' if snapshot.rigid_joints else 'compliant'} joints, {snapshot.friction_model} friction"]
+    if not cr.immobilised:
+        lines.append(f"Not immobilised: {cr.reason}")
+        return "\n".join(lines)
+    lines.append("")
+    lines.append(f"{'measure':<8}{'value':>14}{'d_min [N]':>12}{'sigma_max':>12}  binding constraint")
+    for res in (cr, pcr, pgr):
+        if res is None:
+            continue
+        b = "—" if res.binding is None else f"contact {res.binding.contact} {res.binding.constraint}"
+        lines.append(f"{res.name:<8}{_fmt(res.value):>14}{_fmt(res.d_min, '.4g'):>12}"
+                     f"{_fmt(res.sigma_max, '.4g'):>12}  {b}")
+    if analysis.note:
+        lines.append(analysis.note)
+    if pcr is not None:
+        lines.append("")
+        lines.append(f"Controllable internal forces: dim F_a = {pcr.internal_dim}; "
+                     f"PCR maximiser y* = {[round(float(v), 6) for v in pcr.y_star]}")
+    if pgr is not None:
+        lines.append(f"PGR search: {pgr.states_total} states, {pgr.states_checked} checked (eq. 12), "
+                     f"{pgr.states_feasible} feasible, {pgr.states_solved} inner problems solved")
+        lines.append("")
+        lines.append(f"{'contact':<8}{'PGR state':>10}{'d_c':>10}{'d_f':>10}{'|p| [N]':>10}   (measured forces)")
+        p = cr.forces
+        for i in range(snapshot.n_contacts):
+            d = cr.distances[i]
+            norm = float((p[i] ** 2).sum() ** 0.5)
+            lines.append(f"{i:<8}{pgr.states[i]:>10}{_fmt(d[0], '.4g'):>10}{_fmt(d[1], '.4g'):>10}{norm:>10.4g}")
+    return "\n".join(lines)
