@@ -41,7 +41,7 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 
 def ref_frames(normals: np.ndarray, angles: np.ndarray | None = None) -> np.ndarray:
-    """Contact frames (n, 3, 3), columns x, y, z with z = unit normal; tangents turned by ``angles``.
+    """Contact frames (n, 3, 3), columns x, y, z = unit normal; tangents turned by ``angles``.
 
     The tangent choice is made here independently of the engine (helper axis = the world axis
     least aligned with the normal); ``angles`` [rad] rotates the tangent pair about the normal.
@@ -134,7 +134,7 @@ def ref_internal_basis(G: np.ndarray, K: np.ndarray, Jc: np.ndarray, GKR: np.nda
 def ref_distances(
     p: np.ndarray, mu: np.ndarray, fmax: np.ndarray | None, states: tuple[str, ...] | None = None
 ) -> np.ndarray:
-    """(n, 3) of (d_c, d_f, d_max) for the elliptic cone (eqs. 3, 4, 9), NaN where not applicable."""
+    """(n, 3) of (d_c, d_f, d_max), elliptic cone (eqs. 3, 4, 9), NaN where not applicable."""
     p = np.asarray(p, dtype=float).reshape(-1, 3)
     n = len(p)
     states = ("stick",) * n if states is None else states
@@ -277,7 +277,8 @@ def ref_wrench(g: RefGrasp) -> np.ndarray:
     if g.wrench is not None:
         return np.asarray(g.wrench, dtype=float)
     f = g.forces.sum(axis=0)
-    m = sum(np.cross(c - g.reference_point, fi) for c, fi in zip(g.positions, g.forces))
+    pairs = zip(g.positions, g.forces, strict=True)
+    m = sum(np.cross(c - g.reference_point, fi) for c, fi in pairs)
     return -np.concatenate([f, m])
 
 
@@ -391,9 +392,7 @@ def random_grasp(
         p = np.column_stack([ft * np.cos(ang), ft * np.sin(ang), fn])
         forces = np.array([frames[i] @ p[i] for i in range(n)])
         fmax = np.linalg.norm(forces, axis=1) + rng.uniform(2.0, 10.0, size=n)
-        stiffness = (
-            rng.uniform(0.5, 2.0, size=(n, 2)) * 1000.0 if random_stiffness else np.ones((n, 2))
-        )
+        stiffness = rng.uniform(0.5, 2.0, size=(n, 2)) * 1000.0 if random_stiffness else np.ones((n, 2))
         J = np.zeros((3 * n, q))
         for j in range(q):
             closing = rng.uniform(0.5, 1.5, size=n)[:, None] * normals

@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from grasps import paper_grasp_from_table, random_grasp, two_pinches
 
 import robustness as rb
-from grasps import paper_grasp_from_table, random_grasp, two_pinches
 
 ROUNDTRIP_ATOL = 1e-12
 """Absolute tolerance of a JSON round trip on any stored number [SI unit of the field]."""
@@ -38,7 +38,7 @@ def raises_snapshot_error(d: dict, field: str, value_text: str) -> rb.SnapshotEr
 
 
 def test_error_hierarchy():
-    """SnapshotError is both a RobustnessError and a ValueError; MissingDataError a RobustnessError."""
+    """SnapshotError is a RobustnessError and a ValueError; MissingDataError a RobustnessError."""
     assert issubclass(rb.SnapshotError, rb.RobustnessError)
     assert issubclass(rb.SnapshotError, ValueError)
     assert issubclass(rb.MissingDataError, rb.RobustnessError)
@@ -277,8 +277,17 @@ def test_not_an_object():
 
 def assert_same_snapshot(a: rb.GraspSnapshot, b: rb.GraspSnapshot) -> None:
     for name in (
-        "positions", "normals", "forces", "friction", "max_force", "stiffness",
-        "reference_point", "hand_jacobian", "joint_stiffness", "wrench", "wrench_scale",
+        "positions",
+        "normals",
+        "forces",
+        "friction",
+        "max_force",
+        "stiffness",
+        "reference_point",
+        "hand_jacobian",
+        "joint_stiffness",
+        "wrench",
+        "wrench_scale",
     ):
         x, y = getattr(a, name), getattr(b, name)
         if x is None or y is None:
