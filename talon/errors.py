@@ -1,0 +1,50 @@
+"""The one root error of the MuJoCo bridge and its specific subclasses.
+
+Every error keeps its data as attributes (``field``, ``value``, ``allowed``) as well as in its
+message, so that a caller can react to it without parsing text, and the command line can print
+it as one line.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["TalonError", "ModelError", "ConfigError", "GraspLostError", "SimulationError"]
+
+
+class TalonError(Exception):
+    """Root of every error raised by :mod:`talon`.
+
+    Attributes:
+        field: What was wrong: an argument, a model element or a simulated quantity
+            (``model_path``, ``geom 'thumb_inner_pad'``, ``block displacement``).
+        value: The offending value (as given, possibly abbreviated in the message).
+        allowed: What would have been accepted.
+    """
+
+    def __init__(self, field: str, value: Any, allowed: str) -> None:
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field}: got {_short(value)}; {allowed}")
+
+
+class ModelError(TalonError):
+    """The MJCF file is missing, invalid, or lacks an element the bridge needs."""
+
+
+class ConfigError(TalonError, ValueError):
+    """An argument of the bridge (sensor option, stiffness, set-point, duration) is invalid."""
+
+
+class GraspLostError(TalonError):
+    """The block is no longer held: it moved away from the grasp pose or lost its contacts."""
+
+
+class SimulationError(TalonError):
+    """The simulation diverged (non-finite state)."""
+
+
+def _short(value: Any, limit: int = 100) -> str:
+    text = value if isinstance(value, str) else repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."

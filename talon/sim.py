@@ -1,0 +1,428 @@
+"""The simulated Instrumented Talon: stepping, control, disturbances and grasp snapshots.
+
+:class:`TalonSim` owns one ``MjModel``/``MjData`` pair of a talon scene (by default the paper's,
+``models/talon_scene.xml``) and turns any simulation step into a
+:class:`robustness.GraspSnapshot`:
+
+* contacts: one hard-finger contact per touching pad (:mod:`talon.contacts`), seen through the
+  sensor model (:mod:`talon.sensing`);
+* ``hand_jacobian`` (3n, 1): the world velocity of each pad's material point at the contact per
+  unit velocity of the one coupled degree of freedom, ``J_q C`` with ``C`` the coupling column
+  of the joint equality constraints (thumb 1, fingers -1 in the paper's scene);
+* ``stiffness``: ``[k_t, k_n]`` per pad. By default ``k_n`` is the normal stiffness MuJoCo's
+  soft contact actually has at this step (``K I / R`` summed over the pad's points, about
+  1.27e6 N/m per pad in the paper's scene) and ``k_t = k_n``: MuJoCo's friction has no
+  tangential spring (a stuck contact creeps instead), so the bridge takes the paper's
+  homogeneous ``K = k I``. ``pad_stiffness`` sets both to one value instead;
+* ``joint_stiffness`` (1, 1): the servo stiffness of the coupled DOF, from the position
+  actuator's gain (``kp``, 50 N m/rad in the paper's scene) plus any joint springs, or ``None``
+  when configured rigid (the paper's "very high" position-controller stiffness);
+* ``wrench``: the external wrench on the block about its centre of mass, either known (gravity
+  plus the applied disturbance, the default) or estimated from the sensed contact forces,
+  ``w = -G t`` (as the paper's instrument does).
+
+Frames: the paper's scene is built in the paper's hand frame (finger plane xy, gravity along
++x), so world coordinates are hand coordinates; :meth:`TalonSim.to_hand_frame` maps world
+points through the palm's pose for models built otherwise.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import mujoco
+import numpy as np
+
+from robustness.snapshot import GraspSnapshot
+
+from .contacts import PadContact, aggregate_pad_contacts
+from .errors import ConfigError, GraspLostError, SimulationError
+from .model import DEFAULT_MODEL, PAD_NAMES, TalonIds, find_ids, load_model
+from .sensing import Sensor, SensorModel
+
+__all__ = [
+    "DEFAULT_MODEL",
+    "DEFAULT_MAX_FORCE",
+    "GRASP_LOST_DISTANCE",
+    "GRASP_CHECK_INTERVAL",
+    "TalonSim",
+    "PadContact",
+    "SensorModel",
+]
+
+DEFAULT_MAX_FORCE = 20.0
+"""Force limit of every pad, as in the paper's experiment [N]."""
+
+GRASP_LOST_DISTANCE = 0.01
+"""The block counts as dropped when its centre moves this far from the grasp pose [m]."""
+
+GRASP_CHECK_INTERVAL = 0.01
+"""How often :meth:`TalonSim.settle` checks that the block is still held [s]."""
+
+WrenchSource = Literal["known", "estimated"]
+_WRENCH_SOURCES = ("known", "estimated")
+_GEOM_TYPES = {
+    int(mujoco.mjtGeom.mjGEOM_PLANE): "plane",
+    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+    int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
+    int(mujoco.mjtGeom.mjGEOM_MESH): "mesh",
+}
+
+
+class TalonSim:
+    """The talon scene in MuJoCo, one coupled degree of freedom, one block.
+
+    Args:
+        model_path: MJCF scene (default: the paper's, ``models/talon_scene.xml``).
+        sensor: Sensor model (default: ground truth).
+        pad_stiffness: Contact stiffness ``k_t = k_n`` of every pad [N/m]; ``None`` measures
+            MuJoCo's normal stiffness each step (see the module docstring).
+        seed: Seed of the sensor noise when ``sensor.seed`` is ``None``.
+        rigid_joints: Report ``joint_stiffness = None`` (``R_q -> inf``) instead of the servo's.
+        max_force: Force limit ``f_max`` of every pad [N].
+        wrench_source: ``"known"`` (gravity plus disturbance) or ``"estimated"`` (``-G t`` from
+            the sensed forces) for ``GraspSnapshot.wrench``.
+
+    Raises:
+        ModelError: missing or invalid model file, or a model without the talon's named
+            elements (pads, joints, block, actuator, palm).
+        ConfigError: an invalid option.
+    """
+
+    def __init__(
+        self,
+        model_path: str | Path = DEFAULT_MODEL,
+        *,
+        sensor: SensorModel | None = None,
+        pad_stiffness: float | None = None,
+        seed: int | None = None,
+        rigid_joints: bool = False,
+        max_force: float = DEFAULT_MAX_FORCE,
+        wrench_source: WrenchSource = "known",
+    ) -> None:
+        if pad_stiffness is not None and not (np.isfinite(pad_stiffness) and pad_stiffness > 0):
+            raise ConfigError("pad_stiffness", pad_stiffness, "must be a finite number > 0 N/m, or None")
+        if not (np.isfinite(max_force) and max_force > 0):
+            raise ConfigError("max_force", max_force, "must be a finite number > 0 N")
+        if wrench_source not in _WRENCH_SOURCES:
+            raise ConfigError("wrench_source", wrench_source, f"must be one of {_WRENCH_SOURCES}")
+        if sensor is not None and not isinstance(sensor, SensorModel):
+            raise ConfigError("sensor", type(sensor).__name__, "must be a talon.sensing.SensorModel")
+        self.model_path = Path(model_path)
+        self.model: mujoco.MjModel = load_model(self.model_path)
+        self.ids: TalonIds = find_ids(self.model)
+        self.data: mujoco.MjData = mujoco.MjData(self.model)
+        self.pad_names: tuple[str, ...] = PAD_NAMES
+        self.sensor_model = sensor if sensor is not None else SensorModel()
+        self.pad_stiffness = None if pad_stiffness is None else float(pad_stiffness)
+        self.rigid_joints = bool(rigid_joints)
+        self.max_force = float(max_force)
+        self.wrench_source: WrenchSource = wrench_source
+        self._sensor = Sensor(self.sensor_model, seed=seed)
+        self._vis_geoms = np.flatnonzero(self.model.geom_rgba[:, 3] > 0.0)
+        lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
+        self._ctrl_range = (float(lo), float(hi)) if self.model.actuator_ctrllimited[self.ids.actuator] else None
+        self.reset()
+
+    # ------------------------------------------------------------------ time and state
+    @property
+    def dt(self) -> float:
+        """Model timestep [s]."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def time(self) -> float:
+        """Simulated time since :meth:`reset` [s]."""
+        return float(self.data.time)
+
+    @property
+    def steps(self) -> int:
+        """Simulation steps since :meth:`reset`."""
+        return self._steps
+
+    def reset(self) -> None:
+        """Put the hand and the block in the grasp pose (keyframe ``grasp``) with no load.
+
+        The grip set-point is the keyframe's (the paper's grasp plus the default squeeze), the
+        disturbance is cleared and the sensor restarts.
+        """
+        m, d = self.model, self.data
+        if self.ids.keyframe >= 0:
+            mujoco.mj_resetDataKeyframe(m, d, self.ids.keyframe)
+        else:
+            mujoco.mj_resetData(m, d)
+        d.xfrc_applied[:] = 0.0
+        mujoco.mj_forward(m, d)
+        self._steps = 0
+        self._reference_position = d.xipos[self.ids.block_body].copy()
+        self._sensor.reset()
+        self._reading_step = -1
+        self._reading: list[PadContact] = []
+        if self._sensor.needs_every_step:
+            self._sensor.sample(self.pad_contacts())
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` simulation steps.
+
+        Raises:
+            SimulationError: the state became non-finite (the simulation diverged).
+        """
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ConfigError("n", n, "must be an integer >= 0 (steps)")
+        m, d = self.model, self.data
+        every = self._sensor.needs_every_step
+        for _ in range(int(n)):
+            mujoco.mj_step(m, d)
+            self._steps += 1
+            if every:
+                self._sensor.sample(self.pad_contacts())
+        if n and not np.all(np.isfinite(d.qpos)):
+            raise SimulationError("qpos", "non-finite", f"must stay finite (diverged at t = {d.time:.3f} s)")
+
+    def settle(self, seconds: float = 1.0) -> None:
+        """Hold the grip set-point for ``seconds`` so that the grasp comes to rest.
+
+        Raises:
+            GraspLostError: the block moved more than ``GRASP_LOST_DISTANCE`` from the grasp
+                pose (it fell out of the hand).
+        """
+        if not (np.isfinite(seconds) and seconds >= 0):
+            raise ConfigError("seconds", seconds, "must be a finite duration >= 0 s")
+        total = int(round(seconds / self.dt))
+        chunk = max(1, int(round(GRASP_CHECK_INTERVAL / self.dt)))
+        done = 0
+        while done < total:
+            k = min(chunk, total - done)
+            self.step(k)
+            done += k
+            self.check_grasp()
+
+    def check_grasp(self) -> None:
+        """Raise :class:`GraspLostError` when the block is no longer held."""
+        drift = self.block_drift()
+        if drift > GRASP_LOST_DISTANCE:
+            raise GraspLostError(
+                "block displacement",
+                f"{1000 * drift:.1f} mm at t = {self.time:.3f} s",
+                f"must stay below {1000 * GRASP_LOST_DISTANCE:.0f} mm from the grasp pose "
+                "(the block fell out of the hand: grip set-point too open or load too large?)",
+            )
+
+    def block_drift(self) -> float:
+        """Distance of the block's centre of mass from its pose at :meth:`reset` [m]."""
+        return float(np.linalg.norm(self.data.xipos[self.ids.block_body] - self._reference_position))
+
+    # ------------------------------------------------------------------ control and load
+    @property
+    def grip_setpoint(self) -> float:
+        """Thumb joint set-point of the position actuator [rad]."""
+        return float(self.data.ctrl[self.ids.actuator])
+
+    def set_grip(self, q: float) -> None:
+        """Set the thumb joint set-point [rad]; the fingers follow through the coupling."""
+        if not np.isfinite(q):
+            raise ConfigError("grip", q, "must be a finite angle [rad]")
+        if self._ctrl_range is not None and not (self._ctrl_range[0] <= q <= self._ctrl_range[1]):
+            lo, hi = self._ctrl_range
+            raise ConfigError("grip", q, f"must be within the actuator's range [{lo}, {hi}] rad")
+        self.data.ctrl[self.ids.actuator] = q
+
+    def set_disturbance(self, wrench: Any) -> None:
+        """Apply a world-frame wrench on the block at its centre of mass until changed.
+
+        Args:
+            wrench: Force [N] then moment [N m]. Shape (6,).
+        """
+        w = np.asarray(wrench, dtype=float)
+        if w.shape != (6,) or not np.all(np.isfinite(w)):
+            raise ConfigError("disturbance", wrench, "must be 6 finite numbers [fx, fy, fz, mx, my, mz]")
+        self.data.xfrc_applied[self.ids.block_body] = w
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """The applied disturbance wrench, world frame, at the block's COM. Shape (6,)."""
+        return self.data.xfrc_applied[self.ids.block_body].copy()
+
+    # ------------------------------------------------------------------ kinematics
+    def joint_angles(self) -> np.ndarray:
+        """Thumb, finger A, finger B joint angles. Shape (3,) [rad]."""
+        return self.data.qpos[list(self.ids.qpos)].copy()
+
+    def block_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Block body position (3,) [m] and orientation quaternion wxyz (4,)."""
+        b = self.ids.block_body
+        return self.data.xpos[b].copy(), self.data.xquat[b].copy()
+
+    def block_com(self) -> np.ndarray:
+        """Block centre of mass, the snapshot's reference point. Shape (3,) [m]."""
+        return self.data.xipos[self.ids.block_body].copy()
+
+    def coupling_column(self) -> np.ndarray:
+        """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
+
+        Read from the active joint equality constraints ``q1 = c0 + c1 q2 + ...`` that tie a
+        finger (``joint1``) to the thumb (``joint2``): ``dq1/dq2 = c1 + 2 c2 q2 + ...``.
+        """
+        m, d = self.model, self.data
+        C = np.zeros(m.nv)
+        thumb = self.ids.joints[0]
+        C[self.ids.dofs[0]] = 1.0
+        q2 = d.qpos[self.ids.qpos[0]]
+        for e in range(m.neq):
+            if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or not d.eq_active[e]:
+                continue
+            if m.eq_obj2id[e] != thumb:
+                continue
+            c = m.eq_data[e, :5]
+            C[m.jnt_dofadr[m.eq_obj1id[e]]] = c[1] + 2 * c[2] * q2 + 3 * c[3] * q2**2 + 4 * c[4] * q2**3
+        return C
+
+    def hand_jacobian(self, contacts: list[PadContact] | None = None) -> np.ndarray:
+        """World velocity of each pad's material point at its contact per unit coupled velocity.
+
+        Args:
+            contacts: Pads and points (default: the true active contacts).
+
+        Returns:
+            ``J_q C`` stacked per contact. Shape (3n, 1) [m/rad].
+        """
+        contacts = self.pad_contacts() if contacts is None else contacts
+        C = self.coupling_column()
+        J = np.zeros((3 * len(contacts), 1))
+        jacp = np.zeros((3, self.model.nv))
+        for i, c in enumerate(contacts):
+            body = self.ids.pad_bodies[c.index]
+            mujoco.mj_jac(self.model, self.data, jacp, None, c.position, body)
+            J[3 * i : 3 * i + 3, 0] = jacp @ C
+        return J
+
+    def servo_stiffness(self) -> float:
+        """Stiffness of the coupled DOF from the position actuator and joint springs [N m/rad].
+
+        A position actuator's force is ``kp (ctrl - length)`` with ``length = gear q``, so it
+        adds ``kp gear^2`` about the thumb; a joint spring ``k_j`` adds ``k_j C_j^2``.
+        """
+        m = self.model
+        a = self.ids.actuator
+        k = -float(m.actuator_biasprm[a, 1]) * float(m.actuator_gear[a, 0]) ** 2
+        C = self.coupling_column()
+        for j, dof in zip(self.ids.joints, self.ids.dofs, strict=True):
+            k += float(m.jnt_stiffness[j]) * C[dof] ** 2
+        return k
+
+    def to_hand_frame(self, points: np.ndarray) -> np.ndarray:
+        """World points (..., 3) in the palm's frame (the paper's hand frame) [m]."""
+        p = self.ids.palm_body
+        R = self.data.xmat[p].reshape(3, 3)
+        return (np.asarray(points, dtype=float) - self.data.xpos[p]) @ R
+
+    def vectors_to_hand_frame(self, vectors: np.ndarray) -> np.ndarray:
+        """World directions or forces (..., 3) in the palm's frame."""
+        R = self.data.xmat[self.ids.palm_body].reshape(3, 3)
+        return np.asarray(vectors, dtype=float) @ R
+
+    # ------------------------------------------------------------------ contacts and wrench
+    def pad_contacts(self) -> list[PadContact]:
+        """The true per-pad contacts now (active pads only, in pad order; no sensor model)."""
+        return aggregate_pad_contacts(self.model, self.data, self.ids.pads, self.ids.block_geoms, self.pad_names)
+
+    def sensed_contacts(self) -> list[PadContact]:
+        """The per-pad contacts as the sensor model reports them at this step."""
+        if self._reading_step != self._steps:
+            self._reading = self._sensor.reading(self.pad_contacts())
+            self._reading_step = self._steps
+        return self._reading
+
+    def known_wrench(self) -> np.ndarray:
+        """Gravity plus the applied disturbance on the block, about its COM. Shape (6,) [N, N m]."""
+        b = self.ids.block_body
+        mass = float(self.model.body_subtreemass[b])
+        w = self.data.xfrc_applied[b].copy()
+        w[:3] += mass * self.model.opt.gravity
+        return w
+
+    def estimated_wrench(self, contacts: list[PadContact] | None = None) -> np.ndarray:
+        """``w = -G t`` from the (sensed) contact forces, about the block's COM. Shape (6,)."""
+        contacts = self.sensed_contacts() if contacts is None else contacts
+        o = self.block_com()
+        w = np.zeros(6)
+        for c in contacts:
+            w[:3] -= c.force
+            w[3:] -= np.cross(c.position - o, c.force)
+        return w
+
+    def contact_wrench(self, contacts: list[PadContact] | None = None) -> np.ndarray:
+        """Total wrench of the hand on the block about its COM (``G t``). Shape (6,)."""
+        return -self.estimated_wrench(self.pad_contacts() if contacts is None else contacts)
+
+    def snapshot(self) -> GraspSnapshot:
+        """The grasp at this step, through the sensor model, as a :class:`GraspSnapshot`."""
+        contacts = self.sensed_contacts()
+        n = len(contacts)
+        if self.pad_stiffness is None:
+            k = np.array([[c.stiffness, c.stiffness] for c in contacts]).reshape(n, 2)
+        else:
+            k = np.full((n, 2), self.pad_stiffness)
+        if self.wrench_source == "known":
+            wrench = self.known_wrench()
+        else:
+            wrench = self.estimated_wrench(contacts)
+        cone = "elliptic" if self.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
+        extra = {}
+        if cone == "pyramidal":
+            # MuJoCo's pyramid for condim 3 has 4 sides.
+            extra["pyramid_sides"] = 4
+        return GraspSnapshot(
+            positions=np.array([c.position for c in contacts]).reshape(n, 3),
+            normals=np.array([c.normal for c in contacts]).reshape(n, 3),
+            forces=np.array([c.force for c in contacts]).reshape(n, 3),
+            friction=np.array([c.friction for c in contacts]),
+            max_force=np.full(n, self.max_force),
+            stiffness=k,
+            reference_point=self.block_com(),
+            hand_jacobian=self.hand_jacobian(contacts),
+            joint_stiffness=None if self.rigid_joints else np.array([[self.servo_stiffness()]]),
+            wrench=wrench,
+            friction_model=cone,
+            **extra,
+        )
+
+    # ------------------------------------------------------------------ visualisation
+    def geometry(self) -> list[dict[str, Any]]:
+        """Static description of every visible geom, in :meth:`geom_poses` order.
+
+        Each dict: ``body`` and ``name`` (MuJoCo names), ``type`` (``"box"``, ``"capsule"``,
+        ``"cylinder"``, ...), ``size`` (MuJoCo's size: box half-extents; capsule/cylinder
+        radius and half-length along the geom's z axis) [m], ``rgba``, ``geom_id`` and ``pad``
+        (the pad index 0..5 or ``None``).
+        """
+        m = self.model
+        pads = {g: i for i, g in enumerate(self.ids.pads)}
+        out = []
+        for g in self._vis_geoms:
+            g = int(g)
+            out.append(
+                {
+                    "body": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])),
+                    "name": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}",
+                    "type": _GEOM_TYPES.get(int(m.geom_type[g]), str(int(m.geom_type[g]))),
+                    "size": m.geom_size[g].copy(),
+                    "rgba": m.geom_rgba[g].copy(),
+                    "geom_id": g,
+                    "pad": pads.get(g),
+                }
+            )
+        return out
+
+    def geom_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """World poses of the :meth:`geometry` geoms now: positions (k, 3) [m], quats wxyz (k, 4)."""
+        idx = self._vis_geoms
+        pos = self.data.geom_xpos[idx].copy()
+        quat = np.empty((len(idx), 4))
+        for row, g in enumerate(idx):
+            mujoco.mju_mat2Quat(quat[row], self.data.geom_xmat[g])
+        return pos, quat
