@@ -134,18 +134,26 @@ def maximise_1d(ar: AffineRows, atol: float = INNER_ATOL) -> tuple[np.ndarray, n
     S = ar.alpha.shape[0]
     zero = np.zeros(S)
     f0 = np.min(ar.alpha - ar.c * np.sqrt(ar.C), axis=1)  # f(0), (S,)
-    # Bracket: at the maximiser every row is >= f(0); rows whose norm grows faster than their
-    # linear part bound |y| (the force limits always do).
+    # Bracket: at the maximiser every row is >= f(0). A row whose norm term grows faster than
+    # its linear part bounds |y| (the force limits always do); a linear row bounds one side.
     sA = np.sqrt(ar.A)
     grow = ar.c * sA - np.abs(ar.beta)
+    linear = (ar.c == 0.0) | (ar.A == 0.0)
+    slack = ar.alpha + ar.c * np.sqrt(ar.C) - f0[:, None]  # >= 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        reach = np.where(grow > 0.0, (ar.alpha + ar.c * np.sqrt(ar.C) - f0[:, None]) / grow, np.inf)
-    Y = np.min(reach, axis=1)
+        reach = np.where(grow > 0.0, slack / grow, np.inf)
+        lin_slack = ar.alpha - ar.c * np.sqrt(ar.C) - f0[:, None]
+        up = np.where(linear & (ar.beta < 0.0), lin_slack / -ar.beta, np.inf)
+        down = np.where(linear & (ar.beta > 0.0), -lin_slack / ar.beta, -np.inf)
+    hi = np.minimum(np.min(reach, axis=1), np.min(up, axis=1))
+    lo = np.maximum(-np.min(reach, axis=1), np.max(down, axis=1))
     constant = np.all((ar.A == 0.0) & (ar.beta == 0.0), axis=1)  # e = 0 (dim F_a = 0)
-    Y[constant] = 0.0
-    if not np.all(np.isfinite(Y)):
+    hi[constant] = 0.0
+    lo[constant] = 0.0
+    if not (np.all(np.isfinite(hi)) and np.all(np.isfinite(lo))):
         raise SolverError("inner problem unbounded: no force limit bounds the internal force")
-    Y = np.maximum(Y, 0.0)
+    hi = np.maximum(hi, 0.0)
+    lo = np.minimum(lo, 0.0)
 
     # 1. Peaks of the individual rows, in closed form; certified when the row is active there.
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -155,8 +163,8 @@ def maximise_1d(ar: AffineRows, atol: float = INNER_ATOL) -> tuple[np.ndarray, n
         has_peak = (ar.c > 0.0) & (ar.A > 0.0) & (grow > 0.0)
         ypk = np.where(has_peak, ar.beta * np.sqrt(D) / den - ar.B / safeA, 0.0)
     ypk = np.nan_to_num(ypk)
-    inside = np.abs(ypk) <= Y[:, None]
-    ypk = np.clip(ypk, -Y[:, None], Y[:, None])  # (S, r)
+    inside = (ypk >= lo[:, None]) & (ypk <= hi[:, None])
+    ypk = np.clip(ypk, lo[:, None], hi[:, None])  # (S, r)
     F = ar.values(ypk)  # (S, r, r)
     fpk = F.min(axis=2)  # f at each candidate
     own = np.take_along_axis(F, np.arange(F.shape[1])[None, :, None], 2)[:, :, 0]  # d_k(y_k)
@@ -171,7 +179,7 @@ def maximise_1d(ar: AffineRows, atol: float = INNER_ATOL) -> tuple[np.ndarray, n
 
     todo = np.flatnonzero(gap > atol)
     if todo.size:
-        v, y, g = _bracket(_take(ar, todo), -Y[todo], Y[todo], f0[todo], zero[todo], atol)
+        v, y, g = _bracket(_take(ar, todo), lo[todo], hi[todo], f0[todo], zero[todo], atol)
         better = v > best[todo]
         best[todo] = np.where(better, v, best[todo])
         y_best[todo] = np.where(better, y, y_best[todo])
