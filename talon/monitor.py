@@ -142,6 +142,10 @@ class Monitor:
         self.n_analysed = 0
         self.n_warm = 0
         self.analysis_time = 0.0
+        n = len(self.pad_names)
+        self._none_state = np.full(n, STATE_NONE, dtype=np.int8)
+        self._nan_pad = np.full(n, np.nan)
+        self._nan_pad3 = np.full((n, 3), np.nan)
 
     @property
     def n_pads(self) -> int:
@@ -166,12 +170,11 @@ class Monitor:
             step: Control step index.
             t: Simulated time [s].
         """
-        n_pads = self.n_pads
         pads = np.asarray(pad_index, dtype=np.int64).reshape(-1)
-        pad_state = np.full(n_pads, STATE_NONE, dtype=np.int8)
-        pad_fn = np.full(n_pads, np.nan)
-        pad_d = np.full(n_pads, np.nan)
-        pad_star = np.full((n_pads, 3), np.nan)
+        pad_state = self._none_state.copy()
+        pad_fn = self._nan_pad.copy()
+        pad_d = self._nan_pad.copy()
+        pad_star = self._nan_pad3.copy()
         nan = float("nan")
         if snap is None or snap.n_contacts == 0:
             self.reset()
@@ -194,9 +197,10 @@ class Monitor:
         states = tuple(pgr.states) if pgr.value is not None and pgr.states else ()
         self._prev_pads, self._prev_states = (key, states) if states else (None, None)
 
-        pad_fn[pads] = np.einsum("ij,ij->i", snap.forces, snap.normals)
+        pad_fn[pads] = (snap.forces * snap.normals).sum(axis=1)
         dist = np.asarray(cr.distances, dtype=float)  # (k, 3): d_c, d_f, d_max
-        pad_d[pads] = np.nanmin(dist[:, :2], axis=1) if dist.size else np.nan
+        if dist.shape == (pads.shape[0], 3):
+            pad_d[pads] = np.fmin(dist[:, 0], dist[:, 1])  # fmin ignores a NaN (not applicable)
         if states:
             pad_state[pads] = [STATE_CODES[s] for s in states]
         else:

@@ -431,7 +431,7 @@ class JsonlWriter:
         self._lines: list[str] = []
         self.batch = int(batch)
         self.lines_written = 0
-        self._encode = json.JSONEncoder(allow_nan=False, separators=(",", ":")).encode
+        self._pad_json = [json.dumps(name) for name in self.pad_names]
 
     def write(
         self,
@@ -448,30 +448,27 @@ class JsonlWriter:
         events: list[dict[str, Any]] | None = None,
     ) -> None:
         """Buffer the line of one analysed step (the snapshot's contacts: positions, normals, forces)."""
-        pads = sample.pad_index.tolist()
-        pos, nor, frc = positions.tolist(), normals.tolist(), forces.tolist()
-        obj: dict[str, Any] = {
-            "step": int(sample.step),
-            "t": float(sample.t),
-            "cr": _num(sample.cr),
-            "pcr": _num(sample.pcr),
-            "pgr": _num(sample.pgr),
-            "reason": sample.reason,
-            "pgr_states": list(sample.pgr_states),
-            "y_star": sample.y_star.tolist(),
-            "contacts": [
-                {"pad": self.pad_names[p], "position": pos[k], "normal": nor[k], "force": frc[k]}
-                for k, p in enumerate(pads)
-            ],
-            "block_position": np.asarray(block_position, dtype=float).tolist(),
-            "block_displacement": float(displacement),
-            "disturbance": np.asarray(disturbance, dtype=float).tolist(),
-            "joint_angles": np.asarray(joint_angles, dtype=float).tolist(),
-            "grip_setpoint": float(grip_setpoint),
-        }
+        # Formatted by hand: repr() of finite floats and of lists of them is valid JSON, and this
+        # costs a fraction of json.dumps on the nested dict.
+        names = self._pad_json
+        pos, nor, frc = (_jrows(a) for a in (positions, normals, forces))
+        contacts = ",".join(
+            f'{{"pad":{names[p]},"position":{pos[k]},"normal":{nor[k]},"force":{frc[k]}}}'
+            for k, p in enumerate(sample.pad_index.tolist())
+        )
+        reason = "null" if sample.reason is None else json.dumps(sample.reason)
+        states = json.dumps(list(sample.pgr_states))
+        line = (
+            f'{{"step":{int(sample.step)},"t":{float(sample.t)!r},"cr":{_jnum(sample.cr)},'
+            f'"pcr":{_jnum(sample.pcr)},"pgr":{_jnum(sample.pgr)},"reason":{reason},'
+            f'"pgr_states":{states},"y_star":{_jlist(sample.y_star)},"contacts":[{contacts}],'
+            f'"block_position":{_jlist(block_position)},"block_displacement":{_jnum(displacement)},'
+            f'"disturbance":{_jlist(disturbance)},"joint_angles":{_jlist(joint_angles)},'
+            f'"grip_setpoint":{_jnum(grip_setpoint)}'
+        )
         if events:
-            obj["events"] = events
-        self._lines.append(self._encode(obj))
+            line += ',"events":' + json.dumps(events, allow_nan=False)
+        self._lines.append(line + "}")
         if len(self._lines) >= self.batch:
             self.flush()
 
@@ -492,5 +489,37 @@ class JsonlWriter:
                 self._file.close()
 
 
-def _num(x: float) -> float | None:
-    return None if not math.isfinite(x) else float(x)
+def _jnum(x: float) -> str:
+    """A float as JSON: ``null`` when not finite (a measure without a value)."""
+    return repr(float(x)) if math.isfinite(x) else "null"
+
+
+JSON_DIGITS = 9
+"""Significant digits of vectors in the JSON lines (positions to 1 nm, forces to 1 µN) [-];
+the measures themselves are written exactly (shortest round-trip repr)."""
+
+_VEC_FMT: dict[int, str] = {}
+
+
+def _vec_fmt(n: int) -> str:
+    fmt = _VEC_FMT.get(n)
+    if fmt is None:
+        fmt = _VEC_FMT[n] = "[" + ",".join([f"%.{JSON_DIGITS}g"] * n) + "]"
+    return fmt
+
+
+def _jlist(a: Any) -> str:
+    """A float array as a JSON list (NaN/inf become ``null``)."""
+    values = np.asarray(a, dtype=float).reshape(-1).tolist()
+    text = _vec_fmt(len(values)) % tuple(values)
+    if "n" not in text:  # "nan" and "inf" are the only outputs of %g with an "n"
+        return text
+    return "[" + ",".join(_jnum(v) for v in values) + "]"
+
+
+def _jrows(a: np.ndarray) -> list[str]:
+    """Each row of a (k, 3) array as a JSON list."""
+    fmt = _vec_fmt(3)
+    values = np.asarray(a, dtype=float).tolist()
+    rows = [fmt % tuple(row) for row in values]
+    return [_jlist(v) if "n" in r else r for r, v in zip(rows, values, strict=True)]

@@ -1,0 +1,23 @@
+"""``hold``: close on the block, settle, hold — the undisturbed CR, PCR and PGR."""
+
+from __future__ import annotations
+
+from scenarios.base import Constant, Scenario
+from scenarios.common import HOLD_GRIP, SETTLE
+
+SCENARIO = Scenario(
+    name="hold",
+    summary="Close on the block, settle, hold: the undisturbed CR, PCR, PGR (the baseline).",
+    duration=2.0,
+    grip=Constant(HOLD_GRIP),
+    settle=SETTLE,
+    description=(
+        "The talon holds the 1 kg block against gravity with a constant grip set-point. "
+        "The measures should be flat: PGR well above PCR, PCR above CR, every pad sticking."
+    ),
+)
+
+if __name__ == "__main__":
+    from talon.commands.run import script_main
+
+    raise SystemExit(script_main(SCENARIO.name))

@@ -1,0 +1,54 @@
+"""``paper-disturbances``: the paper's Figure 4 — four disturbances applied by hand, one by one.
+
+Each disturbance rises smoothly (like a hand pushing), is held, and is released before the
+next begins: a push down (along gravity), a pull up (against gravity, to twice the block's
+weight), a lateral push out of the finger plane, and a twist about the vertical. PGR drops while each acts and recovers after release.
+"""
+
+from __future__ import annotations
+
+from scenarios.base import Constant, Disturbance, Scenario, SmoothPulse
+from scenarios.common import HOLD_GRIP, LATERAL, PULL_UP, PUSH, SETTLE, TWIST
+
+RISE = 0.4
+"""Time a hand takes to build up each disturbance [s]."""
+HOLD = 0.4
+"""Time each disturbance is held at its peak [s]."""
+FALL = 0.4
+"""Time to release it [s]."""
+GAP = 0.6
+"""Undisturbed time before the first and between two disturbances [s]."""
+
+PEAKS = {"push": 12.0, "pull": 20.0, "lateral": 5.0, "twist": 0.15}
+"""Peak of each disturbance [N, or N·m for the twist]: firm but short of losing the block."""
+
+_DIRECTIONS = {"push": PUSH, "pull": PULL_UP, "lateral": LATERAL, "twist": TWIST}
+
+
+def _pulse(i: int, peak: float) -> SmoothPulse:
+    return SmoothPulse(start=GAP + i * (RISE + HOLD + FALL + GAP), rise=RISE, hold=HOLD, fall=FALL, peak=peak)
+
+
+DISTURBANCES = tuple(
+    Disturbance(label, _DIRECTIONS[label], _pulse(i, PEAKS[label])) for i, label in enumerate(PEAKS)
+)
+
+SCENARIO = Scenario(
+    name="paper-disturbances",
+    summary="The paper's Figure 4: push, pull, lateral push, twist by hand; PGR dips and recovers.",
+    duration=GAP + len(PEAKS) * (RISE + HOLD + FALL + GAP),
+    grip=Constant(HOLD_GRIP),
+    disturbances=DISTURBANCES,
+    settle=SETTLE,
+    description=(
+        "Four disturbances, each a smooth hand-like ramp, held, then released before the next: "
+        + ", ".join(f"{d.label} (peak {PEAKS[d.label]:g})" for d in DISTURBANCES)
+        + ". Watch /measures/pgr fall while each acts and return to its undisturbed value, "
+        "and the force arrows change colour as PGR's arg-max state changes."
+    ),
+)
+
+if __name__ == "__main__":
+    from talon.commands.run import script_main
+
+    raise SystemExit(script_main(SCENARIO.name))

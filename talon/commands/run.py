@@ -1,0 +1,153 @@
+"""``talon run NAME``: simulate a scenario with the online monitor and record it in Rerun."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+HELP = "Run a scenario (simulate, evaluate CR/PCR/PGR every step, record to Rerun)."
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class UsageError(Exception):
+    """A bad option value; printed as one line, exit status 2."""
+
+
+def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> None:
+    """Add the options of ``talon run`` (values are checked in :func:`run`, as one-line errors)."""
+    if with_name:
+        parser.add_argument("name", nargs="?", metavar="NAME",
+                            help="scenario to run (see --list)")
+        parser.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    parser.add_argument("--rrd", metavar="PATH", default=None,
+                        help="Rerun recording to write (default: runs/<scenario>.rrd)")
+    parser.add_argument("--spawn", action="store_true", help="also open the Rerun viewer and stream to it")
+    parser.add_argument("--jsonl", metavar="PATH", default=None,
+                        help="also write one JSON object per analysed step to PATH")
+    parser.add_argument("--duration", metavar="SECONDS", default=None,
+                        help="simulated duration (default: the scenario's)")
+    parser.add_argument("--seed", metavar="N", default=None, help="random seed (default: the scenario's)")
+    parser.add_argument("--analysis-period", metavar="SECONDS", default=None,
+                        help="time between two evaluations of the measures (default: every 1 ms step)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _positive_float(text: str | None, option: str) -> float | None:
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise UsageError(f"{option}: got {text!r}; must be a number of seconds > 0") from None
+    if not math.isfinite(value) or value <= 0:
+        raise UsageError(f"{option}: got {text!r}; must be a number of seconds > 0")
+    return value
+
+
+def _seed(text: str | None) -> int | None:
+    if text is None:
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        raise UsageError(f"--seed: got {text!r}; must be an integer >= 0") from None
+    if value < 0:
+        raise UsageError(f"--seed: got {text!r}; must be an integer >= 0")
+    return value
+
+
+def _out_path(text: str | None, option: str) -> Path | None:
+    if text is None:
+        return None
+    path = Path(text)
+    if text == "" or path.is_dir():
+        raise UsageError(f"{option}: got {text!r}; must be a file path, not a directory")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if parent.exists() and not parent.is_dir():
+        raise UsageError(f"{option}: got {text!r}; {parent} is not a directory")
+    return path
+
+
+def _project_errors() -> tuple[type[BaseException], ...]:
+    """The project's root errors that exist in this checkout."""
+    from robustness.errors import RobustnessError
+
+    errors: list[type[BaseException]] = [RobustnessError]
+    try:
+        from talon.errors import TalonError
+    except ModuleNotFoundError:
+        pass
+    else:
+        errors.append(TalonError)
+    return tuple(errors)
+
+
+def list_text() -> str:
+    """One line per scenario: name and summary."""
+    from scenarios import all_scenarios
+
+    items = all_scenarios()
+    width = max(len(s.name) for s in items)
+    return "\n".join(f"{s.name:<{width}}  {s.summary}" for s in items)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``args.name`` (or list the scenarios); 0 on success, 2 on bad input, 130 on Ctrl-C."""
+    prog = getattr(args, "prog", None) or "talon run"
+    try:
+        if getattr(args, "list", False):
+            print(list_text())
+            return EXIT_OK
+        from scenarios import ScenarioError, get_scenario, scenario_names
+
+        name = getattr(args, "name", None)
+        if name is None:
+            raise UsageError(f"give a scenario NAME (available: {', '.join(scenario_names())}) or --list")
+        scenario = get_scenario(name)  # unknown name: lists the available ones
+        duration = _positive_float(args.duration, "--duration")
+        period = _positive_float(args.analysis_period, "--analysis-period")
+        seed = _seed(args.seed)
+        rrd = _out_path(args.rrd, "--rrd")
+        jsonl = _out_path(args.jsonl, "--jsonl")
+        overrides = {k: v for k, v in (("duration", duration), ("seed", seed),
+                                       ("analysis_period", period)) if v is not None}
+        scenario = scenario.with_options(**overrides) if overrides else scenario
+    except (UsageError, ValueError) as exn:  # ScenarioError is a ValueError
+        print(f"{prog}: error: {exn}", file=sys.stderr)
+        return EXIT_USAGE
+
+    from ..runner import RunInterrupted, format_summary, run_scenario
+
+    try:
+        summary = run_scenario(scenario, rrd_path=rrd, jsonl_path=jsonl,
+                               progress=not args.no_progress, spawn=args.spawn)
+    except RunInterrupted as exn:
+        print(format_summary(exn.summary))
+        print(f"{prog}: interrupted; the recording so far is in {exn.summary.rrd_path}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except (ScenarioError, *_project_errors()) as exn:
+        print(f"{prog}: error: {exn}", file=sys.stderr)
+        return EXIT_USAGE
+    print(format_summary(summary))
+    return EXIT_OK
+
+
+def script_main(name: str, argv: list[str] | None = None) -> int:
+    """Entry point of ``python scenarios/NAME.py``: the options of ``talon run`` for one scenario."""
+    parser = argparse.ArgumentParser(prog=f"scenarios/{name.replace('-', '_')}.py",
+                                     description=f"Run the '{name}' scenario. {HELP}")
+    configure(parser, with_name=False)
+    args = parser.parse_args(argv)
+    args.name, args.list, args.prog = name, False, parser.prog
+    try:
+        return run(args)
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED

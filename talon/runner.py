@@ -1,0 +1,422 @@
+"""Run a scenario: simulate, monitor CR/PCR/PGR, record to Rerun and JSON lines, summarise.
+
+:func:`run_scenario` is what ``talon run NAME``, ``python scenarios/NAME.py`` and the benchmark
+call. The scenario's profiles are tabulated once before the loop; each control step then costs
+one MuJoCo step, one snapshot, the measures (on analysed steps) and a few microseconds of
+buffering. Ctrl-C or an error mid-run still closes the ``.rrd`` and JSON lines files, so that
+what was recorded stays readable.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "BLOCK_MOVED_DISTANCE",
+    "Event",
+    "MeasureStats",
+    "RunInterrupted",
+    "RunSummary",
+    "default_rrd_path",
+    "format_summary",
+    "run_scenario",
+]
+
+BLOCK_MOVED_DISTANCE = 2e-3
+"""The block "has really moved" once its centre is this far from its held pose [m]."""
+
+MEASURE_ZERO = 1e-9
+"""A measure at or below this counts as zero (its solvers return ~1e-17 for an exact zero) [-]."""
+
+PROGRESS_EVERY = 50
+"""Steps between two progress-bar updates [-]."""
+
+MEASURES = ("cr", "pcr", "pgr")
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened once during a run, with the disturbance acting at that moment.
+
+    Attributes:
+        name: ``cr_zero``, ``pcr_zero``, ``pgr_zero`` (the measure first reached zero, within
+            ``MEASURE_ZERO``, or lost its value while a disturbance acted) or ``block_moved`` (displacement > 2 mm).
+        step: Control step [-]; t: simulated time [s].
+        force: Disturbance force magnitude then [N]; moment: disturbance moment magnitude [N·m].
+        displacement: Block displacement then [m].
+    """
+
+    name: str
+    step: int
+    t: float
+    force: float
+    moment: float
+    displacement: float
+
+
+@dataclass(frozen=True)
+class MeasureStats:
+    """Minimum and final value of a measure over the analysed steps (``None`` if never valued)."""
+
+    minimum: float | None
+    final: float | None
+    valued_steps: int
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """What a run did and how fast.
+
+    Attributes:
+        scenario: Scenario name.
+        sim_duration: Simulated (recorded) time [s]; steps: control steps run; analysed: steps
+            on which the measures were evaluated.
+        dt: Control step [s].
+        wall_time: Wall time of the loop (simulation, measures, recording) [s].
+        real_time_factor: ``sim_duration / wall_time`` (> 1 is faster than real time) [-].
+        step_cost: Wall time per control step [s]; analysis_cost: time in the measures per
+            analysed step [s].
+        measures: ``cr``, ``pcr``, ``pgr`` -> :class:`MeasureStats`.
+        peak_force, peak_moment: Largest disturbance force [N] and moment [N·m].
+        max_displacement, final_displacement: Block distance from its held pose [m].
+        events: Event name -> :class:`Event`, first occurrence only.
+        warm_starts: PGR calls given the previous arg-max state.
+        stopped_early: The block was lost (scenario's ``stop_displacement``) before the end.
+        interrupted: The run was stopped by Ctrl-C (or an error) before the end.
+        rrd_path, jsonl_path: Files written.
+    """
+
+    scenario: str
+    sim_duration: float
+    steps: int
+    analysed: int
+    dt: float
+    wall_time: float
+    real_time_factor: float
+    step_cost: float
+    analysis_cost: float
+    measures: dict[str, MeasureStats]
+    peak_force: float
+    peak_moment: float
+    max_displacement: float
+    final_displacement: float
+    events: dict[str, Event] = field(default_factory=dict)
+    warm_starts: int = 0
+    stopped_early: bool = False
+    interrupted: bool = False
+    rrd_path: str | None = None
+    jsonl_path: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (JSON-serialisable)."""
+        return asdict(self)
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a run; the files were closed and ``summary`` describes what was recorded."""
+
+    def __init__(self, summary: RunSummary) -> None:
+        super().__init__("run interrupted")
+        self.summary = summary
+
+
+def default_rrd_path(scenario_name: str) -> Path:
+    """``runs/<scenario>.rrd`` under the current directory."""
+    return Path("runs") / f"{scenario_name}.rrd"
+
+
+class _Stats:
+    """Running statistics of the loop, turned into a :class:`RunSummary` at the end."""
+
+    def __init__(self) -> None:
+        self.minimum = dict.fromkeys(MEASURES, math.inf)
+        self.final: dict[str, float | None] = dict.fromkeys(MEASURES)
+        self.valued = dict.fromkeys(MEASURES, 0)
+        self.events: dict[str, Event] = {}
+        self.analysed = 0
+        self.steps = 0
+        self.max_disp = 0.0
+        self.final_disp = 0.0
+        self.t = 0.0
+
+    def sample(self, s: Any, force: float, moment: float, disp: float) -> list[dict[str, Any]]:
+        self.analysed += 1
+        new: list[dict[str, Any]] = []
+        for name in MEASURES:
+            v = getattr(s, name)
+            if math.isfinite(v):
+                self.valued[name] += 1
+                self.minimum[name] = min(self.minimum[name], v)
+                self.final[name] = v
+            else:
+                self.final[name] = None
+            key = f"{name}_zero"
+            if key not in self.events and (force > 0.0 or moment > 0.0) and not v > MEASURE_ZERO:
+                new.append(self._event(key, s.step, s.t, force, moment, disp))
+        return new
+
+    def moved(self, step: int, t: float, force: float, moment: float, disp: float) -> dict[str, Any] | None:
+        if "block_moved" in self.events or disp <= BLOCK_MOVED_DISTANCE:
+            return None
+        return self._event("block_moved", step, t, force, moment, disp)
+
+    def _event(self, name: str, step: int, t: float, force: float, moment: float, disp: float) -> dict:
+        ev = Event(name, int(step), float(t), float(force), float(moment), float(disp))
+        self.events[name] = ev
+        return asdict(ev)
+
+
+def run_scenario(
+    scenario: Any,
+    rrd_path: str | Path | None = None,
+    jsonl_path: str | Path | None = None,
+    duration: float | None = None,
+    seed: int | None = None,
+    progress: bool = True,
+    *,
+    spawn: bool = False,
+    analysis_period: float | None = None,
+    batch: int | None = None,
+    sim_factory: Callable[..., Any] | None = None,
+    stop_after_steps: int | None = None,
+    measures: tuple[Callable, Callable, Callable] | None = None,
+) -> RunSummary:
+    """Simulate a scenario with the monitor and the recorder.
+
+    Args:
+        scenario: A :class:`scenarios.base.Scenario`, or a scenario name.
+        rrd_path: Rerun file to write (``runs/<name>.rrd`` when ``None``).
+        jsonl_path: JSON lines file (one object per analysed step), or ``None`` for none.
+        duration: Override of the scenario's duration [s].
+        seed: Override of the scenario's seed.
+        progress: Show a tqdm progress bar.
+        spawn: Also stream to a Rerun viewer it opens.
+        analysis_period: Override of the time between analyses [s] (default: every step).
+        batch: Steps buffered between two Rerun flushes.
+        sim_factory: ``f(sensor=..., seed=...) -> TalonSim``-like object (tests, other models).
+        stop_after_steps: Stop (as if the block were lost) after this many steps (tests).
+        measures: ``(cr, pcr, pgr)`` functions instead of the engine's (see :class:`Monitor`).
+
+    Returns:
+        The :class:`RunSummary`.
+
+    Raises:
+        RunInterrupted: on Ctrl-C, after closing the files (it carries the summary).
+        scenarios.base.ScenarioError: an override is out of range.
+    """
+    from scenarios import get_scenario
+
+    from .monitor import Monitor, period_steps
+    from .recording import DEFAULT_BATCH, JsonlWriter, Recorder
+
+    sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+    changes: dict[str, Any] = {}
+    if duration is not None:
+        changes["duration"] = duration
+    if seed is not None:
+        changes["seed"] = seed
+    if analysis_period is not None:
+        changes["analysis_period"] = analysis_period
+    if changes:
+        sc = sc.with_options(**changes)
+
+    sim = _make_sim(sc, sim_factory)
+    dt = float(sim.dt)
+    n_steps = max(1, int(round(sc.duration / dt)))
+    times = (np.arange(n_steps) + 1) * dt  # time at the end of each step, from the recording's start
+    grip = sc.grip_at(times)
+    wrench = sc.disturbance_at(times)  # (n_steps, 6)
+    force_mag = np.linalg.norm(wrench[:, :3], axis=1)
+    moment_mag = np.linalg.norm(wrench[:, 3:], axis=1)
+
+    sim.reset()
+    sim.set_disturbance(np.zeros(6))
+    sim.set_grip(float(sc.grip_at(np.zeros(1))[0]))
+    if sc.settle > 0:
+        sim.settle(sc.settle)
+    held = np.array(sim.block_pose()[0], dtype=float)
+    pad_names = tuple(sim.pad_names)
+    monitor = Monitor(pad_names, analysis_every=period_steps(sc.analysis_period, dt), measures=measures)
+    rrd = Path(rrd_path) if rrd_path is not None else default_rrd_path(sc.name)
+    props = {"scenario": sc.name, "summary": sc.summary, "duration [s]": sc.duration, "seed": sc.seed,
+             "analysis period [s]": sc.analysis_period or dt, "description": sc.description}
+    recorder = Recorder(rrd, pad_names=pad_names, geometry=sim.geometry(), spawn=spawn,
+                        batch=batch or DEFAULT_BATCH, recording_name=sc.name, properties=props)
+    jsonl = None
+    stats = _Stats()
+    bar = None
+    interrupted = stopped = False
+    wall0 = time.perf_counter()
+    try:
+        jsonl = JsonlWriter(jsonl_path, pad_names=pad_names) if jsonl_path is not None else None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=n_steps, desc=sc.name, unit="step", unit_scale=True, leave=True,
+                       dynamic_ncols=True)
+        contacts_now = getattr(sim, "sensed_contacts", sim.pad_contacts)
+        stop_disp = sc.stop_displacement
+        pending: list[dict[str, Any]] = []
+        for k in range(n_steps):
+            w = wrench[k]
+            sim.set_grip(grip[k])
+            sim.set_disturbance(w)
+            sim.step()
+            t = float(times[k])
+            # The contacts as sensed (ground truth with ideal sensing): the forces the measures see,
+            # and the same list the snapshot is built from (cached by the simulator per step).
+            contacts = contacts_now()
+            kc = len(contacts)
+            c_pads = np.fromiter((c.index for c in contacts), dtype=np.int64, count=kc)
+            c_pos = np.array([c.position for c in contacts], dtype=float).reshape(kc, 3)
+            c_force = np.array([c.force for c in contacts], dtype=float).reshape(kc, 3)
+            block_pos = np.asarray(sim.block_pose()[0], dtype=float)
+            disp = float(np.linalg.norm(block_pos - held))
+            stats.max_disp = max(stats.max_disp, disp)
+            stats.final_disp = disp
+            sample = None
+            moved = stats.moved(k, t, force_mag[k], moment_mag[k], disp)
+            if moved:
+                pending.append(moved)  # written with the next analysed step's line
+            joints = np.asarray(sim.joint_angles(), dtype=float)
+            if monitor.due(k):
+                snap = sim.snapshot() if kc else None
+                sample = monitor.analyse(snap, _snapshot_pads(snap, c_pads), step=k, t=t)
+                events = stats.sample(sample, force_mag[k], moment_mag[k], disp) + pending
+                pending = []
+                if jsonl is not None:
+                    if snap is None:
+                        z = np.zeros((0, 3))
+                        pos = nor = frc = z
+                    else:
+                        pos, nor, frc = snap.positions, snap.normals, snap.forces
+                    jsonl.write(sample, normals=nor, positions=pos, forces=frc, block_position=block_pos,
+                                displacement=disp, disturbance=w, joint_angles=joints,
+                                grip_setpoint=float(grip[k]), events=events)
+            gpos, gquat = sim.geom_poses()
+            recorder.log_step(k, t, geom_positions=gpos, geom_quats_wxyz=gquat, block_position=block_pos,
+                              disturbance=w, joint_angles=joints, grip_setpoint=float(grip[k]),
+                              displacement=disp, contact_pads=c_pads, contact_positions=c_pos,
+                              contact_forces=c_force, sample=sample)
+            stats.steps = k + 1
+            stats.t = t
+            if bar is not None and (k + 1) % PROGRESS_EVERY == 0:
+                bar.update(PROGRESS_EVERY)
+            if (stop_disp is not None and disp > stop_disp) or (
+                stop_after_steps is not None and k + 1 >= stop_after_steps
+            ):
+                stopped = k + 1 < n_steps
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        wall = time.perf_counter() - wall0
+        try:
+            recorder.close()
+        finally:
+            if jsonl is not None:
+                jsonl.close()
+            if bar is not None:
+                bar.update(stats.steps - bar.n)
+                bar.close()
+    summary = _summary(sc, stats, monitor, dt, wall, force_mag[: stats.steps], moment_mag[: stats.steps],
+                       stopped, interrupted, rrd, jsonl_path)
+    if interrupted:
+        raise RunInterrupted(summary)
+    return summary
+
+
+def _make_sim(sc: Any, sim_factory: Callable[..., Any] | None) -> Any:
+    sensor = None
+    if not sc.sensing.ideal:
+        from .sensing import SensorModel
+
+        s = sc.sensing
+        sensor = SensorModel(in_plane_only=s.in_plane_only, force_noise=s.force_noise,
+                             position_noise=s.position_noise, moving_average=s.moving_average, seed=sc.seed)
+    if sim_factory is None:
+        from .sim import TalonSim
+
+        sim_factory = TalonSim
+    return sim_factory(sensor=sensor, seed=sc.seed)
+
+
+def _snapshot_pads(snap: Any, c_pads: np.ndarray) -> np.ndarray:
+    """Pad index of each snapshot contact: the snapshot is built from the same sensed contacts."""
+    if snap is None:
+        return np.zeros(0, dtype=np.int64)
+    if snap.n_contacts != c_pads.shape[0]:
+        raise RuntimeError(
+            f"snapshot has {snap.n_contacts} contacts but the simulator reports {c_pads.shape[0]} pad contacts"
+        )
+    return c_pads
+
+
+def _summary(sc: Any, st: _Stats, monitor: Any, dt: float, wall: float, force: np.ndarray,
+             moment: np.ndarray, stopped: bool, interrupted: bool, rrd: Path,
+             jsonl_path: str | Path | None) -> RunSummary:
+    sim_duration = st.steps * dt
+    measures = {
+        m: MeasureStats(None if not st.valued[m] else st.minimum[m], st.final[m], st.valued[m]) for m in MEASURES
+    }
+    return RunSummary(
+        scenario=sc.name,
+        sim_duration=sim_duration,
+        steps=st.steps,
+        analysed=st.analysed,
+        dt=dt,
+        wall_time=wall,
+        real_time_factor=sim_duration / wall if wall > 0 else math.inf,
+        step_cost=wall / st.steps if st.steps else math.nan,
+        analysis_cost=monitor.analysis_time / monitor.n_analysed if monitor.n_analysed else math.nan,
+        measures=measures,
+        peak_force=float(force.max()) if force.size else 0.0,
+        peak_moment=float(moment.max()) if moment.size else 0.0,
+        max_displacement=st.max_disp,
+        final_displacement=st.final_disp,
+        events=dict(st.events),
+        warm_starts=monitor.n_warm,
+        stopped_early=stopped,
+        interrupted=interrupted,
+        rrd_path=str(rrd),
+        jsonl_path=None if jsonl_path is None else str(jsonl_path),
+    )
+
+
+def _fmt(v: float | None, spec: str = ".4g") -> str:
+    return "—" if v is None or not math.isfinite(v) else format(v, spec)
+
+
+def format_summary(s: RunSummary) -> str:
+    """A readable table of the summary."""
+    lines = [f"scenario {s.scenario}: {s.sim_duration:.3f} s simulated in {s.steps} steps "
+             f"({s.analysed} analysed){'  [interrupted]' if s.interrupted else ''}"
+             f"{'  [block lost: stopped early]' if s.stopped_early else ''}",
+             "",
+             f"{'measure':<8}{'min':>12}{'final':>12}{'valued steps':>14}"]
+    for m in MEASURES:
+        ms = s.measures[m]
+        lines.append(f"{m.upper():<8}{_fmt(ms.minimum):>12}{_fmt(ms.final):>12}{ms.valued_steps:>14}")
+    lines += [
+        "",
+        f"peak disturbance      {s.peak_force:.3f} N, {s.peak_moment:.4f} N·m",
+        f"block displacement    max {s.max_displacement * 1e3:.3f} mm, final {s.final_displacement * 1e3:.3f} mm",
+        f"wall time             {s.wall_time:.2f} s ({s.step_cost * 1e6:.0f} µs/step, "
+        f"measures {_fmt(s.analysis_cost * 1e6, '.0f')} µs/analysed step)",
+        f"real-time factor      {s.real_time_factor:.2f}x",
+    ]
+    if s.events:
+        lines += ["", f"{'event':<14}{'t [s]':>9}{'force [N]':>11}{'moment [N·m]':>14}{'disp [mm]':>11}"]
+        for ev in sorted(s.events.values(), key=lambda e: e.step):
+            lines.append(f"{ev.name:<14}{ev.t:>9.3f}{ev.force:>11.3f}{ev.moment:>14.4f}"
+                         f"{ev.displacement * 1e3:>11.3f}")
+    lines.append("")
+    lines.append(f"recording: {s.rrd_path}" + (f"   JSON lines: {s.jsonl_path}" if s.jsonl_path else ""))
+    return "\n".join(lines)
