@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 from grasps import (
-    GRAVITY,
     RefGrasp,
     paper_grasp_from_table,
+    pinch_closed_form,
     random_grasp,
     ref_cr,
     ref_distances,
@@ -87,36 +87,6 @@ def balance_residual(g: RefGrasp, forces_world: np.ndarray) -> np.ndarray:
 
 
 # =============================================================================== hand derivation
-def pinch_closed_form(a, b, f, mu, fmax, mass):
-    """The two-pinch grasp (tests/grasps.py::two_pinches) by hand.
-
-    Geometry: contacts (+-a,0,0), (0,+-b,0), normals toward the origin (= o), hand forces
-    f n_i + L e_z with L = m g / 4 (each contact lifts a quarter of the weight). K = I.
-    * sigma_max(G^+) = 1/sqrt(min(4, 2a^2, 2b^2)) = 1/(sqrt(2) b) (see test_maps).
-    * Every contact: p = (|p_t| = L, p_z = f), so d_c = f, d_f = (mu f - L)/sqrt(1+mu^2) < d_c,
-      CR = d_f / sigma_max.
-    * J_i = n_i (closing along the normals) => K J = [e_z; e_z; e_z; e_z] in contact frames,
-      already internal (sum n_i = 0, c_i x n_i = 0): E = (1/2)[e_z;...], m = 1.
-      -G^+ w with w = (0,0,-mg,0,0,0) gives L e_z at each contact (no normal part), so
-      t(y) has normal force u = y/2 and tangential L everywhere:
-      d_c = u, d_f = (mu u - L)/s, d_max = fmax - sqrt(u^2 + L^2), s = sqrt(1+mu^2).
-      max_u min(...) is where the increasing d_f meets the decreasing d_max (d_c > d_f):
-      (alpha^2 - 1) u^2 - 2 gamma alpha u + gamma^2 - L^2 = 0, alpha = mu/s, gamma = fmax + L/s.
-    """
-    L = mass * GRAVITY / 4.0
-    s = np.sqrt(1.0 + mu**2)
-    sigma = 1.0 / np.sqrt(min(4.0, 2 * a**2, 2 * b**2))
-    d_f = (mu * f - L) / s
-    cr = min(f, d_f) / sigma
-    alpha, gamma = mu / s, fmax + L / s
-    A, B, C = alpha**2 - 1.0, -2.0 * gamma * alpha, gamma**2 - L**2
-    roots = [(-B + sgn * np.sqrt(B * B - 4 * A * C)) / (2 * A) for sgn in (1.0, -1.0)]
-    u = [r for r in roots if r > 0 and fmax - np.hypot(r, L) >= 0][0]
-    d_star = (mu * u - L) / s
-    assert np.isclose(d_star, fmax - np.hypot(u, L), rtol=1e-12)  # on the crossing
-    return dict(sigma=sigma, cr=cr, d_cr=d_f, pcr=d_star / sigma, d_pcr=d_star, u=u, lift=L)
-
-
 PINCH = dict(a=0.05, b=0.04, f=5.0, mu=0.8, fmax=20.0, mass=1.0)
 
 
