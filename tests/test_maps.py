@@ -385,3 +385,34 @@ def test_pyramidal_converges_to_elliptic():
         gaps.append(gap)
     assert gaps == sorted(gaps, reverse=True)
     assert gaps[-1] < 1e-3
+
+
+@pytest.mark.parametrize(("seed", "rigid"), [(40, False), (41, True)])
+def test_force_distribution_is_spring_equilibrium(seed, rigid):
+    """Physical law behind eq. 5: solving the spring network directly -- contact springs
+    dt = K_s (J dq - G^T du), object balance G dt = -dw, joint servo J^T dt + R_q dq = 0
+    (rigid joints: dq = 0) -- gives dt = -G_K^R dw with the engine's G_K^R."""
+    g = random_grasp(seed, 5, q=2, rigid=rigid)
+    F = rb.contact_frames(g.normals)
+    G = rb.grasp_matrix(g.positions, F, g.reference_point)
+    Jc = rb.contact_jacobian(g.hand_jacobian, F)
+    ks = rb.contact_stiffness(g.stiffness)
+    GKR = rb.weighted_right_inverse(G, rb.composite_stiffness(ks, Jc, g.joint_stiffness))
+    dw = np.random.default_rng(seed).normal(size=6)
+    n3, q = 15, 2
+    Ks = np.diag(ks)
+    # unknowns x = (dt, dq, du): 3n + q + 6 equations
+    A = np.zeros((n3 + q + 6, n3 + q + 6))
+    rhs = np.zeros(n3 + q + 6)
+    A[:n3, :n3] = np.eye(n3)
+    A[:n3, n3 : n3 + q] = -Ks @ Jc
+    A[:n3, n3 + q :] = Ks @ G.T
+    if rigid:
+        A[n3 : n3 + q, n3 : n3 + q] = np.eye(q)  # dq = 0
+    else:
+        A[n3 : n3 + q, :n3] = Jc.T
+        A[n3 : n3 + q, n3 : n3 + q] = g.joint_stiffness
+    A[n3 + q :, :n3] = G
+    rhs[n3 + q :] = -dw
+    dt = np.linalg.solve(A, rhs)[:n3]
+    np.testing.assert_allclose(dt, -GKR @ dw, rtol=1e-7, atol=1e-9 * np.abs(dt).max())

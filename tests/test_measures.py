@@ -278,6 +278,10 @@ def test_pcr_one_dof_matches_brute_force(seed, n, shape, rigid):
     t_star = np.concatenate([Fr[i].T @ res.forces_star_world[i] for i in range(n)])
     attained = ref_dmin(t_star, g.friction, g.max_force) / ref.sigma
     assert rel_close(attained, res.value, BRUTE_RTOL, BRUTE_ATOL)
+    # the binding constraint is where the minimum is attained
+    col = {"unilateral": 0, "friction": 1, "max_force": 2}[res.binding.constraint]
+    mine = ref_distances(t_star, g.friction, g.max_force)
+    assert abs(mine[res.binding.contact, col] - res.d_min) <= 1e-7 * max(1.0, abs(res.d_min))
 
 
 def test_pcr_explicit_wrench_matches_brute_force():
@@ -461,6 +465,27 @@ def test_cr_ignores_wrench_field():
     a = rb.contact_robustness(snap_of(g)).value
     g.wrench = np.array([5.0, 0, 0, 0, 0.1, 0])
     assert rel_close(rb.contact_robustness(snap_of(g)).value, a, 1e-12)
+
+
+def test_cr_ignores_force_limit():
+    """CR uses (d_c, d_f) only: a measured force above f_max does not change CR."""
+    g = random_grasp(184, 4)
+    a = rb.contact_robustness(snap_of(g)).value
+    g.max_force = 0.5 * np.linalg.norm(g.forces, axis=1)  # every |p| exceeds its limit
+    res = rb.contact_robustness(snap_of(g))
+    assert rel_close(res.value, a, 1e-12)
+    assert res.binding.constraint in ("unilateral", "friction")
+
+
+def test_analysis_bundles_the_three_measures():
+    """analyze() gives the same values as the three measure functions; to_dict has them."""
+    snap = snap_of(random_grasp(185, 4, q=1))
+    a = rb.analyze(snap)
+    assert rel_close(a.cr.value, rb.contact_robustness(snap).value, 1e-12)
+    assert rel_close(a.pcr.value, rb.potential_contact_robustness(snap).value, 1e-10)
+    assert rel_close(a.pgr.value, rb.potential_grasp_robustness(snap).value, 1e-10)
+    d = json.loads(json.dumps(a.to_dict()))
+    assert {"cr", "pcr", "pgr"} <= set(d)
 
 
 def test_results_frozen_and_serialisable():
