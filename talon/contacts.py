@@ -27,7 +27,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-__all__ = ["PadContact", "MIN_NORMAL_FORCE", "aggregate_pad_contacts", "normal_stiffness"]
+__all__ = [
+    "PadContact",
+    "PadContactReader",
+    "MIN_NORMAL_FORCE",
+    "aggregate_pad_contacts",
+    "normal_stiffness",
+]
 
 MIN_NORMAL_FORCE = 1e-9
 """A pad whose summed normal force is at most this is reported inactive (detached) [N]."""
@@ -82,6 +88,103 @@ def normal_stiffness(data: mujoco.MjData, efc_row: int) -> float:
     return float(K * I / data.efc_R[efc_row])
 
 
+class PadContactReader:
+    """Aggregates a model's contact points into per-pad contacts, vectorised over points.
+
+    Args:
+        model: The MuJoCo model.
+        pad_geoms: Geom id of each pad, in pad-index order.
+        object_geoms: Geom ids of the grasped object.
+        pad_names: Names reported in ``PadContact.pad`` (default: the geom names).
+        min_normal_force: Pads with a summed normal force at most this are skipped [N].
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        pad_geoms: Sequence[int],
+        object_geoms: Sequence[int],
+        pad_names: Sequence[str] | None = None,
+        min_normal_force: float = MIN_NORMAL_FORCE,
+    ) -> None:
+        self.model = model
+        self.n_pads = len(pad_geoms)
+        self._pad_of = np.full(model.ngeom, -1, dtype=int)  # (ngeom,) pad index or -1
+        self._pad_of[np.asarray(pad_geoms, dtype=int)] = np.arange(self.n_pads)
+        self._is_object = np.zeros(model.ngeom, dtype=bool)  # (ngeom,)
+        self._is_object[np.asarray(object_geoms, dtype=int)] = True
+        self.names = (
+            list(pad_names)
+            if pad_names is not None
+            else [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in pad_geoms]
+        )
+        self.min_normal_force = min_normal_force
+        self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+
+    def read(self, data: mujoco.MjData) -> list[PadContact]:
+        """The active pads now (after ``mj_forward`` or ``mj_step``), in pad-index order."""
+        ncon = data.ncon
+        if ncon == 0:
+            return []
+        con = data.contact
+        geom = con.geom  # (ncon, 2)
+        adr = con.efc_address  # (ncon,)
+        pad0, pad1 = self._pad_of[geom[:, 0]], self._pad_of[geom[:, 1]]
+        obj0, obj1 = self._is_object[geom[:, 0]], self._is_object[geom[:, 1]]
+        side = np.where(obj1 & (pad0 >= 0), 1.0, np.where(obj0 & (pad1 >= 0), -1.0, 0.0))
+        use = np.flatnonzero((adr >= 0) & (side != 0.0))
+        if use.size == 0:
+            return []
+        side = side[use]
+        pad = np.where(side > 0, pad0[use], pad1[use])  # (m,)
+        local = self._local_forces(data, use, adr[use], con.dim[use])  # (m, 3) normal, t1, t2
+        frame = con.frame[use].reshape(-1, 3, 3)  # (m, 3, 3) rows: normal, t1, t2
+        force = side[:, None] * np.einsum("ck,ckj->cj", local, frame)  # (m, 3) on the object
+        normal = side[:, None] * frame[:, 0]  # (m, 3) into the object
+        fn = np.maximum(local[:, 0], 0.0)  # (m,)
+        a = adr[use]
+        k = data.efc_KBIP[a, 0] * data.efc_KBIP[a, 2] / data.efc_R[a]  # (m,) [N/m], see normal_stiffness
+        n = self.n_pads
+        count = np.bincount(pad, minlength=n)
+        fn_sum = np.bincount(pad, fn, minlength=n)
+        k_sum = np.bincount(pad, k, minlength=n)
+        pen = np.bincount(pad, fn * -con.dist[use], minlength=n)
+        f_sum, pos_w, nrm_w = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+        np.add.at(f_sum, pad, force)
+        np.add.at(pos_w, pad, fn[:, None] * con.pos[use])
+        np.add.at(nrm_w, pad, fn[:, None] * normal)
+        friction = np.zeros(n)
+        friction[pad] = con.friction[use, 0]
+        out = []
+        for p in np.flatnonzero((count > 0) & (fn_sum > self.min_normal_force)):
+            out.append(
+                PadContact(
+                    pad=self.names[p],
+                    index=int(p),
+                    position=pos_w[p] / fn_sum[p],
+                    normal=nrm_w[p] / np.linalg.norm(nrm_w[p]),
+                    force=f_sum[p],
+                    friction=float(friction[p]),
+                    stiffness=float(k_sum[p]),
+                    points=int(count[p]),
+                    penetration=float(pen[p] / fn_sum[p]),
+                )
+            )
+        return out
+
+    def _local_forces(self, data, use, adr, dim) -> np.ndarray:
+        """Contact-frame forces [normal, t1, t2] of the used points. Shape (m, 3) [N]."""
+        if self._elliptic and np.all(dim >= 3):
+            # Elliptic cones: the solver's rows are the contact-frame force itself.
+            return data.efc_force[adr[:, None] + np.arange(3)]
+        out = np.zeros((use.size, 3))
+        buf = np.zeros(6)
+        for row, i in enumerate(use):
+            mujoco.mj_contactForce(self.model, data, int(i), buf)
+            out[row] = buf[:3]
+        return out
+
+
 def aggregate_pad_contacts(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -92,73 +195,9 @@ def aggregate_pad_contacts(
 ) -> list[PadContact]:
     """Aggregate the current contact points into one :class:`PadContact` per touching pad.
 
-    Args:
-        model, data: MuJoCo model and data after ``mj_forward`` or ``mj_step``.
-        pad_geoms: Geom id of each pad, in pad-index order.
-        object_geoms: Geom ids of the grasped object.
-        pad_names: Names reported in ``PadContact.pad`` (default: the geom names).
-        min_normal_force: Pads with a summed normal force at most this are skipped [N].
+    A one-off :class:`PadContactReader`; build the reader once to aggregate every step.
 
     Returns:
         Active pads only, in pad-index order.
     """
-    pad_index = {int(g): i for i, g in enumerate(pad_geoms)}
-    objects = {int(g) for g in object_geoms}
-    n = len(pad_index)
-    fn_sum = np.zeros(n)
-    f_sum = np.zeros((n, 3))
-    pos_w = np.zeros((n, 3))
-    nrm_w = np.zeros((n, 3))
-    pen_w = np.zeros(n)
-    k_sum = np.zeros(n)
-    count = np.zeros(n, dtype=int)
-    friction = np.zeros(n)
-    buf = np.zeros(6)
-    for i in range(data.ncon):
-        con = data.contact[i]
-        if con.efc_address < 0:
-            continue
-        g0, g1 = int(con.geom[0]), int(con.geom[1])
-        if g1 in objects and g0 in pad_index:
-            side, p = 1.0, pad_index[g0]
-        elif g0 in objects and g1 in pad_index:
-            side, p = -1.0, pad_index[g1]
-        else:
-            continue
-        mujoco.mj_contactForce(model, data, i, buf)
-        frame = con.frame.reshape(3, 3)  # rows: normal, t1, t2 (world)
-        force = side * (buf[:3] @ frame)  # (3,) hand on object, world
-        normal = side * frame[0]  # (3,) into the object
-        fn = max(float(buf[0]), 0.0)
-        fn_sum[p] += fn
-        f_sum[p] += force
-        pos_w[p] += fn * con.pos
-        nrm_w[p] += fn * normal
-        pen_w[p] += fn * -con.dist
-        k_sum[p] += normal_stiffness(data, con.efc_address)
-        count[p] += 1
-        friction[p] = con.friction[0]
-    names = (
-        list(pad_names)
-        if pad_names is not None
-        else [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in pad_geoms]
-    )
-    out = []
-    for p in range(n):
-        if count[p] == 0 or fn_sum[p] <= min_normal_force:
-            continue
-        normal = nrm_w[p] / np.linalg.norm(nrm_w[p])
-        out.append(
-            PadContact(
-                pad=names[p],
-                index=p,
-                position=pos_w[p] / fn_sum[p],
-                normal=normal,
-                force=f_sum[p].copy(),
-                friction=float(friction[p]),
-                stiffness=float(k_sum[p]),
-                points=int(count[p]),
-                penetration=float(pen_w[p] / fn_sum[p]),
-            )
-        )
-    return out
+    return PadContactReader(model, pad_geoms, object_geoms, pad_names, min_normal_force).read(data)

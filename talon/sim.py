@@ -36,7 +36,7 @@ import numpy as np
 
 from robustness.snapshot import GraspSnapshot
 
-from .contacts import PadContact, aggregate_pad_contacts
+from .contacts import PadContact, PadContactReader
 from .errors import ConfigError, GraspLostError, SimulationError
 from .model import DEFAULT_MODEL, PAD_NAMES, TalonIds, find_ids, load_model
 from .sensing import Sensor, SensorModel
@@ -123,6 +123,7 @@ class TalonSim:
         self.max_force = float(max_force)
         self.wrench_source: WrenchSource = wrench_source
         self._sensor = Sensor(self.sensor_model, seed=seed)
+        self._reader = PadContactReader(self.model, self.ids.pads, self.ids.block_geoms, PAD_NAMES)
         self._vis_geoms = np.flatnonzero(self.model.geom_rgba[:, 3] > 0.0)
         lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
         self._ctrl_range = (float(lo), float(hi)) if self.model.actuator_ctrllimited[self.ids.actuator] else None
@@ -328,7 +329,7 @@ class TalonSim:
     # ------------------------------------------------------------------ contacts and wrench
     def pad_contacts(self) -> list[PadContact]:
         """The true per-pad contacts now (active pads only, in pad order; no sensor model)."""
-        return aggregate_pad_contacts(self.model, self.data, self.ids.pads, self.ids.block_geoms, self.pad_names)
+        return self._reader.read(self.data)
 
     def sensed_contacts(self) -> list[PadContact]:
         """The per-pad contacts as the sensor model reports them at this step."""
