@@ -1,14 +1,15 @@
 """``paper-disturbances``: the paper's Figure 4 — four disturbances applied by hand, one by one.
 
 Each disturbance rises smoothly (like a hand pushing), is held, and is released before the
-next begins: a push down (along gravity), a pull up (against gravity, to twice the block's
-weight), a lateral push out of the finger plane, and a twist about the vertical. PGR drops while each acts and recovers after release.
+next begins: a pull up against gravity (to twice the block's weight), a lateral push out of the
+finger plane, a twist about the vertical, and a push out of the claw (away from the palm). PGR
+drops while each acts and recovers after release.
 """
 
 from __future__ import annotations
 
 from scenarios.base import Constant, Disturbance, Scenario, SmoothPulse
-from scenarios.common import HOLD_GRIP, LATERAL, PULL_UP, PUSH, SETTLE, TWIST
+from scenarios.common import HOLD_GRIP, LATERAL, PULL_OUT, PULL_UP, SETTLE, TWIST
 
 RISE = 0.4
 """Time a hand takes to build up each disturbance [s]."""
@@ -16,13 +17,15 @@ HOLD = 0.4
 """Time each disturbance is held at its peak [s]."""
 FALL = 0.4
 """Time to release it [s]."""
-GAP = 0.6
-"""Undisturbed time before the first and between two disturbances [s]."""
+GAP = 0.8
+"""Undisturbed time before the first and after each disturbance [s] (the grasp re-settles)."""
 
-PEAKS = {"push": 12.0, "pull": 20.0, "lateral": 5.0, "twist": 0.15}
-"""Peak of each disturbance [N, or N·m for the twist]: firm but short of losing the block."""
+PEAKS = {"pull": 20.0, "lateral": 5.0, "twist": 0.06, "push": 12.0}
+"""Peak of each disturbance, in the order applied [N, or N·m for the twist]: each makes PGR dip
+clearly but leaves the block in place (it moves by hundredths of a millimetre). The push out of
+the claw comes last because the inner pads stay lifted off the block after it."""
 
-_DIRECTIONS = {"push": PUSH, "pull": PULL_UP, "lateral": LATERAL, "twist": TWIST}
+_DIRECTIONS = {"pull": PULL_UP, "lateral": LATERAL, "twist": TWIST, "push": PULL_OUT}
 
 
 def _pulse(i: int, peak: float) -> SmoothPulse:
@@ -35,7 +38,7 @@ DISTURBANCES = tuple(
 
 SCENARIO = Scenario(
     name="paper-disturbances",
-    summary="The paper's Figure 4: push, pull, lateral push, twist by hand; PGR dips and recovers.",
+    summary="The paper's Figure 4: pull, lateral push, twist, push by hand; PGR dips and recovers.",
     duration=GAP + len(PEAKS) * (RISE + HOLD + FALL + GAP),
     grip=Constant(HOLD_GRIP),
     disturbances=DISTURBANCES,
