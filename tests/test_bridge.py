@@ -136,6 +136,30 @@ def test_aggregated_force_is_the_sum_of_mujocos_points(settled):
     np.testing.assert_allclose(d.cfrc_ext[b, 3:], total, atol=1e-9)
 
 
+FLIP_FORCE_TOL = 0.01  # [N] same grasp simulated with the contact geoms in the other order
+FLIP_POSITION_TOL = 1e-5  # [m]
+
+
+def test_contacts_do_not_depend_on_mujocos_geom_order(tmp_path):
+    """With the block as geom[0] of every contact (block defined first), pads read the same."""
+    shutil.copy(MODELS_DIR / "talon.xml", tmp_path / "talon.xml")
+    include = '  <include file="talon.xml"/>\n'
+    text = DEFAULT_MODEL.read_text().replace(include, "").replace("  <keyframe>", include + "  <keyframe>")
+    hand_q = "0.6108652382 -0.6108652382 -0.6108652382"
+    text = text.replace(f'qpos="{hand_q} 0 0.0805 0 1 0 0 0"', f'qpos="0 0.0805 0 1 0 0 0 {hand_q}"')
+    (tmp_path / "flipped.xml").write_text(text)
+    usual, flipped = TalonSim(), TalonSim(tmp_path / "flipped.xml")
+    usual.settle(0.5)
+    flipped.settle(0.5)
+    block = set(flipped.ids.block_geoms)
+    assert all(int(g[0]) in block for g in flipped.data.contact.geom[: flipped.data.ncon])
+    for a, b in zip(usual.pad_contacts(), flipped.pad_contacts(), strict=True):
+        assert a.pad == b.pad
+        np.testing.assert_allclose(b.force, a.force, atol=FLIP_FORCE_TOL)
+        np.testing.assert_allclose(b.position, a.position, atol=FLIP_POSITION_TOL)
+        np.testing.assert_allclose(b.normal, a.normal, atol=1e-6)
+
+
 def test_inactive_pads_are_skipped():
     """With the block pulled off the thumb, only the finger pads are reported."""
     sim = TalonSim()
