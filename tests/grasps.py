@@ -29,6 +29,9 @@ GRID_POINTS = 4001
 Y_XATOL = 1e-13
 """Absolute tolerance on y of the bounded scalar refinement [N]."""
 
+GOLDEN_ITERATIONS = 120
+"""Golden-section iterations after Brent (bracket shrinks by 0.618 each) [-]."""
+
 GRAVITY = 9.81
 """Gravitational acceleration [m/s^2]."""
 
@@ -190,7 +193,23 @@ def ref_inner_max_1d(t0, e, mu, fmax, states=None) -> tuple[float, float]:
         return -ref_dmin_along(t0, e, np.array([y]), mu, fmax, states)[0]
 
     res = minimize_scalar(f, bounds=(lo, hi), method="bounded", options={"xatol": Y_XATOL})
-    y = float(res.x) if -res.fun >= vals[k] else float(ys[k])
+    # Brent stalls near kinks of the (concave, piecewise smooth) objective: polish with a
+    # golden-section search, which converges on any unimodal function.
+    a, b = lo, hi
+    ratio = (np.sqrt(5.0) - 1.0) / 2.0
+    x1, x2 = b - ratio * (b - a), a + ratio * (b - a)
+    f1, f2 = f(x1), f(x2)
+    for _ in range(GOLDEN_ITERATIONS):
+        if f1 <= f2:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - ratio * (b - a)
+            f1 = f(x1)
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + ratio * (b - a)
+            f2 = f(x2)
+    candidates = [float(ys[k]), float(res.x), x1, x2]
+    y = min(candidates, key=f)
     return float(-f(y)), y
 
 

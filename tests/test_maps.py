@@ -416,3 +416,23 @@ def test_force_distribution_is_spring_equilibrium(seed, rigid):
     rhs[n3 + q :] = -dw
     dt = np.linalg.solve(A, rhs)[:n3]
     np.testing.assert_allclose(dt, -GKR @ dw, rtol=1e-7, atol=1e-9 * np.abs(dt).max())
+
+
+@pytest.mark.parametrize(("seed", "q", "rigid"), [(50, 1, True), (51, 2, False), (52, 3, True)])
+def test_internal_forces_eq7_equals_eq8(seed, q, rigid):
+    """E spans F_a as eq. 7 defines it, ker G  intersected with  im(K J) + im(K G^T), computed
+    here by a null space of [N, -S] (a route independent of eq. 8's projector)."""
+    from scipy.linalg import null_space, orth
+
+    g = random_grasp(seed, 5, q=q, rigid=rigid)
+    F = rb.contact_frames(g.normals)
+    G = rb.grasp_matrix(g.positions, F, g.reference_point)
+    Jc = rb.contact_jacobian(g.hand_jacobian, F)
+    K = rb.composite_stiffness(rb.contact_stiffness(g.stiffness), Jc, g.joint_stiffness)
+    E = rb.internal_force_basis(G, K, Jc, rb.weighted_right_inverse(G, K))
+    N = null_space(G)  # (15, 9)
+    S = orth(np.hstack([K @ Jc, K @ G.T]))
+    ab = null_space(np.hstack([N, -S]))
+    Fa = orth(N @ ab[: N.shape[1]])
+    assert Fa.shape[1] == E.shape[1] == q
+    np.testing.assert_allclose(E @ E.T, Fa @ Fa.T, atol=1e-8)

@@ -35,8 +35,9 @@ import robustness as rb
 HAND_RTOL = 1e-9
 """Relative tolerance between the engine and a closed-form value [-]."""
 
-BRUTE_RTOL = 1e-7
-"""Relative tolerance between the engine's PCR and the 1-D grid + Brent brute force [-]."""
+BRUTE_RTOL = 1e-9
+"""Relative tolerance between the engine's PCR and the 1-D grid + Brent + golden-section
+brute force [-]."""
 
 BRUTE_ATOL = 1e-10
 """Absolute floor for the brute-force comparison [same unit as the measure]."""
@@ -314,6 +315,19 @@ def test_pcr_socp_matches_fast_path(seed, q):
     np.testing.assert_allclose(fast.forces_star_world, socp.forces_star_world, atol=1e-5)
 
 
+@pytest.mark.parametrize(("seed", "n", "rigid"), [(71, 6, True), (206, 5, False), (272, 3, False)])
+def test_pcr_socp_matches_fast_path_hard_cases(seed, n, rigid):
+    """Grasps where a survey of 300 random grasps found the conic path farthest from the fast
+    path (which matches my brute force to 1e-10): they must still agree to 1e-8 relative."""
+    g = random_grasp(seed, n, q=1, rigid=rigid)
+    snap = snap_of(g)
+    fast = rb.potential_contact_robustness(snap)
+    socp = rb.potential_contact_robustness(snap, solver="socp")
+    ref = ref_pcr(g)
+    assert rel_close(fast.value, ref.value, BRUTE_RTOL, BRUTE_ATOL), (fast.value, ref.value)
+    assert rel_close(fast.value, socp.value, SOLVER_RTOL), (fast.value, socp.value)
+
+
 @pytest.mark.parametrize(("seed", "q"), [(140, 2), (141, 3)])
 def test_pcr_multi_dof_is_attained_and_locally_optimal(seed, q):
     """m >= 2 (conic path): the engine's t* balances w, attains the value, and no nearby
@@ -423,6 +437,25 @@ def test_rigid_motion_invariance(seed, with_wrench):
         assert rel_close(x.sigma_max, y.sigma_max, 1e-9)
     np.testing.assert_allclose(b.pcr.forces_star_world, a.pcr.forces_star_world @ Rot.T, atol=1e-5)
     assert a.pgr.states == b.pgr.states
+
+
+@pytest.mark.parametrize("with_wrench", [False, True])
+def test_reference_point_moves_only_sigma(with_wrench):
+    """Moving o (and, when given, carrying the wrench's moment to the new point) changes G by
+    an invertible wrench transform T, so G_K^R G, t(y) and E are unchanged: PCR's d_min and
+    optimal forces do not move, only sigma_max may."""
+    g = random_grasp(175, 5, q=1)
+    if with_wrench:
+        g.wrench = ref_wrench(g) + np.array([0.2, -0.4, 0.3, 0.01, 0.02, -0.01])
+    a = rb.potential_contact_robustness(snap_of(g))
+    shift = np.array([0.03, -0.02, 0.05])
+    if with_wrench:  # moment about o + shift: m' = m - shift x f
+        f, m = g.wrench[:3], g.wrench[3:]
+        g.wrench = np.concatenate([f, m - np.cross(shift, f)])
+    g.reference_point = g.reference_point + shift
+    b = rb.potential_contact_robustness(snap_of(g))
+    assert rel_close(a.d_min, b.d_min, 1e-7, 1e-12)
+    np.testing.assert_allclose(a.forces_star_world, b.forces_star_world, atol=1e-6)
 
 
 def test_uniform_stiffness_scaling_rigid():

@@ -18,10 +18,12 @@ from grasps import (
     ref_state_value,
     two_pinches,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import robustness as rb
 
-BRUTE_RTOL = 1e-7
+BRUTE_RTOL = 1e-9
 """Relative tolerance between the engine's PGR and my 3^n enumeration with 1-D brute force [-]."""
 
 BRUTE_ATOL = 1e-10
@@ -271,3 +273,21 @@ def test_pgr_result_fields():
     assert np.isclose(res.d_min / res.sigma_max, res.value, rtol=1e-12)
     out = json.loads(json.dumps(res.to_dict()))
     assert out
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(1000, 100000),
+    n=st.integers(3, 4),
+    q=st.integers(0, 2),
+    rigid=st.booleans(),
+    shape=st.sampled_from(["sphere", "box"]),
+)
+def test_pruned_equals_exhaustive_hypothesis(seed, n, q, rigid, shape):
+    """Random grasps (hypothesis): pruned = exhaustive (1e-8 relative) and PGR >= PCR."""
+    snap = snap_of(random_grasp(seed, n, q=q, rigid=rigid, shape=shape))
+    pruned = rb.potential_grasp_robustness(snap)
+    exh = rb.potential_grasp_robustness(snap, method="exhaustive")
+    pcr = rb.potential_contact_robustness(snap)
+    assert rel_close(pruned.value, exh.value, METHOD_RTOL), (pruned.value, exh.value)
+    assert pruned.value >= pcr.value - ORDER_ATOL * max(1.0, abs(pcr.value))
