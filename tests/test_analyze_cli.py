@@ -110,6 +110,8 @@ def test_json_paper_grasp():
     assert abs(out["cr"] - 7.64e-5) <= 0.005e-5
     assert out["internal_dim"] == 1
     assert out["pgr"] >= out["pcr"] >= out["cr"]
+    assert abs(out["pcr"] - 0.019) <= 0.0005 and abs(out["pgr"] - 0.150) <= 0.0005
+    assert out["pgr_states"] == ["detach", "stick"] * 3  # inner pads detached
 
 
 def test_not_json(tmp_path):

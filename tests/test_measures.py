@@ -313,6 +313,18 @@ def test_pcr_socp_matches_fast_path(seed, q):
     assert fast.internal_dim == socp.internal_dim == q
     assert rel_close(fast.value, socp.value, SOLVER_RTOL), (fast.value, socp.value)
     np.testing.assert_allclose(fast.forces_star_world, socp.forces_star_world, atol=1e-5)
+    # result fields agree with each other: forces = R^T forces_star_world = t0 + E y*
+    F = rb.contact_frames(snap.normals)
+    G = rb.grasp_matrix(snap.positions, F, snap.reference_point)
+    Jc = rb.contact_jacobian(snap.hand_jacobian, F)
+    K = rb.composite_stiffness(rb.contact_stiffness(snap.stiffness), Jc, snap.joint_stiffness)
+    GKR = rb.weighted_right_inverse(G, K)
+    E = rb.internal_force_basis(G, K, Jc, GKR)
+    t0 = GKR @ (G @ np.concatenate([F[i].T @ snap.forces[i] for i in range(snap.n_contacts)]))
+    for res in (fast, socp):
+        local = np.array([F[i].T @ res.forces_star_world[i] for i in range(snap.n_contacts)])
+        np.testing.assert_allclose(res.forces, local, atol=1e-9)
+        np.testing.assert_allclose(res.forces.reshape(-1), t0 + E @ res.y_star, atol=1e-7)
 
 
 @pytest.mark.parametrize(("seed", "n", "rigid"), [(71, 6, True), (206, 5, False), (272, 3, False)])

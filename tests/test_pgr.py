@@ -161,10 +161,11 @@ def test_pruned_equals_exhaustive(seed, n, q, rigid, model):
     assert rel_close(pruned.value, exh.value, METHOD_RTOL), (pruned.value, exh.value)
     assert pruned.states_total == exh.states_total == 3**n
     assert pruned.states_solved < pruned.states_total
-    # the two arg-max states may differ only by a tie: check the pruned one with exhaustive's
-    # own value of it is not needed; its value must be the maximum (my reference, m <= 1)
+    # the arg-max states may differ by a tie; the pruned one must attain the value (my
+    # brute-force reference of that state, m <= 1, elliptic)
     if q <= 1 and model == "elliptic":
-        assert rel_close(ref_state_value(g, pruned.states).value, exh.value, BRUTE_RTOL, 1e-10)
+        mine = ref_state_value(g, pruned.states).value
+        assert rel_close(mine, pruned.value, BRUTE_RTOL, BRUTE_ATOL), (mine, pruned.value)
 
 
 @pytest.mark.parametrize(("seed", "n", "q", "rigid", "model"), PRUNE_CASES[:4])
@@ -245,8 +246,7 @@ def test_permuting_contacts(seed):
         assert rel_close(ref_state_value(g, a.pgr.states).value, a.pgr.value, BRUTE_RTOL)
     # the optimal forces follow their contacts
     np.testing.assert_allclose(b.pcr.forces_star_world, a.pcr.forces_star_world[perm], atol=1e-6)
-    if a.pgr.binding is not None and a.pgr.binding.contact is not None:
-        assert perm[b.pgr.binding.contact] == a.pgr.binding.contact or back != a.pgr.states or True
+    assert rel_close(a.pgr.d_min, b.pgr.d_min, 1e-7, 1e-12)
 
 
 def test_pgr_result_fields():
