@@ -47,6 +47,7 @@ __all__ = [
     "TIMELINE_STEP",
     "TIMELINE_TIME",
     "build_blueprint",
+    "read_rrd",
 ]
 
 TIMELINE_TIME = "sim_time"
@@ -107,6 +108,11 @@ def build_blueprint(pad_names: Sequence[str]) -> Any:
         ),
         collapse_panels=True,
     )
+
+
+def _ns(seconds: np.ndarray) -> np.ndarray:
+    """Seconds as exact integer nanoseconds (a float duration would be truncated by Rerun)."""
+    return np.round(seconds * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
 def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
@@ -335,7 +341,7 @@ class Recorder:
         rr, rec = self._rr, self.rec
         n, m = self._n, self._m
         if n:
-            idx = [rr.TimeColumn(TIMELINE_TIME, duration=self._t[:n]),
+            idx = [rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
                    rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n])]
             for g in range(len(self.geometry)):
                 rec.send_columns(self._geom_path(g), indexes=idx, columns=rr.Transform3D.columns(
@@ -370,7 +376,7 @@ class Recorder:
                              columns=rr.Scalars.columns(scalars=self._disp[:n] * 1e3))
         if m:
             P = len(self.pad_names)
-            sidx = [rr.TimeColumn(TIMELINE_TIME, duration=self._s_t[:m]),
+            sidx = [rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._s_t[:m])),
                     rr.TimeColumn(TIMELINE_STEP, sequence=self._s_step[:m])]
             for k, path in enumerate(MEASURE_ENTITIES.values()):
                 rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=self._s_meas[:m, k]))
@@ -386,8 +392,11 @@ class Recorder:
                 vec = star[have] * FORCE_ARROW_SCALE
                 rec.send_columns("/world/forces_star", indexes=sidx, columns=rr.Arrows3D.columns(
                     origins=cpos[have] - vec, vectors=vec).partition(have.sum(axis=1)))
-        self._n = 0
-        self._m = 0
+        # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
+        # hand them over and start new buffers rather than overwrite them.
+        last_state = self._last_state
+        self._alloc()
+        self._last_state = last_state
 
     def _contact_positions_for_samples(self, m: int) -> np.ndarray:
         """Contact positions at each buffered analysed step. Shape (m, P, 3) [m]."""
@@ -411,6 +420,42 @@ class Recorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def read_rrd(path: str | Path) -> tuple[dict[str, dict[str, list]], dict[str, dict[str, list]]]:
+    """Read a closed recording back: ``(temporal, static)``, entity -> column name -> values.
+
+    Temporal rows are sorted by the ``step`` timeline; column names are Rerun's
+    (``Scalars:scalars``, ``Arrows3D:vectors``, ``step``, ``sim_time``, ...). Durations
+    (``sim_time``) are returned as float seconds.
+    """
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    temporal: dict[str, dict[str, list]] = {}
+    static: dict[str, dict[str, list]] = {}
+    for chunk in RrdReader(str(path)).stream().to_chunks():
+        rb = chunk.to_record_batch()
+        target = static if chunk.is_static else temporal
+        cols = target.setdefault(chunk.entity_path, {})
+        for name in rb.schema.names:
+            if name == "rerun.controls.RowId":
+                continue
+            col = rb.column(name)
+            if pa.types.is_duration(col.type):
+                unit = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}[col.type.unit]
+                values = (np.asarray(col.cast(pa.int64()).to_numpy(zero_copy_only=False)) * unit).tolist()
+            else:
+                values = col.to_pylist()
+            cols.setdefault(name, []).extend(values)
+    for cols in temporal.values():
+        steps = cols.get(TIMELINE_STEP)
+        if steps is not None:
+            order = np.argsort(np.asarray(steps), kind="stable")
+            for name, values in cols.items():
+                if len(values) == len(order):
+                    cols[name] = [values[i] for i in order]
+    return temporal, static
 
 
 class JsonlWriter:
