@@ -44,6 +44,15 @@ CONIC_TOL = 1e-11
 MAX_BRACKET_ITERATIONS = 200
 """Safety cap on the cutting-plane iterations of :func:`maximise_1d` (it converges in ~10) [-]."""
 
+POLISH_ACTIVE_TOL = 1e-6
+"""Rows within this distance of the smallest one count as active when polishing [N]."""
+
+POLISH_ITERATIONS = 8
+"""Newton steps of :func:`polish` at most [-]."""
+
+GRID_BUDGET, GRID_MIN, GRID_MAX = 2048, 9, 64
+"""Grid points per problem of the first stage: about GRID_BUDGET in total, within [MIN, MAX] [-]."""
+
 SHRINK_FOR_CUT = 0.5
 """A cutting-plane step is kept only if the previous one shrank the bracket below this ratio;
 otherwise the next step bisects [-]."""
@@ -104,24 +113,173 @@ def affine_rows(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, e: np
     return AffineRows(alpha, beta, c, A, B, C)
 
 
-def _value_and_slope(ar: AffineRows, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``f(y) = min_k d_k(y)`` and a supergradient (the slope of an active row), shapes (S,)."""
-    yy = y[:, None]
-    root = _sqrt_quad(ar.A, ar.B, ar.C, yy)
-    d = ar.alpha + ar.beta * yy - ar.c * root
-    k = np.argmin(d, axis=1)[:, None]
-    f = np.take_along_axis(d, k, 1)[:, 0]
-    rk = np.take_along_axis(root, k, 1)[:, 0]
-    Ak = np.take_along_axis(ar.A, k, 1)[:, 0]
-    Bk = np.take_along_axis(ar.B, k, 1)[:, 0]
-    ck = np.take_along_axis(ar.c, k, 1)[:, 0]
-    bk = np.take_along_axis(ar.beta, k, 1)[:, 0]
+def _eval(ar: AffineRows, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``f(y) = min_k d_k(y)`` and a supergradient (the slope of an active row) at points
+    ``y`` of shape (S, P); both results have shape (S, P)."""
+    S, P = y.shape
+    r = ar.alpha.shape[1]
+    Y = y[:, :, None]
+    root = np.sqrt(np.maximum((ar.A[:, None] * Y + 2.0 * ar.B[:, None]) * Y + ar.C[:, None], 0.0))
+    d = ar.alpha[:, None] + ar.beta[:, None] * Y - ar.c[:, None] * root  # (S, P, r)
+    k = d.argmin(axis=2)  # (S, P)
+    flat = k.ravel() + r * np.arange(S * P)
+    f = d.ravel()[flat].reshape(S, P)
+    rk = root.ravel()[flat].reshape(S, P)
+    si = np.arange(S)[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        dnorm = np.where(rk > 0.0, (Ak * y + Bk) / rk, 0.0)
-    return f, bk - ck * dnorm
+        dnorm = np.where(rk > 0.0, (ar.A[si, k] * y + ar.B[si, k]) / rk, 0.0)
+    return f, ar.beta[si, k] - ar.c[si, k] * dnorm, k
 
 
-def maximise_1d(ar: AffineRows, atol: float = INNER_ATOL) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _limits(ar: AffineRows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A bracket [lo, hi] (S,) that contains every maximiser, and f(0) (S,).
+
+    At a maximiser every row is >= f(0). A row whose norm term grows faster than its linear
+    part bounds |y| (the force limits always do); a linear row bounds one side.
+    """
+    rootC = np.sqrt(ar.C)
+    f0 = np.min(ar.alpha - ar.c * rootC, axis=1)
+    grow = ar.c * np.sqrt(ar.A) - np.abs(ar.beta)
+    linear = (ar.c == 0.0) | (ar.A == 0.0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        reach = np.where(grow > 0.0, (ar.alpha + ar.c * rootC - f0[:, None]) / grow, np.inf).min(axis=1)
+        lin_slack = ar.alpha - ar.c * rootC - f0[:, None]
+        up = np.where(linear & (ar.beta < 0.0), lin_slack / -ar.beta, np.inf).min(axis=1)
+        down = np.where(linear & (ar.beta > 0.0), -lin_slack / ar.beta, -np.inf).max(axis=1)
+    hi = np.minimum(reach, up)
+    lo = np.maximum(-reach, down)
+    constant = np.all((ar.A == 0.0) & (ar.beta == 0.0), axis=1)  # e = 0 (dim F_a = 0)
+    hi[constant] = 0.0
+    lo[constant] = 0.0
+    if not (np.all(np.isfinite(hi)) and np.all(np.isfinite(lo))):
+        raise SolverError("inner problem unbounded: no force limit bounds the internal force")
+    return np.minimum(lo, 0.0), np.maximum(hi, 0.0), f0
+
+
+@dataclass
+class LineSearch:
+    """State of S one-dimensional searches: a bracket with values and slopes at both ends, and
+    certified bounds ``lb <= max f <= ub`` (``lb`` attained at ``y``). Arrays of shape (S,)."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    flo: np.ndarray
+    glo: np.ndarray
+    fhi: np.ndarray
+    ghi: np.ndarray
+    klo: np.ndarray
+    khi: np.ndarray
+    lb: np.ndarray
+    y: np.ndarray
+    ub: np.ndarray
+
+    def take(self, idx: np.ndarray) -> LineSearch:
+        return LineSearch(*(getattr(self, f)[idx] for f in self.__dataclass_fields__))
+
+
+def line_bounds(ar: AffineRows, points: int) -> LineSearch:
+    """Evaluate f on a grid of ``points`` per problem: certified bounds and a narrow bracket.
+
+    For concave f, the maximiser lies between the last grid point with a positive slope and the
+    first with a non-positive one, and the tangents there bound the maximum from above.
+    """
+    lo, hi, _ = _limits(ar)
+    S = lo.shape[0]
+    u = np.linspace(0.0, 1.0, max(points, 2))
+    ys = lo[:, None] + (hi - lo)[:, None] * u[None, :]  # (S, P)
+    f, g, k = _eval(ar, ys)
+    P = ys.shape[1]
+    down = g <= 0.0
+    j = np.where(down.any(axis=1), down.argmax(axis=1), P)  # first non-increasing point
+    left = np.clip(j - 1, 0, P - 1)
+    right = np.clip(j, 0, P - 1)
+    s = np.arange(S)
+    best = f.argmax(axis=1)
+    st = LineSearch(
+        lo=ys[s, left], hi=ys[s, right], flo=f[s, left], glo=g[s, left], fhi=f[s, right],
+        ghi=g[s, right], klo=k[s, left], khi=k[s, right], lb=f[s, best], y=ys[s, best],
+        ub=np.full(S, np.inf),
+    )
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        yx = (st.fhi - st.flo + st.glo * st.lo - st.ghi * st.hi) / (st.glo - st.ghi)
+        ux = st.flo + st.glo * (yx - st.lo)
+    ux = np.where(np.isfinite(ux), ux, np.inf)
+    # Maximum at an end of the first bracket (f monotone there), or between left and right.
+    st.ub = np.where(j == 0, f[:, 0], np.where(j == P, f[:, -1], np.maximum(ux, st.lb)))
+    return st
+
+
+def _peaks(ar: AffineRows, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closed-form peak of row ``k[s]`` of each problem: (has_peak, y_peak, peak value)."""
+    s = np.arange(k.shape[0])
+    al, be, c, A, B, C = (getattr(ar, f)[s, k] for f in ("alpha", "beta", "c", "A", "B", "C"))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        safeA = np.where(A > 0.0, A, 1.0)
+        D = np.maximum(C - B * B / safeA, 0.0)
+        grow2 = c * c * A - be * be
+        has = (c > 0.0) & (A > 0.0) & (grow2 > 0.0)
+        yp = np.where(has, be * np.sqrt(D) / (np.sqrt(safeA) * np.sqrt(np.where(has, grow2, 1.0))) - B / safeA, 0.0)
+        val = al + be * yp - c * np.sqrt(np.maximum(A * yp * yp + 2.0 * B * yp + C, 0.0))
+    return has, yp, val
+
+
+def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSearch:
+    """Shrink the brackets until ``ub - lb <= atol`` for every problem (modifies ``st``).
+
+    The peaks of the rows active at both ends are tried first (each row's peak value bounds
+    the maximum from above, and is attained when the row is active there); then a cutting-plane
+    step (the tangents' intersection) alternates with bisection when it stalls.
+    """
+    for k in (st.klo, st.khi):
+        has, yp, val = _peaks(ar, k)
+        st.ub = np.where(has, np.minimum(st.ub, np.maximum(val, st.lb)), st.ub)
+        yc = np.clip(yp, st.lo, st.hi)
+        fc, _, _ = _eval(ar, yc[:, None])
+        better = has & (fc[:, 0] > st.lb)
+        st.lb = np.where(better, fc[:, 0], st.lb)
+        st.y = np.where(better, yc, st.y)
+    active = (st.ub - st.lb) > atol
+    width = st.hi - st.lo
+    cut_ok = np.ones(active.shape, dtype=bool)
+    for _ in range(MAX_BRACKET_ITERATIONS):
+        if not active.any():
+            break
+        idx = np.flatnonzero(active)
+        lo, hi = st.lo[idx], st.hi[idx]
+        flo, glo, fhi, ghi = st.flo[idx], st.glo[idx], st.fhi[idx], st.ghi[idx]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
+        ok = cut_ok[idx] & np.isfinite(yx) & (yx > lo) & (yx < hi)
+        y = np.where(ok, yx, 0.5 * (lo + hi))
+        f, g, _ = _eval(_take(ar, idx), y[:, None])
+        f, g = f[:, 0], g[:, 0]
+        better = f > st.lb[idx]
+        st.lb[idx] = np.where(better, f, st.lb[idx])
+        st.y[idx] = np.where(better, y, st.y[idx])
+        right = g > 0.0
+        st.lo[idx] = np.where(right, y, lo)
+        st.flo[idx] = np.where(right, f, flo)
+        st.glo[idx] = np.where(right, g, glo)
+        st.hi[idx] = np.where(right, hi, y)
+        st.fhi[idx] = np.where(right, fhi, f)
+        st.ghi[idx] = np.where(right, ghi, g)
+        lo, hi = st.lo[idx], st.hi[idx]
+        flo, glo, fhi, ghi = st.flo[idx], st.glo[idx], st.fhi[idx], st.ghi[idx]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
+            ux = flo + glo * (yx - lo)
+        ux = np.where(np.isfinite(ux), np.maximum(ux, st.lb[idx]), np.inf)
+        ub = np.minimum(st.ub[idx], ux)
+        st.ub[idx] = np.where(g == 0.0, f, ub)  # a zero slope is a certified maximum
+        new_width = hi - lo
+        cut_ok[idx] = new_width <= SHRINK_FOR_CUT * width[idx]
+        width[idx] = new_width
+        active[idx] = (st.ub[idx] - st.lb[idx]) > atol
+    return st
+
+
+def maximise_1d(ar: AffineRows, atol: float = INNER_ATOL, points: int | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact ``max_y min_k d_k(y)`` for S one-dimensional problems at once.
 
     Returns:
@@ -132,108 +290,14 @@ def maximise_1d(ar: AffineRows, atol: float = INNER_ATOL) -> tuple[np.ndarray, n
         SolverError: a problem is unbounded (no constraint limits ``|y|``).
     """
     S = ar.alpha.shape[0]
-    zero = np.zeros(S)
-    f0 = np.min(ar.alpha - ar.c * np.sqrt(ar.C), axis=1)  # f(0), (S,)
-    # Bracket: at the maximiser every row is >= f(0). A row whose norm term grows faster than
-    # its linear part bounds |y| (the force limits always do); a linear row bounds one side.
-    sA = np.sqrt(ar.A)
-    grow = ar.c * sA - np.abs(ar.beta)
-    linear = (ar.c == 0.0) | (ar.A == 0.0)
-    slack = ar.alpha + ar.c * np.sqrt(ar.C) - f0[:, None]  # >= 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        reach = np.where(grow > 0.0, slack / grow, np.inf)
-        lin_slack = ar.alpha - ar.c * np.sqrt(ar.C) - f0[:, None]
-        up = np.where(linear & (ar.beta < 0.0), lin_slack / -ar.beta, np.inf)
-        down = np.where(linear & (ar.beta > 0.0), -lin_slack / ar.beta, -np.inf)
-    hi = np.minimum(np.min(reach, axis=1), np.min(up, axis=1))
-    lo = np.maximum(-np.min(reach, axis=1), np.max(down, axis=1))
-    constant = np.all((ar.A == 0.0) & (ar.beta == 0.0), axis=1)  # e = 0 (dim F_a = 0)
-    hi[constant] = 0.0
-    lo[constant] = 0.0
-    if not (np.all(np.isfinite(hi)) and np.all(np.isfinite(lo))):
-        raise SolverError("inner problem unbounded: no force limit bounds the internal force")
-    hi = np.maximum(hi, 0.0)
-    lo = np.minimum(lo, 0.0)
-
-    # 1. Peaks of the individual rows, in closed form; certified when the row is active there.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        safeA = np.where(ar.A > 0.0, ar.A, 1.0)
-        D = np.maximum(ar.C - ar.B**2 / safeA, 0.0)
-        den = np.sqrt(safeA) * np.sqrt(np.maximum(ar.c**2 * ar.A - ar.beta**2, 0.0))
-        has_peak = (ar.c > 0.0) & (ar.A > 0.0) & (grow > 0.0)
-        ypk = np.where(has_peak, ar.beta * np.sqrt(D) / den - ar.B / safeA, 0.0)
-    ypk = np.nan_to_num(ypk)
-    inside = (ypk >= lo[:, None]) & (ypk <= hi[:, None])
-    ypk = np.clip(ypk, lo[:, None], hi[:, None])  # (S, r)
-    F = ar.values(ypk)  # (S, r, r)
-    fpk = F.min(axis=2)  # f at each candidate
-    own = np.take_along_axis(F, np.arange(F.shape[1])[None, :, None], 2)[:, :, 0]  # d_k(y_k)
-    certified = has_peak & inside & np.isfinite(own) & (own - fpk <= atol)
-    best_k = np.argmax(fpk, axis=1)
-    best = fpk[np.arange(S), best_k]
-    y_best = ypk[np.arange(S), best_k]
-    gap = np.where(certified.any(axis=1), 0.0, np.inf)
-    # With a certified peak the maximum is that row's own peak value.
-    cert_val = np.where(certified, own, -np.inf).max(axis=1)
-    gap = np.where(np.isfinite(cert_val), np.maximum(cert_val - best, 0.0), gap)
-
-    todo = np.flatnonzero(gap > atol)
-    if todo.size:
-        v, y, g = _bracket(_take(ar, todo), lo[todo], hi[todo], f0[todo], zero[todo], atol)
-        better = v > best[todo]
-        best[todo] = np.where(better, v, best[todo])
-        y_best[todo] = np.where(better, y, y_best[todo])
-        gap[todo] = g
-    return best, y_best, gap
+    if points is None:
+        points = int(np.clip(GRID_BUDGET // max(S, 1), GRID_MIN, GRID_MAX))
+    st = refine(ar, line_bounds(ar, points), atol)
+    return st.lb, st.y, np.maximum(st.ub - st.lb, 0.0)
 
 
 def _take(ar: AffineRows, idx: np.ndarray) -> AffineRows:
     return AffineRows(*(getattr(ar, f)[idx] for f in ("alpha", "beta", "c", "A", "B", "C")))
-
-
-def _bracket(ar, lo, hi, f_mid, y_mid, atol):
-    """Cutting-plane search on [lo, hi] for concave f; returns (value, y, certified gap)."""
-    flo, glo = _value_and_slope(ar, lo)
-    fhi, ghi = _value_and_slope(ar, hi)
-    lb = np.maximum(np.maximum(flo, fhi), f_mid)
-    yb = np.where(flo >= fhi, lo, hi)
-    yb = np.where(f_mid >= lb, y_mid, yb)
-    # If f already decreases at lo (or increases at hi) the maximum is that end.
-    at_lo = glo <= 0.0
-    at_hi = ghi >= 0.0
-    ub = np.where(at_lo, flo, np.where(at_hi, fhi, np.inf))
-    active = ~(at_lo | at_hi)
-    width = hi - lo
-    cut_ok = np.ones_like(lo, dtype=bool)
-    for _ in range(MAX_BRACKET_ITERATIONS):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
-            ux = flo + glo * (yx - lo)
-        ub = np.where(active, np.minimum(ub, np.where(np.isfinite(ux), ux, np.inf)), ub)
-        active &= (ub - lb) > atol
-        if not active.any():
-            break
-        mid = 0.5 * (lo + hi)
-        ok = np.isfinite(yx) & (yx > lo) & (yx < hi)
-        y = np.where(cut_ok & ok, yx, mid)
-        f, g = _value_and_slope(ar, y)
-        improve = f > lb
-        lb = np.where(active & improve, f, lb)
-        yb = np.where(active & improve, y, yb)
-        go_right = g > 0.0
-        new_lo = np.where(active & go_right, y, lo)
-        new_hi = np.where(active & ~go_right, y, hi)
-        flo = np.where(active & go_right, f, flo)
-        glo = np.where(active & go_right, g, glo)
-        fhi = np.where(active & ~go_right, f, fhi)
-        ghi = np.where(active & ~go_right, g, ghi)
-        new_width = new_hi - new_lo
-        cut_ok = new_width <= SHRINK_FOR_CUT * width
-        lo, hi, width = new_lo, new_hi, new_width
-        # A zero slope is a certified maximum.
-        flat = active & (g == 0.0)
-        ub = np.where(flat, f, ub)
-    return lb, yb, np.maximum(ub - lb, 0.0)
 
 
 # ---------------------------------------------------------------------------------- conic
@@ -302,7 +366,65 @@ def solve_conic(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np
     if status not in ("Solved", "AlmostSolved"):
         raise SolverError(f"Clarabel did not solve the inner SOCP: {status}")
     x = np.asarray(sol.x)
-    return float(x[-1]), x[:m]
+    return polish(rows, applies, t0, E, x[:m])
+
+
+def _rows_at(rows: ConstraintRows, idx: np.ndarray, t0: np.ndarray, E: np.ndarray, y: np.ndarray):
+    """Values (k,) and gradients in y (k, m) of rows ``idx`` at ``y``."""
+    m = E.shape[1]
+    T = t0.reshape(-1, 3)[rows.contact[idx]]  # (k, 3)
+    V = E.reshape(t0.size // 3, 3, m)[rows.contact[idx]]  # (k, 3, m)
+    p = T + V @ y  # (k, 3)
+    proj = np.ones((idx.size, 3))
+    proj[rows.norm[idx] == NORM_TANGENT, 2] = 0.0
+    proj[rows.norm[idx] == NORM_NONE] = 0.0
+    pp = p * proj
+    norm = np.linalg.norm(pp, axis=1)
+    c = rows.c[idx]
+    val = np.einsum("kj,kj->k", rows.a[idx], p) + rows.b[idx] - c * norm
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = np.where(norm[:, None] > 0.0, pp / norm[:, None], 0.0)
+    grad = np.einsum("kj,kjm->km", rows.a[idx] - c[:, None] * unit, V)
+    return val, grad
+
+
+def polish(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray, y: np.ndarray,
+           active_tol: float = POLISH_ACTIVE_TOL) -> tuple[float, np.ndarray]:
+    """Refine an interior-point solution by Newton's method on its active constraints.
+
+    At a vertex of the max-min, ``m + 1`` rows are equal to the optimum ``s``: Newton on
+    ``d_k(y) = s`` for those rows converges quadratically from the solver's point. The polished
+    point is kept only if its ``d_min`` is higher (every point's ``d_min`` is attained, so this
+    can only move the value towards the true maximum).
+
+    Returns:
+        ``(d_min, y)`` at the better of the two points.
+    """
+    m = E.shape[1]
+    idx = np.flatnonzero(applies)
+    val, _ = _rows_at(rows, idx, t0, E, y)
+    best_v, best_y = float(val.min()), y
+    if m == 0:
+        return best_v, y
+    order = np.argsort(val)
+    act = idx[order[: m + 1]]
+    if val[order[m]] - val[order[0]] > active_tol:
+        return best_v, y  # fewer than m + 1 active rows: a smooth peak, keep the solver's point
+    x = np.concatenate([y, [best_v]])
+    for _ in range(POLISH_ITERATIONS):
+        v, g = _rows_at(rows, act, t0, E, x[:m])
+        F = v - x[m]
+        Jac = np.hstack([g, -np.ones((m + 1, 1))])
+        try:
+            x = x - np.linalg.solve(Jac, F)
+        except np.linalg.LinAlgError:
+            break
+        if np.max(np.abs(F)) <= 1e-15 * (1.0 + abs(x[m])):
+            break
+    val2, _ = _rows_at(rows, idx, t0, E, x[:m])
+    if np.all(np.isfinite(val2)) and val2.min() > best_v:
+        return float(val2.min()), x[:m]
+    return best_v, best_y
 
 
 def solve_lp(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray,
@@ -327,4 +449,4 @@ def solve_lp(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.nd
     if not solution.found:
         raise SolverError("qpsolvers/clarabel did not solve the inner LP")
     x = np.asarray(solution.x)
-    return float(x[-1]), x[:m]
+    return polish(rows, applies, t0, E, x[:m])

@@ -307,9 +307,12 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     best_val, best = -math.inf, None
     checked = feasible_count = solved = 0
 
+    seen = np.zeros(total, dtype=bool)
+
     def visit(indices: np.ndarray) -> None:
         nonlocal best_val, best, checked, feasible_count, solved
-        indices = indices[ub[indices] > best_val]
+        indices = indices[(ub[indices] > best_val) & ~seen[indices]]
+        seen[indices] = True
         if indices.size == 0:
             return
         codes = np.stack(np.unravel_index(indices, (3,) * n), axis=1).astype(np.int8)
