@@ -176,3 +176,12 @@ def test_not_immobilised_json(tmp_path):
     out = json.loads(proc.stdout)
     assert out["cr"] is None and out["pcr"] is None and out["pgr"] is None
     assert isinstance(out.get("reason"), str) and out["reason"]
+
+
+def test_empty_contact_list(tmp_path):
+    """A file with no contacts: non-zero exit, no traceback, a one-line message."""
+    path = write(tmp_path, "empty.json", '{"contacts": []}')
+    proc = run_cli(str(path))
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert len([ln for ln in proc.stderr.splitlines() if ln.strip()]) <= 1

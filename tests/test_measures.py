@@ -132,6 +132,25 @@ def test_pinch_pcr_without_squeeze_dof():
     assert rel_close(res.value, expected, HAND_RTOL)
 
 
+def test_pinch_zero_jacobian_has_no_internal_forces():
+    """A joint that moves no contact point (J = 0) controls no internal force: m = 0 and PCR
+    is the q = 0 closed form -L / sqrt(1 + mu^2) / sigma_max."""
+    g = two_pinches(**PINCH)
+    g.hand_jacobian = np.zeros((12, 1))
+    h = pinch_closed_form(**PINCH)
+    res = rb.potential_contact_robustness(snap_of(g))
+    assert res.internal_dim == 0
+    expected = -h["lift"] / np.sqrt(1 + PINCH["mu"] ** 2) / h["sigma"]
+    assert rel_close(res.value, expected, HAND_RTOL)
+
+
+def test_zero_forces_cr_is_zero():
+    """No measured force at all: d_c = d_f = 0 at every contact, so CR = 0 exactly."""
+    g = two_pinches(**PINCH)
+    g.forces = np.zeros((4, 3))
+    assert rb.contact_robustness(snap_of(g)).value == 0.0
+
+
 def test_pcr_bigger_fmax_helps_pinch():
     """A higher force limit lets the squeeze grow: PCR(f_max) increases (closed form both)."""
     lo = rb.potential_contact_robustness(snap_of(two_pinches(**{**PINCH, "fmax": 10.0})))

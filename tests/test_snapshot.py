@@ -378,3 +378,15 @@ def test_from_dict_does_not_mutate_input():
     before = copy.deepcopy(d)
     rb.GraspSnapshot.from_dict(d)
     assert d == before
+
+
+def test_empty_contact_list_is_handled():
+    """No contacts: either rejected as a SnapshotError naming contacts, or analysed as "not
+    immobilised" (None values with a reason) -- never a bare numpy error."""
+    try:
+        snap = rb.GraspSnapshot.from_dict({"contacts": []})
+    except rb.SnapshotError as err:
+        assert "contacts" in str(err)
+        return
+    a = rb.analyze(snap)
+    assert a.cr.value is None and a.cr.reason
