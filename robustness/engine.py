@@ -75,8 +75,7 @@ class GraspModel:
         k = snapshot.stiffness
         self.ks = np.stack([k[:, 0], k[:, 0], k[:, 1]], axis=1)  # (n, 3)
         self.rows = (
-            constraint_rows(snapshot.friction, snapshot.max_force, snapshot.friction_model,
-                            snapshot.pyramid_sides)
+            constraint_rows(snapshot.friction, snapshot.max_force, snapshot.friction_model, snapshot.pyramid_sides)
             if snapshot.max_force is not None
             else None
         )

@@ -196,8 +196,16 @@ def line_bounds(ar: AffineRows, points: int) -> LineSearch:
     s = np.arange(S)
     best = f.argmax(axis=1)
     st = LineSearch(
-        lo=ys[s, left], hi=ys[s, right], flo=f[s, left], glo=g[s, left], fhi=f[s, right],
-        ghi=g[s, right], klo=k[s, left], khi=k[s, right], lb=f[s, best], y=ys[s, best],
+        lo=ys[s, left],
+        hi=ys[s, right],
+        flo=f[s, left],
+        glo=g[s, left],
+        fhi=f[s, right],
+        ghi=g[s, right],
+        klo=k[s, left],
+        khi=k[s, right],
+        lb=f[s, best],
+        y=ys[s, best],
         ub=np.full(S, np.inf),
     )
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -278,8 +286,9 @@ def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSear
     return st
 
 
-def maximise_1d(ar: AffineRows, atol: float = INNER_ATOL, points: int | None = None
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def maximise_1d(
+    ar: AffineRows, atol: float = INNER_ATOL, points: int | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact ``max_y min_k d_k(y)`` for S one-dimensional problems at once.
 
     Returns:
@@ -327,8 +336,9 @@ def _conic_data(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np
     return np.array(lin_A).reshape(-1, m + 1), np.array(lin_b), soc
 
 
-def solve_conic(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray,
-                tol: float = CONIC_TOL) -> tuple[float, np.ndarray]:
+def solve_conic(
+    rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray, tol: float = CONIC_TOL
+) -> tuple[float, np.ndarray]:
     """Solve the inner problem as an SOCP with Clarabel (any ``m``, any friction model).
 
     Args:
@@ -388,8 +398,14 @@ def _rows_at(rows: ConstraintRows, idx: np.ndarray, t0: np.ndarray, E: np.ndarra
     return val, grad
 
 
-def polish(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray, y: np.ndarray,
-           active_tol: float = POLISH_ACTIVE_TOL) -> tuple[float, np.ndarray]:
+def polish(
+    rows: ConstraintRows,
+    applies: np.ndarray,
+    t0: np.ndarray,
+    E: np.ndarray,
+    y: np.ndarray,
+    active_tol: float = POLISH_ACTIVE_TOL,
+) -> tuple[float, np.ndarray]:
     """Refine an interior-point solution by Newton's method on its active constraints.
 
     At a vertex of the max-min, ``m + 1`` rows are equal to the optimum ``s``: Newton on
@@ -427,8 +443,9 @@ def polish(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndar
     return best_v, best_y
 
 
-def solve_lp(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray,
-             tol: float = CONIC_TOL) -> tuple[float, np.ndarray]:
+def solve_lp(
+    rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray, tol: float = CONIC_TOL
+) -> tuple[float, np.ndarray]:
     """Solve the inner problem of the pyramidal friction model as an LP through qpsolvers.
 
     Same arguments and result as :func:`solve_conic`; every applicable row must be linear.
@@ -440,12 +457,12 @@ def solve_lp(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.nd
     if soc:
         raise SolverError("the LP path needs the pyramidal friction model (all constraints linear)")
     problem = qpsolvers.Problem(
-        P=sp.csc_matrix((m + 1, m + 1)), q=np.concatenate([np.zeros(m), [-1.0]]),
-        G=sp.csc_matrix(lin_A), h=lin_b,
+        P=sp.csc_matrix((m + 1, m + 1)),
+        q=np.concatenate([np.zeros(m), [-1.0]]),
+        G=sp.csc_matrix(lin_A),
+        h=lin_b,
     )
-    solution = qpsolvers.solve_problem(
-        problem, solver="clarabel", tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol
-    )
+    solution = qpsolvers.solve_problem(problem, solver="clarabel", tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol)
     if not solution.found:
         raise SolverError("qpsolvers/clarabel did not solve the inner LP")
     x = np.asarray(solution.x)

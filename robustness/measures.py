@@ -87,8 +87,17 @@ def _binding(d: np.ndarray) -> tuple[float, Binding | None]:
 
 def _empty(model: GraspModel, cls, reason: str, **extra):
     n = model.n
-    return cls(value=None, immobilised=False, reason=reason, sigma_max=None, d_min=None, binding=None,
-               distances=np.full((n, 3), np.nan), forces=model.t.reshape(n, 3).copy(), **extra)
+    return cls(
+        value=None,
+        immobilised=False,
+        reason=reason,
+        sigma_max=None,
+        d_min=None,
+        binding=None,
+        distances=np.full((n, 3), np.nan),
+        forces=model.t.reshape(n, 3).copy(),
+        **extra,
+    )
 
 
 # ------------------------------------------------------------------------------------ CR
@@ -106,8 +115,16 @@ def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     d = constraint_distances(p, snap.friction, None, None, snap.friction_model, snap.pyramid_sides)
     d_min, binding = _binding(d)
     sig = float(batch.sigma[0])
-    return CRResult(value=d_min / sig, immobilised=True, reason=None, sigma_max=sig, d_min=d_min,
-                    binding=binding, distances=d, forces=p.copy())
+    return CRResult(
+        value=d_min / sig,
+        immobilised=True,
+        reason=None,
+        sigma_max=sig,
+        d_min=d_min,
+        binding=binding,
+        distances=d,
+        forces=p.copy(),
+    )
 
 
 # ------------------------------------------------------------------------- inner solves
@@ -143,18 +160,29 @@ def _solve_one(model: GraspModel, applies: np.ndarray, t0: np.ndarray, E: np.nda
     return solve_conic(model.rows, applies, t0, E)
 
 
-def _result_for_state(model: GraspModel, codes: np.ndarray, sigma: float, t0: np.ndarray,
-                      E: np.ndarray, y: np.ndarray, cls, **extra):
+def _result_for_state(
+    model: GraspModel, codes: np.ndarray, sigma: float, t0: np.ndarray, E: np.ndarray, y: np.ndarray, cls, **extra
+):
     snap = model.snapshot
     t = t0 + (E @ y if E.shape[1] else 0.0)
     p = t.reshape(model.n, 3)
-    d = constraint_distances(p, snap.friction, snap.max_force, codes, snap.friction_model,
-                             snap.pyramid_sides)
+    d = constraint_distances(p, snap.friction, snap.max_force, codes, snap.friction_model, snap.pyramid_sides)
     d_min, binding = _binding(d)
     world = np.einsum("nij,nj->ni", model.frames, p)
-    return cls(value=d_min / sigma, immobilised=True, reason=None, sigma_max=float(sigma), d_min=d_min,
-               binding=binding, distances=d, forces=p.copy(), y_star=np.asarray(y, dtype=float),
-               forces_star_world=world, internal_dim=int(E.shape[1]), **extra)
+    return cls(
+        value=d_min / sigma,
+        immobilised=True,
+        reason=None,
+        sigma_max=float(sigma),
+        d_min=d_min,
+        binding=binding,
+        distances=d,
+        forces=p.copy(),
+        y_star=np.asarray(y, dtype=float),
+        forces_star_world=world,
+        internal_dim=int(E.shape[1]),
+        **extra,
+    )
 
 
 def _need_max_force(model: GraspModel, who: str) -> None:
@@ -182,8 +210,7 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
         return _empty(model, PCRResult, NOT_IMMOBILISED)
     _, ys = _solve_batch(model, batch, solver)
     m = int(batch.m[0])
-    return _result_for_state(model, batch.codes[0], batch.sigma[0], batch.t0[0], batch.E[0, :, :m],
-                             ys[0], PCRResult)
+    return _result_for_state(model, batch.codes[0], batch.sigma[0], batch.t0[0], batch.E[0, :, :m], ys[0], PCRResult)
 
 
 # ----------------------------------------------------------------------------------- PGR
@@ -242,13 +269,13 @@ def _pgr_exhaustive(model: GraspModel) -> PGRResult:
         solved += 1
         if best is None or v / sig > best[0]:
             best = (v / sig, codes, sig, t0, E, y)
-    counts = dict(states_total=3**model.n, states_checked=len(codes_all), states_feasible=feasible,
-                  states_solved=solved)
+    counts = dict(
+        states_total=3**model.n, states_checked=len(codes_all), states_feasible=feasible, states_solved=solved
+    )
     if best is None:
         return _empty(model, PGRResult, NOT_IMMOBILISED, **counts)
     _, codes, sig, t0, E, y = best
-    return _result_for_state(model, codes, sig, t0, E, y, PGRResult,
-                             states=tuple(STATES[c] for c in codes), **counts)
+    return _result_for_state(model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts)
 
 
 def _outer(tables: np.ndarray, op) -> np.ndarray:
@@ -343,18 +370,15 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
             visit(order[start : start + size])
             start += size
             size *= 2
-    counts = dict(states_total=total, states_checked=checked, states_feasible=feasible_count,
-                  states_solved=solved)
+    counts = dict(states_total=total, states_checked=checked, states_feasible=feasible_count, states_solved=solved)
     if best is None:
         return _empty(model, PGRResult, NOT_IMMOBILISED, **counts)
     codes, sig, t0, E, y = best
-    return _result_for_state(model, codes, sig, t0, E, y, PGRResult,
-                             states=tuple(STATES[c] for c in codes), **counts)
+    return _result_for_state(model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts)
 
 
 # ------------------------------------------------------------------------------- analyze
-def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None,
-            solver: str = "auto") -> GraspAnalysis:
+def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None, solver: str = "auto") -> GraspAnalysis:
     """CR, PCR and PGR of one snapshot, sharing the preparation.
 
     PCR and PGR are ``None`` (with a ``note``) when the snapshot has no ``max_force``.
@@ -362,9 +386,9 @@ def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None,
     model = GraspModel(snapshot)
     cr = contact_robustness(model)
     if model.rows is None:
-        return GraspAnalysis(cr, None, None, model.n,
-                             note="PCR and PGR need contacts[*].max_force, which the snapshot does not give")
+        return GraspAnalysis(
+            cr, None, None, model.n, note="PCR and PGR need contacts[*].max_force, which the snapshot does not give"
+        )
     pcr = potential_contact_robustness(model, solver=solver)
     pgr = potential_grasp_robustness(model, solver=solver, warm_start=warm_start)
     return GraspAnalysis(cr, pcr, pgr, model.n)
-

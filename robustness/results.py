@@ -72,8 +72,10 @@ class CRResult:
     def __str__(self) -> str:
         if self.value is None:
             return f"{self.name}: not immobilised ({self.reason})"
-        return (f"{self.name} = {self.value:.6g} (d_min {self.d_min:.4g} N at {self.binding}, "
-                f"sigma_max {self.sigma_max:.4g})")
+        return (
+            f"{self.name} = {self.value:.6g} (d_min {self.d_min:.4g} N at {self.binding}, "
+            f"sigma_max {self.sigma_max:.4g})"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,8 +98,9 @@ class PCRResult(CRResult):
 
     def to_dict(self) -> dict[str, Any]:
         out = super().to_dict()
-        out.update(y_star=_arr(self.y_star), forces_star_world=_arr(self.forces_star_world),
-                   internal_dim=self.internal_dim)
+        out.update(
+            y_star=_arr(self.y_star), forces_star_world=_arr(self.forces_star_world), internal_dim=self.internal_dim
+        )
         return out
 
 
@@ -124,9 +127,13 @@ class PGRResult(PCRResult):
 
     def to_dict(self) -> dict[str, Any]:
         out = super().to_dict()
-        out.update(states=list(self.states), states_total=self.states_total,
-                   states_checked=self.states_checked, states_feasible=self.states_feasible,
-                   states_solved=self.states_solved)
+        out.update(
+            states=list(self.states),
+            states_total=self.states_total,
+            states_checked=self.states_checked,
+            states_feasible=self.states_feasible,
+            states_solved=self.states_solved,
+        )
         return out
 
 

@@ -111,9 +111,7 @@ class GraspSnapshot:
                 raise SnapshotError("contacts[*].stiffness", _shape(k), f"shape must be ({n}, 2)")
             for i in range(n):
                 if np.any(k[i] <= 0.0):
-                    raise SnapshotError(
-                        f"contacts[{i}].stiffness", k[i].tolist(), "both [k_t, k_n] must be > 0 N/m"
-                    )
+                    raise SnapshotError(f"contacts[{i}].stiffness", k[i].tolist(), "both [k_t, k_n] must be > 0 N/m")
             set_(self, "stiffness", k)
         if self.reference_point is None:
             ref = positions.mean(axis=0) if n > 0 else np.zeros(3)
@@ -185,9 +183,7 @@ class GraspSnapshot:
                 if key not in c:
                     raise SnapshotError(f"contacts[{i}].{key}", None, "required field is missing")
                 cols[key].append(_contact_value(c[key], f"contacts[{i}].{key}", 1 if key == "friction" else 3))
-            cols["stiffness"].append(
-                _contact_value(c.get("stiffness", [1.0, 1.0]), f"contacts[{i}].stiffness", 2)
-            )
+            cols["stiffness"].append(_contact_value(c.get("stiffness", [1.0, 1.0]), f"contacts[{i}].stiffness", 2))
             cols["max_force"].append(
                 None if c.get("max_force") is None else _contact_value(c["max_force"], f"contacts[{i}].max_force", 1)
             )
@@ -253,9 +249,19 @@ class GraspSnapshot:
         fields = {
             name: getattr(self, name)
             for name in (
-                "positions", "normals", "forces", "friction", "max_force", "stiffness",
-                "reference_point", "hand_jacobian", "joint_stiffness", "wrench",
-                "wrench_scale", "friction_model", "pyramid_sides",
+                "positions",
+                "normals",
+                "forces",
+                "friction",
+                "max_force",
+                "stiffness",
+                "reference_point",
+                "hand_jacobian",
+                "joint_stiffness",
+                "wrench",
+                "wrench_scale",
+                "friction_model",
+                "pyramid_sides",
             )
         }
         fields.update(changes)
@@ -370,4 +376,3 @@ def _json_array(value: Any, name: str) -> Any:
     if value is None:
         return None
     return _array(value, name)
-

@@ -21,8 +21,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="inner solver: fastest exact path (auto), Clarabel SOCP for every case, or LP (pyramidal model only)",
     )
     parser.epilog = (
-        "Exit status: 0 analysed, 1 the grasp is not immobilised (measures are null), "
-        "2 the file is missing or invalid."
+        "Exit status: 0 analysed, 1 the grasp is not immobilised (measures are null), 2 the file is missing or invalid."
     )
 
 
@@ -49,8 +48,10 @@ def _fmt(x: float | None, spec: str = ".6g") -> str:
 def format_table(analysis, snapshot) -> str:
     """A readable report: measures, binding constraints, per-contact states and distances."""
     cr, pcr, pgr = analysis.cr, analysis.pcr, analysis.pgr
-    lines = [f"Grasp: {snapshot.n_contacts} contacts, {snapshot.n_joints} controllable joint(s), "
-             f"{'rigid' if snapshot.rigid_joints else 'compliant'} joints, {snapshot.friction_model} friction"]
+    lines = [
+        f"Grasp: {snapshot.n_contacts} contacts, {snapshot.n_joints} controllable joint(s), "
+        f"{'rigid' if snapshot.rigid_joints else 'compliant'} joints, {snapshot.friction_model} friction"
+    ]
     if not cr.immobilised:
         lines.append(f"Not immobilised: {cr.reason}")
         return "\n".join(lines)
@@ -60,17 +61,22 @@ def format_table(analysis, snapshot) -> str:
         if res is None:
             continue
         b = "—" if res.binding is None else f"contact {res.binding.contact} {res.binding.constraint}"
-        lines.append(f"{res.name:<8}{_fmt(res.value):>14}{_fmt(res.d_min, '.4g'):>12}"
-                     f"{_fmt(res.sigma_max, '.4g'):>12}  {b}")
+        lines.append(
+            f"{res.name:<8}{_fmt(res.value):>14}{_fmt(res.d_min, '.4g'):>12}{_fmt(res.sigma_max, '.4g'):>12}  {b}"
+        )
     if analysis.note:
         lines.append(analysis.note)
     if pcr is not None:
         lines.append("")
-        lines.append(f"Controllable internal forces: dim F_a = {pcr.internal_dim}; "
-                     f"PCR maximiser y* = {[round(float(v), 6) for v in pcr.y_star]}")
+        lines.append(
+            f"Controllable internal forces: dim F_a = {pcr.internal_dim}; "
+            f"PCR maximiser y* = {[round(float(v), 6) for v in pcr.y_star]}"
+        )
     if pgr is not None:
-        lines.append(f"PGR search: {pgr.states_total} states, {pgr.states_checked} checked (eq. 12), "
-                     f"{pgr.states_feasible} feasible, {pgr.states_solved} inner problems solved")
+        lines.append(
+            f"PGR search: {pgr.states_total} states, {pgr.states_checked} checked (eq. 12), "
+            f"{pgr.states_feasible} feasible, {pgr.states_solved} inner problems solved"
+        )
         lines.append("")
         lines.append(f"{'contact':<8}{'PGR state':>10}{'d_c':>10}{'d_f':>10}{'|p| [N]':>10}   (measured forces)")
         p = cr.forces
