@@ -101,8 +101,14 @@ class GraspModel:
         Returns:
             ``(feasible, batch)``: which states pass eq. 12 (S,), and their maps.
         """
-        codes = np.asarray(codes, dtype=np.int8).reshape(-1, self.n)
+        codes = np.asarray(codes, dtype=np.int8)
+        codes = codes.reshape(1, -1) if codes.ndim == 1 else codes
         S = codes.shape[0]
+        if self.n == 0:  # nothing holds the object
+            empty = np.zeros(0)
+            return np.zeros(S, dtype=bool), StateBatch(
+                codes[:0], empty, empty.reshape(0, 0), empty.reshape(0, 0, self.q), empty.astype(int)
+            )
         wts = self.stiffness_weights(codes)  # (S, 3n)
         M = (wts @ self._outer).reshape(S, 6, 6)  # G K_s G^T
         GT = self.G.T  # (3n, 6)

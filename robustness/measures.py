@@ -240,6 +240,8 @@ def potential_grasp_robustness(
         raise RobustnessError(
             f"contacts: got {model.n}; PGR searches 3^n states and accepts at most {MAX_PGR_CONTACTS} contacts"
         )
+    if model.n == 0:
+        return _empty(model, PGRResult, NOT_IMMOBILISED, states_total=1)
     if method == "exhaustive":
         return _pgr_exhaustive(model)
     return _pgr_pruned(model, solver, warm_start)
