@@ -264,6 +264,7 @@ def run_scenario(
         contacts_now = getattr(sim, "sensed_contacts", sim.pad_contacts)
         stop_disp = sc.stop_displacement
         pending: list[dict[str, Any]] = []
+        last = n_steps - 1
         for k in range(n_steps):
             w = wrench[k]
             sim.set_grip(grip[k])
@@ -286,7 +287,12 @@ def run_scenario(
             if moved:
                 pending.append(moved)  # written with the next analysed step's line
             joints = np.asarray(sim.joint_angles(), dtype=float)
-            if monitor.due(k):
+            stop_now = (stop_disp is not None and disp > stop_disp) or (
+                stop_after_steps is not None and k + 1 >= stop_after_steps
+            )
+            # The last step is always analysed: the final values describe the final state, and
+            # events still pending reach the JSON lines.
+            if monitor.due(k) or stop_now or k == last:
                 snap = sim.snapshot() if kc else None
                 sample = monitor.analyse(snap, _snapshot_pads(snap, c_pads), step=k, t=t)
                 events = stats.sample(sample, force_mag[k], moment_mag[k], disp) + pending
@@ -309,9 +315,7 @@ def run_scenario(
             stats.t = t
             if bar is not None and (k + 1) % PROGRESS_EVERY == 0:
                 bar.update(PROGRESS_EVERY)
-            if (stop_disp is not None and disp > stop_disp) or (
-                stop_after_steps is not None and k + 1 >= stop_after_steps
-            ):
+            if stop_now:
                 stopped = k + 1 < n_steps
                 break
     except KeyboardInterrupt:

@@ -228,4 +228,4 @@ def test_cli_run_writes_default_paths(tmp_path):
     assert code == 0
     assert (tmp_path / "runs" / "hold.rrd").is_file()
     temporal, _ = read_rrd(tmp_path / "runs" / "hold.rrd")
-    assert len(temporal["/measures/pgr"]["step"]) == 5
+    assert temporal["/measures/pgr"]["step"] == [0, 10, 20, 30, 40, 49]  # every 10 steps, and the last
