@@ -197,8 +197,12 @@ class Sensing:
     @property
     def ideal(self) -> bool:
         """True when sensing is exact (the simulator's own contact forces are used)."""
-        return (not self.in_plane_only and self.force_noise == 0.0 and self.position_noise == 0.0
-                and self.moving_average == 1)
+        return (
+            not self.in_plane_only
+            and self.force_noise == 0.0
+            and self.position_noise == 0.0
+            and self.moving_average == 1
+        )
 
 
 @dataclass(frozen=True)
@@ -239,9 +243,7 @@ class Scenario:
             raise ScenarioError("duration", self.duration, "must be a finite number of seconds > 0")
         if not (math.isfinite(self.settle) and self.settle >= 0):
             raise ScenarioError("settle", self.settle, "must be a finite number of seconds >= 0")
-        if self.analysis_period is not None and not (
-            math.isfinite(self.analysis_period) and self.analysis_period > 0
-        ):
+        if self.analysis_period is not None and not (math.isfinite(self.analysis_period) and self.analysis_period > 0):
             raise ScenarioError("analysis_period", self.analysis_period, "must be a number of seconds > 0")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ScenarioError("seed", self.seed, "must be an integer >= 0")

@@ -32,9 +32,7 @@ def _pulse(i: int, peak: float) -> SmoothPulse:
     return SmoothPulse(start=GAP + i * (RISE + HOLD + FALL + GAP), rise=RISE, hold=HOLD, fall=FALL, peak=peak)
 
 
-DISTURBANCES = tuple(
-    Disturbance(label, _DIRECTIONS[label], _pulse(i, PEAKS[label])) for i, label in enumerate(PEAKS)
-)
+DISTURBANCES = tuple(Disturbance(label, _DIRECTIONS[label], _pulse(i, PEAKS[label])) for i, label in enumerate(PEAKS))
 
 SCENARIO = Scenario(
     name="paper-disturbances",

@@ -24,9 +24,7 @@ SCENARIO = Scenario(
     summary="Ramp a pull on the block until it is lost; report when CR, PCR, PGR hit zero and it moved.",
     duration=DURATION,
     grip=Constant(HOLD_GRIP),
-    disturbances=(
-        Disturbance("pull-out", PULL_OUT, Ramp(START, DURATION, 0.0, RATE * (DURATION - START))),
-    ),
+    disturbances=(Disturbance("pull-out", PULL_OUT, Ramp(START, DURATION, 0.0, RATE * (DURATION - START))),),
     settle=SETTLE,
     stop_displacement=LOST,
     description=(

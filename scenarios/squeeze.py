@@ -19,8 +19,16 @@ SCENARIO = Scenario(
     name="squeeze",
     summary="Ramp the grip set-point up and back: squeezing raises CR towards what PCR says is possible.",
     duration=4.0,
-    grip=Keyframes(((0.0, HOLD_GRIP), (0.5, HOLD_GRIP), (2.0, SQUEEZE_GRIP), (2.5, SQUEEZE_GRIP),
-                    (3.5, HOLD_GRIP), (4.0, HOLD_GRIP))),
+    grip=Keyframes(
+        (
+            (0.0, HOLD_GRIP),
+            (0.5, HOLD_GRIP),
+            (2.0, SQUEEZE_GRIP),
+            (2.5, SQUEEZE_GRIP),
+            (3.5, HOLD_GRIP),
+            (4.0, HOLD_GRIP),
+        )
+    ),
     settle=SETTLE,
     description=(
         "No disturbance: the grip set-point ramps from the hold value up by 0.15 rad and back. "

@@ -178,8 +178,9 @@ class Monitor:
         nan = float("nan")
         if snap is None or snap.n_contacts == 0:
             self.reset()
-            return MonitorSample(step, t, nan, nan, nan, pads, (), pad_state, pad_fn, pad_d, pad_star,
-                                 np.zeros(0), reason="no contact")
+            return MonitorSample(
+                step, t, nan, nan, nan, pads, (), pad_state, pad_fn, pad_d, pad_star, np.zeros(0), reason="no contact"
+            )
         if pads.shape[0] != snap.n_contacts:
             raise ValueError(f"pad_index: got {pads.shape[0]} pads for {snap.n_contacts} contacts")
 
@@ -214,6 +215,21 @@ class Monitor:
         if pgr.value is None:
             reason = pgr.reason or "not immobilised"
         return MonitorSample(
-            step, t, _value(cr), _value(pcr), _value(pgr), pads, states, pad_state, pad_fn, pad_d,
-            pad_star, y_star, cr, pcr, pgr, reason, elapsed,
+            step,
+            t,
+            _value(cr),
+            _value(pcr),
+            _value(pgr),
+            pads,
+            states,
+            pad_state,
+            pad_fn,
+            pad_d,
+            pad_star,
+            y_star,
+            cr,
+            pcr,
+            pgr,
+            reason,
+            elapsed,
         )

@@ -97,8 +97,9 @@ def build_blueprint(pad_names: Sequence[str]) -> Any:
                 rrb.TimeSeriesView(origin="/contacts/distance", name="Distance to violation per pad [N]"),
                 rrb.Tabs(
                     rrb.TimeSeriesView(origin="/disturbance", name="Disturbance [N, N·m]"),
-                    rrb.TimeSeriesView(origin="/contacts/pgr_state",
-                                       name="PGR state per pad (0 stick, 1 slip, 2 detach, 3 none)"),
+                    rrb.TimeSeriesView(
+                        origin="/contacts/pgr_state", name="PGR state per pad (0 stick, 1 slip, 2 detach, 3 none)"
+                    ),
                     rrb.TimeSeriesView(origin="/joints", name="Joint angles [rad]"),
                     rrb.TimeSeriesView(origin="/block", name="Block displacement [mm]"),
                 ),
@@ -227,26 +228,30 @@ class Recorder:
             if arch is not None:
                 rec.log(self._geom_path(i), arch, static=True)
         rec.log("/world/forces", rr.Arrows3D.from_fields(radii=ARROW_RADIUS), static=True)
-        rec.log("/world/forces_star", rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 0.6,
-                                                              colors=[_STAR_COLOR]), static=True)
-        rec.log("/world/contacts", rr.Points3D.from_fields(radii=CONTACT_POINT_RADIUS,
-                                                           colors=[(250, 250, 60)]), static=True)
-        rec.log("/world/disturbance/force",
-                rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 2, colors=[_DISTURBANCE_COLOR]), static=True)
-        rec.log("/world/disturbance/moment",
-                rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 2, colors=[_MOMENT_COLOR]), static=True)
+        rec.log(
+            "/world/forces_star", rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 0.6, colors=[_STAR_COLOR]), static=True
+        )
+        rec.log(
+            "/world/contacts", rr.Points3D.from_fields(radii=CONTACT_POINT_RADIUS, colors=[(250, 250, 60)]), static=True
+        )
+        rec.log(
+            "/world/disturbance/force",
+            rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 2, colors=[_DISTURBANCE_COLOR]),
+            static=True,
+        )
+        rec.log(
+            "/world/disturbance/moment",
+            rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 2, colors=[_MOMENT_COLOR]),
+            static=True,
+        )
         for name, path in MEASURE_ENTITIES.items():
-            rec.log(path, rr.SeriesLines(names=name.upper(), colors=[_MEASURE_COLORS[name]], widths=2),
-                    static=True)
+            rec.log(path, rr.SeriesLines(names=name.upper(), colors=[_MEASURE_COLORS[name]], widths=2), static=True)
         pads = list(self.pad_names)
         rec.log("/contacts/normal_force", rr.SeriesLines(names=pads), static=True)
         rec.log("/contacts/distance", rr.SeriesLines(names=pads), static=True)
-        rec.log("/contacts/pgr_state", rr.SeriesPoints(names=pads, marker_sizes=[2.0] * len(pads)),
-                static=True)
-        rec.log("/disturbance/force", rr.SeriesLines(names="|force| [N]", colors=[_DISTURBANCE_COLOR]),
-                static=True)
-        rec.log("/disturbance/moment", rr.SeriesLines(names="|moment| [N·m]", colors=[_MOMENT_COLOR]),
-                static=True)
+        rec.log("/contacts/pgr_state", rr.SeriesPoints(names=pads, marker_sizes=[2.0] * len(pads)), static=True)
+        rec.log("/disturbance/force", rr.SeriesLines(names="|force| [N]", colors=[_DISTURBANCE_COLOR]), static=True)
+        rec.log("/disturbance/moment", rr.SeriesLines(names="|moment| [N·m]", colors=[_MOMENT_COLOR]), static=True)
         rec.log("/joints/angles", rr.SeriesLines(names=["thumb", "finger A", "finger B"]), static=True)
         rec.log("/joints/setpoint", rr.SeriesLines(names="grip set-point", colors=[(0, 0, 0)]), static=True)
         rec.log("/block/displacement", rr.SeriesLines(names="displacement [mm]"), static=True)
@@ -341,57 +346,84 @@ class Recorder:
         rr, rec = self._rr, self.rec
         n, m = self._n, self._m
         if n:
-            idx = [rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
-                   rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n])]
+            idx = [
+                rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
+                rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n]),
+            ]
             for g in range(len(self.geometry)):
-                rec.send_columns(self._geom_path(g), indexes=idx, columns=rr.Transform3D.columns(
-                    translation=self._geom_pos[:n, g], quaternion=self._geom_quat[:n, g]))
+                rec.send_columns(
+                    self._geom_path(g),
+                    indexes=idx,
+                    columns=rr.Transform3D.columns(
+                        translation=self._geom_pos[:n, g], quaternion=self._geom_quat[:n, g]
+                    ),
+                )
             inc = self._in_contact[:n]
             counts = inc.sum(axis=1)
             pos = self._cpos[:n][inc]  # (total, 3)
             force = self._cforce[:n][inc]
             vec = force * FORCE_ARROW_SCALE
             colors = _STATE_COLORS[self._state[:n][inc].astype(np.int64) + 1]
-            rec.send_columns("/world/contacts", indexes=idx,
-                             columns=rr.Points3D.columns(positions=pos).partition(counts))
-            rec.send_columns("/world/forces", indexes=idx, columns=rr.Arrows3D.columns(
-                origins=pos - vec, vectors=vec, colors=colors).partition(counts))
+            rec.send_columns(
+                "/world/contacts", indexes=idx, columns=rr.Points3D.columns(positions=pos).partition(counts)
+            )
+            rec.send_columns(
+                "/world/forces",
+                indexes=idx,
+                columns=rr.Arrows3D.columns(origins=pos - vec, vectors=vec, colors=colors).partition(counts),
+            )
             w = self._wrench[:n]
             block = self._block[:n]
             fvec = w[:, :3] * FORCE_ARROW_SCALE
             mvec = w[:, 3:] * MOMENT_ARROW_SCALE
-            rec.send_columns("/world/disturbance/force", indexes=idx,
-                             columns=rr.Arrows3D.columns(origins=block - fvec, vectors=fvec))
-            rec.send_columns("/world/disturbance/moment", indexes=idx,
-                             columns=rr.Arrows3D.columns(origins=block, vectors=mvec))
-            rec.send_columns("/disturbance/force", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, :3], axis=1)))
-            rec.send_columns("/disturbance/moment", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, 3:], axis=1)))
-            rec.send_columns("/joints/angles", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=self._joints[:n]).partition(np.full(n, 3)))
-            rec.send_columns("/joints/setpoint", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=self._setpoint[:n]))
-            rec.send_columns("/block/displacement", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=self._disp[:n] * 1e3))
+            rec.send_columns(
+                "/world/disturbance/force", indexes=idx, columns=rr.Arrows3D.columns(origins=block - fvec, vectors=fvec)
+            )
+            rec.send_columns(
+                "/world/disturbance/moment", indexes=idx, columns=rr.Arrows3D.columns(origins=block, vectors=mvec)
+            )
+            rec.send_columns(
+                "/disturbance/force", indexes=idx, columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, :3], axis=1))
+            )
+            rec.send_columns(
+                "/disturbance/moment", indexes=idx, columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, 3:], axis=1))
+            )
+            rec.send_columns(
+                "/joints/angles",
+                indexes=idx,
+                columns=rr.Scalars.columns(scalars=self._joints[:n]).partition(np.full(n, 3)),
+            )
+            rec.send_columns("/joints/setpoint", indexes=idx, columns=rr.Scalars.columns(scalars=self._setpoint[:n]))
+            rec.send_columns(
+                "/block/displacement", indexes=idx, columns=rr.Scalars.columns(scalars=self._disp[:n] * 1e3)
+            )
         if m:
             P = len(self.pad_names)
-            sidx = [rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._s_t[:m])),
-                    rr.TimeColumn(TIMELINE_STEP, sequence=self._s_step[:m])]
+            sidx = [
+                rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._s_t[:m])),
+                rr.TimeColumn(TIMELINE_STEP, sequence=self._s_step[:m]),
+            ]
             for k, path in enumerate(MEASURE_ENTITIES.values()):
                 rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=self._s_meas[:m, k]))
             per_pad = np.full(m, P)
-            for path, data in (("/contacts/normal_force", self._s_fn), ("/contacts/distance", self._s_d),
-                               ("/contacts/pgr_state", self._s_state)):
-                rec.send_columns(path, indexes=sidx,
-                                 columns=rr.Scalars.columns(scalars=data[:m].reshape(-1)).partition(per_pad))
+            for path, data in (
+                ("/contacts/normal_force", self._s_fn),
+                ("/contacts/distance", self._s_d),
+                ("/contacts/pgr_state", self._s_state),
+            ):
+                rec.send_columns(
+                    path, indexes=sidx, columns=rr.Scalars.columns(scalars=data[:m].reshape(-1)).partition(per_pad)
+                )
             star = self._s_star[:m]
             have = ~np.isnan(star[:, :, 0])
             if have.any():
                 cpos = self._contact_positions_for_samples(m)
                 vec = star[have] * FORCE_ARROW_SCALE
-                rec.send_columns("/world/forces_star", indexes=sidx, columns=rr.Arrows3D.columns(
-                    origins=cpos[have] - vec, vectors=vec).partition(have.sum(axis=1)))
+                rec.send_columns(
+                    "/world/forces_star",
+                    indexes=sidx,
+                    columns=rr.Arrows3D.columns(origins=cpos[have] - vec, vectors=vec).partition(have.sum(axis=1)),
+                )
         # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
         # hand them over and start new buffers rather than overwrite them.
         last_state = self._last_state

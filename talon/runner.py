@@ -245,10 +245,23 @@ def run_scenario(
     pad_names = tuple(sim.pad_names)
     monitor = Monitor(pad_names, analysis_every=period_steps(sc.analysis_period, dt), measures=measures)
     rrd = Path(rrd_path) if rrd_path is not None else default_rrd_path(sc.name)
-    props = {"scenario": sc.name, "summary": sc.summary, "duration [s]": sc.duration, "seed": sc.seed,
-             "analysis period [s]": sc.analysis_period or dt, "description": sc.description}
-    recorder = Recorder(rrd, pad_names=pad_names, geometry=sim.geometry(), spawn=spawn,
-                        batch=batch or DEFAULT_BATCH, recording_name=sc.name, properties=props)
+    props = {
+        "scenario": sc.name,
+        "summary": sc.summary,
+        "duration [s]": sc.duration,
+        "seed": sc.seed,
+        "analysis period [s]": sc.analysis_period or dt,
+        "description": sc.description,
+    }
+    recorder = Recorder(
+        rrd,
+        pad_names=pad_names,
+        geometry=sim.geometry(),
+        spawn=spawn,
+        batch=batch or DEFAULT_BATCH,
+        recording_name=sc.name,
+        properties=props,
+    )
     jsonl = None
     stats = _Stats()
     bar = None
@@ -259,8 +272,7 @@ def run_scenario(
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=n_steps, desc=sc.name, unit="step", unit_scale=True, leave=True,
-                       dynamic_ncols=True)
+            bar = tqdm(total=n_steps, desc=sc.name, unit="step", unit_scale=True, leave=True, dynamic_ncols=True)
         contacts_now = getattr(sim, "sensed_contacts", sim.pad_contacts)
         stop_disp = sc.stop_displacement
         pending: list[dict[str, Any]] = []
@@ -303,14 +315,34 @@ def run_scenario(
                         pos = nor = frc = z
                     else:
                         pos, nor, frc = snap.positions, snap.normals, snap.forces
-                    jsonl.write(sample, normals=nor, positions=pos, forces=frc, block_position=block_pos,
-                                displacement=disp, disturbance=w, joint_angles=joints,
-                                grip_setpoint=float(grip[k]), events=events)
+                    jsonl.write(
+                        sample,
+                        normals=nor,
+                        positions=pos,
+                        forces=frc,
+                        block_position=block_pos,
+                        displacement=disp,
+                        disturbance=w,
+                        joint_angles=joints,
+                        grip_setpoint=float(grip[k]),
+                        events=events,
+                    )
             gpos, gquat = sim.geom_poses()
-            recorder.log_step(k, t, geom_positions=gpos, geom_quats_wxyz=gquat, block_position=block_pos,
-                              disturbance=w, joint_angles=joints, grip_setpoint=float(grip[k]),
-                              displacement=disp, contact_pads=c_pads, contact_positions=c_pos,
-                              contact_forces=c_force, sample=sample)
+            recorder.log_step(
+                k,
+                t,
+                geom_positions=gpos,
+                geom_quats_wxyz=gquat,
+                block_position=block_pos,
+                disturbance=w,
+                joint_angles=joints,
+                grip_setpoint=float(grip[k]),
+                displacement=disp,
+                contact_pads=c_pads,
+                contact_positions=c_pos,
+                contact_forces=c_force,
+                sample=sample,
+            )
             stats.steps = k + 1
             stats.t = t
             if bar is not None and (k + 1) % PROGRESS_EVERY == 0:
@@ -330,8 +362,19 @@ def run_scenario(
             if bar is not None:
                 bar.update(stats.steps - bar.n)
                 bar.close()
-    summary = _summary(sc, stats, monitor, dt, wall, force_mag[: stats.steps], moment_mag[: stats.steps],
-                       stopped, interrupted, rrd, jsonl_path)
+    summary = _summary(
+        sc,
+        stats,
+        monitor,
+        dt,
+        wall,
+        force_mag[: stats.steps],
+        moment_mag[: stats.steps],
+        stopped,
+        interrupted,
+        rrd,
+        jsonl_path,
+    )
     if interrupted:
         raise RunInterrupted(summary)
     return summary
@@ -343,8 +386,13 @@ def _make_sim(sc: Any, sim_factory: Callable[..., Any] | None) -> Any:
         from .sensing import SensorModel
 
         s = sc.sensing
-        sensor = SensorModel(in_plane_only=s.in_plane_only, force_noise=s.force_noise,
-                             position_noise=s.position_noise, moving_average=s.moving_average, seed=sc.seed)
+        sensor = SensorModel(
+            in_plane_only=s.in_plane_only,
+            force_noise=s.force_noise,
+            position_noise=s.position_noise,
+            moving_average=s.moving_average,
+            seed=sc.seed,
+        )
     if sim_factory is None:
         from .sim import TalonSim
 
@@ -363,9 +411,19 @@ def _snapshot_pads(snap: Any, c_pads: np.ndarray) -> np.ndarray:
     return c_pads
 
 
-def _summary(sc: Any, st: _Stats, monitor: Any, dt: float, wall: float, force: np.ndarray,
-             moment: np.ndarray, stopped: bool, interrupted: bool, rrd: Path,
-             jsonl_path: str | Path | None) -> RunSummary:
+def _summary(
+    sc: Any,
+    st: _Stats,
+    monitor: Any,
+    dt: float,
+    wall: float,
+    force: np.ndarray,
+    moment: np.ndarray,
+    stopped: bool,
+    interrupted: bool,
+    rrd: Path,
+    jsonl_path: str | Path | None,
+) -> RunSummary:
     sim_duration = st.steps * dt
     measures = {
         m: MeasureStats(None if not st.valued[m] else st.minimum[m], st.final[m], st.valued[m]) for m in MEASURES
@@ -400,11 +458,13 @@ def _fmt(v: float | None, spec: str = ".4g") -> str:
 
 def format_summary(s: RunSummary) -> str:
     """A readable table of the summary."""
-    lines = [f"scenario {s.scenario}: {s.sim_duration:.3f} s simulated in {s.steps} steps "
-             f"({s.analysed} analysed){'  [interrupted]' if s.interrupted else ''}"
-             f"{'  [block lost: stopped early]' if s.stopped_early else ''}",
-             "",
-             f"{'measure':<8}{'min':>12}{'final':>12}{'valued steps':>14}"]
+    lines = [
+        f"scenario {s.scenario}: {s.sim_duration:.3f} s simulated in {s.steps} steps "
+        f"({s.analysed} analysed){'  [interrupted]' if s.interrupted else ''}"
+        f"{'  [block lost: stopped early]' if s.stopped_early else ''}",
+        "",
+        f"{'measure':<8}{'min':>12}{'final':>12}{'valued steps':>14}",
+    ]
     for m in MEASURES:
         ms = s.measures[m]
         lines.append(f"{m.upper():<8}{_fmt(ms.minimum):>12}{_fmt(ms.final):>12}{ms.valued_steps:>14}")
@@ -419,8 +479,7 @@ def format_summary(s: RunSummary) -> str:
     if s.events:
         lines += ["", f"{'event':<14}{'t [s]':>9}{'force [N]':>11}{'moment [N·m]':>14}{'disp [mm]':>11}"]
         for ev in sorted(s.events.values(), key=lambda e: e.step):
-            lines.append(f"{ev.name:<14}{ev.t:>9.3f}{ev.force:>11.3f}{ev.moment:>14.4f}"
-                         f"{ev.displacement * 1e3:>11.3f}")
+            lines.append(f"{ev.name:<14}{ev.t:>9.3f}{ev.force:>11.3f}{ev.moment:>14.4f}{ev.displacement * 1e3:>11.3f}")
     lines.append("")
     lines.append(f"recording: {s.rrd_path}" + (f"   JSON lines: {s.jsonl_path}" if s.jsonl_path else ""))
     return "\n".join(lines)

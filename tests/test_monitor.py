@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-import robustness as R
+import robustness as rb
 from talon.monitor import (
     STATE_DETACH,
     STATE_NONE,
@@ -27,8 +27,8 @@ PGR_PCR_SLACK = 1e-9
 
 
 @pytest.fixture(scope="module")
-def paper_snapshot() -> R.GraspSnapshot:
-    return R.load_snapshot(R.paper_grasp_path())
+def paper_snapshot() -> rb.GraspSnapshot:
+    return rb.load_snapshot(rb.paper_grasp_path())
 
 
 class _Result:
@@ -63,7 +63,7 @@ class _Recording:
         return cr, pcr, pgr
 
 
-def _subset(snap: R.GraspSnapshot, idx: list[int]) -> R.GraspSnapshot:
+def _subset(snap: rb.GraspSnapshot, idx: list[int]) -> rb.GraspSnapshot:
     rows = np.concatenate([[3 * i, 3 * i + 1, 3 * i + 2] for i in idx])
     return snap.replace(
         positions=snap.positions[idx],
@@ -82,7 +82,7 @@ def test_values_equal_fresh_engine_calls(paper_snapshot):
     first = mon.analyse(paper_snapshot, range(6), step=0, t=0.0)
     second = mon.analyse(paper_snapshot, range(6), step=1, t=0.001)  # warm-started PGR
     assert mon.n_warm == 1
-    fresh = R.analyze(paper_snapshot)
+    fresh = rb.analyze(paper_snapshot)
     for s in (first, second):
         assert s.cr == pytest.approx(fresh.cr.value, rel=MEASURE_RTOL)
         assert s.pcr == pytest.approx(fresh.pcr.value, rel=MEASURE_RTOL)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import robustness as R
+import robustness as rb
 from talon.monitor import STATE_NONE, STATE_STICK, MonitorSample
 from talon.recording import (
     FORCE_ARROW_SCALE,
@@ -48,8 +48,20 @@ def _sample(step: int, pads: np.ndarray, value: float) -> MonitorSample:
     fn[pads] = value
     star = np.full((6, 3), np.nan)
     star[pads] = 1.0
-    return MonitorSample(step, step * 1e-3, value, 2 * value, 3 * value, pads, ("stick",) * len(pads), state,
-                         fn, fn / 2, star, np.zeros(1))
+    return MonitorSample(
+        step,
+        step * 1e-3,
+        value,
+        2 * value,
+        3 * value,
+        pads,
+        ("stick",) * len(pads),
+        state,
+        fn,
+        fn / 2,
+        star,
+        np.zeros(1),
+    )
 
 
 def _synthetic(path: Path, n_steps: int, every: int, batch: int) -> list[MonitorSample]:
@@ -63,12 +75,19 @@ def _synthetic(path: Path, n_steps: int, every: int, batch: int) -> list[Monitor
                 s = _sample(k, np.array([0, 1, 2]), 0.01 * k - 0.5 if k != 6 else math.nan)
                 samples.append(s)
             rec.log_step(
-                k, (k + 1) * 1e-3,
-                geom_positions=np.full((2, 3), 0.001 * k), geom_quats_wxyz=np.tile([1.0, 0, 0, 0], (2, 1)),
-                block_position=np.array([0.0, 0.08, 0.0]), disturbance=np.array([k, 0, 0, 0, 0, 0.01 * k]),
-                joint_angles=np.full(3, 0.6), grip_setpoint=0.65, displacement=1e-6 * k,
-                contact_pads=pads, contact_positions=np.full((len(pads), 3), 0.01 * k),
-                contact_forces=np.tile([1.0, 2.0, 3.0], (len(pads), 1)), sample=s,
+                k,
+                (k + 1) * 1e-3,
+                geom_positions=np.full((2, 3), 0.001 * k),
+                geom_quats_wxyz=np.tile([1.0, 0, 0, 0], (2, 1)),
+                block_position=np.array([0.0, 0.08, 0.0]),
+                disturbance=np.array([k, 0, 0, 0, 0, 0.01 * k]),
+                joint_angles=np.full(3, 0.6),
+                grip_setpoint=0.65,
+                displacement=1e-6 * k,
+                contact_pads=pads,
+                contact_positions=np.full((len(pads), 3), 0.01 * k),
+                contact_forces=np.tile([1.0, 2.0, 3.0], (len(pads), 1)),
+                sample=s,
             )
     return samples
 
@@ -79,7 +98,7 @@ def test_synthetic_recording_reads_back(tmp_path):
     n, every = 2345, 3  # several flushes, a partial last batch
     samples = _synthetic(path, n, every, batch=500)
     temporal, static = read_rrd(path)
-    for k, (name, entity) in enumerate(MEASURE_ENTITIES.items()):
+    for name, entity in MEASURE_ENTITIES.items():
         cols = temporal[entity]
         assert cols["step"] == [s.step for s in samples]
         got = np.array([v[0] for v in cols["Scalars:scalars"]])
@@ -109,16 +128,28 @@ def test_jsonl_lines_are_json_with_nulls(tmp_path):
     w = JsonlWriter(path, pad_names=PADS, batch=2)
     for k in range(5):
         s = _sample(k, np.array([1, 4]), math.nan if k == 3 else 0.1 * k)
-        w.write(s, normals=np.tile([1.0, 0, 0], (2, 1)), positions=np.array([[0.1, 0.2, 0.3], [1e-9, 2.0, -3.5]]),
-                forces=np.array([[1.0, np.inf, 0.0], [2.0, 0.0, 0.0]]), block_position=np.zeros(3),
-                displacement=0.0, disturbance=np.arange(6.0), joint_angles=np.zeros(3), grip_setpoint=0.6,
-                events=[{"name": "pgr_zero", "force": 1.5}] if k == 4 else None)
+        w.write(
+            s,
+            normals=np.tile([1.0, 0, 0], (2, 1)),
+            positions=np.array([[0.1, 0.2, 0.3], [1e-9, 2.0, -3.5]]),
+            forces=np.array([[1.0, np.inf, 0.0], [2.0, 0.0, 0.0]]),
+            block_position=np.zeros(3),
+            displacement=0.0,
+            disturbance=np.arange(6.0),
+            joint_angles=np.zeros(3),
+            grip_setpoint=0.6,
+            events=[{"name": "pgr_zero", "force": 1.5}] if k == 4 else None,
+        )
     w.close()
     rows = [json.loads(line) for line in path.read_text().splitlines()]
     assert [r["step"] for r in rows] == list(range(5))
     assert rows[3]["pgr"] is None and rows[2]["pgr"] == pytest.approx(0.6)
-    assert rows[0]["contacts"][0] == {"pad": "p1", "position": [0.1, 0.2, 0.3], "normal": [1, 0, 0],
-                                      "force": [1, None, 0]}
+    assert rows[0]["contacts"][0] == {
+        "pad": "p1",
+        "position": [0.1, 0.2, 0.3],
+        "normal": [1, 0, 0],
+        "force": [1, None, 0],
+    }
     assert rows[0]["contacts"][1]["position"] == [1e-9, 2.0, -3.5]
     assert rows[4]["events"] == [{"name": "pgr_zero", "force": 1.5}] and "events" not in rows[0]
     assert rows[1]["disturbance"] == [0, 1, 2, 3, 4, 5]
@@ -136,10 +167,14 @@ class _Capture:
                 result = fn(snap, **kw)
                 self.values[name].append(math.nan if result.value is None else result.value)
                 return result
+
             return call
 
-        return (wrap("cr", R.contact_robustness), wrap("pcr", R.potential_contact_robustness),
-                wrap("pgr", R.potential_grasp_robustness))
+        return (
+            wrap("cr", rb.contact_robustness),
+            wrap("pcr", rb.potential_contact_robustness),
+            wrap("pgr", rb.potential_grasp_robustness),
+        )
 
 
 def test_hold_run_records_every_step(tmp_path):
@@ -148,8 +183,9 @@ def test_hold_run_records_every_step(tmp_path):
 
     cap = _Capture()
     rrd, jsonl = tmp_path / "hold.rrd", tmp_path / "hold.jsonl"
-    summary = run_scenario("hold", rrd_path=rrd, jsonl_path=jsonl, duration=0.12, progress=False,
-                           measures=cap.measures(), batch=50)
+    summary = run_scenario(
+        "hold", rrd_path=rrd, jsonl_path=jsonl, duration=0.12, progress=False, measures=cap.measures(), batch=50
+    )
     assert summary.steps == summary.analysed == 120
     temporal, _ = read_rrd(rrd)
     for name, entity in MEASURE_ENTITIES.items():
@@ -166,7 +202,7 @@ def test_hold_run_records_every_step(tmp_path):
     assert {"t", "cr", "pcr", "pgr", "pgr_states", "contacts", "block_position", "disturbance"} <= set(rows[0])
 
 
-class _Boom(RuntimeError):
+class _InjectedError(RuntimeError):
     pass
 
 
@@ -178,13 +214,19 @@ def test_error_mid_run_leaves_readable_files(tmp_path):
     class Failing(TalonSim):
         def step(self, n=1):
             if self.steps >= 150 + int(round(0.5 / self.dt)):  # after the 0.5 s settle
-                raise _Boom("injected")
+                raise _InjectedError("injected")
             super().step(n)
 
     rrd, jsonl = tmp_path / "e.rrd", tmp_path / "e.jsonl"
-    with pytest.raises(_Boom):
-        run_scenario("paper-disturbances", rrd_path=rrd, jsonl_path=jsonl, progress=False,
-                     analysis_period=0.01, sim_factory=Failing)
+    with pytest.raises(_InjectedError):
+        run_scenario(
+            "paper-disturbances",
+            rrd_path=rrd,
+            jsonl_path=jsonl,
+            progress=False,
+            analysis_period=0.01,
+            sim_factory=Failing,
+        )
     temporal, _ = read_rrd(rrd)
     assert len(temporal["/world/forces"]["step"]) == 150
     assert len(temporal["/measures/pgr"]["step"]) == 15
@@ -194,8 +236,18 @@ def test_error_mid_run_leaves_readable_files(tmp_path):
 def test_ctrl_c_leaves_readable_files(tmp_path):
     """SIGINT to `python scenarios/hold.py` exits 130 with a readable .rrd matching the JSON lines."""
     rrd, jsonl = tmp_path / "int.rrd", tmp_path / "int.jsonl"
-    cmd = [sys.executable, str(ROOT / "scenarios" / "hold.py"), "--duration", "600", "--rrd", str(rrd),
-           "--jsonl", str(jsonl), "--analysis-period", "0.05"]
+    cmd = [
+        sys.executable,
+        str(ROOT / "scenarios" / "hold.py"),
+        "--duration",
+        "600",
+        "--rrd",
+        str(rrd),
+        "--jsonl",
+        str(jsonl),
+        "--analysis-period",
+        "0.05",
+    ]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + SUBPROCESS_TIMEOUT
     # The progress bar on stderr shows the loop is running; let it run a little past that.

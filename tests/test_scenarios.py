@@ -126,8 +126,12 @@ def test_bad_input_is_one_line_and_status_2(argv, needle, capsys):
 
 def test_script_bad_input_in_a_subprocess():
     """`python scenarios/pull_out.py --seed x`: one line, status 2, no traceback."""
-    proc = subprocess.run([sys.executable, str(ROOT / "scenarios" / "pull_out.py"), "--seed", "x"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "scenarios" / "pull_out.py"), "--seed", "x"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "--seed" in proc.stderr and "Traceback" not in proc.stderr
 
@@ -146,8 +150,14 @@ def _pgr_pcr(rows):
 
 def test_hold_is_still_and_pgr_above_pcr(tmp_path):
     """Holding without disturbance: the block stays put, all six pads touch, PGR >= PCR > 0."""
-    s = run_scenario("hold", rrd_path=tmp_path / "h.rrd", jsonl_path=tmp_path / "h.jsonl", duration=0.5,
-                     analysis_period=COARSE_PERIOD, progress=False)
+    s = run_scenario(
+        "hold",
+        rrd_path=tmp_path / "h.rrd",
+        jsonl_path=tmp_path / "h.jsonl",
+        duration=0.5,
+        analysis_period=COARSE_PERIOD,
+        progress=False,
+    )
     rows = _rows(tmp_path / "h.jsonl")
     _, pgr, pcr = _pgr_pcr(rows)
     assert s.max_displacement < HOLD_STILL
@@ -159,8 +169,13 @@ def test_hold_is_still_and_pgr_above_pcr(tmp_path):
 @pytest.fixture(scope="module")
 def paper_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
-    summary = run_scenario("paper-disturbances", rrd_path=out / "p.rrd", jsonl_path=out / "p.jsonl",
-                           analysis_period=COARSE_PERIOD, progress=False)
+    summary = run_scenario(
+        "paper-disturbances",
+        rrd_path=out / "p.rrd",
+        jsonl_path=out / "p.jsonl",
+        analysis_period=COARSE_PERIOD,
+        progress=False,
+    )
     return summary, _rows(out / "p.jsonl"), out / "p.rrd"
 
 
@@ -203,8 +218,14 @@ def test_squeeze_raises_cr(tmp_path):
     """Squeezing harder pushes the contacts into their cones: CR at the squeeze exceeds CR at hold."""
     from scenarios import squeeze
 
-    s = run_scenario("squeeze", rrd_path=tmp_path / "s.rrd", jsonl_path=tmp_path / "s.jsonl", duration=2.5,
-                     analysis_period=COARSE_PERIOD, progress=False)
+    s = run_scenario(
+        "squeeze",
+        rrd_path=tmp_path / "s.rrd",
+        jsonl_path=tmp_path / "s.jsonl",
+        duration=2.5,
+        analysis_period=COARSE_PERIOD,
+        progress=False,
+    )
     rows = _rows(tmp_path / "s.jsonl")
     t = np.array([r["t"] for r in rows])
     cr = np.array([r["cr"] for r in rows], dtype=float)
@@ -221,8 +242,13 @@ def test_pull_out_reports_zero_crossings_and_when_the_block_moved(tmp_path):
     and the JSON lines; CR (a sufficient condition) reaches zero before the block moves."""
     from scenarios import pull_out
 
-    s = run_scenario("pull-out", rrd_path=tmp_path / "o.rrd", jsonl_path=tmp_path / "o.jsonl",
-                     analysis_period=COARSE_PERIOD, progress=False)
+    s = run_scenario(
+        "pull-out",
+        rrd_path=tmp_path / "o.rrd",
+        jsonl_path=tmp_path / "o.jsonl",
+        analysis_period=COARSE_PERIOD,
+        progress=False,
+    )
     assert s.stopped_early and s.max_displacement > pull_out.LOST
     assert {"cr_zero", "pcr_zero", "pgr_zero", "block_moved"} <= set(s.events)
     moved = s.events["block_moved"]

@@ -21,19 +21,25 @@ class UsageError(Exception):
 def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> None:
     """Add the options of ``talon run`` (values are checked in :func:`run`, as one-line errors)."""
     if with_name:
-        parser.add_argument("name", nargs="?", metavar="NAME",
-                            help="scenario to run (see --list)")
+        parser.add_argument("name", nargs="?", metavar="NAME", help="scenario to run (see --list)")
         parser.add_argument("--list", action="store_true", help="list the scenarios and exit")
-    parser.add_argument("--rrd", metavar="PATH", default=None,
-                        help="Rerun recording to write (default: runs/<scenario>.rrd)")
+    parser.add_argument(
+        "--rrd", metavar="PATH", default=None, help="Rerun recording to write (default: runs/<scenario>.rrd)"
+    )
     parser.add_argument("--spawn", action="store_true", help="also open the Rerun viewer and stream to it")
-    parser.add_argument("--jsonl", metavar="PATH", default=None,
-                        help="also write one JSON object per analysed step to PATH")
-    parser.add_argument("--duration", metavar="SECONDS", default=None,
-                        help="simulated duration (default: the scenario's)")
+    parser.add_argument(
+        "--jsonl", metavar="PATH", default=None, help="also write one JSON object per analysed step to PATH"
+    )
+    parser.add_argument(
+        "--duration", metavar="SECONDS", default=None, help="simulated duration (default: the scenario's)"
+    )
     parser.add_argument("--seed", metavar="N", default=None, help="random seed (default: the scenario's)")
-    parser.add_argument("--analysis-period", metavar="SECONDS", default=None,
-                        help="time between two evaluations of the measures (default: every 1 ms step)")
+    parser.add_argument(
+        "--analysis-period",
+        metavar="SECONDS",
+        default=None,
+        help="time between two evaluations of the measures (default: every 1 ms step)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -116,8 +122,9 @@ def run(args: argparse.Namespace) -> int:
         seed = _seed(args.seed)
         rrd = _out_path(args.rrd, "--rrd")
         jsonl = _out_path(args.jsonl, "--jsonl")
-        overrides = {k: v for k, v in (("duration", duration), ("seed", seed),
-                                       ("analysis_period", period)) if v is not None}
+        overrides = {
+            k: v for k, v in (("duration", duration), ("seed", seed), ("analysis_period", period)) if v is not None
+        }
         scenario = scenario.with_options(**overrides) if overrides else scenario
     except (UsageError, ValueError) as exn:  # ScenarioError is a ValueError
         print(f"{prog}: error: {exn}", file=sys.stderr)
@@ -126,8 +133,9 @@ def run(args: argparse.Namespace) -> int:
     from ..runner import RunInterrupted, format_summary, run_scenario
 
     try:
-        summary = run_scenario(scenario, rrd_path=rrd, jsonl_path=jsonl,
-                               progress=not args.no_progress, spawn=args.spawn)
+        summary = run_scenario(
+            scenario, rrd_path=rrd, jsonl_path=jsonl, progress=not args.no_progress, spawn=args.spawn
+        )
     except RunInterrupted as exn:
         print(format_summary(exn.summary))
         print(f"{prog}: interrupted; the recording so far is in {exn.summary.rrd_path}", file=sys.stderr)
@@ -141,8 +149,9 @@ def run(args: argparse.Namespace) -> int:
 
 def script_main(name: str, argv: list[str] | None = None) -> int:
     """Entry point of ``python scenarios/NAME.py``: the options of ``talon run`` for one scenario."""
-    parser = argparse.ArgumentParser(prog=f"scenarios/{name.replace('-', '_')}.py",
-                                     description=f"Run the '{name}' scenario. {HELP}")
+    parser = argparse.ArgumentParser(
+        prog=f"scenarios/{name.replace('-', '_')}.py", description=f"Run the '{name}' scenario. {HELP}"
+    )
     configure(parser, with_name=False)
     args = parser.parse_args(argv)
     args.name, args.list, args.prog = name, False, parser.prog
