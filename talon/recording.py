@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -78,6 +79,7 @@ _STATE_COLORS[STATE_STICK + 1] = (40, 190, 80, 255)
 _STATE_COLORS[STATE_SLIP + 1] = (250, 150, 20, 255)
 _STATE_COLORS[STATE_DETACH + 1] = (150, 150, 150, 255)
 _STATE_COLORS[STATE_UNKNOWN + 1] = (90, 140, 250, 255)
+_STATE_LABELS = np.array(["", "stick", "slip", "detach", "?"])  # indexed by code + 1
 _STAR_COLOR = (200, 200, 255, 120)
 _DISTURBANCE_COLOR = (230, 40, 200, 255)
 _MOMENT_COLOR = (140, 40, 230, 255)
@@ -109,6 +111,15 @@ def build_blueprint(pad_names: Sequence[str]) -> Any:
         ),
         collapse_panels=True,
     )
+
+
+def _spawn_viewer(rr: Any, recording: Any) -> None:
+    """Start a Rerun viewer, preferring the one installed beside this Python (the venv's)."""
+    beside = Path(sys.executable).with_name("rerun")
+    if beside.is_file():
+        rr.spawn(connect=False, executable_path=str(beside), recording=recording)
+    else:
+        rr.spawn(connect=False, recording=recording)
 
 
 def _ns(seconds: np.ndarray) -> np.ndarray:
@@ -181,10 +192,19 @@ class Recorder:
         if recording_name:
             self.rec.send_recording_name(recording_name)
         blueprint = build_blueprint(self.pad_names)
+        self.spawned = False
         if spawn:
-            self.rec.spawn(connect=False)
-            self.rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=blueprint)
-        else:
+            try:
+                _spawn_viewer(rr, self.rec)
+                self.rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=blueprint)
+                self.spawned = True
+            except Exception as exn:  # no viewer binary, no display: keep the file
+                first = str(exn).strip().splitlines()[0] if str(exn).strip() else type(exn).__name__
+                print(
+                    f"warning: could not open the Rerun viewer ({first}); recording to {self.path} only",
+                    file=sys.stderr,
+                )
+        if not self.spawned:
             self.rec.save(str(self.path), default_blueprint=blueprint)
         self._closed = False
         self.steps_recorded = 0
@@ -227,7 +247,7 @@ class Recorder:
             arch = _geom_archetype(rr, g)
             if arch is not None:
                 rec.log(self._geom_path(i), arch, static=True)
-        rec.log("/world/forces", rr.Arrows3D.from_fields(radii=ARROW_RADIUS), static=True)
+        rec.log("/world/forces", rr.Arrows3D.from_fields(radii=ARROW_RADIUS, show_labels=False), static=True)
         rec.log(
             "/world/forces_star", rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 0.6, colors=[_STAR_COLOR]), static=True
         )
@@ -363,14 +383,17 @@ class Recorder:
             pos = self._cpos[:n][inc]  # (total, 3)
             force = self._cforce[:n][inc]
             vec = force * FORCE_ARROW_SCALE
-            colors = _STATE_COLORS[self._state[:n][inc].astype(np.int64) + 1]
+            codes = self._state[:n][inc].astype(np.int64) + 1
+            colors = _STATE_COLORS[codes]
             rec.send_columns(
                 "/world/contacts", indexes=idx, columns=rr.Points3D.columns(positions=pos).partition(counts)
             )
             rec.send_columns(
                 "/world/forces",
                 indexes=idx,
-                columns=rr.Arrows3D.columns(origins=pos - vec, vectors=vec, colors=colors).partition(counts),
+                columns=rr.Arrows3D.columns(
+                    origins=pos - vec, vectors=vec, colors=colors, labels=_STATE_LABELS[codes]
+                ).partition(counts),
             )
             w = self._wrench[:n]
             block = self._block[:n]
@@ -444,8 +467,13 @@ class Recorder:
             self.flush()
         finally:
             self._closed = True
-            self.rec.flush()
-            self.rec.disconnect()
+            try:
+                self.rec.flush()
+            except RuntimeError as exn:  # a viewer that went away must not lose the file
+                first = str(exn).strip().splitlines()[0] if str(exn).strip() else type(exn).__name__
+                print(f"warning: Rerun viewer: {first}", file=sys.stderr)
+            finally:
+                self.rec.disconnect()
 
     def __enter__(self) -> Recorder:
         return self

@@ -291,7 +291,8 @@ def run_scenario(
             c_pos = np.array([c.position for c in contacts], dtype=float).reshape(kc, 3)
             c_force = np.array([c.force for c in contacts], dtype=float).reshape(kc, 3)
             block_pos = np.asarray(sim.block_pose()[0], dtype=float)
-            disp = float(np.linalg.norm(block_pos - held))
+            d = block_pos - held
+            disp = math.sqrt(d @ d)
             stats.max_disp = max(stats.max_disp, disp)
             stats.final_disp = disp
             sample = None
@@ -346,6 +347,8 @@ def run_scenario(
             stats.steps = k + 1
             stats.t = t
             if bar is not None and (k + 1) % PROGRESS_EVERY == 0:
+                pgr = stats.final["pgr"]
+                bar.set_postfix_str(f"PGR {'—' if pgr is None else format(pgr, '.4f')}", refresh=False)
                 bar.update(PROGRESS_EVERY)
             if stop_now:
                 stopped = k + 1 < n_steps
