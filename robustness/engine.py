@@ -79,7 +79,9 @@ class GraspModel:
             if snapshot.max_force is not None
             else None
         )
-        self.rows_cr = constraint_rows(snapshot.friction, None, snapshot.friction_model, snapshot.pyramid_sides)
+        kk = self.ks.reshape(-1)
+        self.uniform_stiffness = float(kk[0]) if kk.size and np.all(kk == kk[0]) else None
+        self.unit_scale = bool(np.all(self.scale == 1.0))
         # Column outer products of G, for G K G^T = sum_a k_a g_a g_a^T.
         self._outer = np.einsum("ia,ja->aij", self.G, self.G).reshape(3 * self.n, 36)  # (3n, 36)
         self.Gs = self.G / self.scale[:, None]  # (6, 3n): scaled wrench space
@@ -129,13 +131,29 @@ class GraspModel:
         feasible = (lam[:, -1] > 0.0) & (lam[:, 0] > RANK_RTOL * lam[:, -1])
         idx = np.flatnonzero(feasible)
         codes_f = codes[idx]
-        Minv = np.linalg.inv(M[idx])  # (F, 6, 6)
-        GKR = KGt[idx] @ Minv  # (F, 3n, 6)
-        GKRs = GKR * self.scale[None, None, :]
-        sig = np.sqrt(np.linalg.eigvalsh(GKRs.transpose(0, 2, 1) @ GKRs)[:, -1])
-        t0 = -(GKR @ self.w)  # (F, 3n)
-        KJf = KJ[idx]
-        A = KJf - GKR @ (self.G @ KJf)  # (F, 3n, q): (I - G_K^R G) K J
+        Mf, KGtf, KJf = M[idx], KGt[idx], KJ[idx]
+        if self.uniform_stiffness is not None and Rq is None:
+            # K = k I on the active directions: G_K^R = G_C^+ and sigma = 1 / sigma_min(S^-1 G_C).
+            if self.unit_scale:
+                lam_min = lam[idx, 0]
+            else:
+                inv_s = 1.0 / self.scale
+                lam_min = np.linalg.eigvalsh(inv_s[None, :, None] * Mf * inv_s[None, None, :])[:, 0]
+            sig = np.sqrt(self.uniform_stiffness / lam_min)
+            rhs = np.concatenate(
+                [np.broadcast_to(self.w[None, :, None], (idx.size, 6, 1)), np.einsum("ia,saq->siq", self.G, KJf)],
+                axis=2,
+            )  # (F, 6, 1 + q)
+            X = np.linalg.solve(Mf, rhs)
+            KGtX = KGtf @ X  # (F, 3n, 1 + q)
+            t0 = -KGtX[:, :, 0]
+            A = KJf - KGtX[:, :, 1:]
+        else:
+            GKR = KGtf @ np.linalg.inv(Mf)  # (F, 3n, 6)
+            GKRs = GKR * self.scale[None, None, :]
+            sig = np.sqrt(np.linalg.eigvalsh(GKRs.transpose(0, 2, 1) @ GKRs)[:, -1])
+            t0 = -(GKR @ self.w)  # (F, 3n)
+            A = KJf - GKR @ (self.G @ KJf)  # (F, 3n, q): (I - G_K^R G) K J
         E, m = _orthonormal_columns(A, KJf)
         return feasible, StateBatch(codes_f, sig, t0, E, m)
 

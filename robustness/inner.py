@@ -50,7 +50,13 @@ POLISH_ACTIVE_TOL = 1e-6
 POLISH_ITERATIONS = 8
 """Newton steps of :func:`polish` at most [-]."""
 
-GRID_BUDGET, GRID_MIN, GRID_MAX = 2048, 9, 64
+PAIR_NEWTON_STEPS = 8
+"""Newton steps on the crossing of the two active rows at most [-]."""
+
+PAIR_NEWTON_YTOL = 1e-15
+"""Relative step size at which the pair Newton iteration stops [-]."""
+
+GRID_BUDGET, GRID_MIN, GRID_MAX = 512, 5, 64
 """Grid points per problem of the first stage: about GRID_BUDGET in total, within [MIN, MAX] [-]."""
 
 SHRINK_FOR_CUT = 0.5
@@ -231,6 +237,47 @@ def _peaks(ar: AffineRows, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     return has, yp, val
 
 
+def _pair_newton(ar: AffineRows, st: LineSearch, idx: np.ndarray) -> None:
+    """Newton's method on the crossing of the rows active at both ends of each bracket.
+
+    At a kink the maximum is where the increasing row active at ``lo`` meets the decreasing
+    row active at ``hi``; their tangents at the Newton point bound the maximum from above
+    (each row is concave), and f there bounds it from below: a certificate when they meet.
+    Updates ``st`` for the problems ``idx`` (``ar`` holds those problems only).
+    """
+    S = idx.size
+    s = np.arange(S)[:, None]
+    k = np.stack([st.klo[idx], st.khi[idx]], axis=1)  # (S, 2)
+    al, be, c, A, B, C = (getattr(ar, f)[s, k] for f in ("alpha", "beta", "c", "A", "B", "C"))
+    lo, hi = st.lo[idx], st.hi[idx]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        y = (st.fhi[idx] - st.flo[idx] + st.glo[idx] * lo - st.ghi[idx] * hi) / (st.glo[idx] - st.ghi[idx])
+        y = np.clip(np.where(np.isfinite(y), y, 0.5 * (lo + hi)), lo, hi)
+        for _ in range(PAIR_NEWTON_STEPS):
+            yy = y[:, None]
+            root = np.sqrt(np.maximum((A * yy + 2.0 * B) * yy + C, 0.0))
+            v = al + be * yy - c * root
+            g = be - c * np.where(root > 0.0, (A * yy + B) / root, 0.0)
+            step = (v[:, 0] - v[:, 1]) / (g[:, 1] - g[:, 0])
+            step = np.where(np.isfinite(step), step, 0.0)
+            y = np.clip(y + step, lo, hi)
+            if np.max(np.abs(step)) <= PAIR_NEWTON_YTOL * (1.0 + np.max(np.abs(y))):
+                break
+        yy = y[:, None]
+        root = np.sqrt(np.maximum((A * yy + 2.0 * B) * yy + C, 0.0))
+        v = al + be * yy - c * root
+        g = be - c * np.where(root > 0.0, (A * yy + B) / root, 0.0)
+        # Tangent of the increasing row meets the tangent of the decreasing one at y + delta.
+        delta = (v[:, 1] - v[:, 0]) / (g[:, 0] - g[:, 1])
+        ub = np.where((g[:, 0] >= 0.0) & (g[:, 1] <= 0.0) & (g[:, 0] > g[:, 1]), v[:, 0] + g[:, 0] * delta, np.inf)
+    f, _, _ = _eval(ar, y[:, None])
+    f = f[:, 0]
+    better = f > st.lb[idx]
+    st.lb[idx] = np.where(better, f, st.lb[idx])
+    st.y[idx] = np.where(better, y, st.y[idx])
+    st.ub[idx] = np.minimum(st.ub[idx], np.where(np.isfinite(ub), np.maximum(ub, st.lb[idx]), np.inf))
+
+
 def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSearch:
     """Shrink the brackets until ``ub - lb <= atol`` for every problem (modifies ``st``).
 
@@ -247,6 +294,10 @@ def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSear
         st.lb = np.where(better, fc[:, 0], st.lb)
         st.y = np.where(better, yc, st.y)
     active = (st.ub - st.lb) > atol
+    if active.any():
+        idx = np.flatnonzero(active)
+        _pair_newton(_take(ar, idx), st, idx)
+        active = (st.ub - st.lb) > atol
     width = st.hi - st.lo
     cut_ok = np.ones(active.shape, dtype=bool)
     for _ in range(MAX_BRACKET_ITERATIONS):
@@ -286,6 +337,11 @@ def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSear
     return st
 
 
+def grid_points(problems: int) -> int:
+    """Grid points per problem for a batch of ``problems`` (see GRID_BUDGET)."""
+    return int(np.clip(GRID_BUDGET // max(problems, 1), GRID_MIN, GRID_MAX))
+
+
 def maximise_1d(
     ar: AffineRows, atol: float = INNER_ATOL, points: int | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -298,9 +354,8 @@ def maximise_1d(
     Raises:
         SolverError: a problem is unbounded (no constraint limits ``|y|``).
     """
-    S = ar.alpha.shape[0]
     if points is None:
-        points = int(np.clip(GRID_BUDGET // max(S, 1), GRID_MIN, GRID_MAX))
+        points = grid_points(ar.alpha.shape[0])
     st = refine(ar, line_bounds(ar, points), atol)
     return st.lb, st.y, np.maximum(st.ub - st.lb, 0.0)
 

@@ -28,7 +28,7 @@ import numpy as np
 from .distances import CONSTRAINT_NAMES, constraint_distances
 from .engine import GraspModel, StateBatch
 from .errors import MissingDataError, RobustnessError
-from .inner import affine_rows, maximise_1d, solve_conic, solve_lp
+from .inner import INNER_ATOL, _take, affine_rows, grid_points, line_bounds, refine, solve_conic, solve_lp
 from .maps import (
     STATES,
     composite_stiffness,
@@ -128,30 +128,57 @@ def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
 
 
 # ------------------------------------------------------------------------- inner solves
-def _solve_batch(model: GraspModel, batch: StateBatch, solver: str) -> tuple[np.ndarray, list]:
-    """``max_y d_min`` for every state of a batch; returns values (S,) [N] and the y's."""
+def _solve_batch(
+    model: GraspModel, batch: StateBatch, solver: str, floor: float = -math.inf
+) -> tuple[np.ndarray, list, int]:
+    """``max_y d_min`` of the states of a batch whose value ``d/sigma`` may exceed ``floor``.
+
+    Returns ``(values, ys, solved)``: values (S,) [N] are exact for every state whose value can
+    exceed ``floor`` and the best one found; the others get a lower bound (their certified
+    upper bound is below the best value, so they cannot be the maximum). ``solved`` counts the
+    inner problems attacked.
+    """
     S = batch.codes.shape[0]
-    values = np.empty(S)
-    ys: list = [None] * S
+    values = np.full(S, -np.inf)
+    ys: list = [np.zeros(0)] * S
     rows = model.rows
     applies = rows.applies(batch.codes)  # (S, r)
-    fast = solver == "auto"
     m = batch.m
-    zero_or_one = np.flatnonzero(m <= 1) if fast else np.empty(0, dtype=int)
-    if zero_or_one.size:
-        idx = zero_or_one
-        e = batch.E[idx, :, 0] if model.q else np.zeros_like(batch.t0[idx])
-        e = np.where(m[idx, None] == 1, e, 0.0)
-        ar = affine_rows(rows, applies[idx], batch.t0[idx], e)
-        v, y, _gap = maximise_1d(ar)
-        values[idx] = v
-        for j, k in enumerate(idx):
-            ys[k] = y[j : j + 1] if m[k] == 1 else np.zeros(0)
-    for k in np.setdiff1d(np.arange(S), zero_or_one):
-        v, y = _solve_one(model, applies[k], batch.t0[k], batch.E[k, :, : m[k]], solver)
-        values[k] = v
-        ys[k] = y
-    return values, ys
+    solved = 0
+    fast = np.flatnonzero(m <= 1) if solver == "auto" else np.empty(0, dtype=int)
+    if fast.size:
+        e = batch.E[fast, :, 0] if model.q else np.zeros_like(batch.t0[fast])
+        e = np.where(m[fast, None] == 1, e, 0.0)
+        ar = affine_rows(rows, applies[fast], batch.t0[fast], e)
+        st = line_bounds(ar, grid_points(fast.size))
+        sig = batch.sigma[fast]
+        best = max(floor, float(np.max(st.lb / sig)))
+        open_ = np.flatnonzero((st.ub / sig > best) & (st.ub - st.lb > INNER_ATOL))
+        if open_.size:
+            sub = refine(_take(ar, open_), st.take(open_))
+            st.lb[open_], st.y[open_] = sub.lb, sub.y
+        values[fast] = st.lb
+        for j, k in enumerate(fast):
+            if m[k] == 1:
+                ys[k] = st.y[j : j + 1]
+        solved += fast.size
+    rest = np.setdiff1d(np.arange(S), fast)
+    if rest.size:
+        bound = np.array([_value_bound(model, batch.codes[k]) for k in rest]) / batch.sigma[rest]
+        best = max(floor, float(np.max(values / batch.sigma)))
+        for k in rest[np.argsort(-bound)]:
+            if _value_bound(model, batch.codes[k]) / batch.sigma[k] <= best:
+                continue
+            v, y = _solve_one(model, applies[k], batch.t0[k], batch.E[k, :, : m[k]], solver)
+            values[k], ys[k] = v, y
+            best = max(best, v / batch.sigma[k])
+            solved += 1
+    return values, ys, solved
+
+
+def _value_bound(model: GraspModel, codes: np.ndarray) -> float:
+    """Upper bound [N] on ``max_y d_min`` of a state: each contact's own constraints (see _bounds)."""
+    return float(_contact_caps(model)[np.arange(model.n), codes].min())
 
 
 def _solve_one(model: GraspModel, applies: np.ndarray, t0: np.ndarray, E: np.ndarray, solver: str):
@@ -208,7 +235,7 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
     feasible, batch = model.evaluate(np.zeros((1, model.n), dtype=np.int8))
     if not feasible[0]:
         return _empty(model, PCRResult, NOT_IMMOBILISED)
-    _, ys = _solve_batch(model, batch, solver)
+    _, ys, _ = _solve_batch(model, batch, solver)
     m = int(batch.m[0])
     return _result_for_state(model, batch.codes[0], batch.sigma[0], batch.t0[0], batch.E[0, :, :m], ys[0], PCRResult)
 
@@ -288,10 +315,14 @@ def _outer(tables: np.ndarray, op) -> np.ndarray:
     return out
 
 
-def _bounds(model: GraspModel) -> np.ndarray:
-    """Upper bound on the PGR value of every state (3^n,), ``-inf`` where eq. 12 surely fails."""
+def _contact_caps(model: GraspModel) -> np.ndarray:
+    """Per contact and state, a bound [N] on the smallest of its own distances, shape (n, 3).
+
+    A sticking contact cannot have ``d_f`` and ``d_max`` both above ``cap a / (1 + a)`` (``a`` the
+    friction slope, ``cap`` the force limit), a slipping one ``d_c`` and ``d_max`` above
+    ``cap / 2``; a detached contact has no constraint (``inf``).
+    """
     snap = model.snapshot
-    n = model.n
     mu = snap.friction
     if snap.friction_model == "pyramidal":
         from .distances import _ball_facets, _pyramid_faces
@@ -302,7 +333,13 @@ def _bounds(model: GraspModel) -> np.ndarray:
         mu_eff = mu
         cap = snap.max_force
     a = mu_eff / np.sqrt(1.0 + mu_eff**2)
-    D = np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(n, np.inf)], axis=1)  # (n, 3) [N]
+    return np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)
+
+
+def _bounds(model: GraspModel) -> np.ndarray:
+    """Upper bound on the PGR value of every state (3^n,), ``-inf`` where eq. 12 surely fails."""
+    n = model.n
+    D = _contact_caps(model)  # (n, 3) [N]
     dmin = _outer(D, np.minimum)
     count = _outer(np.tile(np.array([3.0, 1.0, 0.0]), (n, 1)), np.add)
     # Rayleigh quotients of G_C G_C^T along candidate directions: the eigenvectors of the
@@ -352,8 +389,8 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
         if not keep.any():
             return
         sub = StateBatch(batch.codes[keep], batch.sigma[keep], batch.t0[keep], batch.E[keep], batch.m[keep])
-        values, ys = _solve_batch(model, sub, solver)
-        solved += len(values)
+        values, ys, n_solved = _solve_batch(model, sub, solver, best_val)
+        solved += n_solved
         ratio = values / sub.sigma
         k = int(np.argmax(ratio))
         if ratio[k] > best_val:
