@@ -4,7 +4,8 @@ Everything that changes over time is buffered in preallocated numpy arrays and s
 ``send_columns`` in batches (every ``batch`` steps and at close), so recording costs a few
 microseconds per step; shapes are logged once, static. Entity layout:
 
-* ``/world/geoms/<body>/<geom>`` — one shape per MuJoCo geom (static) with a per-step transform;
+* ``/world/bodies/<body>`` — one per-step transform per rigid body; ``/world/bodies/<body>/<geom>``
+  — each geom's shape and its constant pose in the body (static);
 * ``/world/contacts`` — contact points; ``/world/forces`` — the force each pad applies on the
   block, as an arrow ending at the contact point and coloured by PGR's arg-max state of that
   contact (green stick, orange slip, grey detach, blue not analysed / not immobilised);
@@ -113,6 +114,37 @@ def build_blueprint(pad_names: Sequence[str]) -> Any:
     )
 
 
+def _quat_conj(q: np.ndarray) -> np.ndarray:
+    """Conjugate of a unit quaternion (w, x, y, z)."""
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a b`` of quaternions (w, x, y, z)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z). Shape (3, 3)."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
 def _spawn_viewer(rr: Any, recording: Any) -> None:
     """Start a Rerun viewer, preferring the one installed beside this Python (the venv's)."""
     beside = Path(sys.executable).with_name("rerun")
@@ -185,6 +217,13 @@ class Recorder:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.pad_names = tuple(pad_names)
         self.geometry = list(geometry)
+        # Geoms move with their body: one per-step transform per body (that of its first geom),
+        # and each geom's constant pose relative to it, logged once (static) at the first step.
+        bodies = [str(g.get("body", "world")) for g in self.geometry]
+        self._bodies = list(dict.fromkeys(bodies))
+        self._body_ref = np.array([bodies.index(b) for b in self._bodies], dtype=np.int64)  # (nb,) geom
+        self._geom_body = np.array([self._bodies.index(b) for b in bodies], dtype=np.int64)  # (g,)
+        self._relative_logged = False
         self.batch = int(batch)
         if self.batch < 1:
             raise ValueError(f"batch: got {batch!r}; must be >= 1")
@@ -214,12 +253,12 @@ class Recorder:
 
     # ----------------------------------------------------------------- buffers
     def _alloc(self) -> None:
-        B, P, Gn = self.batch, len(self.pad_names), len(self.geometry)
+        B, P, Nb = self.batch, len(self.pad_names), len(self._bodies)
         self._n = 0  # steps buffered
         self._step = np.zeros(B, dtype=np.int64)
         self._t = np.zeros(B)
-        self._geom_pos = np.zeros((B, Gn, 3), dtype=np.float32)
-        self._geom_quat = np.zeros((B, Gn, 4), dtype=np.float32)  # xyzw
+        self._body_pos = np.zeros((B, Nb, 3))
+        self._body_quat = np.zeros((B, Nb, 4))  # xyzw
         self._block = np.zeros((B, 3))
         self._wrench = np.zeros((B, 6))
         self._joints = np.zeros((B, 3))
@@ -279,9 +318,27 @@ class Recorder:
             text = "\n".join(f"- **{k}**: {v}" for k, v in properties.items())
             rec.log("/run", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
 
+    def _body_path(self, b: int) -> str:
+        return f"/world/bodies/{_entity_name(self._bodies[b])}"
+
     def _geom_path(self, i: int) -> str:
-        g = self.geometry[i]
-        return f"/world/geoms/{_entity_name(g.get('body', 'world'))}/{_entity_name(g.get('name') or f'geom{i}')}"
+        name = _entity_name(self.geometry[i].get("name") or f"geom{i}")
+        return f"{self._body_path(int(self._geom_body[i]))}/{name}"
+
+    def _log_relative_poses(self, positions: np.ndarray, quats_wxyz: np.ndarray) -> None:
+        """Each geom's pose in its body's reference frame (constant for a rigid body), static."""
+        rr = self._rr
+        for i in range(len(self.geometry)):
+            ref = int(self._body_ref[self._geom_body[i]])
+            R_ref = _quat_matrix(quats_wxyz[ref])
+            offset = R_ref.T @ (positions[i] - positions[ref])  # (3,) in the reference frame
+            q = _quat_mul(_quat_conj(quats_wxyz[ref]), quats_wxyz[i])  # wxyz
+            self.rec.log(
+                self._geom_path(i),
+                rr.Transform3D(translation=offset, quaternion=[q[1], q[2], q[3], q[0]]),
+                static=True,
+            )
+        self._relative_logged = True
 
     # ------------------------------------------------------------------ logging
     def log_step(
@@ -322,10 +379,13 @@ class Recorder:
         i = self._n
         self._step[i] = step
         self._t[i] = t
-        self._geom_pos[i] = geom_positions
-        q = self._geom_quat[i]
-        q[:, :3] = geom_quats_wxyz[:, 1:]
-        q[:, 3] = geom_quats_wxyz[:, 0]
+        if not self._relative_logged:
+            self._log_relative_poses(np.asarray(geom_positions, float), np.asarray(geom_quats_wxyz, float))
+        ref = self._body_ref
+        self._body_pos[i] = geom_positions[ref]
+        q = self._body_quat[i]
+        q[:, :3] = geom_quats_wxyz[ref, 1:]
+        q[:, 3] = geom_quats_wxyz[ref, 0]
         self._block[i] = block_position
         self._wrench[i] = disturbance
         self._joints[i] = joint_angles
@@ -370,12 +430,12 @@ class Recorder:
                 rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
                 rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n]),
             ]
-            for g in range(len(self.geometry)):
+            for b in range(len(self._bodies)):
                 rec.send_columns(
-                    self._geom_path(g),
+                    self._body_path(b),
                     indexes=idx,
                     columns=rr.Transform3D.columns(
-                        translation=self._geom_pos[:n, g], quaternion=self._geom_quat[:n, g]
+                        translation=self._body_pos[:n, b], quaternion=self._body_quat[:n, b]
                     ),
                 )
             inc = self._in_contact[:n]

@@ -117,9 +117,75 @@ def test_synthetic_recording_reads_back(tmp_path):
     pads = temporal["/contacts/normal_force"]["Scalars:scalars"]
     assert len(pads) == len(samples) and all(len(row) == 6 for row in pads)
     assert temporal["/disturbance/force"]["Scalars:scalars"][10] == [10.0]
-    assert len(temporal["/world/geoms/block/block"]["step"]) == n
-    assert "/world/geoms/block/block" in static and "/world/geoms/thumb/link" in static
+    assert len(temporal["/world/bodies/block"]["step"]) == n
+    assert "/world/bodies/block/block" in static and "/world/bodies/thumb/link" in static
     assert set(temporal["/measures/pgr"]) >= {"sim_time", "step"}
+
+
+def _rotation(q_xyzw) -> np.ndarray:
+    x, y, z, w = np.asarray(q_xyzw, dtype=float) / np.linalg.norm(q_xyzw)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _quat_wxyz(R: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    return np.array([w, x, y, z])
+
+
+def test_body_transforms_compose_to_the_geom_poses(tmp_path):
+    """Per-body transform times each geom's static relative pose gives back every geom's world pose."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(0)
+    geoms = [dict(g, body="finger") for g in GEOMS] + [dict(GEOMS[0], body="block", name="b")]
+    local_p = rng.normal(size=(3, 3)) * 0.05
+    local_R = Rotation.random(3, random_state=1).as_matrix()
+    steps = 7
+    truth = []
+    path = tmp_path / "bodies.rrd"
+    with Recorder(path, pad_names=PADS, geometry=geoms, batch=3) as rec:
+        for k in range(steps):
+            body_R = Rotation.random(2, random_state=10 + k).as_matrix()
+            body_p = rng.normal(size=(2, 3))
+            which = [0, 0, 1]
+            R = [body_R[b] @ local_R[i] for i, b in enumerate(which)]
+            p = np.array([body_p[b] + body_R[b] @ local_p[i] for i, b in enumerate(which)])
+            q = np.array([_quat_wxyz(r) for r in R])
+            truth.append((p, R))
+            rec.log_step(
+                k,
+                (k + 1) * 1e-3,
+                geom_positions=p,
+                geom_quats_wxyz=q,
+                block_position=np.zeros(3),
+                disturbance=np.zeros(6),
+                joint_angles=np.zeros(3),
+                grip_setpoint=0.6,
+                displacement=0.0,
+                contact_pads=np.zeros(0, dtype=np.int64),
+                contact_positions=np.zeros((0, 3)),
+                contact_forces=np.zeros((0, 3)),
+            )
+    temporal, static = read_rrd(path)
+    for i, (body, name) in enumerate([("finger", "block"), ("finger", "link"), ("block", "b")]):
+        rel = static[f"/world/bodies/{body}/{name}"]
+        rel_p = np.ravel(rel["Transform3D:translation"][0])
+        rel_R = _rotation(np.ravel(rel["Transform3D:quaternion"][0]))
+        cols = temporal[f"/world/bodies/{body}"]
+        for k in range(steps):
+            bp = np.ravel(cols["Transform3D:translation"][k])
+            bR = _rotation(np.ravel(cols["Transform3D:quaternion"][k]))
+            p_world, R_world = bp + bR @ rel_p, bR @ rel_R
+            np.testing.assert_allclose(p_world, truth[k][0][i], atol=1e-5)
+            np.testing.assert_allclose(R_world, truth[k][1][i], atol=1e-5)
 
 
 def test_jsonl_lines_are_json_with_nulls(tmp_path):
