@@ -114,6 +114,16 @@ def build_blueprint(pad_names: Sequence[str]) -> Any:
     )
 
 
+def _view_coordinates(rr: Any, gravity: Sequence[float] | None) -> Any:
+    """Right-handed view coordinates whose "down" is the world axis closest to gravity."""
+    if gravity is None or not np.any(np.asarray(gravity, dtype=float)):
+        return rr.ViewCoordinates.RIGHT_HAND_Z_UP
+    g = np.asarray(gravity, dtype=float)
+    axis = int(np.argmax(np.abs(g)))
+    name = "XYZ"[axis]
+    return getattr(rr.ViewCoordinates, f"RIGHT_HAND_{name}_{'DOWN' if g[axis] > 0 else 'UP'}")
+
+
 def _quat_conj(q: np.ndarray) -> np.ndarray:
     """Conjugate of a unit quaternion (w, x, y, z)."""
     return np.array([q[0], -q[1], -q[2], -q[3]])
@@ -196,6 +206,8 @@ class Recorder:
         application_id: Rerun application id.
         recording_name: Shown in the viewer (e.g. the scenario's name).
         properties: Extra static text shown under ``/run`` (scenario description, options).
+        gravity: The world's gravity vector; the 3D view's "up" is the world axis closest to
+            its opposite (default: +z up).
     """
 
     def __init__(
@@ -209,6 +221,7 @@ class Recorder:
         application_id: str = "talon_robustness",
         recording_name: str | None = None,
         properties: dict[str, Any] | None = None,
+        gravity: Sequence[float] | None = None,
     ) -> None:
         import rerun as rr
 
@@ -249,7 +262,7 @@ class Recorder:
         self.steps_recorded = 0
         self.samples_recorded = 0
         self._alloc()
-        self._log_static(properties or {})
+        self._log_static(properties or {}, gravity)
 
     # ----------------------------------------------------------------- buffers
     def _alloc(self) -> None:
@@ -279,9 +292,9 @@ class Recorder:
         self._s_star = np.zeros((B, P, 3))
         self._last_state = np.full(P, STATE_UNKNOWN, dtype=np.int8)
 
-    def _log_static(self, properties: dict[str, Any]) -> None:
+    def _log_static(self, properties: dict[str, Any], gravity: Sequence[float] | None) -> None:
         rr, rec = self._rr, self.rec
-        rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log("/world", _view_coordinates(rr, gravity), static=True)
         for i, g in enumerate(self.geometry):
             arch = _geom_archetype(rr, g)
             if arch is not None:

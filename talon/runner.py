@@ -144,7 +144,6 @@ class _Stats:
         self.steps = 0
         self.max_disp = 0.0
         self.final_disp = 0.0
-        self.t = 0.0
 
     def sample(self, s: Any, force: float, moment: float, disp: float) -> list[dict[str, Any]]:
         self.analysed += 1
@@ -185,7 +184,6 @@ def run_scenario(
     analysis_period: float | None = None,
     batch: int | None = None,
     sim_factory: Callable[..., Any] | None = None,
-    stop_after_steps: int | None = None,
     measures: tuple[Callable, Callable, Callable] | None = None,
 ) -> RunSummary:
     """Simulate a scenario with the monitor and the recorder.
@@ -201,7 +199,6 @@ def run_scenario(
         analysis_period: Override of the time between analyses [s] (default: every step).
         batch: Steps buffered between two Rerun flushes.
         sim_factory: ``f(sensor=..., seed=...) -> TalonSim``-like object (tests, other models).
-        stop_after_steps: Stop (as if the block were lost) after this many steps (tests).
         measures: ``(cr, pcr, pgr)`` functions instead of the engine's (see :class:`Monitor`).
 
     Returns:
@@ -261,6 +258,7 @@ def run_scenario(
         batch=batch or DEFAULT_BATCH,
         recording_name=sc.name,
         properties=props,
+        gravity=_gravity(sim),
     )
     jsonl = None
     stats = _Stats()
@@ -300,9 +298,7 @@ def run_scenario(
             if moved:
                 pending.append(moved)  # written with the next analysed step's line
             joints = np.asarray(sim.joint_angles(), dtype=float)
-            stop_now = (stop_disp is not None and disp > stop_disp) or (
-                stop_after_steps is not None and k + 1 >= stop_after_steps
-            )
+            stop_now = stop_disp is not None and disp > stop_disp
             # The last step is always analysed: the final values describe the final state, and
             # events still pending reach the JSON lines.
             if monitor.due(k) or stop_now or k == last:
@@ -345,7 +341,6 @@ def run_scenario(
                 sample=sample,
             )
             stats.steps = k + 1
-            stats.t = t
             if bar is not None and (k + 1) % PROGRESS_EVERY == 0:
                 pgr = stats.final["pgr"]
                 bar.set_postfix_str(f"PGR {'—' if pgr is None else format(pgr, '.4f')}", refresh=False)
@@ -401,6 +396,13 @@ def _make_sim(sc: Any, sim_factory: Callable[..., Any] | None) -> Any:
 
         sim_factory = TalonSim
     return sim_factory(sensor=sensor, seed=sc.seed)
+
+
+def _gravity(sim: Any) -> np.ndarray | None:
+    """The simulator's gravity vector, if it has a MuJoCo model."""
+    model = getattr(sim, "model", None)
+    opt = getattr(model, "opt", None)
+    return None if opt is None else np.array(opt.gravity, dtype=float)
 
 
 def _snapshot_pads(snap: Any, c_pads: np.ndarray) -> np.ndarray:

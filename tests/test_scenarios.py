@@ -263,3 +263,18 @@ def test_pull_out_reports_zero_crossings_and_when_the_block_moved(tmp_path):
     table = format_summary(s)
     for name in ("cr_zero", "pcr_zero", "pgr_zero", "block_moved"):
         assert name in table
+
+
+def test_sensing_options_reach_the_sensor(tmp_path):
+    """A scenario sensing in-plane forces only: every recorded contact force lies in the finger plane."""
+    from scenarios import get_scenario
+    from scenarios.base import Sensing
+
+    sc = get_scenario("hold").with_options(
+        sensing=Sensing(in_plane_only=True, force_noise=0.01), duration=0.05, analysis_period=0.01
+    )
+    run_scenario(sc, rrd_path=tmp_path / "s.rrd", jsonl_path=tmp_path / "s.jsonl", progress=False)
+    forces = np.array([c["force"] for r in _rows(tmp_path / "s.jsonl") for c in r["contacts"]])
+    assert forces.shape[0] > 0
+    np.testing.assert_array_equal(forces[:, 2], 0.0)  # the finger plane is z = const
+    assert np.abs(forces[:, :2]).max() > 0.1
