@@ -278,3 +278,15 @@ def test_sensing_options_reach_the_sensor(tmp_path):
     assert forces.shape[0] > 0
     np.testing.assert_array_equal(forces[:, 2], 0.0)  # the finger plane is z = const
     assert np.abs(forces[:, :2]).max() > 0.1
+
+
+@pytest.mark.parametrize("argv", [["--bogus"], ["--rrd"], ["--duration"]])
+def test_script_usage_errors_are_one_line(argv, capsys):
+    """`python scenarios/NAME.py` with an unknown or incomplete option: one line, exit status 2."""
+    from talon.commands.run import script_main
+
+    with pytest.raises(SystemExit) as exc:
+        script_main("hold", argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("scenarios/hold.py: error:")

@@ -20,6 +20,7 @@ class UsageError(Exception):
 
 def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> None:
     """Add the options of ``talon run`` (values are checked in :func:`run`, as one-line errors)."""
+    _one_line_errors(parser)
     if with_name:
         parser.add_argument("name", nargs="?", metavar="NAME", help="scenario to run (see --list)")
         parser.add_argument("--list", action="store_true", help="list the scenarios and exit")
@@ -41,6 +42,16 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         help="time between two evaluations of the measures (default: every 1 ms step)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _one_line_errors(parser: argparse.ArgumentParser) -> None:
+    """Make the parser report a usage error as one line (no usage block), exit status 2."""
+
+    def error(message: str) -> None:
+        print(f"{parser.prog}: error: {message} (see --help)", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+    parser.error = error  # type: ignore[method-assign]
 
 
 def _positive_float(text: str | None, option: str) -> float | None:
