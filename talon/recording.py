@@ -511,15 +511,14 @@ class Recorder:
                     path, indexes=sidx, columns=rr.Scalars.columns(scalars=data[:m].reshape(-1)).partition(per_pad)
                 )
             star = self._s_star[:m]
-            have = ~np.isnan(star[:, :, 0])
-            if have.any():
-                cpos = self._contact_positions_for_samples(m)
-                vec = star[have] * FORCE_ARROW_SCALE
-                rec.send_columns(
-                    "/world/forces_star",
-                    indexes=sidx,
-                    columns=rr.Arrows3D.columns(origins=cpos[have] - vec, vectors=vec).partition(have.sum(axis=1)),
-                )
+            have = ~np.isnan(star[:, :, 0])  # (m, P); a row without any clears the arrows
+            cpos = self._contact_positions_for_samples(m)
+            vec = star[have] * FORCE_ARROW_SCALE
+            rec.send_columns(
+                "/world/forces_star",
+                indexes=sidx,
+                columns=rr.Arrows3D.columns(origins=cpos[have] - vec, vectors=vec).partition(have.sum(axis=1)),
+            )
         # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
         # hand them over and start new buffers rather than overwrite them.
         last_state = self._last_state

@@ -47,7 +47,8 @@ def _sample(step: int, pads: np.ndarray, value: float) -> MonitorSample:
     fn = np.full(6, np.nan)
     fn[pads] = value
     star = np.full((6, 3), np.nan)
-    star[pads] = 1.0
+    if not math.isnan(value):
+        star[pads] = 1.0  # PGR's optimised forces exist only with a PGR value
     return MonitorSample(
         step,
         step * 1e-3,
@@ -117,6 +118,8 @@ def test_synthetic_recording_reads_back(tmp_path):
     pads = temporal["/contacts/normal_force"]["Scalars:scalars"]
     assert len(pads) == len(samples) and all(len(row) == 6 for row in pads)
     assert temporal["/disturbance/force"]["Scalars:scalars"][10] == [10.0]
+    star = temporal["/world/forces_star"]["Arrows3D:vectors"]
+    assert [len(v) for v in star] == [0 if math.isnan(s.pgr) else 3 for s in samples]  # cleared if none
     assert len(temporal["/world/bodies/block"]["step"]) == n
     assert "/world/bodies/block/block" in static and "/world/bodies/thumb/link" in static
     assert set(temporal["/measures/pgr"]) >= {"sim_time", "step"}
