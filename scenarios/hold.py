@@ -13,7 +13,9 @@ SCENARIO = Scenario(
     settle=SETTLE,
     description=(
         "The talon holds the 1 kg block against gravity with a constant grip set-point. "
-        "The measures should be flat: PGR well above PCR, PCR above CR, every pad sticking."
+        "The traces are flat apart from a slow creep of CR as the pads settle: PGR (about 0.15) "
+        "is some eight times PCR (about 0.018), and its arg-max state lets the three inner pads "
+        "detach while the outer ones stick (the force arrows' colours)."
     ),
 )
 
