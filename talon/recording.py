@@ -266,12 +266,12 @@ class Recorder:
 
     # ----------------------------------------------------------------- buffers
     def _alloc(self) -> None:
-        B, P, Nb = self.batch, len(self.pad_names), len(self._bodies)
+        B, P, Ng = self.batch, len(self.pad_names), len(self.geometry)
         self._n = 0  # steps buffered
         self._step = np.zeros(B, dtype=np.int64)
         self._t = np.zeros(B)
-        self._body_pos = np.zeros((B, Nb, 3))
-        self._body_quat = np.zeros((B, Nb, 4))  # xyzw
+        self._geom_pos = np.zeros((B, Ng, 3))  # raw per step; bodies are picked out at flush
+        self._geom_quat = np.zeros((B, Ng, 4))  # wxyz, as MuJoCo gives them
         self._block = np.zeros((B, 3))
         self._wrench = np.zeros((B, 6))
         self._joints = np.zeros((B, 3))
@@ -382,7 +382,7 @@ class Recorder:
             joint_angles: Thumb, finger A, finger B. Shape (3,) [rad].
             grip_setpoint: Commanded grip angle [rad].
             displacement: Block's distance from its held pose [m].
-            contact_pads: Pad index of each contact. Shape (k,).
+            contact_pads: Pad index of each contact, increasing. Shape (k,).
             contact_positions: Contact points. Shape (k, 3) [m].
             contact_forces: Force of each pad on the block, world frame. Shape (k, 3) [N].
             sample: The monitor's result when this step was analysed.
@@ -394,22 +394,25 @@ class Recorder:
         self._t[i] = t
         if not self._relative_logged:
             self._log_relative_poses(np.asarray(geom_positions, float), np.asarray(geom_quats_wxyz, float))
-        ref = self._body_ref
-        self._body_pos[i] = geom_positions[ref]
-        q = self._body_quat[i]
-        q[:, :3] = geom_quats_wxyz[ref, 1:]
-        q[:, 3] = geom_quats_wxyz[ref, 0]
+        self._geom_pos[i] = geom_positions
+        self._geom_quat[i] = geom_quats_wxyz
         self._block[i] = block_position
         self._wrench[i] = disturbance
         self._joints[i] = joint_angles
         self._setpoint[i] = grip_setpoint
         self._disp[i] = displacement
         inc = self._in_contact[i]
-        inc[:] = False
-        if len(contact_pads):
-            inc[contact_pads] = True
-            self._cpos[i, contact_pads] = contact_positions
-            self._cforce[i, contact_pads] = contact_forces
+        k = len(contact_pads)
+        if k == inc.shape[0]:  # every pad touches (pads come in index order): plain row copies
+            inc[:] = True
+            self._cpos[i] = contact_positions
+            self._cforce[i] = contact_forces
+        else:
+            inc[:] = False
+            if k:
+                inc[contact_pads] = True
+                self._cpos[i, contact_pads] = contact_positions
+                self._cforce[i, contact_pads] = contact_forces
         if sample is not None:
             self._add_sample(sample)
             self._last_state = sample.pad_state
@@ -443,12 +446,15 @@ class Recorder:
                 rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
                 rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n]),
             ]
+            body_pos = self._geom_pos[:n, self._body_ref]  # (n, nb, 3)
+            body_quat = self._geom_quat[:n, self._body_ref][:, :, [1, 2, 3, 0]]  # (n, nb, 4) xyzw
             for b in range(len(self._bodies)):
                 rec.send_columns(
                     self._body_path(b),
                     indexes=idx,
                     columns=rr.Transform3D.columns(
-                        translation=self._body_pos[:n, b], quaternion=self._body_quat[:n, b]
+                        translation=np.ascontiguousarray(body_pos[:, b]),
+                        quaternion=np.ascontiguousarray(body_quat[:, b]),
                     ),
                 )
             inc = self._in_contact[:n]
