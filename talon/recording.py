@@ -86,11 +86,10 @@ _DISTURBANCE_COLOR = (230, 40, 200, 255)
 _MOMENT_COLOR = (140, 40, 230, 255)
 
 
-def build_blueprint(pad_names: Sequence[str]) -> Any:
+def build_blueprint() -> Any:
     """The default layout: the 3D view beside the time series (measures on top)."""
     import rerun.blueprint as rrb
 
-    del pad_names  # the series carry their own names
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="/world", name="Talon and block"),
@@ -243,7 +242,7 @@ class Recorder:
         self.rec = rr.RecordingStream(application_id)
         if recording_name:
             self.rec.send_recording_name(recording_name)
-        blueprint = build_blueprint(self.pad_names)
+        blueprint = build_blueprint()
         self.spawned = False
         if spawn:
             try:
