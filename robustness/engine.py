@@ -9,6 +9,7 @@ tests check that both agree.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,9 @@ from .maps import (
 from .snapshot import GraspSnapshot
 
 __all__ = ["GraspModel", "StateBatch"]
+
+SINGULAR_SHIFT = 1e-200
+"""Relative diagonal shift of ``G K G^T`` in the batched solve of :meth:`GraspModel.lines` [-]."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,9 +86,12 @@ class GraspModel:
         kk = self.ks.reshape(-1)
         self.uniform_stiffness = float(kk[0]) if kk.size and np.all(kk == kk[0]) else None
         self.unit_scale = bool(np.all(self.scale == 1.0))
-        # Column outer products of G, for G K G^T = sum_a k_a g_a g_a^T.
-        self._outer = np.einsum("ia,ja->aij", self.G, self.G).reshape(3 * self.n, 36)  # (3n, 36)
         self.Gs = self.G / self.scale[:, None]  # (6, 3n): scaled wrench space
+
+    @functools.cached_property
+    def outer(self) -> np.ndarray:
+        """Column outer products of ``G``, for ``G K G^T = sum_a k_a g_a g_a^T``. Shape (3n, 36)."""
+        return np.einsum("ia,ja->aij", self.G, self.G).reshape(3 * self.n, 36)
 
     # -------------------------------------------------------------------- states
     def stiffness_weights(self, codes: np.ndarray) -> np.ndarray:
@@ -93,6 +100,85 @@ class GraspModel:
         w[codes == SLIP, :2] = 0.0
         w[codes == DETACH] = 0.0
         return w.reshape(codes.shape[0], 3 * self.n)
+
+    def stiffness_maps(self, codes: np.ndarray, with_kgt: bool = True) -> tuple:
+        """``G K G^T`` (S, 6, 6), ``K G^T`` (S, 3n, 6) and ``K J`` (S, 3n, q) of S states.
+
+        With ``with_kgt=False`` and rigid joints, ``K G^T`` is not formed: the fourth result is
+        then the diagonal of ``K`` (S, 3n) for :meth:`lines`.
+        """
+        S = codes.shape[0]
+        wts = self.stiffness_weights(codes)  # (S, 3n)
+        M = (wts @ self.outer).reshape(S, 6, 6)  # G K_s G^T (symmetric by construction)
+        Rq = self.snapshot.joint_stiffness
+        if not with_kgt and (Rq is None or not self.q):
+            return M, None, wts[:, :, None] * self.J[None], wts
+        KGt = wts[:, :, None] * self.G.T[None]  # (S, 3n, 6): K_s G^T
+        KJ = wts[:, :, None] * self.J[None]  # (S, 3n, q): K_s J
+        if Rq is not None and self.q:
+            # K = K_s - K_s J N^-1 J^T K_s, N = J^T K_s J + R_q
+            JKJ = np.einsum("aq,sap->sqp", self.J, KJ)  # (S, q, q)
+            N = JKJ + Rq
+            GKJ = np.einsum("ia,saq->siq", self.G, KJ)  # (S, 6, q)
+            NinvB = np.linalg.solve(N, GKJ.transpose(0, 2, 1))  # (S, q, 6)
+            M = M - GKJ @ NinvB
+            KGt = KGt - KJ @ NinvB
+            KJ = KJ - KJ @ np.linalg.solve(N, JKJ)
+            M = 0.5 * (M + M.transpose(0, 2, 1))
+        return M, KGt, KJ, None
+
+    def lines(
+        self, M: np.ndarray, KGt: np.ndarray | None, KJ: np.ndarray, wts: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``t0 = -G_K^R w`` (S, 3n), ``E`` (S, 3n, q) and ``m`` (S,) from :meth:`stiffness_maps`.
+
+        One batched solve with ``G K G^T``; for states that fail eq. 12 the result is meaningless
+        (they are recognised by :meth:`sigmas`). With rigid joints ``K = K_s`` is diagonal and
+        ``KGt`` may be ``None`` if the stiffness weights ``wts`` (S, 3n) are given.
+        """
+        S = M.shape[0]
+        rhs = np.concatenate(
+            [np.broadcast_to(self.w[None, :, None], (S, 6, 1)), np.einsum("ia,saq->siq", self.G, KJ)], axis=2
+        )  # (S, 6, 1 + q)
+        try:
+            X = np.linalg.solve(M, rhs)
+        except np.linalg.LinAlgError:  # exactly singular states in the batch: leave them NaN
+            X = np.full(rhs.shape, np.nan)
+            ok = np.flatnonzero(np.linalg.det(M) != 0.0)
+            X[ok] = np.linalg.solve(M[ok], rhs[ok])
+        if KGt is None:
+            KGtX = wts[:, :, None] * np.einsum("ia,sik->sak", self.G, X)  # (S, 3n, 1 + q)
+        else:
+            KGtX = KGt @ X  # (S, 3n, 1 + q)
+        E, m = _orthonormal_columns(KJ - KGtX[:, :, 1:], KJ)
+        return -KGtX[:, :, 0], E, m
+
+    def sigmas(
+        self, M: np.ndarray, KGt: np.ndarray | None, wts: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 12 (S,) and ``sigma_max(G_K^R diag(s))`` (S,; NaN where eq. 12 fails).
+
+        ``KGt`` may be ``None`` with rigid joints if the stiffness weights ``wts`` are given.
+        """
+        lam = np.linalg.eigvalsh(M)  # (S, 6) ascending
+        feasible = (lam[:, -1] > 0.0) & (lam[:, 0] > RANK_RTOL * lam[:, -1])
+        sig = np.full(M.shape[0], np.nan)
+        idx = np.flatnonzero(feasible)
+        if not idx.size:
+            return feasible, sig
+        if self.uniform_stiffness is not None and self.snapshot.joint_stiffness is None:
+            # K = k I on the active directions: G_K^R = G_C^+ and sigma = 1 / sigma_min(S^-1 G_C).
+            if self.unit_scale:
+                lam_min = lam[idx, 0]
+            else:
+                inv_s = 1.0 / self.scale
+                lam_min = np.linalg.eigvalsh(inv_s[None, :, None] * M[idx] * inv_s[None, None, :])[:, 0]
+            sig[idx] = np.sqrt(self.uniform_stiffness / lam_min)
+        else:
+            KGt_f = wts[idx][:, :, None] * self.G.T[None] if KGt is None else KGt[idx]
+            GKRs = (KGt_f @ np.linalg.inv(M[idx])) * self.scale[None, None, :]  # (F, 3n, 6)
+            sig[idx] = np.sqrt(np.linalg.eigvalsh(GKRs.transpose(0, 2, 1) @ GKRs)[:, -1])
+        return feasible, sig
 
     def evaluate(self, codes: np.ndarray) -> tuple[np.ndarray, StateBatch]:
         """Eq. 12 and the maps of S states.
@@ -111,62 +197,25 @@ class GraspModel:
             return np.zeros(S, dtype=bool), StateBatch(
                 codes[:0], empty, empty.reshape(0, 0), empty.reshape(0, 0, self.q), empty.astype(int)
             )
-        wts = self.stiffness_weights(codes)  # (S, 3n)
-        M = (wts @ self._outer).reshape(S, 6, 6)  # G K_s G^T
-        GT = self.G.T  # (3n, 6)
-        KGt = wts[:, :, None] * GT[None]  # (S, 3n, 6): K_s G^T
-        KJ = wts[:, :, None] * self.J[None]  # (S, 3n, q): K_s J
-        Rq = self.snapshot.joint_stiffness
-        if Rq is not None and self.q:
-            # K = K_s - K_s J N^-1 J^T K_s, N = J^T K_s J + R_q
-            N = np.einsum("aq,sap->sqp", self.J, KJ) + Rq  # (S, q, q)
-            GKJ = np.einsum("ia,saq->siq", self.G, KJ)  # (S, 6, q)
-            NinvB = np.linalg.solve(N, GKJ.transpose(0, 2, 1))  # (S, q, 6)
-            M = M - GKJ @ NinvB
-            KGt = KGt - KJ @ NinvB
-            NinvJKJ = np.linalg.solve(N, np.einsum("aq,sap->sqp", self.J, KJ))  # (S, q, q)
-            KJ = KJ - KJ @ NinvJKJ
-        M = 0.5 * (M + M.transpose(0, 2, 1))
-        lam = np.linalg.eigvalsh(M)  # (S, 6) ascending
-        feasible = (lam[:, -1] > 0.0) & (lam[:, 0] > RANK_RTOL * lam[:, -1])
+        M, KGt, KJ, _ = self.stiffness_maps(codes)
+        feasible, sig = self.sigmas(M, KGt)
         idx = np.flatnonzero(feasible)
-        codes_f = codes[idx]
-        Mf, KGtf, KJf = M[idx], KGt[idx], KJ[idx]
-        if self.uniform_stiffness is not None and Rq is None:
-            # K = k I on the active directions: G_K^R = G_C^+ and sigma = 1 / sigma_min(S^-1 G_C).
-            if self.unit_scale:
-                lam_min = lam[idx, 0]
-            else:
-                inv_s = 1.0 / self.scale
-                lam_min = np.linalg.eigvalsh(inv_s[None, :, None] * Mf * inv_s[None, None, :])[:, 0]
-            sig = np.sqrt(self.uniform_stiffness / lam_min)
-            rhs = np.concatenate(
-                [np.broadcast_to(self.w[None, :, None], (idx.size, 6, 1)), np.einsum("ia,saq->siq", self.G, KJf)],
-                axis=2,
-            )  # (F, 6, 1 + q)
-            X = np.linalg.solve(Mf, rhs)
-            KGtX = KGtf @ X  # (F, 3n, 1 + q)
-            t0 = -KGtX[:, :, 0]
-            A = KJf - KGtX[:, :, 1:]
-        else:
-            GKR = KGtf @ np.linalg.inv(Mf)  # (F, 3n, 6)
-            GKRs = GKR * self.scale[None, None, :]
-            sig = np.sqrt(np.linalg.eigvalsh(GKRs.transpose(0, 2, 1) @ GKRs)[:, -1])
-            t0 = -(GKR @ self.w)  # (F, 3n)
-            A = KJf - GKR @ (self.G @ KJf)  # (F, 3n, q): (I - G_K^R G) K J
-        E, m = _orthonormal_columns(A, KJf)
-        return feasible, StateBatch(codes_f, sig, t0, E, m)
+        t0, E, m = self.lines(M[idx], KGt[idx], KJ[idx])
+        return feasible, StateBatch(codes[idx], sig[idx], t0, E, m)
 
 
 def _orthonormal_columns(A: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Orthonormal bases of im(A) for a stack (F, 3n, q), rank relative to ||ref||_2."""
     F, n3, q = A.shape
+    bad = ~np.all(np.isfinite(A), axis=(1, 2))  # singular states (eq. 12 fails): no basis
+    if bad.any():
+        A = np.where(bad[:, None, None], 0.0, A)
     if q == 0 or F == 0:
         return np.zeros((F, n3, q)), np.zeros(F, dtype=int)
     if q == 1:
         a = A[:, :, 0]
-        norm = np.linalg.norm(a, axis=1)
-        refn = np.linalg.norm(ref[:, :, 0], axis=1)
+        norm = np.sqrt(np.einsum("fa,fa->f", a, a))
+        refn = np.sqrt(np.einsum("fa,fa->f", ref[:, :, 0], ref[:, :, 0]))
         m = (norm > RANK_RTOL * refn).astype(int)
         E = np.where(m[:, None] > 0, a / np.where(norm > 0, norm, 1.0)[:, None], 0.0)
         return E[:, :, None], m

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .distances import NORM_FULL, NORM_NONE, NORM_TANGENT, ConstraintRows
+from .distances import NORM_NONE, NORM_TANGENT, ConstraintRows
 from .errors import SolverError
 
 __all__ = [
@@ -92,6 +92,16 @@ def _sqrt_quad(A, B, C, y):
     return np.sqrt(np.maximum(A * y * y + 2.0 * B * y + C, 0.0))
 
 
+def _norm_terms(X: np.ndarray) -> np.ndarray:
+    """Per contact, the component sums of X (S, n, 3) entering each projection: (S, n, 3) for
+    (none, tangent, full)."""
+    out = np.empty(X.shape)
+    out[..., 0] = 0.0
+    out[..., 1] = X[..., 0] + X[..., 1]
+    out[..., 2] = out[..., 1] + X[..., 2]
+    return out
+
+
 def affine_rows(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, e: np.ndarray) -> AffineRows:
     """Restrict every constraint row to the line ``t0 + e y`` for S states.
 
@@ -102,20 +112,16 @@ def affine_rows(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, e: np
         e: Direction of internal force (unit). Shape (S, 3n) [N per unit y].
     """
     S = t0.shape[0]
-    T = t0.reshape(S, -1, 3)[:, rows.contact, :]  # (S, r, 3)
-    V = e.reshape(S, -1, 3)[:, rows.contact, :]  # (S, r, 3)
-    alpha = np.einsum("srk,rk->sr", T, rows.a) + rows.b
-    beta = np.einsum("srk,rk->sr", V, rows.a)
-    tangent = rows.norm == NORM_TANGENT
-    full = rows.norm == NORM_FULL
-    TV = T * V
-    A = np.where(tangent, V[..., 0] ** 2 + V[..., 1] ** 2, np.where(full, np.sum(V * V, axis=2), 0.0))
-    B = np.where(tangent, TV[..., 0] + TV[..., 1], np.where(full, np.sum(TV, axis=2), 0.0))
-    C = np.where(tangent, T[..., 0] ** 2 + T[..., 1] ** 2, np.where(full, np.sum(T * T, axis=2), 0.0))
-    c = np.broadcast_to(rows.c, alpha.shape)
+    T3 = t0.reshape(S, -1, 3)
+    V3 = e.reshape(S, -1, 3)
+    alpha = np.einsum("srk,rk->sr", T3[:, rows.contact, :], rows.a) + rows.b
+    beta = np.einsum("srk,rk->sr", V3[:, rows.contact, :], rows.a)
+    A = _norm_terms(V3 * V3)[:, rows.contact, rows.norm]  # (S, r)
+    B = _norm_terms(T3 * V3)[:, rows.contact, rows.norm]
+    C = _norm_terms(T3 * T3)[:, rows.contact, rows.norm]
     alpha = np.where(applies, alpha, np.inf)
     beta = np.where(applies, beta, 0.0)
-    c = np.where(applies, c, 0.0)
+    c = np.where(applies, rows.c, 0.0)
     return AffineRows(alpha, beta, c, A, B, C)
 
 
@@ -132,8 +138,7 @@ def _eval(ar: AffineRows, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     f = d.ravel()[flat].reshape(S, P)
     rk = root.ravel()[flat].reshape(S, P)
     si = np.arange(S)[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dnorm = np.where(rk > 0.0, (ar.A[si, k] * y + ar.B[si, k]) / rk, 0.0)
+    dnorm = np.where(rk > 0.0, (ar.A[si, k] * y + ar.B[si, k]) / rk, 0.0)
     return f, ar.beta[si, k] - ar.c[si, k] * dnorm, k
 
 
@@ -147,11 +152,10 @@ def _limits(ar: AffineRows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     f0 = np.min(ar.alpha - ar.c * rootC, axis=1)
     grow = ar.c * np.sqrt(ar.A) - np.abs(ar.beta)
     linear = (ar.c == 0.0) | (ar.A == 0.0)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        reach = np.where(grow > 0.0, (ar.alpha + ar.c * rootC - f0[:, None]) / grow, np.inf).min(axis=1)
-        lin_slack = ar.alpha - ar.c * rootC - f0[:, None]
-        up = np.where(linear & (ar.beta < 0.0), lin_slack / -ar.beta, np.inf).min(axis=1)
-        down = np.where(linear & (ar.beta > 0.0), -lin_slack / ar.beta, -np.inf).max(axis=1)
+    reach = np.where(grow > 0.0, (ar.alpha + ar.c * rootC - f0[:, None]) / grow, np.inf).min(axis=1)
+    lin_slack = ar.alpha - ar.c * rootC - f0[:, None]
+    up = np.where(linear & (ar.beta < 0.0), lin_slack / -ar.beta, np.inf).min(axis=1)
+    down = np.where(linear & (ar.beta > 0.0), -lin_slack / ar.beta, -np.inf).max(axis=1)
     hi = np.minimum(reach, up)
     lo = np.maximum(-reach, down)
     constant = np.all((ar.A == 0.0) & (ar.beta == 0.0), axis=1)  # e = 0 (dim F_a = 0)
@@ -183,6 +187,11 @@ class LineSearch:
         return LineSearch(*(getattr(self, f)[idx] for f in self.__dataclass_fields__))
 
 
+_QUIET = np.errstate(divide="ignore", invalid="ignore", over="ignore")
+"""Divisions by zero and infinities are part of the vectorised algebra (masked afterwards)."""
+
+
+@_QUIET
 def line_bounds(ar: AffineRows, points: int) -> LineSearch:
     """Evaluate f on a grid of ``points`` per problem: certified bounds and a narrow bracket.
 
@@ -214,9 +223,8 @@ def line_bounds(ar: AffineRows, points: int) -> LineSearch:
         y=ys[s, best],
         ub=np.full(S, np.inf),
     )
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        yx = (st.fhi - st.flo + st.glo * st.lo - st.ghi * st.hi) / (st.glo - st.ghi)
-        ux = st.flo + st.glo * (yx - st.lo)
+    yx = (st.fhi - st.flo + st.glo * st.lo - st.ghi * st.hi) / (st.glo - st.ghi)
+    ux = st.flo + st.glo * (yx - st.lo)
     ux = np.where(np.isfinite(ux), ux, np.inf)
     # Maximum at an end of the first bracket (f monotone there), or between left and right.
     st.ub = np.where(j == 0, f[:, 0], np.where(j == P, f[:, -1], np.maximum(ux, st.lb)))
@@ -227,13 +235,12 @@ def _peaks(ar: AffineRows, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     """Closed-form peak of row ``k[s]`` of each problem: (has_peak, y_peak, peak value)."""
     s = np.arange(k.shape[0])
     al, be, c, A, B, C = (getattr(ar, f)[s, k] for f in ("alpha", "beta", "c", "A", "B", "C"))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        safeA = np.where(A > 0.0, A, 1.0)
-        D = np.maximum(C - B * B / safeA, 0.0)
-        grow2 = c * c * A - be * be
-        has = (c > 0.0) & (A > 0.0) & (grow2 > 0.0)
-        yp = np.where(has, be * np.sqrt(D) / (np.sqrt(safeA) * np.sqrt(np.where(has, grow2, 1.0))) - B / safeA, 0.0)
-        val = al + be * yp - c * np.sqrt(np.maximum(A * yp * yp + 2.0 * B * yp + C, 0.0))
+    safeA = np.where(A > 0.0, A, 1.0)
+    D = np.maximum(C - B * B / safeA, 0.0)
+    grow2 = c * c * A - be * be
+    has = (c > 0.0) & (A > 0.0) & (grow2 > 0.0)
+    yp = np.where(has, be * np.sqrt(D) / (np.sqrt(safeA) * np.sqrt(np.where(has, grow2, 1.0))) - B / safeA, 0.0)
+    val = al + be * yp - c * np.sqrt(np.maximum(A * yp * yp + 2.0 * B * yp + C, 0.0))
     return has, yp, val
 
 
@@ -250,26 +257,25 @@ def _pair_newton(ar: AffineRows, st: LineSearch, idx: np.ndarray) -> None:
     k = np.stack([st.klo[idx], st.khi[idx]], axis=1)  # (S, 2)
     al, be, c, A, B, C = (getattr(ar, f)[s, k] for f in ("alpha", "beta", "c", "A", "B", "C"))
     lo, hi = st.lo[idx], st.hi[idx]
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        y = (st.fhi[idx] - st.flo[idx] + st.glo[idx] * lo - st.ghi[idx] * hi) / (st.glo[idx] - st.ghi[idx])
-        y = np.clip(np.where(np.isfinite(y), y, 0.5 * (lo + hi)), lo, hi)
-        for _ in range(PAIR_NEWTON_STEPS):
-            yy = y[:, None]
-            root = np.sqrt(np.maximum((A * yy + 2.0 * B) * yy + C, 0.0))
-            v = al + be * yy - c * root
-            g = be - c * np.where(root > 0.0, (A * yy + B) / root, 0.0)
-            step = (v[:, 0] - v[:, 1]) / (g[:, 1] - g[:, 0])
-            step = np.where(np.isfinite(step), step, 0.0)
-            y = np.clip(y + step, lo, hi)
-            if np.max(np.abs(step)) <= PAIR_NEWTON_YTOL * (1.0 + np.max(np.abs(y))):
-                break
+    y = (st.fhi[idx] - st.flo[idx] + st.glo[idx] * lo - st.ghi[idx] * hi) / (st.glo[idx] - st.ghi[idx])
+    y = np.clip(np.where(np.isfinite(y), y, 0.5 * (lo + hi)), lo, hi)
+    for _ in range(PAIR_NEWTON_STEPS):
         yy = y[:, None]
         root = np.sqrt(np.maximum((A * yy + 2.0 * B) * yy + C, 0.0))
         v = al + be * yy - c * root
         g = be - c * np.where(root > 0.0, (A * yy + B) / root, 0.0)
-        # Tangent of the increasing row meets the tangent of the decreasing one at y + delta.
-        delta = (v[:, 1] - v[:, 0]) / (g[:, 0] - g[:, 1])
-        ub = np.where((g[:, 0] >= 0.0) & (g[:, 1] <= 0.0) & (g[:, 0] > g[:, 1]), v[:, 0] + g[:, 0] * delta, np.inf)
+        step = (v[:, 0] - v[:, 1]) / (g[:, 1] - g[:, 0])
+        step = np.where(np.isfinite(step), step, 0.0)
+        y = np.clip(y + step, lo, hi)
+        if np.max(np.abs(step)) <= PAIR_NEWTON_YTOL * (1.0 + np.max(np.abs(y))):
+            break
+    yy = y[:, None]
+    root = np.sqrt(np.maximum((A * yy + 2.0 * B) * yy + C, 0.0))
+    v = al + be * yy - c * root
+    g = be - c * np.where(root > 0.0, (A * yy + B) / root, 0.0)
+    # Tangent of the increasing row meets the tangent of the decreasing one at y + delta.
+    delta = (v[:, 1] - v[:, 0]) / (g[:, 0] - g[:, 1])
+    ub = np.where((g[:, 0] >= 0.0) & (g[:, 1] <= 0.0) & (g[:, 0] > g[:, 1]), v[:, 0] + g[:, 0] * delta, np.inf)
     f, _, _ = _eval(ar, y[:, None])
     f = f[:, 0]
     better = f > st.lb[idx]
@@ -278,6 +284,7 @@ def _pair_newton(ar: AffineRows, st: LineSearch, idx: np.ndarray) -> None:
     st.ub[idx] = np.minimum(st.ub[idx], np.where(np.isfinite(ub), np.maximum(ub, st.lb[idx]), np.inf))
 
 
+@_QUIET
 def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSearch:
     """Shrink the brackets until ``ub - lb <= atol`` for every problem (modifies ``st``).
 
@@ -306,8 +313,7 @@ def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSear
         idx = np.flatnonzero(active)
         lo, hi = st.lo[idx], st.hi[idx]
         flo, glo, fhi, ghi = st.flo[idx], st.glo[idx], st.fhi[idx], st.ghi[idx]
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
+        yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
         ok = cut_ok[idx] & np.isfinite(yx) & (yx > lo) & (yx < hi)
         y = np.where(ok, yx, 0.5 * (lo + hi))
         f, g, _ = _eval(_take(ar, idx), y[:, None])
@@ -324,9 +330,8 @@ def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSear
         st.ghi[idx] = np.where(right, ghi, g)
         lo, hi = st.lo[idx], st.hi[idx]
         flo, glo, fhi, ghi = st.flo[idx], st.glo[idx], st.fhi[idx], st.ghi[idx]
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
-            ux = flo + glo * (yx - lo)
+        yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
+        ux = flo + glo * (yx - lo)
         ux = np.where(np.isfinite(ux), np.maximum(ux, st.lb[idx]), np.inf)
         ub = np.minimum(st.ub[idx], ux)
         st.ub[idx] = np.where(g == 0.0, f, ub)  # a zero slope is a certified maximum
@@ -342,6 +347,7 @@ def grid_points(problems: int) -> int:
     return int(np.clip(GRID_BUDGET // max(problems, 1), GRID_MIN, GRID_MAX))
 
 
+@_QUIET
 def maximise_1d(
     ar: AffineRows, atol: float = INNER_ATOL, points: int | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -444,15 +450,15 @@ def _rows_at(rows: ConstraintRows, idx: np.ndarray, t0: np.ndarray, E: np.ndarra
     proj[rows.norm[idx] == NORM_TANGENT, 2] = 0.0
     proj[rows.norm[idx] == NORM_NONE] = 0.0
     pp = p * proj
-    norm = np.linalg.norm(pp, axis=1)
+    norm = np.sqrt(np.einsum("kj,kj->k", pp, pp))
     c = rows.c[idx]
     val = np.einsum("kj,kj->k", rows.a[idx], p) + rows.b[idx] - c * norm
-    with np.errstate(divide="ignore", invalid="ignore"):
-        unit = np.where(norm[:, None] > 0.0, pp / norm[:, None], 0.0)
+    unit = np.where(norm[:, None] > 0.0, pp / norm[:, None], 0.0)
     grad = np.einsum("kj,kjm->km", rows.a[idx] - c[:, None] * unit, V)
     return val, grad
 
 
+@_QUIET
 def polish(
     rows: ConstraintRows,
     applies: np.ndarray,

@@ -28,7 +28,7 @@ import numpy as np
 from .distances import CONSTRAINT_NAMES, constraint_distances
 from .engine import GraspModel, StateBatch
 from .errors import MissingDataError, RobustnessError
-from .inner import INNER_ATOL, _take, affine_rows, grid_points, line_bounds, refine, solve_conic, solve_lp
+from .inner import _QUIET, INNER_ATOL, _take, affine_rows, grid_points, line_bounds, refine, solve_conic, solve_lp
 from .maps import (
     STATES,
     composite_stiffness,
@@ -61,7 +61,16 @@ SOLVERS = ("auto", "socp", "lp")
 PGR_METHODS = ("pruned", "exhaustive")
 
 FIRST_BATCH = 16
-"""States evaluated exactly in the first batch of the PGR search; later batches double [-]."""
+"""States (best bounds first) in the first batch of the PGR search: they set the incumbent [-]."""
+
+PROBE = 8
+"""States of a batch evaluated exactly first, best grid value first, to set a floor [-]."""
+
+LATER_BATCH = 8192
+"""States in each later batch of the PGR search [-]."""
+
+RAYLEIGH_BUDGET = 4_000_000
+"""Array elements the Rayleigh bounds may use at once (candidate directions x 3^n) [-]."""
 
 NOT_IMMOBILISED = "not immobilised: G K G^T is singular (H1 / eq. 12 fails: rank G K G^T < 6)"
 
@@ -101,20 +110,24 @@ def _empty(model: GraspModel, cls, reason: str, **extra):
 
 
 # ------------------------------------------------------------------------------------ CR
+@_QUIET
 def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     """Contact robustness (eq. 6) at the measured forces, all contacts sticking.
 
     ``CR = d_min(t) / sigma_max(G_K^R)`` with ``d`` made of ``(d_c, d_f)`` of every contact.
     """
     model = _model(snapshot)
-    feasible, batch = model.evaluate(np.zeros((1, model.n), dtype=np.int8))
+    if model.n == 0:
+        return _empty(model, CRResult, NOT_IMMOBILISED)
+    M, KGt, _, wts = model.stiffness_maps(np.zeros((1, model.n), dtype=np.int8), with_kgt=False)
+    feasible, sigma = model.sigmas(M, KGt, wts)
     if not feasible[0]:
         return _empty(model, CRResult, NOT_IMMOBILISED)
     snap = model.snapshot
     p = model.t.reshape(model.n, 3)
     d = constraint_distances(p, snap.friction, None, None, snap.friction_model, snap.pyramid_sides)
     d_min, binding = _binding(d)
-    sig = float(batch.sigma[0])
+    sig = float(sigma[0])
     return CRResult(
         value=d_min / sig,
         immobilised=True,
@@ -218,6 +231,7 @@ def _need_max_force(model: GraspModel, who: str) -> None:
 
 
 # ----------------------------------------------------------------------------------- PCR
+@_QUIET
 def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto") -> PCRResult:
     """Potential contact robustness (eq. 10): CR at the best controllable internal forces.
 
@@ -241,6 +255,7 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
 
 
 # ----------------------------------------------------------------------------------- PGR
+@_QUIET
 def potential_grasp_robustness(
     snapshot: GraspSnapshot | GraspModel,
     *,
@@ -336,87 +351,185 @@ def _contact_caps(model: GraspModel) -> np.ndarray:
     return np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)
 
 
-def _bounds(model: GraspModel) -> np.ndarray:
-    """Upper bound on the PGR value of every state (3^n,), ``-inf`` where eq. 12 surely fails."""
+def _candidate_directions(model: GraspModel) -> np.ndarray:
+    """Unit wrench directions (V, 6) for the Rayleigh bounds: eigenvectors of ``G_C G_C^T`` of
+    the all-stick and all-slip states and, while the states are few enough to afford more
+    candidates, of the states with one contact slipping or detached."""
+    n = model.n
+    Gs = model.Gs  # (6, 3n)
+    act = [np.ones((n, 3)), np.tile([0.0, 0.0, 1.0], (n, 1))]
+    if n * 6 * 3**n <= RAYLEIGH_BUDGET:
+        for i in range(n):
+            for row in ([0.0, 0.0, 1.0], [0.0, 0.0, 0.0]):
+                a = np.ones((n, 3))
+                a[i] = row
+                act.append(a)
+    W = np.stack(act).reshape(len(act), 3 * n)  # (A, 3n)
+    grams = np.einsum("ia,sa,ja->sij", Gs, W, Gs)  # (A, 6, 6)
+    _, vecs = np.linalg.eigh(grams)
+    # The coordinate axes reveal, with an exact zero, states that miss a whole wrench component.
+    return np.concatenate([np.eye(6), vecs.transpose(0, 2, 1).reshape(-1, 6)])  # (6 + 6A, 6)
+
+
+def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bounds for every state, C order (contact 0 slowest), shapes (3^n,).
+
+    Returns ``(ub, dmin, rmin)``: an upper bound on the state's PGR value (``-inf`` where eq. 12
+    surely fails), the per-contact cap ``D(C)`` [N], and ``rmin >= lambda_min(S^-1 G_C G_C^T
+    S^-1)`` so that ``sigma(C) >= 1 / sqrt(rmin)``.
+    """
     n = model.n
     D = _contact_caps(model)  # (n, 3) [N]
     dmin = _outer(D, np.minimum)
-    count = _outer(np.tile(np.array([3.0, 1.0, 0.0]), (n, 1)), np.add)
-    # Rayleigh quotients of G_C G_C^T along candidate directions: the eigenvectors of the
-    # all-stick and the all-slip Gram matrices.
-    Gs = model.Gs  # (6, 3n)
-    normal_cols = Gs[:, 2::3]
-    _, V1 = np.linalg.eigh(Gs @ Gs.T)
-    _, V2 = np.linalg.eigh(normal_cols @ normal_cols.T)
-    V = np.concatenate([V1, V2], axis=1).T  # (12, 6)
-    proj = (V @ Gs) ** 2  # (12, 3n)
-    per_contact = proj.reshape(len(V), n, 3)
+    count = _outer(np.tile(np.array([3.0, 1.0, 0.0]), (n, 1)), np.add)  # resisting directions
+    holding = _outer(np.tile(np.array([1.0, 1.0, 0.0]), (n, 1)), np.add)  # non-detached contacts
+    V = _candidate_directions(model)  # (V, 6)
+    proj = ((V @ model.Gs) ** 2).reshape(len(V), n, 3)  # (V, n, 3)
+    tables = np.stack([proj.sum(axis=2), proj[:, :, 2], np.zeros((len(V), n))], axis=2)  # (V, n, 3)
     rmin = None
-    for v in range(len(V)):
-        T = np.stack([per_contact[v].sum(axis=1), per_contact[v, :, 2], np.zeros(n)], axis=1)
-        r = _outer(T, np.add)
+    chunk = max(1, RAYLEIGH_BUDGET // 3**n)
+    for c0 in range(0, len(V), chunk):
+        T = tables[c0 : c0 + chunk]  # (v, n, 3)
+        out = T[:, 0, :]
+        for i in range(1, n):
+            out = (out[:, :, None] + T[:, i, None, :]).reshape(T.shape[0], -1)
+        r = out.min(axis=0)
         rmin = r if rmin is None else np.minimum(rmin, r)
+    rmin = np.maximum(rmin, 0.0)
     ub = np.full(dmin.shape, -np.inf)
-    ok = (count >= 6) & np.isfinite(dmin)  # fewer than 6 directions, or all detached: singular
-    ub[ok] = dmin[ok] * np.sqrt(np.maximum(rmin[ok], 0.0))
-    return ub, dmin
+    # Singular: fewer than 6 directions, or than 3 contacts (forces through two points cannot
+    # resist a moment about the line joining them), or a wrench direction none resists.
+    ok = (count >= 6) & (holding >= 3) & (rmin > 0.0)
+    ub[ok] = dmin[ok] * np.sqrt(rmin[ok])
+    return ub, dmin, rmin
+
+
+class _Search:
+    """Branch-and-bound over contact states: the incumbent and the counters."""
+
+    def __init__(self, model: GraspModel, solver: str) -> None:
+        self.model = model
+        self.solver = solver
+        self.best_val = -math.inf
+        self.best = None
+        self.checked = self.feasible = self.solved = 0
+
+    def offer(self, ratio: np.ndarray, codes, sigma, t0, E, m, ys) -> None:
+        if ratio.size == 0:
+            return
+        k = int(np.argmax(ratio))
+        if ratio[k] > self.best_val:
+            self.best_val = float(ratio[k])
+            self.best = (codes[k], sigma[k], t0[k], E[k, :, : m[k]], ys[k])
+
+    def exact(self, codes: np.ndarray) -> None:
+        """Evaluate states fully: eq. 12, sigma, and their inner problems."""
+        feasible, batch = self.model.evaluate(codes)
+        self.checked += codes.shape[0]
+        self.feasible += int(feasible.sum())
+        if batch.codes.shape[0]:
+            values, ys, solved = _solve_batch(self.model, batch, self.solver, self.best_val)
+            self.solved += solved
+            self.offer(values / batch.sigma, batch.codes, batch.sigma, batch.t0, batch.E, batch.m, ys)
+
+    def bounded(self, codes: np.ndarray, dmin: np.ndarray, rmin: np.ndarray) -> None:
+        """States with dim F_a <= 1 first bounded on a grid (with the Rayleigh bound on sigma),
+        then evaluated exactly only if they can still beat the incumbent."""
+        model = self.model
+        M, KGt, KJ, wts = model.stiffness_maps(codes, with_kgt=False)
+        t0, E, m = model.lines(M, KGt, KJ, wts)
+
+        def take(a, i):
+            return None if a is None else a[i]
+
+        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, np.finfo(float).tiny))
+        one = np.flatnonzero((m <= 1) & np.all(np.isfinite(t0), axis=1))
+        others = np.setdiff1d(np.arange(codes.shape[0]), one)
+        if one.size:
+            e = E[one, :, 0] if model.q else np.zeros_like(t0[one])
+            e = np.where(m[one, None] == 1, e, 0.0)
+            applies = model.rows.applies(codes[one])
+            ar = affine_rows(model.rows, applies, t0[one], e)
+            st = line_bounds(ar, grid_points(one.size))
+            # Probe the most promising states exactly first: a strong floor prunes the rest.
+            probe = np.argsort(-(st.lb / sig_lb[one]))[:PROBE]
+            feas_p, sig_p = model.sigmas(M[one[probe]], take(KGt, one[probe]), take(wts, one[probe]))
+            ratio_p = np.where(feas_p, st.lb[probe] / np.where(feas_p, sig_p, 1.0), -math.inf)
+            floor = max(self.best_val, float(ratio_p.max(initial=-math.inf)))
+            # sigma >= sig_lb bounds the ratio above only for a non-negative numerator.
+            ub_ratio = np.where(st.ub >= 0.0, st.ub / sig_lb[one], 0.0)
+            alive = np.flatnonzero(ub_ratio > floor)
+            alive = np.union1d(alive, probe[feas_p & (st.ub[probe] / np.where(feas_p, sig_p, 1.0) >= floor)])
+            if alive.size:
+                sel = one[alive]
+                feasible, sig = model.sigmas(M[sel], take(KGt, sel), take(wts, sel))
+                self.checked += sel.size
+                self.feasible += int(feasible.sum())
+                ok = np.flatnonzero(feasible)
+                alive, sel, sig = alive[ok], sel[ok], sig[ok]
+                floor = max(self.best_val, float(np.max(st.lb[alive] / sig, initial=-math.inf)))
+                lb = st.lb[alive]
+                y = st.y[alive]
+                open_ = np.flatnonzero((st.ub[alive] / sig > floor) & (st.ub[alive] - lb > INNER_ATOL))
+                if open_.size:
+                    sub = refine(_take(ar, alive[open_]), st.take(alive[open_]))
+                    lb[open_], y[open_] = sub.lb, sub.y
+                self.solved += alive.size
+                ys = [y[j : j + 1] if m[k] == 1 else np.zeros(0) for j, k in enumerate(sel)]
+                self.offer(lb / sig, codes[sel], sig, t0[sel], E[sel], m[sel], ys)
+        if others.size:
+            rest = others[dmin[others] / sig_lb[others] > self.best_val]
+            if rest.size:
+                self.exact(codes[rest])
+
+    def result(self, total: int) -> PGRResult:
+        counts = dict(
+            states_total=total, states_checked=self.checked, states_feasible=self.feasible, states_solved=self.solved
+        )
+        if self.best is None:
+            return _empty(self.model, PGRResult, NOT_IMMOBILISED, **counts)
+        codes, sig, t0, E, y = self.best
+        return _result_for_state(
+            self.model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts
+        )
 
 
 def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     n = model.n
     total = 3**n
-    ub, dmin = _bounds(model)
+    ub, dmin, rmin = _bounds(model)
     radix = 3 ** np.arange(n - 1, -1, -1)
-    first = [0]  # all stick: its value is PCR
+    first = {0}  # all stick: its value is PCR
     if warm_start is not None:
-        first.append(int(state_codes(warm_start, n) @ radix))
-    best_val, best = -math.inf, None
-    checked = feasible_count = solved = 0
-
-    seen = np.zeros(total, dtype=bool)
-
-    def visit(indices: np.ndarray) -> None:
-        nonlocal best_val, best, checked, feasible_count, solved
-        indices = indices[(ub[indices] > best_val) & ~seen[indices]]
-        seen[indices] = True
-        if indices.size == 0:
-            return
-        codes = np.stack(np.unravel_index(indices, (3,) * n), axis=1).astype(np.int8)
-        feasible, batch = model.evaluate(codes)
-        checked += indices.size
-        feasible_count += int(feasible.sum())
-        keep = dmin[indices[feasible]] / batch.sigma > best_val
-        if not keep.any():
-            return
-        sub = StateBatch(batch.codes[keep], batch.sigma[keep], batch.t0[keep], batch.E[keep], batch.m[keep])
-        values, ys, n_solved = _solve_batch(model, sub, solver, best_val)
-        solved += n_solved
-        ratio = values / sub.sigma
-        k = int(np.argmax(ratio))
-        if ratio[k] > best_val:
-            best_val = float(ratio[k])
-            m = int(sub.m[k])
-            best = (sub.codes[k], sub.sigma[k], sub.t0[k], sub.E[k, :, :m], ys[k])
-
-    if ub[0] > -math.inf:
-        visit(np.unique(np.array(first)))
-    # The all-stick state has the most active directions: if it fails eq. 12, every state does.
-    if best is not None:
-        candidates = np.flatnonzero(ub > best_val)
-        order = candidates[np.argsort(-ub[candidates], kind="stable")]
-        start, size = 0, FIRST_BATCH
-        while start < order.size and ub[order[start]] > best_val:
-            visit(order[start : start + size])
-            start += size
-            size *= 2
-    counts = dict(states_total=total, states_checked=checked, states_feasible=feasible_count, states_solved=solved)
-    if best is None:
-        return _empty(model, PGRResult, NOT_IMMOBILISED, **counts)
-    codes, sig, t0, E, y = best
-    return _result_for_state(model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts)
+        try:
+            first.add(int(state_codes(warm_start, n) @ radix))
+        except ValueError as exn:
+            raise RobustnessError(f"warm_start: {exn}") from None
+    search = _Search(model, solver)
+    ub = ub.copy()
+    first_idx = np.array(sorted(first))
+    first_idx = first_idx[ub[first_idx] > -math.inf]
+    if first_idx.size > 1:  # a warm start: its exact value is the first incumbent
+        search.exact(np.stack(np.unravel_index(first_idx[1:], (3,) * n), axis=1).astype(np.int8))
+        ub[first_idx[1:]] = -math.inf
+    candidates = np.flatnonzero(ub > search.best_val)
+    order = candidates[np.argsort(-ub[candidates], kind="stable")]
+    start, size = 0, FIRST_BATCH
+    while start < order.size and ub[order[start]] > search.best_val:
+        chunk = order[start : start + size]
+        chunk = chunk[ub[chunk] > search.best_val]
+        codes = np.stack(np.unravel_index(chunk, (3,) * n), axis=1).astype(np.int8)
+        if solver == "auto":
+            search.bounded(codes, dmin[chunk], rmin[chunk])
+        else:
+            search.exact(codes)
+        start += size
+        size = LATER_BATCH
+    return search.result(total)
 
 
 # ------------------------------------------------------------------------------- analyze
+@_QUIET
 def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None, solver: str = "auto") -> GraspAnalysis:
     """CR, PCR and PGR of one snapshot, sharing the preparation.
 
