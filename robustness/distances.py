@@ -101,6 +101,8 @@ class ConstraintRows:
         self.b = np.asarray(b, dtype=float)
         self.c = np.asarray(c, dtype=float)
         self.norm = np.asarray(norm, dtype=np.int8)
+        for arr in (self.contact, self.kind, self.a, self.b, self.c, self.norm):
+            arr.setflags(write=False)  # instances are shared through the cache
 
     def __len__(self) -> int:
         return self.b.shape[0]
@@ -118,8 +120,19 @@ def constraint_rows(
     friction_model: str = "elliptic",
     pyramid_sides: int = 4,
 ) -> ConstraintRows:
-    """Every distance of every contact as a row ``a·p + b - c |P p|`` (see module docstring)."""
-    mu = np.asarray(friction, dtype=float)
+    """Every distance of every contact as a row ``a·p + b - c |P p|`` (see module docstring).
+
+    Cached on the values: a simulation's friction and force limits rarely change between steps.
+    """
+    mu = np.ascontiguousarray(friction, dtype=float)
+    fmax = None if max_force is None else np.ascontiguousarray(max_force, dtype=float)
+    return _constraint_rows(mu.tobytes(), None if fmax is None else fmax.tobytes(), friction_model, pyramid_sides)
+
+
+@functools.lru_cache(maxsize=64)
+def _constraint_rows(mu_bytes: bytes, fmax_bytes: bytes | None, friction_model: str, pyramid_sides: int):
+    mu = np.frombuffer(mu_bytes, dtype=float)
+    max_force = None if fmax_bytes is None else np.frombuffer(fmax_bytes, dtype=float)
     n = mu.shape[0]
     contact, kind, a, b, c, norm = [], [], [], [], [], []
 

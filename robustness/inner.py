@@ -288,22 +288,24 @@ def _pair_newton(ar: AffineRows, st: LineSearch, idx: np.ndarray) -> None:
 def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSearch:
     """Shrink the brackets until ``ub - lb <= atol`` for every problem (modifies ``st``).
 
-    The peaks of the rows active at both ends are tried first (each row's peak value bounds
-    the maximum from above, and is attained when the row is active there); then a cutting-plane
-    step (the tangents' intersection) alternates with bisection when it stalls.
+    A kink is tried first: Newton's method on the crossing of the rows active at both ends,
+    certified by their tangents. Where that fails, the peaks of those rows (each row's peak
+    value bounds the maximum from above, and is attained when the row is active there); then a
+    cutting-plane step (the tangents' intersection) alternates with bisection when it stalls.
     """
-    for k in (st.klo, st.khi):
-        has, yp, val = _peaks(ar, k)
-        st.ub = np.where(has, np.minimum(st.ub, np.maximum(val, st.lb)), st.ub)
-        yc = np.clip(yp, st.lo, st.hi)
-        fc, _, _ = _eval(ar, yc[:, None])
-        better = has & (fc[:, 0] > st.lb)
-        st.lb = np.where(better, fc[:, 0], st.lb)
-        st.y = np.where(better, yc, st.y)
+    _pair_newton(ar, st, np.arange(st.lb.shape[0]))
     active = (st.ub - st.lb) > atol
     if active.any():
         idx = np.flatnonzero(active)
-        _pair_newton(_take(ar, idx), st, idx)
+        sub = _take(ar, idx)
+        for k in (st.klo[idx], st.khi[idx]):
+            has, yp, val = _peaks(sub, k)
+            st.ub[idx] = np.where(has, np.minimum(st.ub[idx], np.maximum(val, st.lb[idx])), st.ub[idx])
+            yc = np.clip(yp, st.lo[idx], st.hi[idx])
+            fc, _, _ = _eval(sub, yc[:, None])
+            better = has & (fc[:, 0] > st.lb[idx])
+            st.lb[idx] = np.where(better, fc[:, 0], st.lb[idx])
+            st.y[idx] = np.where(better, yc, st.y[idx])
         active = (st.ub - st.lb) > atol
     width = st.hi - st.lo
     cut_ok = np.ones(active.shape, dtype=bool)

@@ -28,7 +28,18 @@ import numpy as np
 from .distances import CONSTRAINT_NAMES, constraint_distances
 from .engine import GraspModel, StateBatch
 from .errors import MissingDataError, RobustnessError
-from .inner import _QUIET, INNER_ATOL, _take, affine_rows, grid_points, line_bounds, refine, solve_conic, solve_lp
+from .inner import (
+    _QUIET,
+    INNER_ATOL,
+    _take,
+    affine_rows,
+    grid_points,
+    line_bounds,
+    maximise_1d,
+    refine,
+    solve_conic,
+    solve_lp,
+)
 from .maps import (
     STATES,
     composite_stiffness,
@@ -249,9 +260,15 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
     feasible, batch = model.evaluate(np.zeros((1, model.n), dtype=np.int8))
     if not feasible[0]:
         return _empty(model, PCRResult, NOT_IMMOBILISED)
-    _, ys, _ = _solve_batch(model, batch, solver)
     m = int(batch.m[0])
-    return _result_for_state(model, batch.codes[0], batch.sigma[0], batch.t0[0], batch.E[0, :, :m], ys[0], PCRResult)
+    if solver == "auto" and m <= 1:
+        e = batch.E[:, :, 0] if m == 1 else np.zeros_like(batch.t0)
+        ar = affine_rows(model.rows, model.rows.applies(batch.codes), batch.t0, e)
+        _, y, _ = maximise_1d(ar)
+        y = y[:1] if m == 1 else np.zeros(0)
+    else:
+        _, y = _solve_one(model, model.rows.applies(batch.codes)[0], batch.t0[0], batch.E[0, :, :m], solver)
+    return _result_for_state(model, batch.codes[0], batch.sigma[0], batch.t0[0], batch.E[0, :, :m], y, PCRResult)
 
 
 # ----------------------------------------------------------------------------------- PGR
