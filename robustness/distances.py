@@ -101,6 +101,7 @@ class ConstraintRows:
         self.b = np.asarray(b, dtype=float)
         self.c = np.asarray(c, dtype=float)
         self.norm = np.asarray(norm, dtype=np.int8)
+        self.normal_only = bool(np.all(self.a[:, :2] == 0.0))  # linear parts only see p_z
         for arr in (self.contact, self.kind, self.a, self.b, self.c, self.norm):
             arr.setflags(write=False)  # instances are shared through the cache
 

@@ -119,7 +119,7 @@ class GraspModel:
             # K = K_s - K_s J N^-1 J^T K_s, N = J^T K_s J + R_q
             JKJ = np.einsum("aq,sap->sqp", self.J, KJ)  # (S, q, q)
             N = JKJ + Rq
-            GKJ = np.einsum("ia,saq->siq", self.G, KJ)  # (S, 6, q)
+            GKJ = self.G @ KJ  # (S, 6, q)
             NinvB = np.linalg.solve(N, GKJ.transpose(0, 2, 1))  # (S, q, 6)
             M = M - GKJ @ NinvB
             KGt = KGt - KJ @ NinvB
@@ -137,9 +137,7 @@ class GraspModel:
         ``KGt`` may be ``None`` if the stiffness weights ``wts`` (S, 3n) are given.
         """
         S = M.shape[0]
-        rhs = np.concatenate(
-            [np.broadcast_to(self.w[None, :, None], (S, 6, 1)), np.einsum("ia,saq->siq", self.G, KJ)], axis=2
-        )  # (S, 6, 1 + q)
+        rhs = np.concatenate([np.broadcast_to(self.w[None, :, None], (S, 6, 1)), self.G @ KJ], axis=2)  # (S, 6, 1 + q)
         try:
             X = np.linalg.solve(M, rhs)
         except np.linalg.LinAlgError:  # exactly singular states in the batch: leave them NaN
@@ -147,7 +145,7 @@ class GraspModel:
             ok = np.flatnonzero(np.linalg.det(M) != 0.0)
             X[ok] = np.linalg.solve(M[ok], rhs[ok])
         if KGt is None:
-            KGtX = wts[:, :, None] * np.einsum("ia,sik->sak", self.G, X)  # (S, 3n, 1 + q)
+            KGtX = wts[:, :, None] * (self.G.T @ X)  # (S, 3n, 1 + q)
         else:
             KGtX = KGt @ X  # (S, 3n, 1 + q)
         E, m = _orthonormal_columns(KJ - KGtX[:, :, 1:], KJ)

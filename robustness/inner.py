@@ -114,8 +114,12 @@ def affine_rows(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, e: np
     S = t0.shape[0]
     T3 = t0.reshape(S, -1, 3)
     V3 = e.reshape(S, -1, 3)
-    alpha = np.einsum("srk,rk->sr", T3[:, rows.contact, :], rows.a) + rows.b
-    beta = np.einsum("srk,rk->sr", V3[:, rows.contact, :], rows.a)
+    if rows.normal_only:  # elliptic rows: a = (0, 0, a_z)
+        alpha = T3[:, rows.contact, 2] * rows.a[:, 2] + rows.b
+        beta = V3[:, rows.contact, 2] * rows.a[:, 2]
+    else:
+        alpha = np.einsum("srk,rk->sr", T3[:, rows.contact, :], rows.a) + rows.b
+        beta = np.einsum("srk,rk->sr", V3[:, rows.contact, :], rows.a)
     A = _norm_terms(V3 * V3)[:, rows.contact, rows.norm]  # (S, r)
     B = _norm_terms(T3 * V3)[:, rows.contact, rows.norm]
     C = _norm_terms(T3 * T3)[:, rows.contact, rows.norm]
