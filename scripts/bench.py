@@ -750,6 +750,7 @@ def build_report(
     wall_s: float | None,
     notes: dict[str, str] | None = None,
     load_start: list[float] | None = None,
+    git_start: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The JSON report: every key of ``REQUIRED_KEYS`` (``None`` plus a note when not measured)."""
     notes = dict(notes or {})
@@ -772,6 +773,8 @@ def build_report(
         r["naive_pgr_talon_us"] = t.median_us
         pgr = r.get("pgr_talon_us")
         r["pgr_speedup_vs_naive"] = t.median_us / pgr if pgr else None
+        fastest = timings.get("pgr_talon_us", {}).get("min_us")
+        r["pgr_speedup_vs_naive_of_minima"] = t.min_us / fastest if fastest else None
         d = rel_diff(v_naive, v_ours)
         r["pgr_naive_value"], r["pgr_pruned_value"] = v_naive, v_ours
         r["pgr_naive_rel_diff"] = d
@@ -830,6 +833,14 @@ def build_report(
     }
     r["machine"] = machine_info() | {"load_average_start": load_start}
     r["git"] = git_info()
+    if git_start is not None:
+        r["git"]["at_start"] = git_start
+        if (git_start["commit"], git_start["modified"]) != (r["git"]["commit"], r["git"]["modified"]):
+            notes["git"] = (
+                "the tree changed during the run (start "
+                f"{git_start['commit']}, end {r['git']['commit']}): the in-process figures use the code imported "
+                "at the start, the real-time subprocess the code of its own start"
+            )
     r["bench_wall_s"] = wall_s
     missing = [k for k in REQUIRED_KEYS if k not in r]
     if missing:  # a programming error in this script
@@ -861,7 +872,7 @@ def format_table(r: dict[str, Any]) -> str:
     """The readable report: headline figures with targets, scaling table, machine."""
     tg = r["targets"]
     lines = [f"scripts/bench.py ({r['mode']} run)", ""]
-    head = f"{'figure':<28}{'value':>14}  {'unit':<5}{'target':>12}  met"
+    head = f"{'figure':<28}{'value':>14}{'(min)':>12}  {'unit':<5}{'target':>12}  met"
     lines += [head, "-" * len(head)]
 
     def row(key: str, unit: str, spec: str = ".1f", value: Any = None) -> None:
@@ -874,7 +885,9 @@ def format_table(r: dict[str, Any]) -> str:
         shown = _num(v, spec)
         if key == "pgr_n12_ms" and r.get("pgr_n12_is_lower_bound") and v is not None:
             shown = "> " + shown
-        lines.append(f"{key:<28}{shown:>14}  {unit:<5}{target:>12}  {mark}")
+        t_min = r["timings"].get(key, {}).get("min_us")
+        lo = "" if t_min is None else _num(t_min, spec)
+        lines.append(f"{key:<28}{shown:>14}{lo:>12}  {unit:<5}{target:>12}  {mark}")
 
     for label in ("talon", "paper"):
         for short in ("cr", "pcr", "pgr", "analyze"):
@@ -903,7 +916,7 @@ def format_table(r: dict[str, Any]) -> str:
             "",
             "pgr_scaling (seeded random grasps; per (n, q): median and worst of the per-grasp medians)",
             f"{'n':>3}{'q':>3}{'states':>9}{'median ms':>12}{'worst ms':>12}{'checked':>10}{'solved':>9}"
-            f"{'grasps':>8}  exact",
+            f"{'grasps':>8}{'reps':>6}  exact",
         ]
         for x in sc["rows"]:
             ex = [gr["exact_agree"] for gr in x["grasps"] if "exact_agree" in gr]
@@ -915,12 +928,14 @@ def format_table(r: dict[str, Any]) -> str:
             lines.append(
                 f"{x['n']:>3}{x['q']:>3}{x['states_total']:>9}{_num(x['median_ms'], '.2f'):>12}{worst:>12}"
                 f"{_num(x['states_checked_median'], '.0f'):>10}{_num(x['states_solved_median'], '.0f'):>9}"
-                f"{x['measured']:>4}/{len(x['grasps'])}  {exact}" + (f"  errors: {len(errors)}" if errors else "")
+                f"{x['measured']:>6}/{len(x['grasps'])}{_reps(x):>6}  {exact}"
+                + (f"  errors: {len(errors)}" if errors else "")
             )
         for x in sc["rows"]:
             for gr in x["grasps"]:
                 if gr.get("error"):
                     lines.append(f"  n={x['n']} q={x['q']} seed {gr['seed']}: {gr['error']}")
+        lines.append("reps: timed calls per grasp after one warm-up call; *: one call over the budget, timed cold")
     missed = r["targets_missed"]
     lines += ["", "targets missed: " + (", ".join(missed) if missed else "none")]
     if r["targets_not_measured"]:
@@ -938,6 +953,14 @@ def format_table(r: dict[str, Any]) -> str:
         f"benchmark wall time: {_num(r['bench_wall_s'], '.1f')} s",
     ]
     return "\n".join(lines)
+
+
+def _reps(row: dict[str, Any]) -> str:
+    """Fewest timed repetitions of a scaling row's grasps; ``*``: a single cold call (no warm-up)."""
+    timed = [g for g in row["grasps"] if g.get("median_ms") is not None]
+    if not timed:
+        return "—"
+    return f"{min(g['repeat'] for g in timed)}" + ("*" if any(not g["warm"] for g in timed) else "")
 
 
 def _load(la: list[float] | None) -> str:
@@ -1015,6 +1038,7 @@ def run(cfg: Config) -> dict[str, Any]:
 
     t_start = time.perf_counter()
     load_start = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+    git_start = git_info()
     snap, source, note = talon_snapshot()
     notes = {} if note is None else {"talon_grasp": note}
     progress(f"talon grasp: {source}, {snap.n_contacts} contacts")
@@ -1038,6 +1062,7 @@ def run(cfg: Config) -> dict[str, Any]:
         wall_s=time.perf_counter() - t_start,
         notes=notes,
         load_start=load_start,
+        git_start=git_start,
     )
 
 
