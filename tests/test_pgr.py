@@ -291,3 +291,19 @@ def test_pruned_equals_exhaustive_hypothesis(seed, n, q, rigid, shape):
     pcr = rb.potential_contact_robustness(snap)
     assert rel_close(pruned.value, exh.value, METHOD_RTOL), (pruned.value, exh.value)
     assert pruned.value >= pcr.value - ORDER_ATOL * max(1.0, abs(pcr.value))
+
+
+def test_warm_start_of_wrong_length_is_a_clear_error():
+    """A warm start with the wrong number of contact states raises the package's error."""
+    snap = rb.load_snapshot(rb.paper_grasp_path())
+    with pytest.raises(rb.RobustnessError, match="warm_start"):
+        rb.potential_grasp_robustness(snap, warm_start=["stick"] * 5)
+
+
+def test_warm_start_does_not_change_the_answer():
+    """Warm-starting PGR from any state gives the same value (it only orders the search)."""
+    snap = rb.load_snapshot(rb.paper_grasp_path())
+    cold = rb.potential_grasp_robustness(snap)
+    for start in (["detach"] * 6, ["slip"] * 6, list(cold.states)):
+        warm = rb.potential_grasp_robustness(snap, warm_start=start)
+        assert rel_close(warm.value, cold.value, METHOD_RTOL)
