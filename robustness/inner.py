@@ -56,7 +56,7 @@ PAIR_NEWTON_STEPS = 8
 PAIR_NEWTON_YTOL = 1e-15
 """Relative step size at which the pair Newton iteration stops [-]."""
 
-GRID_BUDGET, GRID_MIN, GRID_MAX = 512, 5, 64
+GRID_BUDGET, GRID_MIN, GRID_MAX = 512, 3, 64
 """Grid points per problem of the first stage: about GRID_BUDGET in total, within [MIN, MAX] [-]."""
 
 SHRINK_FOR_CUT = 0.5

@@ -128,14 +128,17 @@ class Monitor:
             raise ValueError(f"analysis_every: got {analysis_every!r}; must be an integer >= 1")
         self.pad_names = tuple(pad_names)
         self.analysis_every = int(analysis_every)
+        self._prepare = None
         if measures is None:
             from robustness import (
+                GraspModel,
                 contact_robustness,
                 potential_contact_robustness,
                 potential_grasp_robustness,
             )
 
             measures = (contact_robustness, potential_contact_robustness, potential_grasp_robustness)
+            self._prepare = GraspModel  # the three measures share one preparation per step
         self._cr, self._pcr, self._pgr = measures
         self._prev_pads: tuple[int, ...] | None = None
         self._prev_states: tuple[str, ...] | None = None
@@ -187,9 +190,10 @@ class Monitor:
         key = tuple(pads.tolist())
         warm = self._prev_states if key == self._prev_pads else None
         t0 = time.perf_counter()
-        cr = self._cr(snap)
-        pcr = self._pcr(snap)
-        pgr = self._pgr(snap, warm_start=warm)
+        grasp = snap if self._prepare is None else self._prepare(snap)
+        cr = self._cr(grasp)
+        pcr = self._pcr(grasp)
+        pgr = self._pgr(grasp, warm_start=warm)
         elapsed = time.perf_counter() - t0
         self.analysis_time += elapsed
         self.n_analysed += 1
