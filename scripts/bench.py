@@ -679,6 +679,10 @@ def machine_info() -> dict[str, Any]:
     }
 
 
+BENCHMARKED_PATHS = ("robustness", "talon", "scenarios")
+"""The code whose speed the benchmark measures (others may edit it while it runs)."""
+
+
 def git_info() -> dict[str, Any]:
     """Commit of the tree, and the benchmarked paths that differ from it (others edit concurrently)."""
 
@@ -689,7 +693,7 @@ def git_info() -> dict[str, Any]:
             return None
         return p.stdout.strip() if p.returncode == 0 else None
 
-    status = git("status", "--porcelain", "--", "robustness", "talon", "scenarios")
+    status = git("status", "--porcelain", "--", *BENCHMARKED_PATHS)
     modified = [line[3:] for line in status.splitlines()] if status else []
     return {
         "commit": git("rev-parse", "HEAD"),
@@ -697,6 +701,25 @@ def git_info() -> dict[str, Any]:
         "dirty": bool(modified) if status is not None else None,
         "modified": modified,
     }
+
+
+def _changed_paths(start: dict[str, Any], end: dict[str, Any]) -> list[str]:
+    """Benchmarked paths (robustness/, talon/, scenarios/) that differ between two :func:`git_info`."""
+    changed = set(start["modified"]) ^ set(end["modified"])
+    if start["commit"] and end["commit"] and start["commit"] != end["commit"]:
+        try:
+            p = subprocess.run(
+                ["git", "diff", "--name-only", start["commit"], end["commit"], "--", *BENCHMARKED_PATHS],
+                cwd=REPO,
+                capture_output=True,
+                text=True,
+                timeout=10,
+                check=False,
+            )
+            changed |= set(p.stdout.split()) if p.returncode == 0 else {"(unknown: git diff failed)"}
+        except (OSError, subprocess.TimeoutExpired):
+            changed.add("(unknown: git diff failed)")
+    return sorted(changed)
 
 
 def _clean(x: Any) -> Any:
@@ -835,11 +858,12 @@ def build_report(
     r["git"] = git_info()
     if git_start is not None:
         r["git"]["at_start"] = git_start
-        if (git_start["commit"], git_start["modified"]) != (r["git"]["commit"], r["git"]["modified"]):
+        changed = _changed_paths(git_start, r["git"])
+        r["git"]["changed_during_run"] = changed
+        if changed:
             notes["git"] = (
-                "the tree changed during the run (start "
-                f"{git_start['commit']}, end {r['git']['commit']}): the in-process figures use the code imported "
-                "at the start, the real-time subprocess the code of its own start"
+                f"benchmarked code changed during the run ({', '.join(changed)}): the in-process figures use "
+                "the code imported at the start, the real-time subprocess the code of its own start"
             )
     r["bench_wall_s"] = wall_s
     missing = [k for k in REQUIRED_KEYS if k not in r]
