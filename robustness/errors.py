@@ -8,19 +8,17 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["RobustnessError", "SnapshotError", "MissingDataError", "SolverError"]
+__all__ = ["FieldError", "RobustnessError", "SnapshotError", "MissingDataError", "SolverError"]
 
 
-class RobustnessError(Exception):
-    """Root of every error raised by :mod:`robustness`."""
+class FieldError(Exception):
+    """An error about one named input: its message reads ``field: got value; allowed``.
 
-
-class SnapshotError(RobustnessError, ValueError):
-    """A grasp snapshot field is invalid.
+    The project's input errors (here, in :mod:`talon` and :mod:`scenarios`) derive from it.
 
     Attributes:
-        field: Path of the field in the snapshot file format, e.g. ``contacts[2].friction``.
-        value: The offending value (as given, possibly abbreviated).
+        field: Name or path of the offending input, e.g. ``contacts[2].friction``.
+        value: The offending value (as given; abbreviated in the message).
         allowed: What would have been accepted.
     """
 
@@ -29,6 +27,14 @@ class SnapshotError(RobustnessError, ValueError):
         self.value = value
         self.allowed = allowed
         super().__init__(f"{field}: got {_short(value)}; {allowed}")
+
+
+class RobustnessError(Exception):
+    """Root of every error raised by :mod:`robustness`."""
+
+
+class SnapshotError(FieldError, RobustnessError, ValueError):
+    """A grasp snapshot field is invalid (``field`` is its path in the snapshot file format)."""
 
 
 class MissingDataError(RobustnessError):
@@ -44,6 +50,6 @@ class SolverError(RobustnessError):
     """A conic or linear solver failed on a problem that should have a solution."""
 
 
-def _short(value: Any, limit: int = 80) -> str:
-    text = repr(value)
+def _short(value: Any, limit: int = 100) -> str:
+    text = value if isinstance(value, str) else repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."

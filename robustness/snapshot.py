@@ -17,8 +17,9 @@ Conventions (SI units, world frame):
 
 from __future__ import annotations
 
+import dataclasses
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -89,7 +90,6 @@ class GraspSnapshot:
     wrench_scale: np.ndarray | None = None
     friction_model: str = "elliptic"
     pyramid_sides: int = DEFAULT_PYRAMID_SIDES
-    _validated: bool = field(default=True, repr=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -246,24 +246,7 @@ class GraspSnapshot:
 
     def replace(self, **changes: Any) -> GraspSnapshot:
         """A copy with some fields changed (validated again)."""
-        fields = {
-            name: getattr(self, name)
-            for name in (
-                "positions",
-                "normals",
-                "forces",
-                "friction",
-                "max_force",
-                "stiffness",
-                "reference_point",
-                "hand_jacobian",
-                "joint_stiffness",
-                "wrench",
-                "wrench_scale",
-                "friction_model",
-                "pyramid_sides",
-            )
-        }
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
         fields.update(changes)
         return GraspSnapshot(**fields)
 

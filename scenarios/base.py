@@ -17,6 +17,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from robustness.errors import FieldError
+
 __all__ = [
     "Constant",
     "Disturbance",
@@ -30,7 +32,7 @@ __all__ = [
 ]
 
 
-class ScenarioError(ValueError):
+class ScenarioError(FieldError, ValueError):
     """A scenario or one of its options is invalid (the message names the field and the range).
 
     Attributes:
@@ -38,12 +40,6 @@ class ScenarioError(ValueError):
         value: The offending value.
         allowed: What would have been accepted.
     """
-
-    def __init__(self, field: str, value: object, allowed: str) -> None:
-        self.field = field
-        self.value = value
-        self.allowed = allowed
-        super().__init__(f"{field}: got {value!r}; {allowed}")
 
 
 @runtime_checkable

@@ -43,7 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _project_errors() -> tuple[type[BaseException], ...]:
+def project_errors() -> tuple[type[BaseException], ...]:
+    """The project's root errors that exist in this checkout (reported as one line, exit 2)."""
     errors: list[type[BaseException]] = []
     from robustness.errors import RobustnessError
 
@@ -62,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)
-    except _project_errors() as exn:
+    except project_errors() as exn:
         print(f"talon {args.command}: error: {exn}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -7,12 +7,12 @@ it as one line.
 
 from __future__ import annotations
 
-from typing import Any
+from robustness.errors import FieldError
 
 __all__ = ["TalonError", "ModelError", "ConfigError", "GraspLostError", "SimulationError"]
 
 
-class TalonError(Exception):
+class TalonError(FieldError):
     """Root of every error raised by :mod:`talon`.
 
     Attributes:
@@ -21,12 +21,6 @@ class TalonError(Exception):
         value: The offending value (as given, possibly abbreviated in the message).
         allowed: What would have been accepted.
     """
-
-    def __init__(self, field: str, value: Any, allowed: str) -> None:
-        self.field = field
-        self.value = value
-        self.allowed = allowed
-        super().__init__(f"{field}: got {_short(value)}; {allowed}")
 
 
 class ModelError(TalonError):
@@ -43,8 +37,3 @@ class GraspLostError(TalonError):
 
 class SimulationError(TalonError):
     """The simulation diverged (non-finite state)."""
-
-
-def _short(value: Any, limit: int = 100) -> str:
-    text = value if isinstance(value, str) else repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."

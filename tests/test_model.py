@@ -5,31 +5,11 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from grasps import PAPER_NORMALS, PAPER_POSITIONS_CM  # the paper's table (contacts 5-6 mirror 3-4 in z)
 
 from talon.model import DEFAULT_MODEL, PAD_NAMES, find_ids, load_model
 from talon.sim import TalonSim
 
-# The paper's table (section 4; contacts 5-6 mirror 3-4 in z), hand frame.
-PAPER_POSITIONS_CM = np.array(
-    [
-        [-5.2, 7.2, 0.0],
-        [-5.2, 8.9, 0.0],
-        [5.2, 7.2, 1.6],
-        [5.2, 8.9, 1.6],
-        [5.2, 7.2, -1.6],
-        [5.2, 8.9, -1.6],
-    ]
-)
-PAPER_NORMALS = np.array(
-    [
-        [0.82, 0.57, 0.0],
-        [0.99, -0.08, 0.0],
-        [-0.82, 0.57, 0.0],
-        [-0.99, -0.09, 0.0],
-        [-0.82, 0.57, 0.0],
-        [-0.99, -0.09, 0.0],
-    ]
-)
 PAPER_JOINT_ANGLES_DEG = np.array([35.0, -35.0, -35.0])
 BLOCK_MASS = 1.0  # [kg]
 

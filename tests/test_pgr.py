@@ -300,7 +300,7 @@ def test_warm_start_of_wrong_length_is_a_clear_error():
         rb.potential_grasp_robustness(snap, warm_start=["stick"] * 5)
 
 
-def test_warm_start_does_not_change_the_answer():
+def test_warm_start_on_the_paper_grasp_does_not_change_the_answer():
     """Warm-starting PGR from any state gives the same value (it only orders the search)."""
     snap = rb.load_snapshot(rb.paper_grasp_path())
     cold = rb.potential_grasp_robustness(snap)

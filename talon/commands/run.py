@@ -92,20 +92,6 @@ def _out_path(text: str | None, option: str) -> Path | None:
     return path
 
 
-def _project_errors() -> tuple[type[BaseException], ...]:
-    """The project's root errors that exist in this checkout."""
-    from robustness.errors import RobustnessError
-
-    errors: list[type[BaseException]] = [RobustnessError]
-    try:
-        from talon.errors import TalonError
-    except ModuleNotFoundError:
-        pass
-    else:
-        errors.append(TalonError)
-    return tuple(errors)
-
-
 def list_text() -> str:
     """One line per scenario: name and summary."""
     from scenarios import all_scenarios
@@ -141,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{prog}: error: {exn}", file=sys.stderr)
         return EXIT_USAGE
 
+    from ..cli import project_errors
     from ..runner import RunInterrupted, format_summary, run_scenario
 
     try:
@@ -151,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
         print(format_summary(exn.summary))
         print(f"{prog}: interrupted; the recording so far is in {exn.summary.rrd_path}", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except (ScenarioError, *_project_errors()) as exn:
+    except (ScenarioError, *project_errors()) as exn:
         print(f"{prog}: error: {exn}", file=sys.stderr)
         return EXIT_USAGE
     print(format_summary(summary))
