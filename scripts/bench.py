@@ -691,7 +691,7 @@ def git_info() -> dict[str, Any]:
             p = subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, timeout=10, check=False)
         except (OSError, subprocess.TimeoutExpired):
             return None
-        return p.stdout.strip() if p.returncode == 0 else None
+        return p.stdout.rstrip("\n") if p.returncode == 0 else None  # keep the leading status column
 
     status = git("status", "--porcelain", "--", *BENCHMARKED_PATHS)
     modified = [line[3:] for line in status.splitlines()] if status else []

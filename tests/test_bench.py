@@ -108,6 +108,7 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
     assert row["n"] == 4 and row["states_total"] == 81 and row["states_solved_median"] >= 1
     assert data["realtime_sim_duration_s"] > 0 and data["peak_rss_mb"] > 0
     assert data["machine"]["cpu_count"] >= 1 and "OPENBLAS_CORETYPE" in data["machine"]
+    assert all(path.startswith(bench.BENCHMARKED_PATHS) for path in data["git"]["modified"])
     assert "✓" in bench.format_table(data) or "✗" in bench.format_table(data)
 
 
