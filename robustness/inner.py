@@ -56,6 +56,10 @@ PAIR_NEWTON_STEPS = 8
 PAIR_NEWTON_YTOL = 1e-15
 """Relative step size at which the pair Newton iteration stops [-]."""
 
+ZOOM_POINTS, ZOOM_MAX_PROBLEMS = 33, 64
+"""Before refining up to ZOOM_MAX_PROBLEMS problems, one grid of ZOOM_POINTS inside each
+bracket narrows it, so that Newton on the active pair starts close [-]."""
+
 GRID_BUDGET, GRID_MIN, GRID_MAX = 512, 3, 64
 """Grid points per problem of the first stage: about GRID_BUDGET in total, within [MIN, MAX] [-]."""
 
@@ -203,6 +207,11 @@ def line_bounds(ar: AffineRows, points: int) -> LineSearch:
     first with a non-positive one, and the tangents there bound the maximum from above.
     """
     lo, hi, _ = _limits(ar)
+    return _grid(ar, lo, hi, points)
+
+
+def _grid(ar: AffineRows, lo: np.ndarray, hi: np.ndarray, points: int) -> LineSearch:
+    """:func:`line_bounds` on given brackets [lo, hi] that contain the maximisers."""
     S = lo.shape[0]
     u = np.linspace(0.0, 1.0, max(points, 2))
     ys = lo[:, None] + (hi - lo)[:, None] * u[None, :]  # (S, P)
@@ -233,6 +242,16 @@ def line_bounds(ar: AffineRows, points: int) -> LineSearch:
     # Maximum at an end of the first bracket (f monotone there), or between left and right.
     st.ub = np.where(j == 0, f[:, 0], np.where(j == P, f[:, -1], np.maximum(ux, st.lb)))
     return st
+
+
+def _zoom(ar: AffineRows, st: LineSearch, points: int) -> LineSearch:
+    """A finer grid inside every bracket; bounds are merged with what ``st`` already knew."""
+    new = _grid(ar, st.lo, st.hi, points)
+    better = st.lb > new.lb
+    new.lb = np.where(better, st.lb, new.lb)
+    new.y = np.where(better, st.y, new.y)
+    new.ub = np.maximum(np.minimum(new.ub, st.ub), new.lb)
+    return new
 
 
 def _peaks(ar: AffineRows, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -290,13 +309,15 @@ def _pair_newton(ar: AffineRows, st: LineSearch, idx: np.ndarray) -> None:
 
 @_QUIET
 def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSearch:
-    """Shrink the brackets until ``ub - lb <= atol`` for every problem (modifies ``st``).
+    """Shrink the brackets until ``ub - lb <= atol`` for every problem; returns the search.
 
     A kink is tried first: Newton's method on the crossing of the rows active at both ends,
     certified by their tangents. Where that fails, the peaks of those rows (each row's peak
     value bounds the maximum from above, and is attained when the row is active there); then a
     cutting-plane step (the tangents' intersection) alternates with bisection when it stalls.
     """
+    if st.lb.shape[0] <= ZOOM_MAX_PROBLEMS:
+        st = _zoom(ar, st, ZOOM_POINTS)
     _pair_newton(ar, st, np.arange(st.lb.shape[0]))
     active = (st.ub - st.lb) > atol
     if active.any():

@@ -19,6 +19,7 @@ Surviving states get their exact ``sigma_max`` (a tighter bound), then their inn
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -79,6 +80,9 @@ PROBE = 8
 
 LATER_BATCH = 8192
 """States in each later batch of the PGR search [-]."""
+
+ONEHOT_MAX_STATES = 3**8
+"""Up to this many states the Rayleigh sums are one product with a cached state indicator [-]."""
 
 RAYLEIGH_BUDGET = 4_000_000
 """Array elements the Rayleigh bounds may use at once (candidate directions x 3^n) [-]."""
@@ -339,6 +343,16 @@ def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     return _result_for_state(model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts)
 
 
+@functools.lru_cache(maxsize=4)
+def _state_onehot(n: int) -> np.ndarray:
+    """Indicator (3n, 3^n): entry (3i + c, s) is 1 when state s has contact i in state c."""
+    codes = _all_codes(n)  # (3^n, n), C order
+    onehot = np.zeros((3 * n, codes.shape[0]))
+    onehot[3 * np.arange(n)[None, :] + codes, np.arange(codes.shape[0])[:, None]] = 1.0
+    onehot.setflags(write=False)
+    return onehot
+
+
 def _outer(tables: np.ndarray, op) -> np.ndarray:
     """Combine per-contact tables (n, 3) over all 3^n states (C order: contact 0 slowest)."""
     out = tables[0]
@@ -404,8 +418,11 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     proj = ((V @ model.Gs) ** 2).reshape(len(V), n, 3)  # (V, n, 3)
     tables = np.stack([proj.sum(axis=2), proj[:, :, 2], np.zeros((len(V), n))], axis=2)  # (V, n, 3)
     rmin = None
+    onehot = _state_onehot(n) if 3**n <= ONEHOT_MAX_STATES else None
+    if onehot is not None:  # small n: one matrix product (V, 3n) @ (3n, 3^n)
+        rmin = (tables.reshape(len(V), 3 * n) @ onehot).min(axis=0)
     chunk = max(1, RAYLEIGH_BUDGET // 3**n)
-    for c0 in range(0, len(V), chunk):
+    for c0 in range(0, len(V) if onehot is None else 0, chunk):
         T = tables[c0 : c0 + chunk]  # (v, n, 3)
         out = T[:, 0, :]
         for i in range(1, n):

@@ -61,6 +61,9 @@ def project_errors() -> tuple[type[BaseException], ...]:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    from talon.runtime import single_threaded_blas
+
+    single_threaded_blas()
     try:
         return int(args._run(args) or 0)
     except project_errors() as exn:

@@ -1,0 +1,21 @@
+"""Process-wide settings for running the measures in a control loop.
+
+The engine's linear algebra is made of many small matrix products. OpenBLAS spreads even those
+over threads, and on a small machine whose other core is busy (MuJoCo, the recorder, a test
+runner) a 90x18 by 18x729 product then takes 1.4 ms instead of 70 us. The applications of this
+project (the ``talon`` command, scenario runs, the benchmark) therefore run BLAS on one thread;
+a library user can do the same with :func:`single_threaded_blas`.
+"""
+
+from __future__ import annotations
+
+_limiter = None
+
+
+def single_threaded_blas() -> None:
+    """Limit the BLAS libraries loaded in this process to one thread (idempotent)."""
+    global _limiter
+    if _limiter is None:
+        from threadpoolctl import threadpool_limits
+
+        _limiter = threadpool_limits(limits=1, user_api="blas")
