@@ -72,14 +72,12 @@ SOLVERS = ("auto", "socp", "lp")
 
 PGR_METHODS = ("pruned", "exhaustive")
 
-FIRST_BATCH = 16
-"""States (best bounds first) in the first batch of the PGR search: they set the incumbent [-]."""
+BATCH = 8192
+"""States (best bounds first) per batch of the PGR search; each batch sets its own floor by
+probing its most promising states exactly, then prunes the rest on their grid bounds [-]."""
 
 PROBE = 8
 """States of a batch evaluated exactly first, best grid value first, to set a floor [-]."""
-
-LATER_BATCH = 8192
-"""States in each later batch of the PGR search [-]."""
 
 ONEHOT_MAX_STATES = 3**8
 """Up to this many states the Rayleigh sums are one product with a cached state indicator [-]."""
@@ -532,33 +530,27 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     n = model.n
     total = 3**n
     ub, dmin, rmin = _bounds(model)
-    radix = 3 ** np.arange(n - 1, -1, -1)
-    first = {0}  # all stick: its value is PCR
-    if warm_start is not None:
+    search = _Search(model, solver)
+    if warm_start is not None:  # its exact value is the first incumbent
         try:
-            first.add(int(state_codes(warm_start, n) @ radix))
+            warm = int(state_codes(warm_start, n) @ (3 ** np.arange(n - 1, -1, -1)))
         except ValueError as exn:
             raise RobustnessError(f"warm_start: {exn}") from None
-    search = _Search(model, solver)
-    ub = ub.copy()
-    first_idx = np.array(sorted(first))
-    first_idx = first_idx[ub[first_idx] > -math.inf]
-    if first_idx.size > 1:  # a warm start: its exact value is the first incumbent
-        search.exact(np.stack(np.unravel_index(first_idx[1:], (3,) * n), axis=1).astype(np.int8))
-        ub[first_idx[1:]] = -math.inf
+        if ub[warm] > -math.inf:
+            search.exact(np.stack(np.unravel_index([warm], (3,) * n), axis=1).astype(np.int8))
+            ub[warm] = -math.inf
     candidates = np.flatnonzero(ub > search.best_val)
     order = candidates[np.argsort(-ub[candidates], kind="stable")]
-    start, size = 0, FIRST_BATCH
-    while start < order.size and ub[order[start]] > search.best_val:
-        chunk = order[start : start + size]
+    for start in range(0, order.size, BATCH):
+        if ub[order[start]] <= search.best_val:
+            break
+        chunk = order[start : start + BATCH]
         chunk = chunk[ub[chunk] > search.best_val]
         codes = np.stack(np.unravel_index(chunk, (3,) * n), axis=1).astype(np.int8)
         if solver == "auto":
             search.bounded(codes, dmin[chunk], rmin[chunk])
         else:
             search.exact(codes)
-        start += size
-        size = LATER_BATCH
     return search.result(total)
 
 
