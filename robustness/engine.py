@@ -28,9 +28,6 @@ from .snapshot import GraspSnapshot
 
 __all__ = ["GraspModel", "StateBatch"]
 
-SINGULAR_SHIFT = 1e-200
-"""Relative diagonal shift of ``G K G^T`` in the batched solve of :meth:`GraspModel.lines` [-]."""
-
 
 @dataclass(frozen=True, eq=False)
 class StateBatch:

@@ -41,6 +41,12 @@ INNER_ATOL = 1e-11
 CONIC_TOL = 1e-11
 """Clarabel's gap and feasibility tolerances for the conic and LP paths [N, relative]."""
 
+CONIC_KTRATIO = 1e-9
+"""Clarabel's tolerance on the ratio kappa/tau of its homogeneous embedding [-]."""
+
+POLISH_FTOL = 1e-15
+"""Newton polishing stops when every active row equals the optimum to this relative size [-]."""
+
 MAX_BRACKET_ITERATIONS = 200
 """Safety cap on the cutting-plane iterations of :func:`maximise_1d` (it converges in ~10) [-]."""
 
@@ -457,7 +463,7 @@ def solve_conic(
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = tol
     settings.tol_feas = tol
-    settings.tol_ktratio = 1e-9
+    settings.tol_ktratio = CONIC_KTRATIO
     solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
     sol = solver.solve()
     status = str(sol.status)
@@ -523,7 +529,7 @@ def polish(
             x = x - np.linalg.solve(Jac, F)
         except np.linalg.LinAlgError:
             break
-        if np.max(np.abs(F)) <= 1e-15 * (1.0 + abs(x[m])):
+        if np.max(np.abs(F)) <= POLISH_FTOL * (1.0 + abs(x[m])):
             break
     val2, _ = _rows_at(rows, idx, t0, E, x[:m])
     if np.all(np.isfinite(val2)) and val2.min() > best_v:

@@ -190,21 +190,18 @@ def _solve_batch(
         solved += fast.size
     rest = np.setdiff1d(np.arange(S), fast)
     if rest.size:
-        bound = np.array([_value_bound(model, batch.codes[k]) for k in rest]) / batch.sigma[rest]
+        caps = _contact_caps(model)
+        bound = caps[np.arange(model.n), batch.codes[rest]].min(axis=1) / batch.sigma[rest]
         best = max(floor, float(np.max(values / batch.sigma)))
-        for k in rest[np.argsort(-bound)]:
-            if _value_bound(model, batch.codes[k]) / batch.sigma[k] <= best:
-                continue
+        for j in np.argsort(-bound):
+            k = rest[j]
+            if bound[j] <= best:
+                break
             v, y = _solve_one(model, applies[k], batch.t0[k], batch.E[k, :, : m[k]], solver)
             values[k], ys[k] = v, y
             best = max(best, v / batch.sigma[k])
             solved += 1
     return values, ys, solved
-
-
-def _value_bound(model: GraspModel, codes: np.ndarray) -> float:
-    """Upper bound [N] on ``max_y d_min`` of a state: each contact's own constraints (see _bounds)."""
-    return float(_contact_caps(model)[np.arange(model.n), codes].min())
 
 
 def _solve_one(model: GraspModel, applies: np.ndarray, t0: np.ndarray, E: np.ndarray, solver: str):

@@ -259,13 +259,17 @@ def load_snapshot(path: str | Path) -> GraspSnapshot:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exn:
         raise SnapshotError("(file)", str(path), f"must be a readable file ({exn.strerror})") from exn
+    except UnicodeDecodeError as exn:
+        raise SnapshotError("(file)", str(path), f"must be UTF-8 JSON text (byte {exn.start} is not)") from exn
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exn:
         raise SnapshotError("(file)", str(path), f"must be valid JSON (line {exn.lineno}: {exn.msg})") from exn
+    except RecursionError as exn:
+        raise SnapshotError("(file)", str(path), "must be JSON nested less deeply") from exn
     return GraspSnapshot.from_dict(data)
 
 

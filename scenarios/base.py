@@ -32,6 +32,10 @@ __all__ = [
 ]
 
 
+MAX_DURATION = 3600.0
+"""Longest scenario [s]: a run tabulates its profiles up front (3.6 million 1 ms steps)."""
+
+
 class ScenarioError(FieldError, ValueError):
     """A scenario or one of its options is invalid (the message names the field and the range).
 
@@ -235,8 +239,8 @@ class Scenario:
     description: str = ""
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
-            raise ScenarioError("duration", self.duration, "must be a finite number of seconds > 0")
+        if not (isinstance(self.duration, (int, float)) and 0 < self.duration <= MAX_DURATION):
+            raise ScenarioError("duration", self.duration, f"must be a number of seconds in (0, {MAX_DURATION:g}]")
         if not (math.isfinite(self.settle) and self.settle >= 0):
             raise ScenarioError("settle", self.settle, "must be a finite number of seconds >= 0")
         if self.analysis_period is not None and not (math.isfinite(self.analysis_period) and self.analysis_period > 0):

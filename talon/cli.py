@@ -19,8 +19,19 @@ SUBCOMMANDS = {
     "run": "talon.commands.run",
 }
 
+EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+
+
+def one_line_errors(parser: argparse.ArgumentParser) -> None:
+    """Make the parser report a usage error as one line (no usage block), exit status 2."""
+
+    def error(message: str) -> None:
+        print(f"{parser.prog}: error: {message} (see --help)", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+    parser.error = error  # type: ignore[method-assign]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -29,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Contact and grasp robustness testbed: the Instrumented Talon in MuJoCo, "
         "the CR/PCR/PGR measures, and Rerun recordings.",
     )
+    one_line_errors(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, module_name in SUBCOMMANDS.items():
         try:
@@ -38,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
                 raise
             continue  # subcommand not installed in this checkout
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        one_line_errors(p)
         module.configure(p)
         p.set_defaults(_run=module.run)
     return parser

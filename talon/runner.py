@@ -10,6 +10,8 @@ what was recorded stays readable.
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -172,6 +174,22 @@ class _Stats:
         return asdict(ev)
 
 
+def _sigterm_as_interrupt():
+    """While a run lasts, SIGTERM ends it like Ctrl-C (files closed, summary kept)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def _restore_sigterm(previous) -> None:
+    if previous is not None:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run_scenario(
     scenario: Any,
     rrd_path: str | Path | None = None,
@@ -213,6 +231,7 @@ def run_scenario(
     single_threaded_blas()
     from scenarios import get_scenario
 
+    from .errors import ConfigError
     from .monitor import Monitor, period_steps
     from .recording import DEFAULT_BATCH, JsonlWriter, Recorder
 
@@ -253,23 +272,32 @@ def run_scenario(
         "analysis period [s]": sc.analysis_period or dt,
         "description": sc.description,
     }
-    recorder = Recorder(
-        rrd,
-        pad_names=pad_names,
-        geometry=sim.geometry(),
-        spawn=spawn,
-        batch=batch or DEFAULT_BATCH,
-        recording_name=sc.name,
-        properties=props,
-        gravity=_gravity(sim),
-    )
+    try:
+        recorder = Recorder(
+            rrd,
+            pad_names=pad_names,
+            geometry=sim.geometry(),
+            spawn=spawn,
+            batch=batch or DEFAULT_BATCH,
+            recording_name=sc.name,
+            properties=props,
+            gravity=_gravity(sim),
+        )
+    except OSError as exn:
+        raise ConfigError("--rrd", str(rrd), f"must be a writable file path ({exn.strerror or exn})") from exn
     jsonl = None
     stats = _Stats()
     bar = None
     interrupted = stopped = False
     wall0 = time.perf_counter()
     try:
-        jsonl = JsonlWriter(jsonl_path, pad_names=pad_names) if jsonl_path is not None else None
+        try:
+            jsonl = JsonlWriter(jsonl_path, pad_names=pad_names) if jsonl_path is not None else None
+        except OSError as exn:
+            raise ConfigError(
+                "--jsonl", str(jsonl_path), f"must be a writable file path ({exn.strerror or exn})"
+            ) from exn
+        previous_sigterm = _sigterm_as_interrupt()
         if progress:
             from tqdm import tqdm
 
@@ -354,6 +382,7 @@ def run_scenario(
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        _restore_sigterm(locals().get("previous_sigterm"))
         wall = time.perf_counter() - wall0
         try:
             recorder.close()

@@ -53,7 +53,7 @@ def format_table(analysis, snapshot) -> str:
         f"{'rigid' if snapshot.rigid_joints else 'compliant'} joints, {snapshot.friction_model} friction"
     ]
     if not cr.immobilised:
-        lines.append(f"Not immobilised: {cr.reason}")
+        lines.append(f"Result: {cr.reason}")
         return "\n".join(lines)
     lines.append("")
     lines.append(f"{'measure':<8}{'value':>14}{'d_min [N]':>12}{'sigma_max':>12}  binding constraint")

@@ -7,11 +7,9 @@ import math
 import sys
 from pathlib import Path
 
-HELP = "Run a scenario (simulate, evaluate CR/PCR/PGR every step, record to Rerun)."
+from ..cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, one_line_errors
 
-EXIT_OK = 0
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
+HELP = "Run a scenario (simulate, evaluate CR/PCR/PGR every step, record to Rerun)."
 
 
 class UsageError(Exception):
@@ -20,7 +18,7 @@ class UsageError(Exception):
 
 def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> None:
     """Add the options of ``talon run`` (values are checked in :func:`run`, as one-line errors)."""
-    _one_line_errors(parser)
+    one_line_errors(parser)
     if with_name:
         parser.add_argument("name", nargs="?", metavar="NAME", help="scenario to run (see --list)")
         parser.add_argument("--list", action="store_true", help="list the scenarios and exit")
@@ -42,16 +40,6 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         help="time between two evaluations of the measures (default: every 1 ms step)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-def _one_line_errors(parser: argparse.ArgumentParser) -> None:
-    """Make the parser report a usage error as one line (no usage block), exit status 2."""
-
-    def error(message: str) -> None:
-        print(f"{parser.prog}: error: {message} (see --help)", file=sys.stderr)
-        raise SystemExit(EXIT_USAGE)
-
-    parser.error = error  # type: ignore[method-assign]
 
 
 def _positive_float(text: str | None, option: str) -> float | None:
