@@ -27,6 +27,7 @@ from .measures import (
     potential_grasp_robustness,
 )
 from .results import Binding, CRResult, GraspAnalysis, PCRResult, PGRResult
+from .runtime import single_threaded_blas
 from .snapshot import FRICTION_MODELS, GraspSnapshot, load_snapshot, paper_grasp_path
 
 __all__ = [
@@ -51,6 +52,7 @@ __all__ = [
     "potential_contact_robustness",
     "potential_grasp_robustness",
     "sigma_max",
+    "single_threaded_blas",
     "to_contact_frame",
     "weighted_right_inverse",
     "FRICTION_MODELS",

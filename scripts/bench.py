@@ -1092,9 +1092,9 @@ def run(cfg: Config) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    from talon.runtime import single_threaded_blas
+    from robustness.runtime import single_threaded_blas
 
-    single_threaded_blas()  # as the talon command and scenario runs do (see talon/runtime.py)
+    single_threaded_blas()  # as the talon command and scenario runs do (see robustness/runtime.py)
     if args.realtime_child is not None:
         realtime_child(args.realtime_child, args.realtime_rrd, args.realtime_duration, args.realtime_progress)
         return 0

@@ -74,7 +74,7 @@ def project_errors() -> tuple[type[BaseException], ...]:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    from talon.runtime import single_threaded_blas
+    from robustness.runtime import single_threaded_blas
 
     single_threaded_blas()
     try:

@@ -100,7 +100,7 @@ def build_blueprint() -> Any:
                 rrb.Tabs(
                     rrb.TimeSeriesView(origin="/disturbance", name="Disturbance [N, N·m]"),
                     rrb.TimeSeriesView(
-                        origin="/contacts/pgr_state", name="PGR state per pad (0 stick, 1 slip, 2 detach, 3 none)"
+                        origin="/contacts/pgr_state", name="PGR state (0 stick, 1 slip, 2 detach, 3 no PGR state)"
                     ),
                     rrb.TimeSeriesView(origin="/joints", name="Joint angles [rad]"),
                     rrb.TimeSeriesView(origin="/block", name="Block displacement [mm]"),
@@ -415,7 +415,10 @@ class Recorder:
         if sample is not None:
             self._add_sample(sample)
             self._last_state = sample.pad_state
-        self._state[i] = self._last_state
+        # Between analysed steps a pad keeps its last state; one that has touched since is
+        # "in contact, no PGR state" (blue), not "not in contact" (grey).
+        last = self._last_state
+        self._state[i] = np.where(inc & (last == STATE_NONE), STATE_UNKNOWN, last)
         self._n = i + 1
         self.steps_recorded += 1
         if self._n == self.batch:

@@ -226,7 +226,7 @@ def run_scenario(
         RunInterrupted: on Ctrl-C, after closing the files (it carries the summary).
         scenarios.base.ScenarioError: an override is out of range.
     """
-    from .runtime import single_threaded_blas
+    from robustness.runtime import single_threaded_blas
 
     single_threaded_blas()
     from scenarios import get_scenario

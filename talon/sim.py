@@ -272,7 +272,8 @@ class TalonSim:
         C = np.zeros(m.nv)
         thumb = self.ids.joints[0]
         C[self.ids.dofs[0]] = 1.0
-        q2 = d.qpos[self.ids.qpos[0]]
+        # MuJoCo's joint equality: q1 - q1_0 = poly(q2 - q2_0), offsets from the reference qpos0.
+        q2 = d.qpos[self.ids.qpos[0]] - m.qpos0[self.ids.qpos[0]]
         for e in range(m.neq):
             if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or not d.eq_active[e]:
                 continue
