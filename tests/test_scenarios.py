@@ -148,6 +148,24 @@ def _pgr_pcr(rows):
     return t, pgr, pcr
 
 
+def assert_rrd_matches_jsonl(rrd: Path, rows: list[dict]) -> None:
+    """The recording read back: one measure row per analysed step, equal to the JSON lines, and
+    at every analysed step one force arrow per contact (the JSON lines list the contacts)."""
+    temporal, _ = read_rrd(rrd)
+    for name, entity in MEASURE_ENTITIES.items():
+        got = np.array([v[0] for v in temporal[entity]["Scalars:scalars"]])
+        want = np.array([np.nan if r[name] is None else r[name] for r in rows])
+        np.testing.assert_array_equal(got, want)
+        assert temporal[entity]["step"] == [r["step"] for r in rows]
+    arrows = temporal["/world/forces"]
+    per_step = dict(zip(arrows["step"], arrows["Arrows3D:vectors"], strict=True))
+    for r in rows:
+        if r["contacts"]:
+            assert len(per_step[r["step"]]) == len(r["contacts"]), r["step"]
+            forces = np.array([c["force"] for c in r["contacts"]])
+            assert np.all(np.isfinite(forces))
+
+
 def test_hold_is_still_and_pgr_above_pcr(tmp_path):
     """Holding without disturbance: the block stays put, all six pads touch, PGR >= PCR > 0."""
     s = run_scenario(
@@ -164,6 +182,7 @@ def test_hold_is_still_and_pgr_above_pcr(tmp_path):
     assert all(len(r["contacts"]) == 6 for r in rows)
     assert np.all(pcr > 0) and np.all(pgr >= pcr - PGR_PCR_SLACK)
     assert s.measures["pgr"].minimum == pytest.approx(pgr.min())
+    assert_rrd_matches_jsonl(tmp_path / "h.rrd", rows)
 
 
 @pytest.fixture(scope="module")
@@ -204,11 +223,7 @@ def test_paper_pgr_never_below_pcr_and_rrd_matches(paper_run):
     valued = ~np.isnan(pgr) & ~np.isnan(pcr)
     assert valued.all()
     assert np.all(pgr[valued] >= pcr[valued] - PGR_PCR_SLACK)
-    temporal, _ = read_rrd(rrd)
-    for name, entity in MEASURE_ENTITIES.items():
-        got = np.array([v[0] for v in temporal[entity]["Scalars:scalars"]])
-        want = np.array([np.nan if r[name] is None else r[name] for r in rows])
-        np.testing.assert_array_equal(got, want)
+    assert_rrd_matches_jsonl(rrd, rows)
     assert summary.analysed == len(rows)
     assert summary.peak_force == pytest.approx(max(paper.PEAKS[k] for k in ("pull", "lateral", "push")))
     assert summary.max_displacement < BLOCK_MOVED_DISTANCE
@@ -235,6 +250,7 @@ def test_squeeze_raises_cr(tmp_path):
     assert fn[tight].mean() > 1.5 * fn[hold].mean()  # the squeeze really loads the pads
     assert cr[tight].min() > cr[hold].max()
     assert s.max_displacement < BLOCK_MOVED_DISTANCE
+    assert_rrd_matches_jsonl(tmp_path / "s.rrd", rows)
 
 
 def test_pull_out_reports_zero_crossings_and_when_the_block_moved(tmp_path):
@@ -256,7 +272,9 @@ def test_pull_out_reports_zero_crossings_and_when_the_block_moved(tmp_path):
     ramp = pull_out.SCENARIO.disturbances[0].profile
     assert moved.force == pytest.approx(float(ramp(np.array([moved.t]))[0]), rel=1e-9)
     assert s.events["cr_zero"].force < moved.force
-    events = {e["name"]: e for r in _rows(tmp_path / "o.jsonl") for e in r.get("events", [])}
+    rows = _rows(tmp_path / "o.jsonl")
+    assert_rrd_matches_jsonl(tmp_path / "o.rrd", rows)
+    events = {e["name"]: e for r in rows for e in r.get("events", [])}
     assert set(events) == set(s.events)
     for name, ev in s.events.items():
         assert events[name]["force"] == pytest.approx(ev.force) and events[name]["step"] == ev.step
