@@ -79,7 +79,8 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
     snap = rb.load_snapshot(rb.paper_grasp_path())
     timings = bench.time_measures(snap, cfg, "paper")
     scaling = bench.bench_scaling(cfg)
-    naive = (timings["pgr"], 0.15, 0.15)  # stand-in: the real baseline takes ~0.5 s
+    small, _ = bench.random_grasp(4, 1, seed=1)  # the real baseline on the talon takes ~0.5 s
+    naive = bench.time_naive(small, cfg)  # exhaustive vs pruned PGR on a 4-contact grasp
     realtime = bench.bench_realtime(cfg)
     assert "error" not in realtime, realtime
     report = bench.build_report(
@@ -109,7 +110,10 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
     assert data["realtime_sim_duration_s"] > 0 and data["peak_rss_mb"] > 0
     assert data["machine"]["cpu_count"] >= 1 and "OPENBLAS_CORETYPE" in data["machine"]
     assert all(path.startswith(bench.BENCHMARKED_PATHS) for path in data["git"]["modified"])
-    assert "✓" in bench.format_table(data) or "✗" in bench.format_table(data)
+    table = bench.format_table(data)
+    for key, t in data["targets"].items():  # each target has its row, marked as the JSON says
+        row = next(line for line in table.splitlines() if line.startswith(key))
+        assert row.rstrip().endswith("✓" if t["met"] else ("✗" if t["measured"] else "–")), row
 
 
 def test_report_marks_unmeasured_figures(bench):
