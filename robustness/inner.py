@@ -16,6 +16,7 @@ All three agree where they overlap (the tests check it to 1e-8 relative).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -273,6 +274,26 @@ def _peaks(ar: AffineRows, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     return has, yp, val
 
 
+def _newton_scalar(coef: list, y: float, lo: float, hi: float) -> float:
+    """:func:`_pair_newton`'s iteration for one problem; ``coef`` = (alpha, beta, c, A, B, C),
+    each a pair (row at lo, row at hi)."""
+    (a0, a1), (b0, b1), (c0, c1), (A0, A1), (B0, B1), (C0, C1) = coef
+    for _ in range(PAIR_NEWTON_STEPS):
+        r0 = math.sqrt(max((A0 * y + 2.0 * B0) * y + C0, 0.0))
+        r1 = math.sqrt(max((A1 * y + 2.0 * B1) * y + C1, 0.0))
+        g0 = b0 - (c0 * (A0 * y + B0) / r0 if r0 > 0.0 else 0.0)
+        g1 = b1 - (c1 * (A1 * y + B1) / r1 if r1 > 0.0 else 0.0)
+        if g1 == g0:
+            break
+        step = ((a0 + b0 * y - c0 * r0) - (a1 + b1 * y - c1 * r1)) / (g1 - g0)
+        if not math.isfinite(step):
+            break
+        y = min(max(y + step, lo), hi)
+        if abs(step) <= PAIR_NEWTON_YTOL * (1.0 + abs(y)):
+            break
+    return y
+
+
 def _pair_newton(ar: AffineRows, st: LineSearch, idx: np.ndarray) -> None:
     """Newton's method on the crossing of the rows active at both ends of each bracket.
 
@@ -288,16 +309,21 @@ def _pair_newton(ar: AffineRows, st: LineSearch, idx: np.ndarray) -> None:
     lo, hi = st.lo[idx], st.hi[idx]
     y = (st.fhi[idx] - st.flo[idx] + st.glo[idx] * lo - st.ghi[idx] * hi) / (st.glo[idx] - st.ghi[idx])
     y = np.clip(np.where(np.isfinite(y), y, 0.5 * (lo + hi)), lo, hi)
-    for _ in range(PAIR_NEWTON_STEPS):
-        yy = y[:, None]
-        root = np.sqrt(np.maximum((A * yy + 2.0 * B) * yy + C, 0.0))
-        v = al + be * yy - c * root
-        g = be - c * np.where(root > 0.0, (A * yy + B) / root, 0.0)
-        step = (v[:, 0] - v[:, 1]) / (g[:, 1] - g[:, 0])
-        step = np.where(np.isfinite(step), step, 0.0)
-        y = np.clip(y + step, lo, hi)
-        if np.max(np.abs(step)) <= PAIR_NEWTON_YTOL * (1.0 + np.max(np.abs(y))):
-            break
+    if S == 1:  # one problem: the same iteration on Python floats, without numpy's per-call cost
+        y = np.array(
+            [_newton_scalar([a.tolist()[0] for a in (al, be, c, A, B, C)], float(y[0]), float(lo[0]), float(hi[0]))]
+        )
+    else:
+        for _ in range(PAIR_NEWTON_STEPS):
+            yy = y[:, None]
+            root = np.sqrt(np.maximum((A * yy + 2.0 * B) * yy + C, 0.0))
+            v = al + be * yy - c * root
+            g = be - c * np.where(root > 0.0, (A * yy + B) / root, 0.0)
+            step = (v[:, 0] - v[:, 1]) / (g[:, 1] - g[:, 0])
+            step = np.where(np.isfinite(step), step, 0.0)
+            y = np.clip(y + step, lo, hi)
+            if np.max(np.abs(step)) <= PAIR_NEWTON_YTOL * (1.0 + np.max(np.abs(y))):
+                break
     yy = y[:, None]
     root = np.sqrt(np.maximum((A * yy + 2.0 * B) * yy + C, 0.0))
     v = al + be * yy - c * root
@@ -322,7 +348,7 @@ def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSear
     value bounds the maximum from above, and is attained when the row is active there); then a
     cutting-plane step (the tangents' intersection) alternates with bisection when it stalls.
     """
-    if st.lb.shape[0] <= ZOOM_MAX_PROBLEMS:
+    if 1 < st.lb.shape[0] <= ZOOM_MAX_PROBLEMS:  # a single problem already has a fine grid
         st = _zoom(ar, st, ZOOM_POINTS)
     _pair_newton(ar, st, np.arange(st.lb.shape[0]))
     active = (st.ub - st.lb) > atol
