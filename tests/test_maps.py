@@ -30,6 +30,33 @@ MAP_RTOL = 1e-10
 FORCE_ATOL = 1e-12
 """Absolute tolerance on distances computed from forces of a few newtons [N]."""
 
+ROUNDING_ATOL = 1e-14
+"""A few floating-point operations on O(1) numbers [same unit as the compared values]."""
+
+EXACT_ATOL = 1e-15
+"""One product of O(1) numbers, or an exact zero, up to rounding [same unit as the values]."""
+
+SAME_FORMULA_RTOL = 1e-12
+"""The same quantity by the same formula in another form (an SVD, a closed form) [-]."""
+
+SOLVE_RTOL = 1e-9
+"""Agreement of two routes through a linear solve or inverse (e.g. eq. 5 vs its series form) [-]."""
+
+SOLVE_ATOL = 1e-8
+"""Absolute floor for solve-based comparisons, relative to the compared matrix's largest entry [-]."""
+
+SPAN_ATOL = 1e-10
+"""Orthonormality and null-space residuals of computed bases [-]."""
+
+COMPOSITE_ATOL = 1e-7
+"""Composite stiffness K against the reference formula, absolute [N/m]."""
+
+GKG_ATOL = 1e-12
+"""G K G^T of a hand-derived grasp against its closed form [N/m, N·m, N·m/rad by block]."""
+
+DETACHED_ATOL = 1e-9
+"""Rows of K of a detached contact (exactly zero up to rounding) [N/m]."""
+
 
 def random_normals(seed: int, n: int = 12) -> np.ndarray:
     rng = np.random.default_rng(seed)
@@ -55,7 +82,7 @@ def test_grasp_matrix_formula():
     F = ref_frames(g.normals, angles=np.linspace(0, 3, 5))
     G = rb.grasp_matrix(g.positions, F, g.reference_point)
     assert G.shape == (6, 15)
-    np.testing.assert_allclose(G, ref_grasp_matrix(g.positions, F, g.reference_point), atol=1e-14)
+    np.testing.assert_allclose(G, ref_grasp_matrix(g.positions, F, g.reference_point), atol=ROUNDING_ATOL)
 
 
 def test_grasp_matrix_is_net_wrench():
@@ -69,7 +96,7 @@ def test_grasp_matrix_is_net_wrench():
         r = c - g.reference_point
         net_m += [r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]]
     G = rb.grasp_matrix(g.positions, F, g.reference_point)
-    np.testing.assert_allclose(G @ t, np.concatenate([net_f, net_m]), atol=1e-12)
+    np.testing.assert_allclose(G @ t, np.concatenate([net_f, net_m]), atol=FORCE_ATOL)
 
 
 def test_contact_jacobian_blocks():
@@ -78,7 +105,7 @@ def test_contact_jacobian_blocks():
     F = rb.contact_frames(g.normals)
     Jc = rb.contact_jacobian(g.hand_jacobian, F)
     assert Jc.shape == (12, 3)
-    np.testing.assert_allclose(Jc, ref_contact_jacobian(g.hand_jacobian, F), atol=1e-15)
+    np.testing.assert_allclose(Jc, ref_contact_jacobian(g.hand_jacobian, F), atol=EXACT_ATOL)
 
 
 def test_contact_stiffness_states():
@@ -103,8 +130,8 @@ def test_composite_stiffness_series_springs():
     ks = ref_ks_diag(g.stiffness)
     K = rb.composite_stiffness(ks, Jc, g.joint_stiffness)
     series = np.linalg.inv(np.diag(1 / ks) + Jc @ np.linalg.solve(g.joint_stiffness, Jc.T))
-    np.testing.assert_allclose(K, series, rtol=1e-9, atol=1e-9 * np.abs(series).max())
-    np.testing.assert_allclose(K, K.T, atol=1e-9 * np.abs(K).max())
+    np.testing.assert_allclose(K, series, rtol=SOLVE_RTOL, atol=SOLVE_RTOL * np.abs(series).max())
+    np.testing.assert_allclose(K, K.T, atol=SOLVE_RTOL * np.abs(K).max())
 
 
 def test_composite_stiffness_singular_ks():
@@ -114,9 +141,9 @@ def test_composite_stiffness_singular_ks():
     Jc = ref_contact_jacobian(g.hand_jacobian, F)
     ks = ref_ks_diag(g.stiffness, ("slip", "stick", "detach", "stick"))
     K = rb.composite_stiffness(ks, Jc, g.joint_stiffness)
-    np.testing.assert_allclose(K, ref_composite(ks, Jc, g.joint_stiffness), rtol=1e-9, atol=1e-7)
+    np.testing.assert_allclose(K, ref_composite(ks, Jc, g.joint_stiffness), rtol=SOLVE_RTOL, atol=COMPOSITE_ATOL)
     # a detached contact carries no stiffness at all
-    np.testing.assert_allclose(K[6:9, :], 0.0, atol=1e-9)
+    np.testing.assert_allclose(K[6:9, :], 0.0, atol=DETACHED_ATOL)
 
 
 def test_composite_stiffness_stiff_servo_limit():
@@ -136,7 +163,7 @@ def test_two_finger_pinch_not_immobilising():
     G = rb.grasp_matrix(g.positions, F, g.reference_point)
     assert np.linalg.matrix_rank(G) == 5
     # the spin about x, u = (0, 0, 0, 1, 0, 0), is not resisted: G^T u = 0
-    np.testing.assert_allclose(G.T @ np.array([0, 0, 0, 1.0, 0, 0]), 0.0, atol=1e-15)
+    np.testing.assert_allclose(G.T @ np.array([0, 0, 0, 1.0, 0, 0]), 0.0, atol=EXACT_ATOL)
     assert rb.is_immobilising(G, np.eye(6)) is False
 
 
@@ -161,10 +188,11 @@ def test_two_pinches_hand_derivation():
     F = rb.contact_frames(g.normals)
     G = rb.grasp_matrix(g.positions, F, g.reference_point)
     K = k * np.eye(12)
-    np.testing.assert_allclose(G @ K @ G.T, k * np.diag([4, 4, 4, 2 * b**2, 2 * a**2, 2 * a**2 + 2 * b**2]), atol=1e-12)
+    expected = k * np.diag([4, 4, 4, 2 * b**2, 2 * a**2, 2 * a**2 + 2 * b**2])
+    np.testing.assert_allclose(G @ K @ G.T, expected, atol=GKG_ATOL)
     assert rb.is_immobilising(G, K)
     GKR = rb.weighted_right_inverse(G, K)
-    np.testing.assert_allclose(GKR, np.linalg.pinv(G), atol=1e-10)
+    np.testing.assert_allclose(GKR, np.linalg.pinv(G), atol=SPAN_ATOL)
     assert np.isclose(rb.sigma_max(GKR), 1.0 / (np.sqrt(2.0) * b), rtol=MAP_RTOL)
     # scaled: s = (1,1,1, s_m,s_m,s_m) multiplies the moment columns by s_m
     s_m = 0.01
@@ -184,8 +212,8 @@ def test_weighted_right_inverse(seed):
     GKR = rb.weighted_right_inverse(G, K)
     assert GKR.shape == (15, 6)
     ref = ref_gkr(G, K)
-    np.testing.assert_allclose(GKR, ref, rtol=1e-8, atol=1e-8 * np.abs(ref).max())
-    np.testing.assert_allclose(G @ GKR, np.eye(6), atol=1e-8)
+    np.testing.assert_allclose(GKR, ref, rtol=SOLVE_ATOL, atol=SOLVE_ATOL * np.abs(ref).max())
+    np.testing.assert_allclose(G @ GKR, np.eye(6), atol=SOLVE_ATOL)
 
 
 def test_sigma_max_scaled():
@@ -193,8 +221,8 @@ def test_sigma_max_scaled():
     rng = np.random.default_rng(0)
     A = rng.normal(size=(12, 6))
     s = rng.uniform(0.1, 3.0, size=6)
-    assert np.isclose(rb.sigma_max(A, s), np.linalg.svd(A @ np.diag(s))[1][0], rtol=1e-12)
-    assert np.isclose(rb.sigma_max(A), np.linalg.norm(A, 2), rtol=1e-12)
+    assert np.isclose(rb.sigma_max(A, s), np.linalg.svd(A @ np.diag(s))[1][0], rtol=SAME_FORMULA_RTOL)
+    assert np.isclose(rb.sigma_max(A), np.linalg.norm(A, 2), rtol=SAME_FORMULA_RTOL)
 
 
 @pytest.mark.parametrize(("seed", "q"), [(20, 1), (21, 2), (22, 3)])
@@ -209,9 +237,9 @@ def test_internal_force_basis(seed, q):
     E = rb.internal_force_basis(G, K, Jc, GKR)
     Eref = ref_internal_basis(G, K, Jc, GKR)
     assert E.shape == Eref.shape == (15, q)
-    np.testing.assert_allclose(E.T @ E, np.eye(q), atol=1e-10)
-    np.testing.assert_allclose(G @ E, 0.0, atol=1e-10)
-    np.testing.assert_allclose(E @ E.T, Eref @ Eref.T, atol=1e-8)
+    np.testing.assert_allclose(E.T @ E, np.eye(q), atol=SPAN_ATOL)
+    np.testing.assert_allclose(G @ E, 0.0, atol=SPAN_ATOL)
+    np.testing.assert_allclose(E @ E.T, Eref @ Eref.T, atol=SOLVE_ATOL)
 
 
 def test_internal_force_basis_empty_without_joints():
@@ -234,7 +262,7 @@ def test_internal_force_basis_two_pinches_squeeze():
     E = rb.internal_force_basis(G, K, Jc, ref_gkr(G, K))
     squeeze = np.tile([0.0, 0.0, 0.5], 4)
     assert E.shape == (12, 1)
-    assert np.isclose(abs(E[:, 0] @ squeeze), 1.0, atol=1e-12)
+    assert np.isclose(abs(E[:, 0] @ squeeze), 1.0, atol=ORTHO_ATOL)
 
 
 def test_internal_force_basis_tiny_stiffness_scale():
@@ -280,8 +308,8 @@ def test_maps_invariant_to_tangent_axes(seed):
         out.append((rb.sigma_max(GKR), Rblk @ GKR, Rblk @ E @ E.T @ Rblk.T))
     (s0, W0, P0), (s1, W1, P1) = out
     assert np.isclose(s0, s1, rtol=MAP_RTOL)
-    np.testing.assert_allclose(W0, W1, atol=1e-8 * np.abs(W0).max())
-    np.testing.assert_allclose(P0, P1, atol=1e-8)
+    np.testing.assert_allclose(W0, W1, atol=SOLVE_ATOL * np.abs(W0).max())
+    np.testing.assert_allclose(P0, P1, atol=SOLVE_ATOL)
 
 
 def test_elliptic_distances_invariant_to_tangent_axes():
@@ -340,7 +368,7 @@ def test_pyramidal_distance_on_axis(sides):
         pyramid_sides=sides,
     )
     c = mu * np.cos(np.pi / sides)
-    assert np.isclose(d[0, 1], c * pz / np.sqrt(1 + c**2), rtol=1e-12)
+    assert np.isclose(d[0, 1], c * pz / np.sqrt(1 + c**2), rtol=SAME_FORMULA_RTOL)
     assert np.isclose(d[0, 0], pz)
 
 
