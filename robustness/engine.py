@@ -101,8 +101,9 @@ class GraspModel:
     def stiffness_maps(self, codes: np.ndarray, with_kgt: bool = True) -> tuple:
         """``G K G^T`` (S, 6, 6), ``K G^T`` (S, 3n, 6) and ``K J`` (S, 3n, q) of S states.
 
-        With ``with_kgt=False`` and rigid joints, ``K G^T`` is not formed: the fourth result is
-        then the diagonal of ``K`` (S, 3n) for :meth:`lines`.
+        With ``with_kgt=False``, ``K G^T`` is not formed: with rigid joints it is ``None`` and the
+        fourth result is the diagonal of ``K`` (S, 3n); with one compliant coupled joint it is a
+        factored operator. :meth:`lines` and :meth:`sigmas` accept both.
         """
         S = codes.shape[0]
         wts = self.stiffness_weights(codes)  # (S, 3n)
@@ -110,17 +111,33 @@ class GraspModel:
         Rq = self.snapshot.joint_stiffness
         if not with_kgt and (Rq is None or not self.q):
             return M, None, wts[:, :, None] * self.J[None], wts
-        KGt = wts[:, :, None] * self.G.T[None]  # (S, 3n, 6): K_s G^T
         KJ = wts[:, :, None] * self.J[None]  # (S, 3n, q): K_s J
+        if not with_kgt and self.q == 1:
+            # K G^T = K_s G^T - (K_s J) N^-1 (G K_s J)^T kept factored: forming (S, 3n, 6) costs
+            # more than every product with it.
+            JKJ = self.J.T @ KJ  # (S, 1, 1)
+            N = JKJ + Rq
+            GKJ = self.G @ KJ  # (S, 6, 1)
+            NinvB = GKJ.transpose(0, 2, 1) / N  # (S, 1, 6)
+            M = M - GKJ * NinvB
+            M = 0.5 * (M + M.transpose(0, 2, 1))
+            return M, _FactoredKGt(self.G, wts, KJ, NinvB), KJ - KJ * (JKJ / N), None
+        KGt = wts[:, :, None] * self.G.T[None]  # (S, 3n, 6): K_s G^T
         if Rq is not None and self.q:
             # K = K_s - K_s J N^-1 J^T K_s, N = J^T K_s J + R_q
-            JKJ = np.einsum("aq,sap->sqp", self.J, KJ)  # (S, q, q)
+            JKJ = self.J.T @ KJ  # (S, q, q)
             N = JKJ + Rq
             GKJ = self.G @ KJ  # (S, 6, q)
-            NinvB = np.linalg.solve(N, GKJ.transpose(0, 2, 1))  # (S, q, 6)
-            M = M - GKJ @ NinvB
-            KGt = KGt - KJ @ NinvB
-            KJ = KJ - KJ @ np.linalg.solve(N, JKJ)
+            if self.q == 1:  # one coupled joint: N is a number per state, the updates outer products
+                NinvB = GKJ.transpose(0, 2, 1) / N  # (S, 1, 6)
+                M = M - GKJ * NinvB
+                KGt = KGt - KJ * NinvB
+                KJ = KJ - KJ * (JKJ / N)
+            else:
+                NinvB = np.linalg.solve(N, GKJ.transpose(0, 2, 1))  # (S, q, 6)
+                M = M - GKJ @ NinvB
+                KGt = KGt - KJ @ NinvB
+                KJ = KJ - KJ @ np.linalg.solve(N, JKJ)
             M = 0.5 * (M + M.transpose(0, 2, 1))
         return M, KGt, KJ, None
 
@@ -197,6 +214,24 @@ class GraspModel:
         idx = np.flatnonzero(feasible)
         t0, E, m = self.lines(M[idx], KGt[idx], KJ[idx])
         return feasible, StateBatch(codes[idx], sig[idx], t0, E, m)
+
+
+class _FactoredKGt:
+    """``K G^T = W G^T - U V`` of S states (one coupled joint), without forming it.
+
+    ``W`` (S, 3n) the stiffness diagonals, ``U`` (S, 3n, 1) = K_s J, ``V`` (S, 1, 6) =
+    N^-1 (G K_s J)^T. Supports what :meth:`GraspModel.lines` and :meth:`GraspModel.sigmas` need:
+    row selection ``[idx]`` and ``@`` with a (S, 6, k) stack.
+    """
+
+    def __init__(self, G: np.ndarray, W: np.ndarray, U: np.ndarray, V: np.ndarray) -> None:
+        self.G, self.W, self.U, self.V = G, W, U, V
+
+    def __getitem__(self, idx) -> _FactoredKGt:
+        return _FactoredKGt(self.G, self.W[idx], self.U[idx], self.V[idx])
+
+    def __matmul__(self, X: np.ndarray) -> np.ndarray:
+        return self.W[:, :, None] * (self.G.T @ X) - self.U * (self.V @ X)  # U has one column
 
 
 def _orthonormal_columns(A: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
