@@ -88,20 +88,6 @@ class AffineRows:
     B: np.ndarray
     C: np.ndarray
 
-    def values(self, y: np.ndarray) -> np.ndarray:
-        """Distances at ``y``; ``y`` shape (S,) -> (S, r), or (S, P) -> (S, P, r)."""
-        if y.ndim == 1:
-            yy = y[:, None]
-            return self.alpha + self.beta * yy - self.c * _sqrt_quad(self.A, self.B, self.C, yy)
-        yy = y[:, :, None]
-        al, be, c = self.alpha[:, None], self.beta[:, None], self.c[:, None]
-        q = _sqrt_quad(self.A[:, None], self.B[:, None], self.C[:, None], yy)
-        return al + be * yy - c * q
-
-
-def _sqrt_quad(A, B, C, y):
-    return np.sqrt(np.maximum(A * y * y + 2.0 * B * y + C, 0.0))
-
 
 def _norm_terms(X: np.ndarray) -> np.ndarray:
     """Per contact, the component sums of X (S, n, 3) entering each projection: (S, n, 3) for
