@@ -150,6 +150,20 @@ def test_missing_file(tmp_path):
     assert_one_line_error(run_cli(str(tmp_path / "absent.json")), "absent.json")
 
 
+def test_binary_and_deeply_nested_files(tmp_path):
+    """A file that is not UTF-8 text, and JSON nested too deeply to parse: exit 2, one line."""
+    binary = tmp_path / "binary.json"
+    binary.write_bytes(b"\xff\xfe\x00{")
+    assert_one_line_error(run_cli(str(binary)), "binary.json", "UTF-8")
+    deep = write(tmp_path, "deep.json", "[" * 100_000)
+    assert_one_line_error(run_cli(str(deep)), "deep.json", "nested")
+
+
+def test_usage_error_is_one_line():
+    """A missing FILE argument: argparse's message on one line, exit 2."""
+    assert_one_line_error(run_cli(), "FILE")
+
+
 def two_contact_file() -> dict:
     d = json.loads(json.dumps(PINCH_FILE))
     d["contacts"] = d["contacts"][:2]

@@ -302,8 +302,10 @@ def test_error_mid_run_leaves_readable_files(tmp_path):
     assert len(jsonl.read_text().splitlines()) == 15
 
 
-def test_ctrl_c_leaves_readable_files(tmp_path):
-    """SIGINT to `python scenarios/hold.py` exits 130 with a readable .rrd matching the JSON lines."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_leaves_readable_files(tmp_path, sig):
+    """SIGINT (Ctrl-C) or SIGTERM to `python scenarios/hold.py` exits 130 with a readable .rrd
+    matching the JSON lines."""
     rrd, jsonl = tmp_path / "int.rrd", tmp_path / "int.jsonl"
     cmd = [
         sys.executable,
@@ -323,7 +325,7 @@ def test_ctrl_c_leaves_readable_files(tmp_path):
     while not rrd.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.1)
     time.sleep(2.5)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     out, err = proc.communicate(timeout=SUBPROCESS_TIMEOUT)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "interrupted" in err

@@ -115,6 +115,7 @@ def test_list_shows_one_line_each(capsys):
         (["run", "hold", "--seed", "1.5"], "--seed"),
         (["run", "hold", "--analysis-period", "0"], "--analysis-period"),
         (["run", "hold", "--rrd", "."], "--rrd"),
+        (["run", "hold", "--duration", "1e9"], "duration"),
     ],
 )
 def test_bad_input_is_one_line_and_status_2(argv, needle, capsys):
@@ -122,6 +123,30 @@ def test_bad_input_is_one_line_and_status_2(argv, needle, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and needle in err and "Traceback" not in err
+
+
+def test_unknown_option_is_one_line(capsys):
+    """An unknown option: argparse's complaint on one line, exit status 2."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(["run", "hold", "--bogus"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--bogus" in err
+
+
+@pytest.mark.parametrize("option", ["--rrd", "--jsonl"])
+def test_unwritable_output_is_one_line(option, tmp_path, capsys):
+    """An output path that cannot be created: one line naming the option, exit 2, and the
+    recording already opened (for --jsonl) is closed and readable."""
+    bad = "/proc/no-such-dir/out." + ("rrd" if option == "--rrd" else "jsonl")
+    argv = ["run", "hold", "--duration", "0.01", "--no-progress", option, bad]
+    if option == "--jsonl":
+        argv += ["--rrd", str(tmp_path / "ok.rrd")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and option in err and "Traceback" not in err
+    if option == "--jsonl":
+        read_rrd(tmp_path / "ok.rrd")  # closed, with its footer
 
 
 def test_script_bad_input_in_a_subprocess():
