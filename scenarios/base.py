@@ -262,16 +262,6 @@ class Scenario:
             total += d.wrench(t)
         return total
 
-    def active_disturbance(self, t: np.ndarray, threshold: float = 1e-9) -> np.ndarray:
-        """Index of the disturbance with the largest wrench at each time, -1 where none acts."""
-        t = np.asarray(t, dtype=float)
-        if not self.disturbances:
-            return np.full(t.shape[0], -1)
-        mags = np.stack([np.linalg.norm(d.wrench(t), axis=1) for d in self.disturbances])  # (k, T)
-        idx = np.argmax(mags, axis=0)
-        idx[mags.max(axis=0) <= threshold] = -1
-        return idx
-
     def with_options(self, **changes: object) -> Scenario:
         """A copy with some fields changed (validated again), e.g. ``duration=1.0``."""
         return replace(self, **changes)

@@ -13,18 +13,9 @@ contact, the model's ``grasp`` keyframe [rad]."""
 SETTLE = 0.5
 """Unrecorded settling time before each scenario's recording starts [s]."""
 
-BLOCK_WEIGHT = 9.81
-"""Weight of the 1 kg block [N]."""
-
 # World frame of the talon scene = the paper's hand frame: the fingers close in the xy plane,
 # the palm is at y = -1.2 cm below the block, the thumb on the -x side, fingers A and B on the
 # +x side at z = +-1.6 cm, and gravity acts along +x.
-
-GRAVITY = (1.0, 0.0, 0.0)
-"""Unit direction of gravity in the world frame."""
-
-PUSH = (1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-"""Unit wrench: push the block down, along gravity [N]."""
 
 PULL_UP = (-1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 """Unit wrench: pull the block up, against gravity [N]."""
