@@ -90,6 +90,11 @@ class GraspModel:
         """Column outer products of ``G``, for ``G K G^T = sum_a k_a g_a g_a^T``. Shape (3n, 36)."""
         return np.einsum("ia,ja->aij", self.G, self.G).reshape(3 * self.n, 36)
 
+    @functools.cached_property
+    def all_stick(self) -> tuple[np.ndarray, StateBatch]:
+        """:meth:`evaluate` of the all-stick state, shared by CR and PCR."""
+        return self.evaluate(np.zeros((1, self.n), dtype=np.int8))
+
     # -------------------------------------------------------------------- states
     def stiffness_weights(self, codes: np.ndarray) -> np.ndarray:
         """Diagonal of ``K_s(C)`` for states (S, n) -> (S, 3n) [N/m]."""

@@ -132,10 +132,10 @@ def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     model = _model(snapshot)
     if model.n == 0:
         return _empty(model, CRResult, NOT_IMMOBILISED)
-    M, KGt, _, wts = model.stiffness_maps(np.zeros((1, model.n), dtype=np.int8), with_kgt=False)
-    feasible, sigma = model.sigmas(M, KGt, wts)
+    feasible, batch = model.all_stick
     if not feasible[0]:
         return _empty(model, CRResult, NOT_IMMOBILISED)
+    sigma = batch.sigma
     snap = model.snapshot
     p = model.t.reshape(model.n, 3)
     d = constraint_distances(p, snap.friction, None, None, snap.friction_model, snap.pyramid_sides)
@@ -256,7 +256,7 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
     model = _model(snapshot)
     _need_max_force(model, "PCR")
     _check_solver(solver, model)
-    feasible, batch = model.evaluate(np.zeros((1, model.n), dtype=np.int8))
+    feasible, batch = model.all_stick
     if not feasible[0]:
         return _empty(model, PCRResult, NOT_IMMOBILISED)
     m = int(batch.m[0])
