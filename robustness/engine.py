@@ -14,16 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels
 from .distances import constraint_rows
-from .maps import (
-    DETACH,
-    RANK_RTOL,
-    SLIP,
-    contact_frames,
-    contact_jacobian,
-    grasp_matrix,
-    to_contact_frame,
-)
+from .inner import INNER_ATOL
+from .maps import DETACH, RANK_RTOL, SLIP
 from .snapshot import GraspSnapshot
 
 __all__ = ["GraspModel", "StateBatch"]
@@ -67,10 +61,14 @@ class GraspModel:
         self.snapshot = snapshot
         self.n = snapshot.n_contacts
         self.q = snapshot.n_joints
-        self.frames = contact_frames(snapshot.normals)  # (n, 3, 3)
-        self.G = grasp_matrix(snapshot.positions, self.frames, snapshot.reference_point)  # (6, 3n)
-        self.J = contact_jacobian(snapshot.hand_jacobian, self.frames)  # (3n, q)
-        self.t = to_contact_frame(snapshot.forces, self.frames).reshape(-1)  # (3n,)
+        # contact_frames, grasp_matrix, contact_jacobian and to_contact_frame in one compiled call
+        self.frames, self.G, self.J, self.t = kernels.prepare(
+            _f64(snapshot.normals),
+            _f64(snapshot.positions),
+            _f64(snapshot.reference_point),
+            _f64(snapshot.hand_jacobian),
+            _f64(snapshot.forces),
+        )
         self.w = -self.G @ self.t if snapshot.wrench is None else snapshot.wrench  # (6,)
         self.scale = snapshot.wrench_scale  # (6,)
         k = snapshot.stiffness
@@ -84,6 +82,40 @@ class GraspModel:
         self.uniform_stiffness = float(kk[0]) if kk.size and np.all(kk == kk[0]) else None
         self.unit_scale = bool(np.all(self.scale == 1.0))
         self.Gs = self.G / self.scale[:, None]  # (6, 3n): scaled wrench space
+        Rq = snapshot.joint_stiffness
+        self.compiled = self.q <= 1
+        """Whether every state's inner problem is one-dimensional (``q <= 1``), so that PCR and PGR
+        run in the compiled kernels of :mod:`robustness.kernels`."""
+        self._rq = float(Rq[0, 0]) if Rq is not None and self.q == 1 else 0.0
+        self._uniform_k = self.uniform_stiffness if (self.uniform_stiffness and Rq is None) else 0.0
+
+    @functools.cached_property
+    def kernel_args(self) -> tuple:
+        """The grasp as the compiled kernels take it (see :func:`robustness.kernels.pgr_chunk`)."""
+        snap = self.snapshot
+        rows = self.rows
+        if rows is None:  # no force limits: the rows without them, for eq. 12 and sigma
+            rows = constraint_rows(snap.friction, None, snap.friction_model, snap.pyramid_sides)
+        ks = np.ascontiguousarray(self.ks.reshape(-1))
+        TM, Tg, Tj = kernels.contact_tables(self.G, ks, self.J)
+        return (TM, Tg, Tj, self.G, ks, self.J, self._rq, _f64(self.w), _f64(self.scale), self._uniform_k) + (
+            rows.contact,
+            rows.kind,
+            rows.a,
+            rows.b,
+            rows.c,
+            rows.norm,
+        )
+
+    def solve_state(self, codes: np.ndarray) -> tuple:
+        """One state (n,) in compiled code (``compiled`` grasps only): ``(status, sigma, m, value,
+        y, t0, e)`` of :func:`robustness.kernels.pcr_state`."""
+        return kernels.pcr_state(np.ascontiguousarray(codes, dtype=np.int8), *self.kernel_args, INNER_ATOL)
+
+    @functools.cached_property
+    def stick_solution(self) -> tuple:
+        """:meth:`solve_state` of the all-stick state (compiled grasps), shared by CR and PCR."""
+        return self.solve_state(np.zeros(self.n, dtype=np.int8))
 
     @functools.cached_property
     def outer(self) -> np.ndarray:
@@ -93,7 +125,17 @@ class GraspModel:
     @functools.cached_property
     def all_stick(self) -> tuple[np.ndarray, StateBatch]:
         """:meth:`evaluate` of the all-stick state, shared by CR and PCR."""
-        return self.evaluate(np.zeros((1, self.n), dtype=np.int8))
+        codes = np.zeros((1, self.n), dtype=np.int8)
+        if not (self.compiled and self.n):
+            return self.evaluate(codes)
+        status, sigma, m, _, _, t0, e = self.stick_solution
+        if status == kernels.SINGULAR:
+            empty = np.zeros(0)
+            return np.zeros(1, dtype=bool), StateBatch(
+                codes[:0], empty, empty.reshape(0, 3 * self.n), empty.reshape(0, 3 * self.n, self.q), empty.astype(int)
+            )
+        E = e.reshape(1, 3 * self.n, 1)[:, :, : self.q]
+        return np.ones(1, dtype=bool), StateBatch(codes, np.array([sigma]), t0[None], E, np.array([m]))
 
     # -------------------------------------------------------------------- states
     def stiffness_weights(self, codes: np.ndarray) -> np.ndarray:
@@ -219,6 +261,11 @@ class GraspModel:
         idx = np.flatnonzero(feasible)
         t0, E, m = self.lines(M[idx], KGt[idx], KJ[idx])
         return feasible, StateBatch(codes[idx], sig[idx], t0, E, m)
+
+
+def _f64(a: np.ndarray) -> np.ndarray:
+    """A C-contiguous float64 array (what the kernels are compiled for), copied only if needed."""
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 class _FactoredKGt:

@@ -26,9 +26,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from . import kernels
 from .distances import CONSTRAINT_NAMES, constraint_distances
 from .engine import GraspModel, StateBatch
-from .errors import MissingDataError, RobustnessError
+from .errors import MissingDataError, RobustnessError, SolverError
 from .inner import (
     _QUIET,
     INNER_ATOL,
@@ -235,6 +236,11 @@ def _result_for_state(
     )
 
 
+def _check_bounded(status: int) -> None:
+    if status == kernels.UNBOUNDED:
+        raise SolverError("inner problem unbounded: no force limit bounds the internal force")
+
+
 def _need_max_force(model: GraspModel, who: str) -> None:
     if model.rows is None:
         raise MissingDataError("contacts[*].max_force", who)
@@ -260,7 +266,11 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
     if not feasible[0]:
         return _empty(model, PCRResult, NOT_IMMOBILISED)
     m = int(batch.m[0])
-    if solver == "auto" and m <= 1:
+    if solver == "auto" and model.compiled:
+        status, _, _, _, y1, _, _ = model.stick_solution
+        _check_bounded(status)
+        y = np.array([y1]) if m == 1 else np.zeros(0)
+    elif solver == "auto" and m <= 1:
         e = batch.E[:, :, 0] if m == 1 else np.zeros_like(batch.t0)
         ar = affine_rows(model.rows, model.rows.applies(batch.codes), batch.t0, e)
         _, y, _ = maximise_1d(ar)
@@ -451,6 +461,34 @@ class _Search:
             self.best_val = float(ratio[k])
             self.best = (codes[k], sigma[k], t0[k], E[k, :, : m[k]], ys[k])
 
+    def compiled_state(self, code: np.ndarray) -> None:
+        """Evaluate one state fully in compiled code (``model.compiled``)."""
+        status, sigma, m, value, y, t0, e = self.model.solve_state(code)
+        self.checked += 1
+        if status == kernels.SINGULAR:
+            return
+        _check_bounded(status)
+        self.feasible += 1
+        self.solved += 1
+        if value / sigma > self.best_val:
+            self.best_val = value / sigma
+            self.best = (code, sigma, None, None, None)
+
+    def compiled_chunk(self, codes: np.ndarray, ub: np.ndarray, rmin: np.ndarray) -> None:
+        """States in decreasing order of their bounds ``ub`` through
+        :func:`robustness.kernels.pgr_chunk` (``model.compiled``)."""
+        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, np.finfo(float).tiny))
+        status, best, idx, checked, feasible, solved = kernels.pgr_chunk(
+            codes, ub, sig_lb, self.best_val, *self.model.kernel_args, INNER_ATOL
+        )
+        _check_bounded(status)
+        self.checked += checked
+        self.feasible += feasible
+        self.solved += solved
+        if idx >= 0 and best > self.best_val:
+            self.best_val = best
+            self.best = (codes[idx], None, None, None, None)
+
     def exact(self, codes: np.ndarray) -> None:
         """Evaluate states fully: eq. 12, sigma, and their inner problems."""
         feasible, batch = self.model.evaluate(codes)
@@ -518,6 +556,10 @@ class _Search:
         if self.best is None:
             return _empty(self.model, PGRResult, NOT_IMMOBILISED, **counts)
         codes, sig, t0, E, y = self.best
+        if t0 is None:  # found by the compiled kernels: the state's maps and maximiser again
+            _, sig, m, _, y1, t0, e = self.model.solve_state(codes)
+            E = e.reshape(-1, 1)[:, :m]
+            y = np.array([y1]) if m else np.zeros(0)
         return _result_for_state(
             self.model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts
         )
@@ -534,7 +576,11 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
         except ValueError as exn:
             raise RobustnessError(f"warm_start: {exn}") from None
         if ub[warm] > -math.inf:
-            search.exact(np.stack(np.unravel_index([warm], (3,) * n), axis=1).astype(np.int8))
+            code = np.stack(np.unravel_index([warm], (3,) * n), axis=1).astype(np.int8)
+            if model.compiled and solver == "auto":
+                search.compiled_state(code[0])
+            else:
+                search.exact(code)
             ub[warm] = -math.inf
     candidates = np.flatnonzero(ub > search.best_val)
     order = candidates[np.argsort(-ub[candidates], kind="stable")]
@@ -544,7 +590,9 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
         chunk = order[start : start + BATCH]
         chunk = chunk[ub[chunk] > search.best_val]
         codes = np.stack(np.unravel_index(chunk, (3,) * n), axis=1).astype(np.int8)
-        if solver == "auto":
+        if solver == "auto" and model.compiled:
+            search.compiled_chunk(codes, ub[chunk], rmin[chunk])
+        elif solver == "auto":
             search.bounded(codes, dmin[chunk], rmin[chunk])
         else:
             search.exact(codes)

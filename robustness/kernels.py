@@ -1,0 +1,807 @@
+"""Compiled per-state kernels for grasps with at most one controllable joint (numba).
+
+The numpy engine (:mod:`robustness.engine`, :mod:`robustness.inner`) evaluates many contact
+states at once, but every call pays numpy's per-call cost (about a microsecond) on arrays of a
+few dozen numbers, and a talon grasp is made of arrays of a few dozen numbers. These kernels do
+the same algebra one state at a time in compiled loops:
+
+* :func:`prepare`: contact frames, ``G``, the contact-frame Jacobian and forces of a snapshot;
+* :func:`state_line`: eq. 5 and 8 for one state (``G K G^T`` with the compliant joint, its
+  Cholesky factor, ``t0 = -G_K^R w`` and the unit direction of ``F_a``);
+* :func:`state_sigma`: eq. 12 and ``sigma_max(G_K^R diag(s))`` from the eigenvalues;
+* :func:`line_max`: the exact one-dimensional inner problem (the same certified method as
+  :func:`robustness.inner.maximise_1d`: bracket, pair Newton, row peaks, cutting planes);
+* :func:`pcr_state` and :func:`pgr_chunk`: PCR, and a chunk of the PGR branch-and-bound.
+
+With ``q <= 1`` every contact state's inner problem is one-dimensional, so PCR and PGR never
+leave compiled code; grasps with more joints use the numpy engine and Clarabel. Both paths
+compute the same quantities with the same tolerances; the tests check that they agree.
+
+Kernels are compiled on first use and cached on disk next to this file (``__pycache__``), so
+only the first run after installation pays the compilation (a few seconds).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .inner import MAX_BRACKET_ITERATIONS, PAIR_NEWTON_STEPS, PAIR_NEWTON_YTOL, SHRINK_FOR_CUT
+from .maps import RANK_RTOL
+
+__all__ = ["prepare", "state_line", "state_sigma", "line_max", "pcr_state", "pgr_chunk"]
+
+BOUND_POINTS = 3
+"""Grid points per line of the PGR bounding stage [-]."""
+
+ZOOM_POINTS = 9
+"""Grid points inside the bracket before Newton on the active pair [-]."""
+
+PROBE_BLOCK = 32
+"""In the PGR bounding stage, after every PROBE_BLOCK states the best of them (by its grid
+value) is evaluated exactly, to raise the floor that ends the stage [-]."""
+
+# Status codes of the kernels.
+OK, SINGULAR, UNBOUNDED = 0, 1, 2
+
+_jit = njit(cache=True, nogil=True, error_model="numpy")
+
+
+# ----------------------------------------------------------------------------- preparation
+@_jit
+def prepare(normals, positions, reference_point, hand_jacobian, forces):
+    """Frames (n, 3, 3), ``G`` (6, 3n), contact-frame ``J`` (3n, q) and forces ``t`` (3n,).
+
+    The same functions of the snapshot as :func:`robustness.maps.contact_frames`,
+    :func:`~robustness.maps.grasp_matrix`, :func:`~robustness.maps.contact_jacobian` and
+    :func:`~robustness.maps.to_contact_frame`.
+    """
+    n = normals.shape[0]
+    q = hand_jacobian.shape[1]
+    R = np.empty((n, 3, 3))
+    G = np.empty((6, 3 * n))
+    J = np.empty((3 * n, q))
+    t = np.empty(3 * n)
+    for i in range(n):
+        nz = normals[i]
+        hx, hy = (1.0, 0.0) if abs(nz[0]) < 0.9 else (0.0, 1.0)
+        dot = hx * nz[0] + hy * nz[1]
+        x0, x1, x2 = hx - dot * nz[0], hy - dot * nz[1], -dot * nz[2]
+        nrm = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+        x0, x1, x2 = x0 / nrm, x1 / nrm, x2 / nrm
+        y0 = nz[1] * x2 - nz[2] * x1
+        y1 = nz[2] * x0 - nz[0] * x2
+        y2 = nz[0] * x1 - nz[1] * x0
+        R[i, 0, 0], R[i, 1, 0], R[i, 2, 0] = x0, x1, x2
+        R[i, 0, 1], R[i, 1, 1], R[i, 2, 1] = y0, y1, y2
+        R[i, 0, 2], R[i, 1, 2], R[i, 2, 2] = nz[0], nz[1], nz[2]
+        r0 = positions[i, 0] - reference_point[0]
+        r1 = positions[i, 1] - reference_point[1]
+        r2 = positions[i, 2] - reference_point[2]
+        for k in range(3):
+            c0, c1, c2 = R[i, 0, k], R[i, 1, k], R[i, 2, k]
+            col = 3 * i + k
+            G[0, col], G[1, col], G[2, col] = c0, c1, c2
+            G[3, col] = r1 * c2 - r2 * c1
+            G[4, col] = r2 * c0 - r0 * c2
+            G[5, col] = r0 * c1 - r1 * c0
+            t[col] = c0 * forces[i, 0] + c1 * forces[i, 1] + c2 * forces[i, 2]
+            for j in range(q):
+                J[col, j] = (
+                    c0 * hand_jacobian[3 * i, j] + c1 * hand_jacobian[3 * i + 1, j] + c2 * hand_jacobian[3 * i + 2, j]
+                )
+    return R, G, J, t
+
+
+# ---------------------------------------------------------------------------- state maps
+@_jit
+def contact_tables(G, ks, J):
+    """Per contact i and state c: its share of ``G K_s G^T`` (n, 3, 6, 6), of ``G K_s J``
+    (n, 3, 6) and of ``J^T K_s J`` (n, 3). A state's sums over its contacts give eq. 5."""
+    n = G.shape[1] // 3
+    q = J.shape[1]
+    TM = np.zeros((n, 3, 6, 6))
+    Tg = np.zeros((n, 3, 6))
+    Tj = np.zeros((n, 3))
+    for i in range(n):
+        for c in range(2):  # stick: all three directions; slip: the normal only; detach: nothing
+            for k in range(0 if c == 0 else 2, 3):
+                a = 3 * i + k
+                wa = ks[a]
+                for r in range(6):
+                    for s in range(6):
+                        TM[i, c, r, s] += wa * G[r, a] * G[s, a]
+                if q == 1:
+                    for r in range(6):
+                        Tg[i, c, r] += wa * G[r, a] * J[a, 0]
+                    Tj[i, c] += wa * J[a, 0] * J[a, 0]
+    return TM, Tg, Tj
+
+
+@_jit
+def _weights(code, ks, wts):
+    """Diagonal of ``K_s(C)`` into ``wts`` (3n,)."""
+    for i in range(code.shape[0]):
+        for k in range(3):
+            wts[3 * i + k] = ks[3 * i + k]
+        if code[i] == 1:
+            wts[3 * i] = 0.0
+            wts[3 * i + 1] = 0.0
+        elif code[i] == 2:
+            wts[3 * i] = 0.0
+            wts[3 * i + 1] = 0.0
+            wts[3 * i + 2] = 0.0
+
+
+@_jit
+def _cholesky(M, L):
+    """Cholesky factor of the 6x6 M into L; False if M is not numerically positive definite."""
+    for j in range(6):
+        s = M[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, 6):
+            s = M[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / d
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@_jit
+def _cho_solve(L, b, x):
+    """Solve ``L L^T x = b`` (6,)."""
+    for i in range(6):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(5, -1, -1):
+        s = x[i]
+        for k in range(i + 1, 6):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+
+
+@_jit
+def _kgt_times(G, wts, kj0, gkj, inv_n, v, out):
+    """``out = K G^T v`` (3n,) with ``K G^T = W G^T - kj0 (G kj0)^T / N`` kept factored."""
+    n3 = G.shape[1]
+    gv = 0.0
+    for i in range(6):
+        gv += gkj[i] * v[i]
+    gv *= inv_n
+    for a in range(n3):
+        s = 0.0
+        for i in range(6):
+            s += G[i, a] * v[i]
+        out[a] = wts[a] * s - kj0[a] * gv
+
+
+@_jit
+def state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work):
+    """Eq. 5 and 8 of one state: ``G K G^T`` into M (6, 6) and its Cholesky factor into L,
+    ``t0 = -G_K^R w`` into t0 (3n,) and the unit direction of ``F_a`` into e (3n,).
+
+    ``rq <= 0`` means rigid joints (``K = K_s``); otherwise one joint of stiffness ``rq``:
+    ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + rq``. ``J`` has 0 or 1 column.
+    ``work`` is scratch of shape (3, 3n + 6).
+
+    Returns ``(status, m)``: ``SINGULAR`` when ``G K G^T`` has no Cholesky factor (eq. 12 then
+    surely fails), and ``m = dim F_a`` (0 or 1).
+    """
+    n = code.shape[0]
+    n3 = 3 * n
+    q = J.shape[1]
+    wts = work[0, :n3]
+    kj0 = work[1, :n3]
+    gkj = work[2, :6]
+    x = work[2, 6:12]
+    _weights(code, ks, wts)
+    for r in range(6):
+        gkj[r] = 0.0
+        for s in range(6):
+            M[r, s] = 0.0
+    jkj = 0.0
+    for i in range(n):
+        c = code[i]
+        if c == 2:
+            continue
+        for r in range(6):
+            for s in range(r, 6):
+                M[r, s] += TM[i, c, r, s]
+            gkj[r] += Tg[i, c, r]
+        jkj += Tj[i, c]
+    for a in range(n3):
+        kj0[a] = wts[a] * J[a, 0] if q == 1 else 0.0
+    inv_n = 0.0
+    if q == 1 and rq > 0.0:
+        inv_n = 1.0 / (jkj + rq)
+        for r in range(6):
+            for s in range(r, 6):
+                M[r, s] -= gkj[r] * gkj[s] * inv_n
+    for r in range(6):
+        for s in range(r):
+            M[r, s] = M[s, r]
+    if not _cholesky(M, L):
+        return SINGULAR, 0
+    _cho_solve(L, w, x)
+    _kgt_times(G, wts, kj0, gkj, inv_n, x, t0)
+    for a in range(n3):
+        t0[a] = -t0[a]
+    if q == 0:
+        for a in range(n3):
+            e[a] = 0.0
+        return OK, 0
+    # F_a is spanned by K J - G_K^R G K J; with the compliant joint both terms carry the same
+    # factor 1 - J^T K_s J / N > 0, which the normalisation removes.
+    _cho_solve(L, gkj, x)
+    _kgt_times(G, wts, kj0, gkj, inv_n, x, e)
+    nrm = 0.0
+    ref = 0.0
+    for a in range(n3):
+        v = kj0[a] - e[a]
+        e[a] = v
+        nrm += v * v
+        ref += kj0[a] * kj0[a]
+    nrm = math.sqrt(nrm)
+    if not nrm > RANK_RTOL * math.sqrt(ref):
+        for a in range(n3):
+            e[a] = 0.0
+        return OK, 0
+    for a in range(n3):
+        e[a] /= nrm
+    return OK, 1
+
+
+JACOBI_SWEEPS = 50
+"""Safety cap on the sweeps of the Jacobi eigenvalue method (6x6 converges in about 6) [-]."""
+
+
+@_jit
+def _eigvalsh6(A, a):
+    """Eigenvalues of the symmetric 6x6 A, ascending (cyclic Jacobi; ``a`` is 6x6 scratch)."""
+    for i in range(6):
+        for j in range(6):
+            a[i, j] = A[i, j]
+    for sweep in range(JACOBI_SWEEPS):
+        off = 0.0
+        for p in range(5):
+            for q in range(p + 1, 6):
+                off += abs(a[p, q])
+        if off == 0.0:
+            break
+        for p in range(5):
+            for q in range(p + 1, 6):
+                apq = a[p, q]
+                g = 100.0 * abs(apq)
+                if sweep > 3 and abs(a[p, p]) + g == abs(a[p, p]) and abs(a[q, q]) + g == abs(a[q, q]):
+                    a[p, q] = 0.0
+                    a[q, p] = 0.0
+                    continue
+                if apq == 0.0:
+                    continue
+                h = a[q, q] - a[p, p]
+                if abs(h) + g == abs(h):
+                    t = apq / h
+                else:
+                    theta = 0.5 * h / apq
+                    t = 1.0 / (abs(theta) + math.sqrt(1.0 + theta * theta))
+                    if theta < 0.0:
+                        t = -t
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = t * c
+                tau = s / (1.0 + c)
+                a[p, p] -= t * apq
+                a[q, q] += t * apq
+                a[p, q] = 0.0
+                a[q, p] = 0.0
+                for r in range(6):
+                    if r == p or r == q:
+                        continue
+                    arp, arq = a[r, p], a[r, q]
+                    a[r, p] = arp - s * (arq + tau * arp)
+                    a[r, q] = arq + s * (arp - tau * arq)
+                    a[p, r] = a[r, p]
+                    a[q, r] = a[r, q]
+    lam = np.empty(6)
+    for i in range(6):
+        lam[i] = a[i, i]
+    lam.sort()
+    return lam
+
+
+@_jit
+def state_sigma(code, G, ks, J, rq, M, L, scale, uniform_k, work):
+    """Eq. 12 and ``sigma_max(G_K^R diag(s))`` of a state after :func:`state_line` filled
+    ``M`` and ``L``. ``uniform_k > 0``: rigid joints and one stiffness for every direction, so
+    that ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns NaN where eq. 12 fails
+    (``lambda_min <= RANK_RTOL lambda_max``)."""
+    a = np.empty((6, 6))
+    lam = _eigvalsh6(M, a)
+    if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
+        return np.nan
+    unit = True
+    for i in range(6):
+        if scale[i] != 1.0:
+            unit = False
+    if uniform_k > 0.0:
+        if unit:
+            return math.sqrt(uniform_k / lam[0])
+        Ms = np.empty((6, 6))
+        for i in range(6):
+            for j in range(6):
+                Ms[i, j] = M[i, j] / (scale[i] * scale[j])
+        return math.sqrt(uniform_k / _eigvalsh6(Ms, a)[0])
+    # sigma^2 = lambda_max(S M^-1 (K G^T)^T (K G^T) M^-1 S): the columns of K G^T M^-1 S.
+    n3 = G.shape[1]
+    q = J.shape[1]
+    wts = work[0, :n3]
+    kj0 = work[1, :n3]
+    gkj = work[2, :6]
+    _weights(code, ks, wts)
+    inv_n = 0.0
+    jkj = 0.0
+    for r in range(6):
+        gkj[r] = 0.0
+    for a_ in range(n3):
+        kj0[a_] = wts[a_] * J[a_, 0] if q == 1 else 0.0
+        jkj += kj0[a_] * (J[a_, 0] if q == 1 else 0.0)
+        for r in range(6):
+            gkj[r] += G[r, a_] * kj0[a_]
+    if q == 1 and rq > 0.0:
+        inv_n = 1.0 / (jkj + rq)
+    cols = np.empty((6, n3))
+    unit_v = np.zeros(6)
+    x = np.empty(6)
+    for j in range(6):
+        unit_v[:] = 0.0
+        unit_v[j] = scale[j]
+        _cho_solve(L, unit_v, x)
+        _kgt_times(G, wts, kj0, gkj, inv_n, x, cols[j])
+    H = np.empty((6, 6))
+    for i in range(6):
+        for j in range(i, 6):
+            s = 0.0
+            for a_ in range(n3):
+                s += cols[i, a_] * cols[j, a_]
+            H[i, j] = s
+            H[j, i] = s
+    return math.sqrt(_eigvalsh6(H, a)[5])
+
+
+# --------------------------------------------------------------------- the 1-D inner problem
+@_jit
+def line_rows(code, contact, kind, ra, rb, rc, rnorm, t0, e, coef):
+    """The rows that apply in state ``code``, restricted to the line ``t0 + e y``.
+
+    Row k of ``coef`` (r, 6) receives ``(alpha, beta, c, A, B, C)`` with the row's distance
+    ``alpha + beta y - c sqrt(A y^2 + 2 B y + C)``. Returns how many rows apply.
+    """
+    nr = 0
+    for r in range(contact.shape[0]):
+        i = contact[r]
+        st = code[i]
+        if not (st == 0 or (st == 1 and kind[r] != 1)):
+            continue
+        T0, T1, T2 = t0[3 * i], t0[3 * i + 1], t0[3 * i + 2]
+        V0, V1, V2 = e[3 * i], e[3 * i + 1], e[3 * i + 2]
+        coef[nr, 0] = ra[r, 0] * T0 + ra[r, 1] * T1 + ra[r, 2] * T2 + rb[r]
+        coef[nr, 1] = ra[r, 0] * V0 + ra[r, 1] * V1 + ra[r, 2] * V2
+        coef[nr, 2] = rc[r]
+        if rnorm[r] == 0:
+            A = B = C = 0.0
+        else:
+            A = V0 * V0 + V1 * V1
+            B = T0 * V0 + T1 * V1
+            C = T0 * T0 + T1 * T1
+            if rnorm[r] == 2:
+                A += V2 * V2
+                B += T2 * V2
+                C += T2 * T2
+        coef[nr, 3], coef[nr, 4], coef[nr, 5] = A, B, C
+        nr += 1
+    return nr
+
+
+@_jit
+def _row(coef, k, y):
+    """Value and slope of row k at y."""
+    root = math.sqrt(max((coef[k, 3] * y + 2.0 * coef[k, 4]) * y + coef[k, 5], 0.0))
+    v = coef[k, 0] + coef[k, 1] * y - coef[k, 2] * root
+    g = coef[k, 1] - (coef[k, 2] * (coef[k, 3] * y + coef[k, 4]) / root if root > 0.0 else 0.0)
+    return v, g
+
+
+@_jit
+def _f(coef, nr, y):
+    """``min_k d_k(y)``, a supergradient (the active row's slope) and the active row."""
+    best = np.inf
+    kb = 0
+    for k in range(nr):
+        root = math.sqrt(max((coef[k, 3] * y + 2.0 * coef[k, 4]) * y + coef[k, 5], 0.0))
+        v = coef[k, 0] + coef[k, 1] * y - coef[k, 2] * root
+        if v < best:
+            best = v
+            kb = k
+    _, g = _row(coef, kb, y)
+    return best, g, kb
+
+
+@_jit
+def _limits(coef, nr):
+    """A bracket [lo, hi] containing every maximiser (see :func:`robustness.inner._limits`);
+    ``ok`` is False when no row bounds ``|y|``."""
+    f0 = np.inf
+    for k in range(nr):
+        f0 = min(f0, coef[k, 0] - coef[k, 2] * math.sqrt(coef[k, 5]))
+    reach, up, down = np.inf, np.inf, -np.inf
+    constant = True
+    for k in range(nr):
+        al, be, c, A = coef[k, 0], coef[k, 1], coef[k, 2], coef[k, 3]
+        rootC = math.sqrt(coef[k, 5])
+        if A != 0.0 or be != 0.0:
+            constant = False
+        grow = c * math.sqrt(A) - abs(be)
+        if grow > 0.0:
+            reach = min(reach, (al + c * rootC - f0) / grow)
+        if c == 0.0 or A == 0.0:
+            slack = al - c * rootC - f0
+            if be < 0.0:
+                up = min(up, slack / -be)
+            elif be > 0.0:
+                down = max(down, -slack / be)
+    if constant:
+        return 0.0, 0.0, True
+    hi = min(reach, up)
+    lo = max(-reach, down)
+    if not (math.isfinite(hi) and math.isfinite(lo)):
+        return 0.0, 0.0, False
+    return min(lo, 0.0), max(hi, 0.0), True
+
+
+@_jit
+def _grid(coef, nr, lo, hi, points, st):
+    """Evaluate f on ``points`` points of [lo, hi]; the bracket of the maximiser and bounds.
+
+    ``st`` (11,) receives ``lo, hi, flo, glo, fhi, ghi, klo, khi, lb, y, ub``.
+    """
+    P = max(points, 2)
+    j = P
+    fl = gl = fh = gh = 0.0
+    kl = kh = 0
+    yl = yh = lo
+    lb, yb = -np.inf, lo
+    fprev, gprev, kprev, yprev = 0.0, 0.0, 0, lo
+    f0 = flast = 0.0
+    for p in range(P):
+        y = lo + (hi - lo) * (p / (P - 1))
+        f, g, k = _f(coef, nr, y)
+        if p == 0:
+            f0 = f
+        flast = f
+        if f > lb:
+            lb, yb = f, y
+        if j == P and g <= 0.0:
+            j = p
+            yh, fh, gh, kh = y, f, g, k
+            if p > 0:
+                yl, fl, gl, kl = yprev, fprev, gprev, kprev
+            else:
+                yl, fl, gl, kl = y, f, g, k
+        fprev, gprev, kprev, yprev = f, g, k, y
+    if j == P:
+        yl, fl, gl, kl = yprev, fprev, gprev, kprev
+        yh, fh, gh, kh = yprev, fprev, gprev, kprev
+    st[0], st[1], st[2], st[3], st[4], st[5] = yl, yh, fl, gl, fh, gh
+    st[6], st[7], st[8], st[9] = kl, kh, lb, yb
+    if j == 0:
+        st[10] = f0
+    elif j == P:
+        st[10] = flast
+    else:
+        yx = (fh - fl + gl * yl - gh * yh) / (gl - gh)
+        ux = fl + gl * (yx - yl)
+        st[10] = max(ux, lb) if math.isfinite(ux) else np.inf
+
+
+@_jit
+def _pair_newton(coef, nr, st):
+    """Newton on the crossing of the rows active at both ends of the bracket (see
+    :func:`robustness.inner._pair_newton`); updates the bounds in ``st``."""
+    lo, hi = st[0], st[1]
+    k0, k1 = int(st[6]), int(st[7])
+    y = (st[4] - st[2] + st[3] * lo - st[5] * hi) / (st[3] - st[5])
+    if not math.isfinite(y):
+        y = 0.5 * (lo + hi)
+    y = min(max(y, lo), hi)
+    for _ in range(PAIR_NEWTON_STEPS):
+        v0, g0 = _row(coef, k0, y)
+        v1, g1 = _row(coef, k1, y)
+        if g1 == g0:
+            break
+        step = (v0 - v1) / (g1 - g0)
+        if not math.isfinite(step):
+            break
+        y = min(max(y + step, lo), hi)
+        if abs(step) <= PAIR_NEWTON_YTOL * (1.0 + abs(y)):
+            break
+    v0, g0 = _row(coef, k0, y)
+    v1, g1 = _row(coef, k1, y)
+    f, _, _ = _f(coef, nr, y)
+    if f > st[8]:
+        st[8], st[9] = f, y
+    if g0 >= 0.0 and g1 <= 0.0 and g0 > g1:
+        ub = v0 + g0 * (v1 - v0) / (g0 - g1)
+        if math.isfinite(ub):
+            st[10] = min(st[10], max(ub, st[8]))
+
+
+@_jit
+def _peak(coef, nr, k, st):
+    """The closed-form peak of row k bounds the maximum; it is attained if the row is active."""
+    al, be, c, A, B, C = coef[k, 0], coef[k, 1], coef[k, 2], coef[k, 3], coef[k, 4], coef[k, 5]
+    grow2 = c * c * A - be * be
+    if not (c > 0.0 and A > 0.0 and grow2 > 0.0):
+        return
+    D = max(C - B * B / A, 0.0)
+    yp = be * math.sqrt(D) / (math.sqrt(A) * math.sqrt(grow2)) - B / A
+    val = al + be * yp - c * math.sqrt(max(A * yp * yp + 2.0 * B * yp + C, 0.0))
+    st[10] = min(st[10], max(val, st[8]))
+    yc = min(max(yp, st[0]), st[1])
+    f, _, _ = _f(coef, nr, yc)
+    if f > st[8]:
+        st[8], st[9] = f, yc
+
+
+@_jit
+def _refine(coef, nr, st, atol):
+    """Shrink the bracket until ``ub - lb <= atol`` (see :func:`robustness.inner.refine`)."""
+    if st[10] - st[8] <= atol:
+        return
+    if st[1] > st[0]:
+        lb, yb, ub = st[8], st[9], st[10]
+        _grid(coef, nr, st[0], st[1], ZOOM_POINTS, st)
+        if lb > st[8]:
+            st[8], st[9] = lb, yb
+        st[10] = max(min(st[10], ub), st[8])
+    _pair_newton(coef, nr, st)
+    if st[10] - st[8] <= atol:
+        return
+    _peak(coef, nr, int(st[6]), st)
+    _peak(coef, nr, int(st[7]), st)
+    width = st[1] - st[0]
+    cut_ok = True
+    for _ in range(MAX_BRACKET_ITERATIONS):
+        if st[10] - st[8] <= atol:
+            return
+        lo, hi, flo, glo, fhi, ghi = st[0], st[1], st[2], st[3], st[4], st[5]
+        yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
+        y = yx if (cut_ok and math.isfinite(yx) and lo < yx < hi) else 0.5 * (lo + hi)
+        f, g, k = _f(coef, nr, y)
+        if f > st[8]:
+            st[8], st[9] = f, y
+        if g > 0.0:
+            st[0], st[2], st[3], st[6] = y, f, g, k
+        else:
+            st[1], st[4], st[5], st[7] = y, f, g, k
+        lo, hi, flo, glo, fhi, ghi = st[0], st[1], st[2], st[3], st[4], st[5]
+        yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
+        ux = flo + glo * (yx - lo)
+        ux = max(ux, st[8]) if math.isfinite(ux) else np.inf
+        st[10] = f if g == 0.0 else min(st[10], ux)
+        new_width = hi - lo
+        cut_ok = new_width <= SHRINK_FOR_CUT * width
+        width = new_width
+
+
+@_jit
+def line_max(coef, nr, atol):
+    """Exact ``max_y min_k d_k(y)`` of the ``nr`` rows of ``coef`` (see :func:`line_rows`).
+
+    Returns ``(status, value, y, gap)``: ``UNBOUNDED`` if no row bounds ``|y|``; else the best
+    value [N], its maximiser, and the certified gap to the true maximum (<= ``atol``).
+    """
+    lo, hi, ok = _limits(coef, nr)
+    if not ok:
+        return UNBOUNDED, np.nan, 0.0, np.inf
+    st = np.empty(11)
+    _grid(coef, nr, lo, hi, BOUND_POINTS, st)
+    _refine(coef, nr, st, atol)
+    return OK, st[8], st[9], max(st[10] - st[8], 0.0)
+
+
+# --------------------------------------------------------------------------- PCR and PGR
+@_jit
+def pcr_state(code, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
+    """One state's maps and inner problem: ``(status, sigma, m, value, y, t0, e)``.
+
+    ``status`` is ``SINGULAR`` when eq. 12 fails (then sigma is NaN), ``UNBOUNDED`` when no
+    constraint bounds the internal force.
+    """
+    n3 = G.shape[1]
+    M = np.empty((6, 6))
+    L = np.empty((6, 6))
+    t0 = np.empty(n3)
+    e = np.empty(n3)
+    work = np.empty((3, n3 + 6))
+    status, m = state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work)
+    if status != OK:
+        return SINGULAR, np.nan, 0, np.nan, 0.0, t0, e
+    sigma = state_sigma(code, G, ks, J, rq, M, L, scale, uniform_k, work)
+    if not math.isfinite(sigma):
+        return SINGULAR, sigma, m, np.nan, 0.0, t0, e
+    coef = np.empty((contact.shape[0], 6))
+    nr = line_rows(code, contact, kind, ra, rb, rc, rnorm, t0, e, coef)
+    status, value, y, _ = line_max(coef, nr, atol)
+    return status, sigma, m, value, y, t0, e
+
+
+@_jit
+def _exact(code, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol, ub, best, scr):
+    """Eq. 12, sigma and (if the bound ``ub / sigma`` can beat ``best``) the inner problem of
+    one state. Returns ``(stage, value, sigma, y)``: stage 0 infeasible, 1 pruned, 2 solved."""
+    M, L, t0, e, work, coef = scr
+    state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work)
+    sigma = state_sigma(code, G, ks, J, rq, M, L, scale, uniform_k, work)
+    if not math.isfinite(sigma):
+        return 0, -np.inf, sigma, 0.0
+    if not ub / sigma > best:
+        return 1, -np.inf, sigma, 0.0
+    nr = line_rows(code, contact, kind, ra, rb, rc, rnorm, t0, e, coef)
+    _, value, y, _ = line_max(coef, nr, atol)
+    return 2, value / sigma, sigma, y
+
+
+@_jit
+def pgr_chunk(
+    codes,
+    ub_state,
+    sig_lb,
+    best_in,
+    TM,
+    Tg,
+    Tj,
+    G,
+    ks,
+    J,
+    rq,
+    w,
+    scale,
+    uniform_k,
+    contact,
+    kind,
+    ra,
+    rb,
+    rc,
+    rnorm,
+    atol,
+):
+    """One chunk of the PGR branch-and-bound; states in decreasing order of ``ub_state``.
+
+    Bounding stage: while a state's bound ``ub_state`` beats the incumbent, its line is bounded
+    on a grid (with ``sigma >= sig_lb``); after every :data:`PROBE_BLOCK` states the most
+    promising one is evaluated exactly to raise the incumbent. Exact stage: the bounded states
+    in decreasing order of their grid bound, until none can beat the incumbent.
+
+    Returns ``(status, best, index, checked, feasible, solved)``: ``index`` of the best state of
+    the chunk if it beats ``best_in`` (else -1) and its value ``best``; counters of states whose
+    eq. 12 was decided, that passed it, and whose inner problem was solved.
+    """
+    S = codes.shape[0]
+    n3 = G.shape[1]
+    scr = (
+        np.empty((6, 6)),
+        np.empty((6, 6)),
+        np.empty(n3),
+        np.empty(n3),
+        np.empty((3, n3 + 6)),
+        np.empty((contact.shape[0], 6)),
+    )
+    M, L, t0, e, work, coef = scr
+    st = np.empty(11)
+    ratio_lb = np.full(S, -np.inf)
+    ratio_ub = np.full(S, -np.inf)
+    ubs = np.full(S, -np.inf)
+    done = np.zeros(S, dtype=np.bool_)
+    best, best_idx = best_in, -1
+    checked = feasible = solved = 0
+    count = 0
+    block_best, block_idx = -np.inf, -1
+    for s in range(S):
+        if not ub_state[s] > best:
+            break
+        count = s + 1
+        status, _ = state_line(codes[s], TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work)
+        if status == OK:
+            nr = line_rows(codes[s], contact, kind, ra, rb, rc, rnorm, t0, e, coef)
+            lo, hi, ok = _limits(coef, nr)
+            if not ok:
+                return UNBOUNDED, best_in, -1, 0, 0, 0
+            _grid(coef, nr, lo, hi, BOUND_POINTS, st)
+            ubs[s] = st[10]
+            ratio_lb[s] = st[8] / sig_lb[s]
+            # sigma >= sig_lb bounds the ratio above only for a non-negative numerator.
+            ratio_ub[s] = min(st[10] / sig_lb[s] if st[10] >= 0.0 else 0.0, ub_state[s])
+            if ratio_lb[s] > block_best:
+                block_best, block_idx = ratio_lb[s], s
+        else:
+            done[s] = True  # no Cholesky factor: eq. 12 fails
+            checked += 1
+        if (s + 1) % PROBE_BLOCK == 0 and block_idx >= 0:
+            k = block_idx
+            block_best, block_idx = -np.inf, -1
+            if ratio_ub[k] > best and not done[k]:
+                done[k] = True
+                stage, value, _, _ = _exact(
+                    codes[k],
+                    TM,
+                    Tg,
+                    Tj,
+                    G,
+                    ks,
+                    J,
+                    rq,
+                    w,
+                    scale,
+                    uniform_k,
+                    contact,
+                    kind,
+                    ra,
+                    rb,
+                    rc,
+                    rnorm,
+                    atol,
+                    ubs[k],
+                    best,
+                    scr,
+                )
+                checked += 1
+                feasible += stage > 0
+                solved += stage == 2
+                if value > best:
+                    best, best_idx = value, k
+    order = np.argsort(-ratio_ub[:count])
+    for k in order:
+        if not ratio_ub[k] > best:
+            break
+        if done[k]:
+            continue
+        done[k] = True
+        stage, value, _, _ = _exact(
+            codes[k],
+            TM,
+            Tg,
+            Tj,
+            G,
+            ks,
+            J,
+            rq,
+            w,
+            scale,
+            uniform_k,
+            contact,
+            kind,
+            ra,
+            rb,
+            rc,
+            rnorm,
+            atol,
+            ubs[k],
+            best,
+            scr,
+        )
+        checked += 1
+        feasible += stage > 0
+        solved += stage == 2
+        if value > best:
+            best, best_idx = value, k
+    return OK, best, best_idx, checked, feasible, solved
