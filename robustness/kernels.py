@@ -805,3 +805,91 @@ def pgr_chunk(
         if value > best:
             best, best_idx = value, k
     return OK, best, best_idx, checked, feasible, solved
+
+
+@_jit
+def state_bounds(D, T):
+    """Bounds of every state, C order (contact 0 slowest), as :func:`robustness.measures._bounds`.
+
+    Args:
+        D: Per contact and state, the cap on its own distances [N]. Shape (n, 3).
+        T: Per candidate direction v, contact and state, ``|v^T S^-1 G_i|^2`` of the directions
+            the contact resists. Shape (V, n, 3).
+
+    Returns:
+        ``(ub, dmin, rmin)``, each of shape (3^n,): ``D(C) sqrt(rmin)`` (``-inf`` where eq. 12
+        surely fails), ``D(C)`` and ``min_v`` of the Rayleigh sums. Partial sums over the first
+        contacts are kept per level of an odometer, so each state costs about ``1.5 V`` additions.
+    """
+    V, n, _ = T.shape
+    S = 3**n
+    ub = np.empty(S)
+    dmin = np.empty(S)
+    rmin = np.empty(S)
+    partial = np.zeros((n + 1, V))
+    pd = np.full(n + 1, np.inf)
+    pc = np.zeros(n + 1, dtype=np.int64)  # resisting directions
+    ph = np.zeros(n + 1, dtype=np.int64)  # non-detached contacts
+    code = np.zeros(n, dtype=np.int64)
+    level = 0
+    for s in range(S):
+        for i in range(level, n):
+            c = code[i]
+            for v in range(V):
+                partial[i + 1, v] = partial[i, v] + T[v, i, c]
+            pd[i + 1] = min(pd[i], D[i, c])
+            pc[i + 1] = pc[i] + (3 if c == 0 else (1 if c == 1 else 0))
+            ph[i + 1] = ph[i] + (1 if c < 2 else 0)
+        r = np.inf
+        for v in range(V):
+            r = min(r, partial[n, v])
+        r = max(r, 0.0)
+        dmin[s] = pd[n]
+        rmin[s] = r
+        # Singular: fewer than 6 directions, or than 3 contacts (forces through two points cannot
+        # resist a moment about the line joining them), or a wrench direction none resists.
+        ub[s] = pd[n] * math.sqrt(r) if (pc[n] >= 6 and ph[n] >= 3 and r > 0.0) else -np.inf
+        i = n - 1
+        while i >= 0 and code[i] == 2:
+            code[i] = 0
+            i -= 1
+        if i < 0:
+            break
+        code[i] += 1
+        level = i
+    return ub, dmin, rmin
+
+
+@_jit
+def distances(p, code, contact, kind, ra, rb, rc, rnorm, max_kind):
+    """Distances of contact-frame forces ``p`` (n, 3) to their constraints, from the rows.
+
+    Entry (i, k) of the result (n, 3) is the smallest row of kind ``k <= max_kind`` of contact
+    i that applies in state ``code`` (NaN if none), as
+    :func:`robustness.distances.constraint_distances` gives it. Also returns the smallest
+    entry and its flat index ``3 i + k`` (the first one on ties; ``(inf, -1)`` if none).
+    """
+    n = p.shape[0]
+    d = np.full((n, 3), np.nan)
+    for r in range(contact.shape[0]):
+        k = kind[r]
+        i = contact[r]
+        st = code[i]
+        if k > max_kind or not (st == 0 or (st == 1 and k != 1)):
+            continue
+        p0, p1, p2 = p[i, 0], p[i, 1], p[i, 2]
+        if rnorm[r] == 0:
+            nrm = 0.0
+        elif rnorm[r] == 1:
+            nrm = math.sqrt(p0 * p0 + p1 * p1)
+        else:
+            nrm = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        v = ra[r, 0] * p0 + ra[r, 1] * p1 + ra[r, 2] * p2 + rb[r] - rc[r] * nrm
+        if not v >= d[i, k]:  # NaN (first row) or smaller
+            d[i, k] = v
+    best, flat = np.inf, -1
+    for i in range(n):
+        for k in range(3):
+            if d[i, k] < best:
+                best, flat = d[i, k], 3 * i + k
+    return d, best, flat

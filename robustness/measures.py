@@ -19,7 +19,6 @@ Surviving states get their exact ``sigma_max`` (a tighter bound), then their inn
 
 from __future__ import annotations
 
-import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -27,7 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import kernels
-from .distances import CONSTRAINT_NAMES, constraint_distances
+from .distances import CONSTRAINT_NAMES
 from .engine import GraspModel, StateBatch
 from .errors import MissingDataError, RobustnessError, SolverError
 from .inner import (
@@ -80,12 +79,6 @@ probing its most promising states exactly, then prunes the rest on their grid bo
 PROBE = 8
 """States of a batch evaluated exactly first, best grid value first, to set a floor [-]."""
 
-ONEHOT_MAX_STATES = 3**8
-"""Up to this many states the Rayleigh sums are one product with a cached state indicator [-]."""
-
-RAYLEIGH_BUDGET = 4_000_000
-"""Array elements the Rayleigh bounds may use at once (candidate directions x 3^n) [-]."""
-
 NOT_IMMOBILISED = "not immobilised: G K G^T is singular (H1 / eq. 12 fails: rank G K G^T < 6)"
 
 
@@ -100,12 +93,16 @@ def _check_solver(solver: str, model: GraspModel) -> None:
         raise RobustnessError("solver: 'lp' needs friction_model 'pyramidal' (the elliptic cone is not linear)")
 
 
-def _binding(d: np.ndarray) -> tuple[float, Binding | None]:
-    if d.size == 0 or np.all(np.isnan(d)):
-        return math.inf, None
-    flat = int(np.nanargmin(d))
+def _distances(model: GraspModel, p: np.ndarray, codes: np.ndarray, max_kind: int):
+    """Distances (n, 3) of contact-frame forces p (n, 3) in state ``codes`` to the constraints
+    of kinds up to ``max_kind`` (1: unilateral and friction, as CR; 2: with the force limits),
+    their minimum and the binding constraint (:func:`robustness.kernels.distances`)."""
+    rows = model.kernel_args[-6:]
+    d, d_min, flat = kernels.distances(np.ascontiguousarray(p), np.asarray(codes, dtype=np.int8), *rows, max_kind)
+    if flat < 0:
+        return d, math.inf, None
     i, k = divmod(flat, 3)
-    return float(d[i, k]), Binding(i, CONSTRAINT_NAMES[k], float(d[i, k]))
+    return d, d_min, Binding(i, CONSTRAINT_NAMES[k], d_min)
 
 
 def _empty(model: GraspModel, cls, reason: str, **extra):
@@ -137,10 +134,8 @@ def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     if not feasible[0]:
         return _empty(model, CRResult, NOT_IMMOBILISED)
     sigma = batch.sigma
-    snap = model.snapshot
     p = model.t.reshape(model.n, 3)
-    d = constraint_distances(p, snap.friction, None, None, snap.friction_model, snap.pyramid_sides)
-    d_min, binding = _binding(d)
+    d, d_min, binding = _distances(model, p, np.zeros(model.n, dtype=np.int8), max_kind=1)
     sig = float(sigma[0])
     return CRResult(
         value=d_min / sig,
@@ -214,11 +209,9 @@ def _solve_one(model: GraspModel, applies: np.ndarray, t0: np.ndarray, E: np.nda
 def _result_for_state(
     model: GraspModel, codes: np.ndarray, sigma: float, t0: np.ndarray, E: np.ndarray, y: np.ndarray, cls, **extra
 ):
-    snap = model.snapshot
     t = t0 + (E @ y if E.shape[1] else 0.0)
     p = t.reshape(model.n, 3)
-    d = constraint_distances(p, snap.friction, snap.max_force, codes, snap.friction_model, snap.pyramid_sides)
-    d_min, binding = _binding(d)
+    d, d_min, binding = _distances(model, p, codes, max_kind=2)
     world = np.einsum("nij,nj->ni", model.frames, p)
     return cls(
         value=d_min / sigma,
@@ -348,24 +341,6 @@ def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     return _result_for_state(model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts)
 
 
-@functools.lru_cache(maxsize=4)
-def _state_onehot(n: int) -> np.ndarray:
-    """Indicator (3n, 3^n): entry (3i + c, s) is 1 when state s has contact i in state c."""
-    codes = _all_codes(n)  # (3^n, n), C order
-    onehot = np.zeros((3 * n, codes.shape[0]))
-    onehot[3 * np.arange(n)[None, :] + codes, np.arange(codes.shape[0])[:, None]] = 1.0
-    onehot.setflags(write=False)
-    return onehot
-
-
-def _outer(tables: np.ndarray, op) -> np.ndarray:
-    """Combine per-contact tables (n, 3) over all 3^n states (C order: contact 0 slowest)."""
-    out = tables[0]
-    for row in tables[1:]:
-        out = op.outer(out, row).reshape(-1)
-    return out
-
-
 def _contact_caps(model: GraspModel) -> np.ndarray:
     """Per contact and state, a bound [N] on the smallest of its own distances, shape (n, 3).
 
@@ -388,23 +363,24 @@ def _contact_caps(model: GraspModel) -> np.ndarray:
 
 
 def _candidate_directions(model: GraspModel) -> np.ndarray:
-    """Unit wrench directions (V, 6) for the Rayleigh bounds: eigenvectors of ``G_C G_C^T`` of
-    the all-stick and all-slip states and, while the states are few enough to afford more
-    candidates, of the states with one contact slipping or detached."""
+    """Unit wrench directions (V, 6) for the Rayleigh bounds: the coordinate axes, and the
+    eigenvector of the smallest eigenvalue of ``G_C G_C^T`` (scaled) of the all-stick and
+    all-slip states and of the states with one contact detached.
+
+    Any unit vectors give valid bounds; these make them tight where it matters: on the talon
+    the other eigenvectors of these states, or those of the states with one contact slipping,
+    bound no more states.
+    """
     n = model.n
     Gs = model.Gs  # (6, 3n)
-    act = [np.ones((n, 3)), np.tile([0.0, 0.0, 1.0], (n, 1))]
-    if n * 6 * 3**n <= RAYLEIGH_BUDGET:
-        for i in range(n):
-            for row in ([0.0, 0.0, 1.0], [0.0, 0.0, 0.0]):
-                a = np.ones((n, 3))
-                a[i] = row
-                act.append(a)
-    W = np.stack(act).reshape(len(act), 3 * n)  # (A, 3n)
-    grams = np.einsum("ia,sa,ja->sij", Gs, W, Gs)  # (A, 6, 6)
+    act = np.ones((2 + n, n, 3))
+    act[1, :, :2] = 0.0  # all slip
+    act[2 + np.arange(n), np.arange(n), :] = 0.0  # contact i detached
+    W = act.reshape(len(act), 3 * n)  # (A, 3n)
+    grams = (Gs[None] * W[:, None, :]) @ Gs.T  # (A, 6, 6)
     _, vecs = np.linalg.eigh(grams)
     # The coordinate axes reveal, with an exact zero, states that miss a whole wrench component.
-    return np.concatenate([np.eye(6), vecs.transpose(0, 2, 1).reshape(-1, 6)])  # (6 + 6A, 6)
+    return np.concatenate([np.eye(6), vecs[:, :, 0]])  # (6 + A, 6)
 
 
 def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -416,31 +392,10 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     n = model.n
     D = _contact_caps(model)  # (n, 3) [N]
-    dmin = _outer(D, np.minimum)
-    count = _outer(np.tile(np.array([3.0, 1.0, 0.0]), (n, 1)), np.add)  # resisting directions
-    holding = _outer(np.tile(np.array([1.0, 1.0, 0.0]), (n, 1)), np.add)  # non-detached contacts
     V = _candidate_directions(model)  # (V, 6)
     proj = ((V @ model.Gs) ** 2).reshape(len(V), n, 3)  # (V, n, 3)
     tables = np.stack([proj.sum(axis=2), proj[:, :, 2], np.zeros((len(V), n))], axis=2)  # (V, n, 3)
-    rmin = None
-    onehot = _state_onehot(n) if 3**n <= ONEHOT_MAX_STATES else None
-    if onehot is not None:  # small n: one matrix product (V, 3n) @ (3n, 3^n)
-        rmin = (tables.reshape(len(V), 3 * n) @ onehot).min(axis=0)
-    chunk = max(1, RAYLEIGH_BUDGET // 3**n)
-    for c0 in range(0, len(V) if onehot is None else 0, chunk):
-        T = tables[c0 : c0 + chunk]  # (v, n, 3)
-        out = T[:, 0, :]
-        for i in range(1, n):
-            out = (out[:, :, None] + T[:, i, None, :]).reshape(T.shape[0], -1)
-        r = out.min(axis=0)
-        rmin = r if rmin is None else np.minimum(rmin, r)
-    rmin = np.maximum(rmin, 0.0)
-    ub = np.full(dmin.shape, -np.inf)
-    # Singular: fewer than 6 directions, or than 3 contacts (forces through two points cannot
-    # resist a moment about the line joining them), or a wrench direction none resists.
-    ok = (count >= 6) & (holding >= 3) & (rmin > 0.0)
-    ub[ok] = dmin[ok] * np.sqrt(rmin[ok])
-    return ub, dmin, rmin
+    return kernels.state_bounds(np.ascontiguousarray(D), tables)
 
 
 class _Search:
