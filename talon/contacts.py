@@ -29,6 +29,7 @@ import numpy as np
 
 __all__ = [
     "PadContact",
+    "PadContactArrays",
     "PadContactReader",
     "MIN_NORMAL_FORCE",
     "aggregate_pad_contacts",
@@ -88,13 +89,78 @@ def normal_stiffness(data: mujoco.MjData, efc_row: int) -> float:
     return float(K * I / data.efc_R[efc_row])
 
 
+@dataclass(frozen=True, eq=False)
+class PadContactArrays:
+    """The active pads' contacts as arrays, one row per pad in pad-index order (SI units).
+
+    The same values as the :class:`PadContact` list of the step (row ``r`` is ``contacts[r]``),
+    for consumers that stack them anyway (the snapshot, the recorder).
+
+    Attributes:
+        index: Pad index of each row. Shape (k,) int.
+        position: Normal-force-weighted centroids. Shape (k, 3) [m].
+        normal: Unit normals into the block. Shape (k, 3) [-].
+        force: Forces of the hand on the block. Shape (k, 3) [N].
+        friction: Sliding friction coefficients. Shape (k,) [-].
+        stiffness: Normal stiffness of each pad. Shape (k,) [N/m].
+        points: MuJoCo contact points aggregated. Shape (k,) int.
+        penetration: Normal-force-weighted penetration depths. Shape (k,) [m].
+    """
+
+    index: np.ndarray
+    position: np.ndarray
+    normal: np.ndarray
+    force: np.ndarray
+    friction: np.ndarray
+    stiffness: np.ndarray
+    points: np.ndarray
+    penetration: np.ndarray
+
+    def __len__(self) -> int:
+        return self.index.shape[0]
+
+    @classmethod
+    def empty(cls) -> PadContactArrays:
+        """No active pad."""
+        z, z3 = np.zeros(0), np.zeros((0, 3))
+        return cls(np.zeros(0, dtype=np.int64), z3, z3, z3, z, z, np.zeros(0, dtype=np.int64), z)
+
+    @classmethod
+    def stack(cls, contacts: Sequence[PadContact]) -> PadContactArrays:
+        """The arrays of a list of contacts (row ``r`` is ``contacts[r]``)."""
+        k = len(contacts)
+
+        def rows(name: str) -> np.ndarray:
+            return np.array([getattr(c, name) for c in contacts], dtype=float).reshape(k, 3)
+
+        def column(name: str, dtype: type) -> np.ndarray:
+            return np.array([getattr(c, name) for c in contacts], dtype=dtype).reshape(k)
+
+        return cls(
+            index=column("index", np.int64),
+            position=rows("position"),
+            normal=rows("normal"),
+            force=rows("force"),
+            friction=column("friction", float),
+            stiffness=column("stiffness", float),
+            points=column("points", np.int64),
+            penetration=column("penetration", float),
+        )
+
+
 class PadContactReader:
     """Aggregates a model's contact points into per-pad contacts, vectorised over points.
+
+    What depends on the model only is tabulated once here: each geom's role (a pad, the object,
+    neither) and, for each pair of roles, which pad a contact point belongs to and on which
+    side of it the object is. :meth:`read_arrays` then costs a fixed number of numpy
+    operations per step, whatever the number of points: the sums over each pad's points are
+    products with a (pad x point) matrix of ones (or of the point's side).
 
     Args:
         model: The MuJoCo model.
         pad_geoms: Geom id of each pad, in pad-index order.
-        object_geoms: Geom ids of the grasped object.
+        object_geoms: Geom ids of the grasped object (none of them a pad).
         pad_names: Names reported in ``PadContact.pad`` (default: the geom names).
         min_normal_force: Pads with a summed normal force at most this are skipped [N].
     """
@@ -108,11 +174,28 @@ class PadContactReader:
         min_normal_force: float = MIN_NORMAL_FORCE,
     ) -> None:
         self.model = model
-        self.n_pads = len(pad_geoms)
-        self._pad_of = np.full(model.ngeom, -1, dtype=int)  # (ngeom,) pad index or -1
-        self._pad_of[np.asarray(pad_geoms, dtype=int)] = np.arange(self.n_pads)
-        self._is_object = np.zeros(model.ngeom, dtype=bool)  # (ngeom,)
-        self._is_object[np.asarray(object_geoms, dtype=int)] = True
+        n = self.n_pads = len(pad_geoms)
+        pads = np.asarray(pad_geoms, dtype=np.int64)
+        objects = np.asarray(object_geoms, dtype=np.int64)
+        if np.intersect1d(pads, objects).size:
+            raise ValueError(f"pad_geoms {pads.tolist()} and object_geoms {objects.tolist()} must not overlap")
+        # Role of each geom: 0 neither, 1 + p pad p, n + 1 the object.
+        self._role = np.zeros(model.ngeom, dtype=np.int64)
+        self._role[pads] = 1 + np.arange(n)
+        self._role[objects] = n + 1
+        # Point code of each (role of geom[0], role of geom[1]): 0 not a pad-object point,
+        # 1 + p pad p first (MuJoCo's normal points pad -> object), n + 1 + p pad p second.
+        self._code = np.zeros((n + 2, n + 2), dtype=np.int64)
+        self._code[1 + np.arange(n), n + 1] = 1 + np.arange(n)
+        self._code[n + 1, 1 + np.arange(n)] = n + 1 + np.arange(n)
+        # Per code: the pad's column of the (pad x point) sum matrices, unsigned and signed by the
+        # side (+1 when the contact frame's normal points into the object), and the pad index.
+        self._sum_of_code = np.zeros((n, 2 * n + 1))
+        self._sum_of_code[:, 1 : n + 1] = np.eye(n)
+        self._sum_of_code[:, n + 1 :] = np.eye(n)
+        self._signed_sum_of_code = self._sum_of_code.copy()
+        self._signed_sum_of_code[:, n + 1 :] *= -1.0
+        self._pad_of_code = np.concatenate(([-1], np.arange(n), np.arange(n)))
         self.names = (
             list(pad_names)
             if pad_names is not None
@@ -120,67 +203,105 @@ class PadContactReader:
         )
         self.min_normal_force = min_normal_force
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        self._rows3 = np.arange(3)  # an elliptic contact's normal, t1, t2 rows from its efc_address
+        self._empty = PadContactArrays.empty()
 
     def read(self, data: mujoco.MjData) -> list[PadContact]:
         """The active pads now (after ``mj_forward`` or ``mj_step``), in pad-index order."""
-        ncon = data.ncon
-        if ncon == 0:
-            return []
-        con = data.contact
-        geom = con.geom  # (ncon, 2)
-        adr = con.efc_address  # (ncon,)
-        pad0, pad1 = self._pad_of[geom[:, 0]], self._pad_of[geom[:, 1]]
-        obj0, obj1 = self._is_object[geom[:, 0]], self._is_object[geom[:, 1]]
-        side = np.where(obj1 & (pad0 >= 0), 1.0, np.where(obj0 & (pad1 >= 0), -1.0, 0.0))
-        use = np.flatnonzero((adr >= 0) & (side != 0.0))
-        if use.size == 0:
-            return []
-        side = side[use]
-        pad = np.where(side > 0, pad0[use], pad1[use])  # (m,)
-        local = self._local_forces(data, use, adr[use], con.dim[use])  # (m, 3) normal, t1, t2
-        frame = con.frame[use].reshape(-1, 3, 3)  # (m, 3, 3) rows: normal, t1, t2
-        force = side[:, None] * np.einsum("ck,ckj->cj", local, frame)  # (m, 3) on the object
-        normal = side[:, None] * frame[:, 0]  # (m, 3) into the object
-        fn = np.maximum(local[:, 0], 0.0)  # (m,)
-        a = adr[use]
-        k = data.efc_KBIP[a, 0] * data.efc_KBIP[a, 2] / data.efc_R[a]  # (m,) [N/m], see normal_stiffness
-        n = self.n_pads
-        count = np.bincount(pad, minlength=n)
-        fn_sum = np.bincount(pad, fn, minlength=n)
-        k_sum = np.bincount(pad, k, minlength=n)
-        pen = np.bincount(pad, fn * -con.dist[use], minlength=n)
-        f_sum, pos_w, nrm_w = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
-        np.add.at(f_sum, pad, force)
-        np.add.at(pos_w, pad, fn[:, None] * con.pos[use])
-        np.add.at(nrm_w, pad, fn[:, None] * normal)
-        friction = np.zeros(n)
-        friction[pad] = con.friction[use, 0]
-        out = []
-        for p in np.flatnonzero((count > 0) & (fn_sum > self.min_normal_force)):
-            out.append(
-                PadContact(
-                    pad=self.names[p],
-                    index=int(p),
-                    position=pos_w[p] / fn_sum[p],
-                    normal=nrm_w[p] / np.linalg.norm(nrm_w[p]),
-                    force=f_sum[p],
-                    friction=float(friction[p]),
-                    stiffness=float(k_sum[p]),
-                    points=int(count[p]),
-                    penetration=float(pen[p] / fn_sum[p]),
-                )
+        return self.contacts(self.read_arrays(data))
+
+    def contacts(self, arrays: PadContactArrays) -> list[PadContact]:
+        """The :class:`PadContact` of each row of ``arrays``."""
+        names = self.names
+        return [
+            PadContact(
+                pad=names[p],
+                index=p,
+                position=position,
+                normal=normal,
+                force=force,
+                friction=friction,
+                stiffness=stiffness,
+                points=points,
+                penetration=penetration,
             )
-        return out
+            for p, position, normal, force, friction, stiffness, points, penetration in zip(
+                arrays.index.tolist(),
+                arrays.position,
+                arrays.normal,
+                arrays.force,
+                arrays.friction.tolist(),
+                arrays.stiffness.tolist(),
+                arrays.points.tolist(),
+                arrays.penetration.tolist(),
+                strict=True,
+            )
+        ]
+
+    def read_arrays(self, data: mujoco.MjData) -> PadContactArrays:
+        """The active pads now as arrays (the rows of :meth:`read`)."""
+        if data.ncon == 0:
+            return self._empty
+        con = data.contact
+        adr = con.efc_address  # (ncon,), < 0 when excluded from the solver
+        role = self._role[con.geom]  # (ncon, 2)
+        code = self._code[role[:, 0], role[:, 1]] * (adr >= 0)  # (ncon,), 0: not used
+        frame, pos, dist, friction, dim = con.frame, con.pos, con.dist, con.friction[:, 0], con.dim
+        use = None
+        if not code.all():
+            use = np.flatnonzero(code)
+            if use.size == 0:
+                return self._empty
+            code, frame, pos, dist, friction, dim, adr = (a[use] for a in (code, frame, pos, dist, friction, dim, adr))
+        m = code.shape[0]
+        total = self._sum_of_code[:, code]  # (n_pads, m): 1 where the point is the pad's
+        signed = self._signed_sum_of_code[:, code]  # (n_pads, m): the point's side where it is the pad's
+        local = self._local_forces(data, use, adr, dim)  # (m, 3) normal, t1, t2
+        frame = frame.reshape(m, 3, 3)  # rows: normal, t1, t2
+        fn = np.maximum(local[:, 0], 0.0)  # (m,)
+        kbip = data.efc_KBIP[adr]  # (m, 4)
+        stiffness = kbip[:, 0] * kbip[:, 2] / data.efc_R[adr]  # (m,) [N/m], see normal_stiffness
+        # Sums over each pad's points. A pad of one or two points (a box pad on a block edge)
+        # sums exactly as a loop would; more points may round in another order (1 ulp).
+        force = signed @ np.einsum("ck,ckj->cj", local, frame)  # (n_pads, 3) on the object
+        weighted = fn[:, None] * np.concatenate((pos, dist[:, None], frame[:, 0]), axis=1)  # (m, 7)
+        fn_sum = total @ fn  # (n_pads,)
+        pos_w = total @ weighted[:, :4]  # (n_pads, 4): sums of fn * position, fn * dist
+        nrm_w = signed @ weighted[:, 4:]  # (n_pads, 3): sum of fn * normal into the object
+        count = total.sum(axis=1)
+        keep = np.flatnonzero((count > 0) & (fn_sum > self.min_normal_force))
+        if keep.size == 0:
+            return self._empty
+        # A pad's friction is its last point's (assignment order; MuJoCo's is the same for all
+        # the points of a geom pair anyway).
+        pad_friction = np.zeros(self.n_pads)
+        pad_friction[self._pad_of_code[code]] = friction
+        fn_kept = fn_sum[keep]
+        nrm = nrm_w[keep]
+        return PadContactArrays(
+            index=keep,
+            position=pos_w[keep, :3] / fn_kept[:, None],
+            normal=nrm / np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None],
+            force=force[keep],
+            friction=pad_friction[keep],
+            stiffness=(total @ stiffness)[keep],
+            points=count[keep].astype(np.int64),
+            penetration=-pos_w[keep, 3] / fn_kept,  # penetration = -dist
+        )
 
     def _local_forces(self, data, use, adr, dim) -> np.ndarray:
-        """Contact-frame forces [normal, t1, t2] of the used points. Shape (m, 3) [N]."""
-        if self._elliptic and np.all(dim >= 3):
+        """Contact-frame forces [normal, t1, t2] of the used points. Shape (m, 3) [N].
+
+        ``use`` holds the used points' indices in ``data.contact`` (``None``: all of them).
+        """
+        if self._elliptic and (dim >= 3).all():
             # Elliptic cones: the solver's rows are the contact-frame force itself.
-            return data.efc_force[adr[:, None] + np.arange(3)]
-        out = np.zeros((use.size, 3))
+            return data.efc_force[adr[:, None] + self._rows3]
+        points = range(data.ncon) if use is None else use.tolist()
+        out = np.zeros((adr.shape[0], 3))
         buf = np.zeros(6)
-        for row, i in enumerate(use):
-            mujoco.mj_contactForce(self.model, data, int(i), buf)
+        for row, i in enumerate(points):
+            mujoco.mj_contactForce(self.model, data, i, buf)
             out[row] = buf[:3]
         return out
 
