@@ -36,7 +36,7 @@ import numpy as np
 
 from robustness.snapshot import GraspSnapshot
 
-from .contacts import PadContact, PadContactReader
+from .contacts import PadContact, PadContactArrays, PadContactReader
 from .errors import ConfigError, GraspLostError, SimulationError
 from .model import DEFAULT_MODEL, PAD_NAMES, TalonIds, find_ids, load_model
 from .sensing import Sensor, SensorModel
@@ -125,6 +125,7 @@ class TalonSim:
         self._sensor = Sensor(self.sensor_model, seed=seed)
         self._reader = PadContactReader(self.model, self.ids.pads, self.ids.block_geoms, PAD_NAMES)
         self._vis_geoms = np.flatnonzero(self.model.geom_rgba[:, 3] > 0.0)
+        self._cache_model_constants()
         lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
         self._ctrl_range = (float(lo), float(hi)) if self.model.actuator_ctrllimited[self.ids.actuator] else None
         self.reset()
@@ -162,7 +163,8 @@ class TalonSim:
         self._reference_position = d.xipos[self.ids.block_body].copy()
         self._sensor.reset()
         self._reading_step = -1
-        self._reading: list[PadContact] = []
+        self._reading: list[PadContact] | None = []
+        self._reading_arrays: PadContactArrays | None = None
         if self._sensor.needs_every_step:
             self._sensor.sample(self.pad_contacts())
 
@@ -262,6 +264,25 @@ class TalonSim:
         """Block centre of mass, the snapshot's reference point. Shape (3,) [m]."""
         return self.data.xipos[self.ids.block_body].copy()
 
+    def _cache_model_constants(self) -> None:
+        """Look up once what :meth:`snapshot` needs of the model (its constants, not the state)."""
+        m, ids = self.model, self.ids
+        thumb = ids.joints[0]
+        # Joint equalities that tie a finger (joint1) to the thumb (joint2), in MuJoCo's order:
+        # (equality id, the finger's dof, polynomial coefficients c0..c4). Which are active is
+        # state (``data.eq_active``), read at each call.
+        self._thumb_couplings = [
+            (e, int(m.jnt_dofadr[m.eq_obj1id[e]]), m.eq_data[e, :5].copy())
+            for e in range(m.neq)
+            if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and m.eq_obj2id[e] == thumb
+        ]
+        a = ids.actuator
+        self._actuator_stiffness = -float(m.actuator_biasprm[a, 1]) * float(m.actuator_gear[a, 0]) ** 2
+        self._joint_springs = [(float(m.jnt_stiffness[j]), dof) for j, dof in zip(ids.joints, ids.dofs, strict=True)]
+        self._block_weight = float(m.body_subtreemass[ids.block_body]) * m.opt.gravity  # (3,) [N]
+        self._friction_model = "elliptic" if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
+        self._jacp = np.zeros((len(ids.pads), 3, m.nv))  # mj_jac's output, one (3, nv) block per pad
+
     def coupling_column(self) -> np.ndarray:
         """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
 
@@ -270,17 +291,12 @@ class TalonSim:
         """
         m, d = self.model, self.data
         C = np.zeros(m.nv)
-        thumb = self.ids.joints[0]
         C[self.ids.dofs[0]] = 1.0
         # MuJoCo's joint equality: q1 - q1_0 = poly(q2 - q2_0), offsets from the reference qpos0.
         q2 = d.qpos[self.ids.qpos[0]] - m.qpos0[self.ids.qpos[0]]
-        for e in range(m.neq):
-            if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or not d.eq_active[e]:
-                continue
-            if m.eq_obj2id[e] != thumb:
-                continue
-            c = m.eq_data[e, :5]
-            C[m.jnt_dofadr[m.eq_obj1id[e]]] = c[1] + 2 * c[2] * q2 + 3 * c[3] * q2**2 + 4 * c[4] * q2**3
+        for e, dof, c in self._thumb_couplings:
+            if d.eq_active[e]:
+                C[dof] = c[1] + 2 * c[2] * q2 + 3 * c[3] * q2**2 + 4 * c[4] * q2**3
         return C
 
     def hand_jacobian(self, contacts: list[PadContact] | None = None) -> np.ndarray:
@@ -293,14 +309,20 @@ class TalonSim:
             ``J_q C`` stacked per contact. Shape (3n, 1) [m/rad].
         """
         contacts = self.pad_contacts() if contacts is None else contacts
-        C = self.coupling_column()
-        J = np.zeros((3 * len(contacts), 1))
-        jacp = np.zeros((3, self.model.nv))
-        for i, c in enumerate(contacts):
-            body = self.ids.pad_bodies[c.index]
-            mujoco.mj_jac(self.model, self.data, jacp, None, c.position, body)
-            J[3 * i : 3 * i + 3, 0] = jacp @ C
-        return J
+        pads = [c.index for c in contacts]
+        positions = np.array([c.position for c in contacts], dtype=float).reshape(len(contacts), 3)
+        return self._hand_jacobian(pads, positions, self.coupling_column())
+
+    def _hand_jacobian(self, pads: list[int], positions: np.ndarray, C: np.ndarray) -> np.ndarray:
+        """:meth:`hand_jacobian` of pads ``pads`` at points ``positions`` (k, 3) [m], coupling ``C``."""
+        k = len(pads)
+        if k > self._jacp.shape[0]:  # more contacts than pads: only through hand_jacobian(contacts)
+            self._jacp = np.zeros((k, 3, self.model.nv))
+        jacp = self._jacp[:k]
+        bodies = self.ids.pad_bodies
+        for i, (pad, point) in enumerate(zip(pads, positions, strict=True)):
+            mujoco.mj_jac(self.model, self.data, jacp[i], None, point, bodies[pad])
+        return (jacp @ C).reshape(3 * k, 1)
 
     def servo_stiffness(self) -> float:
         """Stiffness of the coupled DOF from the position actuator and joint springs [N m/rad].
@@ -308,12 +330,13 @@ class TalonSim:
         A position actuator's force is ``kp (ctrl - length)`` with ``length = gear q``, so it
         adds ``kp gear^2`` about the thumb; a joint spring ``k_j`` adds ``k_j C_j^2``.
         """
-        m = self.model
-        a = self.ids.actuator
-        k = -float(m.actuator_biasprm[a, 1]) * float(m.actuator_gear[a, 0]) ** 2
-        C = self.coupling_column()
-        for j, dof in zip(self.ids.joints, self.ids.dofs, strict=True):
-            k += float(m.jnt_stiffness[j]) * C[dof] ** 2
+        return self._servo_stiffness(self.coupling_column())
+
+    def _servo_stiffness(self, C: np.ndarray) -> float:
+        """:meth:`servo_stiffness` with the coupling column ``C`` given."""
+        k = self._actuator_stiffness
+        for k_joint, dof in self._joint_springs:
+            k += k_joint * C[dof] ** 2
         return k
 
     def to_hand_frame(self, points: np.ndarray) -> np.ndarray:
@@ -334,17 +357,36 @@ class TalonSim:
 
     def sensed_contacts(self) -> list[PadContact]:
         """The per-pad contacts as the sensor model reports them at this step."""
-        if self._reading_step != self._steps:
-            self._reading = self._sensor.reading(self.pad_contacts())
-            self._reading_step = self._steps
+        self._sense()
+        if self._reading is None:
+            self._reading = self._reader.contacts(self._reading_arrays)
         return self._reading
+
+    def sensed_contact_arrays(self) -> PadContactArrays:
+        """:meth:`sensed_contacts` as arrays, one row per contact in the same order."""
+        self._sense()
+        if self._reading_arrays is None:
+            self._reading_arrays = PadContactArrays.stack(self._reading)
+        return self._reading_arrays
+
+    def _sense(self) -> None:
+        """Take this step's sensor reading unless taken already (kept until the next step).
+
+        Ground truth reads the contacts as arrays and makes the list only when asked for;
+        another sensor model works on the list and stacks it only when asked for.
+        """
+        if self._reading_step == self._steps:
+            return
+        if self.sensor_model.ground_truth:  # Sensor.reading would return the true contacts
+            self._reading, self._reading_arrays = None, self._reader.read_arrays(self.data)
+        else:
+            self._reading, self._reading_arrays = self._sensor.reading(self.pad_contacts()), None
+        self._reading_step = self._steps
 
     def known_wrench(self) -> np.ndarray:
         """Gravity plus the applied disturbance on the block, about its COM. Shape (6,) [N, N m]."""
-        b = self.ids.block_body
-        mass = float(self.model.body_subtreemass[b])
-        w = self.data.xfrc_applied[b].copy()
-        w[:3] += mass * self.model.opt.gravity
+        w = self.data.xfrc_applied[self.ids.block_body].copy()
+        w[:3] += self._block_weight
         return w
 
     def estimated_wrench(self, contacts: list[PadContact] | None = None) -> np.ndarray:
@@ -363,31 +405,32 @@ class TalonSim:
 
     def snapshot(self) -> GraspSnapshot:
         """The grasp at this step, through the sensor model, as a :class:`GraspSnapshot`."""
-        contacts = self.sensed_contacts()
+        contacts = self.sensed_contact_arrays()
         n = len(contacts)
         if self.pad_stiffness is None:
-            k = np.array([[c.stiffness, c.stiffness] for c in contacts]).reshape(n, 2)
+            k = np.repeat(contacts.stiffness[:, None], 2, axis=1)  # (n, 2): k_t = k_n
         else:
             k = np.full((n, 2), self.pad_stiffness)
         if self.wrench_source == "known":
             wrench = self.known_wrench()
         else:
-            wrench = self.estimated_wrench(contacts)
-        cone = "elliptic" if self.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
+            wrench = self.estimated_wrench(self.sensed_contacts())
+        cone = self._friction_model
         extra = {}
         if cone == "pyramidal":
             # MuJoCo's pyramid for condim 3 has 4 sides.
             extra["pyramid_sides"] = 4
+        C = self.coupling_column()
         return GraspSnapshot(
-            positions=np.array([c.position for c in contacts]).reshape(n, 3),
-            normals=np.array([c.normal for c in contacts]).reshape(n, 3),
-            forces=np.array([c.force for c in contacts]).reshape(n, 3),
-            friction=np.array([c.friction for c in contacts]),
+            positions=contacts.position,
+            normals=contacts.normal,
+            forces=contacts.force,
+            friction=contacts.friction,
             max_force=np.full(n, self.max_force),
             stiffness=k,
             reference_point=self.block_com(),
-            hand_jacobian=self.hand_jacobian(contacts),
-            joint_stiffness=None if self.rigid_joints else np.array([[self.servo_stiffness()]]),
+            hand_jacobian=self._hand_jacobian(contacts.index.tolist(), contacts.position, C),
+            joint_stiffness=None if self.rigid_joints else np.array([[self._servo_stiffness(C)]]),
             wrench=wrench,
             friction_model=cone,
             **extra,
