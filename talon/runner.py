@@ -302,7 +302,7 @@ def run_scenario(
             from tqdm import tqdm
 
             bar = tqdm(total=n_steps, desc=sc.name, unit="step", unit_scale=True, leave=True, dynamic_ncols=True)
-        contacts_now = getattr(sim, "sensed_contacts", sim.pad_contacts)
+        contacts_now = _contact_arrays_source(sim)
         stop_disp = sc.stop_displacement
         pending: list[dict[str, Any]] = []
         last = n_steps - 1
@@ -313,12 +313,9 @@ def run_scenario(
             sim.step()
             t = float(times[k])
             # The contacts as sensed (ground truth with ideal sensing): the forces the measures see,
-            # and the same list the snapshot is built from (cached by the simulator per step).
-            contacts = contacts_now()
-            kc = len(contacts)
-            c_pads = np.fromiter((c.index for c in contacts), dtype=np.int64, count=kc)
-            c_pos = np.array([c.position for c in contacts], dtype=float).reshape(kc, 3)
-            c_force = np.array([c.force for c in contacts], dtype=float).reshape(kc, 3)
+            # and the same contacts the snapshot is built from (cached by the simulator per step).
+            c_pads, c_pos, c_force = contacts_now()
+            kc = c_pads.shape[0]
             block_pos = np.asarray(sim.block_pose()[0], dtype=float)
             d = block_pos - held
             disp = math.sqrt(d @ d)
@@ -428,6 +425,33 @@ def _make_sim(sc: Any, sim_factory: Callable[..., Any] | None) -> Any:
 
         sim_factory = TalonSim
     return sim_factory(sensor=sensor, seed=sc.seed)
+
+
+def _contact_arrays_source(sim: Any) -> Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """``f() -> (pads (k,), positions (k, 3) [m], forces (k, 3) [N])`` of the sensed contacts now.
+
+    A :class:`~talon.sim.TalonSim` gives them as arrays; another simulator's list of
+    :class:`~talon.contacts.PadContact` (``sensed_contacts`` or ``pad_contacts``) is stacked.
+    """
+    arrays = getattr(sim, "sensed_contact_arrays", None)
+    if arrays is not None:
+
+        def from_arrays() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            a = arrays()
+            return a.index, a.position, a.force
+
+        return from_arrays
+    contacts_now = getattr(sim, "sensed_contacts", sim.pad_contacts)
+
+    def from_list() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        contacts = contacts_now()
+        kc = len(contacts)
+        c_pads = np.fromiter((c.index for c in contacts), dtype=np.int64, count=kc)
+        c_pos = np.array([c.position for c in contacts], dtype=float).reshape(kc, 3)
+        c_force = np.array([c.force for c in contacts], dtype=float).reshape(kc, 3)
+        return c_pads, c_pos, c_force
+
+    return from_list
 
 
 def _gravity(sim: Any) -> np.ndarray | None:
