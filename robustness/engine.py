@@ -62,32 +62,39 @@ class GraspModel:
         self.n = snapshot.n_contacts
         self.q = snapshot.n_joints
         # contact_frames, grasp_matrix, contact_jacobian and to_contact_frame in one compiled call
-        self.frames, self.G, self.J, self.t = kernels.prepare(
+        self.frames, self.G, self.J, self.t, ks, self.w, uniform = kernels.prepare(
             _f64(snapshot.normals),
             _f64(snapshot.positions),
             _f64(snapshot.reference_point),
             _f64(snapshot.hand_jacobian),
             _f64(snapshot.forces),
+            _f64(snapshot.stiffness),
+            _NO_WRENCH if snapshot.wrench is None else _f64(snapshot.wrench),
         )
-        self.w = -self.G @ self.t if snapshot.wrench is None else snapshot.wrench  # (6,)
-        self.scale = snapshot.wrench_scale  # (6,)
-        k = snapshot.stiffness
-        self.ks = np.stack([k[:, 0], k[:, 0], k[:, 1]], axis=1)  # (n, 3)
+        self.scale = _f64(snapshot.wrench_scale)  # (6,)
+        self.ks = ks.reshape(self.n, 3)
         self.rows = (
             constraint_rows(snapshot.friction, snapshot.max_force, snapshot.friction_model, snapshot.pyramid_sides)
             if snapshot.max_force is not None
             else None
         )
-        kk = self.ks.reshape(-1)
-        self.uniform_stiffness = float(kk[0]) if kk.size and np.all(kk == kk[0]) else None
-        self.unit_scale = bool(np.all(self.scale == 1.0))
-        self.Gs = self.G / self.scale[:, None]  # (6, 3n): scaled wrench space
+        self.uniform_stiffness = uniform if uniform > 0.0 else None
         Rq = snapshot.joint_stiffness
         self.compiled = self.q <= 1
         """Whether every state's inner problem is one-dimensional (``q <= 1``), so that PCR and PGR
         run in the compiled kernels of :mod:`robustness.kernels`."""
         self._rq = float(Rq[0, 0]) if Rq is not None and self.q == 1 else 0.0
-        self._uniform_k = self.uniform_stiffness if (self.uniform_stiffness and Rq is None) else 0.0
+        self._uniform_k = uniform if Rq is None else 0.0
+
+    @functools.cached_property
+    def unit_scale(self) -> bool:
+        """Whether the wrench scale is 1 in every component."""
+        return bool(np.all(self.scale == 1.0))
+
+    @functools.cached_property
+    def Gs(self) -> np.ndarray:
+        """``diag(s)^-1 G``, the grasp matrix of the scaled wrench space. Shape (6, 3n)."""
+        return self.G / self.scale[:, None]
 
     @functools.cached_property
     def kernel_args(self) -> tuple:
@@ -96,9 +103,9 @@ class GraspModel:
         rows = self.rows
         if rows is None:  # no force limits: the rows without them, for eq. 12 and sigma
             rows = constraint_rows(snap.friction, None, snap.friction_model, snap.pyramid_sides)
-        ks = np.ascontiguousarray(self.ks.reshape(-1))
+        ks = self.ks.reshape(-1)
         TM, Tg, Tj = kernels.contact_tables(self.G, ks, self.J)
-        return (TM, Tg, Tj, self.G, ks, self.J, self._rq, _f64(self.w), _f64(self.scale), self._uniform_k) + (
+        return (TM, Tg, Tj, self.G, ks, self.J, self._rq, self.w, self.scale, self._uniform_k) + (
             rows.contact,
             rows.kind,
             rows.a,
@@ -266,6 +273,10 @@ class GraspModel:
 def _f64(a: np.ndarray) -> np.ndarray:
     """A C-contiguous float64 array (what the kernels are compiled for), copied only if needed."""
     return np.ascontiguousarray(a, dtype=np.float64)
+
+
+_NO_WRENCH = np.zeros(0)
+"""What :func:`robustness.kernels.prepare` takes for "no wrench given: ``w = -G t``"."""
 
 
 class _FactoredKGt:

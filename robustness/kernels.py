@@ -51,12 +51,17 @@ _jit = njit(cache=True, nogil=True, error_model="numpy")
 
 # ----------------------------------------------------------------------------- preparation
 @_jit
-def prepare(normals, positions, reference_point, hand_jacobian, forces):
-    """Frames (n, 3, 3), ``G`` (6, 3n), contact-frame ``J`` (3n, q) and forces ``t`` (3n,).
+def prepare(normals, positions, reference_point, hand_jacobian, forces, stiffness, wrench):
+    """The arrays of a snapshot that every measure shares.
 
     The same functions of the snapshot as :func:`robustness.maps.contact_frames`,
     :func:`~robustness.maps.grasp_matrix`, :func:`~robustness.maps.contact_jacobian` and
-    :func:`~robustness.maps.to_contact_frame`.
+    :func:`~robustness.maps.to_contact_frame`. ``wrench`` of shape (0,) means ``w = -G t``.
+
+    Returns:
+        Frames (n, 3, 3), ``G`` (6, 3n), contact-frame ``J`` (3n, q), forces ``t`` (3n,), the stick
+        stiffness per direction ``(k_t, k_t, k_n)`` of each contact (3n,), ``w`` (6,), and the
+        common stiffness of every direction if there is one (else 0).
     """
     n = normals.shape[0]
     q = hand_jacobian.shape[1]
@@ -64,6 +69,7 @@ def prepare(normals, positions, reference_point, hand_jacobian, forces):
     G = np.empty((6, 3 * n))
     J = np.empty((3 * n, q))
     t = np.empty(3 * n)
+    ks = np.empty(3 * n)
     for i in range(n):
         nz = normals[i]
         hx, hy = (1.0, 0.0) if abs(nz[0]) < 0.9 else (0.0, 1.0)
@@ -80,6 +86,7 @@ def prepare(normals, positions, reference_point, hand_jacobian, forces):
         r0 = positions[i, 0] - reference_point[0]
         r1 = positions[i, 1] - reference_point[1]
         r2 = positions[i, 2] - reference_point[2]
+        ks[3 * i], ks[3 * i + 1], ks[3 * i + 2] = stiffness[i, 0], stiffness[i, 0], stiffness[i, 1]
         for k in range(3):
             c0, c1, c2 = R[i, 0, k], R[i, 1, k], R[i, 2, k]
             col = 3 * i + k
@@ -92,7 +99,20 @@ def prepare(normals, positions, reference_point, hand_jacobian, forces):
                 J[col, j] = (
                     c0 * hand_jacobian[3 * i, j] + c1 * hand_jacobian[3 * i + 1, j] + c2 * hand_jacobian[3 * i + 2, j]
                 )
-    return R, G, J, t
+    w = np.empty(6)
+    if wrench.shape[0] == 6:
+        w[:] = wrench
+    else:
+        for r in range(6):
+            s = 0.0
+            for a in range(3 * n):
+                s += G[r, a] * t[a]
+            w[r] = -s
+    uniform = ks[0] if n > 0 else 0.0
+    for a in range(3 * n):
+        if ks[a] != uniform:
+            uniform = 0.0
+    return R, G, J, t, ks, w, uniform
 
 
 # ---------------------------------------------------------------------------- state maps
@@ -172,6 +192,30 @@ def _cho_solve(L, b, x):
 
 
 @_jit
+def _cho_solve2(L, b1, b2, x1, x2):
+    """Solve ``L L^T x = b`` for two right-hand sides at once (6,): two independent chains of
+    substitutions interleave, which halves their latency."""
+    for i in range(6):
+        s1 = b1[i]
+        s2 = b2[i]
+        for k in range(i):
+            s1 -= L[i, k] * x1[k]
+            s2 -= L[i, k] * x2[k]
+        d = 1.0 / L[i, i]
+        x1[i] = s1 * d
+        x2[i] = s2 * d
+    for i in range(5, -1, -1):
+        s1 = x1[i]
+        s2 = x2[i]
+        for k in range(i + 1, 6):
+            s1 -= L[k, i] * x1[k]
+            s2 -= L[k, i] * x2[k]
+        d = 1.0 / L[i, i]
+        x1[i] = s1 * d
+        x2[i] = s2 * d
+
+
+@_jit
 def _kgt_times(G, wts, kj0, gkj, inv_n, v, out):
     """``out = K G^T v`` (3n,) with ``K G^T = W G^T - kj0 (G kj0)^T / N`` kept factored."""
     n3 = G.shape[1]
@@ -193,7 +237,7 @@ def state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work):
 
     ``rq <= 0`` means rigid joints (``K = K_s``); otherwise one joint of stiffness ``rq``:
     ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + rq``. ``J`` has 0 or 1 column.
-    ``work`` is scratch of shape (3, 3n + 6).
+    ``work`` is scratch of shape (3, max(3n, 18)).
 
     Returns ``(status, m)``: ``SINGULAR`` when ``G K G^T`` has no Cholesky factor (eq. 12 then
     surely fails), and ``m = dim F_a`` (0 or 1).
@@ -233,22 +277,33 @@ def state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work):
             M[r, s] = M[s, r]
     if not _cholesky(M, L):
         return SINGULAR, 0
-    _cho_solve(L, w, x)
-    _kgt_times(G, wts, kj0, gkj, inv_n, x, t0)
-    for a in range(n3):
-        t0[a] = -t0[a]
+    x2 = work[2, 12:18]
     if q == 0:
+        _cho_solve(L, w, x)
+        _kgt_times(G, wts, kj0, gkj, inv_n, x, t0)
         for a in range(n3):
+            t0[a] = -t0[a]
             e[a] = 0.0
         return OK, 0
     # F_a is spanned by K J - G_K^R G K J; with the compliant joint both terms carry the same
     # factor 1 - J^T K_s J / N > 0, which the normalisation removes.
-    _cho_solve(L, gkj, x)
-    _kgt_times(G, wts, kj0, gkj, inv_n, x, e)
+    _cho_solve2(L, w, gkj, x, x2)
+    gx1 = gx2 = 0.0
+    for i in range(6):
+        gx1 += gkj[i] * x[i]
+        gx2 += gkj[i] * x2[i]
+    gx1 *= inv_n
+    gx2 *= inv_n
     nrm = 0.0
     ref = 0.0
     for a in range(n3):
-        v = kj0[a] - e[a]
+        s1 = 0.0
+        s2 = 0.0
+        for i in range(6):
+            s1 += G[i, a] * x[i]
+            s2 += G[i, a] * x2[i]
+        t0[a] = kj0[a] * gx1 - wts[a] * s1
+        v = kj0[a] - (wts[a] * s2 - kj0[a] * gx2)
         e[a] = v
         nrm += v * v
         ref += kj0[a] * kj0[a]
@@ -257,8 +312,9 @@ def state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work):
         for a in range(n3):
             e[a] = 0.0
         return OK, 0
+    inv = 1.0 / nrm
     for a in range(n3):
-        e[a] /= nrm
+        e[a] *= inv
     return OK, 1
 
 
@@ -632,7 +688,7 @@ def pcr_state(code, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind
     L = np.empty((6, 6))
     t0 = np.empty(n3)
     e = np.empty(n3)
-    work = np.empty((3, n3 + 6))
+    work = np.empty((3, max(n3, 18)))
     status, m = state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work)
     if status != OK:
         return SINGULAR, np.nan, 0, np.nan, 0.0, t0, e
@@ -703,7 +759,7 @@ def pgr_chunk(
         np.empty((6, 6)),
         np.empty(n3),
         np.empty(n3),
-        np.empty((3, n3 + 6)),
+        np.empty((3, max(n3, 18))),
         np.empty((contact.shape[0], 6)),
     )
     M, L, t0, e, work, coef = scr
@@ -893,3 +949,85 @@ def distances(p, code, contact, kind, ra, rb, rc, rnorm, max_kind):
             if d[i, k] < best:
                 best, flat = d[i, k], 3 * i + k
     return d, best, flat
+
+
+INVERSE_ITERATIONS = 6
+"""Inverse-iteration steps for the candidate directions of :func:`rayleigh_tables` [-]. Any unit
+vector gives a valid bound; these only make the bounds tight."""
+
+GRAM_SHIFT, GRAM_SHIFT_FLOOR = 1e-12, 1e-300
+"""Shift of the Gram matrices before their Cholesky factor (singular ones exist): relative to
+the trace [-], and at least the floor [same unit as the Gram matrix]."""
+
+
+@_jit
+def rayleigh_tables(Gs):
+    """Per candidate direction v, contact i and state c, ``|v^T S^-1 G_i|^2`` summed over the
+    directions contact i resists in state c (3 when sticking, the normal when slipping, none
+    when detached). Shape (V, n, 3), input for :func:`state_bounds`.
+
+    Directions: the coordinate axes (an exact zero reveals a state that misses a whole wrench
+    component), and the eigenvector of the smallest eigenvalue (by inverse iteration) of the
+    scaled ``G_C G_C^T`` of the all-stick and all-slip states and of the states with one
+    contact detached. On the talon, the other eigenvectors of these states, or those of the
+    states with one contact slipping, bound no more states.
+    """
+    n3 = Gs.shape[1]
+    n = n3 // 3
+    A = 2 + n
+    V = 6 + A
+    dirs = np.zeros((V, 6))
+    for i in range(6):
+        dirs[i, i] = 1.0
+    gram = np.empty((6, 6))
+    L = np.empty((6, 6))
+    v = np.empty(6)
+    x = np.empty(6)
+    for g in range(A):
+        for r in range(6):
+            for s in range(6):
+                gram[r, s] = 0.0
+        for a in range(n3):
+            if g == 1 and a % 3 != 2:
+                continue  # all slip: normals only
+            if g >= 2 and a // 3 == g - 2:
+                continue  # contact g - 2 detached
+            for r in range(6):
+                for s in range(6):
+                    gram[r, s] += Gs[r, a] * Gs[s, a]
+        trace = 0.0
+        for r in range(6):
+            trace += gram[r, r]
+        shift = GRAM_SHIFT * trace + GRAM_SHIFT_FLOOR
+        ok = False
+        for _ in range(8):
+            for r in range(6):
+                gram[r, r] += shift
+            if _cholesky(gram, L):
+                ok = True
+                break
+            shift *= 1e3
+        if not ok:
+            continue  # leave the zero direction: it bounds nothing (the axes still do)
+        for r in range(6):
+            v[r] = 1.0 + 0.1 * r  # not orthogonal to any eigenvector in practice
+        for _ in range(INVERSE_ITERATIONS):
+            _cho_solve(L, v, x)
+            nrm = 0.0
+            for r in range(6):
+                nrm += x[r] * x[r]
+            nrm = math.sqrt(nrm)
+            for r in range(6):
+                v[r] = x[r] / nrm
+        dirs[6 + g, :] = v
+    T = np.zeros((V, n, 3))
+    for k in range(V):
+        for a in range(n3):
+            s = 0.0
+            for r in range(6):
+                s += dirs[k, r] * Gs[r, a]
+            p = s * s
+            T[k, a // 3, 0] += p
+            if a % 3 == 2:
+                T[k, a // 3, 1] += p
+    return T

@@ -79,6 +79,8 @@ probing its most promising states exactly, then prunes the rest on their grid bo
 PROBE = 8
 """States of a batch evaluated exactly first, best grid value first, to set a floor [-]."""
 
+_TINY = float(np.finfo(float).tiny)
+
 NOT_IMMOBILISED = "not immobilised: G K G^T is singular (H1 / eq. 12 fails: rank G K G^T < 6)"
 
 
@@ -362,27 +364,6 @@ def _contact_caps(model: GraspModel) -> np.ndarray:
     return np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)
 
 
-def _candidate_directions(model: GraspModel) -> np.ndarray:
-    """Unit wrench directions (V, 6) for the Rayleigh bounds: the coordinate axes, and the
-    eigenvector of the smallest eigenvalue of ``G_C G_C^T`` (scaled) of the all-stick and
-    all-slip states and of the states with one contact detached.
-
-    Any unit vectors give valid bounds; these make them tight where it matters: on the talon
-    the other eigenvectors of these states, or those of the states with one contact slipping,
-    bound no more states.
-    """
-    n = model.n
-    Gs = model.Gs  # (6, 3n)
-    act = np.ones((2 + n, n, 3))
-    act[1, :, :2] = 0.0  # all slip
-    act[2 + np.arange(n), np.arange(n), :] = 0.0  # contact i detached
-    W = act.reshape(len(act), 3 * n)  # (A, 3n)
-    grams = (Gs[None] * W[:, None, :]) @ Gs.T  # (A, 6, 6)
-    _, vecs = np.linalg.eigh(grams)
-    # The coordinate axes reveal, with an exact zero, states that miss a whole wrench component.
-    return np.concatenate([np.eye(6), vecs[:, :, 0]])  # (6 + A, 6)
-
-
 def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Bounds for every state, C order (contact 0 slowest), shapes (3^n,).
 
@@ -390,12 +371,8 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     surely fails), the per-contact cap ``D(C)`` [N], and ``rmin >= lambda_min(S^-1 G_C G_C^T
     S^-1)`` so that ``sigma(C) >= 1 / sqrt(rmin)``.
     """
-    n = model.n
     D = _contact_caps(model)  # (n, 3) [N]
-    V = _candidate_directions(model)  # (V, 6)
-    proj = ((V @ model.Gs) ** 2).reshape(len(V), n, 3)  # (V, n, 3)
-    tables = np.stack([proj.sum(axis=2), proj[:, :, 2], np.zeros((len(V), n))], axis=2)  # (V, n, 3)
-    return kernels.state_bounds(np.ascontiguousarray(D), tables)
+    return kernels.state_bounds(np.ascontiguousarray(D), kernels.rayleigh_tables(np.ascontiguousarray(model.Gs)))
 
 
 class _Search:
@@ -432,7 +409,7 @@ class _Search:
     def compiled_chunk(self, codes: np.ndarray, ub: np.ndarray, rmin: np.ndarray) -> None:
         """States in decreasing order of their bounds ``ub`` through
         :func:`robustness.kernels.pgr_chunk` (``model.compiled``)."""
-        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, np.finfo(float).tiny))
+        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, _TINY))
         status, best, idx, checked, feasible, solved = kernels.pgr_chunk(
             codes, ub, sig_lb, self.best_val, *self.model.kernel_args, INNER_ATOL
         )
@@ -464,7 +441,7 @@ class _Search:
         def take(a, i):
             return None if a is None else a[i]
 
-        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, np.finfo(float).tiny))
+        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, _TINY))
         one = np.flatnonzero((m <= 1) & np.all(np.isfinite(t0), axis=1))
         others = np.setdiff1d(np.arange(codes.shape[0]), one)
         if one.size:
