@@ -126,6 +126,7 @@ class TalonSim:
         self._reader = PadContactReader(self.model, self.ids.pads, self.ids.block_geoms, PAD_NAMES)
         self._vis_geoms = np.flatnonzero(self.model.geom_rgba[:, 3] > 0.0)
         self._cache_model_constants()
+        self._pose_views_of: mujoco.MjData | None = None  # the MjData of the geom_poses views
         lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
         self._ctrl_range = (float(lo), float(hi)) if self.model.actuator_ctrllimited[self.ids.actuator] else None
         self.reset()
@@ -465,9 +466,19 @@ class TalonSim:
 
     def geom_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """World poses of the :meth:`geometry` geoms now: positions (k, 3) [m], quats wxyz (k, 4)."""
-        idx = self._vis_geoms
-        pos = self.data.geom_xpos[idx].copy()
-        quat = np.empty((len(idx), 4))
-        for row, g in enumerate(idx):
-            mujoco.mju_mat2Quat(quat[row], self.data.geom_xmat[g])
-        return pos, quat
+        if self._pose_views_of is not self.data:
+            self._pose_views()
+        for quat, mat in self._quat_mat_views:
+            mujoco.mju_mat2Quat(quat, mat)
+        return self.data.geom_xpos[self._vis_geoms], self._quat_buffer.copy()
+
+    def _pose_views(self) -> None:
+        """Pair each drawn geom's row of ``geom_xmat`` with its row of a quaternion buffer.
+
+        The rows are views into ``self.data``'s memory (which MuJoCo never reallocates), made
+        once rather than at every :meth:`geom_poses`.
+        """
+        xmat = self.data.geom_xmat
+        self._quat_buffer = np.empty((len(self._vis_geoms), 4))
+        self._quat_mat_views = [(self._quat_buffer[r], xmat[g]) for r, g in enumerate(self._vis_geoms.tolist())]
+        self._pose_views_of = self.data
