@@ -1031,3 +1031,57 @@ def rayleigh_tables(Gs):
             if a % 3 == 2:
                 T[k, a // 3, 1] += p
     return T
+
+
+@_jit
+def pgr_search(
+    ub, rmin, best_in, tiny, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol
+):
+    """The whole PGR branch-and-bound of a compiled grasp after :func:`state_bounds`.
+
+    The states whose bound ``ub`` beats ``best_in`` go through :func:`pgr_chunk` in decreasing
+    order of ``ub``, with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
+
+    Returns ``(status, best, code, checked, feasible, solved)``: the best state (n,) if one
+    beats ``best_in`` (else an empty array) and its value, and the counters of
+    :func:`pgr_chunk`.
+    """
+    n = G.shape[1] // 3
+    cand = np.flatnonzero(ub > best_in)
+    order = cand[np.argsort(-ub[cand], kind="mergesort")]
+    S = order.shape[0]
+    codes = np.empty((S, n), dtype=np.int8)
+    ubs = np.empty(S)
+    sig_lb = np.empty(S)
+    for j in range(S):
+        s = order[j]
+        ubs[j] = ub[s]
+        sig_lb[j] = 1.0 / math.sqrt(max(rmin[s], tiny))
+        for i in range(n - 1, -1, -1):
+            codes[j, i] = s % 3
+            s //= 3
+    status, best, idx, checked, feasible, solved = pgr_chunk(
+        codes,
+        ubs,
+        sig_lb,
+        best_in,
+        TM,
+        Tg,
+        Tj,
+        G,
+        ks,
+        J,
+        rq,
+        w,
+        scale,
+        uniform_k,
+        contact,
+        kind,
+        ra,
+        rb,
+        rc,
+        rnorm,
+        atol,
+    )
+    code = codes[idx].copy() if idx >= 0 else np.empty(0, dtype=np.int8)
+    return status, best, code, checked, feasible, solved

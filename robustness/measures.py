@@ -406,20 +406,19 @@ class _Search:
             self.best_val = value / sigma
             self.best = (code, sigma, None, None, None)
 
-    def compiled_chunk(self, codes: np.ndarray, ub: np.ndarray, rmin: np.ndarray) -> None:
-        """States in decreasing order of their bounds ``ub`` through
-        :func:`robustness.kernels.pgr_chunk` (``model.compiled``)."""
-        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, _TINY))
-        status, best, idx, checked, feasible, solved = kernels.pgr_chunk(
-            codes, ub, sig_lb, self.best_val, *self.model.kernel_args, INNER_ATOL
+    def compiled_search(self, ub: np.ndarray, rmin: np.ndarray) -> None:
+        """Every state whose bound ``ub`` beats the incumbent, through
+        :func:`robustness.kernels.pgr_search` (``model.compiled``)."""
+        status, best, code, checked, feasible, solved = kernels.pgr_search(
+            ub, rmin, self.best_val, _TINY, *self.model.kernel_args, INNER_ATOL
         )
         _check_bounded(status)
         self.checked += checked
         self.feasible += feasible
         self.solved += solved
-        if idx >= 0 and best > self.best_val:
+        if code.size and best > self.best_val:
             self.best_val = best
-            self.best = (codes[idx], None, None, None, None)
+            self.best = (code, None, None, None, None)
 
     def exact(self, codes: np.ndarray) -> None:
         """Evaluate states fully: eq. 12, sigma, and their inner problems."""
@@ -514,6 +513,9 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
             else:
                 search.exact(code)
             ub[warm] = -math.inf
+    if solver == "auto" and model.compiled:
+        search.compiled_search(ub, rmin)
+        return search.result(total)
     candidates = np.flatnonzero(ub > search.best_val)
     order = candidates[np.argsort(-ub[candidates], kind="stable")]
     for start in range(0, order.size, BATCH):
@@ -522,9 +524,7 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
         chunk = order[start : start + BATCH]
         chunk = chunk[ub[chunk] > search.best_val]
         codes = np.stack(np.unravel_index(chunk, (3,) * n), axis=1).astype(np.int8)
-        if solver == "auto" and model.compiled:
-            search.compiled_chunk(codes, ub[chunk], rmin[chunk])
-        elif solver == "auto":
+        if solver == "auto":
             search.bounded(codes, dmin[chunk], rmin[chunk])
         else:
             search.exact(codes)

@@ -109,9 +109,8 @@ class GraspSnapshot:
             k = _array(self.stiffness, "stiffness", per_contact=True)
             if k.shape != (n, 2):
                 raise SnapshotError("contacts[*].stiffness", _shape(k), f"shape must be ({n}, 2)")
-            for i in range(n):
-                if np.any(k[i] <= 0.0):
-                    raise SnapshotError(f"contacts[{i}].stiffness", k[i].tolist(), "both [k_t, k_n] must be > 0 N/m")
+            for i in np.flatnonzero((k <= 0.0).any(axis=1)):
+                raise SnapshotError(f"contacts[{i}].stiffness", k[i].tolist(), "both [k_t, k_n] must be > 0 N/m")
             set_(self, "stiffness", k)
         if self.reference_point is None:
             ref = positions.mean(axis=0) if n > 0 else np.zeros(3)
@@ -132,7 +131,7 @@ class GraspSnapshot:
             set_(self, "wrench_scale", np.ones(6))
         else:
             s = _array(self.wrench_scale, "wrench_scale")
-            if s.shape != (6,) or np.any(s <= 0.0):
+            if s.shape != (6,) or (s <= 0.0).any():
                 raise SnapshotError("wrench_scale", s.tolist(), "must be 6 numbers > 0")
             set_(self, "wrench_scale", s)
         if self.friction_model not in FRICTION_MODELS:
@@ -289,7 +288,7 @@ def _array(value: Any, name: str, per_contact: bool = False) -> np.ndarray:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError) as exn:
         raise SnapshotError(label, value, "must be numbers") from exn
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         bad = np.argwhere(~np.isfinite(a))[0]
         where = f"contacts[{bad[0]}].{name}" if per_contact and a.ndim >= 1 else label
         raise SnapshotError(where, a[tuple(bad)].item(), "must be finite (no NaN or inf)")
@@ -305,7 +304,7 @@ def _vectors(value: Any, n: int, name: str) -> np.ndarray:
 
 def _normals(value: Any, n: int) -> np.ndarray:
     a = _vectors(value, n, "normal")
-    norms = np.linalg.norm(a, axis=1)
+    norms = np.sqrt((a * a).sum(axis=1))
     for i in np.flatnonzero(norms < NORMAL_MIN_NORM):
         raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
     return a / norms[:, None]
@@ -338,6 +337,12 @@ def _joint_stiffness(value: Any, q: int) -> np.ndarray | None:
     if a.shape != (q, q):
         raise SnapshotError("joint_stiffness", _shape(a), f"must be a {q}x{q} matrix (q = hand_jacobian columns)")
     if q == 0:
+        return a
+    if q == 1:  # one joint: a positive number (the usual case, checked without LAPACK)
+        if not a[0, 0] > 0.0:
+            raise SnapshotError(
+                "joint_stiffness", a.tolist(), f"must be positive definite (smallest eigenvalue {a[0, 0]:.3g})"
+            )
         return a
     scale = max(np.abs(a).max(), np.finfo(float).tiny)
     if np.abs(a - a.T).max() > SYMMETRY_RTOL * scale:
