@@ -148,6 +148,15 @@ class PadContactArrays:
         )
 
 
+# Columns of the per-point table of PadContactReader.read_arrays (each summed over a pad's points).
+_FORCE = slice(0, 3)  # force on the object [N]
+_FN_POSITION = slice(3, 6)  # fn * position [N m]
+_FN_DIST = 6  # fn * dist (the signed distance, < 0 when penetrating) [N m]
+_FN_NORMAL = slice(7, 10)  # fn * normal into the object [N]
+_FN = 10  # fn, the clamped normal force [N]
+_STIFFNESS = 11  # K I / R [N/m]
+
+
 class PadContactReader:
     """Aggregates a model's contact points into per-pad contacts, vectorised over points.
 
@@ -155,7 +164,7 @@ class PadContactReader:
     neither) and, for each pair of roles, which pad a contact point belongs to and on which
     side of it the object is. :meth:`read_arrays` then costs a fixed number of numpy
     operations per step, whatever the number of points: the sums over each pad's points are
-    products with a (pad x point) matrix of ones (or of the point's side).
+    one product of a (pad x point) matrix of ones with a table of the points' quantities.
 
     Args:
         model: The MuJoCo model.
@@ -188,13 +197,12 @@ class PadContactReader:
         self._code = np.zeros((n + 2, n + 2), dtype=np.int64)
         self._code[1 + np.arange(n), n + 1] = 1 + np.arange(n)
         self._code[n + 1, 1 + np.arange(n)] = n + 1 + np.arange(n)
-        # Per code: the pad's column of the (pad x point) sum matrices, unsigned and signed by the
-        # side (+1 when the contact frame's normal points into the object), and the pad index.
+        # Per code: the pad's column of the (pad x point) sum matrix, the side (+1 when the
+        # contact frame's normal points into the object, as when the pad is geom[0]) and the pad.
         self._sum_of_code = np.zeros((n, 2 * n + 1))
         self._sum_of_code[:, 1 : n + 1] = np.eye(n)
         self._sum_of_code[:, n + 1 :] = np.eye(n)
-        self._signed_sum_of_code = self._sum_of_code.copy()
-        self._signed_sum_of_code[:, n + 1 :] *= -1.0
+        self._side_of_code = np.concatenate(([0.0], np.ones(n), -np.ones(n)))[:, None, None]  # (2n + 1, 1, 1)
         self._pad_of_code = np.concatenate(([-1], np.arange(n), np.arange(n)))
         self.names = (
             list(pad_names)
@@ -248,45 +256,52 @@ class PadContactReader:
         code = self._code[role[:, 0], role[:, 1]] * (adr >= 0)  # (ncon,), 0: not used
         frame, pos, dist, friction, dim = con.frame, con.pos, con.dist, con.friction[:, 0], con.dim
         use = None
-        if not code.all():
+        if code.min() == 0:
             use = np.flatnonzero(code)
             if use.size == 0:
                 return self._empty
             code, frame, pos, dist, friction, dim, adr = (a[use] for a in (code, frame, pos, dist, friction, dim, adr))
         m = code.shape[0]
-        total = self._sum_of_code[:, code]  # (n_pads, m): 1 where the point is the pad's
-        signed = self._signed_sum_of_code[:, code]  # (n_pads, m): the point's side where it is the pad's
         local = self._local_forces(data, use, adr, dim)  # (m, 3) normal, t1, t2
-        frame = frame.reshape(m, 3, 3)  # rows: normal, t1, t2
+        # The contact frames turned so that the normal points into the object: rows normal, t1, t2.
+        frame = self._side_of_code[code] * frame.reshape(m, 3, 3)  # (m, 3, 3)
         fn = np.maximum(local[:, 0], 0.0)  # (m,)
         kbip = data.efc_KBIP[adr]  # (m, 4)
-        stiffness = kbip[:, 0] * kbip[:, 2] / data.efc_R[adr]  # (m,) [N/m], see normal_stiffness
-        # Sums over each pad's points. A pad of one or two points (a box pad on a block edge)
-        # sums exactly as a loop would; more points may round in another order (1 ulp).
-        force = signed @ np.einsum("ck,ckj->cj", local, frame)  # (n_pads, 3) on the object
-        weighted = fn[:, None] * np.concatenate((pos, dist[:, None], frame[:, 0]), axis=1)  # (m, 7)
-        fn_sum = total @ fn  # (n_pads,)
-        pos_w = total @ weighted[:, :4]  # (n_pads, 4): sums of fn * position, fn * dist
-        nrm_w = signed @ weighted[:, 4:]  # (n_pads, 3): sum of fn * normal into the object
-        count = total.sum(axis=1)
-        keep = np.flatnonzero((count > 0) & (fn_sum > self.min_normal_force))
+        # The per-point table (columns _FORCE ... _STIFFNESS), summed over each pad's points by one
+        # product with the (pad x point) matrix of ones. A pad of one or two points (a box pad on
+        # a block edge) sums exactly as a loop would; more points may round in another order.
+        table = np.concatenate(
+            (
+                np.einsum("ck,ckj->cj", local, frame),  # force on the object
+                # fn * (position, dist, normal), and fn
+                fn[:, None] * np.concatenate((pos, dist[:, None], frame[:, 0]), axis=1),
+                fn[:, None],
+                (kbip[:, 0] * kbip[:, 2] / data.efc_R[adr])[:, None],  # see normal_stiffness
+            ),
+            axis=1,
+        )
+        total = self._sum_of_code[:, code]  # (n_pads, m): 1 where the point is the pad's
+        count = total.sum(axis=1)  # (n_pads,)
+        sums = total @ table  # (n_pads, 12)
+        keep = np.flatnonzero((count > 0) & (sums[:, _FN] > self.min_normal_force))
         if keep.size == 0:
             return self._empty
+        sums = sums[keep]
+        fn_sum = sums[:, _FN]
+        nrm = sums[:, _FN_NORMAL]
         # A pad's friction is its last point's (assignment order; MuJoCo's is the same for all
         # the points of a geom pair anyway).
         pad_friction = np.zeros(self.n_pads)
         pad_friction[self._pad_of_code[code]] = friction
-        fn_kept = fn_sum[keep]
-        nrm = nrm_w[keep]
         return PadContactArrays(
             index=keep,
-            position=pos_w[keep, :3] / fn_kept[:, None],
+            position=sums[:, _FN_POSITION] / fn_sum[:, None],
             normal=nrm / np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None],
-            force=force[keep],
+            force=sums[:, _FORCE],
             friction=pad_friction[keep],
-            stiffness=(total @ stiffness)[keep],
+            stiffness=sums[:, _STIFFNESS],
             points=count[keep].astype(np.int64),
-            penetration=-pos_w[keep, 3] / fn_kept,  # penetration = -dist
+            penetration=-sums[:, _FN_DIST] / fn_sum,  # penetration = -dist
         )
 
     def _local_forces(self, data, use, adr, dim) -> np.ndarray:
@@ -294,7 +309,7 @@ class PadContactReader:
 
         ``use`` holds the used points' indices in ``data.contact`` (``None``: all of them).
         """
-        if self._elliptic and (dim >= 3).all():
+        if self._elliptic and dim.min() >= 3:
             # Elliptic cones: the solver's rows are the contact-frame force itself.
             return data.efc_force[adr[:, None] + self._rows3]
         points = range(data.ncon) if use is None else use.tolist()
