@@ -289,7 +289,17 @@ class Recorder:
         self._s_d = np.zeros((B, P))
         self._s_state = np.zeros((B, P))
         self._s_star = np.zeros((B, P, 3))
-        self._last_state = np.full(P, STATE_UNKNOWN, dtype=np.int8)
+        self._set_last_state(np.full(P, STATE_UNKNOWN, dtype=np.int8))
+
+    def _set_last_state(self, state: np.ndarray) -> None:
+        """The pads' codes at the last analysed step, kept until the next one. Shape (P,).
+
+        Between analysed steps a pad keeps its last state; one that has touched since is
+        "in contact, no PGR state" (blue), not "not in contact" (grey): ``_touching_state`` is
+        the code of each pad when it touches, worked out once per analysed step.
+        """
+        self._last_state = state
+        self._touching_state = np.where(state == STATE_NONE, STATE_UNKNOWN, state).astype(np.int8)
 
     def _log_static(self, properties: dict[str, Any], gravity: Sequence[float] | None) -> None:
         rr, rec = self._rr, self.rec
@@ -414,11 +424,11 @@ class Recorder:
                 self._cforce[i, contact_pads] = contact_forces
         if sample is not None:
             self._add_sample(sample)
-            self._last_state = sample.pad_state
-        # Between analysed steps a pad keeps its last state; one that has touched since is
-        # "in contact, no PGR state" (blue), not "not in contact" (grey).
-        last = self._last_state
-        self._state[i] = np.where(inc & (last == STATE_NONE), STATE_UNKNOWN, last)
+            self._set_last_state(sample.pad_state)
+        if k == inc.shape[0]:
+            self._state[i] = self._touching_state
+        else:
+            self._state[i] = np.where(inc, self._touching_state, self._last_state)
         self._n = i + 1
         self.steps_recorded += 1
         if self._n == self.batch:
@@ -531,7 +541,7 @@ class Recorder:
         # hand them over and start new buffers rather than overwrite them.
         last_state = self._last_state
         self._alloc()
-        self._last_state = last_state
+        self._set_last_state(last_state)
 
     def _contact_positions_for_samples(self, m: int) -> np.ndarray:
         """Contact positions at each buffered analysed step. Shape (m, P, 3) [m]."""
