@@ -184,7 +184,7 @@ class TalonSim:
             self._steps += 1
             if every:
                 self._sensor.sample(self.pad_contacts())
-        if n and not np.all(np.isfinite(d.qpos)):
+        if n and not np.isfinite(d.qpos).all():
             raise SimulationError("qpos", "non-finite", f"must stay finite (diverged at t = {d.time:.3f} s)")
 
     def settle(self, seconds: float = 1.0) -> None:
@@ -242,7 +242,7 @@ class TalonSim:
             wrench: Force [N] then moment [N m]. Shape (6,).
         """
         w = np.asarray(wrench, dtype=float)
-        if w.shape != (6,) or not np.all(np.isfinite(w)):
+        if w.shape != (6,) or not np.isfinite(w).all():
             raise ConfigError("disturbance", wrench, "must be 6 finite numbers [fx, fy, fz, mx, my, mz]")
         self.data.xfrc_applied[self.ids.block_body] = w
 
@@ -254,7 +254,7 @@ class TalonSim:
     # ------------------------------------------------------------------ kinematics
     def joint_angles(self) -> np.ndarray:
         """Thumb, finger A, finger B joint angles. Shape (3,) [rad]."""
-        return self.data.qpos[list(self.ids.qpos)].copy()
+        return self.data.qpos[self._joint_qpos]  # indexing with an array copies
 
     def block_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Block body position (3,) [m] and orientation quaternion wxyz (4,)."""
@@ -283,6 +283,7 @@ class TalonSim:
         self._block_weight = float(m.body_subtreemass[ids.block_body]) * m.opt.gravity  # (3,) [N]
         self._friction_model = "elliptic" if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
         self._jacp = np.zeros((len(ids.pads), 3, m.nv))  # mj_jac's output, one (3, nv) block per pad
+        self._joint_qpos = np.array(ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
 
     def coupling_column(self) -> np.ndarray:
         """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
