@@ -104,8 +104,8 @@ class GraspModel:
         if rows is None:  # no force limits: the rows without them, for eq. 12 and sigma
             rows = constraint_rows(snap.friction, None, snap.friction_model, snap.pyramid_sides)
         ks = self.ks.reshape(-1)
-        TM, Tg, Tj = kernels.contact_tables(self.G, ks, self.J)
-        return (TM, Tg, Tj, self.G, ks, self.J, self._rq, self.w, self.scale, self._uniform_k) + (
+        T = kernels.contact_tables(self.G, ks, self.J)
+        return (T, self.G, ks, self.J, self._rq, self.w, self.scale, self._uniform_k) + (
             rows.contact,
             rows.kind,
             rows.a,

@@ -116,28 +116,33 @@ def prepare(normals, positions, reference_point, hand_jacobian, forces, stiffnes
 
 
 # ---------------------------------------------------------------------------- state maps
+PACKED = 28
+"""Entries of a packed contact table: the upper triangle of ``G K_s G^T`` (21, row by row),
+``G K_s J`` (6) and ``J^T K_s J`` (1)."""
+
+
 @_jit
 def contact_tables(G, ks, J):
-    """Per contact i and state c: its share of ``G K_s G^T`` (n, 3, 6, 6), of ``G K_s J``
-    (n, 3, 6) and of ``J^T K_s J`` (n, 3). A state's sums over its contacts give eq. 5."""
+    """Per contact i and state c, its share of ``G K_s G^T``, ``G K_s J`` and ``J^T K_s J``,
+    packed (n, 3, :data:`PACKED`). A state's sum over its contacts gives eq. 5."""
     n = G.shape[1] // 3
     q = J.shape[1]
-    TM = np.zeros((n, 3, 6, 6))
-    Tg = np.zeros((n, 3, 6))
-    Tj = np.zeros((n, 3))
+    T = np.zeros((n, 3, PACKED))
     for i in range(n):
         for c in range(2):  # stick: all three directions; slip: the normal only; detach: nothing
             for k in range(0 if c == 0 else 2, 3):
                 a = 3 * i + k
                 wa = ks[a]
+                p = 0
                 for r in range(6):
-                    for s in range(6):
-                        TM[i, c, r, s] += wa * G[r, a] * G[s, a]
+                    for s in range(r, 6):
+                        T[i, c, p] += wa * G[r, a] * G[s, a]
+                        p += 1
                 if q == 1:
                     for r in range(6):
-                        Tg[i, c, r] += wa * G[r, a] * J[a, 0]
-                    Tj[i, c] += wa * J[a, 0] * J[a, 0]
-    return TM, Tg, Tj
+                        T[i, c, 21 + r] += wa * G[r, a] * J[a, 0]
+                    T[i, c, 27] += wa * J[a, 0] * J[a, 0]
+    return T
 
 
 @_jit
@@ -231,16 +236,14 @@ def _kgt_times(G, wts, kj0, gkj, inv_n, v, out):
 
 
 @_jit
-def state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work):
-    """Eq. 5 and 8 of one state: ``G K G^T`` into M (6, 6) and its Cholesky factor into L,
-    ``t0 = -G_K^R w`` into t0 (3n,) and the unit direction of ``F_a`` into e (3n,).
+def _factor(code, T, J, rq, ks, w, M, L, work):
+    """Eq. 5 of one state, up to the solves: ``G K G^T`` into M (6, 6), its Cholesky factor
+    into L, and into ``work`` (4, max(3n, PACKED)): the stiffness diagonal, ``K_s J``, ``G K_s J``,
+    ``x1 = M^-1 w``, ``x2 = M^-1 G K_s J`` and ``(1/N, (G K_s J)·x1 / N, (G K_s J)·x2 / N)``.
 
     ``rq <= 0`` means rigid joints (``K = K_s``); otherwise one joint of stiffness ``rq``:
     ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + rq``. ``J`` has 0 or 1 column.
-    ``work`` is scratch of shape (3, max(3n, 18)).
-
-    Returns ``(status, m)``: ``SINGULAR`` when ``G K G^T`` has no Cholesky factor (eq. 12 then
-    surely fails), and ``m = dim F_a`` (0 or 1).
+    Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails).
     """
     n = code.shape[0]
     n3 = 3 * n
@@ -248,22 +251,24 @@ def state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work):
     wts = work[0, :n3]
     kj0 = work[1, :n3]
     gkj = work[2, :6]
-    x = work[2, 6:12]
+    x1 = work[2, 6:12]
+    x2 = work[2, 12:18]
     _weights(code, ks, wts)
-    for r in range(6):
-        gkj[r] = 0.0
-        for s in range(6):
-            M[r, s] = 0.0
-    jkj = 0.0
+    acc = work[3, :PACKED]
+    acc[:] = 0.0
     for i in range(n):
         c = code[i]
         if c == 2:
             continue
-        for r in range(6):
-            for s in range(r, 6):
-                M[r, s] += TM[i, c, r, s]
-            gkj[r] += Tg[i, c, r]
-        jkj += Tj[i, c]
+        for p in range(PACKED):  # contiguous: vectorised
+            acc[p] += T[i, c, p]
+    p = 0
+    for r in range(6):
+        for s in range(r, 6):
+            M[r, s] = acc[p]
+            p += 1
+        gkj[r] = acc[21 + r]
+    jkj = acc[27]
     for a in range(n3):
         kj0[a] = wts[a] * J[a, 0] if q == 1 else 0.0
     inv_n = 0.0
@@ -276,37 +281,49 @@ def state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work):
         for s in range(r):
             M[r, s] = M[s, r]
     if not _cholesky(M, L):
-        return SINGULAR, 0
-    x2 = work[2, 12:18]
-    if q == 0:
-        _cho_solve(L, w, x)
-        _kgt_times(G, wts, kj0, gkj, inv_n, x, t0)
-        for a in range(n3):
-            t0[a] = -t0[a]
-            e[a] = 0.0
-        return OK, 0
-    # F_a is spanned by K J - G_K^R G K J; with the compliant joint both terms carry the same
-    # factor 1 - J^T K_s J / N > 0, which the normalisation removes.
-    _cho_solve2(L, w, gkj, x, x2)
+        return False
+    _cho_solve2(L, w, gkj, x1, x2)
     gx1 = gx2 = 0.0
     for i in range(6):
-        gx1 += gkj[i] * x[i]
+        gx1 += gkj[i] * x1[i]
         gx2 += gkj[i] * x2[i]
-    gx1 *= inv_n
-    gx2 *= inv_n
+    work[2, 18] = inv_n
+    work[2, 19] = gx1 * inv_n
+    work[2, 20] = gx2 * inv_n
+    return True
+
+
+@_jit
+def _component(a, G, work):
+    """Component ``a`` of ``t0 = -K G^T x1`` and of ``K J - K G^T x2`` (``F_a`` before its
+    normalisation) after :func:`_factor`. With the compliant joint both terms of the latter carry
+    the same factor ``1 - J^T K_s J / N > 0``, which the normalisation removes."""
+    s1 = 0.0
+    s2 = 0.0
+    for i in range(6):
+        s1 += G[i, a] * work[2, 6 + i]
+        s2 += G[i, a] * work[2, 12 + i]
+    wa, ka = work[0, a], work[1, a]
+    return ka * work[2, 19] - wa * s1, ka - (wa * s2 - ka * work[2, 20])
+
+
+@_jit
+def state_line(code, T, G, ks, J, rq, w, M, L, t0, e, work):
+    """Eq. 5 and 8 of one state (see :func:`_factor`): ``t0 = -G_K^R w`` into t0 (3n,) and the
+    unit direction of ``F_a`` into e (3n,); ``work`` is scratch of shape (4, max(3n, PACKED)).
+
+    Returns ``(status, m)``: ``SINGULAR`` when ``G K G^T`` has no Cholesky factor (eq. 12 then
+    surely fails), and ``m = dim F_a`` (0 or 1).
+    """
+    n3 = G.shape[1]
+    if not _factor(code, T, J, rq, ks, w, M, L, work):
+        return SINGULAR, 0
     nrm = 0.0
     ref = 0.0
     for a in range(n3):
-        s1 = 0.0
-        s2 = 0.0
-        for i in range(6):
-            s1 += G[i, a] * x[i]
-            s2 += G[i, a] * x2[i]
-        t0[a] = kj0[a] * gx1 - wts[a] * s1
-        v = kj0[a] - (wts[a] * s2 - kj0[a] * gx2)
-        e[a] = v
-        nrm += v * v
-        ref += kj0[a] * kj0[a]
+        t0[a], e[a] = _component(a, G, work)
+        nrm += e[a] * e[a]
+        ref += work[1, a] * work[1, a]
     nrm = math.sqrt(nrm)
     if not nrm > RANK_RTOL * math.sqrt(ref):
         for a in range(n3):
@@ -316,6 +333,30 @@ def state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work):
     for a in range(n3):
         e[a] *= inv
     return OK, 1
+
+
+@_jit
+def normals_below(code, G, work, tau):
+    """After :func:`_factor`: True if no point of the state's line has every unilateral
+    distance ``d_c = p_z`` of its non-detached contacts above ``tau`` [N].
+
+    Then ``max_y d_min <= tau``: a certificate, without square roots and from the normal
+    components alone, that the state cannot beat an incumbent of ``tau / sigma_lb``. The
+    direction need not be normalised, nor be judged of rank 1: a line through ``t0`` contains
+    the point ``t0`` of a state with ``dim F_a = 0``.
+    """
+    lo, hi = -np.inf, np.inf
+    for i in range(code.shape[0]):
+        if code[i] == 2:
+            continue
+        t, v = _component(3 * i + 2, G, work)
+        if v > 0.0:
+            lo = max(lo, (tau - t) / v)
+        elif v < 0.0:
+            hi = min(hi, (tau - t) / v)
+        elif not t > tau:
+            return True
+    return not lo < hi
 
 
 JACOBI_SWEEPS = 50
@@ -376,11 +417,11 @@ def _eigvalsh6(A, a):
 
 
 @_jit
-def state_sigma(code, G, ks, J, rq, M, L, scale, uniform_k, work):
-    """Eq. 12 and ``sigma_max(G_K^R diag(s))`` of a state after :func:`state_line` filled
-    ``M`` and ``L``. ``uniform_k > 0``: rigid joints and one stiffness for every direction, so
-    that ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns NaN where eq. 12 fails
-    (``lambda_min <= RANK_RTOL lambda_max``)."""
+def state_sigma(G, M, L, scale, uniform_k, work):
+    """Eq. 12 and ``sigma_max(G_K^R diag(s))`` of a state after :func:`_factor` (which filled
+    ``M``, ``L`` and ``work``). ``uniform_k > 0``: rigid joints and one stiffness for every
+    direction, so that ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns NaN where eq. 12
+    fails (``lambda_min <= RANK_RTOL lambda_max``)."""
     a = np.empty((6, 6))
     lam = _eigvalsh6(M, a)
     if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
@@ -399,22 +440,10 @@ def state_sigma(code, G, ks, J, rq, M, L, scale, uniform_k, work):
         return math.sqrt(uniform_k / _eigvalsh6(Ms, a)[0])
     # sigma^2 = lambda_max(S M^-1 (K G^T)^T (K G^T) M^-1 S): the columns of K G^T M^-1 S.
     n3 = G.shape[1]
-    q = J.shape[1]
     wts = work[0, :n3]
     kj0 = work[1, :n3]
     gkj = work[2, :6]
-    _weights(code, ks, wts)
-    inv_n = 0.0
-    jkj = 0.0
-    for r in range(6):
-        gkj[r] = 0.0
-    for a_ in range(n3):
-        kj0[a_] = wts[a_] * J[a_, 0] if q == 1 else 0.0
-        jkj += kj0[a_] * (J[a_, 0] if q == 1 else 0.0)
-        for r in range(6):
-            gkj[r] += G[r, a_] * kj0[a_]
-    if q == 1 and rq > 0.0:
-        inv_n = 1.0 / (jkj + rq)
+    inv_n = work[2, 18]
     cols = np.empty((6, n3))
     unit_v = np.zeros(6)
     x = np.empty(6)
@@ -677,7 +706,7 @@ def line_max(coef, nr, atol):
 
 # --------------------------------------------------------------------------- PCR and PGR
 @_jit
-def pcr_state(code, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
+def pcr_state(code, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
     """One state's maps and inner problem: ``(status, sigma, m, value, y, t0, e)``.
 
     ``status`` is ``SINGULAR`` when eq. 12 fails (then sigma is NaN), ``UNBOUNDED`` when no
@@ -688,11 +717,11 @@ def pcr_state(code, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind
     L = np.empty((6, 6))
     t0 = np.empty(n3)
     e = np.empty(n3)
-    work = np.empty((3, max(n3, 18)))
-    status, m = state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work)
+    work = np.empty((4, max(n3, PACKED)))
+    status, m = state_line(code, T, G, ks, J, rq, w, M, L, t0, e, work)
     if status != OK:
         return SINGULAR, np.nan, 0, np.nan, 0.0, t0, e
-    sigma = state_sigma(code, G, ks, J, rq, M, L, scale, uniform_k, work)
+    sigma = state_sigma(G, M, L, scale, uniform_k, work)
     if not math.isfinite(sigma):
         return SINGULAR, sigma, m, np.nan, 0.0, t0, e
     coef = np.empty((contact.shape[0], 6))
@@ -702,12 +731,12 @@ def pcr_state(code, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind
 
 
 @_jit
-def _exact(code, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol, ub, best, scr):
+def _exact(code, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol, ub, best, scr):
     """Eq. 12, sigma and (if the bound ``ub / sigma`` can beat ``best``) the inner problem of
     one state. Returns ``(stage, value, sigma, y)``: stage 0 infeasible, 1 pruned, 2 solved."""
     M, L, t0, e, work, coef = scr
-    state_line(code, TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work)
-    sigma = state_sigma(code, G, ks, J, rq, M, L, scale, uniform_k, work)
+    state_line(code, T, G, ks, J, rq, w, M, L, t0, e, work)
+    sigma = state_sigma(G, M, L, scale, uniform_k, work)
     if not math.isfinite(sigma):
         return 0, -np.inf, sigma, 0.0
     if not ub / sigma > best:
@@ -721,11 +750,10 @@ def _exact(code, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind, r
 def pgr_chunk(
     codes,
     ub_state,
+    ub_edge,
     sig_lb,
     best_in,
-    TM,
-    Tg,
-    Tj,
+    T,
     G,
     ks,
     J,
@@ -741,16 +769,18 @@ def pgr_chunk(
     rnorm,
     atol,
 ):
-    """One chunk of the PGR branch-and-bound; states in decreasing order of ``ub_state``.
+    """The PGR branch-and-bound over states (rows of ``codes``) with bounds ``ub_state``, in an
+    order in which ``ub_edge >= ub_state`` does not increase (buckets of bounds).
 
-    Bounding stage: while a state's bound ``ub_state`` beats the incumbent, its line is bounded
-    on a grid (with ``sigma >= sig_lb``); after every :data:`PROBE_BLOCK` states the most
-    promising one is evaluated exactly to raise the incumbent. Exact stage: the bounded states
-    in decreasing order of their grid bound, until none can beat the incumbent.
+    Bounding stage: while ``ub_edge`` beats the incumbent, every state whose ``ub_state`` does
+    is tested by :func:`normals_below`, and if it passes its line is bounded on a grid (with
+    ``sigma >= sig_lb``); after every :data:`PROBE_BLOCK` bounded states the most promising one
+    is evaluated exactly to raise the incumbent. Exact stage: the bounded states in decreasing
+    order of their grid bound, until none can beat the incumbent.
 
-    Returns ``(status, best, index, checked, feasible, solved)``: ``index`` of the best state of
-    the chunk if it beats ``best_in`` (else -1) and its value ``best``; counters of states whose
-    eq. 12 was decided, that passed it, and whose inner problem was solved.
+    Returns ``(status, best, index, checked, feasible, solved)``: ``index`` of the best state if
+    it beats ``best_in`` (else -1) and its value ``best``; counters of states whose eq. 12 was
+    decided, that passed it, and whose inner problem was solved.
     """
     S = codes.shape[0]
     n3 = G.shape[1]
@@ -759,7 +789,7 @@ def pgr_chunk(
         np.empty((6, 6)),
         np.empty(n3),
         np.empty(n3),
-        np.empty((3, max(n3, 18))),
+        np.empty((4, max(n3, PACKED))),
         np.empty((contact.shape[0], 6)),
     )
     M, L, t0, e, work, coef = scr
@@ -770,38 +800,42 @@ def pgr_chunk(
     done = np.zeros(S, dtype=np.bool_)
     best, best_idx = best_in, -1
     checked = feasible = solved = 0
-    count = 0
+    count = graded = 0
     block_best, block_idx = -np.inf, -1
     for s in range(S):
-        if not ub_state[s] > best:
+        if not ub_edge[s] > best:
             break
         count = s + 1
-        status, _ = state_line(codes[s], TM, Tg, Tj, G, ks, J, rq, w, M, L, t0, e, work)
-        if status == OK:
-            nr = line_rows(codes[s], contact, kind, ra, rb, rc, rnorm, t0, e, coef)
-            lo, hi, ok = _limits(coef, nr)
-            if not ok:
-                return UNBOUNDED, best_in, -1, 0, 0, 0
-            _grid(coef, nr, lo, hi, BOUND_POINTS, st)
-            ubs[s] = st[10]
-            ratio_lb[s] = st[8] / sig_lb[s]
-            # sigma >= sig_lb bounds the ratio above only for a non-negative numerator.
-            ratio_ub[s] = min(st[10] / sig_lb[s] if st[10] >= 0.0 else 0.0, ub_state[s])
-            if ratio_lb[s] > block_best:
-                block_best, block_idx = ratio_lb[s], s
-        else:
+        if not ub_state[s] > best:
+            continue
+        if not _factor(codes[s], T, J, rq, ks, w, M, L, work):
             done[s] = True  # no Cholesky factor: eq. 12 fails
             checked += 1
-        if (s + 1) % PROBE_BLOCK == 0 and block_idx >= 0:
+            continue
+        if best >= 0.0 and normals_below(codes[s], G, work, best * sig_lb[s]):
+            done[s] = True  # its value cannot beat the incumbent (d_min <= best sigma_lb)
+            continue
+        state_line(codes[s], T, G, ks, J, rq, w, M, L, t0, e, work)
+        nr = line_rows(codes[s], contact, kind, ra, rb, rc, rnorm, t0, e, coef)
+        lo, hi, ok = _limits(coef, nr)
+        if not ok:
+            return UNBOUNDED, best_in, -1, 0, 0, 0
+        _grid(coef, nr, lo, hi, BOUND_POINTS, st)
+        ubs[s] = st[10]
+        ratio_lb[s] = st[8] / sig_lb[s]
+        # sigma >= sig_lb bounds the ratio above only for a non-negative numerator.
+        ratio_ub[s] = min(st[10] / sig_lb[s] if st[10] >= 0.0 else 0.0, ub_state[s])
+        if ratio_lb[s] > block_best:
+            block_best, block_idx = ratio_lb[s], s
+        graded += 1
+        if graded % PROBE_BLOCK == 0 and block_idx >= 0:
             k = block_idx
             block_best, block_idx = -np.inf, -1
             if ratio_ub[k] > best and not done[k]:
                 done[k] = True
                 stage, value, _, _ = _exact(
                     codes[k],
-                    TM,
-                    Tg,
-                    Tj,
+                    T,
                     G,
                     ks,
                     J,
@@ -825,7 +859,8 @@ def pgr_chunk(
                 solved += stage == 2
                 if value > best:
                     best, best_idx = value, k
-    order = np.argsort(-ratio_ub[:count])
+    graded_idx = np.flatnonzero(ratio_ub[:count] > best)
+    order = graded_idx[np.argsort(-ratio_ub[graded_idx])]
     for k in order:
         if not ratio_ub[k] > best:
             break
@@ -834,9 +869,7 @@ def pgr_chunk(
         done[k] = True
         stage, value, _, _ = _exact(
             codes[k],
-            TM,
-            Tg,
-            Tj,
+            T,
             G,
             ks,
             J,
@@ -1033,14 +1066,17 @@ def rayleigh_tables(Gs):
     return T
 
 
+BUCKETS = 64
+"""The states to search are visited by buckets of their bounds (best bucket first, states in
+index order within one), which costs O(states) where a sort would cost O(states log states) [-]."""
+
+
 @_jit
-def pgr_search(
-    ub, rmin, best_in, tiny, TM, Tg, Tj, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol
-):
+def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
     """The whole PGR branch-and-bound of a compiled grasp after :func:`state_bounds`.
 
-    The states whose bound ``ub`` beats ``best_in`` go through :func:`pgr_chunk` in decreasing
-    order of ``ub``, with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
+    The states whose bound ``ub`` beats ``best_in`` go through :func:`pgr_chunk` by buckets of
+    ``ub`` (best first), with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
 
     Returns ``(status, best, code, checked, feasible, solved)``: the best state (n,) if one
     beats ``best_in`` (else an empty array) and its value, and the counters of
@@ -1048,40 +1084,42 @@ def pgr_search(
     """
     n = G.shape[1] // 3
     cand = np.flatnonzero(ub > best_in)
-    order = cand[np.argsort(-ub[cand], kind="mergesort")]
-    S = order.shape[0]
+    S = cand.shape[0]
+    if S == 0:
+        return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0
+    top = -np.inf
+    low = np.inf
+    for s in cand:
+        top = max(top, ub[s])
+        low = min(low, ub[s])
+    low = max(low, best_in)
+    width = (top - low) / BUCKETS
+    bucket = np.zeros(S, dtype=np.int64)
+    counts = np.zeros(BUCKETS + 1, dtype=np.int64)
+    for j in range(S):
+        b = int((top - ub[cand[j]]) / width) if width > 0.0 else 0
+        b = min(max(b, 0), BUCKETS - 1)
+        bucket[j] = b
+        counts[b + 1] += 1
+    for b in range(BUCKETS):
+        counts[b + 1] += counts[b]
     codes = np.empty((S, n), dtype=np.int8)
     ubs = np.empty(S)
+    edge = np.empty(S)
     sig_lb = np.empty(S)
     for j in range(S):
-        s = order[j]
-        ubs[j] = ub[s]
-        sig_lb[j] = 1.0 / math.sqrt(max(rmin[s], tiny))
+        b = bucket[j]
+        k = counts[b]
+        counts[b] += 1
+        s = cand[j]
+        ubs[k] = ub[s]
+        edge[k] = top - b * width if b > 0 else top  # the bucket's upper edge
+        sig_lb[k] = 1.0 / math.sqrt(max(rmin[s], tiny))
         for i in range(n - 1, -1, -1):
-            codes[j, i] = s % 3
+            codes[k, i] = s % 3
             s //= 3
     status, best, idx, checked, feasible, solved = pgr_chunk(
-        codes,
-        ubs,
-        sig_lb,
-        best_in,
-        TM,
-        Tg,
-        Tj,
-        G,
-        ks,
-        J,
-        rq,
-        w,
-        scale,
-        uniform_k,
-        contact,
-        kind,
-        ra,
-        rb,
-        rc,
-        rnorm,
-        atol,
+        codes, ubs, edge, sig_lb, best_in, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol
     )
     code = codes[idx].copy() if idx >= 0 else np.empty(0, dtype=np.int8)
     return status, best, code, checked, feasible, solved

@@ -408,17 +408,26 @@ class _Search:
 
     def compiled_search(self, ub: np.ndarray, rmin: np.ndarray) -> None:
         """Every state whose bound ``ub`` beats the incumbent, through
-        :func:`robustness.kernels.pgr_search` (``model.compiled``)."""
-        status, best, code, checked, feasible, solved = kernels.pgr_search(
-            ub, rmin, self.best_val, _TINY, *self.model.kernel_args, INNER_ATOL
-        )
-        _check_bounded(status)
-        self.checked += checked
-        self.feasible += feasible
-        self.solved += solved
-        if code.size and best > self.best_val:
-            self.best_val = best
-            self.best = (code, None, None, None, None)
+        :func:`robustness.kernels.pgr_search` (``model.compiled``).
+
+        Without a positive incumbent the search first looks for a state of positive value only:
+        the cheap certificate :func:`robustness.kernels.normals_below` needs a non-negative floor,
+        and a grasp worth measuring has one. Only if no state beats zero is the search repeated
+        from the actual incumbent.
+        """
+        floors = [self.best_val] if self.best_val >= 0.0 else [0.0, self.best_val]
+        for floor in floors:
+            status, best, code, checked, feasible, solved = kernels.pgr_search(
+                ub, rmin, floor, _TINY, *self.model.kernel_args, INNER_ATOL
+            )
+            _check_bounded(status)
+            self.checked += checked
+            self.feasible += feasible
+            self.solved += solved
+            if code.size and best > self.best_val:
+                self.best_val = best
+                self.best = (code, None, None, None, None)
+                return
 
     def exact(self, codes: np.ndarray) -> None:
         """Evaluate states fully: eq. 12, sigma, and their inner problems."""
