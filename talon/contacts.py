@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -157,14 +158,48 @@ _FN = 10  # fn, the clamped normal force [N]
 _STIFFNESS = 11  # K I / R [N/m]
 
 
+@dataclass(frozen=True, eq=False)
+class _Layout:
+    """What :meth:`PadContactReader.read_arrays` needs of a contact list's structure.
+
+    It depends only on which geoms touch (``contact.geom``), which points the solver uses
+    (``contact.efc_address``) and their dimensions (``contact.dim``), the ``key``; the contact
+    list of a held grasp keeps the same structure from step to step.
+
+    Attributes:
+        key: The bytes of ``geom``, ``efc_address`` and ``dim``.
+        use: Indices of the used pad-object points in the contact list, ``None`` when all are.
+        adr: ``efc_address`` of the used points. Shape (m,).
+        rows: ``efc_force`` rows [normal, t1, t2] of each used point (elliptic cones), or
+            ``None`` (``mj_contactForce``). Shape (m, 3).
+        side: +1 when the point's frame normal points into the object, else -1. Shape (m, 1, 1).
+        total: (pad x point) matrix of ones, a row per pad with points. Shape (p, m).
+        pads: Pad index of each row of ``total``. Shape (p,).
+        count: Number of points of each of those pads. Shape (p,).
+        last: The last used point of each of those pads. Shape (p,).
+    """
+
+    key: bytes
+    use: np.ndarray | None
+    adr: np.ndarray
+    rows: np.ndarray | None
+    side: np.ndarray
+    total: np.ndarray
+    pads: np.ndarray
+    count: np.ndarray
+    last: np.ndarray
+
+
 class PadContactReader:
     """Aggregates a model's contact points into per-pad contacts, vectorised over points.
 
     What depends on the model only is tabulated once here: each geom's role (a pad, the object,
     neither) and, for each pair of roles, which pad a contact point belongs to and on which
-    side of it the object is. :meth:`read_arrays` then costs a fixed number of numpy
-    operations per step, whatever the number of points: the sums over each pad's points are
-    one product of a (pad x point) matrix of ones with a table of the points' quantities.
+    side of it the object is; what depends on the contact list's structure only (which used
+    point belongs to which pad, see :class:`_Layout`) is kept while that structure stays the
+    same. :meth:`read_arrays` then costs a fixed number of numpy operations per step, whatever
+    the number of points: the sums over each pad's points are one product of a (pad x point)
+    matrix of ones with a table of the points' quantities.
 
     Args:
         model: The MuJoCo model.
@@ -213,6 +248,7 @@ class PadContactReader:
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         self._rows3 = np.arange(3)  # an elliptic contact's normal, t1, t2 rows from its efc_address
         self._empty = PadContactArrays.empty()
+        self._layout: _Layout | None = None  # that of the last contact list read
 
     def read(self, data: mujoco.MjData) -> list[PadContact]:
         """The active pads now (after ``mj_forward`` or ``mj_step``), in pad-index order."""
@@ -251,20 +287,20 @@ class PadContactReader:
         if data.ncon == 0:
             return self._empty
         con = data.contact
-        adr = con.efc_address  # (ncon,), < 0 when excluded from the solver
-        role = self._role[con.geom]  # (ncon, 2)
-        code = self._code[role[:, 0], role[:, 1]] * (adr >= 0)  # (ncon,), 0: not used
-        frame, pos, dist, friction, dim = con.frame, con.pos, con.dist, con.friction[:, 0], con.dim
-        use = None
-        if code.min() == 0:
-            use = np.flatnonzero(code)
-            if use.size == 0:
-                return self._empty
-            code, frame, pos, dist, friction, dim, adr = (a[use] for a in (code, frame, pos, dist, friction, dim, adr))
-        m = code.shape[0]
-        local = self._local_forces(data, use, adr, dim)  # (m, 3) normal, t1, t2
+        layout = self._layout_of(con)
+        if layout.pads.size == 0:
+            return self._empty
+        frame, pos, dist, friction = con.frame, con.pos, con.dist, con.friction[:, 0]
+        if layout.use is not None:
+            frame, pos, dist, friction = frame[layout.use], pos[layout.use], dist[layout.use], friction[layout.use]
+        adr = layout.adr
+        m = adr.shape[0]
+        if layout.rows is not None:  # elliptic cones: the solver's rows are the contact-frame force itself
+            local = data.efc_force[layout.rows]  # (m, 3) normal, t1, t2
+        else:
+            local = self._contact_forces(data, layout.use)
         # The contact frames turned so that the normal points into the object: rows normal, t1, t2.
-        frame = self._side_of_code[code] * frame.reshape(m, 3, 3)  # (m, 3, 3)
+        frame = layout.side * frame.reshape(m, 3, 3)  # (m, 3, 3)
         fn = np.maximum(local[:, 0], 0.0)  # (m,)
         kbip = data.efc_KBIP[adr]  # (m, 4)
         # The per-point table (columns _FORCE ... _STIFFNESS), summed over each pad's points by one
@@ -280,40 +316,65 @@ class PadContactReader:
             ),
             axis=1,
         )
-        total = self._sum_of_code[:, code]  # (n_pads, m): 1 where the point is the pad's
-        count = total.sum(axis=1)  # (n_pads,)
-        sums = total @ table  # (n_pads, 12)
-        keep = np.flatnonzero((count > 0) & (sums[:, _FN] > self.min_normal_force))
+        sums = layout.total @ table  # (pads with points, 12)
+        keep = np.flatnonzero(sums[:, _FN] > self.min_normal_force)
         if keep.size == 0:
             return self._empty
         sums = sums[keep]
         fn_sum = sums[:, _FN]
         nrm = sums[:, _FN_NORMAL]
-        # A pad's friction is its last point's (assignment order; MuJoCo's is the same for all
-        # the points of a geom pair anyway).
-        pad_friction = np.zeros(self.n_pads)
-        pad_friction[self._pad_of_code[code]] = friction
         return PadContactArrays(
-            index=keep,
+            index=layout.pads[keep],
             position=sums[:, _FN_POSITION] / fn_sum[:, None],
             normal=nrm / np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None],
             force=sums[:, _FORCE],
-            friction=pad_friction[keep],
+            friction=friction[layout.last[keep]],
             stiffness=sums[:, _STIFFNESS],
-            points=count[keep].astype(np.int64),
+            points=layout.count[keep],
             penetration=-sums[:, _FN_DIST] / fn_sum,  # penetration = -dist
         )
 
-    def _local_forces(self, data, use, adr, dim) -> np.ndarray:
-        """Contact-frame forces [normal, t1, t2] of the used points. Shape (m, 3) [N].
+    def _layout_of(self, con: Any) -> _Layout:
+        """The layout of the contact list ``con`` (``data.contact``): the last one if it is the same."""
+        adr, dim = con.efc_address, con.dim
+        key = con.geom.tobytes() + adr.tobytes() + dim.tobytes()
+        if self._layout is not None and self._layout.key == key:
+            return self._layout
+        role = self._role[con.geom]  # (ncon, 2)
+        code = self._code[role[:, 0], role[:, 1]] * (adr >= 0)  # (ncon,), 0: not used
+        use = None
+        if code.min() == 0:
+            use = np.flatnonzero(code)
+            code, adr, dim = code[use], adr[use], dim[use]
+        pad = self._pad_of_code[code]  # (m,)
+        total = self._sum_of_code[:, code]  # (n_pads, m): 1 where the point is the pad's
+        count = total.sum(axis=1).astype(np.int64)  # (n_pads,)
+        pads = np.flatnonzero(count)
+        # The last point of each pad (its friction is the pad's, as in a loop over the points;
+        # MuJoCo's is the same for all the points of a geom pair anyway).
+        last = np.array([np.flatnonzero(pad == p)[-1] for p in pads.tolist()], dtype=np.int64)
+        elliptic = self._elliptic and (dim.size == 0 or dim.min() >= 3)
+        self._layout = _Layout(
+            key=key,
+            use=use,
+            adr=adr.astype(np.int64),
+            rows=adr[:, None] + self._rows3 if elliptic else None,
+            side=self._side_of_code[code],
+            total=total[pads],
+            pads=pads,
+            count=count[pads],
+            last=last,
+        )
+        return self._layout
+
+    def _contact_forces(self, data: mujoco.MjData, use: np.ndarray | None) -> np.ndarray:
+        """Contact-frame forces [normal, t1, t2] of the used points from ``mj_contactForce``.
 
         ``use`` holds the used points' indices in ``data.contact`` (``None``: all of them).
+        Shape (m, 3) [N].
         """
-        if self._elliptic and dim.min() >= 3:
-            # Elliptic cones: the solver's rows are the contact-frame force itself.
-            return data.efc_force[adr[:, None] + self._rows3]
         points = range(data.ncon) if use is None else use.tolist()
-        out = np.zeros((adr.shape[0], 3))
+        out = np.zeros((len(points), 3))
         buf = np.zeros(6)
         for row, i in enumerate(points):
             mujoco.mj_contactForce(self.model, data, i, buf)
