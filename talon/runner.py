@@ -174,20 +174,33 @@ class _Stats:
         return asdict(ev)
 
 
-def _sigterm_as_interrupt():
-    """While a run lasts, SIGTERM ends it like Ctrl-C (files closed, summary kept)."""
-    if threading.current_thread() is not threading.main_thread():
-        return None
+class _StopRequest:
+    """While a run lasts, the first SIGINT (Ctrl-C) or SIGTERM asks the loop to stop after the step
+    in progress (files closed, summary kept); a second one interrupts at once.
 
-    def handler(signum, frame):
-        raise KeyboardInterrupt
+    Deferring the first signal keeps it out of compiled code: a ``KeyboardInterrupt`` raised while a
+    numba kernel is on the stack surfaces as a ``SystemError`` instead."""
 
-    return signal.signal(signal.SIGTERM, handler)
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: dict[int, Any] = {}
 
-def _restore_sigterm(previous) -> None:
-    if previous is not None:
-        signal.signal(signal.SIGTERM, previous)
+    def _handler(self, signum, frame) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def install(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                self._previous[sig] = signal.signal(sig, self._handler)
+
+    def restore(self) -> None:
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous)
+        self._previous.clear()
 
 
 def run_scenario(
@@ -289,6 +302,7 @@ def run_scenario(
     stats = _Stats()
     bar = None
     interrupted = stopped = False
+    stop_request = _StopRequest()
     wall0 = time.perf_counter()
     try:
         try:
@@ -297,7 +311,7 @@ def run_scenario(
             raise ConfigError(
                 "--jsonl", str(jsonl_path), f"must be a writable file path ({exn.strerror or exn})"
             ) from exn
-        previous_sigterm = _sigterm_as_interrupt()
+        stop_request.install()
         if progress:
             from tqdm import tqdm
 
@@ -306,12 +320,15 @@ def run_scenario(
         stop_disp = sc.stop_displacement
         pending: list[dict[str, Any]] = []
         last = n_steps - 1
+        # The profiles' values as Python floats (the same values, cheaper per step than numpy scalars).
+        grip_k, time_k, force_k, moment_k = (a.tolist() for a in (grip, times, force_mag, moment_mag))
         for k in range(n_steps):
             w = wrench[k]
-            sim.set_grip(grip[k])
+            g = grip_k[k]
+            sim.set_grip(g)
             sim.set_disturbance(w)
             sim.step()
-            t = float(times[k])
+            t = time_k[k]
             # The contacts as sensed (ground truth with ideal sensing): the forces the measures see,
             # and the same contacts the snapshot is built from (cached by the simulator per step).
             c_pads, c_pos, c_force = contacts_now()
@@ -322,7 +339,7 @@ def run_scenario(
             stats.max_disp = max(stats.max_disp, disp)
             stats.final_disp = disp
             sample = None
-            moved = stats.moved(k, t, force_mag[k], moment_mag[k], disp)
+            moved = stats.moved(k, t, force_k[k], moment_k[k], disp)
             if moved:
                 pending.append(moved)  # written with the next analysed step's line
             joints = np.asarray(sim.joint_angles(), dtype=float)
@@ -332,7 +349,7 @@ def run_scenario(
             if monitor.due(k) or stop_now or k == last:
                 snap = sim.snapshot() if kc else None
                 sample = monitor.analyse(snap, _snapshot_pads(snap, c_pads), step=k, t=t)
-                events = stats.sample(sample, force_mag[k], moment_mag[k], disp) + pending
+                events = stats.sample(sample, force_k[k], moment_k[k], disp) + pending
                 pending = []
                 if jsonl is not None:
                     if snap is None:
@@ -349,7 +366,7 @@ def run_scenario(
                         displacement=disp,
                         disturbance=w,
                         joint_angles=joints,
-                        grip_setpoint=float(grip[k]),
+                        grip_setpoint=g,
                         events=events,
                     )
             gpos, gquat = sim.geom_poses()
@@ -361,7 +378,7 @@ def run_scenario(
                 block_position=block_pos,
                 disturbance=w,
                 joint_angles=joints,
-                grip_setpoint=float(grip[k]),
+                grip_setpoint=g,
                 displacement=disp,
                 contact_pads=c_pads,
                 contact_positions=c_pos,
@@ -376,10 +393,13 @@ def run_scenario(
             if stop_now:
                 stopped = k + 1 < n_steps
                 break
+            if stop_request.requested:
+                interrupted = True
+                break
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        _restore_sigterm(locals().get("previous_sigterm"))
+        stop_request.restore()
         wall = time.perf_counter() - wall0
         try:
             recorder.close()

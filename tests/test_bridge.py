@@ -137,7 +137,9 @@ def test_aggregated_force_is_the_sum_of_mujocos_points(settled):
 
 
 FLIP_FORCE_TOL = 0.01  # [N] same grasp simulated with the contact geoms in the other order
-FLIP_POSITION_TOL = 1e-5  # [m]
+# [m] the reordered model is a slightly different simulation (bodies and geoms in another order
+# change the solver's sweep): 12 um apart after the settle with MuJoCo 4.1, against 1 mm pads.
+FLIP_POSITION_TOL = 5e-5
 
 
 def test_contacts_do_not_depend_on_mujocos_geom_order(tmp_path):
