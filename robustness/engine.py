@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernels
+from . import kernels, kernels_nd
 from .distances import constraint_rows
 from .inner import INNER_ATOL
 from .maps import DETACH, RANK_RTOL, SLIP
@@ -80,9 +80,9 @@ class GraspModel:
         )
         self.uniform_stiffness = uniform if uniform > 0.0 else None
         Rq = snapshot.joint_stiffness
-        self.compiled = self.q <= 1
-        """Whether every state's inner problem is one-dimensional (``q <= 1``), so that PCR and PGR
-        run in the compiled kernels of :mod:`robustness.kernels`."""
+        self.compiled = self.q <= kernels_nd.QMAX
+        """Whether PCR and PGR run in compiled kernels: :mod:`robustness.kernels` for ``q <= 1``
+        (every inner problem one-dimensional), :mod:`robustness.kernels_nd` for 2 or 3 joints."""
         self._rq = float(Rq[0, 0]) if Rq is not None and self.q == 1 else 0.0
         self._uniform_k = uniform if Rq is None else 0.0
 
@@ -105,7 +105,14 @@ class GraspModel:
             rows = constraint_rows(snap.friction, None, snap.friction_model, snap.pyramid_sides)
         ks = self.ks.reshape(-1)
         T = kernels.contact_tables(self.G, ks, self.J)
-        return (T, self.G, ks, self.J, self._rq, self.w, self.scale, self._uniform_k) + (
+        if self.q >= 2:  # kernels_nd: the joints' tables, R_q (q, q) and whether the joints are rigid
+            Rq = snap.joint_stiffness
+            rigid = Rq is None
+            maps = (T, kernels_nd.joint_tables(self.G, ks, self.J), self.G, ks, self.J)
+            maps += (np.zeros((self.q, self.q)) if rigid else _f64(Rq), rigid, self.w, self.scale, self._uniform_k)
+        else:
+            maps = (T, self.G, ks, self.J, self._rq, self.w, self.scale, self._uniform_k)
+        return maps + (
             rows.contact,
             rows.kind,
             rows.a,
@@ -116,8 +123,14 @@ class GraspModel:
 
     def solve_state(self, codes: np.ndarray) -> tuple:
         """One state (n,) in compiled code (``compiled`` grasps only): ``(status, sigma, m, value,
-        y, t0, e)`` of :func:`robustness.kernels.pcr_state`."""
-        return kernels.pcr_state(np.ascontiguousarray(codes, dtype=np.int8), *self.kernel_args, INNER_ATOL)
+        y, t0, E)`` with y (m,) and E (3n, m), from :func:`robustness.kernels.pcr_state` or
+        :func:`robustness.kernels_nd.state_nd` (``status`` one of their codes)."""
+        code = np.ascontiguousarray(codes, dtype=np.int8)
+        if self.q >= 2:
+            status, sigma, m, value, y, t0, E = kernels_nd.state_nd(code, *self.kernel_args, INNER_ATOL)
+            return status, sigma, m, value, y[:m].copy(), t0, np.ascontiguousarray(E[:, :m])
+        status, sigma, m, value, y1, t0, e = kernels.pcr_state(code, *self.kernel_args, INNER_ATOL)
+        return status, sigma, m, value, np.full(m, y1), t0, e.reshape(-1, 1)[:, :m]
 
     @functools.cached_property
     def stick_solution(self) -> tuple:
@@ -141,7 +154,8 @@ class GraspModel:
             return np.zeros(1, dtype=bool), StateBatch(
                 codes[:0], empty, empty.reshape(0, 3 * self.n), empty.reshape(0, 3 * self.n, self.q), empty.astype(int)
             )
-        E = e.reshape(1, 3 * self.n, 1)[:, :, : self.q]
+        E = np.zeros((1, 3 * self.n, self.q))
+        E[0, :, :m] = e
         return np.ones(1, dtype=bool), StateBatch(codes, np.array([sigma]), t0[None], E, np.array([m]))
 
     # -------------------------------------------------------------------- states

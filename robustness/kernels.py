@@ -1072,21 +1072,18 @@ index order within one), which costs O(states) where a sort would cost O(states 
 
 
 @_jit
-def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
-    """The whole PGR branch-and-bound of a compiled grasp after :func:`state_bounds`.
-
-    The states whose bound ``ub`` beats ``best_in`` go through :func:`pgr_chunk` by buckets of
-    ``ub`` (best first), with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
-
-    Returns ``(status, best, code, checked, feasible, solved)``: the best state (n,) if one
-    beats ``best_in`` (else an empty array) and its value, and the counters of
-    :func:`pgr_chunk`.
-    """
-    n = G.shape[1] // 3
+def bucket_order(ub, rmin, best_in, tiny, n):
+    """The states whose bound ``ub`` beats ``best_in``, by buckets of ``ub`` (best first, index
+    order within one): their codes (S, n), bounds, the upper edge of their bucket (which does
+    not increase along the order) and ``sigma_lb = 1 / sqrt(max(rmin, tiny))``."""
     cand = np.flatnonzero(ub > best_in)
     S = cand.shape[0]
+    codes = np.empty((S, n), dtype=np.int8)
+    ubs = np.empty(S)
+    edge = np.empty(S)
+    sig_lb = np.empty(S)
     if S == 0:
-        return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0
+        return codes, ubs, edge, sig_lb
     top = -np.inf
     low = np.inf
     for s in cand:
@@ -1103,10 +1100,6 @@ def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, co
         counts[b + 1] += 1
     for b in range(BUCKETS):
         counts[b + 1] += counts[b]
-    codes = np.empty((S, n), dtype=np.int8)
-    ubs = np.empty(S)
-    edge = np.empty(S)
-    sig_lb = np.empty(S)
     for j in range(S):
         b = bucket[j]
         k = counts[b]
@@ -1118,6 +1111,24 @@ def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, co
         for i in range(n - 1, -1, -1):
             codes[k, i] = s % 3
             s //= 3
+    return codes, ubs, edge, sig_lb
+
+
+@_jit
+def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
+    """The whole PGR branch-and-bound of a compiled grasp after :func:`state_bounds`.
+
+    The states whose bound ``ub`` beats ``best_in`` go through :func:`pgr_chunk` by buckets of
+    ``ub`` (best first, :func:`bucket_order`), with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
+
+    Returns ``(status, best, code, checked, feasible, solved)``: the best state (n,) if one
+    beats ``best_in`` (else an empty array) and its value, and the counters of
+    :func:`pgr_chunk`.
+    """
+    n = G.shape[1] // 3
+    codes, ubs, edge, sig_lb = bucket_order(ub, rmin, best_in, tiny, n)
+    if codes.shape[0] == 0:
+        return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0
     status, best, idx, checked, feasible, solved = pgr_chunk(
         codes, ubs, edge, sig_lb, best_in, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol
     )

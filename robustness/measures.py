@@ -25,7 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import kernels
+from . import kernels, kernels_nd
 from .distances import CONSTRAINT_NAMES
 from .engine import GraspModel, StateBatch
 from .errors import MissingDataError, RobustnessError, SolverError
@@ -261,10 +261,9 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
     if not feasible[0]:
         return _empty(model, PCRResult, NOT_IMMOBILISED)
     m = int(batch.m[0])
-    if solver == "auto" and model.compiled:
-        status, _, _, _, y1, _, _ = model.stick_solution
+    if solver == "auto" and model.compiled and model.stick_solution[0] != kernels_nd.UNSETTLED:
+        status, _, _, _, y, _, _ = model.stick_solution
         _check_bounded(status)
-        y = np.array([y1]) if m == 1 else np.zeros(0)
     elif solver == "auto" and m <= 1:
         e = batch.E[:, :, 0] if m == 1 else np.zeros_like(batch.t0)
         ar = affine_rows(model.rows, model.rows.applies(batch.codes), batch.t0, e)
@@ -396,6 +395,9 @@ class _Search:
     def compiled_state(self, code: np.ndarray) -> None:
         """Evaluate one state fully in compiled code (``model.compiled``)."""
         status, sigma, m, value, y, t0, e = self.model.solve_state(code)
+        if status == kernels_nd.UNSETTLED:
+            self.exact(code[None])
+            return
         self.checked += 1
         if status == kernels.SINGULAR:
             return
@@ -417,9 +419,15 @@ class _Search:
         """
         floors = [self.best_val] if self.best_val >= 0.0 else [0.0, self.best_val]
         for floor in floors:
-            status, best, code, checked, feasible, solved = kernels.pgr_search(
-                ub, rmin, floor, _TINY, *self.model.kernel_args, INNER_ATOL
-            )
+            unsettled = None
+            if self.model.q >= 2:
+                status, best, code, checked, feasible, solved, unsettled = kernels_nd.pgr_search_nd(
+                    ub, rmin, floor, _TINY, *self.model.kernel_args, INNER_ATOL
+                )
+            else:
+                status, best, code, checked, feasible, solved = kernels.pgr_search(
+                    ub, rmin, floor, _TINY, *self.model.kernel_args, INNER_ATOL
+                )
             _check_bounded(status)
             self.checked += checked
             self.feasible += feasible
@@ -427,6 +435,12 @@ class _Search:
             if code.size and best > self.best_val:
                 self.best_val = best
                 self.best = (code, None, None, None, None)
+            if unsettled is not None and unsettled.shape[0]:  # what the cutting planes left: Clarabel
+                self.checked -= unsettled.shape[0]
+                self.feasible -= unsettled.shape[0]
+                self.solved -= unsettled.shape[0]
+                self.exact(unsettled)
+            if self.best_val > floor or (code.size and best > floor):
                 return
 
     def exact(self, codes: np.ndarray) -> None:
@@ -497,9 +511,7 @@ class _Search:
             return _empty(self.model, PGRResult, NOT_IMMOBILISED, **counts)
         codes, sig, t0, E, y = self.best
         if t0 is None:  # found by the compiled kernels: the state's maps and maximiser again
-            _, sig, m, _, y1, t0, e = self.model.solve_state(codes)
-            E = e.reshape(-1, 1)[:, :m]
-            y = np.array([y1]) if m else np.zeros(0)
+            _, sig, _, _, y, t0, E = self.model.solve_state(codes)
         return _result_for_state(
             self.model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts
         )

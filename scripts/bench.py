@@ -504,6 +504,15 @@ def measure_random_grasp(snap: Any, repeat: int, quick: bool, exact: bool) -> di
     return row
 
 
+def warm_kernels() -> None:
+    """Compile (or load from numba's cache) every PGR kernel in this process, so that the forked
+    children that time the random grasps inherit them instead of compiling inside their cap."""
+    import robustness as rb
+
+    for q in sorted(set(SCALING_JOINTS)):
+        rb.potential_grasp_robustness(random_grasp(4, q, seed=1)[0])
+
+
 def bench_scaling(cfg: Config) -> dict[str, Any]:
     """PGR time and states on seeded random grasps for every (n, q); per-(n, q) medians and worst.
 
@@ -513,6 +522,7 @@ def bench_scaling(cfg: Config) -> dict[str, Any]:
     rows = []
     overran: dict[int, int] = {}  # q -> smallest n that overran (quick mode skips larger n)
     cap = CALL_TIMEOUT_S[cfg.quick]
+    warm_kernels()
     for n in cfg.contacts:
         for q in SCALING_JOINTS:
             grasps = []

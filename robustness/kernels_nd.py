@@ -1,0 +1,907 @@
+"""Compiled kernels for hands with two or three controllable joints (numba).
+
+With ``q >= 2`` joints a contact state's controllable internal forces ``F_a`` have up to ``q``
+dimensions, so its inner problem ``max_y d_min(t0 + E y)`` is no longer a line search
+(:func:`robustness.kernels.line_max`). Here it is solved exactly by cutting planes:
+
+* the distances that are linear in ``t`` (``d_c``, pyramidal faces) are kept as they are, and
+  every distance with a norm (the elliptic cone's ``d_f``, the force limit ``d_max``) is replaced
+  by tangent planes, ``||p|| >= u . p`` for unit ``u``, which over-estimate it;
+* the resulting linear program in ``(y, s)`` (at most four unknowns) is solved by a primal
+  simplex on its vertices (:func:`_lp`), whose value bounds the state's ``max_y d_min`` above;
+* the true ``d_min`` at the program's maximiser bounds it below; new tangent planes at that point
+  are added until the two bounds meet within ``atol`` (Kelley's method), or until the upper bound
+  cannot beat the incumbent of the search, which then discards the state.
+
+Before any of that, :func:`pgr_search_nd` discards most states with the same kind of program on
+the normal components alone (``d_c`` of every touching contact, no norms), which needs neither
+``E`` nor ``sigma``. The maps (eq. 5, 8, 12) follow :mod:`robustness.kernels` with ``q``
+columns; states that the cutting planes cannot settle are handed back for Clarabel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .kernels import (
+    OK,
+    PACKED,
+    SINGULAR,
+    UNBOUNDED,
+    _cho_solve,
+    _cholesky,
+    _eigvalsh6,
+    _jit,
+    _weights,
+    bucket_order,
+)
+from .maps import RANK_RTOL
+
+__all__ = ["QMAX", "joint_tables", "state_nd", "pgr_search_nd"]
+
+QMAX = 3
+"""Most controllable joints these kernels take (the linear programs have ``q + 1 <= 4`` unknowns) [-]."""
+
+LP_TOL = 1e-12
+"""Pivot and dual-sign tolerance of the vertex simplex, on unit-norm directions [-]."""
+
+LP_MAX_PIVOTS = 500
+"""Safety cap on the pivots of one linear program (a few are the rule) [-]."""
+
+KELLEY_ROUNDS = 300
+"""Safety cap on the rounds of tangent planes of one inner problem [-]."""
+
+MAX_CUTS = 4096
+"""Room for tangent planes of one inner problem (rows of the linear program) [-]."""
+
+_inline = njit(cache=True, nogil=True, error_model="numpy", inline="always")
+"""For small helpers called per row: inlined, so that no array argument is reference-counted per call."""
+
+# Status of the inner problem beyond kernels.OK / UNBOUNDED.
+PRUNED, UNSETTLED = 3, 4
+# Status of the linear program.
+_LP_OPT, _LP_ABOVE, _LP_RAY, _LP_STALL = 0, 1, 2, 3
+
+
+# ----------------------------------------------------------------------------- state maps
+@_jit
+def joint_tables(G, ks, J):
+    """Per contact i and state c, its share of ``G K_s J`` (6q, column by column) and of
+    ``J^T K_s J`` (q x q, row by row), packed (n, 3, 6q + q^2)."""
+    n = G.shape[1] // 3
+    q = J.shape[1]
+    TQ = np.zeros((n, 3, 6 * q + q * q))
+    for i in range(n):
+        for c in range(2):
+            for k in range(0 if c == 0 else 2, 3):
+                a = 3 * i + k
+                wa = ks[a]
+                for j in range(q):
+                    for r in range(6):
+                        TQ[i, c, 6 * j + r] += wa * G[r, a] * J[a, j]
+                    for m in range(q):
+                        TQ[i, c, 6 * q + q * j + m] += wa * J[a, j] * J[a, m]
+    return TQ
+
+
+@_jit
+def _solve_small(A, b, D, x, W):
+    """Solve the D x D system ``A x = b`` (Gaussian elimination with partial pivoting into the
+    scratch W (4, 5)); False if A is numerically singular."""
+    for i in range(D):
+        for j in range(D):
+            W[i, j] = A[i, j]
+        W[i, D] = b[i]
+    for col in range(D):
+        piv = col
+        big = abs(W[col, col])
+        for r in range(col + 1, D):
+            if abs(W[r, col]) > big:
+                big, piv = abs(W[r, col]), r
+        if not big > 0.0:
+            return False
+        if piv != col:
+            for j in range(D + 1):
+                W[col, j], W[piv, j] = W[piv, j], W[col, j]
+        inv = 1.0 / W[col, col]
+        for r in range(col + 1, D):
+            f = W[r, col] * inv
+            if f != 0.0:
+                for j in range(col, D + 1):
+                    W[r, j] -= f * W[col, j]
+    for i in range(D - 1, -1, -1):
+        s = W[i, D]
+        for j in range(i + 1, D):
+            s -= W[i, j] * x[j]
+        x[i] = s / W[i, i]
+    return True
+
+
+@_jit
+def _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
+    """Eq. 5 of one state up to the solves, with ``q`` joints (see :func:`robustness.kernels._factor`).
+
+    Into the scratch ``sc``: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
+    factor (L), ``G K_s J`` (GKJ, 6 x q), ``P = G K_s J N^-1`` (zero with rigid joints), ``x1 =
+    M^-1 w``, ``X = M^-1 G K_s J`` (q x 6), ``P^T x1`` and ``P^T X``, so that for every
+    direction a (``g_a`` the column of G, ``J_a`` the row of J)
+
+    * ``t0[a] = -wts[a] (g_a . x1 - J_a . P^T x1)``,
+    * column j of the ``F_a`` generator: ``wts[a] (J_aj - g_a . X_j + J_a . (P^T X)_j)``.
+
+    ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
+    Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails).
+    """
+    wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm = sc[:15]
+    n = code.shape[0]
+    q = GKJ.shape[1]
+    PQ = TQ.shape[2]
+    _weights(code, ks, wts)
+    acc[:] = 0.0
+    for i in range(n):
+        c = code[i]
+        if c == 2:
+            continue
+        for p in range(21):
+            acc[p] += T[i, c, p]
+        for p in range(PQ):
+            acc[PACKED + p] += TQ[i, c, p]
+    p = 0
+    for r in range(6):
+        for s in range(r, 6):
+            M[r, s] = acc[p]
+            p += 1
+    for j in range(q):
+        for r in range(6):
+            GKJ[r, j] = acc[PACKED + 6 * j + r]
+    if rigid:
+        P[:, :] = 0.0
+    else:
+        for j in range(q):
+            for m in range(q):
+                Nm[j, m] = acc[PACKED + 6 * q + q * j + m] + Rq[j, m]
+        for m in range(q):  # N^-1 column by column (N is symmetric positive definite)
+            for j in range(q):
+                rhs[j] = 1.0 if j == m else 0.0
+            if not _solve_small(Nm, rhs, q, col, Wsm):
+                return False
+            for j in range(q):
+                Ninv[j, m] = col[j]
+        for r in range(6):
+            for j in range(q):
+                s = 0.0
+                for m in range(q):
+                    s += GKJ[r, m] * Ninv[m, j]
+                P[r, j] = s
+        for r in range(6):
+            for s in range(r, 6):
+                v = 0.0
+                for j in range(q):
+                    v += P[r, j] * GKJ[s, j]
+                M[r, s] -= v
+    for r in range(6):
+        for s in range(r):
+            M[r, s] = M[s, r]
+    if not _cholesky(M, L):
+        return False
+    _cho_solve(L, w, x1)
+    for j in range(q):
+        for r in range(6):
+            rhs[r] = GKJ[r, j]
+        _cho_solve(L, rhs[:6], X[j])
+    for m in range(q):
+        s = 0.0
+        for r in range(6):
+            s += P[r, m] * x1[r]
+        px1[m] = s
+        for j in range(q):
+            s = 0.0
+            for r in range(6):
+                s += P[r, m] * X[j, r]
+            PX[m, j] = s
+    return True
+
+
+@_inline
+def _direction(a, G, J, sc, out):
+    """``t0[a]`` and the generators of ``F_a`` at direction a into ``out`` (q,) after
+    :func:`_factor_nd`; returns ``t0[a]``."""
+    wts, M, L, GKJ, P, x1, X, PX, px1 = sc[:9]
+    q = GKJ.shape[1]
+    wa = wts[a]
+    if wa == 0.0:
+        for j in range(q):
+            out[j] = 0.0
+        return 0.0
+    gx = 0.0
+    jp = 0.0
+    for r in range(6):
+        gx += G[r, a] * x1[r]
+    for m in range(q):
+        jp += J[a, m] * px1[m]
+    for j in range(q):
+        s = J[a, j]
+        for r in range(6):
+            s -= G[r, a] * X[j, r]
+        for m in range(q):
+            s += J[a, m] * PX[m, j]
+        out[j] = wa * s
+    return -wa * (gx - jp)
+
+
+@_jit
+def _basis(G, J, Rq, rigid, sc, t0, E, F, tmp):
+    """``t0`` (3n,) and an orthonormal basis E (3n, q) of ``F_a`` after :func:`_factor_nd`;
+    returns ``m = dim F_a``.
+
+    The generators are ``(I - G_K^R G) K_s J``, whose image is that of eq. 8's ``(I - G_K^R G) K J``
+    (``K J = K_s J N^-1 R_q``). Columns are taken greedily by largest remaining norm (Gram-Schmidt
+    with column pivoting, orthogonalised twice) while that norm exceeds :data:`RANK_RTOL` times the
+    Frobenius norm of ``K J``, scaled back to ``K J``'s columns.
+    """
+    wts, GKJ, Ninv = sc[0], sc[3], sc[11]
+    n3 = G.shape[1]
+    q = GKJ.shape[1]
+    ref = 0.0
+    for a in range(n3):
+        t0[a] = _direction(a, G, J, sc, tmp)
+        for j in range(q):
+            F[a, j] = tmp[j]
+    # to the columns of eq. 8: F C and K J = K_s J C, C = N^-1 R_q (identity with rigid joints)
+    if not rigid:
+        Cq = sc[15]
+        for j in range(q):
+            for m in range(q):
+                s = 0.0
+                for k in range(q):
+                    s += Ninv[j, k] * Rq[k, m]
+                Cq[j, m] = s
+        for a in range(n3):
+            for j in range(q):
+                tmp[j] = F[a, j]
+            for j in range(q):
+                s = 0.0
+                kj = 0.0
+                for m in range(q):
+                    s += tmp[m] * Cq[m, j]
+                    kj += J[a, m] * Cq[m, j]
+                F[a, j] = s
+                ref += (wts[a] * kj) ** 2
+    else:
+        for a in range(n3):
+            for j in range(q):
+                ref += (wts[a] * J[a, j]) ** 2
+    ref = math.sqrt(ref)
+    m = 0
+    used = np.zeros(q, dtype=np.bool_)
+    for _ in range(q):
+        kb, nb = -1, -1.0
+        for j in range(q):
+            if used[j]:
+                continue
+            s = 0.0
+            for a in range(n3):
+                s += F[a, j] * F[a, j]
+            if s > nb:
+                kb, nb = j, s
+        if kb < 0 or not math.sqrt(nb) > RANK_RTOL * ref:
+            break
+        used[kb] = True
+        inv = 1.0 / math.sqrt(nb)
+        for a in range(n3):
+            E[a, m] = F[a, kb] * inv
+        for _twice in range(2):
+            for k in range(m):
+                s = 0.0
+                for a in range(n3):
+                    s += E[a, k] * E[a, m]
+                for a in range(n3):
+                    E[a, m] -= s * E[a, k]
+            s = 0.0
+            for a in range(n3):
+                s += E[a, m] * E[a, m]
+            inv = 1.0 / math.sqrt(s)
+            for a in range(n3):
+                E[a, m] *= inv
+        for j in range(q):  # the remaining generators lose their component along E[:, m]
+            if used[j]:
+                continue
+            s = 0.0
+            for a in range(n3):
+                s += E[a, m] * F[a, j]
+            for a in range(n3):
+                F[a, j] -= s * E[a, m]
+        m += 1
+    for j in range(m, q):
+        for a in range(n3):
+            E[a, j] = 0.0
+    return m
+
+
+@_jit
+def _sigma_nd(G, J, scale, uniform_k, sc):
+    """Eq. 12 and ``sigma_max(G_K^R diag(s))`` after :func:`_factor_nd` (as
+    :func:`robustness.kernels.state_sigma`); NaN where eq. 12 fails."""
+    wts, M, L, GKJ, P = sc[:5]
+    q = GKJ.shape[1]
+    a6 = np.empty((6, 6))
+    lam = _eigvalsh6(M, a6)
+    if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
+        return np.nan
+    unit = True
+    for i in range(6):
+        if scale[i] != 1.0:
+            unit = False
+    if uniform_k > 0.0:
+        if unit:
+            return math.sqrt(uniform_k / lam[0])
+        Ms = np.empty((6, 6))
+        for i in range(6):
+            for j in range(6):
+                Ms[i, j] = M[i, j] / (scale[i] * scale[j])
+        return math.sqrt(uniform_k / _eigvalsh6(Ms, a6)[0])
+    n3 = G.shape[1]
+    cols = np.empty((6, n3))
+    e = np.zeros(6)
+    x = np.empty(6)
+    px = np.empty(q)
+    for j in range(6):
+        e[:] = 0.0
+        e[j] = scale[j]
+        _cho_solve(L, e, x)
+        for m in range(q):
+            s = 0.0
+            for r in range(6):
+                s += P[r, m] * x[r]
+            px[m] = s
+        for a in range(n3):  # K G^T x = W (G^T x - J P^T x)
+            s = 0.0
+            for r in range(6):
+                s += G[r, a] * x[r]
+            for m in range(q):
+                s -= J[a, m] * px[m]
+            cols[j, a] = wts[a] * s
+    H = np.empty((6, 6))
+    for i in range(6):
+        for j in range(i, 6):
+            s = 0.0
+            for a in range(n3):
+                s += cols[i, a] * cols[j, a]
+            H[i, j] = s
+            H[j, i] = s
+    return math.sqrt(_eigvalsh6(H, a6)[5])
+
+
+def _scratch_nd(n3, q):
+    """Scratch arrays of :func:`_factor_nd` (a tuple, in its order)."""
+    return (
+        np.empty(n3),
+        np.empty((6, 6)),
+        np.empty((6, 6)),
+        np.empty((6, q)),
+        np.empty((6, q)),
+        np.empty(6),
+        np.empty((q, 6)),
+        np.empty((q, q)),
+        np.empty(q),
+        np.empty(PACKED + 6 * q + q * q),
+        np.empty((q, q)),
+        np.empty((q, q)),
+        np.empty(6),
+        np.empty(4),
+        np.empty((4, 5)),
+        np.empty((q, q)),
+    )
+
+
+_scratch_nd = _jit(_scratch_nd)
+
+
+# ------------------------------------------------------------------- the linear program
+@_jit
+def _inverse(A, D, Ainv, W):
+    """``Ainv = A^-1`` of the D x D matrix A (Gauss-Jordan with partial pivoting, W (4, 5)
+    scratch, one column at a time); False if A is numerically singular."""
+    e = np.zeros(4)
+    col = np.zeros(4)
+    for c in range(D):
+        for r in range(D):
+            e[r] = 1.0 if r == c else 0.0
+        if not _solve_small(A, e, D, col, W):
+            return False
+        for r in range(D):
+            Ainv[r, c] = col[r]
+    return True
+
+
+@_inline
+def _ratio(A, b, nc, m, x, act, na, d):
+    """Ratio test along d (m + 1,) from x: the first row ``s <= A_j . y + b_j`` that stops the
+    move (smallest index on ties) and the step; ``(-1, inf)`` if none does."""
+    best_t, best_j = np.inf, -1
+    for j in range(nc):
+        skip = False
+        for k in range(na):
+            if act[k] == j:
+                skip = True
+        if skip:
+            continue
+        gd = d[m]
+        gx = x[m]
+        for k in range(m):
+            gd -= A[j, k] * d[k]
+            gx -= A[j, k] * x[k]
+        if gd > LP_TOL:
+            t = max(b[j] - gx, 0.0) / gd
+            if t < best_t:
+                best_t, best_j = t, j
+    return best_j, best_t
+
+
+@_jit
+def _lp(A, b, nc, m, x, act, floor, d, lp):
+    """``max s`` subject to ``s <= A_j . y + b_j`` (j < nc, y in R^m), from the point whose y is
+    ``x[:m]`` (x (4,) receives ``(y, s)``): a move to a vertex, then the primal simplex over
+    vertices (Bland's rule: it cannot cycle).
+
+    Returns ``_LP_OPT`` (x optimal), ``_LP_ABOVE`` (x feasible with ``s > floor``: stopped early),
+    ``_LP_RAY`` (the objective grows without bound along d, or some direction changes nothing
+    while no row bounds it; d (4,) holds it) or ``_LP_STALL`` (pivot cap).
+    """
+    Ws, B, Bt, lam, rhs = lp
+    D = m + 1
+    s = np.inf
+    j0 = -1
+    for j in range(nc):
+        v = b[j]
+        for k in range(m):
+            v += A[j, k] * x[k]
+        if v < s:
+            s, j0 = v, j
+    if j0 < 0:
+        for k in range(D):
+            d[k] = 1.0 if k == m else 0.0
+        return _LP_RAY
+    x[m] = s
+    act[0] = j0
+    na = 1
+    if s > floor:
+        return _LP_ABOVE
+    # to a vertex: along the steepest ascent that keeps the active rows tight
+    while na < D:
+        for k in range(na):  # orthonormal rows of the active constraints (g_j = (-A_j, 1))
+            for c in range(D):
+                B[k, c] = -A[act[k], c] if c < m else 1.0
+            for _twice in range(2):
+                for l in range(k):
+                    dot = 0.0
+                    for c in range(D):
+                        dot += B[k, c] * B[l, c]
+                    for c in range(D):
+                        B[k, c] -= dot * B[l, c]
+                nrm = 0.0
+                for c in range(D):
+                    nrm += B[k, c] * B[k, c]
+                nrm = math.sqrt(nrm)
+                for c in range(D):
+                    B[k, c] /= nrm
+        two_sided = False
+        best_norm = -1.0
+        for trial in range(D + 1):  # the objective first, then the axes of y
+            for c in range(D):
+                rhs[c] = 0.0
+            rhs[m if trial == 0 else trial - 1] = 1.0
+            for k in range(na):
+                dot = 0.0
+                for c in range(D):
+                    dot += B[k, c] * rhs[c]
+                for c in range(D):
+                    rhs[c] -= dot * B[k, c]
+            nrm = 0.0
+            for c in range(D):
+                nrm += rhs[c] * rhs[c]
+            nrm = math.sqrt(nrm)
+            if trial == 0 and nrm > math.sqrt(LP_TOL):
+                for c in range(D):
+                    d[c] = rhs[c] / nrm
+                break
+            if trial > 0 and nrm > best_norm:
+                best_norm = nrm
+                two_sided = True
+                for c in range(D):
+                    d[c] = rhs[c] / nrm
+        jb, t = _ratio(A, b, nc, m, x, act, na, d)
+        if jb < 0 and two_sided:
+            for c in range(D):
+                d[c] = -d[c]
+            jb, t = _ratio(A, b, nc, m, x, act, na, d)
+        if jb < 0:
+            return _LP_RAY
+        for c in range(D):
+            x[c] += t * d[c]
+        act[na] = jb
+        na += 1
+        if x[m] > floor:
+            return _LP_ABOVE
+    # B^-1 of the vertex's rows (Gauss-Jordan), then pivots with rank-one updates of it:
+    # lam = B^-T e_s is row m of B^-1, the edge leaving row k is -B^-1 e_k.
+    for k in range(D):
+        for c in range(D):
+            B[k, c] = -A[act[k], c] if c < m else 1.0
+    if not _inverse(B, D, Bt, Ws):
+        return _LP_STALL
+    g = rhs
+    for _ in range(LP_MAX_PIVOTS):
+        leave = -1
+        for k in range(D):
+            if Bt[m, k] < -LP_TOL and (leave < 0 or act[k] < act[leave]):
+                leave = k
+        if leave < 0:
+            return _LP_OPT
+        nrm = 0.0
+        for c in range(D):
+            d[c] = -Bt[c, leave]
+            nrm += d[c] * d[c]
+        nrm = math.sqrt(nrm)
+        for c in range(D):
+            d[c] /= nrm
+        jb, t = _ratio(A, b, nc, m, x, act, D, d)
+        if jb < 0:
+            return _LP_RAY
+        for c in range(D):
+            x[c] += t * d[c]
+            g[c] = -A[jb, c] if c < m else 1.0
+        for c in range(D):  # v = g^T B^-1
+            v = 0.0
+            for r in range(D):
+                v += g[r] * Bt[r, c]
+            lam[c] = v
+        piv = lam[leave]
+        for c in range(D):
+            f = (lam[c] - (1.0 if c == leave else 0.0)) / piv
+            if f != 0.0:
+                for r in range(D):
+                    Bt[r, c] -= Bt[r, leave] * f if c != leave else 0.0
+        for r in range(D):
+            Bt[r, leave] /= piv
+        act[leave] = jb
+        if x[m] > floor:
+            return _LP_ABOVE
+    return _LP_STALL
+
+
+def _lp_scratch():
+    """Scratch of :func:`_lp`."""
+    return (np.empty((4, 5)), np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4))
+
+
+_lp_scratch = _jit(_lp_scratch)
+
+
+# --------------------------------------------------------------- the inner problem in R^m
+@_jit
+def plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows):
+    """The rows that apply in state ``code`` as functions of ``y`` (m,): row k's distance is
+    ``al + be . y - c ||T0 + TE y||`` (``c = 0``: linear). ``rows = (al, be, c, T0, TE)`` of
+    shapes (r,), (r, 3), (r,), (r, 3), (r, 3, 3); the norm's unused components are zero.
+    Returns how many rows apply."""
+    al, be, cc, T0, TE = rows
+    nr = 0
+    for r in range(contact.shape[0]):
+        i = contact[r]
+        st = code[i]
+        if not (st == 0 or (st == 1 and kind[r] != 1)):
+            continue
+        al[nr] = rb[r]
+        for k in range(3):
+            al[nr] += ra[r, k] * t0[3 * i + k]
+        for j in range(3):
+            v = 0.0
+            if j < m:
+                for k in range(3):
+                    v += ra[r, k] * E[3 * i + k, j]
+            be[nr, j] = v
+        cc[nr] = rc[r] if rnorm[r] != 0 else 0.0
+        for k in range(3):
+            on = rnorm[r] == 2 or (rnorm[r] == 1 and k < 2)
+            T0[nr, k] = t0[3 * i + k] if on else 0.0
+            for j in range(3):
+                TE[nr, k, j] = E[3 * i + k, j] if (on and j < m) else 0.0
+        nr += 1
+    return nr
+
+
+@_inline
+def _row_value(rows, k, y, m, p):
+    """Distance of row k at y, with the normed part ``T0 + TE y`` into p (3,)."""
+    al, be, cc, T0, TE = rows
+    v = al[k]
+    for j in range(m):
+        v += be[k, j] * y[j]
+    if cc[k] == 0.0:
+        return v
+    nrm = 0.0
+    for c in range(3):
+        s = T0[k, c]
+        for j in range(m):
+            s += TE[k, c, j] * y[j]
+        p[c] = s
+        nrm += s * s
+    return v - cc[k] * math.sqrt(nrm)
+
+
+@_inline
+def _cut(rows, k, u, m, A, b, nc):
+    """Row nc of the program: row k with its norm replaced by ``u . (T0 + TE y)`` (u unit)."""
+    al, be, cc, T0, TE = rows
+    c = cc[k]
+    v = al[k]
+    for t in range(3):
+        v -= c * u[t] * T0[k, t]
+    b[nc] = v
+    for j in range(3):
+        s = be[k, j] if j < m else 0.0
+        if j < m:
+            for t in range(3):
+                s -= c * u[t] * TE[k, t, j]
+        A[nc, j] = s
+
+
+@_jit
+def plane_max(rows, nr, m, floor, atol, y, work):
+    """``max_y min_k d_k(y)`` over y in R^m by tangent planes (Kelley's method); see the module.
+
+    Args:
+        rows, nr: From :func:`plane_rows`.
+        m: Dimension of y (0 to 3).
+        floor: Stop as soon as the upper bound is at most this [N] (``-inf``: never).
+        atol: Gap between the bounds at which the value is exact [N].
+        y: (3,) receives the maximiser found.
+        work: ``(A, b, lp)``: rows of the program (MAX_CUTS, 3), (MAX_CUTS,) and :func:`_lp`'s scratch.
+
+    Returns:
+        ``(status, lb, ub)``: ``OK`` (``ub - lb <= atol``), ``PRUNED`` (``ub <= floor``),
+        ``UNBOUNDED`` (no row bounds some direction of y) or ``UNSETTLED`` (a cap was reached);
+        ``lb`` is ``d_min`` at y and ``ub`` a bound on the maximum.
+    """
+    A, b, lp = work
+    x = np.zeros(4)
+    d = np.zeros(4)
+    act = np.zeros(4, dtype=np.int64)
+    p = np.zeros(3)
+    u = np.zeros(3)
+    yk = np.zeros(3)
+    nc = 0
+    for k in range(nr):  # linear rows as they are, normed ones tangent at y = 0
+        _row_value(rows, k, yk, m, p)
+        _unit(p, u)
+        _cut(rows, k, u, m, A, b, nc)
+        nc += 1
+    lb, ub = -np.inf, np.inf
+    for j in range(3):
+        y[j] = 0.0
+    for _ in range(KELLEY_ROUNDS):
+        for j in range(m):
+            x[j] = yk[j]
+        status = _lp(A, b, nc, m, x, act, np.inf, d, lp)
+        if status == _LP_STALL:
+            return UNSETTLED, lb, ub
+        if status == _LP_RAY:  # planes along the ray bound it (a force limit grows along any ray)
+            added = 0
+            for k in range(nr):
+                if rows[2][k] == 0.0 or nc >= A.shape[0]:
+                    continue
+                nrm = 0.0
+                for c in range(3):
+                    s = 0.0
+                    for j in range(m):
+                        s += rows[4][k, c, j] * d[j]
+                    p[c] = s
+                    nrm += s * s
+                if nrm > LP_TOL * LP_TOL:
+                    _unit(p, u)
+                    _cut(rows, k, u, m, A, b, nc)
+                    nc += 1
+                    added += 1
+            if added == 0:
+                return UNBOUNDED, lb, ub
+            continue
+        ub = min(ub, x[m])
+        if ub <= floor:
+            return PRUNED, lb, ub
+        for j in range(m):
+            yk[j] = x[j]
+        v = np.inf
+        for k in range(nr):
+            v = min(v, _row_value(rows, k, yk, m, p))
+        if v > lb:
+            lb = v
+            for j in range(m):
+                y[j] = yk[j]
+        if ub - lb <= atol:
+            return OK, lb, ub
+        for k in range(nr):  # a plane at y for every normed row that the program over-estimates there
+            if rows[2][k] == 0.0:
+                continue
+            if _row_value(rows, k, yk, m, p) < x[m] - 0.5 * atol:
+                if nc >= A.shape[0]:
+                    return UNSETTLED, lb, ub
+                _unit(p, u)
+                _cut(rows, k, u, m, A, b, nc)
+                nc += 1
+    return UNSETTLED, lb, ub
+
+
+@_inline
+def _unit(p, u):
+    """``u = p / ||p||`` (the normal axis when p = 0: any unit vector gives a valid plane)."""
+    nrm = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+    if nrm > 0.0:
+        for c in range(3):
+            u[c] = p[c] / nrm
+    else:
+        u[0], u[1], u[2] = 0.0, 0.0, 1.0
+
+
+# --------------------------------------------------------------------------- PCR and PGR
+def _state_scratch(n3, q, R):
+    """Scratch of one state's maps and inner problem."""
+    rows = (np.empty(R), np.empty((R, 3)), np.empty(R), np.empty((R, 3)), np.empty((R, 3, 3)))
+    work = (np.empty((MAX_CUTS, 3)), np.empty(MAX_CUTS), _lp_scratch())
+    return rows, work, np.empty((n3, q)), np.empty(max(q, 1))
+
+
+_state_scratch = _jit(_state_scratch)
+
+
+@_jit
+def state_nd(code, T, TQ, G, ks, J, Rq, rigid, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
+    """One state's maps and inner problem: ``(status, sigma, m, value, y, t0, E)``, y (3,) and
+    E (3n, 3) padded with zeros beyond m. ``status``: ``SINGULAR`` (eq. 12 fails), ``OK``,
+    ``UNBOUNDED`` or ``UNSETTLED`` (value is then only a lower bound)."""
+    n3 = G.shape[1]
+    q = J.shape[1]
+    sc = _scratch_nd(n3, q)
+    rows, work, F, tmp = _state_scratch(n3, q, contact.shape[0])
+    t0 = np.zeros(n3)
+    E = np.zeros((n3, 3))
+    y = np.zeros(3)
+    if not _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
+        return SINGULAR, np.nan, 0, np.nan, y, t0, E
+    m = _basis(G, J, Rq, rigid, sc, t0, E, F, tmp)
+    sigma = _sigma_nd(G, J, scale, uniform_k, sc)
+    if not math.isfinite(sigma):
+        return SINGULAR, sigma, m, np.nan, y, t0, E
+    nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
+    status, lb, _ = plane_max(rows, nr, m, -np.inf, atol, y, work)
+    return status, sigma, m, lb, y, t0, E
+
+
+@_jit
+def normal_rows(kind, ra, rb, rc, rnorm):
+    """Per constraint row, an upper bound of its distance by the normal component alone:
+    ``d <= slope p_z + off`` (``||p|| >= p_z``, ``||p_t|| >= 0``). Rows whose linear part has
+    tangential components get no bound (``usable`` False)."""
+    R = kind.shape[0]
+    slope = np.zeros(R)
+    off = np.zeros(R)
+    usable = np.zeros(R, dtype=np.bool_)
+    for r in range(R):
+        if ra[r, 0] != 0.0 or ra[r, 1] != 0.0:
+            continue
+        usable[r] = True
+        slope[r] = ra[r, 2] - (rc[r] if rnorm[r] == 2 else 0.0)
+        off[r] = rb[r]
+    return slope, off, usable
+
+
+@_jit
+def _normals_below_nd(code, G, J, sc, tau, contact, kind, nrows, An, bn, g, pz, x, act, d, lp):
+    """After :func:`_factor_nd`: True if no force of the state's affine set ``t0 + span(F_a)``
+    has every distance of its touching contacts above ``tau`` [N], judged on the normal
+    components alone through :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <=
+    f - p_z``): a linear program in the ``q`` generators, which need not be independent. The
+    same certificate as :func:`robustness.kernels.normals_below`, with the force limits added."""
+    slope, off, usable = nrows
+    q = J.shape[1]
+    for i in range(code.shape[0]):
+        if code[i] == 2:
+            continue
+        pz[i, q] = _direction(3 * i + 2, G, J, sc, g)
+        for j in range(q):
+            pz[i, j] = g[j]
+    nn = 0
+    for r in range(contact.shape[0]):
+        i = contact[r]
+        st = code[i]
+        if not usable[r] or not (st == 0 or (st == 1 and kind[r] != 1)):
+            continue
+        k = slope[r]
+        bn[nn] = k * pz[i, q] + off[r]
+        for j in range(q):
+            An[nn, j] = k * pz[i, j]
+        nn += 1
+    for j in range(4):
+        x[j] = 0.0
+    status = _lp(An, bn, nn, q, x, act, tau, d, lp)
+    return status == _LP_OPT and x[q] <= tau
+
+
+@_jit
+def pgr_search_nd(
+    ub, rmin, best_in, tiny, T, TQ, G, ks, J, Rq, rigid, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol
+):
+    """The PGR branch-and-bound of a grasp with 2 or 3 joints after
+    :func:`robustness.kernels.state_bounds`, by buckets of ``ub`` (best first).
+
+    A state whose bound beats the incumbent is factored; if the incumbent is not negative,
+    :func:`_normals_below_nd` may discard it; else its ``E`` and ``sigma`` are formed, the caps
+    bound is retried with the exact sigma, and :func:`plane_max` solves its inner problem or
+    proves that it cannot beat the incumbent.
+
+    Returns ``(status, best, code, checked, feasible, solved, unsettled)``: the best state
+    (n,) if one beats ``best_in`` (else an empty array) and its value; counters as
+    :func:`robustness.kernels.pgr_chunk`; the codes (u, n) of the states whose inner problem
+    the planes did not settle (the caller must solve them otherwise).
+    """
+    n3 = G.shape[1]
+    n = n3 // 3
+    q = J.shape[1]
+    codes, ubs, edge, sig_lb = bucket_order(ub, rmin, best_in, tiny, n)
+    S = codes.shape[0]
+    sc = _scratch_nd(n3, q)
+    rows, work, F, tmp = _state_scratch(n3, q, contact.shape[0])
+    lp = work[2]
+    R = contact.shape[0]
+    nrows = normal_rows(kind, ra, rb, rc, rnorm)
+    An = np.zeros((R, 3))
+    bn = np.zeros(R)
+    pz = np.zeros((n, q + 1))
+    g = np.zeros(q)
+    x = np.zeros(4)
+    d = np.zeros(4)
+    act = np.zeros(4, dtype=np.int64)
+    t0 = np.zeros(n3)
+    E = np.zeros((n3, 3))
+    y = np.zeros(3)
+    unsettled = np.zeros(S, dtype=np.bool_)
+    best, best_idx = best_in, -1
+    checked = feasible = solved = 0
+    for s in range(S):
+        if not edge[s] > best:
+            break
+        if not ubs[s] > best:
+            continue
+        code = codes[s]
+        if not _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
+            checked += 1  # no Cholesky factor: eq. 12 fails
+            continue
+        if best >= 0.0 and _normals_below_nd(
+            code, G, J, sc, best * sig_lb[s], contact, kind, nrows, An, bn, g, pz, x, act, d, lp
+        ):
+            continue  # its value cannot beat the incumbent (d_min <= best sigma_lb)
+        m = _basis(G, J, Rq, rigid, sc, t0, E, F, tmp)
+        sigma = _sigma_nd(G, J, scale, uniform_k, sc)
+        checked += 1
+        if not math.isfinite(sigma):
+            continue
+        feasible += 1
+        if not ubs[s] * sig_lb[s] / sigma > best:
+            continue  # the caps bound D(C) / sigma with the exact sigma
+        nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
+        floor = best * sigma if best > -np.inf else -np.inf
+        status, lb, _ = plane_max(rows, nr, m, floor, atol, y, work)
+        solved += 1
+        if status == UNBOUNDED:
+            return UNBOUNDED, best_in, np.empty(0, dtype=np.int8), checked, feasible, solved, codes[:0]
+        if status == PRUNED:
+            continue
+        if status == UNSETTLED:
+            unsettled[s] = True
+        if lb / sigma > best:  # a value the state reaches (exact when OK)
+            best, best_idx = lb / sigma, s
+    code = codes[best_idx].copy() if best_idx >= 0 else np.empty(0, dtype=np.int8)
+    return OK, best, code, checked, feasible, solved, codes[np.flatnonzero(unsettled)]
