@@ -36,7 +36,6 @@ from .kernels import (
     _eigvalsh6,
     _jit,
     _weights,
-    bucket_order,
 )
 from .maps import RANK_RTOL
 
@@ -122,6 +121,15 @@ def _solve_small(A, b, D, x, W):
 
 @_jit
 def _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
+    """:func:`_factor_arrays` with the scratch tuple of :func:`_scratch_nd`."""
+    wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm = sc[:15]
+    return _factor_arrays(
+        code, T, TQ, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm
+    )
+
+
+@_jit
+def _factor_arrays(code, T, TQ, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm):
     """Eq. 5 of one state up to the solves, with ``q`` joints (see :func:`robustness.kernels._factor`).
 
     Into the scratch ``sc``: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
@@ -135,7 +143,6 @@ def _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
     ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
     Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails).
     """
-    wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm = sc[:15]
     n = code.shape[0]
     q = GKJ.shape[1]
     PQ = TQ.shape[2]
@@ -230,6 +237,36 @@ def _direction(a, G, J, sc, out):
             s += J[a, m] * PX[m, j]
         out[j] = wa * s
     return -wa * (gx - jp)
+
+
+@_jit
+def _generators(code, G, J, wts, x1, X, PX, px1, t0, F):
+    """After :func:`_factor_nd`: ``t0`` (3n,) and the generators F (3n, q) of ``F_a`` (see
+    :func:`_direction`, here with explicit arrays); zero rows for detached contacts."""
+    q = J.shape[1]
+    for i in range(code.shape[0]):
+        for k in range(3):
+            a = 3 * i + k
+            wa = wts[a]
+            if wa == 0.0:
+                t0[a] = 0.0
+                for j in range(q):
+                    F[a, j] = 0.0
+                continue
+            gx = 0.0
+            for r in range(6):
+                gx += G[r, a] * x1[r]
+            jp = 0.0
+            for m in range(q):
+                jp += J[a, m] * px1[m]
+            t0[a] = -wa * (gx - jp)
+            for j in range(q):
+                v = J[a, j]
+                for r in range(6):
+                    v -= G[r, a] * X[j, r]
+                for m in range(q):
+                    v += J[a, m] * PX[m, j]
+                F[a, j] = wa * v
 
 
 @_jit
@@ -442,7 +479,7 @@ def _ratio(A, b, nc, m, x, act, na, d):
 
 
 @_jit
-def _lp(A, b, nc, m, x, act, floor, d, lp):
+def _lp(A, b, nc, m, x, act, floor, d, Ws, B, Bt, lam, rhs):
     """``max s`` subject to ``s <= A_j . y + b_j`` (j < nc, y in R^m), from the point whose y is
     ``x[:m]`` (x (4,) receives ``(y, s)``): a move to a vertex, then the primal simplex over
     vertices (Bland's rule: it cannot cycle).
@@ -451,7 +488,6 @@ def _lp(A, b, nc, m, x, act, floor, d, lp):
     ``_LP_RAY`` (the objective grows without bound along d, or some direction changes nothing
     while no row bounds it; d (4,) holds it) or ``_LP_STALL`` (pivot cap).
     """
-    Ws, B, Bt, lam, rhs = lp
     D = m + 1
     s = np.inf
     j0 = -1
@@ -651,7 +687,7 @@ def _cut(rows, k, u, m, A, b, nc):
 
 
 @_jit
-def plane_max(rows, nr, m, floor, atol, y, work):
+def plane_max(rows, nr, m, floor, atol, y, work, axes=False, rounds=KELLEY_ROUNDS):
     """``max_y min_k d_k(y)`` over y in R^m by tangent planes (Kelley's method); see the module.
 
     Args:
@@ -661,6 +697,8 @@ def plane_max(rows, nr, m, floor, atol, y, work):
         atol: Gap between the bounds at which the value is exact [N].
         y: (3,) receives the maximiser found.
         work: ``(A, b, lp)``: rows of the program (MAX_CUTS, 3), (MAX_CUTS,) and :func:`_lp`'s scratch.
+        axes: Also start with the planes of every normed row along the contact frame's axes.
+        rounds: Most rounds of planes.
 
     Returns:
         ``(status, lb, ub)``: ``OK`` (``ub - lb <= atol``), ``PRUNED`` (``ub <= floor``),
@@ -680,13 +718,22 @@ def plane_max(rows, nr, m, floor, atol, y, work):
         _unit(p, u)
         _cut(rows, k, u, m, A, b, nc)
         nc += 1
+        if not axes or rows[2][k] == 0.0 or nc + 6 > A.shape[0]:
+            continue
+        full = rows[3][k, 2] != 0.0 or rows[4][k, 2, 0] != 0.0 or rows[4][k, 2, 1] != 0.0 or rows[4][k, 2, 2] != 0.0
+        for axis in range(3 if full else 2):
+            for sign in (-1.0, 1.0):
+                u[0], u[1], u[2] = 0.0, 0.0, 0.0
+                u[axis] = sign
+                _cut(rows, k, u, m, A, b, nc)
+                nc += 1
     lb, ub = -np.inf, np.inf
     for j in range(3):
         y[j] = 0.0
-    for _ in range(KELLEY_ROUNDS):
+    for _ in range(rounds):
         for j in range(m):
             x[j] = yk[j]
-        status = _lp(A, b, nc, m, x, act, np.inf, d, lp)
+        status = _lp(A, b, nc, m, x, act, np.inf, d, *lp)
         if status == _LP_STALL:
             return UNSETTLED, lb, ub
         if status == _LP_RAY:  # planes along the ray bound it (a force limit grows along any ray)
@@ -799,35 +846,168 @@ def normal_rows(kind, ra, rb, rc, rnorm):
 
 
 @_jit
-def _normals_below_nd(code, G, J, sc, tau, contact, kind, nrows, An, bn, g, pz, x, act, d, lp):
-    """After :func:`_factor_nd`: True if no force of the state's affine set ``t0 + span(F_a)``
-    has every distance of its touching contacts above ``tau`` [N], judged on the normal
-    components alone through :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <=
-    f - p_z``): a linear program in the ``q`` generators, which need not be independent. The
-    same certificate as :func:`robustness.kernels.normals_below`, with the force limits added."""
-    slope, off, usable = nrows
-    q = J.shape[1]
+def _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, contact, kind, slope, off, usable, An, bn, rowid, pos, pz):
+    """After :func:`_factor_nd`: the rows ``s <= An_j . y + bn_j`` of the normal-component
+    program of :func:`_normals_below_nd` (``rowid``: their constraint rows; ``pos``: the inverse
+    map, -1 for rows that do not apply), from the normal columns ``Gn`` (n, 6) of G and rows
+    ``Jn`` (n, q) of J (see :func:`_direction`). Returns how many rows."""
+    q = Jn.shape[1]
     for i in range(code.shape[0]):
         if code[i] == 2:
             continue
-        pz[i, q] = _direction(3 * i + 2, G, J, sc, g)
+        wa = wts[3 * i + 2]
+        gx = 0.0
+        for r in range(6):
+            gx += Gn[i, r] * x1[r]
+        jp = 0.0
+        for m in range(q):
+            jp += Jn[i, m] * px1[m]
+        pz[i, q] = -wa * (gx - jp)
         for j in range(q):
-            pz[i, j] = g[j]
+            v = Jn[i, j]
+            for r in range(6):
+                v -= Gn[i, r] * X[j, r]
+            for m in range(q):
+                v += Jn[i, m] * PX[m, j]
+            pz[i, j] = wa * v
     nn = 0
     for r in range(contact.shape[0]):
         i = contact[r]
         st = code[i]
+        pos[r] = -1
         if not usable[r] or not (st == 0 or (st == 1 and kind[r] != 1)):
             continue
         k = slope[r]
         bn[nn] = k * pz[i, q] + off[r]
         for j in range(q):
             An[nn, j] = k * pz[i, j]
+        rowid[nn] = r
+        pos[r] = nn
         nn += 1
-    for j in range(4):
-        x[j] = 0.0
-    status = _lp(An, bn, nn, q, x, act, tau, d, lp)
-    return status == _LP_OPT and x[q] <= tau
+    return nn
+
+
+@_jit
+def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
+    """Dual simplex on the program ``max s, s <= An_j . y + bn_j`` from the constraint rows
+    ``basis`` (an optimal basis of an earlier state's program): +1 if a dual-feasible basis
+    proves ``max s <= tau``, 0 if an optimal vertex has ``s > tau``, -1 if the start is not
+    dual feasible (or a cap is hit): decide otherwise. ``act`` receives the final basis.
+
+    Every dual-feasible basis bounds the maximum above by its vertex's ``s`` (weak duality), and
+    the dual simplex lowers that bound at every pivot, so it stops as soon as it is below tau.
+    """
+    D = m + 1
+    for k in range(D):
+        r = basis[k]
+        if r < 0 or pos[r] < 0:
+            return -1
+        act[k] = pos[r]
+        for c in range(D):
+            B[k, c] = -An[act[k], c] if c < m else 1.0
+    if not _inverse(B, D, Bt, Ws):
+        return -1
+    for k in range(D):
+        if Bt[m, k] < -LP_TOL:
+            return -1
+    for _ in range(LP_MAX_PIVOTS):
+        for c in range(D):  # the vertex: B x = b_B
+            v = 0.0
+            for k in range(D):
+                v += Bt[c, k] * bn[act[k]]
+            x[c] = v
+        if x[m] <= tau:
+            return 1
+        jb, worst = -1, LP_TOL
+        for j in range(nn):  # the most violated row enters
+            v = x[m] - bn[j]
+            for c in range(m):
+                v -= An[j, c] * x[c]
+            if v > worst:
+                jb, worst = j, v
+        if jb < 0:
+            return 0
+        for c in range(D):
+            rhs[c] = -An[jb, c] if c < m else 1.0
+        for c in range(D):  # beta = g^T B^-1
+            v = 0.0
+            for r in range(D):
+                v += rhs[r] * Bt[r, c]
+            lam[c] = v
+        leave, ratio = -1, np.inf
+        for k in range(D):  # the dual ratio test keeps the multipliers non-negative
+            if lam[k] > LP_TOL:
+                t = max(Bt[m, k], 0.0) / lam[k]
+                if t < ratio:
+                    leave, ratio = k, t
+        if leave < 0:
+            return -1
+        piv = lam[leave]
+        for c in range(D):
+            if c != leave:
+                f = lam[c] / piv
+                if f != 0.0:
+                    for r in range(D):
+                        Bt[r, c] -= Bt[r, leave] * f
+        for r in range(D):
+            Bt[r, leave] /= piv
+        act[leave] = jb
+    return -1
+
+
+@_jit
+def _normals_below_nd(An, bn, nn, q, rowid, pos, basis, tau, x, act, d, Ws, B, Bt, lam, rhs):
+    """True if no force of the state's affine set ``t0 + span(F_a)`` has every distance of its
+    touching contacts above ``tau`` [N], judged on the normal components alone through
+    :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <= f - p_z``), from the rows
+    of :func:`_normal_program`: a linear program in the ``q`` generators (which need not be
+    independent). The same certificate as :func:`robustness.kernels.normals_below`, with the
+    force limits added.
+
+    The dual simplex starts from ``basis`` (constraint rows of the last optimal basis, updated
+    here); where that basis does not apply, the primal simplex :func:`_lp` decides.
+    """
+    verdict = _dual_below(An, bn, nn, q, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs)
+    if verdict < 0:
+        for j in range(4):
+            x[j] = 0.0
+        status = _lp(An, bn, nn, q, x, act, tau, d, Ws, B, Bt, lam, rhs)
+        if status != _LP_OPT:
+            return False
+        verdict = 1 if x[q] <= tau else 0
+    for k in range(q + 1):
+        basis[k] = rowid[act[k]]
+    return verdict == 1
+
+
+PRE_ROUNDS = 2
+"""Rounds of planes of the search's second certificate (every constraint, before E and sigma) [-]."""
+
+LEADERS = 2048
+"""States of the best caps bounds searched first, best first, to set a strong incumbent before
+the rest are visited in index order (where consecutive states share most contacts, so that the
+last optimal basis of the normal-component program is a good start for the next) [-]."""
+
+
+@_jit
+def _visiting_order(ub, best_in):
+    """The states whose bound beats ``best_in``: the :data:`LEADERS` best bounds (best first),
+    then the others in index order."""
+    cand = np.flatnonzero(ub > best_in)
+    if cand.shape[0] <= LEADERS:
+        return cand[np.argsort(-ub[cand])]
+    part = np.argpartition(-ub[cand], LEADERS)[:LEADERS]
+    lead = cand[part[np.argsort(-ub[cand[part]])]]
+    taken = np.zeros(ub.shape[0], dtype=np.bool_)
+    taken[lead] = True
+    order = np.empty(cand.shape[0], dtype=np.int64)
+    order[:LEADERS] = lead
+    k = LEADERS
+    for s in cand:
+        if not taken[s]:
+            order[k] = s
+            k += 1
+    return order
 
 
 @_jit
@@ -835,7 +1015,7 @@ def pgr_search_nd(
     ub, rmin, best_in, tiny, T, TQ, G, ks, J, Rq, rigid, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol
 ):
     """The PGR branch-and-bound of a grasp with 2 or 3 joints after
-    :func:`robustness.kernels.state_bounds`, by buckets of ``ub`` (best first).
+    :func:`robustness.kernels.state_bounds`, in the order of :func:`_visiting_order`.
 
     A state whose bound beats the incumbent is factored; if the incumbent is not negative,
     :func:`_normals_below_nd` may discard it; else its ``E`` and ``sigma`` are formed, the caps
@@ -850,58 +1030,86 @@ def pgr_search_nd(
     n3 = G.shape[1]
     n = n3 // 3
     q = J.shape[1]
-    codes, ubs, edge, sig_lb = bucket_order(ub, rmin, best_in, tiny, n)
-    S = codes.shape[0]
+    order = _visiting_order(ub, best_in)
+    S = order.shape[0]
     sc = _scratch_nd(n3, q)
     rows, work, F, tmp = _state_scratch(n3, q, contact.shape[0])
-    lp = work[2]
+    Ws, B, Bt, lam, rhs = work[2]
+    wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs6, col, Wsm = sc[:15]
+    Gn = np.ascontiguousarray(G[:, 2::3].T)
+    Jn = np.ascontiguousarray(J[2::3, :])
     R = contact.shape[0]
-    nrows = normal_rows(kind, ra, rb, rc, rnorm)
+    slope, off, usable = normal_rows(kind, ra, rb, rc, rnorm)
     An = np.zeros((R, 3))
     bn = np.zeros(R)
+    rowid = np.zeros(R, dtype=np.int64)
+    pos = np.full(R, -1, dtype=np.int64)
+    basis = np.full(4, -1, dtype=np.int64)
     pz = np.zeros((n, q + 1))
-    g = np.zeros(q)
     x = np.zeros(4)
     d = np.zeros(4)
     act = np.zeros(4, dtype=np.int64)
     t0 = np.zeros(n3)
     E = np.zeros((n3, 3))
+    Fp = np.zeros((n3, 3))
     y = np.zeros(3)
+    code = np.zeros(n, dtype=np.int8)
+    best_code = np.zeros(n, dtype=np.int8)
     unsettled = np.zeros(S, dtype=np.bool_)
-    best, best_idx = best_in, -1
+    best, found = best_in, False
     checked = feasible = solved = 0
-    for s in range(S):
-        if not edge[s] > best:
-            break
-        if not ubs[s] > best:
+    for k in range(S):
+        s = order[k]
+        if not ub[s] > best:
             continue
-        code = codes[s]
-        if not _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
+        v = s
+        for i in range(n - 1, -1, -1):
+            code[i] = v % 3
+            v //= 3
+        if not _factor_arrays(
+            code, T, TQ, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs6, col, Wsm
+        ):
             checked += 1  # no Cholesky factor: eq. 12 fails
             continue
-        if best >= 0.0 and _normals_below_nd(
-            code, G, J, sc, best * sig_lb[s], contact, kind, nrows, An, bn, g, pz, x, act, d, lp
-        ):
-            continue  # its value cannot beat the incumbent (d_min <= best sigma_lb)
+        sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
+        if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
+            nn = _normal_program(
+                code, Gn, Jn, wts, x1, X, PX, px1, contact, kind, slope, off, usable, An, bn, rowid, pos, pz
+            )
+            if _normals_below_nd(An, bn, nn, q, rowid, pos, basis, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs):
+                continue
+            # every constraint, linearised along the axes, on t0 + span of the generators
+            _generators(code, G, J, wts, x1, X, PX, px1, t0, Fp)
+            nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, Fp, q, rows)
+            status, _, _ = plane_max(rows, nr, q, best * sig_lb, atol, y, work, True, PRE_ROUNDS)
+            if status == PRUNED:
+                continue
         m = _basis(G, J, Rq, rigid, sc, t0, E, F, tmp)
         sigma = _sigma_nd(G, J, scale, uniform_k, sc)
         checked += 1
         if not math.isfinite(sigma):
             continue
         feasible += 1
-        if not ubs[s] * sig_lb[s] / sigma > best:
+        if not ub[s] * sig_lb / sigma > best:
             continue  # the caps bound D(C) / sigma with the exact sigma
         nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
         floor = best * sigma if best > -np.inf else -np.inf
         status, lb, _ = plane_max(rows, nr, m, floor, atol, y, work)
         solved += 1
         if status == UNBOUNDED:
-            return UNBOUNDED, best_in, np.empty(0, dtype=np.int8), checked, feasible, solved, codes[:0]
+            return UNBOUNDED, best_in, np.empty(0, dtype=np.int8), checked, feasible, solved, np.empty((0, n), np.int8)
         if status == PRUNED:
             continue
         if status == UNSETTLED:
-            unsettled[s] = True
+            unsettled[k] = True
         if lb / sigma > best:  # a value the state reaches (exact when OK)
-            best, best_idx = lb / sigma, s
-    code = codes[best_idx].copy() if best_idx >= 0 else np.empty(0, dtype=np.int8)
-    return OK, best, code, checked, feasible, solved, codes[np.flatnonzero(unsettled)]
+            best, found = lb / sigma, True
+            best_code[:] = code
+    left = np.flatnonzero(unsettled)
+    out = np.empty((left.shape[0], n), dtype=np.int8)
+    for j in range(left.shape[0]):
+        v = order[left[j]]
+        for i in range(n - 1, -1, -1):
+            out[j, i] = v % 3
+            v //= 3
+    return OK, best, best_code if found else np.empty(0, dtype=np.int8), checked, feasible, solved, out

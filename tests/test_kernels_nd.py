@@ -98,7 +98,7 @@ def test_vertex_simplex_matches_highs(m):
         x = np.zeros(4)
         x[:m] = rng.normal(size=m)  # any start
         act = np.zeros(4, dtype=np.int64)
-        status = kernels_nd._lp(A, b, A.shape[0], m, x, act, np.inf, np.zeros(4), lp)
+        status = kernels_nd._lp(A, b, A.shape[0], m, x, act, np.inf, np.zeros(4), *lp)
         assert status == kernels_nd._LP_OPT
         # HiGHS: min -s s.t. -A y + s <= b
         res = linprog(
@@ -119,10 +119,13 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
     gm = _model(seed, n, q, rigid, model, scale)
     T, TQ, G, ks, J, Rq, rigid_, w, *_ = gm.kernel_args
     contact, kind, ra, rb_, rc, rnorm = gm.kernel_args[-6:]
-    nrows = kernels_nd.normal_rows(kind, ra, rb_, rc, rnorm)
+    slope, off, usable = kernels_nd.normal_rows(kind, ra, rb_, rc, rnorm)
     sc = kernels_nd._scratch_nd(3 * n, q)
-    lp = kernels_nd._lp_scratch()
+    wts, x1, X, PX, px1 = sc[0], sc[5], sc[6], sc[7], sc[8]
+    Gn, Jn = np.ascontiguousarray(G[:, 2::3].T), np.ascontiguousarray(J[2::3, :])
     R = contact.shape[0]
+    An, bn, rowid, pos = np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
+    basis = np.full(4, -1, dtype=np.int64)  # carried from state to state, as in the search
     rng = np.random.default_rng(seed)
     pruned = 0
     for _ in range(60):
@@ -131,24 +134,40 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
         if status != kernels.OK:
             continue
         assert kernels_nd._factor_nd(code, T, TQ, Rq, rigid_, ks, w, sc)
+        nn = kernels_nd._normal_program(
+            code,
+            Gn,
+            Jn,
+            wts,
+            x1,
+            X,
+            PX,
+            px1,
+            contact,
+            kind,
+            slope,
+            off,
+            usable,
+            An,
+            bn,
+            rowid,
+            pos,
+            np.zeros((n, q + 1)),
+        )
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
             below = kernels_nd._normals_below_nd(
-                code,
-                G,
-                J,
-                sc,
+                An,
+                bn,
+                nn,
+                q,
+                rowid,
+                pos,
+                basis,
                 tau,
-                contact,
-                kind,
-                nrows,
-                np.zeros((R, 3)),
-                np.zeros(R),
-                np.zeros(q),
-                np.zeros((n, q + 1)),
                 np.zeros(4),
                 np.zeros(4, dtype=np.int64),
                 np.zeros(4),
-                lp,
+                *kernels_nd._lp_scratch(),
             )
             if below:
                 assert value <= tau + CERT_ATOL
