@@ -39,7 +39,7 @@ from .kernels import (
 )
 from .maps import RANK_RTOL
 
-__all__ = ["QMAX", "joint_tables", "state_nd", "pgr_search_nd"]
+__all__ = ["QMAX", "joint_tables", "state_nd", "visiting_order", "scan"]
 
 QMAX = 3
 """Most controllable joints these kernels take (the linear programs have ``q + 1 <= 4`` unknowns) [-]."""
@@ -123,13 +123,28 @@ def _solve_small(A, b, D, x, W):
 def _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
     """:func:`_factor_arrays` with the scratch tuple of :func:`_scratch_nd`."""
     wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm = sc[:15]
+    TT = state_tables(T, TQ)
+    partial = np.zeros((code.shape[0] + 1, TT.shape[2]))
     return _factor_arrays(
-        code, T, TQ, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm
+        code, TT, 0, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, col, Wsm
     )
 
 
 @_jit
-def _factor_arrays(code, T, TQ, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm):
+def state_tables(T, TQ):
+    """Per contact and state, ``G K_s G^T`` (upper triangle, 21) then ``G K_s J`` and ``J^T K_s J``
+    (:func:`joint_tables`), in one contiguous table (n, 3, 21 + 6q + q^2)."""
+    n = T.shape[0]
+    TT = np.zeros((n, 3, 21 + TQ.shape[2]))
+    TT[:, :, :21] = T[:, :, :21]
+    TT[:, :, 21:] = TQ
+    return TT
+
+
+@_jit
+def _factor_arrays(
+    code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, col, Wsm
+):
     """Eq. 5 of one state up to the solves, with ``q`` joints (see :func:`robustness.kernels._factor`).
 
     Into the scratch ``sc``: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
@@ -141,21 +156,25 @@ def _factor_arrays(code, T, TQ, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, 
     * column j of the ``F_a`` generator: ``wts[a] (J_aj - g_a . X_j + J_a . (P^T X)_j)``.
 
     ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
+    The sums over contacts of :func:`state_tables` are kept per contact in ``partial`` (n + 1,
+    21 + 6q + q^2): only those from contact ``level`` on are recomputed (the earlier contacts'
+    states are those of the previous call).
+
     Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails).
     """
     n = code.shape[0]
     q = GKJ.shape[1]
-    PQ = TQ.shape[2]
+    PT = TT.shape[2]
     _weights(code, ks, wts)
-    acc[:] = 0.0
-    for i in range(n):
+    for i in range(level, n):
         c = code[i]
         if c == 2:
-            continue
-        for p in range(21):
-            acc[p] += T[i, c, p]
-        for p in range(PQ):
-            acc[PACKED + p] += TQ[i, c, p]
+            for p in range(PT):
+                partial[i + 1, p] = partial[i, p]
+        else:
+            for p in range(PT):
+                partial[i + 1, p] = partial[i, p] + TT[i, c, p]
+    acc = partial[n]
     p = 0
     for r in range(6):
         for s in range(r, 6):
@@ -163,13 +182,13 @@ def _factor_arrays(code, T, TQ, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, 
             p += 1
     for j in range(q):
         for r in range(6):
-            GKJ[r, j] = acc[PACKED + 6 * j + r]
+            GKJ[r, j] = acc[21 + 6 * j + r]
     if rigid:
         P[:, :] = 0.0
     else:
         for j in range(q):
             for m in range(q):
-                Nm[j, m] = acc[PACKED + 6 * q + q * j + m] + Rq[j, m]
+                Nm[j, m] = acc[21 + 6 * q + q * j + m] + Rq[j, m]
         for m in range(q):  # N^-1 column by column (N is symmetric positive definite)
             for j in range(q):
                 rhs[j] = 1.0 if j == m else 0.0
@@ -440,17 +459,35 @@ _scratch_nd = _jit(_scratch_nd)
 # ------------------------------------------------------------------- the linear program
 @_jit
 def _inverse(A, D, Ainv, W):
-    """``Ainv = A^-1`` of the D x D matrix A (Gauss-Jordan with partial pivoting, W (4, 5)
-    scratch, one column at a time); False if A is numerically singular."""
-    e = np.zeros(4)
-    col = np.zeros(4)
-    for c in range(D):
-        for r in range(D):
-            e[r] = 1.0 if r == c else 0.0
-        if not _solve_small(A, e, D, col, W):
+    """``Ainv = A^-1`` of the D x D matrix A (Gauss-Jordan with partial pivoting in the scratch
+    W (4, 5)); False if A is numerically singular."""
+    for i in range(D):
+        for j in range(D):
+            W[i, j] = A[i, j]
+            Ainv[i, j] = 1.0 if i == j else 0.0
+    for col in range(D):
+        piv = col
+        big = abs(W[col, col])
+        for r in range(col + 1, D):
+            if abs(W[r, col]) > big:
+                big, piv = abs(W[r, col]), r
+        if not big > 0.0:
             return False
+        if piv != col:
+            for j in range(D):
+                W[col, j], W[piv, j] = W[piv, j], W[col, j]
+                Ainv[col, j], Ainv[piv, j] = Ainv[piv, j], Ainv[col, j]
+        inv = 1.0 / W[col, col]
+        for j in range(D):
+            W[col, j] *= inv
+            Ainv[col, j] *= inv
         for r in range(D):
-            Ainv[r, c] = col[r]
+            if r != col:
+                f = W[r, col]
+                if f != 0.0:
+                    for j in range(D):
+                        W[r, j] -= f * W[col, j]
+                        Ainv[r, j] -= f * Ainv[col, j]
     return True
 
 
@@ -846,14 +883,37 @@ def normal_rows(kind, ra, rb, rc, rnorm):
 
 
 @_jit
-def _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, contact, kind, slope, off, usable, An, bn, rowid, pos, pz):
+def contact_rows(contact, kind, usable, n):
+    """Per contact and state (stick, slip), the constraint rows that :func:`normal_rows` bounds
+    and that apply: indices (n, 2, r) and counts (n, 2)."""
+    R = contact.shape[0]
+    crow = np.zeros((n, 2, R), dtype=np.int64)
+    ccount = np.zeros((n, 2), dtype=np.int64)
+    for r in range(R):
+        if not usable[r]:
+            continue
+        i = contact[r]
+        for c in range(2):
+            if c == 0 or kind[r] != 1:
+                crow[i, c, ccount[i, c]] = r
+                ccount[i, c] += 1
+    return crow, ccount
+
+
+@_jit
+def _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos):
     """After :func:`_factor_nd`: the rows ``s <= An_j . y + bn_j`` of the normal-component
     program of :func:`_normals_below_nd` (``rowid``: their constraint rows; ``pos``: the inverse
     map, -1 for rows that do not apply), from the normal columns ``Gn`` (n, 6) of G and rows
-    ``Jn`` (n, q) of J (see :func:`_direction`). Returns how many rows."""
+    ``Jn`` (n, q) of J (as :func:`_direction`) and the rows of :func:`contact_rows`. Returns how
+    many rows."""
     q = Jn.shape[1]
+    pos[:] = -1
+    g0 = g1 = g2 = 0.0
+    nn = 0
     for i in range(code.shape[0]):
-        if code[i] == 2:
+        c = code[i]
+        if c == 2:
             continue
         wa = wts[3 * i + 2]
         gx = 0.0
@@ -862,28 +922,29 @@ def _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, contact, kind, slope, off
         jp = 0.0
         for m in range(q):
             jp += Jn[i, m] * px1[m]
-        pz[i, q] = -wa * (gx - jp)
+        t = -wa * (gx - jp)
         for j in range(q):
             v = Jn[i, j]
             for r in range(6):
                 v -= Gn[i, r] * X[j, r]
             for m in range(q):
                 v += Jn[i, m] * PX[m, j]
-            pz[i, j] = wa * v
-    nn = 0
-    for r in range(contact.shape[0]):
-        i = contact[r]
-        st = code[i]
-        pos[r] = -1
-        if not usable[r] or not (st == 0 or (st == 1 and kind[r] != 1)):
-            continue
-        k = slope[r]
-        bn[nn] = k * pz[i, q] + off[r]
-        for j in range(q):
-            An[nn, j] = k * pz[i, j]
-        rowid[nn] = r
-        pos[r] = nn
-        nn += 1
+            if j == 0:
+                g0 = wa * v
+            elif j == 1:
+                g1 = wa * v
+            else:
+                g2 = wa * v
+        for h in range(ccount[i, c]):
+            r = crow[i, c, h]
+            k = slope[r]
+            bn[nn] = k * t + off[r]
+            An[nn, 0] = k * g0
+            An[nn, 1] = k * g1
+            An[nn, 2] = k * g2
+            rowid[nn] = r
+            pos[r] = nn
+            nn += 1
     return nn
 
 
@@ -956,7 +1017,7 @@ def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
 
 
 @_jit
-def _normals_below_nd(An, bn, nn, q, rowid, pos, basis, tau, x, act, d, Ws, B, Bt, lam, rhs):
+def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, tau, x, act, d, Ws, B, Bt, lam, rhs):
     """True if no force of the state's affine set ``t0 + span(F_a)`` has every distance of its
     touching contacts above ``tau`` [N], judged on the normal components alone through
     :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <= f - p_z``), from the rows
@@ -964,10 +1025,15 @@ def _normals_below_nd(An, bn, nn, q, rowid, pos, basis, tau, x, act, d, Ws, B, B
     independent). The same certificate as :func:`robustness.kernels.normals_below`, with the
     force limits added.
 
-    The dual simplex starts from ``basis`` (constraint rows of the last optimal basis, updated
-    here); where that basis does not apply, the primal simplex :func:`_lp` decides.
+    The dual simplex starts from the rows ``bases`` (BASES, 4) of the last optimal bases, most
+    recent first (updated here); where none applies, the primal simplex :func:`_lp` decides.
     """
-    verdict = _dual_below(An, bn, nn, q, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs)
+    nb = bases.shape[0]
+    verdict = -1
+    h = 0
+    while h < nb and verdict < 0:
+        verdict = _dual_below(An, bn, nn, q, bases[h], pos, tau, x, act, Ws, B, Bt, lam, rhs)
+        h += 1
     if verdict < 0:
         for j in range(4):
             x[j] = 0.0
@@ -975,10 +1041,17 @@ def _normals_below_nd(An, bn, nn, q, rowid, pos, basis, tau, x, act, d, Ws, B, B
         if status != _LP_OPT:
             return False
         verdict = 1 if x[q] <= tau else 0
-    for k in range(q + 1):
-        basis[k] = rowid[act[k]]
+        h = nb
+    for g in range(h - 1, 0, -1):  # the basis that worked (or the new one) first
+        for k in range(4):
+            bases[g, k] = bases[g - 1, k]
+    for k in range(4):
+        bases[0, k] = rowid[act[k]] if k <= q else -1
     return verdict == 1
 
+
+BASES = 4
+"""Optimal bases of earlier normal-component programs kept as starts for the dual simplex [-]."""
 
 PRE_ROUNDS = 2
 """Rounds of planes of the search's second certificate (every constraint, before E and sigma) [-]."""
@@ -990,7 +1063,7 @@ last optimal basis of the normal-component program is a good start for the next)
 
 
 @_jit
-def _visiting_order(ub, best_in):
+def visiting_order(ub, best_in):
     """The states whose bound beats ``best_in``: the :data:`LEADERS` best bounds (best first),
     then the others in index order."""
     cand = np.flatnonzero(ub > best_in)
@@ -1011,11 +1084,39 @@ def _visiting_order(ub, best_in):
 
 
 @_jit
-def pgr_search_nd(
-    ub, rmin, best_in, tiny, T, TQ, G, ks, J, Rq, rigid, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol
+def scan(
+    order,
+    ranges,
+    shared,
+    ub,
+    rmin,
+    tiny,
+    T,
+    TQ,
+    G,
+    ks,
+    J,
+    Rq,
+    rigid,
+    w,
+    scale,
+    uniform_k,
+    contact,
+    kind,
+    ra,
+    rb,
+    rc,
+    rnorm,
+    atol,
 ):
     """The PGR branch-and-bound of a grasp with 2 or 3 joints after
-    :func:`robustness.kernels.state_bounds`, in the order of :func:`_visiting_order`.
+    :func:`robustness.kernels.state_bounds`, over the states ``order[lo:hi]`` for each row
+    ``(lo, hi)`` of ``ranges`` (``order`` from :func:`visiting_order`).
+
+    ``shared[0]`` is the incumbent: read at the start of every range and raised whenever this
+    scan beats it, so that scans of other ranges running at the same time (the kernel releases
+    the GIL) prune with each other's finds. Any value it holds was reached by some state, so a
+    stale read only prunes less.
 
     A state whose bound beats the incumbent is factored; if the incumbent is not negative,
     :func:`_normals_below_nd` may discard it; else its ``E`` and ``sigma`` are formed, the caps
@@ -1030,7 +1131,6 @@ def pgr_search_nd(
     n3 = G.shape[1]
     n = n3 // 3
     q = J.shape[1]
-    order = _visiting_order(ub, best_in)
     S = order.shape[0]
     sc = _scratch_nd(n3, q)
     rows, work, F, tmp = _state_scratch(n3, q, contact.shape[0])
@@ -1038,14 +1138,16 @@ def pgr_search_nd(
     wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs6, col, Wsm = sc[:15]
     Gn = np.ascontiguousarray(G[:, 2::3].T)
     Jn = np.ascontiguousarray(J[2::3, :])
+    TT = state_tables(T, TQ)
+    partial = np.zeros((n + 1, TT.shape[2]))
     R = contact.shape[0]
     slope, off, usable = normal_rows(kind, ra, rb, rc, rnorm)
+    crow, ccount = contact_rows(contact, kind, usable, n)
     An = np.zeros((R, 3))
     bn = np.zeros(R)
     rowid = np.zeros(R, dtype=np.int64)
     pos = np.full(R, -1, dtype=np.int64)
-    basis = np.full(4, -1, dtype=np.int64)
-    pz = np.zeros((n, q + 1))
+    bases = np.full((BASES, 4), -1, dtype=np.int64)
     x = np.zeros(4)
     d = np.zeros(4)
     act = np.zeros(4, dtype=np.int64)
@@ -1054,57 +1156,76 @@ def pgr_search_nd(
     Fp = np.zeros((n3, 3))
     y = np.zeros(3)
     code = np.zeros(n, dtype=np.int8)
+    stale = 0  # partial sums from this contact on are not those of ``code``
     best_code = np.zeros(n, dtype=np.int8)
     unsettled = np.zeros(S, dtype=np.bool_)
-    best, found = best_in, False
+    best_in = shared[0]
+    best, own, found = best_in, -np.inf, False  # best: to beat (own or shared); own: found here
     checked = feasible = solved = 0
-    for k in range(S):
-        s = order[k]
-        if not ub[s] > best:
-            continue
-        v = s
-        for i in range(n - 1, -1, -1):
-            code[i] = v % 3
-            v //= 3
-        if not _factor_arrays(
-            code, T, TQ, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs6, col, Wsm
-        ):
-            checked += 1  # no Cholesky factor: eq. 12 fails
-            continue
-        sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
-        if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
-            nn = _normal_program(
-                code, Gn, Jn, wts, x1, X, PX, px1, contact, kind, slope, off, usable, An, bn, rowid, pos, pz
-            )
-            if _normals_below_nd(An, bn, nn, q, rowid, pos, basis, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs):
+    for rg in range(ranges.shape[0]):
+        best = max(best, shared[0])
+        for k in range(ranges[rg, 0], ranges[rg, 1]):
+            s = order[k]
+            if not ub[s] > best:
                 continue
-            # every constraint, linearised along the axes, on t0 + span of the generators
-            _generators(code, G, J, wts, x1, X, PX, px1, t0, Fp)
-            nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, Fp, q, rows)
-            status, _, _ = plane_max(rows, nr, q, best * sig_lb, atol, y, work, True, PRE_ROUNDS)
+            v = s
+            level = n
+            for i in range(n - 1, -1, -1):
+                c = v % 3
+                if c != code[i]:
+                    code[i] = c
+                    level = i
+                v //= 3
+            level = min(level, stale)
+            stale = n
+            if not _factor_arrays(
+                code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, col, Wsm
+            ):
+                checked += 1  # no Cholesky factor: eq. 12 fails
+                continue
+            sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
+            if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
+                nn = _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos)
+                if _normals_below_nd(An, bn, nn, q, rowid, pos, bases, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs):
+                    continue
+                # every constraint, linearised along the axes, on t0 + span of the generators
+                _generators(code, G, J, wts, x1, X, PX, px1, t0, Fp)
+                nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, Fp, q, rows)
+                status, _, _ = plane_max(rows, nr, q, best * sig_lb, atol, y, work, True, PRE_ROUNDS)
+                if status == PRUNED:
+                    continue
+            m = _basis(G, J, Rq, rigid, sc, t0, E, F, tmp)
+            sigma = _sigma_nd(G, J, scale, uniform_k, sc)
+            checked += 1
+            if not math.isfinite(sigma):
+                continue
+            feasible += 1
+            if not ub[s] * sig_lb / sigma > best:
+                continue  # the caps bound D(C) / sigma with the exact sigma
+            nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
+            floor = best * sigma if best > -np.inf else -np.inf
+            status, lb, _ = plane_max(rows, nr, m, floor, atol, y, work)
+            solved += 1
+            if status == UNBOUNDED:
+                return (
+                    UNBOUNDED,
+                    best_in,
+                    np.empty(0, dtype=np.int8),
+                    checked,
+                    feasible,
+                    solved,
+                    np.empty((0, n), np.int8),
+                )
             if status == PRUNED:
                 continue
-        m = _basis(G, J, Rq, rigid, sc, t0, E, F, tmp)
-        sigma = _sigma_nd(G, J, scale, uniform_k, sc)
-        checked += 1
-        if not math.isfinite(sigma):
-            continue
-        feasible += 1
-        if not ub[s] * sig_lb / sigma > best:
-            continue  # the caps bound D(C) / sigma with the exact sigma
-        nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
-        floor = best * sigma if best > -np.inf else -np.inf
-        status, lb, _ = plane_max(rows, nr, m, floor, atol, y, work)
-        solved += 1
-        if status == UNBOUNDED:
-            return UNBOUNDED, best_in, np.empty(0, dtype=np.int8), checked, feasible, solved, np.empty((0, n), np.int8)
-        if status == PRUNED:
-            continue
-        if status == UNSETTLED:
-            unsettled[k] = True
-        if lb / sigma > best:  # a value the state reaches (exact when OK)
-            best, found = lb / sigma, True
-            best_code[:] = code
+            if status == UNSETTLED:
+                unsettled[k] = True
+            if lb / sigma > best:  # a value the state reaches (exact when OK)
+                best = own = lb / sigma
+                found = True
+                best_code[:] = code
+                if best > shared[0]:
+                    shared[0] = best
     left = np.flatnonzero(unsettled)
     out = np.empty((left.shape[0], n), dtype=np.int8)
     for j in range(left.shape[0]):
@@ -1112,4 +1233,4 @@ def pgr_search_nd(
         for i in range(n - 1, -1, -1):
             out[j, i] = v % 3
             v //= 3
-    return OK, best, best_code if found else np.empty(0, dtype=np.int8), checked, feasible, solved, out
+    return OK, own, best_code if found else np.empty(0, dtype=np.int8), checked, feasible, solved, out

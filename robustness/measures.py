@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
+import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -374,6 +376,58 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return kernels.state_bounds(np.ascontiguousarray(D), kernels.rayleigh_tables(np.ascontiguousarray(model.Gs)))
 
 
+PARALLEL_STATES = 65536
+"""Searches of two- and three-joint grasps with more candidate states than this run on every
+available core (threads of the GIL-free kernel sharing one incumbent) [-]."""
+
+SCAN_BLOCK = 8192
+"""States per range of a threaded search; the ranges are dealt to the threads in turn [-]."""
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> tuple:
+    """:func:`robustness.kernels_nd.scan` over every state whose bound beats ``floor``: the
+    leading states (best bounds) first, then the rest, split over the cores when there are
+    more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
+    order = kernels_nd.visiting_order(ub, floor)
+    S = order.shape[0]
+    shared = np.array([floor])
+    args = (ub, rmin, _TINY, *model.kernel_args, INNER_ATOL)
+    lead = min(S, kernels_nd.LEADERS)
+    parts = [kernels_nd.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
+    starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
+    ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1) if starts.size else None
+    workers = min(_cores(), starts.size) if S - lead > PARALLEL_STATES else 1
+    if ranges is not None and workers <= 1:
+        parts.append(kernels_nd.scan(order, ranges, shared, *args))
+    elif ranges is not None:
+        results: list = [None] * workers
+
+        def work(k: int) -> None:
+            results[k] = kernels_nd.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args)
+
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(workers)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        if any(r is None for r in results):
+            raise SolverError("a thread of the PGR search failed")
+        parts.extend(results)
+    status = max(p[0] for p in parts)  # OK = 0 < UNBOUNDED
+    found = [p for p in parts if p[2].size]
+    best, code = (max(((p[1], p[2]) for p in found), key=lambda bc: bc[0])) if found else (floor, np.empty(0, np.int8))
+    counts = [sum(p[i] for p in parts) for i in (3, 4, 5)]
+    unsettled = np.concatenate([p[6] for p in parts], axis=0)
+    return status, best, code, *counts, unsettled
+
+
 class _Search:
     """Branch-and-bound over contact states: the incumbent and the counters."""
 
@@ -421,9 +475,7 @@ class _Search:
         for floor in floors:
             unsettled = None
             if self.model.q >= 2:
-                status, best, code, checked, feasible, solved, unsettled = kernels_nd.pgr_search_nd(
-                    ub, rmin, floor, _TINY, *self.model.kernel_args, INNER_ATOL
-                )
+                status, best, code, checked, feasible, solved, unsettled = _scan_nd(self.model, ub, rmin, floor)
             else:
                 status, best, code, checked, feasible, solved = kernels.pgr_search(
                     ub, rmin, floor, _TINY, *self.model.kernel_args, INNER_ATOL
@@ -440,7 +492,7 @@ class _Search:
                 self.feasible -= unsettled.shape[0]
                 self.solved -= unsettled.shape[0]
                 self.exact(unsettled)
-            if self.best_val > floor or (code.size and best > floor):
+            if self.best_val > floor:
                 return
 
     def exact(self, codes: np.ndarray) -> None:

@@ -120,12 +120,13 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
     T, TQ, G, ks, J, Rq, rigid_, w, *_ = gm.kernel_args
     contact, kind, ra, rb_, rc, rnorm = gm.kernel_args[-6:]
     slope, off, usable = kernels_nd.normal_rows(kind, ra, rb_, rc, rnorm)
+    crow, ccount = kernels_nd.contact_rows(contact, kind, usable, n)
     sc = kernels_nd._scratch_nd(3 * n, q)
     wts, x1, X, PX, px1 = sc[0], sc[5], sc[6], sc[7], sc[8]
     Gn, Jn = np.ascontiguousarray(G[:, 2::3].T), np.ascontiguousarray(J[2::3, :])
     R = contact.shape[0]
     An, bn, rowid, pos = np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
-    basis = np.full(4, -1, dtype=np.int64)  # carried from state to state, as in the search
+    basis = np.full((kernels_nd.BASES, 4), -1, dtype=np.int64)  # carried from state to state, as in the search
     rng = np.random.default_rng(seed)
     pruned = 0
     for _ in range(60):
@@ -134,26 +135,7 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
         if status != kernels.OK:
             continue
         assert kernels_nd._factor_nd(code, T, TQ, Rq, rigid_, ks, w, sc)
-        nn = kernels_nd._normal_program(
-            code,
-            Gn,
-            Jn,
-            wts,
-            x1,
-            X,
-            PX,
-            px1,
-            contact,
-            kind,
-            slope,
-            off,
-            usable,
-            An,
-            bn,
-            rowid,
-            pos,
-            np.zeros((n, q + 1)),
-        )
+        nn = kernels_nd._normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
             below = kernels_nd._normals_below_nd(
                 An,
@@ -190,3 +172,19 @@ def test_three_joint_pruned_equals_exhaustive(seed, n, q, rigid, model):
     assert pruned.states_solved < exhaustive.states_solved
     d = _distances(snap, pruned.forces, pruned.states)
     assert np.nanmin(d) / pruned.sigma_max == pytest.approx(pruned.value, rel=VALUE_RTOL)
+
+
+def test_threaded_search_equals_exhaustive(monkeypatch):
+    """The search split over threads (forced on a small grasp, small ranges) still returns the
+    exhaustive value: the shared incumbent only prunes states that cannot win."""
+    from robustness import measures
+
+    monkeypatch.setattr(measures, "PARALLEL_STATES", 0)
+    monkeypatch.setattr(measures, "SCAN_BLOCK", 16)
+    monkeypatch.setattr(measures, "_cores", lambda: 2)
+    monkeypatch.setattr(kernels_nd, "LEADERS", 8)
+    for seed, q, rigid in [(320, 2, True), (321, 3, False)]:
+        snap = snap_of(random_grasp(seed, 6, q=q, rigid=rigid))
+        threaded = rb.potential_grasp_robustness(snap)
+        exhaustive = rb.potential_grasp_robustness(snap, method="exhaustive")
+        assert threaded.value == pytest.approx(exhaustive.value, rel=VALUE_RTOL, abs=VALUE_RTOL)
