@@ -734,7 +734,7 @@ def plane_max(rows, nr, m, floor, atol, y, work, axes=False, rounds=KELLEY_ROUND
         atol: Gap between the bounds at which the value is exact [N].
         y: (3,) receives the maximiser found.
         work: ``(A, b, lp)``: rows of the program (MAX_CUTS, 3), (MAX_CUTS,) and :func:`_lp`'s scratch.
-        axes: Also start with the planes of every normed row along the contact frame's axes.
+        axes: Also start with the planes of every friction row along the tangent axes.
         rounds: Most rounds of planes.
 
     Returns:
@@ -755,10 +755,11 @@ def plane_max(rows, nr, m, floor, atol, y, work, axes=False, rounds=KELLEY_ROUND
         _unit(p, u)
         _cut(rows, k, u, m, A, b, nc)
         nc += 1
-        if not axes or rows[2][k] == 0.0 or nc + 6 > A.shape[0]:
+        if not axes or rows[2][k] == 0.0 or nc + 4 > A.shape[0]:
             continue
-        full = rows[3][k, 2] != 0.0 or rows[4][k, 2, 0] != 0.0 or rows[4][k, 2, 1] != 0.0 or rows[4][k, 2, 2] != 0.0
-        for axis in range(3 if full else 2):
+        if rows[3][k, 2] != 0.0 or rows[4][k, 2, 0] != 0.0 or rows[4][k, 2, 1] != 0.0 or rows[4][k, 2, 2] != 0.0:
+            continue  # a full norm (force limit): its tangent at y = 0 is kept alone
+        for axis in range(2):
             for sign in (-1.0, 1.0):
                 u[0], u[1], u[2] = 0.0, 0.0, 0.0
                 u[axis] = sign
@@ -964,6 +965,120 @@ def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
         if r < 0 or pos[r] < 0:
             return -1
         act[k] = pos[r]
+    return _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs)
+
+
+@_jit
+def _dual_start(An, bn, nn, m, rowid, contact, slope, act):
+    """A dual-feasible basis of the normal-component program without history, into ``act``:
+    a contact's ``s <= k z + o`` row (k > 0) with its force-limit row (k < 0, the same normal
+    force z, so that the multipliers ``(-k_-, k_+) / (k_+ - k_-)`` cancel the slopes), the pair
+    with the lowest vertex value, and one row of each of the next m - 1 other contacts (zero
+    multipliers; they only make the basis a vertex). Returns False if none is found."""
+    best, bp, bq = np.inf, -1, -1
+    for p_ in range(nn):
+        kp = slope[rowid[p_]]
+        if not kp > 0.0:
+            continue
+        i = contact[rowid[p_]]
+        for q_ in range(nn):
+            kq = slope[rowid[q_]]
+            if not kq < 0.0 or contact[rowid[q_]] != i:
+                continue
+            v = (-kq * bn[p_] + kp * bn[q_]) / (kp - kq)
+            if v < best:
+                best, bp, bq = v, p_, q_
+    if bp < 0:
+        return False
+    act[0], act[1] = bp, bq
+    # then, greedily, the row of another contact whose slope is farthest from the span of the
+    # slopes taken (Gram-Schmidt in R^m): a well-conditioned vertex
+    Q = np.zeros((3, 3))
+    nq = 0
+    for c in range(m):
+        Q[0, c] = An[bp, c]
+    nrm = math.sqrt(Q[0, 0] ** 2 + Q[0, 1] ** 2 + Q[0, 2] ** 2)
+    if not nrm > 0.0:
+        return False
+    for c in range(m):
+        Q[0, c] /= nrm
+    nq = 1
+    used = 2
+    while used < m + 1:
+        jb, far = -1, 0.0
+        for j in range(nn):
+            i = contact[rowid[j]]
+            skip = False
+            for k in range(used):
+                if contact[rowid[act[k]]] == i:
+                    skip = True
+            if skip:
+                continue
+            r0, r1, r2 = An[j, 0], An[j, 1] if m > 1 else 0.0, An[j, 2] if m > 2 else 0.0
+            for k in range(nq):
+                dot = r0 * Q[k, 0] + r1 * Q[k, 1] + r2 * Q[k, 2]
+                r0 -= dot * Q[k, 0]
+                r1 -= dot * Q[k, 1]
+                r2 -= dot * Q[k, 2]
+            v = r0 * r0 + r1 * r1 + r2 * r2
+            if v > far:
+                jb, far = j, v
+        if jb < 0:
+            return False
+        r0, r1, r2 = An[jb, 0], An[jb, 1] if m > 1 else 0.0, An[jb, 2] if m > 2 else 0.0
+        for k in range(nq):
+            dot = r0 * Q[k, 0] + r1 * Q[k, 1] + r2 * Q[k, 2]
+            r0 -= dot * Q[k, 0]
+            r1 -= dot * Q[k, 1]
+            r2 -= dot * Q[k, 2]
+        nrm = math.sqrt(far)
+        Q[nq, 0], Q[nq, 1], Q[nq, 2] = r0 / nrm, r1 / nrm, r2 / nrm
+        nq += 1
+        act[used] = jb
+        used += 1
+    return used >= m + 1
+
+
+COND_MAX = 1e8
+"""Largest condition estimate ``||B||_inf ||B^-1||_inf`` of a basis whose multipliers certify a
+bound [-]: a nearly singular basis (two rows of almost parallel slopes) gives multipliers that
+satisfy nothing, and its certificate is not used."""
+
+
+@_jit
+def _verified(An, bn, m, act, tau, Ws, B, Bt):
+    """Whether the rows ``act`` (m + 1) of the program certify ``max s <= tau`` [N]: their basis
+    is inverted afresh, is well conditioned (:data:`COND_MAX`), has non-negative multipliers
+    ``lam = B^-T e_s`` and ``lam . b <= tau`` (weak duality)."""
+    D = m + 1
+    for k in range(D):
+        for c in range(D):
+            B[k, c] = -An[act[k], c] if c < m else 1.0
+    if not _inverse(B, D, Bt, Ws):
+        return False
+    nb = ni = 0.0
+    for r in range(D):
+        sb = si = 0.0
+        for c in range(D):
+            sb += abs(B[r, c])
+            si += abs(Bt[r, c])
+        nb = max(nb, sb)
+        ni = max(ni, si)
+    if not nb * ni <= COND_MAX:
+        return False
+    v = 0.0
+    for k in range(D):
+        if Bt[m, k] < -LP_TOL:
+            return False
+        v += max(Bt[m, k], 0.0) * bn[act[k]]
+    return v <= tau
+
+
+@_jit
+def _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs):
+    """The dual simplex of :func:`_dual_below` from the program rows ``act`` (m + 1)."""
+    D = m + 1
+    for k in range(D):
         for c in range(D):
             B[k, c] = -An[act[k], c] if c < m else 1.0
     if not _inverse(B, D, Bt, Ws):
@@ -978,7 +1093,7 @@ def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
                 v += Bt[c, k] * bn[act[k]]
             x[c] = v
         if x[m] <= tau:
-            return 1
+            return 1 if _verified(An, bn, m, act, tau, Ws, B, Bt) else -1
         jb, worst = -1, LP_TOL
         for j in range(nn):  # the most violated row enters
             v = x[m] - bn[j]
@@ -1017,7 +1132,7 @@ def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
 
 
 @_jit
-def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, tau, x, act, d, Ws, B, Bt, lam, rhs):
+def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, contact, slope, tau, x, act, d, Ws, B, Bt, lam, rhs):
     """True if no force of the state's affine set ``t0 + span(F_a)`` has every distance of its
     touching contacts above ``tau`` [N], judged on the normal components alone through
     :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <= f - p_z``), from the rows
@@ -1034,13 +1149,16 @@ def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, tau, x, act, d, Ws, B, B
     while h < nb and verdict < 0:
         verdict = _dual_below(An, bn, nn, q, bases[h], pos, tau, x, act, Ws, B, Bt, lam, rhs)
         h += 1
+    if verdict < 0 and _dual_start(An, bn, nn, q, rowid, contact, slope, act):
+        verdict = _dual_run(An, bn, nn, q, tau, x, act, Ws, B, Bt, lam, rhs)
+        h = nb
     if verdict < 0:
         for j in range(4):
             x[j] = 0.0
         status = _lp(An, bn, nn, q, x, act, tau, d, Ws, B, Bt, lam, rhs)
         if status != _LP_OPT:
             return False
-        verdict = 1 if x[q] <= tau else 0
+        verdict = 1 if x[q] <= tau and _verified(An, bn, q, act, tau, Ws, B, Bt) else 0
         h = nb
     for g in range(h - 1, 0, -1):  # the basis that worked (or the new one) first
         for k in range(4):
@@ -1186,7 +1304,9 @@ def scan(
             sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
             if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
                 nn = _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos)
-                if _normals_below_nd(An, bn, nn, q, rowid, pos, bases, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs):
+                if _normals_below_nd(
+                    An, bn, nn, q, rowid, pos, bases, contact, slope, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs
+                ):
                     continue
                 # every constraint, linearised along the axes, on t0 + span of the generators
                 _generators(code, G, J, wts, x1, X, PX, px1, t0, Fp)

@@ -145,6 +145,8 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
                 rowid,
                 pos,
                 basis,
+                contact,
+                slope,
                 tau,
                 np.zeros(4),
                 np.zeros(4, dtype=np.int64),
