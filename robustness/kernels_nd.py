@@ -1174,31 +1174,44 @@ BASES = 4
 PRE_ROUNDS = 2
 """Rounds of planes of the search's second certificate (every constraint, before E and sigma) [-]."""
 
-LEADERS = 2048
-"""States of the best caps bounds searched first, best first, to set a strong incumbent before
-the rest are visited in index order (where consecutive states share most contacts, so that the
-last optimal basis of the normal-component program is a good start for the next) [-]."""
+LEAD_TOUCHING = 4
+"""States with at most this many touching (non-detached) contacts are searched first, fewest
+contacts first and best bound first among equals: the best states of a grasp rarely need more
+than three or four contacts (every touching contact adds constraints to the minimum), so they
+set a strong incumbent early. The others follow in index order, where consecutive states share
+most contacts and the last optimal basis of the normal-component program is a good start [-]."""
 
 
 @_jit
-def visiting_order(ub, best_in):
-    """The states whose bound beats ``best_in``: the :data:`LEADERS` best bounds (best first),
-    then the others in index order."""
+def visiting_order(ub, best_in, n):
+    """The states whose bound beats ``best_in``: those with at most :data:`LEAD_TOUCHING`
+    touching contacts first (by number of touching contacts, then bound, best first), then the
+    others in index order. Returns the order and how many lead."""
     cand = np.flatnonzero(ub > best_in)
-    if cand.shape[0] <= LEADERS:
-        return cand[np.argsort(-ub[cand])]
-    part = np.argpartition(-ub[cand], LEADERS)[:LEADERS]
-    lead = cand[part[np.argsort(-ub[cand[part]])]]
-    taken = np.zeros(ub.shape[0], dtype=np.bool_)
-    taken[lead] = True
-    order = np.empty(cand.shape[0], dtype=np.int64)
-    order[:LEADERS] = lead
-    k = LEADERS
-    for s in cand:
-        if not taken[s]:
-            order[k] = s
+    S = cand.shape[0]
+    touching = np.empty(S, dtype=np.int64)
+    for j in range(S):
+        v = cand[j]
+        t = 0
+        for _ in range(n):
+            if v % 3 != 2:
+                t += 1
+            v //= 3
+        touching[j] = t
+    lead = np.flatnonzero(touching <= LEAD_TOUCHING)
+    key = touching[lead] * 4.0 - np.arctan(ub[cand[lead]]) * (2.0 / np.pi)  # touching, then -ub
+    lead = lead[np.argsort(key)]
+    order = np.empty(S, dtype=np.int64)
+    k = 0
+    for j in lead:
+        order[k] = cand[j]
+        k += 1
+    nl = k
+    for j in range(S):
+        if touching[j] > LEAD_TOUCHING:
+            order[k] = cand[j]
             k += 1
-    return order
+    return order, nl
 
 
 @_jit

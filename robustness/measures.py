@@ -395,11 +395,10 @@ def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) 
     """:func:`robustness.kernels_nd.scan` over every state whose bound beats ``floor``: the
     leading states (best bounds) first, then the rest, split over the cores when there are
     more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
-    order = kernels_nd.visiting_order(ub, floor)
+    order, lead = kernels_nd.visiting_order(ub, floor, model.n)
     S = order.shape[0]
     shared = np.array([floor])
     args = (ub, rmin, _TINY, *model.kernel_args, INNER_ATOL)
-    lead = min(S, kernels_nd.LEADERS)
     parts = [kernels_nd.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
     starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
     ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1) if starts.size else None

@@ -184,7 +184,6 @@ def test_threaded_search_equals_exhaustive(monkeypatch):
     monkeypatch.setattr(measures, "PARALLEL_STATES", 0)
     monkeypatch.setattr(measures, "SCAN_BLOCK", 16)
     monkeypatch.setattr(measures, "_cores", lambda: 2)
-    monkeypatch.setattr(kernels_nd, "LEADERS", 8)
     for seed, q, rigid in [(320, 2, True), (321, 3, False)]:
         snap = snap_of(random_grasp(seed, 6, q=q, rigid=rigid))
         threaded = rb.potential_grasp_robustness(snap)
