@@ -336,9 +336,47 @@ def state_line(code, T, G, ks, J, rq, w, M, L, t0, e, work):
 
 
 @_jit
-def normals_below(code, G, work, tau):
-    """After :func:`_factor`: True if no point of the state's line has every unilateral
-    distance ``d_c = p_z`` of its non-detached contacts above ``tau`` [N].
+def normal_rows(kind, ra, rb, rc, rnorm):
+    """Per constraint row, an upper bound of its distance by the normal component alone:
+    ``d <= slope p_z + off`` (``||p|| >= p_z``, ``||p_t|| >= 0``). Rows whose linear part has
+    tangential components get no bound (``usable`` False)."""
+    R = kind.shape[0]
+    slope = np.zeros(R)
+    off = np.zeros(R)
+    usable = np.zeros(R, dtype=np.bool_)
+    for r in range(R):
+        if ra[r, 0] != 0.0 or ra[r, 1] != 0.0:
+            continue
+        usable[r] = True
+        slope[r] = ra[r, 2] - (rc[r] if rnorm[r] == 2 else 0.0)
+        off[r] = rb[r]
+    return slope, off, usable
+
+
+@_jit
+def contact_rows(contact, kind, usable, n):
+    """Per contact and state (stick, slip), the constraint rows that :func:`normal_rows` bounds
+    and that apply: indices (n, 2, r) and counts (n, 2)."""
+    R = contact.shape[0]
+    crow = np.zeros((n, 2, R), dtype=np.int64)
+    ccount = np.zeros((n, 2), dtype=np.int64)
+    for r in range(R):
+        if not usable[r]:
+            continue
+        i = contact[r]
+        for c in range(2):
+            if c == 0 or kind[r] != 1:
+                crow[i, c, ccount[i, c]] = r
+                ccount[i, c] += 1
+    return crow, ccount
+
+
+@_jit
+def normals_below(code, G, work, tau, crow, ccount, slope, off):
+    """After :func:`_factor`: True if no point of the state's line has every distance of its
+    touching contacts above ``tau`` [N], judged on the normal components alone through
+    :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <= f - p_z``; rows of
+    :func:`contact_rows`): each row keeps ``y`` on one side of a point, and the sides must meet.
 
     Then ``max_y d_min <= tau``: a certificate, without square roots and from the normal
     components alone, that the state cannot beat an incumbent of ``tau / sigma_lb``. The
@@ -347,15 +385,20 @@ def normals_below(code, G, work, tau):
     """
     lo, hi = -np.inf, np.inf
     for i in range(code.shape[0]):
-        if code[i] == 2:
+        c = code[i]
+        if c == 2:
             continue
         t, v = _component(3 * i + 2, G, work)
-        if v > 0.0:
-            lo = max(lo, (tau - t) / v)
-        elif v < 0.0:
-            hi = min(hi, (tau - t) / v)
-        elif not t > tau:
-            return True
+        for h in range(ccount[i, c]):
+            r = crow[i, c, h]
+            a = slope[r] * v  # the row needs a y > b
+            b = tau - off[r] - slope[r] * t
+            if a > 0.0:
+                lo = max(lo, b / a)
+            elif a < 0.0:
+                hi = min(hi, b / a)
+            elif not b < 0.0:
+                return True
     return not lo < hi
 
 
@@ -768,6 +811,10 @@ def pgr_chunk(
     rc,
     rnorm,
     atol,
+    crow,
+    ccount,
+    slope,
+    off,
 ):
     """The PGR branch-and-bound over states (rows of ``codes``) with bounds ``ub_state``, in an
     order in which ``ub_edge >= ub_state`` does not increase (buckets of bounds).
@@ -812,7 +859,7 @@ def pgr_chunk(
             done[s] = True  # no Cholesky factor: eq. 12 fails
             checked += 1
             continue
-        if best >= 0.0 and normals_below(codes[s], G, work, best * sig_lb[s]):
+        if best >= 0.0 and normals_below(codes[s], G, work, best * sig_lb[s], crow, ccount, slope, off):
             done[s] = True  # its value cannot beat the incumbent (d_min <= best sigma_lb)
             continue
         state_line(codes[s], T, G, ks, J, rq, w, M, L, t0, e, work)
@@ -1129,8 +1176,33 @@ def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, co
     codes, ubs, edge, sig_lb = bucket_order(ub, rmin, best_in, tiny, n)
     if codes.shape[0] == 0:
         return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0
+    slope, off, usable = normal_rows(kind, ra, rb, rc, rnorm)
+    crow, ccount = contact_rows(contact, kind, usable, n)
     status, best, idx, checked, feasible, solved = pgr_chunk(
-        codes, ubs, edge, sig_lb, best_in, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol
+        codes,
+        ubs,
+        edge,
+        sig_lb,
+        best_in,
+        T,
+        G,
+        ks,
+        J,
+        rq,
+        w,
+        scale,
+        uniform_k,
+        contact,
+        kind,
+        ra,
+        rb,
+        rc,
+        rnorm,
+        atol,
+        crow,
+        ccount,
+        slope,
+        off,
     )
     code = codes[idx].copy() if idx >= 0 else np.empty(0, dtype=np.int8)
     return status, best, code, checked, feasible, solved

@@ -36,6 +36,8 @@ from .kernels import (
     _eigvalsh6,
     _jit,
     _weights,
+    contact_rows,
+    normal_rows,
 )
 from .maps import RANK_RTOL
 
@@ -863,42 +865,6 @@ def state_nd(code, T, TQ, G, ks, J, Rq, rigid, w, scale, uniform_k, contact, kin
     nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
     status, lb, _ = plane_max(rows, nr, m, -np.inf, atol, y, work)
     return status, sigma, m, lb, y, t0, E
-
-
-@_jit
-def normal_rows(kind, ra, rb, rc, rnorm):
-    """Per constraint row, an upper bound of its distance by the normal component alone:
-    ``d <= slope p_z + off`` (``||p|| >= p_z``, ``||p_t|| >= 0``). Rows whose linear part has
-    tangential components get no bound (``usable`` False)."""
-    R = kind.shape[0]
-    slope = np.zeros(R)
-    off = np.zeros(R)
-    usable = np.zeros(R, dtype=np.bool_)
-    for r in range(R):
-        if ra[r, 0] != 0.0 or ra[r, 1] != 0.0:
-            continue
-        usable[r] = True
-        slope[r] = ra[r, 2] - (rc[r] if rnorm[r] == 2 else 0.0)
-        off[r] = rb[r]
-    return slope, off, usable
-
-
-@_jit
-def contact_rows(contact, kind, usable, n):
-    """Per contact and state (stick, slip), the constraint rows that :func:`normal_rows` bounds
-    and that apply: indices (n, 2, r) and counts (n, 2)."""
-    R = contact.shape[0]
-    crow = np.zeros((n, 2, R), dtype=np.int64)
-    ccount = np.zeros((n, 2), dtype=np.int64)
-    for r in range(R):
-        if not usable[r]:
-            continue
-        i = contact[r]
-        for c in range(2):
-            if c == 0 or kind[r] != 1:
-                crow[i, c, ccount[i, c]] = r
-                ccount[i, c] += 1
-    return crow, ccount
 
 
 @_jit

@@ -119,8 +119,8 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
     gm = _model(seed, n, q, rigid, model, scale)
     T, TQ, G, ks, J, Rq, rigid_, w, *_ = gm.kernel_args
     contact, kind, ra, rb_, rc, rnorm = gm.kernel_args[-6:]
-    slope, off, usable = kernels_nd.normal_rows(kind, ra, rb_, rc, rnorm)
-    crow, ccount = kernels_nd.contact_rows(contact, kind, usable, n)
+    slope, off, usable = kernels.normal_rows(kind, ra, rb_, rc, rnorm)
+    crow, ccount = kernels.contact_rows(contact, kind, usable, n)
     sc = kernels_nd._scratch_nd(3 * n, q)
     wts, x1, X, PX, px1 = sc[0], sc[5], sc[6], sc[7], sc[8]
     Gn, Jn = np.ascontiguousarray(G[:, 2::3].T), np.ascontiguousarray(J[2::3, :])
