@@ -460,27 +460,39 @@ def _eigvalsh6(A, a):
 
 
 @_jit
+def sigma_shortcut(M, scale, uniform_k, a):
+    """The part of ``sigma_max(G_K^R diag(s))`` that needs only ``M = G K G^T``: eq. 12 (NaN
+    where ``lambda_min <= RANK_RTOL lambda_max``) and, with ``uniform_k > 0`` (rigid joints, one
+    stiffness for every direction), ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns
+    ``(done, sigma)``: ``done`` False when sigma needs ``K G^T`` (``a``: 6x6 scratch)."""
+    lam = _eigvalsh6(M, a)
+    if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
+        return True, np.nan
+    if uniform_k > 0.0:
+        unit = True
+        for i in range(6):
+            if scale[i] != 1.0:
+                unit = False
+        if unit:
+            return True, math.sqrt(uniform_k / lam[0])
+        Ms = np.empty((6, 6))
+        for i in range(6):
+            for j in range(6):
+                Ms[i, j] = M[i, j] / (scale[i] * scale[j])
+        return True, math.sqrt(uniform_k / _eigvalsh6(Ms, a)[0])
+    return False, 0.0
+
+
+@_jit
 def state_sigma(G, M, L, scale, uniform_k, work):
     """Eq. 12 and ``sigma_max(G_K^R diag(s))`` of a state after :func:`_factor` (which filled
     ``M``, ``L`` and ``work``). ``uniform_k > 0``: rigid joints and one stiffness for every
     direction, so that ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns NaN where eq. 12
     fails (``lambda_min <= RANK_RTOL lambda_max``)."""
     a = np.empty((6, 6))
-    lam = _eigvalsh6(M, a)
-    if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
-        return np.nan
-    unit = True
-    for i in range(6):
-        if scale[i] != 1.0:
-            unit = False
-    if uniform_k > 0.0:
-        if unit:
-            return math.sqrt(uniform_k / lam[0])
-        Ms = np.empty((6, 6))
-        for i in range(6):
-            for j in range(6):
-                Ms[i, j] = M[i, j] / (scale[i] * scale[j])
-        return math.sqrt(uniform_k / _eigvalsh6(Ms, a)[0])
+    done, sigma = sigma_shortcut(M, scale, uniform_k, a)
+    if done:
+        return sigma
     # sigma^2 = lambda_max(S M^-1 (K G^T)^T (K G^T) M^-1 S): the columns of K G^T M^-1 S.
     n3 = G.shape[1]
     wts = work[0, :n3]

@@ -38,6 +38,7 @@ from .kernels import (
     _weights,
     contact_rows,
     normal_rows,
+    sigma_shortcut,
 )
 from .maps import RANK_RTOL
 
@@ -386,21 +387,9 @@ def _sigma_nd(G, J, scale, uniform_k, sc):
     wts, M, L, GKJ, P = sc[:5]
     q = GKJ.shape[1]
     a6 = np.empty((6, 6))
-    lam = _eigvalsh6(M, a6)
-    if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
-        return np.nan
-    unit = True
-    for i in range(6):
-        if scale[i] != 1.0:
-            unit = False
-    if uniform_k > 0.0:
-        if unit:
-            return math.sqrt(uniform_k / lam[0])
-        Ms = np.empty((6, 6))
-        for i in range(6):
-            for j in range(6):
-                Ms[i, j] = M[i, j] / (scale[i] * scale[j])
-        return math.sqrt(uniform_k / _eigvalsh6(Ms, a6)[0])
+    done, sigma = sigma_shortcut(M, scale, uniform_k, a6)
+    if done:
+        return sigma
     n3 = G.shape[1]
     cols = np.empty((6, n3))
     e = np.zeros(6)
