@@ -852,6 +852,7 @@ def pgr_chunk(
         np.empty((contact.shape[0], 6)),
     )
     M, L, t0, e, work, coef = scr
+    grasp = (T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm)
     st = np.empty(11)
     ratio_lb = np.full(S, -np.inf)
     ratio_ub = np.full(S, -np.inf)
@@ -892,27 +893,7 @@ def pgr_chunk(
             block_best, block_idx = -np.inf, -1
             if ratio_ub[k] > best and not done[k]:
                 done[k] = True
-                stage, value, _, _ = _exact(
-                    codes[k],
-                    T,
-                    G,
-                    ks,
-                    J,
-                    rq,
-                    w,
-                    scale,
-                    uniform_k,
-                    contact,
-                    kind,
-                    ra,
-                    rb,
-                    rc,
-                    rnorm,
-                    atol,
-                    ubs[k],
-                    best,
-                    scr,
-                )
+                stage, value, _, _ = _exact(codes[k], *grasp, atol, ubs[k], best, scr)
                 checked += 1
                 feasible += stage > 0
                 solved += stage == 2
@@ -926,27 +907,7 @@ def pgr_chunk(
         if done[k]:
             continue
         done[k] = True
-        stage, value, _, _ = _exact(
-            codes[k],
-            T,
-            G,
-            ks,
-            J,
-            rq,
-            w,
-            scale,
-            uniform_k,
-            contact,
-            kind,
-            ra,
-            rb,
-            rc,
-            rnorm,
-            atol,
-            ubs[k],
-            best,
-            scr,
-        )
+        stage, value, _, _ = _exact(codes[k], *grasp, atol, ubs[k], best, scr)
         checked += 1
         feasible += stage > 0
         solved += stage == 2
