@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -276,6 +277,8 @@ def run_scenario(
     held = np.array(sim.block_pose()[0], dtype=float)
     pad_names = tuple(sim.pad_names)
     monitor = Monitor(pad_names, analysis_every=period_steps(sc.analysis_period, dt), measures=measures)
+    if measures is None:
+        _compile_kernels(progress)
     rrd = Path(rrd_path) if rrd_path is not None else default_rrd_path(sc.name)
     props = {
         "scenario": sc.name,
@@ -425,6 +428,27 @@ def run_scenario(
     if interrupted:
         raise RunInterrupted(summary)
     return summary
+
+
+COMPILE_NOTICE_S = 1.0
+"""A warm-up analysis longer than this [s] was numba compiling the kernels: say so."""
+
+
+def _compile_kernels(progress: bool) -> None:
+    """Analyse the paper's grasp (a data file of the engine; the simulator and its sensor noise
+    are left alone) once before the timed loop, so that the first run after installation
+    compiles the engine's kernels here (numba caches them on disk) rather than inside the loop,
+    its progress bar and its real-time factor."""
+    import robustness as rb
+
+    t0 = time.perf_counter()
+    rb.analyze(rb.load_snapshot(rb.paper_grasp_path()))
+    took = time.perf_counter() - t0
+    if progress and took > COMPILE_NOTICE_S:
+        print(
+            f"compiled the robustness kernels in {took:.0f} s (first run after installation; cached now)",
+            file=sys.stderr,
+        )
 
 
 def _make_sim(sc: Any, sim_factory: Callable[..., Any] | None) -> Any:
