@@ -134,13 +134,18 @@ def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     model = _model(snapshot)
     if model.n == 0:
         return _empty(model, CRResult, NOT_IMMOBILISED)
-    feasible, batch = model.all_stick
-    if not feasible[0]:
-        return _empty(model, CRResult, NOT_IMMOBILISED)
-    sigma = batch.sigma
+    if model.compiled:  # the compiled all-stick state, without the batch around it
+        status, sig, *_ = model.stick_solution
+        if status == kernels.SINGULAR:
+            return _empty(model, CRResult, NOT_IMMOBILISED)
+    else:
+        feasible, batch = model.all_stick
+        if not feasible[0]:
+            return _empty(model, CRResult, NOT_IMMOBILISED)
+        sig = batch.sigma[0]
+    sig = float(sig)
     p = model.t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, np.zeros(model.n, dtype=np.int8), max_kind=1)
-    sig = float(sigma[0])
     return CRResult(
         value=d_min / sig,
         immobilised=True,
@@ -216,7 +221,7 @@ def _result_for_state(
     t = t0 + (E @ y if E.shape[1] else 0.0)
     p = t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, codes, max_kind=2)
-    world = np.einsum("nij,nj->ni", model.frames, p)
+    world = (model.frames @ p[:, :, None])[:, :, 0]
     return cls(
         value=d_min / sigma,
         immobilised=True,
@@ -259,14 +264,17 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
     model = _model(snapshot)
     _need_max_force(model, "PCR")
     _check_solver(solver, model)
+    if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels_nd.UNSETTLED:
+        status, sigma, _, _, y, t0, E = model.stick_solution  # without the batch around it
+        if status == kernels.SINGULAR:
+            return _empty(model, PCRResult, NOT_IMMOBILISED)
+        _check_bounded(status)
+        return _result_for_state(model, np.zeros(model.n, dtype=np.int8), sigma, t0, E, y, PCRResult)
     feasible, batch = model.all_stick
     if not feasible[0]:
         return _empty(model, PCRResult, NOT_IMMOBILISED)
     m = int(batch.m[0])
-    if solver == "auto" and model.compiled and model.stick_solution[0] != kernels_nd.UNSETTLED:
-        status, _, _, _, y, _, _ = model.stick_solution
-        _check_bounded(status)
-    elif solver == "auto" and m <= 1:
+    if solver == "auto" and m <= 1:
         e = batch.E[:, :, 0] if m == 1 else np.zeros_like(batch.t0)
         ar = affine_rows(model.rows, model.rows.applies(batch.codes), batch.t0, e)
         _, y, _ = maximise_1d(ar)
