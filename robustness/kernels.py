@@ -14,11 +14,12 @@ the same algebra one state at a time in compiled loops:
 * :func:`pcr_state` and :func:`pgr_chunk`: PCR, and a chunk of the PGR branch-and-bound.
 
 With ``q <= 1`` every contact state's inner problem is one-dimensional, so PCR and PGR never
-leave compiled code; grasps with more joints use the numpy engine and Clarabel. Both paths
-compute the same quantities with the same tolerances; the tests check that they agree.
+leave compiled code; grasps of two or three joints use :mod:`robustness.kernels_nd`, and of more
+the numpy engine and Clarabel. All paths compute the same quantities with the same tolerances;
+the tests check that they agree.
 
 Kernels are compiled on first use and cached on disk next to this file (``__pycache__``), so
-only the first run after installation pays the compilation (a few seconds).
+only the first run after installation pays the compilation (about 25 s for this module).
 """
 
 from __future__ import annotations

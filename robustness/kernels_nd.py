@@ -13,10 +13,13 @@ dimensions, so its inner problem ``max_y d_min(t0 + E y)`` is no longer a line s
   are added until the two bounds meet within ``atol`` (Kelley's method), or until the upper bound
   cannot beat the incumbent of the search, which then discards the state.
 
-Before any of that, :func:`pgr_search_nd` discards most states with the same kind of program on
-the normal components alone (``d_c`` of every touching contact, no norms), which needs neither
-``E`` nor ``sigma``. The maps (eq. 5, 8, 12) follow :mod:`robustness.kernels` with ``q``
-columns; states that the cutting planes cannot settle are handed back for Clarabel.
+Before any of that, the search (:func:`scan`, over the order of :func:`visiting_order`)
+discards most states with the same kind of program on the normal components alone (every
+distance bounded through ``p_z``: no norms), which needs neither ``E`` nor ``sigma``, and then
+with one on every constraint linearised. The maps (eq. 5, 8, 12) follow
+:mod:`robustness.kernels` with ``q`` columns; states that the cutting planes cannot settle are
+handed back for Clarabel (:func:`robustness.measures._scan_nd` runs the scan, in threads for
+large grasps).
 """
 
 from __future__ import annotations
