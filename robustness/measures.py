@@ -417,15 +417,19 @@ def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) 
         results: list = [None] * workers
 
         def work(k: int) -> None:
-            results[k] = kernels_nd.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args)
+            try:
+                results[k] = kernels_nd.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args)
+            except BaseException as exn:  # re-raised in the calling thread
+                results[k] = exn
 
-        threads = [threading.Thread(target=work, args=(k,)) for k in range(workers)]
+        threads = [threading.Thread(target=work, args=(k,), daemon=True) for k in range(workers)]
         for t in threads:
             t.start()
         for t in threads:
             t.join()
-        if any(r is None for r in results):
-            raise SolverError("a thread of the PGR search failed")
+        for r in results:
+            if isinstance(r, BaseException):
+                raise r
         parts.extend(results)
     status = max(p[0] for p in parts)  # OK = 0 < UNBOUNDED
     found = [p for p in parts if p[2].size]
