@@ -31,7 +31,6 @@ from numba import njit
 
 from .kernels import (
     OK,
-    PACKED,
     SINGULAR,
     UNBOUNDED,
     _cho_solve,
@@ -128,7 +127,7 @@ def _solve_small(A, b, D, x, W):
 @_jit
 def _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
     """:func:`_factor_arrays` with the scratch tuple of :func:`_scratch_nd`."""
-    wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs, col, Wsm = sc[:15]
+    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, col, Wsm = sc[:14]
     TT = state_tables(T, TQ)
     partial = np.zeros((code.shape[0] + 1, TT.shape[2]))
     return _factor_arrays(
@@ -237,37 +236,12 @@ def _factor_arrays(
     return True
 
 
-@_inline
-def _direction(a, G, J, sc, out):
-    """``t0[a]`` and the generators of ``F_a`` at direction a into ``out`` (q,) after
-    :func:`_factor_nd`; returns ``t0[a]``."""
-    wts, M, L, GKJ, P, x1, X, PX, px1 = sc[:9]
-    q = GKJ.shape[1]
-    wa = wts[a]
-    if wa == 0.0:
-        for j in range(q):
-            out[j] = 0.0
-        return 0.0
-    gx = 0.0
-    jp = 0.0
-    for r in range(6):
-        gx += G[r, a] * x1[r]
-    for m in range(q):
-        jp += J[a, m] * px1[m]
-    for j in range(q):
-        s = J[a, j]
-        for r in range(6):
-            s -= G[r, a] * X[j, r]
-        for m in range(q):
-            s += J[a, m] * PX[m, j]
-        out[j] = wa * s
-    return -wa * (gx - jp)
-
-
 @_jit
 def _generators(code, G, J, wts, x1, X, PX, px1, t0, F):
-    """After :func:`_factor_nd`: ``t0`` (3n,) and the generators F (3n, q) of ``F_a`` (see
-    :func:`_direction`, here with explicit arrays); zero rows for detached contacts."""
+    """After :func:`_factor_nd`: ``t0`` (3n,) and the generators F (3n, q) of ``F_a`` (only the
+    first q columns of F are written), from the arrays :func:`_factor_arrays` filled:
+    ``t0[a] = -wts[a] (g_a . x1 - J_a . P^T x1)`` and
+    ``F[a, j] = wts[a] (J_aj - g_a . X_j + J_a . (P^T X)_j)``; zero for detached contacts."""
     q = J.shape[1]
     for i in range(code.shape[0]):
         for k in range(3):
@@ -295,26 +269,22 @@ def _generators(code, G, J, wts, x1, X, PX, px1, t0, F):
 
 
 @_jit
-def _basis(G, J, Rq, rigid, sc, t0, E, F, tmp):
-    """``t0`` (3n,) and an orthonormal basis E (3n, q) of ``F_a`` after :func:`_factor_nd`;
-    returns ``m = dim F_a``.
+def _basis(J, Rq, rigid, sc, E, F, tmp):
+    """An orthonormal basis E (3n, q) of ``F_a`` from the generators F of :func:`_generators`
+    (overwritten); returns ``m = dim F_a``.
 
     The generators are ``(I - G_K^R G) K_s J``, whose image is that of eq. 8's ``(I - G_K^R G) K J``
     (``K J = K_s J N^-1 R_q``). Columns are taken greedily by largest remaining norm (Gram-Schmidt
     with column pivoting, orthogonalised twice) while that norm exceeds :data:`RANK_RTOL` times the
     Frobenius norm of ``K J``, scaled back to ``K J``'s columns.
     """
-    wts, GKJ, Ninv = sc[0], sc[3], sc[11]
-    n3 = G.shape[1]
+    wts, GKJ, Ninv = sc[0], sc[3], sc[10]
+    n3 = E.shape[0]
     q = GKJ.shape[1]
     ref = 0.0
-    for a in range(n3):
-        t0[a] = _direction(a, G, J, sc, tmp)
-        for j in range(q):
-            F[a, j] = tmp[j]
     # to the columns of eq. 8: F C and K J = K_s J C, C = N^-1 R_q (identity with rigid joints)
     if not rigid:
-        Cq = sc[15]
+        Cq = sc[14]
         for j in range(q):
             for m in range(q):
                 s = 0.0
@@ -437,7 +407,6 @@ def _scratch_nd(n3, q):
         np.empty((q, 6)),
         np.empty((q, q)),
         np.empty(q),
-        np.empty(PACKED + 6 * q + q * q),
         np.empty((q, q)),
         np.empty((q, q)),
         np.empty(6),
@@ -850,7 +819,8 @@ def state_nd(code, T, TQ, G, ks, J, Rq, rigid, w, scale, uniform_k, contact, kin
     y = np.zeros(3)
     if not _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
         return SINGULAR, np.nan, 0, np.nan, y, t0, E
-    m = _basis(G, J, Rq, rigid, sc, t0, E, F, tmp)
+    _generators(code, G, J, sc[0], sc[5], sc[6], sc[7], sc[8], t0, F)
+    m = _basis(J, Rq, rigid, sc, E, F, tmp)
     sigma = _sigma_nd(G, J, scale, uniform_k, sc)
     if not math.isfinite(sigma):
         return SINGULAR, sigma, m, np.nan, y, t0, E
@@ -864,7 +834,7 @@ def _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off,
     """After :func:`_factor_nd`: the rows ``s <= An_j . y + bn_j`` of the normal-component
     program of :func:`_normals_below_nd` (``rowid``: their constraint rows; ``pos``: the inverse
     map, -1 for rows that do not apply), from the normal columns ``Gn`` (n, 6) of G and rows
-    ``Jn`` (n, q) of J (as :func:`_direction`) and the rows of :func:`contact_rows`. Returns how
+    ``Jn`` (n, q) of J (as :func:`_generators`) and the rows of :func:`contact_rows`. Returns how
     many rows."""
     q = Jn.shape[1]
     pos[:] = -1
@@ -1222,9 +1192,9 @@ def scan(
     q = J.shape[1]
     S = order.shape[0]
     sc = _scratch_nd(n3, q)
-    rows, work, F, tmp = _state_scratch(n3, q, contact.shape[0])
+    rows, work, _, tmp = _state_scratch(n3, q, contact.shape[0])
     Ws, B, Bt, lam, rhs = work[2]
-    wts, M, L, GKJ, P, x1, X, PX, px1, acc, Nm, Ninv, rhs6, col, Wsm = sc[:15]
+    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, col, Wsm = sc[:14]
     Gn = np.ascontiguousarray(G[:, 2::3].T)
     Jn = np.ascontiguousarray(J[2::3, :])
     TT = state_tables(T, TQ)
@@ -1279,13 +1249,13 @@ def scan(
                     An, bn, nn, q, rowid, pos, bases, contact, slope, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs
                 ):
                     continue
-                # every constraint, linearised along the axes, on t0 + span of the generators
-                _generators(code, G, J, wts, x1, X, PX, px1, t0, Fp)
+            _generators(code, G, J, wts, x1, X, PX, px1, t0, Fp)
+            if best >= 0.0:  # every constraint, linearised along the axes, on t0 + span of the generators
                 nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, Fp, q, rows)
                 status, _, _ = plane_max(rows, nr, q, best * sig_lb, atol, y, work, True, PRE_ROUNDS)
                 if status == PRUNED:
                     continue
-            m = _basis(G, J, Rq, rigid, sc, t0, E, F, tmp)
+            m = _basis(J, Rq, rigid, sc, E, Fp, tmp)
             sigma = _sigma_nd(G, J, scale, uniform_k, sc)
             checked += 1
             if not math.isfinite(sigma):
