@@ -485,6 +485,21 @@ def sigma_shortcut(M, scale, uniform_k, a):
 
 
 @_jit
+def largest_singular(cols, a):
+    """The largest singular value of ``cols`` (6, k), ``sqrt(lambda_max(cols cols^T))`` (``a``:
+    6x6 scratch): sigma from the columns of ``K G^T M^-1 S``."""
+    H = np.empty((6, 6))
+    for i in range(6):
+        for j in range(i, 6):
+            s = 0.0
+            for c in range(cols.shape[1]):
+                s += cols[i, c] * cols[j, c]
+            H[i, j] = s
+            H[j, i] = s
+    return math.sqrt(_eigvalsh6(H, a)[5])
+
+
+@_jit
 def state_sigma(G, M, L, scale, uniform_k, work):
     """Eq. 12 and ``sigma_max(G_K^R diag(s))`` of a state after :func:`_factor` (which filled
     ``M``, ``L`` and ``work``). ``uniform_k > 0``: rigid joints and one stiffness for every
@@ -508,15 +523,7 @@ def state_sigma(G, M, L, scale, uniform_k, work):
         unit_v[j] = scale[j]
         _cho_solve(L, unit_v, x)
         _kgt_times(G, wts, kj0, gkj, inv_n, x, cols[j])
-    H = np.empty((6, 6))
-    for i in range(6):
-        for j in range(i, 6):
-            s = 0.0
-            for a_ in range(n3):
-                s += cols[i, a_] * cols[j, a_]
-            H[i, j] = s
-            H[j, i] = s
-    return math.sqrt(_eigvalsh6(H, a)[5])
+    return largest_singular(cols, a)
 
 
 # --------------------------------------------------------------------- the 1-D inner problem

@@ -35,10 +35,10 @@ from .kernels import (
     UNBOUNDED,
     _cho_solve,
     _cholesky,
-    _eigvalsh6,
     _jit,
     _weights,
     contact_rows,
+    largest_singular,
     normal_rows,
     sigma_shortcut,
 )
@@ -384,15 +384,7 @@ def _sigma_nd(G, J, scale, uniform_k, sc):
             for m in range(q):
                 s -= J[a, m] * px[m]
             cols[j, a] = wts[a] * s
-    H = np.empty((6, 6))
-    for i in range(6):
-        for j in range(i, 6):
-            s = 0.0
-            for a in range(n3):
-                s += cols[i, a] * cols[j, a]
-            H[i, j] = s
-            H[j, i] = s
-    return math.sqrt(_eigvalsh6(H, a6)[5])
+    return largest_singular(cols, a6)
 
 
 def _scratch_nd(n3, q):
