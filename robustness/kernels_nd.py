@@ -268,6 +268,25 @@ def _generators(code, G, J, wts, x1, X, PX, px1, t0, F):
                 F[a, j] = wa * v
 
 
+@_inline
+def _orthonormalise(V, k):
+    """Row k of V made orthogonal to rows 0..k-1 (orthonormal already) and of unit norm:
+    Gram-Schmidt, twice for accuracy."""
+    for _twice in range(2):
+        for i in range(k):
+            dot = 0.0
+            for c in range(V.shape[1]):
+                dot += V[k, c] * V[i, c]
+            for c in range(V.shape[1]):
+                V[k, c] -= dot * V[i, c]
+        nrm = 0.0
+        for c in range(V.shape[1]):
+            nrm += V[k, c] * V[k, c]
+        nrm = math.sqrt(nrm)
+        for c in range(V.shape[1]):
+            V[k, c] /= nrm
+
+
 @_jit
 def _basis(J, Rq, rigid, sc, E, F, tmp):
     """An orthonormal basis E (3n, q) of ``F_a`` from the generators F of :func:`_generators`
@@ -325,19 +344,7 @@ def _basis(J, Rq, rigid, sc, E, F, tmp):
         inv = 1.0 / math.sqrt(nb)
         for a in range(n3):
             E[a, m] = F[a, kb] * inv
-        for _twice in range(2):
-            for k in range(m):
-                s = 0.0
-                for a in range(n3):
-                    s += E[a, k] * E[a, m]
-                for a in range(n3):
-                    E[a, m] -= s * E[a, k]
-            s = 0.0
-            for a in range(n3):
-                s += E[a, m] * E[a, m]
-            inv = 1.0 / math.sqrt(s)
-            for a in range(n3):
-                E[a, m] *= inv
+        _orthonormalise(E.T, m)
         for j in range(q):  # the remaining generators lose their component along E[:, m]
             if used[j]:
                 continue
@@ -499,23 +506,13 @@ def _lp(A, b, nc, m, x, act, floor, d, Ws, B, Bt, lam, rhs):
     if s > floor:
         return _LP_ABOVE
     # to a vertex: along the steepest ascent that keeps the active rows tight
+    done = 0  # rows of B already orthonormal (the active rows only grow during this phase)
     while na < D:
-        for k in range(na):  # orthonormal rows of the active constraints (g_j = (-A_j, 1))
+        for k in range(done, na):  # orthonormal rows of the active constraints (g_j = (-A_j, 1))
             for c in range(D):
                 B[k, c] = -A[act[k], c] if c < m else 1.0
-            for _twice in range(2):
-                for l in range(k):
-                    dot = 0.0
-                    for c in range(D):
-                        dot += B[k, c] * B[l, c]
-                    for c in range(D):
-                        B[k, c] -= dot * B[l, c]
-                nrm = 0.0
-                for c in range(D):
-                    nrm += B[k, c] * B[k, c]
-                nrm = math.sqrt(nrm)
-                for c in range(D):
-                    B[k, c] /= nrm
+            _orthonormalise(B[:, :D], k)
+        done = na
         two_sided = False
         best_norm = -1.0
         for trial in range(D + 1):  # the objective first, then the axes of y
