@@ -92,47 +92,12 @@ def joint_tables(G, ks, J):
 
 
 @_jit
-def _solve_small(A, b, D, x, W):
-    """Solve the D x D system ``A x = b`` (Gaussian elimination with partial pivoting into the
-    scratch W (4, 5)); False if A is numerically singular."""
-    for i in range(D):
-        for j in range(D):
-            W[i, j] = A[i, j]
-        W[i, D] = b[i]
-    for col in range(D):
-        piv = col
-        big = abs(W[col, col])
-        for r in range(col + 1, D):
-            if abs(W[r, col]) > big:
-                big, piv = abs(W[r, col]), r
-        if not big > 0.0:
-            return False
-        if piv != col:
-            for j in range(D + 1):
-                W[col, j], W[piv, j] = W[piv, j], W[col, j]
-        inv = 1.0 / W[col, col]
-        for r in range(col + 1, D):
-            f = W[r, col] * inv
-            if f != 0.0:
-                for j in range(col, D + 1):
-                    W[r, j] -= f * W[col, j]
-    for i in range(D - 1, -1, -1):
-        s = W[i, D]
-        for j in range(i + 1, D):
-            s -= W[i, j] * x[j]
-        x[i] = s / W[i, i]
-    return True
-
-
-@_jit
 def _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
     """:func:`_factor_arrays` with the scratch tuple of :func:`_scratch_nd`."""
-    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, col, Wsm = sc[:14]
+    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm = sc[:13]
     TT = state_tables(T, TQ)
     partial = np.zeros((code.shape[0] + 1, TT.shape[2]))
-    return _factor_arrays(
-        code, TT, 0, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, col, Wsm
-    )
+    return _factor_arrays(code, TT, 0, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm)
 
 
 @_jit
@@ -147,9 +112,7 @@ def state_tables(T, TQ):
 
 
 @_jit
-def _factor_arrays(
-    code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, col, Wsm
-):
+def _factor_arrays(code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm):
     """Eq. 5 of one state up to the solves, with ``q`` joints (see :func:`robustness.kernels._factor`).
 
     Into the scratch ``sc``: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
@@ -194,13 +157,8 @@ def _factor_arrays(
         for j in range(q):
             for m in range(q):
                 Nm[j, m] = acc[21 + 6 * q + q * j + m] + Rq[j, m]
-        for m in range(q):  # N^-1 column by column (N is symmetric positive definite)
-            for j in range(q):
-                rhs[j] = 1.0 if j == m else 0.0
-            if not _solve_small(Nm, rhs, q, col, Wsm):
-                return False
-            for j in range(q):
-                Ninv[j, m] = col[j]
+        if not _inverse(Nm, q, Ninv, Wsm):  # N is symmetric positive definite
+            return False
         for r in range(6):
             for j in range(q):
                 s = 0.0
@@ -303,7 +261,7 @@ def _basis(J, Rq, rigid, sc, E, F, tmp):
     ref = 0.0
     # to the columns of eq. 8: F C and K J = K_s J C, C = N^-1 R_q (identity with rigid joints)
     if not rigid:
-        Cq = sc[14]
+        Cq = sc[13]
         for j in range(q):
             for m in range(q):
                 s = 0.0
@@ -409,7 +367,6 @@ def _scratch_nd(n3, q):
         np.empty((q, q)),
         np.empty((q, q)),
         np.empty(6),
-        np.empty(4),
         np.empty((4, 5)),
         np.empty((q, q)),
     )
@@ -1183,7 +1140,7 @@ def scan(
     sc = _scratch_nd(n3, q)
     rows, work, _, tmp = _state_scratch(n3, q, contact.shape[0])
     Ws, B, Bt, lam, rhs = work[2]
-    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, col, Wsm = sc[:14]
+    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, Wsm = sc[:13]
     Gn = np.ascontiguousarray(G[:, 2::3].T)
     Jn = np.ascontiguousarray(J[2::3, :])
     TT = state_tables(T, TQ)
@@ -1227,7 +1184,7 @@ def scan(
             level = min(level, stale)
             stale = n
             if not _factor_arrays(
-                code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, col, Wsm
+                code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, Wsm
             ):
                 checked += 1  # no Cholesky factor: eq. 12 fails
                 continue
