@@ -12,11 +12,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .errors import ModelError
+from .errors import ConfigError, ModelError
 
 __all__ = [
     "MODELS_DIR",
     "DEFAULT_MODEL",
+    "SOFT_MODEL",
+    "CONTACT_MODELS",
+    "DEFAULT_CONTACT_MODEL",
+    "contact_model_path",
     "PAD_NAMES",
     "JOINT_NAMES",
     "BLOCK_BODY",
@@ -32,8 +36,31 @@ __all__ = [
 MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
 """The repository's ``models/`` folder."""
 
-DEFAULT_MODEL = MODELS_DIR / "talon_scene.xml"
-"""The paper's scene: the talon holding the 1 kg block."""
+CONTACT_MODELS = {"lumped": "talon_lumped_scene.xml", "soft": "talon_scene.xml"}
+"""The paper's scene under each contact model, by name (files in ``models/``, see its README):
+``lumped``, the paper's lumped contact springs (pads on slide springs, near-rigid no-slip
+contacts); ``soft``, MuJoCo's soft contacts on box pads."""
+
+DEFAULT_CONTACT_MODEL = "lumped"
+"""The contact model of the default scene."""
+
+DEFAULT_MODEL = MODELS_DIR / CONTACT_MODELS[DEFAULT_CONTACT_MODEL]
+"""The paper's scene: the talon holding the 1 kg block (default contact model)."""
+
+SOFT_MODEL = MODELS_DIR / CONTACT_MODELS["soft"]
+"""The paper's scene with MuJoCo's soft contacts."""
+
+
+def contact_model_path(name: str) -> Path:
+    """The scene file of contact model ``name`` (a key of :data:`CONTACT_MODELS`).
+
+    Raises:
+        ConfigError: an unknown name (lists the known ones).
+    """
+    if name not in CONTACT_MODELS:
+        raise ConfigError("contact_model", name, f"must be one of: {', '.join(CONTACT_MODELS)}")
+    return MODELS_DIR / CONTACT_MODELS[name]
+
 
 PAD_NAMES = (
     "thumb_inner_pad",

@@ -1,7 +1,8 @@
 """The simulated Instrumented Talon: stepping, control, disturbances and grasp snapshots.
 
-:class:`TalonSim` owns one ``MjModel``/``MjData`` pair of a talon scene (by default the paper's,
-``models/talon_scene.xml``) and turns any simulation step into a
+:class:`TalonSim` owns one ``MjModel``/``MjData`` pair of a talon scene (by default the paper's
+under the ``lumped`` contact model, ``models/talon_lumped_scene.xml``; ``contact_model="soft"``
+gives MuJoCo's soft contacts, ``models/talon_scene.xml``) and turns any simulation step into a
 :class:`robustness.GraspSnapshot`:
 
 * contacts: one hard-finger contact per touching pad (:mod:`talon.contacts`), seen through the
@@ -9,11 +10,15 @@
 * ``hand_jacobian`` (3n, 1): the world velocity of each pad's material point at the contact per
   unit velocity of the one coupled degree of freedom, ``J_q C`` with ``C`` the coupling column
   of the joint equality constraints (thumb 1, fingers -1 in the paper's scene);
-* ``stiffness``: ``[k_t, k_n]`` per pad. By default ``k_n`` is the normal stiffness MuJoCo's
-  soft contact actually has at this step (``K I / R`` summed over the pad's points, about
-  1.27e6 N/m per pad in the paper's scene) and ``k_t = k_n``: MuJoCo's friction has no
-  tangential spring (a stuck contact creeps instead), so the bridge takes the paper's
-  homogeneous ``K = k I``. ``pad_stiffness`` sets both to one value instead;
+* ``stiffness``: ``[k_t, k_n]`` per pad. When the pads sit on spring-loaded slide joints (the
+  ``lumped`` model), they are the model's own springs: ``k_n = n^T S n`` and
+  ``k_t = (trace S - k_n) / 2`` with ``S = sum_j k_j a_j a_j^T`` over the pad's slides (stiffness
+  ``k_j``, world axis ``a_j``) and ``n`` the contact normal (2e4 N/m each in the paper's lumped
+  scene). Otherwise (the ``soft`` model) ``k_n`` is the normal stiffness MuJoCo's soft contact
+  actually has at this step (``K I / R`` summed over the pad's points, about 1.27e6 N/m per pad)
+  and ``k_t = k_n``: MuJoCo's friction has no tangential spring (a stuck contact creeps
+  instead), so the bridge takes the paper's homogeneous ``K = k I``. ``pad_stiffness`` sets both
+  to one value instead;
 * ``joint_stiffness`` (1, 1): the servo stiffness of the coupled DOF, from the position
   actuator's gain (``kp``, 50 N m/rad in the paper's scene) plus any joint springs, or ``None``
   when configured rigid (the paper's "very high" position-controller stiffness);
@@ -37,11 +42,22 @@ import numpy as np
 from robustness.snapshot import GraspSnapshot
 
 from .contacts import PadContact, PadContactArrays, PadContactReader
-from .errors import ConfigError, GraspLostError, SimulationError
-from .model import DEFAULT_MODEL, PAD_NAMES, TalonIds, find_ids, load_model
+from .errors import ConfigError, GraspLostError, ModelError, SimulationError
+from .model import (
+    CONTACT_MODELS,
+    DEFAULT_CONTACT_MODEL,
+    DEFAULT_MODEL,
+    PAD_NAMES,
+    TalonIds,
+    contact_model_path,
+    find_ids,
+    load_model,
+)
 from .sensing import Sensor, SensorModel
 
 __all__ = [
+    "CONTACT_MODELS",
+    "DEFAULT_CONTACT_MODEL",
     "DEFAULT_MODEL",
     "DEFAULT_MAX_FORCE",
     "GRASP_LOST_DISTANCE",
@@ -77,10 +93,14 @@ class TalonSim:
     """The talon scene in MuJoCo, one coupled degree of freedom, one block.
 
     Args:
-        model_path: MJCF scene (default: the paper's, ``models/talon_scene.xml``).
+        model_path: MJCF scene (default: the paper's scene of ``contact_model``).
+        contact_model: Name of the paper's scene to load, a key of
+            :data:`talon.model.CONTACT_MODELS` (``"lumped"``, the default, or ``"soft"``); not
+            together with ``model_path``.
         sensor: Sensor model (default: ground truth).
-        pad_stiffness: Contact stiffness ``k_t = k_n`` of every pad [N/m]; ``None`` measures
-            MuJoCo's normal stiffness each step (see the module docstring).
+        pad_stiffness: Contact stiffness ``k_t = k_n`` of every pad [N/m]; ``None`` reads the
+            pads' slide springs, or measures MuJoCo's normal stiffness each step when the pads
+            have none (see the module docstring).
         seed: Seed of the sensor noise when ``sensor.seed`` is ``None``.
         rigid_joints: Report ``joint_stiffness = None`` (``R_q -> inf``) instead of the servo's.
         max_force: Force limit ``f_max`` of every pad [N].
@@ -95,8 +115,9 @@ class TalonSim:
 
     def __init__(
         self,
-        model_path: str | Path = DEFAULT_MODEL,
+        model_path: str | Path | None = None,
         *,
+        contact_model: str | None = None,
         sensor: SensorModel | None = None,
         pad_stiffness: float | None = None,
         seed: int | None = None,
@@ -112,6 +133,13 @@ class TalonSim:
             raise ConfigError("wrench_source", wrench_source, f"must be one of {_WRENCH_SOURCES}")
         if sensor is not None and not isinstance(sensor, SensorModel):
             raise ConfigError("sensor", type(sensor).__name__, "must be a talon.sensing.SensorModel")
+        if model_path is not None and contact_model is not None:
+            raise ConfigError("contact_model", contact_model, "must not be given together with model_path (pick one)")
+        if model_path is None:
+            contact_model = DEFAULT_CONTACT_MODEL if contact_model is None else contact_model
+            model_path = contact_model_path(contact_model)
+        self.contact_model: str | None = contact_model
+        """Name of the contact model (a key of ``CONTACT_MODELS``), ``None`` for another file."""
         self.model_path = Path(model_path)
         self.model: mujoco.MjModel = load_model(self.model_path)
         self.ids: TalonIds = find_ids(self.model)
@@ -282,8 +310,85 @@ class TalonSim:
         self._joint_springs = [(float(m.jnt_stiffness[j]), dof) for j, dof in zip(ids.joints, ids.dofs, strict=True)]
         self._block_weight = float(m.body_subtreemass[ids.block_body]) * m.opt.gravity  # (3,) [N]
         self._friction_model = "elliptic" if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
+        self._pad_springs = self._find_pad_springs()
         self._jacp = np.zeros((len(ids.pads), 3, m.nv))  # mj_jac's output, one (3, nv) block per pad
         self._joint_qpos = np.array(ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
+
+    def _find_pad_springs(self) -> np.ndarray | None:
+        """Each pad's spring matrix in its body frame, from the slide joints of the pad's body.
+
+        ``S = sum_j k_j a_j a_j^T`` (``k_j`` the joint stiffness [N/m], ``a_j`` its unit axis in the
+        body frame). Shape (pads, 3, 3), or ``None`` when no pad body has a slide joint (the pads
+        are rigid parts of the claws: MuJoCo's contact is the only compliance).
+
+        Raises:
+            ModelError: some pads have slides and others not, or a pad's springs do not span
+                three directions with positive stiffness.
+        """
+        m = self.model
+        slide = mujoco.mjtJoint.mjJNT_SLIDE
+        springs = []
+        for name, body in zip(PAD_NAMES, self.ids.pad_bodies, strict=True):
+            first, count = int(m.body_jntadr[body]), int(m.body_jntnum[body])
+            joints = [j for j in range(first, first + count) if m.jnt_type[j] == slide] if count > 0 else []
+            S = np.zeros((3, 3))
+            for j in joints:
+                a = m.jnt_axis[j] / np.linalg.norm(m.jnt_axis[j])
+                S += float(m.jnt_stiffness[j]) * np.outer(a, a)
+            springs.append((name, len(joints), S))
+        with_slides = [name for name, count, _ in springs if count]
+        if not with_slides:
+            return None
+        if len(with_slides) != len(springs):
+            raise ModelError(
+                "pad springs", f"slide joints on {with_slides} only", "every pad or none must sit on slide joints"
+            )
+        for name, _, S in springs:
+            smallest = float(np.linalg.eigvalsh(S)[0])
+            if not smallest > 0:
+                raise ModelError(
+                    f"pad springs of '{name}'",
+                    f"smallest stiffness {smallest:.3g} N/m",
+                    "the pad's slide springs must resist motion in all three directions (stiffness > 0)",
+                )
+        return np.array([S for _, _, S in springs])
+
+    @property
+    def pads_on_springs(self) -> bool:
+        """Whether the pads sit on slide springs (then the snapshot's ``K_s`` is theirs)."""
+        return self._pad_springs is not None
+
+    def pad_spring_stiffness(self, pads: Any = None, normals: Any = None) -> np.ndarray:
+        """``[k_t, k_n]`` of the pads' slide springs along the contact normals [N/m].
+
+        ``k_n = n^T S n`` and ``k_t = (trace S - k_n) / 2`` with ``S`` the pad's spring matrix in
+        world coordinates (see :meth:`_find_pad_springs`); for springs of equal stiffness ``k``
+        along any three orthogonal axes both are ``k``, whatever the normal.
+
+        Args:
+            pads: Pad indices (default: the true active contacts').
+            normals: Unit contact normals, shape (k, 3) (default: those of the active contacts).
+
+        Returns:
+            Shape (k, 2).
+
+        Raises:
+            ConfigError: the pads have no slide springs (the ``soft`` model).
+        """
+        if self._pad_springs is None:
+            raise ConfigError("pad springs", "none", "this model's pads have no slide springs (see pads_on_springs)")
+        if pads is None or normals is None:
+            contacts = self.pad_contacts()
+            pads = [c.index for c in contacts] if pads is None else pads
+            normals = np.array([c.normal for c in contacts]) if normals is None else normals
+        pads = np.asarray(pads, dtype=np.int64).reshape(-1)
+        normals = np.asarray(normals, dtype=float).reshape(pads.size, 3)
+        bodies = np.asarray(self.ids.pad_bodies)[pads]
+        R = self.data.xmat[bodies].reshape(-1, 3, 3)  # body -> world
+        S = R @ self._pad_springs[pads] @ R.transpose(0, 2, 1)  # (k, 3, 3) world
+        k_n = np.einsum("ki,kij,kj->k", normals, S, normals)
+        k_t = 0.5 * (np.trace(S, axis1=1, axis2=2) - k_n)
+        return np.stack([k_t, k_n], axis=1)
 
     def coupling_column(self) -> np.ndarray:
         """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
@@ -409,7 +514,9 @@ class TalonSim:
         """The grasp at this step, through the sensor model, as a :class:`GraspSnapshot`."""
         contacts = self.sensed_contact_arrays()
         n = len(contacts)
-        if self.pad_stiffness is None:
+        if self.pad_stiffness is None and self._pad_springs is not None:
+            k = self.pad_spring_stiffness(contacts.index, contacts.normal)  # (n, 2): the pads' springs
+        elif self.pad_stiffness is None:
             k = np.repeat(contacts.stiffness[:, None], 2, axis=1)  # (n, 2): k_t = k_n
         else:
             k = np.full((n, 2), self.pad_stiffness)

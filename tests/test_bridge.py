@@ -11,7 +11,7 @@ import pytest
 
 from robustness.snapshot import GraspSnapshot, load_snapshot
 from talon.errors import ConfigError, GraspLostError, ModelError, TalonError
-from talon.model import DEFAULT_MODEL, MODELS_DIR, PAD_NAMES
+from talon.model import CONTACT_MODELS, MODELS_DIR, PAD_NAMES, SOFT_MODEL
 from talon.sensing import Sensor, SensorModel
 from talon.sim import DEFAULT_MAX_FORCE, TalonSim
 
@@ -23,13 +23,24 @@ SERVO_RTOL = 1e-6  # [-] servo stiffness vs finite difference of the actuator to
 WRENCH_FORCE_TOL = 0.02  # [N] known vs estimated wrench at rest (force part)
 WRENCH_MOMENT_TOL = 2e-3  # [N m] known vs estimated wrench at rest (moment part)
 RANK_RTOL = 1e-9  # [-] relative singular-value tolerance for ranks
+LUMPED_PAD_SPRING = 2e4  # [N/m] the pads' slide springs in models/talon_lumped.xml
 NOISE_RTOL = 0.1  # [-] sample standard deviation vs configured, 600+ samples
-PAPER_SERVO_KP = 50.0  # [N m/rad] the grip actuator's kp in models/talon.xml
+PAPER_SERVO_KP = 50.0  # [N m/rad] the grip actuator's kp in models/talon.xml and talon_lumped.xml
+POINTS_PER_PAD = {"soft": 2, "lumped": 1}  # box pad on a block edge: its two ends; pad on a sphere: one
+
+
+@pytest.fixture(scope="module", params=list(CONTACT_MODELS))
+def settled(request) -> TalonSim:
+    """The paper's scene settled, under each contact model."""
+    sim = TalonSim(contact_model=request.param)
+    sim.settle(SETTLE_SECONDS)
+    return sim
 
 
 @pytest.fixture(scope="module")
-def settled() -> TalonSim:
-    sim = TalonSim()
+def settled_soft() -> TalonSim:
+    """The soft-contact scene settled (the tests of MuJoCo's own contact stiffness)."""
+    sim = TalonSim(contact_model="soft")
     sim.settle(SETTLE_SECONDS)
     return sim
 
@@ -69,9 +80,9 @@ def test_model_without_pads_lists_the_geoms_it_has(tmp_path):
 
 
 def _scene_copy(tmp_path: Path, old: str, new: str) -> Path:
-    """The paper's scene with one text substitution, next to a copy of the hand."""
+    """The paper's soft-contact scene with one text substitution, next to a copy of the hand."""
     shutil.copy(MODELS_DIR / "talon.xml", tmp_path / "talon.xml")
-    text = DEFAULT_MODEL.read_text()
+    text = SOFT_MODEL.read_text()
     assert old in text
     path = tmp_path / "scene.xml"
     path.write_text(text.replace(old, new))
@@ -88,9 +99,10 @@ def test_block_that_falls_raises_grasp_lost(tmp_path):
     assert sim.time < 1.0, "settle stops as soon as the block is lost"
 
 
-def test_opening_the_hand_drops_the_block():
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_opening_the_hand_drops_the_block(contact_model):
     """Opening the grip below contact lets the block fall, reported as GraspLostError."""
-    sim = TalonSim()
+    sim = TalonSim(contact_model=contact_model)
     sim.set_grip(0.3)
     with pytest.raises(GraspLostError, match="fell out"):
         sim.settle(1.0)
@@ -102,6 +114,10 @@ def test_bad_options_are_config_errors():
         TalonSim(pad_stiffness=-1.0)
     with pytest.raises(ConfigError, match="wrench_source"):
         TalonSim(wrench_source="guess")
+    with pytest.raises(ConfigError, match="contact_model: got stiff; must be one of: lumped, soft"):
+        TalonSim(contact_model="stiff")
+    with pytest.raises(ConfigError, match="contact_model"):
+        TalonSim(SOFT_MODEL, contact_model="soft")
     sim = TalonSim()
     with pytest.raises(ConfigError, match=r"range \[0.0, 1.4\]"):
         sim.set_grip(2.0)
@@ -123,7 +139,7 @@ def test_pad_contacts_follow_the_papers_conventions(settled):
         assert c.normal_force > 0.0
         assert np.linalg.norm(c.tangential_force) <= c.friction * c.normal_force * (1 + 1e-6)
         assert c.friction == pytest.approx(0.78)
-        assert c.points == 2
+        assert c.points == POINTS_PER_PAD[settled.contact_model]
 
 
 def test_aggregated_force_is_the_sum_of_mujocos_points(settled):
@@ -146,11 +162,11 @@ def test_contacts_do_not_depend_on_mujocos_geom_order(tmp_path):
     """With the block as geom[0] of every contact (block defined first), pads read the same."""
     shutil.copy(MODELS_DIR / "talon.xml", tmp_path / "talon.xml")
     include = '  <include file="talon.xml"/>\n'
-    text = DEFAULT_MODEL.read_text().replace(include, "").replace("  <keyframe>", include + "  <keyframe>")
+    text = SOFT_MODEL.read_text().replace(include, "").replace("  <keyframe>", include + "  <keyframe>")
     hand_q = "0.6108652382 -0.6108652382 -0.6108652382"
     text = text.replace(f'qpos="{hand_q} 0 0.0805 0 1 0 0 0"', f'qpos="0 0.0805 0 1 0 0 0 {hand_q}"')
     (tmp_path / "flipped.xml").write_text(text)
-    usual, flipped = TalonSim(), TalonSim(tmp_path / "flipped.xml")
+    usual, flipped = TalonSim(contact_model="soft"), TalonSim(tmp_path / "flipped.xml")
     usual.settle(0.5)
     flipped.settle(0.5)
     block = set(flipped.ids.block_geoms)
@@ -162,9 +178,10 @@ def test_contacts_do_not_depend_on_mujocos_geom_order(tmp_path):
         np.testing.assert_allclose(b.normal, a.normal, atol=1e-6)
 
 
-def test_inactive_pads_are_skipped():
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_inactive_pads_are_skipped(contact_model):
     """With the block pulled off the thumb, only the finger pads are reported."""
-    sim = TalonSim()
+    sim = TalonSim(contact_model=contact_model)
     sim.settle(0.1)
     sim.set_disturbance([6.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # pull towards the fingers
     sim.set_grip(0.55)  # and open the hand a little
@@ -176,7 +193,7 @@ def test_inactive_pads_are_skipped():
 
 # ---------------------------------------------------------------------- Jacobian
 def test_coupling_column_is_minus_one_for_the_fingers(settled):
-    """C = (1, -1, -1) on the thumb and finger dofs, zero on the block's."""
+    """C = (1, -1, -1) on the thumb and finger dofs, zero on the block's (and the pads' slides)."""
     C = settled.coupling_column()
     np.testing.assert_array_equal(C[list(settled.ids.dofs)], [1.0, -1.0, -1.0])
     assert np.count_nonzero(C) == 3
@@ -222,7 +239,7 @@ def test_jacobian_closes_the_hand(settled):
 # ---------------------------------------------------------------------- stiffness
 def test_pad_stiffness_matches_force_over_penetration():
     """MuJoCo's measured pad stiffness equals Δ normal force / Δ penetration under a small push."""
-    sim = TalonSim()
+    sim = TalonSim(contact_model="soft")
     sim.settle(SETTLE_SECONDS)
     before = sim.pad_contacts()
     sim.set_disturbance([-2.0, 0.0, 0.0, 0.0, 0.0, 0.0])
@@ -255,9 +272,10 @@ def test_servo_stiffness_is_the_actuators_gain(settled):
 
 
 # ---------------------------------------------------------------------- wrenches
-def test_known_and_estimated_wrench_agree_at_rest():
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_known_and_estimated_wrench_agree_at_rest(contact_model):
     """Under a held disturbance, -G t from the contact forces equals gravity plus disturbance."""
-    sim = TalonSim()
+    sim = TalonSim(contact_model=contact_model)
     disturbance = np.array([1.0, -1.5, 0.5, 0.0, 0.0, 0.02])
     sim.set_disturbance(disturbance)
     sim.settle(SETTLE_SECONDS)
@@ -374,8 +392,11 @@ def test_snapshot_fields(settled):
     np.testing.assert_allclose(snap.joint_stiffness, [[PAPER_SERVO_KP]])
     np.testing.assert_allclose(snap.wrench, [9.81, 0, 0, 0, 0, 0])
     assert snap.friction_model == "elliptic"
-    assert np.all(snap.stiffness > 1e5)
     np.testing.assert_allclose(snap.stiffness[:, 0], snap.stiffness[:, 1])
+    if settled.contact_model == "soft":
+        assert np.all(snap.stiffness > 1e5)  # MuJoCo's contact, measured (see test_pad_stiffness_...)
+    else:
+        np.testing.assert_allclose(snap.stiffness, LUMPED_PAD_SPRING, rtol=1e-12)
 
 
 def test_snapshot_options_rigid_and_configured_stiffness():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from grasps import PAPER_NORMALS, PAPER_POSITIONS_CM  # the paper's table (contacts 5-6 mirror 3-4 in z)
 
-from talon.model import DEFAULT_MODEL, PAD_NAMES, find_ids, load_model
+from talon.model import CONTACT_MODELS, PAD_NAMES, contact_model_path, find_ids, load_model
 from talon.sim import TalonSim
 
 PAPER_JOINT_ANGLES_DEG = np.array([35.0, -35.0, -35.0])
@@ -22,40 +22,47 @@ COUPLING_TOL = 1e-3  # [rad] |q_finger + q_thumb| under load
 BALANCE_FORCE_TOL = 0.01  # [N] |contact force + weight| at rest
 BALANCE_MOMENT_TOL = 1e-3  # [N m] |contact moment| about the COM at rest
 SETTLE_SECONDS = 1.0  # [s]
+NOSLIP_ITERATIONS = {"soft": 0, "lumped": 20}  # models/talon_scene.xml, talon_lumped_scene.xml
 
 
-@pytest.fixture(scope="module")
-def settled() -> TalonSim:
-    sim = TalonSim()
+@pytest.fixture(scope="module", params=list(CONTACT_MODELS))
+def settled(request) -> TalonSim:
+    sim = TalonSim(contact_model=request.param)
     sim.settle(SETTLE_SECONDS)
     return sim
 
 
-def test_model_compiles_with_the_documented_options():
-    """The scene compiles with 1 ms steps, implicitfast, elliptic cones and impratio 10."""
-    model = load_model(DEFAULT_MODEL)
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_model_compiles_with_the_documented_options(contact_model):
+    """The scene compiles with 1 ms steps, implicitfast, elliptic cones and impratio 10 (and the
+    lumped model's NoSlip pass)."""
+    model = load_model(contact_model_path(contact_model))
     assert model.opt.timestep == pytest.approx(0.001)
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert model.opt.impratio == pytest.approx(10.0)
+    assert model.opt.noslip_iterations == NOSLIP_ITERATIONS[contact_model]
     np.testing.assert_allclose(model.opt.gravity, [9.81, 0.0, 0.0])
 
 
-def test_one_motor_and_the_named_elements():
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_one_motor_and_the_named_elements(contact_model):
     """One actuator (on the thumb), six named pads, three hinges, a 1 kg free block."""
-    model = load_model(DEFAULT_MODEL)
+    model = load_model(contact_model_path(contact_model))
     ids = find_ids(model)
     assert model.nu == 1
     assert len(ids.pads) == len(PAD_NAMES) == 6
     assert model.body_mass[ids.block_body] == pytest.approx(BLOCK_MASS)
     pad_set = set(ids.pads) | set(ids.block_geoms)
     colliding = {g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]}
-    assert colliding == pad_set, "only the pads and the block may collide"
+    assert colliding <= pad_set, "only the pads and the block may collide"
+    assert set(ids.pads) <= colliding, "every pad collides"
 
 
-def test_block_held_for_five_seconds():
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_block_held_for_five_seconds(contact_model):
     """Under gravity the block stays within 1 mm of its grasp pose for 5 simulated seconds."""
-    sim = TalonSim()
+    sim = TalonSim(contact_model=contact_model)
     start = sim.block_com()
     worst = 0.0
     for _ in range(int(HOLD_SECONDS / 0.1)):
@@ -106,9 +113,10 @@ def test_joint_angles_are_the_papers(settled):
     np.testing.assert_allclose(q, PAPER_JOINT_ANGLES_DEG, atol=JOINT_ANGLE_TOL_DEG)
 
 
-def test_coupling_mirrors_the_thumb_under_load():
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_coupling_mirrors_the_thumb_under_load(contact_model):
     """Fingers stay at q2 = -q1 within 1 mrad while squeezing harder and pushing the block."""
-    sim = TalonSim()
+    sim = TalonSim(contact_model=contact_model)
     sim.settle(0.2)
     sim.set_grip(sim.grip_setpoint + 0.05)  # about 2.5 N m more squeeze
     sim.set_disturbance([3.0, -2.0, 1.0, 0.0, 0.0, 0.05])
