@@ -20,10 +20,13 @@ FALL = 0.4
 GAP = 0.8
 """Undisturbed time before the first and after each disturbance [s] (the grasp re-settles)."""
 
-PEAKS = {"pull": 20.0, "lateral": 5.0, "twist": 0.06, "push": 12.0}
+PEAKS = {"pull": 20.0, "lateral": 5.0, "twist": 0.15, "push": 12.0}
 """Peak of each disturbance, in the order applied [N, or N·m for the twist]: each makes PGR dip
-clearly but leaves the block in place (it moves by hundredths of a millimetre). The push out of
-the claw comes last because the inner pads stay lifted off the block after it."""
+clearly but leaves the block in the hand. The push out of the claw comes last because the inner
+pads stay lifted off the block after it. The twist about the gravity axis needs 0.15 N·m: by the
+paper's eq. 5 with the grasp's own G, J, K_s and R_q, PGR moves by at most 3 % up to 0.06 N·m
+(+1 % at 0.06) and falls by 22 % at 0.15 (issue 13; the soft contacts' 0.06 N·m dip came from
+their creep, not from the stiffness model)."""
 
 _DIRECTIONS = {"pull": PULL_UP, "lateral": LATERAL, "twist": TWIST, "push": PULL_OUT}
 

@@ -17,6 +17,7 @@ SUBCOMMANDS = {
     "analyze": "talon.commands.analyze",
     "snapshot": "talon.commands.snapshot",
     "run": "talon.commands.run",
+    "check-contacts": "talon.commands.check_contacts",
 }
 
 EXIT_OK = 0

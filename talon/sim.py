@@ -311,6 +311,11 @@ class TalonSim:
         self._block_weight = float(m.body_subtreemass[ids.block_body]) * m.opt.gravity  # (3,) [N]
         self._friction_model = "elliptic" if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
         self._pad_springs = self._find_pad_springs()
+        self._isotropic_springs = None  # (pads, 2) [k, k] when every pad's S is k I, else None
+        if self._pad_springs is not None:
+            k = np.trace(self._pad_springs, axis1=1, axis2=2) / 3.0
+            if np.allclose(self._pad_springs, k[:, None, None] * np.eye(3), rtol=0.0, atol=1e-12 * k.max()):
+                self._isotropic_springs = np.stack([k, k], axis=1)
         self._jacp = np.zeros((len(ids.pads), 3, m.nv))  # mj_jac's output, one (3, nv) block per pad
         self._joint_qpos = np.array(ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
 
@@ -382,6 +387,8 @@ class TalonSim:
             pads = [c.index for c in contacts] if pads is None else pads
             normals = np.array([c.normal for c in contacts]) if normals is None else normals
         pads = np.asarray(pads, dtype=np.int64).reshape(-1)
+        if self._isotropic_springs is not None:  # S = k I: k_t = k_n = k along any normal
+            return self._isotropic_springs[pads]
         normals = np.asarray(normals, dtype=float).reshape(pads.size, 3)
         bodies = np.asarray(self.ids.pad_bodies)[pads]
         R = self.data.xmat[bodies].reshape(-1, 3, 3)  # body -> world

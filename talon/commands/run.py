@@ -40,6 +40,13 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         help="time between two evaluations of the measures (default: every 1 ms step)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--contact-model",
+        metavar="NAME",
+        default=None,
+        help="contact model of the talon scene: lumped (default, the paper's lumped springs) or soft "
+        "(MuJoCo's soft contacts)",
+    )
 
 
 def _positive_float(text: str | None, option: str) -> float | None:
@@ -80,6 +87,21 @@ def _out_path(text: str | None, option: str) -> Path | None:
     return path
 
 
+def _sim_factory(contact_model: str | None):
+    """``TalonSim`` of the named contact model for the runner, or ``None`` for the default scene."""
+    if contact_model is None:
+        return None
+    from ..model import CONTACT_MODELS
+
+    if contact_model not in CONTACT_MODELS:
+        raise UsageError(f"--contact-model: got {contact_model!r}; must be one of: {', '.join(CONTACT_MODELS)}")
+    import functools
+
+    from ..sim import TalonSim
+
+    return functools.partial(TalonSim, contact_model=contact_model)
+
+
 def list_text() -> str:
     """One line per scenario: name and summary."""
     from scenarios import all_scenarios
@@ -111,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
             k: v for k, v in (("duration", duration), ("seed", seed), ("analysis_period", period)) if v is not None
         }
         scenario = scenario.with_options(**overrides) if overrides else scenario
+        sim_factory = _sim_factory(getattr(args, "contact_model", None))
     except (UsageError, ValueError) as exn:  # ScenarioError is a ValueError
         print(f"{prog}: error: {exn}", file=sys.stderr)
         return EXIT_USAGE
@@ -120,7 +143,12 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         summary = run_scenario(
-            scenario, rrd_path=rrd, jsonl_path=jsonl, progress=not args.no_progress, spawn=args.spawn
+            scenario,
+            rrd_path=rrd,
+            jsonl_path=jsonl,
+            progress=not args.no_progress,
+            spawn=args.spawn,
+            sim_factory=sim_factory,
         )
     except RunInterrupted as exn:
         print(format_summary(exn.summary))

@@ -31,7 +31,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--model",
         metavar="PATH",
         default=None,
-        help="MJCF scene (default: the paper's, models/talon_scene.xml)",
+        help="MJCF scene (default: the paper's scene of --contact-model)",
+    )
+    parser.add_argument(
+        "--contact-model",
+        metavar="NAME",
+        default=None,
+        help="contact model of the paper's scene: lumped (default, the paper's lumped springs) or soft "
+        "(MuJoCo's soft contacts); not with --model",
     )
     parser.add_argument(
         "--grip",
@@ -50,7 +57,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         metavar="N_PER_M",
-        help="pad stiffness k_t = k_n [N/m] (default: MuJoCo's measured normal stiffness)",
+        help="pad stiffness k_t = k_n [N/m] (default: the pads' springs, or MuJoCo's measured normal "
+        "stiffness for pads without)",
     )
     parser.add_argument(
         "--max-force",
@@ -96,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     """Settle, snapshot, write; a ``TalonError`` propagates to the CLI (one line, status 2)."""
     from talon.errors import ConfigError
     from talon.sensing import SensorModel
-    from talon.sim import DEFAULT_MAX_FORCE, DEFAULT_MODEL, TalonSim
+    from talon.sim import DEFAULT_MAX_FORCE, TalonSim
 
     sensor = SensorModel(
         in_plane_only=args.in_plane_only,
@@ -106,7 +114,8 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
     )
     sim = TalonSim(
-        args.model if args.model is not None else DEFAULT_MODEL,
+        args.model,
+        contact_model=args.contact_model,
         sensor=sensor,
         pad_stiffness=args.pad_stiffness,
         rigid_joints=args.rigid_joints,
