@@ -9,11 +9,12 @@
   * each tactile pad is a small body (20 g) on three slide joints along its own frame (x and z
     tangent, y the inward normal), each with a spring (stiffness k_t, k_n) and a damper: the
     pad's spring IS the paper's contact spring, so the bridge reports K_s from these joints;
-  * the pad is a sphere of radius 1.5 mm whose surface passes through the paper's contact
-    point at the grasp pose: one MuJoCo contact point per pad (a point contact, no moments);
-  * the contact itself is near-rigid (solref 2 ms, impedance 0.999: about 250 times stiffer
-    than the pad spring along the normal) and, with the scene's NoSlip iterations, does not
-    creep tangentially: static friction as the paper assumes;
+  * the pad is the box of talon.xml (its +y face through the paper's contact point at the grasp
+    pose); it touches one of the block's contact spheres (talon_lumped_scene.xml): one MuJoCo
+    contact point per pad (a point contact, no moments), its normal the pad's;
+  * the contact itself is near-rigid (solref 2 ms, impedance 0.99: K I / R = 1.2e6 N/m, 59
+    times the pad spring along the normal) and, with the scene's NoSlip pass, does not creep
+    tangentially: static friction as the paper assumes;
   * the fingers are tied to the thumb by joint equalities stiff enough to be rigid against the
     pad springs (impedance 0.9999), the paper's one coupled degree of freedom;
   * the grip servo (kp = 50 N m/rad) is the paper's R_q.
@@ -42,8 +43,11 @@
               friction="0.78 0.005 0.0001" solref="0.002 1" solimp="0.99 0.99 0.001"
               rgba="0.85 0.45 0.15 1"/>
         <!-- The paper's contact spring: k = 2e4 N/m along each axis of the pad frame (k_t = k_n,
-             the paper's homogeneous K = k I), damping 40 N s/m (a free pad of 20 g is then
-             critically damped: c = 2 sqrt(k m)). -->
+             the paper's homogeneous K = k I), damping 40 N s/m. The armature (30 g along each
+             slide, no weight) with the pad's 20 g makes the spring's period 2 pi sqrt(m / k) =
+             10 ms, ten time steps: with 20 g alone (6 ms) the pads rattle against the contact.
+             A free pad is then damped at 0.63 of critical; on the block the six pads' dampers
+             damp its motion on the springs (1 kg on 1.2e5 N/m) at about 0.35 of critical. -->
         <joint type="slide" limited="false" stiffness="20000" damping="40" armature="0.03"/>
         <default class="pad_t1">
           <joint axis="1 0 0"/>

@@ -6,7 +6,11 @@
   noslip_iterations: after the main solver, MuJoCo's NoSlip pass recomputes the friction forces
   without the soft-constraint regulariser, so that a contact inside its friction cone does not
   creep (MuJoCo's regularised friction alone has no stick state: a held load slides at a
-  steady velocity proportional to it). The pads' tangential compliance is then the pad springs'.
+  steady velocity proportional to it, google-deepmind/mujoco#3328). noslip_tolerance: the pass
+  stops once its improvement falls below it; at MuJoCo's default (1e-6) it stops early and the
+  grasp still creeps (34 % off the paper's force distribution after 5 s, see the README); at
+  1e-12 it runs its 20 iterations and the forces hold. The pads' tangential compliance is then
+  the pad springs'.
 -->
 <mujoco model="talon_lumped_scene">
   <compiler angle="radian"/>
