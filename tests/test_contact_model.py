@@ -231,7 +231,7 @@ def test_check_contacts_command_prints_the_table(capsys):
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["check-contacts", "--contact-model", "stiff"], "invalid choice: 'stiff'"),
+        (["check-contacts", "--contact-model", "stiff"], "contact_model: got stiff; must be one of: lumped, soft"),
         (["check-contacts", "--durations", "-1"], "durations"),
         (["check-contacts", "--moment", "0"], "moment"),
     ],
@@ -270,3 +270,14 @@ def test_run_contact_model_option_reaches_the_simulation(capsys):
     assert main(["run", "hold", "--contact-model", "stiff"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--contact-model" in err and "lumped, soft" in err
+
+
+def test_check_contacts_help_quotes_the_check_defaults(capsys):
+    """The defaults the help text quotes are the check's (the command imports nothing heavy to say them)."""
+    from talon import contact_check as cc
+
+    assert _status(["check-contacts", "--help"]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert f"(default {' '.join(f'{d:g}' for d in cc.DEFAULT_DURATIONS)})" in out
+    assert f"(default {cc.DEFAULT_FORCE:g})" in out and f"(default {cc.DEFAULT_MOMENT:g})" in out
+    assert f"(default {cc.DEFAULT_SETTLE:g})" in out

@@ -1,4 +1,9 @@
-"""``talon check-contacts``: does a contact model obey the paper's stiffness model (δt = -G_K^R δw)?"""
+"""``talon check-contacts``: does a contact model obey the paper's stiffness model (δt = -G_K^R δw)?
+
+The check itself is :func:`talon.contact_check.check_contacts`; this module only parses the
+options (imported lazily, so that ``talon --help`` stays instant: the defaults quoted in the help
+are those of :mod:`talon.contact_check`).
+"""
 
 from __future__ import annotations
 
@@ -9,61 +14,51 @@ HELP = "check a contact model against the paper's force distribution dt = -G_K^R
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """Add the command's options to ``parser``."""
-    from talon.contact_check import DEFAULT_DURATIONS, DEFAULT_FORCE, DEFAULT_MOMENT, DEFAULT_SETTLE
-    from talon.model import CONTACT_MODELS, DEFAULT_CONTACT_MODEL
-
+    """Add the command's options to ``parser`` (values are checked by the check, as one-line errors)."""
     parser.add_argument(
         "--contact-model",
-        choices=list(CONTACT_MODELS),
-        default=DEFAULT_CONTACT_MODEL,
-        help=f"contact model of the paper's scene (default {DEFAULT_CONTACT_MODEL})",
+        metavar="NAME",
+        default=None,
+        help="contact model of the paper's scene: lumped (default) or soft",
     )
     parser.add_argument(
         "--durations",
         type=float,
         nargs="+",
-        default=list(DEFAULT_DURATIONS),
+        default=None,
         metavar="SECONDS",
-        help="times after the disturbance is applied at which the forces are compared "
-        f"(default {' '.join(f'{d:g}' for d in DEFAULT_DURATIONS)})",
+        help="times after the disturbance is applied at which the forces are compared (default 0.5 5)",
     )
+    parser.add_argument("--force", type=float, default=None, metavar="N", help="force disturbances [N] (default 2)")
     parser.add_argument(
-        "--force",
-        type=float,
-        default=DEFAULT_FORCE,
-        metavar="N",
-        help=f"force disturbances [N] (default {DEFAULT_FORCE:g})",
-    )
-    parser.add_argument(
-        "--moment",
-        type=float,
-        default=DEFAULT_MOMENT,
-        metavar="NM",
-        help=f"moment disturbances [N m] (default {DEFAULT_MOMENT:g})",
+        "--moment", type=float, default=None, metavar="NM", help="moment disturbances [N m] (default 0.02)"
     )
     parser.add_argument(
         "--settle",
         type=float,
-        default=DEFAULT_SETTLE,
+        default=None,
         metavar="SECONDS",
-        help=f"undisturbed settling before each reference snapshot [s] (default {DEFAULT_SETTLE:g})",
+        help="undisturbed settling before each reference snapshot [s] (default 1)",
     )
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the check and print its table; a ``TalonError`` propagates to the CLI (one line, status 2)."""
-    from talon.contact_check import check_contacts
+    from talon import contact_check as cc
+    from talon.model import DEFAULT_CONTACT_MODEL
 
     def progress(label: str) -> None:
         print(f"  {label} ...", file=sys.stderr, flush=True)
 
-    result = check_contacts(
-        args.contact_model,
-        args.durations,
-        force=args.force,
-        moment=args.moment,
-        settle=args.settle,
+    def given(value, default):
+        return default if value is None else value
+
+    result = cc.check_contacts(
+        given(args.contact_model, DEFAULT_CONTACT_MODEL),
+        given(args.durations, cc.DEFAULT_DURATIONS),
+        force=given(args.force, cc.DEFAULT_FORCE),
+        moment=given(args.moment, cc.DEFAULT_MOMENT),
+        settle=given(args.settle, cc.DEFAULT_SETTLE),
         progress=progress if sys.stderr.isatty() else None,
     )
     print(result.table())
