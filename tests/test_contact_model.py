@@ -104,7 +104,8 @@ def _lumped_copy(tmp_path, hand_edit):
 
 def test_anisotropic_springs_give_k_t_and_k_n(tmp_path):
     """Softer tangential slides (k_t = 1e4, k_n = 3e4 N/m): the snapshot reports each along the
-    contact frame (the pad's normal is its slide n axis)."""
+    contact frame (the pad's normal is its slide n axis), and with them -G_K^R δw predicts the
+    force change of a 2 N pull (1.4 %), while k_t = k_n = 2e4 would be 51 % off."""
 
     def edit(text: str) -> str:
         for axis, k in (("1 0 0", ANISOTROPIC_KT), ("0 1 0", ANISOTROPIC_KN), ("0 0 1", ANISOTROPIC_KT)):
@@ -113,12 +114,21 @@ def test_anisotropic_springs_give_k_t_and_k_n(tmp_path):
             text = text.replace(old, f'<joint axis="{axis}" stiffness="{k:g}"/>')
         return text
 
-    sim = TalonSim(_lumped_copy(tmp_path, edit))
+    path = _lumped_copy(tmp_path, edit)
+    sim = TalonSim(path)
     sim.settle(0.5)
     snap = sim.snapshot()
     assert snap.n_contacts == 6
     np.testing.assert_allclose(snap.stiffness[:, 0], ANISOTROPIC_KT, rtol=1e-9)
     np.testing.assert_allclose(snap.stiffness[:, 1], ANISOTROPIC_KN, rtol=1e-9)
+    # These K_s predict the force change; taking them isotropic (the soft model's k_t = k_n) does not.
+    pull = [(label, w) for label, w in axis_disturbances() if label == "+Fy"]
+    right = check_contacts("anisotropic", (0.5,), disturbances=pull, sim_factory=lambda: TalonSim(path))
+    wrong = check_contacts(
+        "as isotropic", (0.5,), disturbances=pull, sim_factory=lambda: TalonSim(path, pad_stiffness=PAD_SPRING)
+    )
+    assert right.passed(), right.table()
+    assert wrong.rows[0].error > ERROR_TOL, wrong.table()
 
 
 def test_pads_with_and_without_springs_are_rejected(tmp_path):
