@@ -1,7 +1,8 @@
 """Declarative building blocks of a scenario: time profiles, disturbances, sensing, the scenario.
 
 A scenario says *what happens over time* — the grip set-point, the external wrenches applied to
-the block, the sensing options, how long it lasts — and nothing about how it is simulated: no
+the block, the sensing options (``Sensing``: the simulator's own :class:`talon.sensing.SensorModel`,
+defined once), how long it lasts — and nothing about how it is simulated: no
 MuJoCo, no numerics beyond evaluating its profiles. Profiles are vectorised: ``profile(t)`` takes
 an array of times [s] and returns one value per time, so a runner can tabulate a whole run once.
 
@@ -18,6 +19,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from robustness.errors import FieldError
+from talon.sensing import SensorModel as Sensing
 
 __all__ = [
     "Constant",
@@ -179,33 +181,6 @@ class Disturbance:
 
 
 @dataclass(frozen=True)
-class Sensing:
-    """Options of the tactile / force sensing model (see ``talon.sensing.SensorModel``).
-
-    Attributes:
-        in_plane_only: Sense only the in-finger-plane force components, as the real talon.
-        force_noise: Standard deviation of additive force noise [N].
-        position_noise: Standard deviation of contact-position noise [m].
-        moving_average: Length of the moving-average filter on sensed forces [steps], >= 1.
-    """
-
-    in_plane_only: bool = False
-    force_noise: float = 0.0
-    position_noise: float = 0.0
-    moving_average: int = 1
-
-    @property
-    def ideal(self) -> bool:
-        """True when sensing is exact (the simulator's own contact forces are used)."""
-        return (
-            not self.in_plane_only
-            and self.force_noise == 0.0
-            and self.position_noise == 0.0
-            and self.moving_average == 1
-        )
-
-
-@dataclass(frozen=True)
 class Scenario:
     """What happens to the grasp over time; the runner turns it into a simulation and a recording.
 
@@ -215,7 +190,7 @@ class Scenario:
         duration: Recorded duration [s] (> 0).
         grip: Grip set-point over time, the thumb's joint angle [rad].
         disturbances: External wrenches on the block, summed.
-        sensing: Sensing options.
+        sensing: Sensing options (:class:`talon.sensing.SensorModel`, also exported as ``Sensing``).
         seed: Seed for sensor noise (and anything random in the simulator).
         settle: Unrecorded time with the initial grip set-point before t = 0 [s], so that the
             recording starts from a settled grasp; the block's pose at t = 0 is the held pose.

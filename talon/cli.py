@@ -3,7 +3,8 @@
 Each subcommand module defines ``HELP`` (one line), ``configure(parser)`` and ``run(args) -> int``
 and imports its heavy dependencies inside ``run`` so that ``talon --help`` stays instant.
 Errors of the project (``RobustnessError``, ``TalonError``) become one line on stderr and exit
-status 2; Ctrl-C exits with status 130 after the command has closed what it was writing.
+status 2; Ctrl-C exits with status 130 after the command has closed what it was writing (during
+start-up, while the modules load, at once: see :mod:`talon.interrupts`).
 """
 
 from __future__ import annotations
@@ -72,12 +73,26 @@ def project_errors() -> tuple[type[BaseException], ...]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    from robustness.runtime import single_threaded_blas
+    # First of all: a Ctrl-C (or SIGTERM, SIGHUP) while the modules load exits at once with status
+    # 130 and one line, never a traceback. `talon run` keeps this until its files are open.
+    from .interrupts import install_startup_guard, restore
 
-    single_threaded_blas()
+    previous = install_startup_guard("talon")
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command != "run":  # the other commands keep Python's KeyboardInterrupt, caught below
+            restore(previous)
+        return _main(args)
+    finally:
+        restore(previous)
+
+
+def _main(args: argparse.Namespace) -> int:
+    try:
+        from robustness.runtime import single_threaded_blas
+
+        single_threaded_blas()
         return int(args._run(args) or 0)
     except project_errors() as exn:
         print(f"talon {args.command}: error: {exn}", file=sys.stderr)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from robustness.errors import FieldError
 
-__all__ = ["TalonError", "ModelError", "ConfigError", "GraspLostError", "SimulationError"]
+__all__ = ["TalonError", "ModelError", "ConfigError", "GraspLostError", "OutputError", "SimulationError"]
 
 
 class TalonError(FieldError):
@@ -37,3 +37,7 @@ class GraspLostError(TalonError):
 
 class SimulationError(TalonError):
     """The simulation diverged (non-finite state)."""
+
+
+class OutputError(TalonError):
+    """An output file could not be written during a run (a full disk, a removed device)."""

@@ -1,8 +1,10 @@
 """Rerun recording of a run: the talon and block in 3D, contact forces, and the measure traces.
 
-Everything that changes over time is buffered in preallocated numpy arrays and sent with
-``send_columns`` in batches (every ``batch`` steps and at close), so recording costs a few
-microseconds per step; shapes are logged once, static. Entity layout:
+Both writers read one :class:`~talon.step_record.StepRecord` per control step. Everything that
+changes over time is buffered in preallocated numpy arrays and sent with ``send_columns`` in
+batches (every ``batch`` steps and at close), so recording costs a few microseconds per step;
+shapes are logged once, static. :class:`Sinks` opens the outputs of a run together and closes them
+together, whatever happens. Entity layout:
 
 * ``/world/bodies/<body>`` — one per-step transform per rigid body; ``/world/bodies/<body>/<geom>``
   — each geom's shape and its constant pose in the body (static);
@@ -22,15 +24,18 @@ Timelines: ``sim_time`` (a duration, seconds) and ``step`` (the control step, a 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
+from .errors import OutputError
 from .monitor import (
     STATE_DETACH,
     STATE_NONE,
@@ -39,13 +44,17 @@ from .monitor import (
     STATE_UNKNOWN,
     MonitorSample,
 )
+from .step_record import StepRecord
 
 __all__ = [
     "DEFAULT_BATCH",
     "FORCE_ARROW_SCALE",
+    "JSONL_FLUSH_PERIOD",
     "JsonlWriter",
     "MEASURE_ENTITIES",
     "Recorder",
+    "Sink",
+    "Sinks",
     "TIMELINE_STEP",
     "TIMELINE_TIME",
     "build_blueprint",
@@ -57,8 +66,18 @@ TIMELINE_TIME = "sim_time"
 TIMELINE_STEP = "step"
 """Timeline of control steps (a sequence) [-]."""
 
-DEFAULT_BATCH = 1000
-"""Steps buffered between two ``send_columns`` flushes [-]."""
+DEFAULT_BATCH = 10_000
+"""Steps buffered between two ``send_columns`` flushes [-] (10 s simulated at 1 ms). Each flush adds
+one chunk per entity, and the file's footer keeps an index entry per chunk in memory until the
+recording is closed: fewer, larger chunks keep a long run's memory flat."""
+
+JSONL_FLUSH_PERIOD = 0.1
+"""Simulated time between two writes of the buffered JSON lines to the file [s]: a run killed
+outright (SIGKILL) loses less than this much of them."""
+
+RERUN_LOG_FILTER = "warn,re_log_encoding::rrd=off,re_sdk::recording_stream=off"
+"""``RUST_LOG`` for the Rerun SDK unless the user set one: its file writer's own multi-line error
+reports are silenced, since :class:`Recorder` reports a failed write itself, in one line."""
 
 FORCE_ARROW_SCALE = 0.004
 """Length of a contact-force arrow per newton [m/N] (the block's weight, 9.8 N, is 4 cm)."""
@@ -222,6 +241,7 @@ class Recorder:
         properties: dict[str, Any] | None = None,
         gravity: Sequence[float] | None = None,
     ) -> None:
+        os.environ.setdefault("RUST_LOG", RERUN_LOG_FILTER)
         import rerun as rr
 
         self._rr = rr
@@ -256,8 +276,12 @@ class Recorder:
                     file=sys.stderr,
                 )
         if not self.spawned:
-            self.rec.save(str(self.path), default_blueprint=blueprint)
+            try:
+                self.rec.save(str(self.path), default_blueprint=blueprint)
+            except RuntimeError as exn:  # Rerun's file sink could not write the header
+                raise OSError(_first_line(exn)) from exn
         self._closed = False
+        self.failed: OutputError | None = None
         self.steps_recorded = 0
         self.samples_recorded = 0
         self._alloc()
@@ -265,12 +289,13 @@ class Recorder:
 
     # ----------------------------------------------------------------- buffers
     def _alloc(self) -> None:
-        B, P, Ng = self.batch, len(self.pad_names), len(self.geometry)
+        B, P = self.batch, len(self.pad_names)
         self._n = 0  # steps buffered
         self._step = np.zeros(B, dtype=np.int64)
         self._t = np.zeros(B)
-        self._geom_pos = np.zeros((B, Ng, 3))  # raw per step; bodies are picked out at flush
-        self._geom_quat = np.zeros((B, Ng, 4))  # wxyz, as MuJoCo gives them
+        Nb = len(self._bodies)
+        self._body_pos = np.zeros((B, Nb, 3))  # the pose of each body's first geom
+        self._body_quat = np.zeros((B, Nb, 4))  # wxyz, as MuJoCo gives them
         self._block = np.zeros((B, 3))
         self._wrench = np.zeros((B, 6))
         self._joints = np.zeros((B, 3))
@@ -363,65 +388,40 @@ class Recorder:
         self._relative_logged = True
 
     # ------------------------------------------------------------------ logging
-    def log_step(
-        self,
-        step: int,
-        t: float,
-        *,
-        geom_positions: np.ndarray,
-        geom_quats_wxyz: np.ndarray,
-        block_position: np.ndarray,
-        disturbance: np.ndarray,
-        joint_angles: np.ndarray,
-        grip_setpoint: float,
-        displacement: float,
-        contact_pads: np.ndarray,
-        contact_positions: np.ndarray,
-        contact_forces: np.ndarray,
-        sample: MonitorSample | None = None,
-    ) -> None:
-        """Buffer one control step.
+    def write(self, r: StepRecord) -> None:
+        """Buffer one control step (sent with the next flush).
 
-        Args:
-            step: Control step index; t: simulated time [s].
-            geom_positions: World position of each geom. Shape (g, 3) [m].
-            geom_quats_wxyz: World orientation of each geom (MuJoCo's w, x, y, z). Shape (g, 4).
-            block_position: Block's centre of mass. Shape (3,) [m].
-            disturbance: Applied external wrench at the block's COM. Shape (6,) [N, N·m].
-            joint_angles: Thumb, finger A, finger B. Shape (3,) [rad].
-            grip_setpoint: Commanded grip angle [rad].
-            displacement: Block's distance from its held pose [m].
-            contact_pads: Pad index of each contact, increasing. Shape (k,).
-            contact_positions: Contact points. Shape (k, 3) [m].
-            contact_forces: Force of each pad on the block, world frame. Shape (k, 3) [N].
-            sample: The monitor's result when this step was analysed.
+        Raises:
+            OutputError: the file could not be written (e.g. the disk is full).
         """
         if self._closed:
             raise RuntimeError("Recorder is closed")
         i = self._n
-        self._step[i] = step
-        self._t[i] = t
+        self._step[i] = r.step
+        self._t[i] = r.t
         if not self._relative_logged:
-            self._log_relative_poses(np.asarray(geom_positions, float), np.asarray(geom_quats_wxyz, float))
-        self._geom_pos[i] = geom_positions
-        self._geom_quat[i] = geom_quats_wxyz
-        self._block[i] = block_position
-        self._wrench[i] = disturbance
-        self._joints[i] = joint_angles
-        self._setpoint[i] = grip_setpoint
-        self._disp[i] = displacement
+            self._log_relative_poses(np.asarray(r.geom_positions, float), np.asarray(r.geom_quats_wxyz, float))
+        np.take(r.geom_positions, self._body_ref, axis=0, out=self._body_pos[i])
+        np.take(r.geom_quats_wxyz, self._body_ref, axis=0, out=self._body_quat[i])
+        self._block[i] = r.block_position
+        self._wrench[i] = r.disturbance
+        self._joints[i] = r.joint_angles
+        self._setpoint[i] = r.grip_setpoint
+        self._disp[i] = r.displacement
         inc = self._in_contact[i]
-        k = len(contact_pads)
+        pads = r.contact_pads
+        k = len(pads)
         if k == inc.shape[0]:  # every pad touches (pads come in index order): plain row copies
             inc[:] = True
-            self._cpos[i] = contact_positions
-            self._cforce[i] = contact_forces
+            self._cpos[i] = r.contact_positions
+            self._cforce[i] = r.contact_forces
         else:
             inc[:] = False
             if k:
-                inc[contact_pads] = True
-                self._cpos[i, contact_pads] = contact_positions
-                self._cforce[i, contact_pads] = contact_forces
+                inc[pads] = True
+                self._cpos[i, pads] = r.contact_positions
+                self._cforce[i, pads] = r.contact_forces
+        sample = r.sample
         if sample is not None:
             self._add_sample(sample)
             self._set_last_state(sample.pad_state)
@@ -450,7 +450,20 @@ class Recorder:
 
     # ------------------------------------------------------------------- flush
     def flush(self) -> None:
-        """Send the buffered steps with ``send_columns`` and empty the buffers."""
+        """Send the buffered steps with ``send_columns`` and empty the buffers.
+
+        Raises:
+            OutputError: the file could not be written (the previous batch or this one).
+        """
+        if self.failed is not None:
+            raise self.failed
+        if not self.spawned:
+            # Wait for the previous batch to be on disk (it had a whole batch to get there: this
+            # normally returns at once); Rerun's file writer reports a failed write only here.
+            self._wait_for_writer()
+        self._send()
+
+    def _send(self) -> None:
         rr, rec = self._rr, self.rec
         n, m = self._n, self._m
         if n:
@@ -458,8 +471,8 @@ class Recorder:
                 rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
                 rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n]),
             ]
-            body_pos = self._geom_pos[:n, self._body_ref]  # (n, nb, 3)
-            body_quat = self._geom_quat[:n, self._body_ref][:, :, [1, 2, 3, 0]]  # (n, nb, 4) xyzw
+            body_pos = self._body_pos[:n]  # (n, nb, 3)
+            body_quat = self._body_quat[:n][:, :, [1, 2, 3, 0]]  # (n, nb, 4) xyzw
             for b in range(len(self._bodies)):
                 rec.send_columns(
                     self._body_path(b),
@@ -549,20 +562,37 @@ class Recorder:
         row = np.clip(row, 0, max(self._n - 1, 0))
         return self._cpos[row]
 
+    def _wait_for_writer(self) -> None:
+        """Wait until what was sent is written; a failed write becomes :attr:`failed`, raised."""
+        try:
+            self.rec.flush()
+        except RuntimeError as exn:
+            self.failed = OutputError("--rrd", str(self.path), _write_failure(self.path, exn))
+            raise self.failed from exn
+
     def close(self) -> None:
-        """Flush what is buffered and close the file (its footer is written: it is readable)."""
+        """Send what is buffered and close the file (its footer is written: it is readable).
+
+        The file is closed even when writing fails, with what could be written.
+
+        Raises:
+            OutputError: the file could not be written (e.g. the disk is full).
+        """
         if self._closed:
             return
+        self._closed = True
         try:
-            self.flush()
+            if self.failed is None:
+                self._send()
+                if self.spawned:
+                    try:
+                        self.rec.flush()
+                    except RuntimeError as exn:  # a viewer that went away must not lose the file
+                        print(f"warning: Rerun viewer: {_first_line(exn)}", file=sys.stderr)
+                else:
+                    self._wait_for_writer()
         finally:
-            self._closed = True
-            try:
-                self.rec.flush()
-            except RuntimeError as exn:  # a viewer that went away must not lose the file
-                first = str(exn).strip().splitlines()[0] if str(exn).strip() else type(exn).__name__
-                print(f"warning: Rerun viewer: {first}", file=sys.stderr)
-            finally:
+            with contextlib.suppress(RuntimeError):
                 self.rec.disconnect()
 
     def __enter__(self) -> Recorder:
@@ -609,79 +639,106 @@ def read_rrd(path: str | Path) -> tuple[dict[str, dict[str, list]], dict[str, di
 
 
 class JsonlWriter:
-    """Writes one JSON object per analysed step, in batches.
+    """Writes one JSON object per analysed step; the lines reach the file every
+    ``flush_period`` of simulated time (and at close).
 
     Each line has ``step``, ``t`` [s], ``cr``, ``pcr``, ``pgr`` (``null`` when not immobilised),
-    ``reason``, ``pgr_states`` (per contact), ``y_star``, ``contacts`` (pad, position [m], normal,
-    force [N], world frame), ``block_position`` [m], ``block_displacement`` [m],
-    ``disturbance`` (6 numbers [N, N·m]), ``joint_angles`` [rad], ``grip_setpoint`` [rad] and,
-    when something happened at that step, ``events`` (e.g. a measure first reaching zero).
+    ``reason``, ``pgr_states`` (per contact), ``y_star`` (PGR's maximiser), ``contacts`` (pad,
+    position [m], normal, force [N], world frame), ``block_position`` [m], ``block_displacement``
+    [m], ``disturbance`` (6 numbers [N, N·m]), ``joint_angles`` [rad], ``grip_setpoint`` [rad];
+    when a grip controller fills them, ``y_now`` and ``y_target`` (the record's ``y_now`` and
+    ``y_star``: the internal force applied now and the one tracked [N]); and, when something
+    happened at that step, ``events`` (e.g. a measure first reaching zero).
+
+    Args:
+        path: Output file; its directory is created.
+        pad_names: The hand's pads, in the monitor's order.
+        flush_period: Simulated time between two writes to the file [s].
     """
 
-    def __init__(self, path: str | Path, *, pad_names: Sequence[str], batch: int = DEFAULT_BATCH) -> None:
+    def __init__(self, path: str | Path, *, pad_names: Sequence[str], flush_period: float = JSONL_FLUSH_PERIOD) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.pad_names = tuple(pad_names)
-        self._file = self.path.open("w", encoding="utf-8")
+        self._file = open(self.path, "wb", buffering=0)  # noqa: SIM115 - closed by close()
         self._lines: list[str] = []
-        self.batch = int(batch)
+        self.flush_period = float(flush_period)
+        self._flushed_t = -math.inf
         self.lines_written = 0
+        self.failed: OutputError | None = None
         self._pad_json = [json.dumps(name) for name in self.pad_names]
 
-    def write(
-        self,
-        sample: MonitorSample,
-        *,
-        normals: np.ndarray,
-        positions: np.ndarray,
-        forces: np.ndarray,
-        block_position: np.ndarray,
-        displacement: float,
-        disturbance: np.ndarray,
-        joint_angles: np.ndarray,
-        grip_setpoint: float,
-        events: list[dict[str, Any]] | None = None,
-    ) -> None:
-        """Buffer the line of one analysed step (the snapshot's contacts: positions, normals, forces)."""
+    def write(self, r: StepRecord) -> None:
+        """Buffer the line of an analysed step (other steps have none).
+
+        Raises:
+            OutputError: the file could not be written (e.g. the disk is full).
+        """
+        sample = r.sample
+        if sample is None:
+            return
         # Formatted by hand: repr() of finite floats and of lists of them is valid JSON, and this
         # costs a fraction of json.dumps on the nested dict.
         names = self._pad_json
-        pos, nor, frc = (_jrows(a) for a in (positions, normals, forces))
+        pos, nor, frc = (_jrows(a) for a in (r.contact_positions, r.contact_normals, r.contact_forces))
         contacts = ",".join(
             f'{{"pad":{names[p]},"position":{pos[k]},"normal":{nor[k]},"force":{frc[k]}}}'
-            for k, p in enumerate(sample.pad_index.tolist())
+            for k, p in enumerate(r.contact_pads.tolist())
         )
         reason = "null" if sample.reason is None else json.dumps(sample.reason)
         states = json.dumps(list(sample.pgr_states))
         line = (
-            f'{{"step":{int(sample.step)},"t":{float(sample.t)!r},"cr":{_jnum(sample.cr)},'
+            f'{{"step":{int(r.step)},"t":{float(r.t)!r},"cr":{_jnum(sample.cr)},'
             f'"pcr":{_jnum(sample.pcr)},"pgr":{_jnum(sample.pgr)},"reason":{reason},'
             f'"pgr_states":{states},"y_star":{_jlist(sample.y_star)},"contacts":[{contacts}],'
-            f'"block_position":{_jlist(block_position)},"block_displacement":{_jnum(displacement)},'
-            f'"disturbance":{_jlist(disturbance)},"joint_angles":{_jlist(joint_angles)},'
-            f'"grip_setpoint":{_jnum(grip_setpoint)}'
+            f'"block_position":{_jlist(r.block_position)},"block_displacement":{_jnum(r.displacement)},'
+            f'"disturbance":{_jlist(r.disturbance)},"joint_angles":{_jlist(r.joint_angles)},'
+            f'"grip_setpoint":{_jnum(r.grip_setpoint)}'
         )
-        if events:
-            line += ',"events":' + json.dumps(events, allow_nan=False)
+        if r.y_now is not None:
+            line += ',"y_now":' + _jlist(r.y_now)
+        if r.y_star is not None:
+            line += ',"y_target":' + _jlist(r.y_star)
+        if r.events:
+            line += ',"events":' + json.dumps(list(r.events), allow_nan=False)
         self._lines.append(line + "}")
-        if len(self._lines) >= self.batch:
+        if r.t - self._flushed_t >= self.flush_period:
+            self._flushed_t = r.t
             self.flush()
 
     def flush(self) -> None:
-        """Write the buffered lines."""
-        if self._lines:
-            self._file.write("\n".join(self._lines) + "\n")
-            self.lines_written += len(self._lines)
-            self._lines.clear()
-        self._file.flush()
+        """Write the buffered lines to the file.
+
+        Raises:
+            OutputError: the file could not be written; the lines stay buffered.
+        """
+        if self.failed is not None:
+            raise self.failed
+        if not self._lines:
+            return
+        data = memoryview(("\n".join(self._lines) + "\n").encode("utf-8"))
+        try:
+            while data:  # an unbuffered write may be partial
+                data = data[self._file.write(data) :]
+        except OSError as exn:
+            self.failed = OutputError("--jsonl", str(self.path), f"could not be written ({exn.strerror or exn})")
+            raise self.failed from exn
+        self.lines_written += len(self._lines)
+        self._lines.clear()
 
     def close(self) -> None:
-        """Flush and close the file."""
-        if not self._file.closed:
-            try:
+        """Write what is buffered and close the file (closed even when writing fails).
+
+        Raises:
+            OutputError: the file could not be written.
+        """
+        if self._file.closed:
+            return
+        try:
+            if self.failed is None:
                 self.flush()
-            finally:
-                self._file.close()
+        finally:
+            self._file.close()
 
 
 def _jnum(x: float) -> str:
@@ -718,3 +775,67 @@ def _jrows(a: np.ndarray) -> list[str]:
     values = np.asarray(a, dtype=float).tolist()
     rows = [fmt % tuple(row) for row in values]
     return [_jlist(v) if "n" in r else r for r, v in zip(rows, values, strict=True)]
+
+
+def _first_line(exn: BaseException) -> str:
+    text = str(exn).strip()
+    return text.splitlines()[0] if text else type(exn).__name__
+
+
+def _write_failure(path: Path, exn: BaseException) -> str:
+    """Why Rerun's file writer stopped, in words: it reports only that its thread has ended."""
+    try:
+        full = os.statvfs(path.parent).f_bavail == 0
+    except OSError:
+        full = False
+    why = "no space left on the device" if full else f"the file writer stopped: {_first_line(exn)}"
+    return f"could not be written ({why})"
+
+
+class Sink(Protocol):
+    """An output of a run: takes each :class:`StepRecord`, then is closed once."""
+
+    def write(self, record: StepRecord) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class Sinks:
+    """The outputs of a run, written together and closed together.
+
+    :meth:`close` closes every sink even when some fail (a full disk under the recording still
+    leaves the JSON lines complete), then raises the first failure.
+    """
+
+    def __init__(self, sinks: Iterable[Sink] = ()) -> None:
+        self.sinks: list[Sink] = list(sinks)
+        self._closed = False
+
+    def add(self, sink: Sink) -> None:
+        """One more output, closed with the others."""
+        self.sinks.append(sink)
+
+    def write(self, record: StepRecord) -> None:
+        """Give the step to every sink."""
+        for sink in self.sinks:
+            sink.write(record)
+
+    def close(self) -> None:
+        """Close every sink (each once); re-raise the first error after all are closed."""
+        if self._closed:
+            return
+        self._closed = True
+        first: BaseException | None = None
+        for sink in self.sinks:
+            try:
+                sink.close()
+            except Exception as exn:
+                first = first or exn
+        if first is not None:
+            raise first
+
+    def __enter__(self) -> Sinks:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

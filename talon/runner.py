@@ -1,129 +1,74 @@
 """Run a scenario: simulate, monitor CR/PCR/PGR, record to Rerun and JSON lines, summarise.
 
 :func:`run_scenario` is what ``talon run NAME``, ``python scenarios/NAME.py`` and the benchmark
-call. The scenario's profiles are tabulated once before the loop; each control step then costs
-one MuJoCo step, one snapshot, the measures (on analysed steps) and a few microseconds of
-buffering. Ctrl-C or an error mid-run still closes the ``.rrd`` and JSON lines files, so that
-what was recorded stays readable.
+call. It composes small parts:
+
+1. :func:`with_overrides` and :class:`RunPlan`: the scenario with the caller's options, and its
+   profiles (grip set-point, disturbance) tabulated once for every control step;
+2. the simulator, settled on the initial grip (:func:`make_sim`, :func:`settle`);
+3. the outputs (:class:`~talon.recording.Sinks`: the Rerun recorder, the JSON lines, any extra
+   sink), checked before anything starts (:mod:`talon.outputs`), opened together and closed
+   together whatever happens;
+4. the loop (:class:`_Loop`), one :class:`~talon.step_record.StepRecord` per control step for
+   every sink, under :func:`talon.interrupts.deferred`: Ctrl-C, SIGTERM or SIGHUP finish the step
+   in progress and close the files with all that was buffered;
+5. the :class:`~talon.summary.RunSummary`, handed to ``report`` on every exit path.
 """
 
 from __future__ import annotations
 
 import math
-import signal
 import sys
-import threading
 import time
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .step_record import StepRecord
+from .summary import (
+    BLOCK_MOVED_DISTANCE,
+    MEASURE_ZERO,
+    MEASURES,
+    Event,
+    MeasureStats,
+    RunStats,
+    RunSummary,
+    format_summary,
+)
+
 __all__ = [
     "BLOCK_MOVED_DISTANCE",
+    "MEASURES",
+    "MEASURE_ZERO",
     "Event",
     "MeasureStats",
     "RunInterrupted",
+    "RunPlan",
     "RunSummary",
+    "StepRecord",
     "default_rrd_path",
     "format_summary",
+    "make_sim",
     "run_scenario",
+    "with_overrides",
 ]
-
-BLOCK_MOVED_DISTANCE = 2e-3
-"""The block "has really moved" once its centre is this far from its held pose [m]."""
-
-MEASURE_ZERO = 1e-9
-"""A measure at or below this counts as zero (its solvers return ~1e-17 for an exact zero) [-]."""
 
 PROGRESS_EVERY = 50
 """Steps between two progress-bar updates [-]."""
 
-MEASURES = ("cr", "pcr", "pgr")
+RRD_FLUSH_PERIOD = 10.0
+"""Simulated time between two sends of the buffered series to the recording [s] (see
+:data:`talon.recording.DEFAULT_BATCH`: fewer, larger chunks keep a long run's memory flat)."""
 
-
-@dataclass(frozen=True)
-class Event:
-    """Something that happened once during a run, with the disturbance acting at that moment.
-
-    Attributes:
-        name: ``cr_zero``, ``pcr_zero``, ``pgr_zero`` (the measure first reached zero, within
-            ``MEASURE_ZERO``, or lost its value while a disturbance acted) or ``block_moved`` (displacement > 2 mm).
-        step: Control step [-]; t: simulated time [s].
-        force: Disturbance force magnitude then [N]; moment: disturbance moment magnitude [N·m].
-        displacement: Block displacement then [m].
-    """
-
-    name: str
-    step: int
-    t: float
-    force: float
-    moment: float
-    displacement: float
-
-
-@dataclass(frozen=True)
-class MeasureStats:
-    """Minimum and final value of a measure over the analysed steps (``None`` if never valued)."""
-
-    minimum: float | None
-    final: float | None
-    valued_steps: int
-
-
-@dataclass(frozen=True)
-class RunSummary:
-    """What a run did and how fast.
-
-    Attributes:
-        scenario: Scenario name.
-        sim_duration: Simulated (recorded) time [s]; steps: control steps run; analysed: steps
-            on which the measures were evaluated.
-        dt: Control step [s].
-        wall_time: Wall time of the loop (simulation, measures, recording) [s].
-        real_time_factor: ``sim_duration / wall_time`` (> 1 is faster than real time) [-].
-        step_cost: Wall time per control step [s]; analysis_cost: time in the measures per
-            analysed step [s].
-        measures: ``cr``, ``pcr``, ``pgr`` -> :class:`MeasureStats`.
-        peak_force, peak_moment: Largest disturbance force [N] and moment [N·m].
-        max_displacement, final_displacement: Block distance from its held pose [m].
-        events: Event name -> :class:`Event`, first occurrence only.
-        warm_starts: PGR calls given the previous arg-max state.
-        stopped_early: The block was lost (scenario's ``stop_displacement``) before the end.
-        interrupted: The run was stopped by Ctrl-C (or an error) before the end.
-        rrd_path, jsonl_path: Files written.
-    """
-
-    scenario: str
-    sim_duration: float
-    steps: int
-    analysed: int
-    dt: float
-    wall_time: float
-    real_time_factor: float
-    step_cost: float
-    analysis_cost: float
-    measures: dict[str, MeasureStats]
-    peak_force: float
-    peak_moment: float
-    max_displacement: float
-    final_displacement: float
-    events: dict[str, Event] = field(default_factory=dict)
-    warm_starts: int = 0
-    stopped_early: bool = False
-    interrupted: bool = False
-    rrd_path: str | None = None
-    jsonl_path: str | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data (JSON-serialisable)."""
-        return asdict(self)
+SPAWN_FLUSH_PERIOD = 1.0
+"""The same while a viewer watches live (``spawn``): the viewer lags by at most this much [s]."""
 
 
 class RunInterrupted(KeyboardInterrupt):
-    """Ctrl-C stopped a run; the files were closed and ``summary`` describes what was recorded."""
+    """A stop signal ended a run; the files were closed and ``summary`` describes what was recorded."""
 
     def __init__(self, summary: RunSummary) -> None:
         super().__init__("run interrupted")
@@ -135,73 +80,66 @@ def default_rrd_path(scenario_name: str) -> Path:
     return Path("runs") / f"{scenario_name}.rrd"
 
 
-class _Stats:
-    """Running statistics of the loop, turned into a :class:`RunSummary` at the end."""
+def with_overrides(
+    scenario: Any, *, duration: float | None = None, seed: int | None = None, analysis_period: float | None = None
+) -> Any:
+    """The scenario with the options that are not ``None`` changed (and validated again).
 
-    def __init__(self) -> None:
-        self.minimum = dict.fromkeys(MEASURES, math.inf)
-        self.final: dict[str, float | None] = dict.fromkeys(MEASURES)
-        self.valued = dict.fromkeys(MEASURES, 0)
-        self.events: dict[str, Event] = {}
-        self.analysed = 0
-        self.steps = 0
-        self.max_disp = 0.0
-        self.final_disp = 0.0
-
-    def sample(self, s: Any, force: float, moment: float, disp: float) -> list[dict[str, Any]]:
-        self.analysed += 1
-        new: list[dict[str, Any]] = []
-        for name in MEASURES:
-            v = getattr(s, name)
-            if math.isfinite(v):
-                self.valued[name] += 1
-                self.minimum[name] = min(self.minimum[name], v)
-                self.final[name] = v
-            else:
-                self.final[name] = None
-            key = f"{name}_zero"
-            if key not in self.events and (force > 0.0 or moment > 0.0) and not v > MEASURE_ZERO:
-                new.append(self._event(key, s.step, s.t, force, moment, disp))
-        return new
-
-    def moved(self, step: int, t: float, force: float, moment: float, disp: float) -> dict[str, Any] | None:
-        if "block_moved" in self.events or disp <= BLOCK_MOVED_DISTANCE:
-            return None
-        return self._event("block_moved", step, t, force, moment, disp)
-
-    def _event(self, name: str, step: int, t: float, force: float, moment: float, disp: float) -> dict:
-        ev = Event(name, int(step), float(t), float(force), float(moment), float(disp))
-        self.events[name] = ev
-        return asdict(ev)
+    Raises:
+        scenarios.base.ScenarioError: an option is out of range.
+    """
+    changes = {
+        k: v for k, v in (("duration", duration), ("seed", seed), ("analysis_period", analysis_period)) if v is not None
+    }
+    return scenario.with_options(**changes) if changes else scenario
 
 
-class _StopRequest:
-    """While a run lasts, the first SIGINT (Ctrl-C) or SIGTERM asks the loop to stop after the step
-    in progress (files closed, summary kept); a second one interrupts at once.
+@dataclass(frozen=True)
+class RunPlan:
+    """A scenario's profiles tabulated on its control steps, before the run.
 
-    Deferring the first signal keeps it out of compiled code: a ``KeyboardInterrupt`` raised while a
-    numba kernel is on the stack surfaces as a ``SystemError`` instead."""
+    Attributes:
+        scenario: The scenario, overrides applied.
+        dt: Control step [s].
+        times: Time at the end of each step, from the recording's start. Shape (n,) [s].
+        grip: Grip set-point of each step. Shape (n,) [rad].
+        wrench: Disturbance of each step at the block's COM. Shape (n, 6) [N, N·m].
+        force, moment: Its force and moment magnitudes. Shape (n,) [N], [N·m].
+    """
 
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+    scenario: Any
+    dt: float
+    times: np.ndarray
+    grip: np.ndarray
+    wrench: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
 
-    def __init__(self) -> None:
-        self.requested = False
-        self._previous: dict[int, Any] = {}
+    @classmethod
+    def tabulate(cls, scenario: Any, dt: float) -> RunPlan:
+        """Evaluate the scenario's profiles once for every control step of length ``dt`` [s]."""
+        n_steps = max(1, int(round(scenario.duration / dt)))
+        times = (np.arange(n_steps) + 1) * dt
+        wrench = np.asarray(scenario.disturbance_at(times), dtype=float)  # (n, 6)
+        return cls(
+            scenario=scenario,
+            dt=float(dt),
+            times=times,
+            grip=np.asarray(scenario.grip_at(times), dtype=float),
+            wrench=wrench,
+            force=np.linalg.norm(wrench[:, :3], axis=1),
+            moment=np.linalg.norm(wrench[:, 3:], axis=1),
+        )
 
-    def _handler(self, signum, frame) -> None:
-        if self.requested:
-            raise KeyboardInterrupt
-        self.requested = True
+    @property
+    def n_steps(self) -> int:
+        """Number of control steps."""
+        return int(self.times.shape[0])
 
-    def install(self) -> None:
-        if threading.current_thread() is threading.main_thread():
-            for sig in self.SIGNALS:
-                self._previous[sig] = signal.signal(sig, self._handler)
-
-    def restore(self) -> None:
-        for sig, previous in self._previous.items():
-            signal.signal(sig, previous)
-        self._previous.clear()
+    @property
+    def initial_grip(self) -> float:
+        """The grip set-point held while settling, before the first step [rad]."""
+        return float(self.scenario.grip_at(np.zeros(1))[0])
 
 
 def run_scenario(
@@ -217,11 +155,13 @@ def run_scenario(
     batch: int | None = None,
     sim_factory: Callable[..., Any] | None = None,
     measures: tuple[Callable, Callable, Callable] | None = None,
+    sinks: Iterable[Any] = (),
+    report: Callable[[RunSummary], None] | None = None,
 ) -> RunSummary:
     """Simulate a scenario with the monitor and the recorder.
 
     Args:
-        scenario: A :class:`scenarios.base.Scenario`, or a scenario name.
+        scenario: A :class:`scenarios.base.Scenario` (look a name up with ``scenarios.get_scenario``).
         rrd_path: Rerun file to write (``runs/<name>.rrd`` when ``None``).
         jsonl_path: JSON lines file (one object per analysed step), or ``None`` for none.
         duration: Override of the scenario's duration [s].
@@ -229,205 +169,304 @@ def run_scenario(
         progress: Show a tqdm progress bar.
         spawn: Also stream to a Rerun viewer it opens.
         analysis_period: Override of the time between analyses [s] (default: every step).
-        batch: Steps buffered between two Rerun flushes.
+        batch: Steps buffered between two Rerun flushes (default: 10 s simulated, 1 s with ``spawn``).
         sim_factory: ``f(sensor=..., seed=...) -> TalonSim``-like object (tests, other models).
         measures: ``(cr, pcr, pgr)`` functions instead of the engine's (see :class:`Monitor`).
+        sinks: More outputs, each with ``write(record)`` and ``close()``, closed with the files.
+        report: Called with the summary once the outputs are closed, on every exit path (an
+            error, a stop signal, the end), before the exception if any propagates.
 
     Returns:
         The :class:`RunSummary`.
 
     Raises:
-        RunInterrupted: on Ctrl-C, after closing the files (it carries the summary).
+        RunInterrupted: a stop signal ended the run, after closing the files (it carries the summary).
+        talon.errors.ConfigError: an output cannot be written (checked before the run starts).
+        talon.errors.OutputError: an output could not be written during the run (e.g. a full disk).
         scenarios.base.ScenarioError: an override is out of range.
     """
     from robustness.runtime import single_threaded_blas
 
-    single_threaded_blas()
-    from scenarios import get_scenario
-
     from .errors import ConfigError
     from .monitor import Monitor, period_steps
-    from .recording import DEFAULT_BATCH, JsonlWriter, Recorder
+    from .outputs import output_problems
 
-    sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
-    changes: dict[str, Any] = {}
-    if duration is not None:
-        changes["duration"] = duration
-    if seed is not None:
-        changes["seed"] = seed
-    if analysis_period is not None:
-        changes["analysis_period"] = analysis_period
-    if changes:
-        sc = sc.with_options(**changes)
+    single_threaded_blas()
+    if isinstance(scenario, str):
+        raise ConfigError("scenario", scenario, "must be a Scenario object (look names up with scenarios.get_scenario)")
+    sc = with_overrides(scenario, duration=duration, seed=seed, analysis_period=analysis_period)
+    rrd = Path(rrd_path) if rrd_path is not None else default_rrd_path(sc.name)
+    for problem in output_problems({"--rrd": rrd, "--jsonl": jsonl_path}):
+        raise ConfigError(*problem)
 
-    sim = _make_sim(sc, sim_factory)
-    dt = float(sim.dt)
-    n_steps = max(1, int(round(sc.duration / dt)))
-    times = (np.arange(n_steps) + 1) * dt  # time at the end of each step, from the recording's start
-    grip = sc.grip_at(times)
-    wrench = sc.disturbance_at(times)  # (n_steps, 6)
-    force_mag = np.linalg.norm(wrench[:, :3], axis=1)
-    moment_mag = np.linalg.norm(wrench[:, 3:], axis=1)
-
-    sim.reset()
-    sim.set_disturbance(np.zeros(6))
-    sim.set_grip(float(sc.grip_at(np.zeros(1))[0]))
-    if sc.settle > 0:
-        sim.settle(sc.settle)
-    held = np.array(sim.block_pose()[0], dtype=float)
-    pad_names = tuple(sim.pad_names)
-    monitor = Monitor(pad_names, analysis_every=period_steps(sc.analysis_period, dt), measures=measures)
+    sim = make_sim(sc, sim_factory)
+    plan = RunPlan.tabulate(sc, sim.dt)
+    held = settle(sim, plan)
+    monitor = Monitor(sim.pad_names, analysis_every=period_steps(sc.analysis_period, plan.dt), measures=measures)
     if measures is None:
         _compile_kernels(progress)
-    rrd = Path(rrd_path) if rrd_path is not None else default_rrd_path(sc.name)
-    props = {
-        "scenario": sc.name,
-        "summary": sc.summary,
-        "duration [s]": sc.duration,
-        "seed": sc.seed,
-        "analysis period [s]": sc.analysis_period or dt,
-        "description": sc.description,
-    }
-    try:
-        recorder = Recorder(
-            rrd,
-            pad_names=pad_names,
-            geometry=sim.geometry(),
-            spawn=spawn,
-            batch=batch or DEFAULT_BATCH,
-            recording_name=sc.name,
-            properties=props,
-            gravity=_gravity(sim),
-        )
-    except OSError as exn:
-        raise ConfigError("--rrd", str(rrd), f"must be a writable file path ({exn.strerror or exn})") from exn
-    jsonl = None
-    stats = _Stats()
-    bar = None
-    interrupted = stopped = False
-    stop_request = _StopRequest()
-    wall0 = time.perf_counter()
+    if batch is None:
+        batch = max(1, int(round((SPAWN_FLUSH_PERIOD if spawn else RRD_FLUSH_PERIOD) / plan.dt)))
+    return _run(plan, sim, monitor, held, rrd, jsonl_path, spawn, batch, list(sinks), progress, report)
+
+
+def make_sim(sc: Any, sim_factory: Callable[..., Any] | None = None) -> Any:
+    """The simulator of a scenario: its sensing options and its seed."""
+    sensor = None if sc.sensing.ground_truth else sc.sensing
+    if sim_factory is None:
+        from .sim import TalonSim
+
+        sim_factory = TalonSim
+    return sim_factory(sensor=sensor, seed=sc.seed)
+
+
+def settle(sim: Any, plan: RunPlan) -> np.ndarray:
+    """Reset, hold the initial grip for the scenario's settling time; the block's held position. Shape (3,) [m]."""
+    sim.reset()
+    sim.set_disturbance(np.zeros(6))
+    sim.set_grip(plan.initial_grip)
+    if plan.scenario.settle > 0:
+        sim.settle(plan.scenario.settle)
+    return np.array(sim.block_pose()[0], dtype=float)
+
+
+def _run(
+    plan: RunPlan,
+    sim: Any,
+    monitor: Any,
+    held: np.ndarray,
+    rrd: Path,
+    jsonl_path: str | Path | None,
+    spawn: bool,
+    batch: int,
+    extra: list[Any],
+    progress: bool,
+    report: Callable[[RunSummary], None] | None,
+) -> RunSummary:
+    """Open the outputs, run the loop, close the outputs, summarise: whatever happens, in this order."""
+    from . import interrupts
+
+    sc = plan.scenario
+    stats = RunStats()
+    loop = None
+    with interrupts.deferred() as stop:
+        try:
+            sinks = _open_sinks(plan, sim, rrd, jsonl_path, spawn, batch, extra)
+            try:
+                loop = _Loop(plan, sim, monitor, held, sinks, stats, stop, progress)
+                loop.run()
+            except (KeyboardInterrupt, SystemError):
+                # The third stop signal abandons the step in progress (from inside compiled code
+                # it surfaces as a SystemError); anything else is not ours to swallow.
+                if stop.count < interrupts.ABORT_AT_SIGNAL:
+                    raise
+            finally:
+                stop.protected = True  # closing completes, whatever the signals
+                try:
+                    sinks.close()
+                finally:
+                    if loop is not None:
+                        loop.close_progress()
+        finally:
+            summary = stats.summary(
+                sc.name,
+                dt=plan.dt,
+                wall=0.0 if loop is None else loop.wall_time,
+                analysis_time=monitor.analysis_time,
+                n_analysed=monitor.n_analysed,
+                warm_starts=monitor.n_warm,
+                stopped=loop is not None and loop.stopped_early,
+                interrupted=stop.requested or loop is None or not loop.finished,
+                rrd_path=str(rrd),
+                jsonl_path=None if jsonl_path is None else str(jsonl_path),
+            )
+            if report is not None and (loop is not None or stats.steps):
+                report(summary)
+    if summary.interrupted and stop.requested:
+        raise RunInterrupted(summary)
+    return summary
+
+
+def _open_sinks(
+    plan: RunPlan,
+    sim: Any,
+    rrd: Path,
+    jsonl_path: str | Path | None,
+    spawn: bool,
+    batch: int,
+    extra: list[Any],
+) -> Any:
+    """The Rerun recorder, the JSON lines writer and the extra sinks, opened together: if one cannot
+    be opened, those already open are closed again."""
+    from .errors import ConfigError
+    from .recording import JsonlWriter, Recorder, Sinks
+
+    sc = plan.scenario
+    sinks = Sinks()
     try:
         try:
-            jsonl = JsonlWriter(jsonl_path, pad_names=pad_names) if jsonl_path is not None else None
+            sinks.add(
+                Recorder(
+                    rrd,
+                    pad_names=tuple(sim.pad_names),
+                    geometry=sim.geometry(),
+                    spawn=spawn,
+                    batch=batch,
+                    recording_name=sc.name,
+                    properties={
+                        "scenario": sc.name,
+                        "summary": sc.summary,
+                        "duration [s]": sc.duration,
+                        "seed": sc.seed,
+                        "analysis period [s]": sc.analysis_period or plan.dt,
+                        "description": sc.description,
+                    },
+                    gravity=_gravity(sim),
+                )
+            )
         except OSError as exn:
-            raise ConfigError(
-                "--jsonl", str(jsonl_path), f"must be a writable file path ({exn.strerror or exn})"
-            ) from exn
-        stop_request.install()
+            raise ConfigError("--rrd", str(rrd), f"must be a writable file path ({exn.strerror or exn})") from exn
+        if jsonl_path is not None:
+            try:
+                sinks.add(JsonlWriter(jsonl_path, pad_names=tuple(sim.pad_names)))
+            except OSError as exn:
+                raise ConfigError(
+                    "--jsonl", str(jsonl_path), f"must be a writable file path ({exn.strerror or exn})"
+                ) from exn
+        for sink in extra:
+            sinks.add(sink)
+    except BaseException:
+        try:
+            sinks.close()
+        except Exception as exn:  # the error that stopped the opening is the one to report
+            print(f"warning: closing the outputs: {exn}", file=sys.stderr)
+        raise
+    return sinks
+
+
+class _Loop:
+    """The control loop: one simulation step, the measures when due, one record for the sinks."""
+
+    def __init__(
+        self,
+        plan: RunPlan,
+        sim: Any,
+        monitor: Any,
+        held: np.ndarray,
+        sinks: Any,
+        stats: RunStats,
+        stop: Any,
+        progress: bool,
+    ) -> None:
+        self.plan, self.sim, self.monitor, self.held = plan, sim, monitor, held
+        self.sinks, self.stats, self.stop = sinks, stats, stop
+        self.contacts_now = _contact_arrays_source(sim)
+        self.stopped_early = False
+        self.finished = False
+        self._wall0 = time.perf_counter()
+        self._wall1: float | None = None
+        # The profiles as Python floats (the same values, cheaper per step than numpy scalars).
+        self.grip, self.times, self.force, self.moment = (
+            a.tolist() for a in (plan.grip, plan.times, plan.force, plan.moment)
+        )
+        self.bar = None
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=n_steps, desc=sc.name, unit="step", unit_scale=True, leave=True, dynamic_ncols=True)
-        contacts_now = _contact_arrays_source(sim)
-        stop_disp = sc.stop_displacement
-        pending: list[dict[str, Any]] = []
-        last = n_steps - 1
-        # The profiles' values as Python floats (the same values, cheaper per step than numpy scalars).
-        grip_k, time_k, force_k, moment_k = (a.tolist() for a in (grip, times, force_mag, moment_mag))
-        for k in range(n_steps):
-            w = wrench[k]
-            g = grip_k[k]
-            sim.set_grip(g)
-            sim.set_disturbance(w)
-            sim.step()
-            t = time_k[k]
-            # The contacts as sensed (ground truth with ideal sensing): the forces the measures see,
-            # and the same contacts the snapshot is built from (cached by the simulator per step).
-            c_pads, c_pos, c_force = contacts_now()
-            kc = c_pads.shape[0]
-            block_pos = np.asarray(sim.block_pose()[0], dtype=float)
-            d = block_pos - held
-            disp = math.sqrt(d @ d)
-            stats.max_disp = max(stats.max_disp, disp)
-            stats.final_disp = disp
-            sample = None
-            moved = stats.moved(k, t, force_k[k], moment_k[k], disp)
-            if moved:
-                pending.append(moved)  # written with the next analysed step's line
-            joints = np.asarray(sim.joint_angles(), dtype=float)
-            stop_now = stop_disp is not None and disp > stop_disp
-            # The last step is always analysed: the final values describe the final state, and
-            # events still pending reach the JSON lines.
-            if monitor.due(k) or stop_now or k == last:
-                snap = sim.snapshot() if kc else None
-                sample = monitor.analyse(snap, _snapshot_pads(snap, c_pads), step=k, t=t)
-                events = stats.sample(sample, force_k[k], moment_k[k], disp) + pending
-                pending = []
-                if jsonl is not None:
-                    if snap is None:
-                        z = np.zeros((0, 3))
-                        pos = nor = frc = z
-                    else:
-                        pos, nor, frc = snap.positions, snap.normals, snap.forces
-                    jsonl.write(
-                        sample,
-                        normals=nor,
-                        positions=pos,
-                        forces=frc,
-                        block_position=block_pos,
-                        displacement=disp,
-                        disturbance=w,
-                        joint_angles=joints,
-                        grip_setpoint=g,
-                        events=events,
-                    )
-            gpos, gquat = sim.geom_poses()
-            recorder.log_step(
-                k,
-                t,
-                geom_positions=gpos,
-                geom_quats_wxyz=gquat,
-                block_position=block_pos,
-                disturbance=w,
-                joint_angles=joints,
-                grip_setpoint=g,
-                displacement=disp,
-                contact_pads=c_pads,
-                contact_positions=c_pos,
-                contact_forces=c_force,
-                sample=sample,
+            self.bar = tqdm(
+                total=plan.n_steps,
+                desc=plan.scenario.name,
+                unit="step",
+                unit_scale=True,
+                leave=True,
+                dynamic_ncols=True,
             )
-            stats.steps = k + 1
-            if bar is not None and (k + 1) % PROGRESS_EVERY == 0:
-                pgr = stats.final["pgr"]
-                bar.set_postfix_str(f"PGR {'—' if pgr is None else format(pgr, '.4f')}", refresh=False)
-                bar.update(PROGRESS_EVERY)
-            if stop_now:
-                stopped = k + 1 < n_steps
-                break
-            if stop_request.requested:
-                interrupted = True
-                break
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        stop_request.restore()
-        wall = time.perf_counter() - wall0
+
+    def run(self) -> None:
+        """Every step of the plan, until the end, the block is lost or a stop is requested.
+
+        The last step run is always analysed, so that the final values describe the final state
+        and pending events reach the JSON lines.
+        """
+        last = self.plan.n_steps - 1
+        stop_disp = self.plan.scenario.stop_displacement
+        self._wall0 = time.perf_counter()
         try:
-            recorder.close()
+            self._steps(last, stop_disp)
         finally:
-            if jsonl is not None:
-                jsonl.close()
-            if bar is not None:
-                bar.update(stats.steps - bar.n)
-                bar.close()
-    summary = _summary(
-        sc,
-        stats,
-        monitor,
-        dt,
-        wall,
-        force_mag[: stats.steps],
-        moment_mag[: stats.steps],
-        stopped,
-        interrupted,
-        rrd,
-        jsonl_path,
-    )
-    if interrupted:
-        raise RunInterrupted(summary)
-    return summary
+            self._wall1 = time.perf_counter()
+        self.finished = not self.stop.requested
+
+    @property
+    def wall_time(self) -> float:
+        """Wall time of the loop so far (simulation, measures, recording; not the closing) [s]."""
+        return (self._wall1 if self._wall1 is not None else time.perf_counter()) - self._wall0
+
+    def _steps(self, last: int, stop_disp: float | None) -> None:
+        for k in range(self.plan.n_steps):
+            final = k == last or self.stop.requested
+            record = self.step(k, final, stop_disp)
+            self.stop.protected = True  # the outputs are written in full, or not at all
+            self.sinks.write(record)
+            self.stop.protected = False
+            self.update_progress(k, record)
+            if stop_disp is not None and record.displacement > stop_disp:
+                self.stopped_early = k < last
+                break
+            if final:
+                break
+
+    def step(self, k: int, final: bool, stop_disp: float | None) -> StepRecord:
+        """Simulate step ``k`` and evaluate what is due; the step's record."""
+        sim, stats = self.sim, self.stats
+        w = self.plan.wrench[k]
+        setpoint = self.grip[k]  # the grip set-point of this step (a grip controller computes it here)
+        sim.set_grip(setpoint)
+        sim.set_disturbance(w)
+        sim.step()
+        t, force, moment = self.times[k], self.force[k], self.moment[k]
+        # The contacts as sensed (ground truth with ideal sensing): the forces the measures see,
+        # and the same contacts the snapshot is built from (cached by the simulator per step).
+        pads, positions, normals, forces = self.contacts_now()
+        block = np.asarray(sim.block_pose()[0], dtype=float)
+        d = block - self.held
+        disp = math.sqrt(d @ d)
+        stats.step(k, t, force, moment, disp)
+        sample, events = None, ()
+        if self.monitor.due(k) or final or (stop_disp is not None and disp > stop_disp):
+            snap = sim.snapshot() if pads.shape[0] else None
+            sample = self.monitor.analyse(snap, _snapshot_pads(snap, pads), step=k, t=t)
+            events = stats.sample(sample, force, moment, disp)
+        gpos, gquat = sim.geom_poses()
+        return StepRecord(
+            step=k,
+            t=t,
+            grip_setpoint=setpoint,
+            disturbance=w,
+            block_position=block,
+            displacement=disp,
+            joint_angles=np.asarray(sim.joint_angles(), dtype=float),
+            geom_positions=gpos,
+            geom_quats_wxyz=gquat,
+            contact_pads=pads,
+            contact_positions=positions,
+            contact_normals=normals,
+            contact_forces=forces,
+            sample=sample,
+            events=events,
+        )
+
+    def update_progress(self, k: int, record: StepRecord) -> None:
+        if self.bar is not None and (k + 1) % PROGRESS_EVERY == 0:
+            pgr = self.stats.final["pgr"]
+            self.bar.set_postfix_str(f"PGR {'—' if pgr is None else format(pgr, '.4f')}", refresh=False)
+            self.bar.update(PROGRESS_EVERY)
+
+    def close_progress(self) -> None:
+        if self.bar is not None:
+            self.bar.update(self.stats.steps - self.bar.n)
+            self.bar.close()
+            self.bar = None
 
 
 COMPILE_NOTICE_S = 1.0
@@ -451,28 +490,8 @@ def _compile_kernels(progress: bool) -> None:
         )
 
 
-def _make_sim(sc: Any, sim_factory: Callable[..., Any] | None) -> Any:
-    sensor = None
-    if not sc.sensing.ideal:
-        from .sensing import SensorModel
-
-        s = sc.sensing
-        sensor = SensorModel(
-            in_plane_only=s.in_plane_only,
-            force_noise=s.force_noise,
-            position_noise=s.position_noise,
-            moving_average=s.moving_average,
-            seed=sc.seed,
-        )
-    if sim_factory is None:
-        from .sim import TalonSim
-
-        sim_factory = TalonSim
-    return sim_factory(sensor=sensor, seed=sc.seed)
-
-
-def _contact_arrays_source(sim: Any) -> Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """``f() -> (pads (k,), positions (k, 3) [m], forces (k, 3) [N])`` of the sensed contacts now.
+def _contact_arrays_source(sim: Any) -> Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """``f() -> (pads (k,), positions (k, 3) [m], normals (k, 3), forces (k, 3) [N])`` of the sensed contacts now.
 
     A :class:`~talon.sim.TalonSim` gives them as arrays; another simulator's list of
     :class:`~talon.contacts.PadContact` (``sensed_contacts`` or ``pad_contacts``) is stacked.
@@ -480,20 +499,20 @@ def _contact_arrays_source(sim: Any) -> Callable[[], tuple[np.ndarray, np.ndarra
     arrays = getattr(sim, "sensed_contact_arrays", None)
     if arrays is not None:
 
-        def from_arrays() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        def from_arrays() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
             a = arrays()
-            return a.index, a.position, a.force
+            return a.index, a.position, a.normal, a.force
 
         return from_arrays
     contacts_now = getattr(sim, "sensed_contacts", sim.pad_contacts)
 
-    def from_list() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def from_list() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         contacts = contacts_now()
         kc = len(contacts)
-        c_pads = np.fromiter((c.index for c in contacts), dtype=np.int64, count=kc)
-        c_pos = np.array([c.position for c in contacts], dtype=float).reshape(kc, 3)
-        c_force = np.array([c.force for c in contacts], dtype=float).reshape(kc, 3)
-        return c_pads, c_pos, c_force
+        pads = np.fromiter((c.index for c in contacts), dtype=np.int64, count=kc)
+        rows = [np.array([getattr(c, f) for c in contacts], dtype=float).reshape(kc, 3) for f in ("position", "normal")]
+        force = np.array([c.force for c in contacts], dtype=float).reshape(kc, 3)
+        return pads, rows[0], rows[1], force
 
     return from_list
 
@@ -514,77 +533,3 @@ def _snapshot_pads(snap: Any, c_pads: np.ndarray) -> np.ndarray:
             f"snapshot has {snap.n_contacts} contacts but the simulator reports {c_pads.shape[0]} pad contacts"
         )
     return c_pads
-
-
-def _summary(
-    sc: Any,
-    st: _Stats,
-    monitor: Any,
-    dt: float,
-    wall: float,
-    force: np.ndarray,
-    moment: np.ndarray,
-    stopped: bool,
-    interrupted: bool,
-    rrd: Path,
-    jsonl_path: str | Path | None,
-) -> RunSummary:
-    sim_duration = st.steps * dt
-    measures = {
-        m: MeasureStats(None if not st.valued[m] else st.minimum[m], st.final[m], st.valued[m]) for m in MEASURES
-    }
-    return RunSummary(
-        scenario=sc.name,
-        sim_duration=sim_duration,
-        steps=st.steps,
-        analysed=st.analysed,
-        dt=dt,
-        wall_time=wall,
-        real_time_factor=sim_duration / wall if wall > 0 else math.inf,
-        step_cost=wall / st.steps if st.steps else math.nan,
-        analysis_cost=monitor.analysis_time / monitor.n_analysed if monitor.n_analysed else math.nan,
-        measures=measures,
-        peak_force=float(force.max()) if force.size else 0.0,
-        peak_moment=float(moment.max()) if moment.size else 0.0,
-        max_displacement=st.max_disp,
-        final_displacement=st.final_disp,
-        events=dict(st.events),
-        warm_starts=monitor.n_warm,
-        stopped_early=stopped,
-        interrupted=interrupted,
-        rrd_path=str(rrd),
-        jsonl_path=None if jsonl_path is None else str(jsonl_path),
-    )
-
-
-def _fmt(v: float | None, spec: str = ".4g") -> str:
-    return "—" if v is None or not math.isfinite(v) else format(v, spec)
-
-
-def format_summary(s: RunSummary) -> str:
-    """A readable table of the summary."""
-    lines = [
-        f"scenario {s.scenario}: {s.sim_duration:.3f} s simulated in {s.steps} steps "
-        f"({s.analysed} analysed){'  [interrupted]' if s.interrupted else ''}"
-        f"{'  [block lost: stopped early]' if s.stopped_early else ''}",
-        "",
-        f"{'measure':<8}{'min':>12}{'final':>12}{'valued steps':>14}",
-    ]
-    for m in MEASURES:
-        ms = s.measures[m]
-        lines.append(f"{m.upper():<8}{_fmt(ms.minimum):>12}{_fmt(ms.final):>12}{ms.valued_steps:>14}")
-    lines += [
-        "",
-        f"peak disturbance      {s.peak_force:.3f} N, {s.peak_moment:.4f} N·m",
-        f"block displacement    max {s.max_displacement * 1e3:.3f} mm, final {s.final_displacement * 1e3:.3f} mm",
-        f"wall time             {s.wall_time:.2f} s ({s.step_cost * 1e6:.0f} µs/step, "
-        f"measures {_fmt(s.analysis_cost * 1e6, '.0f')} µs/analysed step)",
-        f"real-time factor      {s.real_time_factor:.2f}x",
-    ]
-    if s.events:
-        lines += ["", f"{'event':<14}{'t [s]':>9}{'force [N]':>11}{'moment [N·m]':>14}{'disp [mm]':>11}"]
-        for ev in sorted(s.events.values(), key=lambda e: e.step):
-            lines.append(f"{ev.name:<14}{ev.t:>9.3f}{ev.force:>11.3f}{ev.moment:>14.4f}{ev.displacement * 1e3:>11.3f}")
-    lines.append("")
-    lines.append(f"recording: {s.rrd_path}" + (f"   JSON lines: {s.jsonl_path}" if s.jsonl_path else ""))
-    return "\n".join(lines)

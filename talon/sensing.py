@@ -26,17 +26,23 @@ and can be combined with the others:
 
 Normals, friction and stiffness are reported as simulated: the pad's orientation is known to
 the instrument from its kinematics.
+
+:class:`SensorModel` is the one definition of these options: a scenario's ``sensing`` is one
+(``scenarios.Sensing`` is this class), handed to the simulator unchanged.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .contacts import PadContact
 from .errors import ConfigError
+
+if TYPE_CHECKING:
+    from .contacts import PadContact
 
 __all__ = ["SensorModel", "Sensor"]
 
@@ -46,12 +52,12 @@ class SensorModel:
     """Options of the sensor model; the default is ground truth (see the module docstring).
 
     Attributes:
-        in_plane_only: Report only the force component in the finger plane.
+        in_plane_only: Report only the force component in the finger plane, as the real talon.
         plane_normal: Normal of the finger plane, world frame. Shape (3,) [-].
         force_noise: Standard deviation of the noise on each force component [N].
         position_noise: Standard deviation of the noise along each pad tangent [m].
         moving_average: Number of simulation steps averaged [steps], >= 1.
-        seed: Seed of the noise generator, or ``None``.
+        seed: Seed of the noise generator, or ``None`` (the simulator's: a scenario's seed).
     """
 
     in_plane_only: bool = False
@@ -83,6 +89,11 @@ class SensorModel:
             and self.position_noise == 0.0
             and self.moving_average == 1
         )
+
+    @property
+    def ideal(self) -> bool:
+        """The same as :attr:`ground_truth` (the scenarios' word for it)."""
+        return self.ground_truth
 
 
 class Sensor:

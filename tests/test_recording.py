@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import robustness as rb
+from scenarios import get_scenario
 from talon.monitor import STATE_NONE, STATE_STICK, MonitorSample
 from talon.recording import (
     FORCE_ARROW_SCALE,
@@ -27,6 +28,7 @@ from talon.recording import (
     Recorder,
     read_rrd,
 )
+from talon.step_record import StepRecord
 
 ROOT = Path(__file__).resolve().parents[1]
 PADS = ("p0", "p1", "p2", "p3", "p4", "p5")
@@ -65,6 +67,24 @@ def _sample(step: int, pads: np.ndarray, value: float) -> MonitorSample:
     )
 
 
+def _record(step: int, t: float, **fields) -> StepRecord:
+    """A step record: no contact, nothing moving, unless ``fields`` says otherwise."""
+    defaults = dict(
+        grip_setpoint=0.6,
+        disturbance=np.zeros(6),
+        block_position=np.zeros(3),
+        displacement=0.0,
+        joint_angles=np.zeros(3),
+        geom_positions=np.zeros((len(GEOMS), 3)),
+        geom_quats_wxyz=np.tile([1.0, 0, 0, 0], (len(GEOMS), 1)),
+        contact_pads=np.zeros(0, dtype=np.int64),
+        contact_positions=np.zeros((0, 3)),
+        contact_normals=np.zeros((0, 3)),
+        contact_forces=np.zeros((0, 3)),
+    )
+    return StepRecord(step=step, t=t, **(defaults | fields))
+
+
 def _synthetic(path: Path, n_steps: int, every: int, batch: int) -> list[MonitorSample]:
     """Record n_steps synthetic steps; contacts on odd steps only; a sample every `every` steps."""
     samples = []
@@ -75,20 +95,23 @@ def _synthetic(path: Path, n_steps: int, every: int, batch: int) -> list[Monitor
             if k % every == 0:
                 s = _sample(k, np.array([0, 1, 2]), 0.01 * k - 0.5 if k != 6 else math.nan)
                 samples.append(s)
-            rec.log_step(
-                k,
-                (k + 1) * 1e-3,
-                geom_positions=np.full((2, 3), 0.001 * k),
-                geom_quats_wxyz=np.tile([1.0, 0, 0, 0], (2, 1)),
-                block_position=np.array([0.0, 0.08, 0.0]),
-                disturbance=np.array([k, 0, 0, 0, 0, 0.01 * k]),
-                joint_angles=np.full(3, 0.6),
-                grip_setpoint=0.65,
-                displacement=1e-6 * k,
-                contact_pads=pads,
-                contact_positions=np.full((len(pads), 3), 0.01 * k),
-                contact_forces=np.tile([1.0, 2.0, 3.0], (len(pads), 1)),
-                sample=s,
+            rec.write(
+                _record(
+                    k,
+                    (k + 1) * 1e-3,
+                    geom_positions=np.full((2, 3), 0.001 * k),
+                    geom_quats_wxyz=np.tile([1.0, 0, 0, 0], (2, 1)),
+                    block_position=np.array([0.0, 0.08, 0.0]),
+                    disturbance=np.array([k, 0, 0, 0, 0, 0.01 * k]),
+                    joint_angles=np.full(3, 0.6),
+                    grip_setpoint=0.65,
+                    displacement=1e-6 * k,
+                    contact_pads=pads,
+                    contact_positions=np.full((len(pads), 3), 0.01 * k),
+                    contact_normals=np.tile([1.0, 0, 0], (len(pads), 1)),
+                    contact_forces=np.tile([1.0, 2.0, 3.0], (len(pads), 1)),
+                    sample=s,
+                )
             )
     return samples
 
@@ -163,20 +186,7 @@ def test_body_transforms_compose_to_the_geom_poses(tmp_path):
             p = np.array([body_p[b] + body_R[b] @ local_p[i] for i, b in enumerate(which)])
             q = np.array([_quat_wxyz(r) for r in R])
             truth.append((p, R))
-            rec.log_step(
-                k,
-                (k + 1) * 1e-3,
-                geom_positions=p,
-                geom_quats_wxyz=q,
-                block_position=np.zeros(3),
-                disturbance=np.zeros(6),
-                joint_angles=np.zeros(3),
-                grip_setpoint=0.6,
-                displacement=0.0,
-                contact_pads=np.zeros(0, dtype=np.int64),
-                contact_positions=np.zeros((0, 3)),
-                contact_forces=np.zeros((0, 3)),
-            )
+            rec.write(_record(k, (k + 1) * 1e-3, geom_positions=p, geom_quats_wxyz=q))
     temporal, static = read_rrd(path)
     for i, (body, name) in enumerate([("finger", "block"), ("finger", "link"), ("block", "b")]):
         rel = static[f"/world/bodies/{body}/{name}"]
@@ -194,21 +204,23 @@ def test_body_transforms_compose_to_the_geom_poses(tmp_path):
 def test_jsonl_lines_are_json_with_nulls(tmp_path):
     """Each line parses; non-finite measures and vector entries become null; events are kept."""
     path = tmp_path / "x.jsonl"
-    w = JsonlWriter(path, pad_names=PADS, batch=2)
+    w = JsonlWriter(path, pad_names=PADS)
     for k in range(5):
         s = _sample(k, np.array([1, 4]), math.nan if k == 3 else 0.1 * k)
         w.write(
-            s,
-            normals=np.tile([1.0, 0, 0], (2, 1)),
-            positions=np.array([[0.1, 0.2, 0.3], [1e-9, 2.0, -3.5]]),
-            forces=np.array([[1.0, np.inf, 0.0], [2.0, 0.0, 0.0]]),
-            block_position=np.zeros(3),
-            displacement=0.0,
-            disturbance=np.arange(6.0),
-            joint_angles=np.zeros(3),
-            grip_setpoint=0.6,
-            events=[{"name": "pgr_zero", "force": 1.5}] if k == 4 else None,
+            _record(
+                k,
+                k * 1e-3,
+                sample=s,
+                contact_pads=np.array([1, 4]),
+                contact_normals=np.tile([1.0, 0, 0], (2, 1)),
+                contact_positions=np.array([[0.1, 0.2, 0.3], [1e-9, 2.0, -3.5]]),
+                contact_forces=np.array([[1.0, np.inf, 0.0], [2.0, 0.0, 0.0]]),
+                disturbance=np.arange(6.0),
+                events=({"name": "pgr_zero", "force": 1.5},) if k == 4 else (),
+            )
         )
+        w.write(_record(k, k * 1e-3 + 5e-4))  # a step that was not analysed: no line
     w.close()
     rows = [json.loads(line) for line in path.read_text().splitlines()]
     assert [r["step"] for r in rows] == list(range(5))
@@ -253,7 +265,13 @@ def test_hold_run_records_every_step(tmp_path):
     cap = _Capture()
     rrd, jsonl = tmp_path / "hold.rrd", tmp_path / "hold.jsonl"
     summary = run_scenario(
-        "hold", rrd_path=rrd, jsonl_path=jsonl, duration=0.12, progress=False, measures=cap.measures(), batch=50
+        get_scenario("hold"),
+        rrd_path=rrd,
+        jsonl_path=jsonl,
+        duration=0.12,
+        progress=False,
+        measures=cap.measures(),
+        batch=50,
     )
     assert summary.steps == summary.analysed == 120
     temporal, _ = read_rrd(rrd)
@@ -289,7 +307,7 @@ def test_error_mid_run_leaves_readable_files(tmp_path):
     rrd, jsonl = tmp_path / "e.rrd", tmp_path / "e.jsonl"
     with pytest.raises(_InjectedError):
         run_scenario(
-            "paper-disturbances",
+            get_scenario("paper-disturbances"),
             rrd_path=rrd,
             jsonl_path=jsonl,
             progress=False,

@@ -136,8 +136,8 @@ def test_unknown_option_is_one_line(capsys):
 
 @pytest.mark.parametrize("option", ["--rrd", "--jsonl"])
 def test_unwritable_output_is_one_line(option, tmp_path, capsys):
-    """An output path that cannot be created: one line naming the option, exit 2, and the
-    recording already opened (for --jsonl) is closed and readable."""
+    """An output path that cannot be created: one line naming the option, exit 2, before anything
+    is written (the other output is not created)."""
     bad = "/proc/no-such-dir/out." + ("rrd" if option == "--rrd" else "jsonl")
     argv = ["run", "hold", "--duration", "0.01", "--no-progress", option, bad]
     if option == "--jsonl":
@@ -145,8 +145,7 @@ def test_unwritable_output_is_one_line(option, tmp_path, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and option in err and "Traceback" not in err
-    if option == "--jsonl":
-        read_rrd(tmp_path / "ok.rrd")  # closed, with its footer
+    assert not (tmp_path / "ok.rrd").exists()
 
 
 def test_script_bad_input_in_a_subprocess():
@@ -194,7 +193,7 @@ def assert_rrd_matches_jsonl(rrd: Path, rows: list[dict]) -> None:
 def test_hold_is_still_and_pgr_above_pcr(tmp_path):
     """Holding without disturbance: the block stays put, all six pads touch, PGR >= PCR > 0."""
     s = run_scenario(
-        "hold",
+        scenarios.get_scenario("hold"),
         rrd_path=tmp_path / "h.rrd",
         jsonl_path=tmp_path / "h.jsonl",
         duration=0.5,
@@ -214,7 +213,7 @@ def test_hold_is_still_and_pgr_above_pcr(tmp_path):
 def paper_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
     summary = run_scenario(
-        "paper-disturbances",
+        scenarios.get_scenario("paper-disturbances"),
         rrd_path=out / "p.rrd",
         jsonl_path=out / "p.jsonl",
         analysis_period=COARSE_PERIOD,
@@ -259,7 +258,7 @@ def test_squeeze_raises_cr(tmp_path):
     from scenarios import squeeze
 
     s = run_scenario(
-        "squeeze",
+        scenarios.get_scenario("squeeze"),
         rrd_path=tmp_path / "s.rrd",
         jsonl_path=tmp_path / "s.jsonl",
         duration=2.5,
@@ -284,7 +283,7 @@ def test_pull_out_reports_zero_crossings_and_when_the_block_moved(tmp_path):
     from scenarios import pull_out
 
     s = run_scenario(
-        "pull-out",
+        scenarios.get_scenario("pull-out"),
         rrd_path=tmp_path / "o.rrd",
         jsonl_path=tmp_path / "o.jsonl",
         analysis_period=COARSE_PERIOD,

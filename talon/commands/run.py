@@ -9,6 +9,9 @@ from pathlib import Path
 
 from ..cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, one_line_errors
 
+EXIT_FAILURE = 1
+"""Exit status of a run whose outputs could not be written (e.g. a full disk)."""
+
 HELP = "Run a scenario (simulate, evaluate CR/PCR/PGR every step, record to Rerun)."
 
 
@@ -66,18 +69,13 @@ def _seed(text: str | None) -> int | None:
     return value
 
 
-def _out_path(text: str | None, option: str) -> Path | None:
-    if text is None:
-        return None
-    path = Path(text)
-    if text == "" or path.is_dir():
-        raise UsageError(f"{option}: got {text!r}; must be a file path, not a directory")
-    parent = path.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if parent.exists() and not parent.is_dir():
-        raise UsageError(f"{option}: got {text!r}; {parent} is not a directory")
-    return path
+def _check_outputs(rrd: str | None, jsonl: str | None) -> None:
+    """Both outputs writable and distinct, before the slow imports (see :mod:`talon.outputs`)."""
+    from ..outputs import output_problems
+
+    problems = output_problems({"--rrd": rrd, "--jsonl": jsonl})
+    if problems:
+        raise UsageError(problems[0].message)
 
 
 def list_text() -> str:
@@ -90,59 +88,72 @@ def list_text() -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``args.name`` (or list the scenarios); 0 on success, 2 on bad input, 130 on Ctrl-C."""
+    """Run ``args.name`` (or list the scenarios); 0 on success, 2 on bad input, 1 when an output
+    cannot be written during the run, 130 on a stop signal. Every run that started prints its
+    summary, however it ends."""
     prog = getattr(args, "prog", None) or "talon run"
     try:
         if getattr(args, "list", False):
             print(list_text())
             return EXIT_OK
+        duration = _positive_float(args.duration, "--duration")
+        period = _positive_float(args.analysis_period, "--analysis-period")
+        seed = _seed(args.seed)
+        _check_outputs(args.rrd, args.jsonl)
         from scenarios import ScenarioError, get_scenario, scenario_names
 
         name = getattr(args, "name", None)
         if name is None:
             raise UsageError(f"give a scenario NAME (available: {', '.join(scenario_names())}) or --list")
         scenario = get_scenario(name)  # unknown name: lists the available ones
-        duration = _positive_float(args.duration, "--duration")
-        period = _positive_float(args.analysis_period, "--analysis-period")
-        seed = _seed(args.seed)
-        rrd = _out_path(args.rrd, "--rrd")
-        jsonl = _out_path(args.jsonl, "--jsonl")
-        overrides = {
-            k: v for k, v in (("duration", duration), ("seed", seed), ("analysis_period", period)) if v is not None
-        }
-        scenario = scenario.with_options(**overrides) if overrides else scenario
+
+        from ..runner import with_overrides
+
+        scenario = with_overrides(scenario, duration=duration, seed=seed, analysis_period=period)
     except (UsageError, ValueError) as exn:  # ScenarioError is a ValueError
         print(f"{prog}: error: {exn}", file=sys.stderr)
         return EXIT_USAGE
 
     from ..cli import project_errors
+    from ..errors import OutputError
     from ..runner import RunInterrupted, format_summary, run_scenario
 
+    def report(summary) -> None:
+        print(format_summary(summary), flush=True)
+
     try:
-        summary = run_scenario(
-            scenario, rrd_path=rrd, jsonl_path=jsonl, progress=not args.no_progress, spawn=args.spawn
+        run_scenario(
+            scenario,
+            rrd_path=None if args.rrd is None else Path(args.rrd),
+            jsonl_path=None if args.jsonl is None else Path(args.jsonl),
+            progress=not args.no_progress,
+            spawn=args.spawn,
+            report=report,
         )
     except RunInterrupted as exn:
-        print(format_summary(exn.summary))
         print(f"{prog}: interrupted; the recording so far is in {exn.summary.rrd_path}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except OutputError as exn:
+        print(f"{prog}: error: {exn}; what could be written is closed", file=sys.stderr)
+        return EXIT_FAILURE
     except (ScenarioError, *project_errors()) as exn:
         print(f"{prog}: error: {exn}", file=sys.stderr)
         return EXIT_USAGE
-    print(format_summary(summary))
     return EXIT_OK
 
 
 def script_main(name: str, argv: list[str] | None = None) -> int:
     """Entry point of ``python scenarios/NAME.py``: the options of ``talon run`` for one scenario."""
+    from ..interrupts import install_startup_guard, restore
+
     parser = argparse.ArgumentParser(
         prog=f"scenarios/{name.replace('-', '_')}.py", description=f"Run the '{name}' scenario. {HELP}"
     )
-    configure(parser, with_name=False)
-    args = parser.parse_args(argv)
-    args.name, args.list, args.prog = name, False, parser.prog
+    previous = install_startup_guard(parser.prog)
     try:
+        configure(parser, with_name=False)
+        args = parser.parse_args(argv)
+        args.name, args.list, args.prog = name, False, parser.prog
         return run(args)
-    except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    finally:
+        restore(previous)
