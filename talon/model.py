@@ -7,6 +7,7 @@ is rejected with :class:`~talon.errors.ModelError` listing the names it does hav
 from __future__ import annotations
 
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import mujoco
@@ -29,8 +30,21 @@ __all__ = [
     "find_ids",
 ]
 
-MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
-"""The repository's ``models/`` folder."""
+
+def _models_dir() -> Path:
+    """The installed package ``talon.models`` (the repository's ``models/`` folder, mapped by
+    ``pyproject.toml``), or that folder beside the sources in a checkout used without installing."""
+    try:
+        path = Path(str(resources.files("talon.models")))
+    except ModuleNotFoundError:  # not installed, or installed before the mapping existed
+        path = None
+    if path is not None and (path / "talon_scene.xml").is_file():
+        return path
+    return Path(__file__).resolve().parents[1] / "models"
+
+
+MODELS_DIR = _models_dir()
+"""The folder of the MJCF models (``models/`` in the repository; the package ``talon.models`` once installed)."""
 
 DEFAULT_MODEL = MODELS_DIR / "talon_scene.xml"
 """The paper's scene: the talon holding the 1 kg block."""
