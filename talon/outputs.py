@@ -2,8 +2,8 @@
 
 Light on purpose (standard library only): the command line runs them before its slow imports, so
 that a bad ``--rrd`` or ``--jsonl`` is a one-line error at once rather than after the start-up.
-A check leaves nothing behind: a file it had to create to try is removed again (the missing
-directories it made stay; the run would make them anyway).
+A check leaves nothing behind: it tries a new file's folder with a probe file of another name,
+removed at once (the missing directories it made stay; the run would make them anyway).
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 import stat
+import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -75,14 +76,13 @@ def _writable(option: str, text: str) -> OutputProblem | None:
         return OutputProblem(option, text, f"{existing} is not a directory")
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        with path.open("xb"):
-            pass
-    except FileExistsError:  # created meanwhile by someone else: check it as an existing file
-        return _writable(option, text)
+        # A file of another name in the same folder: the output's own name never exists half-made.
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=".check")
     except OSError as exn:
         return OutputProblem(option, text, f"must be a writable file path ({_why(exn)})")
+    os.close(fd)
     with contextlib.suppress(OSError):
-        path.unlink()
+        os.unlink(probe)
     return None
 
 

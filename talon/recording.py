@@ -816,9 +816,15 @@ class Sinks:
         self.sinks.append(sink)
 
     def write(self, record: StepRecord) -> None:
-        """Give the step to every sink."""
+        """Give the step to every sink, even when one fails (its error is raised after)."""
+        first: BaseException | None = None
         for sink in self.sinks:
-            sink.write(record)
+            try:
+                sink.write(record)
+            except Exception as exn:
+                first = first or exn
+        if first is not None:
+            raise first
 
     def close(self) -> None:
         """Close every sink (each once); re-raise the first error after all are closed."""

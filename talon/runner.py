@@ -407,7 +407,10 @@ class _Loop:
             final = k == last or self.stop.requested
             record = self.step(k, final, stop_disp)
             self.stop.protected = True  # the outputs are written in full, or not at all
-            self.sinks.write(record)
+            try:
+                self.sinks.write(record)
+            finally:
+                self.stats.written(k, record.analysed)
             self.stop.protected = False
             self.update_progress(k, record)
             if stop_disp is not None and record.displacement > stop_disp:

@@ -124,7 +124,6 @@ class RunStats:
 
     def step(self, step: int, t: float, force: float, moment: float, disp: float) -> None:
         """Account for one control step (its disturbance and the block's displacement)."""
-        self.steps = step + 1
         self.peak_force = max(self.peak_force, force)
         self.peak_moment = max(self.peak_moment, moment)
         self.max_disp = max(self.max_disp, disp)
@@ -134,7 +133,6 @@ class RunStats:
 
     def sample(self, s: Any, force: float, moment: float, disp: float) -> tuple[dict[str, Any], ...]:
         """Account for one analysed step; returns the events to report with it (as plain dicts)."""
-        self.analysed += 1
         new: list[dict[str, Any]] = []
         for name in MEASURES:
             v = getattr(s, name)
@@ -150,6 +148,11 @@ class RunStats:
         events = tuple(new + self._pending)
         self._pending.clear()
         return events
+
+    def written(self, step: int, analysed: bool) -> None:
+        """Step ``step`` reached the outputs: the summary counts the steps the files hold."""
+        self.steps = step + 1
+        self.analysed += analysed
 
     def _event(self, name: str, step: int, t: float, force: float, moment: float, disp: float) -> dict[str, Any]:
         ev = Event(name, int(step), float(t), float(force), float(moment), float(disp))
