@@ -226,6 +226,9 @@ class Recorder:
         properties: Extra static text shown under ``/run`` (scenario description, options).
         gravity: The world's gravity vector; the 3D view's "up" is the world axis closest to
             its opposite (default: +z up).
+        frame_every: Record the 3D state (body poses, contact points, force and disturbance
+            arrows) at one step in this many, and at the last step; the time series keep every
+            step. The 3D state is most of a recording's size.
     """
 
     def __init__(
@@ -240,6 +243,7 @@ class Recorder:
         recording_name: str | None = None,
         properties: dict[str, Any] | None = None,
         gravity: Sequence[float] | None = None,
+        frame_every: int = 1,
     ) -> None:
         os.environ.setdefault("RUST_LOG", RERUN_LOG_FILTER)
         import rerun as rr
@@ -259,6 +263,9 @@ class Recorder:
         self.batch = int(batch)
         if self.batch < 1:
             raise ValueError(f"batch: got {batch!r}; must be >= 1")
+        self.frame_every = int(frame_every)
+        if self.frame_every < 1:
+            raise ValueError(f"frame_every: got {frame_every!r}; must be >= 1")
         self.rec = rr.RecordingStream(application_id)
         if recording_name:
             self.rec.send_recording_name(recording_name)
@@ -302,6 +309,7 @@ class Recorder:
         self._setpoint = np.zeros(B)
         self._disp = np.zeros(B)
         self._in_contact = np.zeros((B, P), dtype=bool)
+        self._frame = np.zeros(B, dtype=bool)  # the step's 3D state is recorded
         self._cpos = np.zeros((B, P, 3))
         self._cforce = np.zeros((B, P, 3))
         self._state = np.full((B, P), STATE_NONE, dtype=np.int8)
@@ -408,6 +416,7 @@ class Recorder:
         self._joints[i] = r.joint_angles
         self._setpoint[i] = r.grip_setpoint
         self._disp[i] = r.displacement
+        self._frame[i] = r.step % self.frame_every == 0
         inc = self._in_contact[i]
         pads = r.contact_pads
         k = len(pads)
@@ -471,43 +480,55 @@ class Recorder:
                 rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
                 rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n]),
             ]
-            body_pos = self._body_pos[:n]  # (n, nb, 3)
-            body_quat = self._body_quat[:n][:, :, [1, 2, 3, 0]]  # (n, nb, 4) xyzw
+            # 3D frames: every step, or one in `frame_every` (and the last one sent at close).
+            f = slice(n) if self.frame_every == 1 else np.flatnonzero(self._frame[:n])
+            fidx = (
+                idx
+                if self.frame_every == 1
+                else [
+                    rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[f])),
+                    rr.TimeColumn(TIMELINE_STEP, sequence=self._step[f]),
+                ]
+            )
+            body_pos = self._body_pos[f]  # (nf, nb, 3)
+            body_quat = self._body_quat[f][:, :, [1, 2, 3, 0]]  # (nf, nb, 4) xyzw
             for b in range(len(self._bodies)):
                 rec.send_columns(
                     self._body_path(b),
-                    indexes=idx,
+                    indexes=fidx,
                     columns=rr.Transform3D.columns(
                         translation=np.ascontiguousarray(body_pos[:, b]),
                         quaternion=np.ascontiguousarray(body_quat[:, b]),
                     ),
                 )
-            inc = self._in_contact[:n]
+            inc = self._in_contact[f]
             counts = inc.sum(axis=1)
-            pos = self._cpos[:n][inc]  # (total, 3)
-            force = self._cforce[:n][inc]
+            pos = self._cpos[f][inc]  # (total, 3)
+            force = self._cforce[f][inc]
             vec = force * FORCE_ARROW_SCALE
-            codes = self._state[:n][inc].astype(np.int64) + 1
+            codes = self._state[f][inc].astype(np.int64) + 1
             colors = _STATE_COLORS[codes]
             rec.send_columns(
-                "/world/contacts", indexes=idx, columns=rr.Points3D.columns(positions=pos).partition(counts)
+                "/world/contacts", indexes=fidx, columns=rr.Points3D.columns(positions=pos).partition(counts)
             )
             rec.send_columns(
                 "/world/forces",
-                indexes=idx,
+                indexes=fidx,
                 columns=rr.Arrows3D.columns(
                     origins=pos - vec, vectors=vec, colors=colors, labels=_STATE_LABELS[codes]
                 ).partition(counts),
             )
             w = self._wrench[:n]
-            block = self._block[:n]
-            fvec = w[:, :3] * FORCE_ARROW_SCALE
-            mvec = w[:, 3:] * MOMENT_ARROW_SCALE
+            block = self._block[f]
+            fvec = self._wrench[f, :3] * FORCE_ARROW_SCALE
+            mvec = self._wrench[f, 3:] * MOMENT_ARROW_SCALE
             rec.send_columns(
-                "/world/disturbance/force", indexes=idx, columns=rr.Arrows3D.columns(origins=block - fvec, vectors=fvec)
+                "/world/disturbance/force",
+                indexes=fidx,
+                columns=rr.Arrows3D.columns(origins=block - fvec, vectors=fvec),
             )
             rec.send_columns(
-                "/world/disturbance/moment", indexes=idx, columns=rr.Arrows3D.columns(origins=block, vectors=mvec)
+                "/world/disturbance/moment", indexes=fidx, columns=rr.Arrows3D.columns(origins=block, vectors=mvec)
             )
             rec.send_columns(
                 "/disturbance/force", indexes=idx, columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, :3], axis=1))
@@ -581,6 +602,8 @@ class Recorder:
         if self._closed:
             return
         self._closed = True
+        if self._n:
+            self._frame[self._n - 1] = True  # the final state is always drawn
         try:
             if self.failed is None:
                 self._send()

@@ -157,6 +157,7 @@ def run_scenario(
     measures: tuple[Callable, Callable, Callable] | None = None,
     sinks: Iterable[Any] = (),
     report: Callable[[RunSummary], None] | None = None,
+    frame_period: float | None = None,
 ) -> RunSummary:
     """Simulate a scenario with the monitor and the recorder.
 
@@ -175,6 +176,8 @@ def run_scenario(
         sinks: More outputs, each with ``write(record)`` and ``close()``, closed with the files.
         report: Called with the summary once the outputs are closed, on every exit path (an
             error, a stop signal, the end), before the exception if any propagates.
+        frame_period: Time between two 3D frames of the recording (body poses, contacts, force
+            arrows) [s]; the time series keep every step (default: every step).
 
     Returns:
         The :class:`RunSummary`.
@@ -207,7 +210,10 @@ def run_scenario(
         _compile_kernels(progress)
     if batch is None:
         batch = max(1, int(round((SPAWN_FLUSH_PERIOD if spawn else RRD_FLUSH_PERIOD) / plan.dt)))
-    return _run(plan, sim, monitor, held, rrd, jsonl_path, spawn, batch, list(sinks), progress, report)
+    if frame_period is not None and not (math.isfinite(frame_period) and frame_period > 0):
+        raise ConfigError("--frame-period", frame_period, "must be a number of seconds > 0")
+    recording = {"spawn": spawn, "batch": batch, "frame_every": period_steps(frame_period, plan.dt)}
+    return _run(plan, sim, monitor, held, rrd, jsonl_path, recording, list(sinks), progress, report)
 
 
 def make_sim(sc: Any, sim_factory: Callable[..., Any] | None = None) -> Any:
@@ -237,8 +243,7 @@ def _run(
     held: np.ndarray,
     rrd: Path,
     jsonl_path: str | Path | None,
-    spawn: bool,
-    batch: int,
+    recording: dict[str, Any],
     extra: list[Any],
     progress: bool,
     report: Callable[[RunSummary], None] | None,
@@ -251,7 +256,7 @@ def _run(
     loop = None
     with interrupts.deferred() as stop:
         try:
-            sinks = _open_sinks(plan, sim, rrd, jsonl_path, spawn, batch, extra)
+            sinks = _open_sinks(plan, sim, rrd, jsonl_path, recording, extra)
             try:
                 loop = _Loop(plan, sim, monitor, held, sinks, stats, stop, progress)
                 loop.run()
@@ -292,8 +297,7 @@ def _open_sinks(
     sim: Any,
     rrd: Path,
     jsonl_path: str | Path | None,
-    spawn: bool,
-    batch: int,
+    recording: dict[str, Any],
     extra: list[Any],
 ) -> Any:
     """The Rerun recorder, the JSON lines writer and the extra sinks, opened together: if one cannot
@@ -310,8 +314,6 @@ def _open_sinks(
                     rrd,
                     pad_names=tuple(sim.pad_names),
                     geometry=sim.geometry(),
-                    spawn=spawn,
-                    batch=batch,
                     recording_name=sc.name,
                     properties={
                         "scenario": sc.name,
@@ -322,6 +324,7 @@ def _open_sinks(
                         "description": sc.description,
                     },
                     gravity=_gravity(sim),
+                    **recording,
                 )
             )
         except OSError as exn:

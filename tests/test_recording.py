@@ -370,3 +370,39 @@ def test_cli_run_writes_default_paths(tmp_path):
     assert (tmp_path / "runs" / "hold.rrd").is_file()
     temporal, _ = read_rrd(tmp_path / "runs" / "hold.rrd")
     assert temporal["/measures/pgr"]["step"] == [0, 10, 20, 30, 40, 49]  # every 10 steps, and the last
+
+
+def test_frame_every_decimates_the_3d_state_only(tmp_path):
+    """With frame_every=4 the 3D entities hold one step in four and the last one, with that step's
+    values; the time series and the measures keep every step; the file is smaller."""
+    n, every = 1003, 4
+    paths = {}
+    for fe in (1, every):
+        paths[fe] = tmp_path / f"f{fe}.rrd"
+        with Recorder(paths[fe], pad_names=PADS, geometry=GEOMS, batch=300, frame_every=fe) as rec:
+            for k in range(n):
+                pads = np.array([0, 3])
+                rec.write(
+                    _record(
+                        k,
+                        (k + 1) * 1e-3,
+                        grip_setpoint=0.6 + 1e-4 * k,
+                        geom_positions=np.full((2, 3), 0.001 * k),
+                        contact_pads=pads,
+                        contact_positions=np.full((2, 3), 0.01 * k),
+                        contact_normals=np.tile([1.0, 0, 0], (2, 1)),
+                        contact_forces=np.tile([1.0, 2.0, 3.0 + k], (2, 1)),
+                        sample=_sample(k, pads, 0.1) if k % 10 == 0 else None,
+                    )
+                )
+    temporal, _ = read_rrd(paths[every])
+    frames = [*range(0, n, every), n - 1]
+    for entity in ("/world/forces", "/world/contacts", "/world/bodies/block", "/world/disturbance/force"):
+        assert temporal[entity]["step"] == frames, entity
+    k = frames[5]
+    vec = np.array(temporal["/world/forces"]["Arrows3D:vectors"][5])
+    np.testing.assert_allclose(vec, np.tile([1.0, 2.0, 3.0 + k], (2, 1)) * FORCE_ARROW_SCALE, rtol=FLOAT32_RTOL)
+    np.testing.assert_allclose(temporal["/world/contacts"]["Points3D:positions"][5], np.full((2, 3), 0.01 * k))
+    assert temporal["/joints/setpoint"]["step"] == list(range(n))
+    assert temporal["/measures/pgr"]["step"] == list(range(0, n, 10))
+    assert paths[every].stat().st_size < paths[1].stat().st_size

@@ -42,6 +42,13 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         default=None,
         help="time between two evaluations of the measures (default: every 1 ms step)",
     )
+    parser.add_argument(
+        "--frame-period",
+        metavar="SECONDS",
+        default=None,
+        help="time between two 3D frames in the recording (bodies, contacts, force arrows; the time series "
+        "keep every step); makes long recordings smaller (default: every step)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -98,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
             return EXIT_OK
         duration = _positive_float(args.duration, "--duration")
         period = _positive_float(args.analysis_period, "--analysis-period")
+        frame_period = _positive_float(args.frame_period, "--frame-period")
         seed = _seed(args.seed)
         _check_outputs(args.rrd, args.jsonl)
         from scenarios import ScenarioError, get_scenario, scenario_names
@@ -129,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
             progress=not args.no_progress,
             spawn=args.spawn,
             report=report,
+            frame_period=frame_period,
         )
     except RunInterrupted as exn:
         print(f"{prog}: interrupted; the recording so far is in {exn.summary.rrd_path}", file=sys.stderr)
