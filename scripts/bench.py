@@ -587,11 +587,12 @@ def exact_summary(scaling: dict[str, Any]) -> tuple[bool | None, float | None, i
 # ------------------------------------------------------------------------------ real time
 def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_progress: bool) -> None:
     """Runs in a subprocess of its own: the scenario, its wall time and the process's peak RSS."""
+    from scenarios import get_scenario
     from talon.runner import run_scenario
 
     rss_before = _max_rss_mb()
     t0 = time.perf_counter()
-    s = run_scenario(SCENARIO, rrd_path=rrd_path, duration=duration, progress=show_progress)
+    s = run_scenario(get_scenario(SCENARIO), rrd_path=rrd_path, duration=duration, progress=show_progress)
     call_wall = time.perf_counter() - t0
     out = {
         "scenario": s.scenario,
