@@ -18,6 +18,7 @@ from . import kernels, kernels_nd
 from .distances import constraint_rows
 from .inner import INNER_ATOL
 from .maps import DETACH, RANK_RTOL, SLIP
+from .scaling import nondimensionalise
 from .snapshot import GraspSnapshot
 
 __all__ = ["GraspModel", "StateBatch"]
@@ -46,18 +47,26 @@ class GraspModel:
     """A snapshot turned into the arrays every measure needs.
 
     Attributes:
-        snapshot: The grasp.
+        source: The grasp as given.
+        scaling: Its non-dimensional version and the units (:mod:`robustness.scaling`).
+        snapshot: The non-dimensional grasp every array below is computed from.
         n, q: Numbers of contacts and controllable joints.
         frames: Contact frames. Shape (n, 3, 3).
-        G: Grasp matrix. Shape (6, 3n).
-        J: Contact-frame hand Jacobian. Shape (3n, q) [m/rad].
-        t: Measured contact-frame forces. Shape (3n,) [N].
-        w: External wrench (given, or ``-G t``). Shape (6,) [N, N·m].
-        ks: Stick stiffness per direction ``(k_t, k_t, k_n)``. Shape (n, 3) [N/m].
+        G: Grasp matrix, in the engine's wrench coordinates. Shape (6, 3n) [-].
+        J: Contact-frame hand Jacobian. Shape (3n, q) [J0].
+        t: Measured contact-frame forces. Shape (3n,) [F].
+        w: External wrench (given, or ``-G t``). Shape (6,) [-].
+        ks: Stick stiffness per direction ``(k_t, k_t, k_n)``. Shape (n, 3) [k0].
+        scale: The engine's wrench scale. Shape (6,) [-].
         rows: Every constraint in common form (:func:`robustness.distances.constraint_rows`).
     """
 
     def __init__(self, snapshot: GraspSnapshot) -> None:
+        # The engine works on the non-dimensional grasp (robustness.scaling); results go back
+        # to SI through self.scaling.to_si.
+        self.source = snapshot
+        self.scaling = nondimensionalise(snapshot)
+        snapshot = self.scaling.snapshot
         self.snapshot = snapshot
         self.n = snapshot.n_contacts
         self.q = snapshot.n_joints
@@ -71,7 +80,8 @@ class GraspModel:
             _f64(snapshot.stiffness),
             _NO_WRENCH if snapshot.wrench is None else _f64(snapshot.wrench),
         )
-        self.scale = _f64(snapshot.wrench_scale)  # (6,)
+        self.G, self.w = self.scaling.engine_wrench_space(self.G, self.w)
+        self.scale = self.scaling.wrench_scale  # (6,)
         self.ks = ks.reshape(self.n, 3)
         self.rows = (
             constraint_rows(snapshot.friction, snapshot.max_force, snapshot.friction_model, snapshot.pyramid_sides)

@@ -163,7 +163,7 @@ def _limits(ar: AffineRows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     hi[constant] = 0.0
     lo[constant] = 0.0
     if not (np.all(np.isfinite(hi)) and np.all(np.isfinite(lo))):
-        raise SolverError("inner problem unbounded: no force limit bounds the internal force")
+        raise SolverError("contacts[*].max_force: inner problem unbounded: no force limit bounds the internal force")
     return np.minimum(lo, 0.0), np.maximum(hi, 0.0), f0
 
 

@@ -19,6 +19,7 @@ Surviving states get their exact ``sigma_max`` (a tighter bound), then their inn
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import os
@@ -90,6 +91,18 @@ def _model(snapshot: GraspSnapshot | GraspModel) -> GraspModel:
     return snapshot if isinstance(snapshot, GraspModel) else GraspModel(snapshot)
 
 
+def _in_si(measure):
+    """The measure evaluated on the engine's non-dimensional grasp, its result back in SI
+    (:mod:`robustness.scaling`)."""
+
+    @functools.wraps(measure)
+    def wrapper(snapshot, *args, **kwargs):
+        model = _model(snapshot)
+        return model.scaling.to_si(measure(model, *args, **kwargs))
+
+    return wrapper
+
+
 def _check_solver(solver: str, model: GraspModel) -> None:
     if solver not in SOLVERS:
         raise RobustnessError(f"solver: got {solver!r}; allowed: {SOLVERS}")
@@ -126,6 +139,7 @@ def _empty(model: GraspModel, cls, reason: str, **extra):
 
 # ------------------------------------------------------------------------------------ CR
 @_QUIET
+@_in_si
 def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     """Contact robustness (eq. 6) at the measured forces, all contacts sticking.
 
@@ -240,7 +254,9 @@ def _result_for_state(
 
 def _check_bounded(status: int) -> None:
     if status == kernels.UNBOUNDED:
-        raise SolverError("inner problem unbounded: no force limit bounds the internal force")
+        raise SolverError(
+            "contacts[*].max_force: inner problem unbounded: no force limit bounds the internal force along F_a"
+        )
 
 
 def _need_max_force(model: GraspModel, who: str) -> None:
@@ -250,6 +266,7 @@ def _need_max_force(model: GraspModel, who: str) -> None:
 
 # ----------------------------------------------------------------------------------- PCR
 @_QUIET
+@_in_si
 def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto") -> PCRResult:
     """Potential contact robustness (eq. 10): CR at the best controllable internal forces.
 
@@ -286,6 +303,7 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
 
 # ----------------------------------------------------------------------------------- PGR
 @_QUIET
+@_in_si
 def potential_grasp_robustness(
     snapshot: GraspSnapshot | GraspModel,
     *,

@@ -19,6 +19,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
+import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,7 +30,14 @@ import numpy as np
 
 from .errors import SnapshotError
 
-__all__ = ["GraspSnapshot", "load_snapshot", "FRICTION_MODELS", "paper_grasp_path"]
+__all__ = [
+    "GraspSnapshot",
+    "load_snapshot",
+    "FRICTION_MODELS",
+    "MAX_FILE_BYTES",
+    "PYRAMID_SIDES_RANGE",
+    "paper_grasp_path",
+]
 
 FRICTION_MODELS = ("elliptic", "pyramidal")
 """Friction cone models: the exact cone, or MuJoCo-style inscribed pyramid (see README)."""
@@ -40,6 +50,16 @@ SYMMETRY_RTOL = 1e-9
 
 DEFAULT_PYRAMID_SIDES = 4
 """Sides of the friction pyramid, as MuJoCo's ``cone="pyramidal"`` for condim 3 [-]."""
+
+PYRAMID_SIDES_RANGE = (3, 256)
+"""Accepted numbers of sides of the friction pyramid, inclusive [-]: 3 is the fewest that make a
+cone; at 256 the inscribed pyramid is within 0.008 % of the elliptic cone (cos(pi/256)) and the
+force-limit polytope already has about k^2/4 = 16,384 facets per contact, so more sides only
+cost memory and time (10^7 sides would need gigabytes)."""
+
+MAX_FILE_BYTES = 64 * 1024 * 1024
+"""Largest snapshot file :func:`load_snapshot` reads [bytes] (64 MiB: a 14-contact grasp takes
+a few kB; the cap keeps a wrong path, a device or a runaway file from filling the memory)."""
 
 _CONTACT_FIELDS = {"position", "normal", "force", "friction", "max_force", "stiffness"}
 _TOP_FIELDS = {
@@ -134,12 +154,26 @@ class GraspSnapshot:
             if s.shape != (6,) or (s <= 0.0).any():
                 raise SnapshotError("wrench_scale", s.tolist(), "must be 6 numbers > 0")
             set_(self, "wrench_scale", s)
-        if self.friction_model not in FRICTION_MODELS:
+        if not isinstance(self.friction_model, str) or self.friction_model not in FRICTION_MODELS:
             raise SnapshotError("friction_model", self.friction_model, f"must be one of {FRICTION_MODELS}")
         sides = self.pyramid_sides
-        if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or sides < 3:
-            raise SnapshotError("pyramid_sides", sides, "must be an integer >= 3")
+        lo, hi = PYRAMID_SIDES_RANGE
+        if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or not lo <= sides <= hi:
+            raise SnapshotError("pyramid_sides", sides, f"must be an integer from {lo} to {hi}")
         set_(self, "pyramid_sides", int(sides))
+        for f in dataclasses.fields(self):  # immutable after validation
+            a = getattr(self, f.name)
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+
+    @classmethod
+    def _trusted(cls, **fields: Any) -> GraspSnapshot:
+        """A snapshot of already validated arrays, without validation (for the engine's own
+        derived grasps, :mod:`robustness.scaling`); every field must be given."""
+        snap = object.__new__(cls)
+        for name, value in fields.items():
+            object.__setattr__(snap, name, value)
+        return snap
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -160,19 +194,26 @@ class GraspSnapshot:
     # ------------------------------------------------------------------ JSON
     @classmethod
     def from_dict(cls, data: Any) -> GraspSnapshot:
-        """Build from the JSON file format (a parsed ``dict``); unknown fields are errors."""
+        """Build from the JSON file format (a parsed ``dict``); unknown fields are errors.
+
+        Numbers must be JSON numbers (a string such as ``"0.78"`` or a boolean is an error, not
+        a number), finite and within the float range; a key given twice in one object is an error
+        (see :func:`load_snapshot`, whose parser records them).
+        """
         if not isinstance(data, dict):
             raise SnapshotError("(top level)", type(data).__name__, "must be a JSON object")
+        _no_duplicates(data, "")
         unknown = sorted(set(data) - _TOP_FIELDS)
         if unknown:
             raise SnapshotError(unknown[0], data[unknown[0]], f"unknown field; allowed: {sorted(_TOP_FIELDS)}")
         contacts = data.get("contacts")
         if not isinstance(contacts, list):
-            raise SnapshotError("contacts", contacts, "must be a list of contact objects")
+            raise SnapshotError("contacts", _describe(contacts), "must be a list of contact objects")
         cols: dict[str, list] = {k: [] for k in _CONTACT_FIELDS}
         for i, c in enumerate(contacts):
             if not isinstance(c, dict):
-                raise SnapshotError(f"contacts[{i}]", c, "must be an object")
+                raise SnapshotError(f"contacts[{i}]", _describe(c), "must be an object")
+            _no_duplicates(c, f"contacts[{i}].")
             unknown = sorted(set(c) - _CONTACT_FIELDS)
             if unknown:
                 raise SnapshotError(
@@ -182,7 +223,10 @@ class GraspSnapshot:
                 if key not in c:
                     raise SnapshotError(f"contacts[{i}].{key}", None, "required field is missing")
                 cols[key].append(_contact_value(c[key], f"contacts[{i}].{key}", 1 if key == "friction" else 3))
-            cols["stiffness"].append(_contact_value(c.get("stiffness", [1.0, 1.0]), f"contacts[{i}].stiffness", 2))
+            stiff = c.get("stiffness", [1.0, 1.0])
+            if stiff is None:
+                raise SnapshotError(f"contacts[{i}].stiffness", None, "must be [k_t, k_n] in N/m, or left out")
+            cols["stiffness"].append(_contact_value(stiff, f"contacts[{i}].stiffness", 2))
             cols["max_force"].append(
                 None if c.get("max_force") is None else _contact_value(c["max_force"], f"contacts[{i}].max_force", 1)
             )
@@ -193,6 +237,14 @@ class GraspSnapshot:
             raise SnapshotError(f"contacts[{i}].max_force", None, "give max_force for every contact or for none")
         jac = data.get("hand_jacobian")
         jac = np.zeros((3 * n, 0)) if jac is None or (isinstance(jac, list) and len(jac) == 0) else jac
+        model = data.get("friction_model", "elliptic")
+        if not isinstance(model, str):
+            raise SnapshotError("friction_model", _describe(model), f"must be one of {FRICTION_MODELS}")
+        sides = data.get("pyramid_sides", DEFAULT_PYRAMID_SIDES)
+        if not isinstance(sides, int) or isinstance(sides, bool):
+            raise SnapshotError(
+                "pyramid_sides", _describe(sides), "must be an integer from {} to {}".format(*PYRAMID_SIDES_RANGE)
+            )
         return cls(
             positions=np.reshape(np.asarray(cols["position"], dtype=float), (n, 3)),
             normals=np.reshape(np.asarray(cols["normal"], dtype=float), (n, 3)),
@@ -205,8 +257,8 @@ class GraspSnapshot:
             joint_stiffness=_json_array(data.get("joint_stiffness"), "joint_stiffness"),
             wrench=_json_array(data.get("wrench"), "wrench"),
             wrench_scale=_json_array(data.get("wrench_scale"), "wrench_scale"),
-            friction_model=data.get("friction_model", "elliptic"),
-            pyramid_sides=data.get("pyramid_sides", DEFAULT_PYRAMID_SIDES),
+            friction_model=model,
+            pyramid_sides=sides,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -253,23 +305,186 @@ class GraspSnapshot:
 def load_snapshot(path: str | Path) -> GraspSnapshot:
     """Read a grasp snapshot JSON file.
 
+    Only a regular file of at most :data:`MAX_FILE_BYTES` is read: the path is checked with
+    ``stat`` before it is opened (a FIFO or a device is never opened, so ``/dev/zero`` or a pipe
+    with no writer cannot block or fill the memory), opened non-blocking and checked again on
+    the open descriptor. The JSON parser rejects ``NaN``/``Infinity``, numbers beyond the float
+    range (``1e400``, a 400-digit integer) and keys given twice in one object, naming the field.
+
     Raises:
-        SnapshotError: the file is missing, is not JSON, or a field is invalid.
+        SnapshotError: the file is missing, is not a regular file, is too large, is not JSON, or
+            a field is invalid.
     """
-    path = Path(path)
+    return GraspSnapshot.from_dict(parse_snapshot_text(_read_bounded(Path(path)), str(path)))
+
+
+def parse_snapshot_text(text: str, name: str = "(text)") -> Any:
+    """Parse snapshot JSON text strictly (see :func:`load_snapshot`) into plain Python values."""
     try:
-        text = path.read_text(encoding="utf-8")
+        return json.loads(
+            text,
+            object_pairs_hook=_JsonObject.from_pairs,
+            parse_int=_parse_int,
+            parse_constant=_parse_constant,
+            parse_float=_parse_float,
+        )
+    except json.JSONDecodeError as exn:
+        raise SnapshotError("(file)", name, f"must be valid JSON (line {exn.lineno}: {exn.msg})") from exn
+    except RecursionError as exn:
+        raise SnapshotError("(file)", name, "must be JSON nested less deeply") from exn
+
+
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO, a named pipe"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _kind(mode: int) -> str:
+    for test, name in _FILE_KINDS:
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _read_bounded(path: Path) -> str:
+    """The text of a regular file of at most MAX_FILE_BYTES, never opening anything else."""
+    cap = f"{MAX_FILE_BYTES // (1024 * 1024)} MB"
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError) as exn:
+        reason = exn.strerror if isinstance(exn, OSError) else str(exn)
+        raise SnapshotError("(file)", str(path), f"must be a readable file ({reason})") from exn
+    if not stat.S_ISREG(st.st_mode):
+        raise SnapshotError("(file)", str(path), f"must be a regular file (it is {_kind(st.st_mode)})")
+    if st.st_size > MAX_FILE_BYTES:
+        raise SnapshotError("(file)", str(path), f"must be at most {cap} (it has {st.st_size} bytes)")
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
     except OSError as exn:
         raise SnapshotError("(file)", str(path), f"must be a readable file ({exn.strerror})") from exn
+    try:
+        st = os.fstat(fd)  # the path may have been replaced between stat and open
+        if not stat.S_ISREG(st.st_mode):
+            raise SnapshotError("(file)", str(path), f"must be a regular file (it is {_kind(st.st_mode)})")
+        chunks, size = [], 0
+        while size <= MAX_FILE_BYTES:
+            chunk = os.read(fd, min(1 << 20, MAX_FILE_BYTES + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exn:
+        raise SnapshotError("(file)", str(path), f"must be a readable file ({exn.strerror})") from exn
+    finally:
+        os.close(fd)
+    if size > MAX_FILE_BYTES:
+        raise SnapshotError("(file)", str(path), f"must be at most {cap} (it grew while being read)")
+    data = b"".join(chunks)
+    try:
+        return data.decode("utf-8")
     except UnicodeDecodeError as exn:
         raise SnapshotError("(file)", str(path), f"must be UTF-8 JSON text (byte {exn.start} is not)") from exn
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exn:
-        raise SnapshotError("(file)", str(path), f"must be valid JSON (line {exn.lineno}: {exn.msg})") from exn
-    except RecursionError as exn:
-        raise SnapshotError("(file)", str(path), "must be JSON nested less deeply") from exn
-    return GraspSnapshot.from_dict(data)
+
+
+class _JsonObject(dict):
+    """A parsed JSON object that remembers the keys given more than once (``duplicates``)."""
+
+    duplicates: list
+
+    @classmethod
+    def from_pairs(cls, pairs: list) -> _JsonObject:
+        obj = cls()
+        obj.duplicates = []
+        for key, value in pairs:
+            if key in obj:
+                obj.duplicates.append((key, obj[key], value))
+            obj[key] = value
+        return obj
+
+
+class _Unrepresentable:
+    """A JSON number (or NaN/Infinity constant) that is not a finite float: kept as its text so
+    that validation names the field it is in."""
+
+    def __init__(self, text: str, why: str) -> None:
+        self.text = text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
+        self.why = why
+
+    def __repr__(self) -> str:
+        return f"{self.text} ({self.why})"
+
+
+_INT_DIGITS = 400
+"""Longest integer literal converted exactly; longer ones exceed the float range anyway."""
+
+
+def _parse_int(text: str) -> int | _Unrepresentable:
+    digits = len(text) - (text[0] == "-")
+    if digits > _INT_DIGITS or abs(value := int(text)) > _FLOAT_MAX:
+        return _Unrepresentable(text, "beyond the float range")
+    return value
+
+
+def _parse_float(text: str) -> float | _Unrepresentable:
+    value = float(text)
+    if not math.isfinite(value):
+        return _Unrepresentable(text, "beyond the float range")
+    return value
+
+
+def _parse_constant(text: str) -> _Unrepresentable:
+    return _Unrepresentable(text, "not a finite number")
+
+
+_FLOAT_MAX = float(np.finfo(float).max)
+
+
+def _no_duplicates(obj: dict, prefix: str) -> None:
+    for key, first, second in getattr(obj, "duplicates", ()):
+        raise SnapshotError(
+            f"{prefix}{key}", f"{_describe(first)} and then {_describe(second)}", "each key may appear only once"
+        )
+
+
+def _describe(value: Any) -> str:
+    """A JSON value as the message shows it: its kind for the values that are not numbers."""
+    if isinstance(value, bool):
+        return f"a boolean ({str(value).lower()})"
+    if isinstance(value, str):
+        return f"a string ({json.dumps(value)[:60]})"
+    if value is None:
+        return "null"
+    if isinstance(value, dict):
+        return "an object"
+    return repr(value) if not isinstance(value, list) else f"a list {_short_list(value)}"
+
+
+def _short_list(value: list) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _strict_numbers(value: Any, name: str, where: str = "") -> Any:
+    """``value`` (a JSON number or nested lists of them) as floats, or SnapshotError naming
+    ``name`` for anything that is not a finite JSON number: a string, a boolean, null, an object,
+    NaN/Infinity or a number beyond the float range."""
+    if isinstance(value, list):
+        return [_strict_numbers(v, name, f"{where}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        at = f" at {where}" if where else ""
+        if isinstance(value, np.ndarray):
+            return _strict_numbers(value.tolist(), name, where)
+        if isinstance(value, _Unrepresentable):
+            raise SnapshotError(name, f"{value!r}{at}", "must be a finite number")
+        raise SnapshotError(name, f"{_describe(value)}{at}", "must be a number (a JSON number, not in quotes)")
+    x = float(value)
+    if not math.isfinite(x):
+        raise SnapshotError(name, f"{x!r}{f' at {where}' if where else ''}", "must be finite (no NaN or inf)")
+    return x
 
 
 def paper_grasp_path() -> Path:
@@ -284,9 +499,12 @@ def _shape(a: np.ndarray) -> str:
 
 def _array(value: Any, name: str, per_contact: bool = False) -> np.ndarray:
     label = f"contacts[*].{name}" if per_contact else name
+    kind = value.dtype.kind if isinstance(value, np.ndarray) else None
+    if kind is not None and kind not in "fiu":  # booleans, strings, objects are not numbers
+        raise SnapshotError(label, f"an array of dtype {value.dtype}", "must be numbers (a float or integer array)")
     try:
         a = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exn:
+    except (TypeError, ValueError, OverflowError) as exn:
         raise SnapshotError(label, value, "must be numbers") from exn
     if not np.isfinite(a).all():
         bad = np.argwhere(~np.isfinite(a))[0]
@@ -304,10 +522,17 @@ def _vectors(value: Any, n: int, name: str) -> np.ndarray:
 
 def _normals(value: Any, n: int) -> np.ndarray:
     a = _vectors(value, n, "normal")
-    norms = np.sqrt((a * a).sum(axis=1))
+    # Divide by the largest component first: the squares of a normal given as 1e155 * u
+    # would overflow (and of 1e-170 * u underflow) before the square root.
+    big = np.abs(a).max(axis=1) if n > 0 else np.zeros(0)
+    for i in np.flatnonzero(~(big > 0.0)):
+        raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
+    u = a / big[:, None]
+    norms = np.sqrt((u * u).sum(axis=1)) * big
     for i in np.flatnonzero(norms < NORMAL_MIN_NORM):
         raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
-    return a / norms[:, None]
+    u /= np.sqrt((u * u).sum(axis=1))[:, None]
+    return u
 
 
 def _positive_per_contact(value: Any, n: int, name: str) -> np.ndarray:
@@ -334,6 +559,8 @@ def _joint_stiffness(value: Any, q: int) -> np.ndarray | None:
     if value is None:
         return None
     a = _array(value, "joint_stiffness")
+    if q == 0 and a.size == 0:  # no controllable joint: [] and [[]] both spell the 0x0 matrix
+        return a.reshape(0, 0)
     if a.shape != (q, q):
         raise SnapshotError("joint_stiffness", _shape(a), f"must be a {q}x{q} matrix (q = hand_jacobian columns)")
     if q == 0:
@@ -357,8 +584,8 @@ def _joint_stiffness(value: Any, q: int) -> np.ndarray | None:
 
 def _contact_value(value: Any, name: str, size: int) -> Any:
     """Check one per-contact JSON value has the right size and is numeric, finite."""
-    a = _array(value, name)
-    if a.size != size or (size > 1 and a.ndim != 1):
+    a = _array(_strict_numbers(value, name), name)
+    if a.size != size or a.ndim != (0 if size == 1 else 1):
         want = "a number" if size == 1 else f"a list of {size} numbers"
         raise SnapshotError(name, value, f"must be {want}")
     return a.item() if size == 1 else a.tolist()
@@ -367,4 +594,4 @@ def _contact_value(value: Any, name: str, size: int) -> Any:
 def _json_array(value: Any, name: str) -> Any:
     if value is None:
         return None
-    return _array(value, name)
+    return _array(_strict_numbers(value, name), name)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 HELP = "Analyse a grasp snapshot JSON file: CR, PCR, PGR, binding constraint and arg-max states."
@@ -21,8 +22,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="inner solver: fastest exact path (auto), Clarabel SOCP for every case, or LP (pyramidal model only)",
     )
     parser.epilog = (
-        "Exit status: 0 analysed, 1 the grasp is not immobilised (measures are null), 2 the file is missing or invalid."
+        "Exit status: 0 analysed, 1 the grasp is not immobilised (measures are null), 2 the file is missing or invalid "
+        "(or the result could not be written)."
     )
+
+
+EXIT_BAD_INPUT = 2
 
 
 def run(args: argparse.Namespace) -> int:
@@ -30,15 +35,35 @@ def run(args: argparse.Namespace) -> int:
 
     snapshot = rb.load_snapshot(args.file)
     analysis = rb.analyze(snapshot, solver=args.solver)
-    if args.json:
-        print(json.dumps(analysis.to_dict(), indent=1))
-    else:
-        print(format_table(analysis, snapshot))
+    text = json.dumps(analysis.to_dict(), indent=1) if args.json else format_table(analysis, snapshot)
+    if not _write_stdout(text + "\n"):
+        return EXIT_BAD_INPUT
     if not analysis.cr.immobilised:
         if not args.json:
             print(f"talon analyze: {analysis.cr.reason}", file=sys.stderr)
         return EXIT_NOT_IMMOBILISED
     return 0
+
+
+def _write_stdout(text: str) -> bool:
+    """Write and flush the result; on a write error (a full disk, ``> /dev/full``) say so in one
+    line on stderr and return False. A closed pipe (``| head``) is left to the command line."""
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as exn:
+        # What could not be written must not be flushed again at exit (a second error there).
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
+        print(f"talon analyze: error: (stdout): could not write the result ({exn.strerror or exn})", file=sys.stderr)
+        return False
+    return True
 
 
 def _fmt(x: float | None, spec: str = ".6g") -> str:
