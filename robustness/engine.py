@@ -300,6 +300,7 @@ def _f64(a: np.ndarray) -> np.ndarray:
 
 
 _NO_WRENCH = np.zeros(0)
+_NO_WRENCH.flags.writeable = False  # read-only, as every snapshot array the kernels take
 """What :func:`robustness.kernels.prepare` takes for "no wrench given: ``w = -G t``"."""
 
 

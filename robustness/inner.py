@@ -480,7 +480,7 @@ def solve_conic(
     sol = solver.solve()
     status = str(sol.status)
     if status not in ("Solved", "AlmostSolved"):
-        raise SolverError(f"Clarabel did not solve the inner SOCP: {status}")
+        raise SolverError(f"solver: Clarabel did not solve the inner SOCP ({status})")
     x = np.asarray(sol.x)
     return polish(rows, applies, t0, E, x[:m])
 
@@ -561,7 +561,7 @@ def solve_lp(
     m = E.shape[1]
     lin_A, lin_b, soc = _conic_data(rows, applies, t0, E)
     if soc:
-        raise SolverError("the LP path needs the pyramidal friction model (all constraints linear)")
+        raise SolverError("friction_model: the LP path needs the pyramidal friction model (all constraints linear)")
     problem = qpsolvers.Problem(
         P=sp.csc_matrix((m + 1, m + 1)),
         q=np.concatenate([np.zeros(m), [-1.0]]),
@@ -570,6 +570,6 @@ def solve_lp(
     )
     solution = qpsolvers.solve_problem(problem, solver="clarabel", tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol)
     if not solution.found:
-        raise SolverError("qpsolvers/clarabel did not solve the inner LP")
+        raise SolverError("solver: qpsolvers/clarabel did not solve the inner LP")
     x = np.asarray(solution.x)
     return polish(rows, applies, t0, E, x[:m])

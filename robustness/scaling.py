@@ -11,7 +11,9 @@ they should only if the numbers they see are of order one. :func:`nondimensional
 * contact stiffness by ``k0``, the largest contact stiffness, and the hand Jacobian by its own
   largest entry ``J0`` (with the servo stiffness by ``k0 J0^2``, which leaves eq. 5 unchanged);
 
-each unit rounded to a power of two, so that the division is exact. CR, PCR and PGR are
+each unit rounded to a power of two, so that the division is exact, and left at 1 when the
+magnitude is within a factor :data:`UNIT_WINDOW` of 1 (then the tolerances are relative within
+that factor, and a grasp of centimetres and newtons runs on its own numbers). CR, PCR and PGR are
 ratios ``d / sigma`` of a force to a force per unit of scaled wrench: unchanged by the change of
 units. Forces, distances and ``sigma`` of a result are multiplied back by ``F``
 (:meth:`Scaling.to_si`).
@@ -36,9 +38,7 @@ with a :class:`~robustness.errors.SnapshotError` naming the field.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -49,7 +49,8 @@ from .snapshot import GraspSnapshot
 __all__ = ["LIMITS", "RECENTRE_DISTANCE", "Scaling", "nondimensionalise"]
 
 RECENTRE_DISTANCE = 1.0
-"""Reference points farther than this many grasp sizes from the contacts' centroid are handled
+"""Reference points farther than this many grasp sizes ``|c_i - c|_max`` from the contacts'
+centroid are handled
 by the change of wrench coordinates above; nearer ones are used as they are (``T`` then costs
 at most a factor 7 in the condition number of ``G K G^T``) [-]."""
 
@@ -71,13 +72,14 @@ LIMITS = {
 """The documented input range (see the README's "Input limits" and :func:`nondimensionalise`)."""
 
 
-@dataclass(frozen=True, eq=False)
 class Scaling:
     """A snapshot in the engine's non-dimensional units, and the way back.
 
     Attributes:
-        snapshot: The non-dimensional grasp (positions relative to the engine's reference point,
-            which is the origin; forces in units of ``force``; stiffness in units of ``stiffness``).
+        snapshot: The non-dimensional grasp (forces in units of ``force``, stiffness in units of
+            ``stiffness``, the hand Jacobian in units of ``jacobian``; positions relative to its
+            own ``reference_point``, which is the origin whenever a unit or the moment point
+            changed). With every unit 1 and no change of moment point it is the given snapshot.
         length: Length unit ``L`` [m].
         force: Force unit ``F`` [N].
         stiffness: Contact stiffness unit ``k0`` [N/m].
@@ -87,13 +89,16 @@ class Scaling:
         wrench_scale: The engine's wrench scale (6,) [-].
     """
 
-    snapshot: GraspSnapshot
-    length: float
-    force: float
-    stiffness: float
-    jacobian: float
-    basis: np.ndarray | None
-    wrench_scale: np.ndarray
+    __slots__ = ("snapshot", "length", "force", "stiffness", "jacobian", "basis", "wrench_scale")
+
+    def __init__(self, snapshot, length, force, stiffness, jacobian, basis, wrench_scale) -> None:
+        self.snapshot = snapshot
+        self.length = length
+        self.force = force
+        self.stiffness = stiffness
+        self.jacobian = jacobian
+        self.basis = basis
+        self.wrench_scale = wrench_scale
 
     def engine_wrench_space(self, G: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``G`` (6, 3n) and ``w`` (6,) of the non-dimensional snapshot in the engine's wrench
@@ -104,24 +109,23 @@ class Scaling:
         return np.ascontiguousarray(Vt @ G), np.ascontiguousarray(Vt @ w)
 
     def to_si(self, result):
-        """A result of the engine (CR, PCR or PGR) with its forces, distances and sigma in SI."""
-        if result.value is None:
-            return dataclasses.replace(result, forces=result.forces * self.force)
+        """A result of the engine (CR, PCR or PGR), fresh from it, with its forces, distances and
+        sigma in SI (changed in place: the result is not shared yet)."""
         F = self.force
-        changes = dict(
-            sigma_max=result.sigma_max * F,
-            d_min=result.d_min * F,
-            binding=None
-            if result.binding is None
-            else dataclasses.replace(result.binding, distance=result.binding.distance * F),
-            distances=result.distances * F,
-            forces=result.forces * F,
-        )
-        if getattr(result, "y_star", None) is not None:
-            changes["y_star"] = result.y_star * F
-        if getattr(result, "forces_star_world", None) is not None:
-            changes["forces_star_world"] = result.forces_star_world * F
-        return dataclasses.replace(result, **changes)
+        if F == 1.0:
+            return result
+        put = object.__setattr__
+        for name in ("distances", "forces", "y_star", "forces_star_world"):
+            a = getattr(result, name, None)
+            if a is not None:
+                put(result, name, a * F)
+        if result.value is not None:
+            put(result, "sigma_max", result.sigma_max * F)
+            put(result, "d_min", result.d_min * F)
+        if result.binding is not None:
+            b = result.binding
+            put(result, "binding", type(b)(b.contact, b.constraint, b.distance * F))
+        return result
 
 
 def _pow2(x: float) -> float:
@@ -135,7 +139,6 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
     Raises:
         SnapshotError: an input is outside the documented range (:data:`LIMITS`), naming it.
     """
-    n = snap.n_contacts
     fmax = snap.max_force
     Rq = snap.joint_stiffness
     w = snap.wrench
@@ -152,16 +155,17 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         snap.wrench_scale,
         _LIMITS,
     )
-    if not stats[20]:
+    v = stats.tolist()
+    if not v[20]:
         _raise_out_of_range(snap)  # the readable statement of the same limits, with the message
-    size, dist, fhi, fnorm, khi, jtop = stats[2], stats[3], stats[5], stats[4], stats[8], stats[10]
-    c = stats[17:20]
+    L, F, k0, J0 = v[21:25]
+    recentre = v[25] > 0.0
     lim = LIMITS
-    L = _pow2(size) if size > 0.0 else 1.0
-    F = _pow2(fhi) if fmax is not None and n else (_pow2(fnorm) if fnorm > 0.0 else 1.0)
-    k0 = _pow2(khi) if n else 1.0
-    J0 = _pow2(jtop) if jtop > 0.0 else 1.0
-    recentre = dist > RECENTRE_DISTANCE * L
+    if not recentre and L == 1.0 and F == 1.0 and k0 == 1.0 and J0 == 1.0 and Rq is None:
+        if v[26] > lim["wrench_condition"]:
+            _raise_condition("wrench_scale", snap.wrench_scale.tolist(), v[26], F, L)
+        return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, snap.wrench_scale)
+    c = stats[17:20]
     o = snap.reference_point
     s = snap.wrench_scale
     if recentre:
@@ -175,44 +179,69 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         field = "reference_point"
     else:
         basis = None
-        scale = s / np.array([F, F, F, F * L, F * L, F * L])
+        scale = s if F == 1.0 and L == 1.0 else s / np.array([F, F, F, F * L, F * L, F * L])
         field = "wrench_scale"
     cond = float(scale.max() / scale.min())
     if cond > lim["wrench_condition"]:
-        raise SnapshotError(
-            field,
-            o.tolist() if recentre else s.tolist(),
-            f"the disturbance weighting (wrench_scale about reference_point, in units of {F:g} N and "
-            f"{F * L:.4g} N·m) has condition number {cond:.3g}; at most {lim['wrench_condition']:g} is supported",
-        )
-    origin = c if recentre else o
-    if w is not None:
+        _raise_condition(field, o.tolist() if recentre else s.tolist(), cond, F, L)
+    Rq = None if Rq is None else Rq / (k0 * J0 * J0)  # always a new, writeable array (see below)
+    # The arrays the compiled kernels take are read-only, as the snapshot's own (one compiled
+    # specialisation); R_q goes to the kernels of several joints as a writeable array (as the
+    # zeros of rigid joints).
+    if recentre or L != 1.0:
+        positions, reference = _frozen((snap.positions - (c if recentre else o)) / L), _ZERO3
+    else:
+        positions, reference = snap.positions, o
+    wrench = w
+    if w is not None and (recentre or F != 1.0 or L != 1.0):
         wrench = w / np.array([F, F, F, F * L, F * L, F * L])
         if recentre:  # moment about c = moment about o - (c - o) x force
             wrench[3:] -= np.cross(c - o, w[:3]) / (F * L)
-    # New arrays (the snapshot's are read-only, and the kernels are compiled for writeable ones).
-    positions = (snap.positions - origin) / L
-    normals = snap.normals.copy()
-    forces = snap.forces / F
-    friction = snap.friction.copy()
-    stiffness = snap.stiffness / k0
-    jac = snap.hand_jacobian / J0
+        _frozen(wrench)
     inner = GraspSnapshot._trusted(
         positions=positions,
-        normals=normals,
-        forces=forces,
-        friction=friction,
-        max_force=None if fmax is None else fmax / F,
-        stiffness=stiffness,
-        reference_point=_ZERO3,
-        hand_jacobian=jac,
-        joint_stiffness=None if Rq is None else Rq / (k0 * J0 * J0),
-        wrench=None if w is None else wrench,
+        normals=snap.normals,
+        forces=snap.forces if F == 1.0 else _frozen(snap.forces / F),
+        friction=snap.friction,
+        max_force=fmax if fmax is None or F == 1.0 else _frozen(fmax / F),
+        stiffness=snap.stiffness if k0 == 1.0 else _frozen(snap.stiffness / k0),
+        reference_point=reference,
+        hand_jacobian=snap.hand_jacobian if J0 == 1.0 else _frozen(snap.hand_jacobian / J0),
+        joint_stiffness=Rq,
+        wrench=wrench,
         wrench_scale=_ONES6,
         friction_model=snap.friction_model,
         pyramid_sides=snap.pyramid_sides,
     )
-    return Scaling(inner, L, F, k0, J0, basis, np.ascontiguousarray(scale))
+    return Scaling(inner, L, F, k0, J0, basis, _frozen(np.ascontiguousarray(scale)))
+
+
+UNIT_WINDOW = 64.0
+"""A magnitude within this factor of 1 (in SI) keeps the unit 1: the tolerances are then
+relative within that factor, and the common grasps (centimetres, newtons) run on their own
+numbers, with no array to divide. Beyond it the unit is the magnitude's nearest power of two [-]."""
+
+
+def _raise_condition(field: str, value, cond: float, F: float, L: float) -> None:
+    raise SnapshotError(
+        field,
+        value,
+        f"the disturbance weighting (wrench_scale about reference_point, in units of {F:g} N and "
+        f"{F * L:.4g} N·m) has condition number {cond:.3g}; at most {LIMITS['wrench_condition']:g} is supported",
+    )
+
+
+def _unit(x: float) -> float:
+    """The unit of a magnitude ``x`` (see :data:`UNIT_WINDOW`); 1 for ``x = 0``."""
+    if not x > 0.0:
+        return 1.0
+    u = _pow2(x)
+    return 1.0 if 1.0 / UNIT_WINDOW <= u <= UNIT_WINDOW else u
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 _LIMITS = np.array(
@@ -233,9 +262,11 @@ _LIMITS = np.array(
 )
 """LIMITS as :func:`_stats` takes them."""
 
-_ZERO3 = np.zeros(3)  # never written to
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 _EMPTY = np.zeros(0)
 _EMPTY2 = np.zeros((0, 0))
+_EMPTY.flags.writeable = _EMPTY2.flags.writeable = False
 _ONES6 = np.ones(6)
 _ONES6.flags.writeable = False
 
@@ -248,7 +279,7 @@ def _stats(p, o, f, fmax, mu, k, J, Rq, w, s, lim):
     for their meaning), the centroid (3,) and whether every limit ``lim`` (:data:`_LIMITS`)
     holds (1.0) or not (0.0): shape (21,)."""
     n = p.shape[0]
-    out = np.zeros(21)
+    out = np.zeros(27)
     coord = 0.0
     c = np.zeros(3)
     for i in range(n):
@@ -297,8 +328,8 @@ def _stats(p, o, f, fmax, mu, k, J, Rq, w, s, lim):
     out[17:20] = c
     coord = max(coord, ocoord)
     sized = n >= 2
-    k0 = _pow2_jit(khi) if n else 1.0
-    J0 = _pow2_jit(jtop) if jtop > 0.0 else 1.0
+    k0 = _unit_jit(khi) if n else 1.0
+    J0 = _unit_jit(jtop)
     rq_unit = k0 * J0 * J0
     ok = (
         coord <= lim[0]
@@ -315,12 +346,24 @@ def _stats(p, o, f, fmax, mu, k, J, Rq, w, s, lim):
         and shi <= lim[14]
     )
     out[20] = 1.0 if ok else 0.0
+    L = _unit_jit(size)
+    F = _unit_jit(fhi if fmax.shape[0] and n else fnorm)
+    out[21], out[22], out[23], out[24] = L, F, k0, J0
+    out[25] = 1.0 if dist > RECENTRE_DISTANCE * size else 0.0
+    smax, smin = 0.0, np.inf  # condition number of diag(s) / D, the weighting without recentring
+    for i in range(6):
+        v = s[i] / (F if i < 3 else F * L)
+        smax, smin = max(smax, v), min(smin, v)
+    out[26] = smax / smin
     return out
 
 
 @_jit
-def _pow2_jit(x):
-    return math.ldexp(1.0, round(math.log2(x)))
+def _unit_jit(x):
+    if not x > 0.0:
+        return 1.0
+    u = math.ldexp(1.0, round(math.log2(x)))
+    return 1.0 if 1.0 / UNIT_WINDOW <= u <= UNIT_WINDOW else u
 
 
 def _raise_out_of_range(snap: GraspSnapshot) -> None:
@@ -401,7 +444,7 @@ def _raise_out_of_range(snap: GraspSnapshot) -> None:
     if Rq is not None and Rq.size:
         J = snap.hand_jacobian
         jtop = float(np.abs(J).max(initial=0.0))
-        unit = (_pow2(float(k.max())) if n else 1.0) * (_pow2(jtop) if jtop > 0.0 else 1.0) ** 2
+        unit = (_unit(float(k.max())) if n else 1.0) * _unit(jtop) ** 2
         ratio = lim["joint_stiffness_ratio"]
         d = np.diag(Rq)
         if not (d.max() <= ratio * unit and d.min() * ratio >= unit):

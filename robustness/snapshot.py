@@ -3,7 +3,7 @@
 A :class:`GraspSnapshot` is built from numpy arrays (the simulator does this every step) or from
 the JSON file format (users' own grasps). It is validated on construction: a bad value raises
 :class:`~robustness.errors.SnapshotError` naming the field in the file format
-(``contacts[2].friction``), the value and what is allowed.
+(``contacts[2].friction``), the value and what is allowed. Its arrays are read-only afterwards.
 
 Conventions (SI units, world frame):
 
@@ -61,6 +61,19 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 """Largest snapshot file :func:`load_snapshot` reads [bytes] (64 MiB: a 14-contact grasp takes
 a few kB; the cap keeps a wrong path, a device or a runaway file from filling the memory)."""
 
+_ARRAY_FIELDS = (
+    "positions",
+    "normals",
+    "forces",
+    "friction",
+    "max_force",
+    "stiffness",
+    "reference_point",
+    "hand_jacobian",
+    "joint_stiffness",
+    "wrench",
+    "wrench_scale",
+)
 _CONTACT_FIELDS = {"position", "normal", "force", "friction", "max_force", "stiffness"}
 _TOP_FIELDS = {
     "contacts",
@@ -94,7 +107,11 @@ class GraspSnapshot:
         wrench_scale: Nominal disturbance magnitudes ``s``; disturbances are measured as
             ``diag(s)^-1 dw``. Shape (6,) [N, N·m].
         friction_model: ``"elliptic"`` or ``"pyramidal"``.
-        pyramid_sides: Number of sides of the friction pyramid (pyramidal model only), >= 3.
+        pyramid_sides: Number of sides of the friction pyramid (pyramidal model only), from 3
+            to 256 (:data:`PYRAMID_SIDES_RANGE`).
+
+    Every array is a read-only copy: a validated snapshot cannot be changed afterwards
+    (``snap.forces[0, 0] = nan`` raises ``ValueError``); :meth:`replace` makes a new one.
     """
 
     positions: np.ndarray
@@ -161,9 +178,9 @@ class GraspSnapshot:
         if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or not lo <= sides <= hi:
             raise SnapshotError("pyramid_sides", sides, f"must be an integer from {lo} to {hi}")
         set_(self, "pyramid_sides", int(sides))
-        for f in dataclasses.fields(self):  # immutable after validation
-            a = getattr(self, f.name)
-            if isinstance(a, np.ndarray):
+        for name in _ARRAY_FIELDS:  # immutable after validation
+            a = getattr(self, name)
+            if a is not None:
                 a.flags.writeable = False
 
     @classmethod
@@ -171,8 +188,7 @@ class GraspSnapshot:
         """A snapshot of already validated arrays, without validation (for the engine's own
         derived grasps, :mod:`robustness.scaling`); every field must be given."""
         snap = object.__new__(cls)
-        for name, value in fields.items():
-            object.__setattr__(snap, name, value)
+        snap.__dict__.update(fields)
         return snap
 
     # ------------------------------------------------------------------ sizes
@@ -468,11 +484,17 @@ def _short_list(value: list) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+_MAX_DEPTH = 3
+"""Deepest nesting of lists accepted in a numeric field (a matrix has two levels) [-]."""
+
+
 def _strict_numbers(value: Any, name: str, where: str = "") -> Any:
     """``value`` (a JSON number or nested lists of them) as floats, or SnapshotError naming
     ``name`` for anything that is not a finite JSON number: a string, a boolean, null, an object,
     NaN/Infinity or a number beyond the float range."""
     if isinstance(value, list):
+        if where.count("[") >= _MAX_DEPTH:  # a matrix is two levels deep: no deep recursion
+            raise SnapshotError(name, f"lists nested deeper than {_MAX_DEPTH} at {where}", "must be numbers")
         return [_strict_numbers(v, name, f"{where}[{i}]") for i, v in enumerate(value)]
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         at = f" at {where}" if where else ""

@@ -276,6 +276,9 @@ def _cases() -> list[tuple[str, str, str, str]]:
         text = json.dumps(d, indent=1).replace(old, new, 1)
         assert text.count(new) >= 1, where
         cases.append((f"duplicate-{where}", text, field, "only once"))
+    d = paper()  # nested as deep as the JSON parser allows, inside a number field
+    d["contacts"][2]["position"] = MARK
+    add("deeply-nested-position", d, "contacts[2].position", "[" * 900 + "1" + "]" * 900, "nested")
     # 6. Not JSON.
     good = render(paper())
     for name, text in (
