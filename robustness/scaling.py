@@ -49,10 +49,9 @@ from .snapshot import GraspSnapshot
 __all__ = ["LIMITS", "RECENTRE_DISTANCE", "Scaling", "nondimensionalise"]
 
 RECENTRE_DISTANCE = 1.0
-"""Reference points farther than this many grasp sizes ``|c_i - c|_max`` from the contacts'
-centroid are handled
-by the change of wrench coordinates above; nearer ones are used as they are (``T`` then costs
-at most a factor 7 in the condition number of ``G K G^T``) [-]."""
+"""Reference points farther than this many grasp sizes ``max_i |c_i - c|`` from the contacts'
+centroid ``c`` are handled by the change of wrench coordinates above; nearer ones are used as
+they are (``T`` then costs at most a factor 7 in the condition number of ``G K G^T``) [-]."""
 
 LIMITS = {
     "grasp_size": (1e-6, 1e3),  # [m] largest distance of a contact from the contacts' centroid

@@ -158,7 +158,7 @@ def test_translation_with_reference_point(grasp, distance):
 
 
 def test_micro_gripper_far_from_the_origin():
-    """A 36 µm grasp (the talon at 1e-3) 1 km from the origin: the same measures."""
+    """A 70 µm grasp (the talon at 1e-3) 1 km from the origin: the same measures."""
     snap = paper()
     small = lengths_scaled(snap, 1e-3)
     far = moved(small, np.eye(3), np.array([1e3, 0.0, 0.0]))
@@ -318,7 +318,7 @@ def test_pgr_with_a_distant_reference_point():
 
 def test_reference_point_beyond_the_range_is_rejected():
     """A moment point more than 1e6 grasp sizes away is refused, naming reference_point."""
-    snap = lengths_scaled(paper(), 1e-3)  # a 36 µm grasp
+    snap = lengths_scaled(paper(), 1e-3)  # a 70 µm grasp
     with pytest.raises(rb.SnapshotError) as info:
         rb.analyze(reference_far(snap, 100.0))
     assert info.value.field == "reference_point"
@@ -355,3 +355,18 @@ def test_json_round_trip_of_a_scaled_grasp(tmp_path):
     d = json.loads(path.read_text())
     again = rb.GraspSnapshot.from_dict(copy.deepcopy(d))
     assert_same(measures(small), measures(again), EXACT_RTOL)
+
+
+def test_ordinary_grasp_runs_on_its_own_numbers():
+    """A grasp of centimetres and newtons needs no change of units: the engine sees the given
+    snapshot itself (so its numbers are those of the engine before the scaling existed)."""
+    from robustness.scaling import nondimensionalise
+
+    snap = paper()
+    s = nondimensionalise(snap)
+    assert s.snapshot is snap and s.basis is None
+    assert (s.length, s.force, s.stiffness, s.jacobian) == (1.0, 1.0, 1.0, 1.0)
+    far = nondimensionalise(reference_far(snap, 30.0))
+    assert far.basis is not None  # 30 m away: moments about the centroid, exact change of coordinates
+    small = nondimensionalise(lengths_scaled(snap, 1e-3))
+    assert small.length == 2.0**-14  # the power of two nearest to the 70 µm grasp size
