@@ -6,6 +6,7 @@ message, so a caller can react to it without parsing text.
 
 from __future__ import annotations
 
+import reprlib
 from typing import Any
 
 __all__ = ["FieldError", "RobustnessError", "SnapshotError", "MissingDataError", "SolverError"]
@@ -50,6 +51,13 @@ class SolverError(RobustnessError):
     """A conic or linear solver failed on a problem that should have a solution."""
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 4  # a value nested 900 lists deep (valid JSON) must not recurse in repr
+_REPR.maxlist = _REPR.maxtuple = 12
+_REPR.maxdict = 8
+_REPR.maxstring = _REPR.maxother = 100
+
+
 def _short(value: Any, limit: int = 100) -> str:
-    text = value if isinstance(value, str) else repr(value)
+    text = value if isinstance(value, str) else _REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."

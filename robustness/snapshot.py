@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SnapshotError
+from .errors import _REPR, SnapshotError
 
 __all__ = [
     "GraspSnapshot",
@@ -480,7 +480,7 @@ def _describe(value: Any) -> str:
 
 
 def _short_list(value: list) -> str:
-    text = repr(value)
+    text = _REPR.repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 

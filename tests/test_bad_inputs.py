@@ -279,6 +279,11 @@ def _cases() -> list[tuple[str, str, str, str]]:
     d = paper()  # nested as deep as the JSON parser allows, inside a number field
     d["contacts"][2]["position"] = MARK
     add("deeply-nested-position", d, "contacts[2].position", "[" * 900 + "1" + "]" * 900, "nested")
+    deep = "[" * 900 + "]" * 900
+    d = paper()  # a deeply nested value where no number is expected: shown abbreviated
+    d["colour"] = MARK
+    add("deeply-nested-unknown-field", d, "colour", deep, "unknown field")
+    cases.append(("deeply-nested-contact", '{"contacts": [' + deep + "]}", "contacts[0]", "must be an object"))
     # 6. Not JSON.
     good = render(paper())
     for name, text in (
