@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import robustness as rb
 from talon.cli import main
@@ -284,6 +286,10 @@ def _cases() -> list[tuple[str, str, str, str]]:
     d["colour"] = MARK
     add("deeply-nested-unknown-field", d, "colour", deep, "unknown field")
     cases.append(("deeply-nested-contact", '{"contacts": [' + deep + "]}", "contacts[0]", "must be an object"))
+    d = paper()  # 18 contacts: CR is computed, PGR refuses more than 14 (3^n states)
+    d["contacts"] = [dict(c, position=[x + 1e-3 * k for x in c["position"]]) for k in range(3) for c in d["contacts"]]
+    d["hand_jacobian"] = d["hand_jacobian"] * 3
+    cases.append(("too-many-contacts-for-pgr", render(d), "contacts", "at most 14"))
     # 6. Not JSON.
     good = render(paper())
     for name, text in (
@@ -490,3 +496,51 @@ def test_huge_normals_are_normalised_exactly():
         assert a.cr.value == pytest.approx(ref.cr.value, rel=1e-12)
         assert a.pcr.value == pytest.approx(ref.pcr.value, rel=1e-12)
         assert a.pgr.value == pytest.approx(ref.pgr.value, rel=1e-12)
+
+
+# ------------------------------------------------------------------------------------- fuzzing
+JSON_VALUES = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers(-(10**30), 10**30)
+    | st.floats(allow_nan=False, allow_infinity=False)
+    | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=6), inner, max_size=3),
+    max_leaves=8,
+)
+FIELDS = ["position", "normal", "force", "friction", "max_force", "stiffness"]
+TOP = ["reference_point", "hand_jacobian", "joint_stiffness", "wrench", "wrench_scale", "friction_model",
+       "pyramid_sides", "contacts"]  # fmt: skip
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    where=st.sampled_from(["top", "contact", "element"]),
+    top=st.sampled_from(TOP),
+    contact=st.integers(0, 5),
+    field=st.sampled_from(FIELDS),
+    index=st.integers(0, 2),
+    value=JSON_VALUES,
+)
+def test_random_mutation_never_a_traceback(where, top, contact, field, index, value, tmp_path, capsys):
+    """Any JSON value anywhere in the paper's grasp: analysed (exit 0 or 1) or one clean line
+    (exit 2); never an exception out of the command line."""
+    d = paper()
+    if where == "top":
+        d[top] = value
+    elif where == "contact":
+        d["contacts"][contact][field] = value
+    else:
+        old = d["contacts"][contact].setdefault(field, [1.0, 1.0])  # the paper gives no stiffness
+        if isinstance(old, list):
+            old[index % len(old)] = value
+        else:
+            d["contacts"][contact][field] = [old, value]
+    path = tmp_path / "fuzz.json"
+    path.write_text(json.dumps(d))
+    rc, out, err = analyze_in_process(path, capsys)
+    assert rc in (0, 1, 2), rc
+    assert "Traceback" not in out + err
+    if rc == EXIT_BAD_INPUT:
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert len(lines) == 1 and lines[0].startswith("talon analyze: error: "), err
