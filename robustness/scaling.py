@@ -63,7 +63,7 @@ LIMITS = {
     "moment": 1e10,  # [N·m] largest wrench moment
     "friction": 1e6,  # [-] largest friction coefficient
     "stiffness": (1e-3, 1e12),  # [N/m] contact stiffness k_t, k_n
-    "stiffness_ratio": 1e6,  # [-] largest / smallest contact stiffness of the grasp (see the README)
+    "stiffness_ratio": 1e4,  # [-] largest / smallest contact stiffness of the grasp (see the README)
     "joint_stiffness_ratio": 1e12,  # [-] R_q relative to k0 J0^2, both ways
     "wrench_scale": (1e-12, 1e12),  # [N or N·m] each component of wrench_scale
     "wrench_condition": 1e12,  # [-] condition number of the disturbance weighting H^-1

@@ -194,13 +194,13 @@ def test_force_scaling_is_linear(grasp, phi):
 
 def test_talon_stiffness_and_one_stiff_contact():
     """The simulated pads' stiffness (1.27e6 N/m) leaves the measures unchanged, and one contact
-    1e5 times stiffer than the rest is still immobilised with the same PGR as an exhaustive,
+    1e4 times stiffer than the rest is still immobilised with the same PGR as an exhaustive,
     unpruned search of the same grasp."""
     snap = paper()
     base = measures(snap)
     assert_same(base, measures(snap.replace(stiffness=np.full((6, 2), 1.27e6))), EXACT_RTOL)
     k = np.ones((6, 2))
-    k[1] = 1e5
+    k[1] = 1e4
     stiff = snap.replace(stiffness=k)
     a = measures(stiff)
     ex = rb.potential_grasp_robustness(stiff, method="exhaustive")
@@ -328,7 +328,7 @@ def test_out_of_range_inputs_are_rejected_by_the_engine_too():
     """Snapshots built from arrays (the simulator's path) meet the same limits in the engine."""
     snap = paper()
     stiff = np.ones((6, 2))
-    stiff[0] = 1e7  # 1e7 times the others: beyond the supported ratio
+    stiff[0] = 1e5  # 1e5 times the others: beyond the supported ratio
     cases = [
         (snap.replace(friction=np.full(6, 1e155)), "contacts[0].friction"),
         (snap.replace(max_force=np.full(6, 1e200)), "contacts[0].max_force"),
@@ -370,3 +370,61 @@ def test_ordinary_grasp_runs_on_its_own_numbers():
     assert far.basis is not None  # 30 m away: moments about the centroid, exact change of coordinates
     small = nondimensionalise(lengths_scaled(snap, 1e-3))
     assert small.length == 2.0**-14  # the power of two nearest to the 70 µm grasp size
+
+
+GC_RANK_RTOL = 1e-9
+"""Relative singular-value tolerance of the stiffness-free eq. 12 test on the touching columns of
+G (about the centroid, lengths in grasp sizes) [-]."""
+
+
+def ref_pgr_stiffness_free(snap: rb.GraspSnapshot) -> tuple[float, tuple]:
+    """Brute-force PGR (q <= 1) in which eq. 12 is the rank of the touching contacts' columns of
+    G (G K G^T with positive stiffness is invertible exactly when they have rank 6), so that the
+    test does not see the stiffness ratio; values from the tests' own reference maps."""
+    g = as_ref(snap)
+    frames = ref_frames(unit_normals(g))
+    c = g.positions.mean(axis=0)
+    size = np.linalg.norm(g.positions - c, axis=1).max()
+    Gc = np.zeros((6, 3 * g.n))
+    for i in range(g.n):
+        Gc[:3, 3 * i : 3 * i + 3] = frames[i]
+        Gc[3:, 3 * i : 3 * i + 3] = skew((g.positions[i] - c) / size) @ frames[i]
+    w = ref_wrench(g)
+    best, arg = -np.inf, None
+    for states in itertools.product(STATES, repeat=g.n):
+        cols = [3 * i + k for i, s in enumerate(states) for k in range(3) if s == "stick" or (s == "slip" and k == 2)]
+        sv = np.linalg.svd(Gc[:, cols], compute_uv=False) if cols else np.zeros(1)
+        if sv.size < 6 or sv[-1] <= GC_RANK_RTOL * sv[0]:
+            continue
+        G, K, Jc, _, _ = ref_state_quantities(g, states)
+        KGt = K @ G.T
+        GKR = np.linalg.solve(G @ KGt, KGt.T).T
+        t0 = -GKR @ w
+        sig = ref_sigma(GKR, g.wrench_scale)
+        A = (np.eye(3 * g.n) - GKR @ G) @ K @ Jc
+        U, s, _ = np.linalg.svd(A, full_matrices=False)
+        e = U[:, 0] if s.size and s[0] > 1e-9 * np.linalg.norm(K @ Jc, 2) else None
+        if e is None:
+            d = float(np.nanmin(ref_distances(t0, g.friction, g.max_force, states)))
+        else:
+            d, _ = ref_inner_max_1d(t0, e, g.friction, g.max_force, states)
+        if d / sig > best:
+            best, arg = d / sig, states
+    return best, arg
+
+
+@pytest.mark.parametrize("ratio", [1e2, 1e4])
+@pytest.mark.parametrize("seed", [710, 711, 712, 713])
+def test_one_stiff_contact_within_the_supported_ratio(seed, ratio):
+    """One contact up to 1e4 (the documented limit) times stiffer than the others: PGR equals a
+    brute force whose eq. 12 does not see the stiffness (rank of G's touching columns). (Seed 711
+    at 1e6 is where the engine's eq. 12, on the eigenvalues of G K G^T, calls the arg-max state
+    singular: the reason for the limit.)"""
+    g = random_grasp(seed, 5, q=1, rigid=True, random_stiffness=False, size=0.04)
+    k = np.ones((5, 2))
+    k[seed % 5] = ratio
+    snap = rb.GraspSnapshot(**g.kwargs()).replace(stiffness=k)
+    value, states = ref_pgr_stiffness_free(snap)
+    a = measures(snap)
+    assert a.pgr.value == pytest.approx(value, rel=1e-6, abs=1e-9)
+    assert a.pgr.states == states
