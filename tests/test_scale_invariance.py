@@ -288,11 +288,13 @@ def test_cr_pcr_with_a_distant_reference_point(distance):
     assert a.pcr.sigma_max == pytest.approx(sig, rel=FAR_RTOL)
 
 
-def test_pgr_with_a_distant_reference_point():
-    """PGR with the moment point 30 m away equals the brute-force maximum over all 729 states of
-    d*(C) / sigma_o(C), each from the reference maps about the centroid and the shift formula."""
+@pytest.mark.parametrize("distance", [30.0, 1e3])
+def test_pgr_with_a_distant_reference_point(distance):
+    """PGR with the moment point 30 m or 1 km away equals the brute-force maximum over all 729
+    states of d*(C) / sigma_o(C), each from the reference maps about the centroid and the shift
+    formula."""
     snap = paper()
-    far = reference_far(snap, 30.0)
+    far = reference_far(snap, distance)
     a = measures(far)
     g = as_ref(snap.replace(reference_point=snap.positions.mean(axis=0)))
     # the same wrench about the centroid as the snapshot's -G t about o
