@@ -175,12 +175,14 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         Hinv[3:, :3] = -_skew(arm) @ np.diag(s[:3]) / F
         Hinv[3:, 3:] = np.diag(s[3:]) / (F * L)
         basis, scale, _ = np.linalg.svd(Hinv)
+        scale = _frozen(np.ascontiguousarray(scale))
         field = "reference_point"
+        cond = float(scale[0] / scale[-1])  # singular values, descending
     else:
         basis = None
-        scale = s if F == 1.0 and L == 1.0 else s / np.array([F, F, F, F * L, F * L, F * L])
+        scale = s if F == 1.0 and L == 1.0 else _frozen(s / np.array([F, F, F, F * L, F * L, F * L]))
         field = "wrench_scale"
-    cond = float(scale.max() / scale.min())
+        cond = v[26]  # computed by _stats for this case
     if cond > lim["wrench_condition"]:
         _raise_condition(field, o.tolist() if recentre else s.tolist(), cond, F, L)
     Rq = None if Rq is None else Rq / (k0 * J0 * J0)  # always a new, writeable array (see below)
@@ -212,7 +214,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         friction_model=snap.friction_model,
         pyramid_sides=snap.pyramid_sides,
     )
-    return Scaling(inner, L, F, k0, J0, basis, _frozen(np.ascontiguousarray(scale)))
+    return Scaling(inner, L, F, k0, J0, basis, scale)
 
 
 UNIT_WINDOW = 64.0
