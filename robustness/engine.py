@@ -16,9 +16,9 @@ import numpy as np
 
 from . import kernels, kernels_nd
 from .distances import constraint_rows
-from .inner import INNER_ATOL
-from .maps import DETACH, RANK_RTOL, SLIP
+from .maps import DETACH, SLIP
 from .snapshot import GraspSnapshot
+from .tolerances import INNER_ATOL, RANK_RTOL
 
 __all__ = ["GraspModel", "StateBatch"]
 

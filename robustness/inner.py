@@ -24,6 +24,23 @@ import scipy.sparse as sp
 
 from .distances import NORM_NONE, NORM_TANGENT, ConstraintRows
 from .errors import SolverError
+from .tolerances import (
+    BATCH_GRID_BUDGET,
+    BATCH_GRID_MAX,
+    BATCH_GRID_MIN,
+    BATCH_ZOOM_MAX_PROBLEMS,
+    BATCH_ZOOM_POINTS,
+    CONIC_KTRATIO,
+    CONIC_TOL,
+    INNER_ATOL,
+    MAX_BRACKET_ITERATIONS,
+    PAIR_NEWTON_STEPS,
+    PAIR_NEWTON_YTOL,
+    POLISH_ACTIVE_TOL,
+    POLISH_FTOL,
+    POLISH_ITERATIONS,
+    SHRINK_FOR_CUT,
+)
 
 __all__ = [
     "INNER_ATOL",
@@ -35,44 +52,6 @@ __all__ = [
     "solve_conic",
     "solve_lp",
 ]
-
-INNER_ATOL = 1e-11
-"""Certified absolute gap of the one-dimensional solver on ``d_min`` [N]."""
-
-CONIC_TOL = 1e-11
-"""Clarabel's gap and feasibility tolerances for the conic and LP paths [N, relative]."""
-
-CONIC_KTRATIO = 1e-9
-"""Clarabel's tolerance on the ratio kappa/tau of its homogeneous embedding [-]."""
-
-POLISH_FTOL = 1e-15
-"""Newton polishing stops when every active row equals the optimum to this relative size [-]."""
-
-MAX_BRACKET_ITERATIONS = 200
-"""Safety cap on the cutting-plane iterations of :func:`maximise_1d` (it converges in ~10) [-]."""
-
-POLISH_ACTIVE_TOL = 1e-6
-"""Rows within this distance of the smallest one count as active when polishing [N]."""
-
-POLISH_ITERATIONS = 8
-"""Newton steps of :func:`polish` at most [-]."""
-
-PAIR_NEWTON_STEPS = 8
-"""Newton steps on the crossing of the two active rows at most [-]."""
-
-PAIR_NEWTON_YTOL = 1e-15
-"""Relative step size at which the pair Newton iteration stops [-]."""
-
-ZOOM_POINTS, ZOOM_MAX_PROBLEMS = 33, 64
-"""Before refining up to ZOOM_MAX_PROBLEMS problems, one grid of ZOOM_POINTS inside each
-bracket narrows it, so that Newton on the active pair starts close [-]."""
-
-GRID_BUDGET, GRID_MIN, GRID_MAX = 512, 3, 64
-"""Grid points per problem of the first stage: about GRID_BUDGET in total, within [MIN, MAX] [-]."""
-
-SHRINK_FOR_CUT = 0.5
-"""A cutting-plane step is kept only if the previous one shrank the bracket below this ratio;
-otherwise the next step bisects [-]."""
 
 
 @dataclass(frozen=True)
@@ -334,8 +313,8 @@ def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSear
     value bounds the maximum from above, and is attained when the row is active there); then a
     cutting-plane step (the tangents' intersection) alternates with bisection when it stalls.
     """
-    if 1 < st.lb.shape[0] <= ZOOM_MAX_PROBLEMS:  # a single problem already has a fine grid
-        st = _zoom(ar, st, ZOOM_POINTS)
+    if 1 < st.lb.shape[0] <= BATCH_ZOOM_MAX_PROBLEMS:  # a single problem already has a fine grid
+        st = _zoom(ar, st, BATCH_ZOOM_POINTS)
     _pair_newton(ar, st, np.arange(st.lb.shape[0]))
     active = (st.ub - st.lb) > atol
     if active.any():
@@ -388,8 +367,8 @@ def refine(ar: AffineRows, st: LineSearch, atol: float = INNER_ATOL) -> LineSear
 
 
 def grid_points(problems: int) -> int:
-    """Grid points per problem for a batch of ``problems`` (see GRID_BUDGET)."""
-    return int(np.clip(GRID_BUDGET // max(problems, 1), GRID_MIN, GRID_MAX))
+    """Grid points per problem for a batch of ``problems`` (see BATCH_GRID_BUDGET)."""
+    return int(np.clip(BATCH_GRID_BUDGET // max(problems, 1), BATCH_GRID_MIN, BATCH_GRID_MAX))
 
 
 @_QUIET

@@ -18,7 +18,7 @@ leave compiled code; grasps of two or three joints use :mod:`robustness.kernels_
 the numpy engine and Clarabel. All paths compute the same quantities with the same tolerances;
 the tests check that they agree.
 
-Kernels are compiled on first use and cached on disk next to this file (``__pycache__``), so
+Kernels are compiled on first use and cached on disk (:mod:`robustness.jit`), so
 only the first run after installation pays the compilation (about 25 s for this module).
 """
 
@@ -27,27 +27,28 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from .inner import MAX_BRACKET_ITERATIONS, PAIR_NEWTON_STEPS, PAIR_NEWTON_YTOL, SHRINK_FOR_CUT
-from .maps import RANK_RTOL
+from .jit import jit as _jit
+from .tolerances import (
+    BUCKETS,
+    GRAM_SHIFT,
+    GRAM_SHIFT_FLOOR,
+    INVERSE_ITERATIONS,
+    JACOBI_SWEEPS,
+    LINE_BOUND_POINTS,
+    LINE_ZOOM_POINTS,
+    MAX_BRACKET_ITERATIONS,
+    PAIR_NEWTON_STEPS,
+    PAIR_NEWTON_YTOL,
+    PROBE_BLOCK,
+    RANK_RTOL,
+    SHRINK_FOR_CUT,
+)
 
 __all__ = ["prepare", "state_line", "state_sigma", "line_max", "pcr_state", "pgr_chunk"]
 
-BOUND_POINTS = 3
-"""Grid points per line of the PGR bounding stage [-]."""
-
-ZOOM_POINTS = 9
-"""Grid points inside the bracket before Newton on the active pair [-]."""
-
-PROBE_BLOCK = 32
-"""In the PGR bounding stage, after every PROBE_BLOCK states the best of them (by its grid
-value) is evaluated exactly, to raise the floor that ends the stage [-]."""
-
 # Status codes of the kernels.
 OK, SINGULAR, UNBOUNDED = 0, 1, 2
-
-_jit = njit(cache=True, nogil=True, error_model="numpy")
 
 
 # ----------------------------------------------------------------------------- preparation
@@ -403,10 +404,6 @@ def normals_below(code, G, work, tau, crow, ccount, slope, off):
     return not lo < hi
 
 
-JACOBI_SWEEPS = 50
-"""Safety cap on the sweeps of the Jacobi eigenvalue method (6x6 converges in about 6) [-]."""
-
-
 @_jit
 def _eigvalsh6(A, a):
     """Eigenvalues of the symmetric 6x6 A, ascending (cyclic Jacobi; ``a`` is 6x6 scratch)."""
@@ -717,7 +714,7 @@ def _refine(coef, nr, st, atol):
         return
     if st[1] > st[0]:
         lb, yb, ub = st[8], st[9], st[10]
-        _grid(coef, nr, st[0], st[1], ZOOM_POINTS, st)
+        _grid(coef, nr, st[0], st[1], LINE_ZOOM_POINTS, st)
         if lb > st[8]:
             st[8], st[9] = lb, yb
         st[10] = max(min(st[10], ub), st[8])
@@ -762,7 +759,7 @@ def line_max(coef, nr, atol):
     if not ok:
         return UNBOUNDED, np.nan, 0.0, np.inf
     st = np.empty(11)
-    _grid(coef, nr, lo, hi, BOUND_POINTS, st)
+    _grid(coef, nr, lo, hi, LINE_BOUND_POINTS, st)
     _refine(coef, nr, st, atol)
     return OK, st[8], st[9], max(st[10] - st[8], 0.0)
 
@@ -888,7 +885,7 @@ def pgr_chunk(
         lo, hi, ok = _limits(coef, nr)
         if not ok:
             return UNBOUNDED, best_in, -1, 0, 0, 0
-        _grid(coef, nr, lo, hi, BOUND_POINTS, st)
+        _grid(coef, nr, lo, hi, LINE_BOUND_POINTS, st)
         ubs[s] = st[10]
         ratio_lb[s] = st[8] / sig_lb[s]
         # sigma >= sig_lb bounds the ratio above only for a non-negative numerator.
@@ -1012,15 +1009,6 @@ def distances(p, code, contact, kind, ra, rb, rc, rnorm, max_kind):
     return d, best, flat
 
 
-INVERSE_ITERATIONS = 6
-"""Inverse-iteration steps for the candidate directions of :func:`rayleigh_tables` [-]. Any unit
-vector gives a valid bound; these only make the bounds tight."""
-
-GRAM_SHIFT, GRAM_SHIFT_FLOOR = 1e-12, 1e-300
-"""Shift of the Gram matrices before their Cholesky factor (singular ones exist): relative to
-the trace [-], and at least the floor [same unit as the Gram matrix]."""
-
-
 @_jit
 def rayleigh_tables(Gs):
     """Per candidate direction v, contact i and state c, ``|v^T S^-1 G_i|^2`` summed over the
@@ -1092,11 +1080,6 @@ def rayleigh_tables(Gs):
             if a % 3 == 2:
                 T[k, a // 3, 1] += p
     return T
-
-
-BUCKETS = 64
-"""The states to search are visited by buckets of their bounds (best bucket first, states in
-index order within one), which costs O(states) where a sort would cost O(states log states) [-]."""
 
 
 @_jit

@@ -27,42 +27,37 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from .jit import inline as _inline
+from .jit import jit as _jit
 from .kernels import (
     OK,
     SINGULAR,
     UNBOUNDED,
     _cho_solve,
     _cholesky,
-    _jit,
     _weights,
     contact_rows,
     largest_singular,
     normal_rows,
     sigma_shortcut,
 )
-from .maps import RANK_RTOL
+from .tolerances import (
+    BASES,
+    COND_MAX,
+    KELLEY_ROUNDS,
+    LEAD_TOUCHING,
+    LP_MAX_PIVOTS,
+    LP_TOL,
+    MAX_CUTS,
+    PRE_ROUNDS,
+    RANK_RTOL,
+)
 
 __all__ = ["QMAX", "joint_tables", "state_nd", "visiting_order", "scan"]
 
 QMAX = 3
 """Most controllable joints these kernels take (the linear programs have ``q + 1 <= 4`` unknowns) [-]."""
-
-LP_TOL = 1e-12
-"""Pivot and dual-sign tolerance of the vertex simplex, on unit-norm directions [-]."""
-
-LP_MAX_PIVOTS = 500
-"""Safety cap on the pivots of one linear program (a few are the rule) [-]."""
-
-KELLEY_ROUNDS = 300
-"""Safety cap on the rounds of tangent planes of one inner problem [-]."""
-
-MAX_CUTS = 4096
-"""Room for tangent planes of one inner problem (rows of the linear program) [-]."""
-
-_inline = njit(cache=True, nogil=True, error_model="numpy", inline="always")
-"""For small helpers called per row: inlined, so that no array argument is reference-counted per call."""
 
 # Status of the inner problem beyond kernels.OK / UNBOUNDED.
 PRUNED, UNSETTLED = 3, 4
@@ -913,12 +908,6 @@ def _dual_start(An, bn, nn, m, rowid, contact, slope, act):
     return used >= m + 1
 
 
-COND_MAX = 1e8
-"""Largest condition estimate ``||B||_inf ||B^-1||_inf`` of a basis whose multipliers certify a
-bound [-]: a nearly singular basis (two rows of almost parallel slopes) gives multipliers that
-satisfy nothing, and its certificate is not used."""
-
-
 @_jit
 def _verified(An, bn, m, act, tau, Ws, B, Bt):
     """Whether the rows ``act`` (m + 1) of the program certify ``max s <= tau`` [N]: their basis
@@ -1040,20 +1029,6 @@ def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, contact, slope, tau, x, 
     for k in range(4):
         bases[0, k] = rowid[act[k]] if k <= q else -1
     return verdict == 1
-
-
-BASES = 4
-"""Optimal bases of earlier normal-component programs kept as starts for the dual simplex [-]."""
-
-PRE_ROUNDS = 2
-"""Rounds of planes of the search's second certificate (every constraint, before E and sigma) [-]."""
-
-LEAD_TOUCHING = 4
-"""States with at most this many touching (non-detached) contacts are searched first, fewest
-contacts first and best bound first among equals: the best states of a grasp rarely need more
-than three or four contacts (every touching contact adds constraints to the minimum), so they
-set a strong incumbent early. The others follow in index order, where consecutive states share
-most contacts and the last optimal basis of the normal-component program is a good start [-]."""
 
 
 @_jit

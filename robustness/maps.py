@@ -11,6 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .tolerances import RANK_RTOL
+
 __all__ = [
     "STATES",
     "STICK",
@@ -33,10 +35,6 @@ __all__ = [
 STATES = ("stick", "slip", "detach")
 """Contact states of the PGR search, in code order: 0 = stick, 1 = slip, 2 = detach."""
 STICK, SLIP, DETACH = 0, 1, 2
-
-RANK_RTOL = 1e-9
-"""Relative tolerance on singular values (ratio to the largest) below which a matrix is taken as
-rank deficient: used for H1 / eq. 12 and for dim F_a [-]."""
 
 
 def contact_frames(normals: np.ndarray) -> np.ndarray:

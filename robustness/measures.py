@@ -55,6 +55,7 @@ from .maps import (
 )
 from .results import Binding, CRResult, GraspAnalysis, PCRResult, PGRResult
 from .snapshot import GraspSnapshot
+from .tolerances import BATCH, PARALLEL_STATES, PROBE, SCAN_BLOCK, TINY
 
 __all__ = [
     "contact_robustness",
@@ -73,15 +74,6 @@ SOLVERS = ("auto", "socp", "lp")
 """Inner solvers: fastest exact path for the problem ("auto"), Clarabel SOCP, qpsolvers LP."""
 
 PGR_METHODS = ("pruned", "exhaustive")
-
-BATCH = 8192
-"""States (best bounds first) per batch of the PGR search; each batch sets its own floor by
-probing its most promising states exactly, then prunes the rest on their grid bounds [-]."""
-
-PROBE = 8
-"""States of a batch evaluated exactly first, best grid value first, to set a floor [-]."""
-
-_TINY = float(np.finfo(float).tiny)
 
 NOT_IMMOBILISED = "not immobilised: G K G^T is singular (H1 / eq. 12 fails: rank G K G^T < 6)"
 
@@ -384,14 +376,6 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return kernels.state_bounds(np.ascontiguousarray(D), kernels.rayleigh_tables(np.ascontiguousarray(model.Gs)))
 
 
-PARALLEL_STATES = 65536
-"""Searches of two- and three-joint grasps with more candidate states than this run on every
-available core (threads of the GIL-free kernel sharing one incumbent) [-]."""
-
-SCAN_BLOCK = 8192
-"""States per range of a threaded search; the ranges are dealt to the threads in turn [-]."""
-
-
 def _cores() -> int:
     try:
         return len(os.sched_getaffinity(0))
@@ -406,7 +390,7 @@ def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) 
     order, lead = kernels_nd.visiting_order(ub, floor, model.n)
     S = order.shape[0]
     shared = np.array([floor])
-    args = (ub, rmin, _TINY, *model.kernel_args, INNER_ATOL)
+    args = (ub, rmin, TINY, *model.kernel_args, INNER_ATOL)
     parts = [kernels_nd.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
     starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
     ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1) if starts.size else None
@@ -489,7 +473,7 @@ class _Search:
                 status, best, code, checked, feasible, solved, unsettled = _scan_nd(self.model, ub, rmin, floor)
             else:
                 status, best, code, checked, feasible, solved = kernels.pgr_search(
-                    ub, rmin, floor, _TINY, *self.model.kernel_args, INNER_ATOL
+                    ub, rmin, floor, TINY, *self.model.kernel_args, INNER_ATOL
                 )
             _check_bounded(status)
             self.checked += checked
@@ -526,7 +510,7 @@ class _Search:
         def take(a, i):
             return None if a is None else a[i]
 
-        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, _TINY))
+        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, TINY))
         one = np.flatnonzero((m <= 1) & np.all(np.isfinite(t0), axis=1))
         others = np.setdiff1d(np.arange(codes.shape[0]), one)
         if one.size:

@@ -43,3 +43,60 @@ def test_normals_below_is_sound(seed, rigid, model):
             else:
                 kept += 1
     assert pruned > 0 and kept > 0
+
+
+KERNEL_MODULE = """
+from .jit import jit
+from .constants import K
+
+
+@jit
+def value():
+    return K
+"""
+
+
+def _kernel_value(pkg) -> int:
+    import subprocess
+    import sys
+
+    code = "import importlib; print(importlib.import_module('pkg.kernel').value())"
+    out = subprocess.run([sys.executable, "-c", code], cwd=pkg.parent, capture_output=True, text=True, check=True)
+    return int(out.stdout.strip())
+
+
+def test_kernel_cache_follows_the_files_a_kernel_imports(tmp_path):
+    """A cached kernel is recompiled when a module it imports from changes, not only its own file
+    (numba's own cache would return the stale constant): a package holding robustness.jit, a
+    kernel that returns a constant of another module, run in fresh processes."""
+    import shutil
+    from pathlib import Path
+
+    from robustness import jit
+
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    shutil.copy(Path(jit.__file__), pkg / "jit.py")
+    (pkg / "kernel.py").write_text(KERNEL_MODULE)
+    (pkg / "constants.py").write_text("K = 1\n")
+    assert _kernel_value(pkg) == 1
+    assert any((pkg / "__pycache__").glob("kernels-*/*.nbi"))  # cached on disk
+    (pkg / "constants.py").write_text("K = 2\n")
+    assert _kernel_value(pkg) == 2
+    assert len(list((pkg / "__pycache__").glob("kernels-*"))) == 1  # the stale cache is gone
+
+
+def test_kernel_sources_cover_every_kernel_module():
+    """Every module of the package that defines a compiled kernel is hashed into the cache stamp,
+    with the modules they import from (the constants of robustness.tolerances)."""
+    import inspect
+
+    from robustness import jit, kernels, kernels_nd
+
+    names = {p.name for p in jit.kernel_sources()}
+    assert {"kernels.py", "kernels_nd.py", "tolerances.py", "jit.py"} <= names
+    for module in (kernels, kernels_nd):
+        for _, obj in inspect.getmembers(module):
+            if hasattr(obj, "py_func") and inspect.getmodule(obj.py_func) is module:
+                assert obj._cache._impl.locator.get_source_stamp() == jit.source_stamp(), obj

@@ -1,0 +1,90 @@
+"""The decorators of the compiled kernels, and a disk cache that notices any change to them.
+
+Numba's own cache judges each function by the file it is defined in, but a kernel's machine code
+also holds the code of the kernels it calls in other files and the constants it reads from
+:mod:`robustness.tolerances`. So every kernel here is cached under one stamp: a hash of every
+kernel file (a module of this package that imports this one) and of every module of this package
+they import from. Edit any of them and every kernel is recompiled on its next use, with no
+manual step; the cache lives in ``robustness/__pycache__/kernels-<hash>`` (or under
+``NUMBA_CACHE_DIR`` if that is set), and the directories of other hashes are removed.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import re
+import shutil
+from pathlib import Path
+
+from numba import njit
+from numba.core import caching, config
+
+__all__ = ["jit", "inline", "kernel_sources", "source_stamp"]
+
+_PACKAGE = Path(__file__).resolve().parent
+_RELATIVE_IMPORT = re.compile(r"^from \.(\w*) import", re.MULTILINE)
+
+
+def kernel_sources() -> tuple[Path, ...]:
+    """The files whose change must recompile the kernels, sorted: every module of the package that
+    imports this one, this one, and every module they import from (transitively)."""
+    texts = {p: p.read_text(encoding="utf-8") for p in _PACKAGE.glob("*.py")}
+    todo = [p for p, text in texts.items() if re.search(r"^from \.jit import", text, re.MULTILINE)]
+    todo.append(_PACKAGE / "jit.py")
+    seen: set[Path] = set()
+    while todo:
+        path = todo.pop()
+        if path in seen or path not in texts:
+            continue
+        seen.add(path)
+        todo.extend(_PACKAGE / f"{name or '__init__'}.py" for name in _RELATIVE_IMPORT.findall(texts[path]))
+    return tuple(sorted(seen))
+
+
+@functools.cache
+def source_stamp() -> str:
+    """SHA-256 of the kernel sources (names and contents), hex."""
+    h = hashlib.sha256()
+    for path in kernel_sources():
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+class _KernelCacheLocator(caching.InTreeCacheLocator):
+    """Numba cache locator for the functions defined in this package (see the module docstring)."""
+
+    def __init__(self, py_func, py_file):
+        super().__init__(py_func, py_file)
+        base = Path(config.CACHE_DIR) / "robustness" if config.CACHE_DIR else _PACKAGE / "__pycache__"
+        self._base = base
+        self._cache_path = str(base / f"kernels-{source_stamp()[:16]}")
+
+    def ensure_cache_path(self):
+        fresh = not os.path.isdir(self._cache_path)
+        super().ensure_cache_path()
+        if fresh:  # the kernels of earlier sources are never loaded again
+            for old in self._base.glob("kernels-*"):
+                if str(old) != self._cache_path:
+                    shutil.rmtree(old, ignore_errors=True)
+
+    def get_source_stamp(self):
+        return source_stamp()
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if Path(py_file).resolve().parent != _PACKAGE:
+            return None  # another library's function: numba's own locators
+        return super().from_function(py_func, py_file)
+
+
+if _KernelCacheLocator not in caching.CacheImpl._locator_classes:
+    caching.CacheImpl._locator_classes.insert(0, _KernelCacheLocator)
+
+jit = njit(cache=True, nogil=True, error_model="numpy")
+"""A compiled kernel: cached on disk, releases the GIL, numpy's error model (no exceptions)."""
+
+inline = njit(cache=True, nogil=True, error_model="numpy", inline="always")
+"""For small helpers called per row: inlined, so that no array argument is reference-counted per call."""
