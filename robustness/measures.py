@@ -29,33 +29,13 @@ import numpy as np
 
 from . import kernels, kernels_nd
 from .distances import CONSTRAINT_NAMES
-from .engine import GraspModel, StateBatch
+from .engine import GraspModel
 from .errors import MissingDataError, RobustnessError, SolverError
-from .inner import (
-    _QUIET,
-    INNER_ATOL,
-    _take,
-    affine_rows,
-    grid_points,
-    line_bounds,
-    maximise_1d,
-    refine,
-    solve_conic,
-    solve_lp,
-)
-from .maps import (
-    STATES,
-    composite_stiffness,
-    contact_stiffness,
-    internal_force_basis,
-    is_immobilising,
-    sigma_max,
-    state_codes,
-    weighted_right_inverse,
-)
+from .inner import _QUIET, solve_conic, solve_lp
+from .maps import STATES, state_codes
 from .results import Binding, CRResult, GraspAnalysis, PCRResult, PGRResult
 from .snapshot import GraspSnapshot
-from .tolerances import BATCH, PARALLEL_STATES, PROBE, SCAN_BLOCK, TINY
+from .tolerances import INNER_ATOL, PARALLEL_STATES, SCAN_BLOCK, TINY
 
 __all__ = [
     "contact_robustness",
@@ -131,10 +111,10 @@ def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
         if status == kernels.SINGULAR:
             return _empty(model, CRResult, NOT_IMMOBILISED)
     else:
-        feasible, batch = model.all_stick
-        if not feasible[0]:
+        ref = model.reference_state(np.zeros(model.n, dtype=np.int8))
+        if ref is None:
             return _empty(model, CRResult, NOT_IMMOBILISED)
-        sig = batch.sigma[0]
+        sig = ref[0]
     sig = float(sig)
     p = model.t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, np.zeros(model.n, dtype=np.int8), max_kind=1)
@@ -151,56 +131,6 @@ def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
 
 
 # ------------------------------------------------------------------------- inner solves
-def _solve_batch(
-    model: GraspModel, batch: StateBatch, solver: str, floor: float = -math.inf
-) -> tuple[np.ndarray, list, int]:
-    """``max_y d_min`` of the states of a batch whose value ``d/sigma`` may exceed ``floor``.
-
-    Returns ``(values, ys, solved)``: values (S,) [N] are exact for every state whose value can
-    exceed ``floor`` and the best one found; the others get a lower bound (their certified
-    upper bound is below the best value, so they cannot be the maximum). ``solved`` counts the
-    inner problems attacked.
-    """
-    S = batch.codes.shape[0]
-    values = np.full(S, -np.inf)
-    ys: list = [np.zeros(0)] * S
-    rows = model.rows
-    applies = rows.applies(batch.codes)  # (S, r)
-    m = batch.m
-    solved = 0
-    fast = np.flatnonzero(m <= 1) if solver == "auto" else np.empty(0, dtype=int)
-    if fast.size:
-        e = batch.E[fast, :, 0] if model.q else np.zeros_like(batch.t0[fast])
-        e = np.where(m[fast, None] == 1, e, 0.0)
-        ar = affine_rows(rows, applies[fast], batch.t0[fast], e)
-        st = line_bounds(ar, grid_points(fast.size))
-        sig = batch.sigma[fast]
-        best = max(floor, float(np.max(st.lb / sig)))
-        open_ = np.flatnonzero((st.ub / sig > best) & (st.ub - st.lb > INNER_ATOL))
-        if open_.size:
-            sub = refine(_take(ar, open_), st.take(open_))
-            st.lb[open_], st.y[open_] = sub.lb, sub.y
-        values[fast] = st.lb
-        for j, k in enumerate(fast):
-            if m[k] == 1:
-                ys[k] = st.y[j : j + 1]
-        solved += fast.size
-    rest = np.setdiff1d(np.arange(S), fast)
-    if rest.size:
-        caps = _contact_caps(model)
-        bound = caps[np.arange(model.n), batch.codes[rest]].min(axis=1) / batch.sigma[rest]
-        best = max(floor, float(np.max(values / batch.sigma)))
-        for j in np.argsort(-bound):
-            k = rest[j]
-            if bound[j] <= best:
-                break
-            v, y = _solve_one(model, applies[k], batch.t0[k], batch.E[k, :, : m[k]], solver)
-            values[k], ys[k] = v, y
-            best = max(best, v / batch.sigma[k])
-            solved += 1
-    return values, ys, solved
-
-
 def _solve_one(model: GraspModel, applies: np.ndarray, t0: np.ndarray, E: np.ndarray, solver: str):
     if solver == "lp" or (solver == "auto" and model.snapshot.friction_model == "pyramidal"):
         return solve_lp(model.rows, applies, t0, E)
@@ -262,18 +192,13 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
             return _empty(model, PCRResult, NOT_IMMOBILISED)
         _check_bounded(status)
         return _result_for_state(model, np.zeros(model.n, dtype=np.int8), sigma, t0, E, y, PCRResult)
-    feasible, batch = model.all_stick
-    if not feasible[0]:
+    codes = np.zeros(model.n, dtype=np.int8)
+    ref = model.reference_state(codes)
+    if ref is None:
         return _empty(model, PCRResult, NOT_IMMOBILISED)
-    m = int(batch.m[0])
-    if solver == "auto" and m <= 1:
-        e = batch.E[:, :, 0] if m == 1 else np.zeros_like(batch.t0)
-        ar = affine_rows(model.rows, model.rows.applies(batch.codes), batch.t0, e)
-        _, y, _ = maximise_1d(ar)
-        y = y[:1] if m == 1 else np.zeros(0)
-    else:
-        _, y = _solve_one(model, model.rows.applies(batch.codes)[0], batch.t0[0], batch.E[0, :, :m], solver)
-    return _result_for_state(model, batch.codes[0], batch.sigma[0], batch.t0[0], batch.E[0, :, :m], y, PCRResult)
+    sigma, t0, E = ref
+    _, y = _solve_one(model, model.rows.applies(codes), t0, E, solver)
+    return _result_for_state(model, codes, sigma, t0, E, y, PCRResult)
 
 
 # ----------------------------------------------------------------------------------- PGR
@@ -289,7 +214,7 @@ def potential_grasp_robustness(
 
     Args:
         snapshot: The grasp (needs ``max_force``).
-        method: "pruned" (bounds and vectorised evaluation; exact) or "exhaustive" (every state
+        method: "pruned" (bounds and a branch-and-bound search; exact) or "exhaustive" (every state
             solved independently with the general conic path, as GraspIt! does — a baseline).
         solver: Inner solver, as for :func:`potential_contact_robustness`.
         warm_start: Contact states to try first (e.g. the previous step's arg-max); only
@@ -317,19 +242,15 @@ def _all_codes(n: int) -> np.ndarray:
 
 def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     """Every state solved on its own with the single-state maps and Clarabel (the baseline)."""
-    snap = model.snapshot
     best = None
     feasible = solved = 0
     codes_all = _all_codes(model.n)
     for codes in codes_all:
-        K = composite_stiffness(contact_stiffness(snap.stiffness, codes), model.J, snap.joint_stiffness)
-        if not is_immobilising(model.G, K):
+        ref = model.reference_state(codes)
+        if ref is None:
             continue
         feasible += 1
-        GKR = weighted_right_inverse(model.G, K)
-        sig = sigma_max(GKR, model.scale)
-        E = internal_force_basis(model.G, K, model.J, GKR)
-        t0 = -GKR @ model.w
+        sig, t0, E = ref
         applies = model.rows.applies(codes[None])[0]
         v, y = solve_conic(model.rows, applies, t0, E)
         solved += 1
@@ -433,19 +354,11 @@ class _Search:
         self.best = None
         self.checked = self.feasible = self.solved = 0
 
-    def offer(self, ratio: np.ndarray, codes, sigma, t0, E, m, ys) -> None:
-        if ratio.size == 0:
-            return
-        k = int(np.argmax(ratio))
-        if ratio[k] > self.best_val:
-            self.best_val = float(ratio[k])
-            self.best = (codes[k], sigma[k], t0[k], E[k, :, : m[k]], ys[k])
-
     def compiled_state(self, code: np.ndarray) -> None:
         """Evaluate one state fully in compiled code (``model.compiled``)."""
         status, sigma, m, value, y, t0, e = self.model.solve_state(code)
         if status == kernels_nd.UNSETTLED:
-            self.exact(code[None])
+            self.reference(code[None])
             return
         self.checked += 1
         if status == kernels.SINGULAR:
@@ -486,69 +399,29 @@ class _Search:
                 self.checked -= unsettled.shape[0]
                 self.feasible -= unsettled.shape[0]
                 self.solved -= unsettled.shape[0]
-                self.exact(unsettled)
+                self.reference(unsettled)
             if self.best_val > floor:
                 return
 
-    def exact(self, codes: np.ndarray) -> None:
-        """Evaluate states fully: eq. 12, sigma, and their inner problems."""
-        feasible, batch = self.model.evaluate(codes)
-        self.checked += codes.shape[0]
-        self.feasible += int(feasible.sum())
-        if batch.codes.shape[0]:
-            values, ys, solved = _solve_batch(self.model, batch, self.solver, self.best_val)
-            self.solved += solved
-            self.offer(values / batch.sigma, batch.codes, batch.sigma, batch.t0, batch.E, batch.m, ys)
-
-    def bounded(self, codes: np.ndarray, dmin: np.ndarray, rmin: np.ndarray) -> None:
-        """States with dim F_a <= 1 first bounded on a grid (with the Rayleigh bound on sigma),
-        then evaluated exactly only if they can still beat the incumbent."""
+    def reference(self, codes: np.ndarray, dmin: np.ndarray | None = None) -> None:
+        """States (S, n) one by one with the reference maps and the conic or LP solver (as
+        :func:`_solve_one` picks it); a state whose caps bound ``dmin / sigma`` (dmin (S,) [N],
+        see :func:`_bounds`) cannot beat the incumbent is not solved."""
         model = self.model
-        M, KGt, KJ, wts = model.stiffness_maps(codes, with_kgt=False)
-        t0, E, m = model.lines(M, KGt, KJ, wts)
-
-        def take(a, i):
-            return None if a is None else a[i]
-
-        sig_lb = 1.0 / np.sqrt(np.maximum(rmin, TINY))
-        one = np.flatnonzero((m <= 1) & np.all(np.isfinite(t0), axis=1))
-        others = np.setdiff1d(np.arange(codes.shape[0]), one)
-        if one.size:
-            e = E[one, :, 0] if model.q else np.zeros_like(t0[one])
-            e = np.where(m[one, None] == 1, e, 0.0)
-            applies = model.rows.applies(codes[one])
-            ar = affine_rows(model.rows, applies, t0[one], e)
-            st = line_bounds(ar, grid_points(one.size))
-            # Probe the most promising states exactly first: a strong floor prunes the rest.
-            probe = np.argsort(-(st.lb / sig_lb[one]))[:PROBE]
-            feas_p, sig_p = model.sigmas(M[one[probe]], take(KGt, one[probe]), take(wts, one[probe]))
-            ratio_p = np.where(feas_p, st.lb[probe] / np.where(feas_p, sig_p, 1.0), -math.inf)
-            floor = max(self.best_val, float(ratio_p.max(initial=-math.inf)))
-            # sigma >= sig_lb bounds the ratio above only for a non-negative numerator.
-            ub_ratio = np.where(st.ub >= 0.0, st.ub / sig_lb[one], 0.0)
-            alive = np.flatnonzero(ub_ratio > floor)
-            alive = np.union1d(alive, probe[feas_p & (st.ub[probe] / np.where(feas_p, sig_p, 1.0) >= floor)])
-            if alive.size:
-                sel = one[alive]
-                feasible, sig = model.sigmas(M[sel], take(KGt, sel), take(wts, sel))
-                self.checked += sel.size
-                self.feasible += int(feasible.sum())
-                ok = np.flatnonzero(feasible)
-                alive, sel, sig = alive[ok], sel[ok], sig[ok]
-                floor = max(self.best_val, float(np.max(st.lb[alive] / sig, initial=-math.inf)))
-                lb = st.lb[alive]
-                y = st.y[alive]
-                open_ = np.flatnonzero((st.ub[alive] / sig > floor) & (st.ub[alive] - lb > INNER_ATOL))
-                if open_.size:
-                    sub = refine(_take(ar, alive[open_]), st.take(alive[open_]))
-                    lb[open_], y[open_] = sub.lb, sub.y
-                self.solved += alive.size
-                ys = [y[j : j + 1] if m[k] == 1 else np.zeros(0) for j, k in enumerate(sel)]
-                self.offer(lb / sig, codes[sel], sig, t0[sel], E[sel], m[sel], ys)
-        if others.size:
-            rest = others[dmin[others] / sig_lb[others] > self.best_val]
-            if rest.size:
-                self.exact(codes[rest])
+        for k, code in enumerate(codes):
+            ref = model.reference_state(code)
+            self.checked += 1
+            if ref is None:
+                continue
+            self.feasible += 1
+            sigma, t0, E = ref
+            if dmin is not None and not dmin[k] / sigma > self.best_val:
+                continue
+            value, y = _solve_one(model, model.rows.applies(code), t0, E, self.solver)
+            self.solved += 1
+            if value / sigma > self.best_val:
+                self.best_val = value / sigma
+                self.best = (code, sigma, t0, E, y)
 
     def result(self, total: int) -> PGRResult:
         counts = dict(
@@ -579,23 +452,17 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
             if model.compiled and solver == "auto":
                 search.compiled_state(code[0])
             else:
-                search.exact(code)
+                search.reference(code)
             ub[warm] = -math.inf
     if solver == "auto" and model.compiled:
         search.compiled_search(ub, rmin)
         return search.result(total)
     candidates = np.flatnonzero(ub > search.best_val)
-    order = candidates[np.argsort(-ub[candidates], kind="stable")]
-    for start in range(0, order.size, BATCH):
-        if ub[order[start]] <= search.best_val:
+    for s in candidates[np.argsort(-ub[candidates], kind="stable")]:  # best bound first
+        if not ub[s] > search.best_val:
             break
-        chunk = order[start : start + BATCH]
-        chunk = chunk[ub[chunk] > search.best_val]
-        codes = np.stack(np.unravel_index(chunk, (3,) * n), axis=1).astype(np.int8)
-        if solver == "auto":
-            search.bounded(codes, dmin[chunk], rmin[chunk])
-        else:
-            search.exact(codes)
+        code = np.array(np.unravel_index(s, (3,) * n), dtype=np.int8)
+        search.reference(code[None], dmin[s : s + 1])
     return search.result(total)
 
 

@@ -62,21 +62,11 @@ SHRINK_FOR_CUT = 0.5
 """A cutting-plane step of the 1-D solver is kept only if the previous one shrank the bracket
 below this ratio; otherwise the next step bisects [-]."""
 
-BATCH_ZOOM_POINTS, BATCH_ZOOM_MAX_PROBLEMS = 33, 64
-"""The numpy 1-D solver of a batch: before refining up to BATCH_ZOOM_MAX_PROBLEMS problems, one
-grid of BATCH_ZOOM_POINTS inside each bracket narrows it, so that Newton on the active pair
-starts close [-]."""
-
-BATCH_GRID_BUDGET, BATCH_GRID_MIN, BATCH_GRID_MAX = 512, 3, 64
-"""Grid points per problem of the numpy 1-D solver's first stage: about BATCH_GRID_BUDGET in
-total, within [MIN, MAX] [-]."""
-
 LINE_BOUND_POINTS = 3
-"""Grid points per line of the compiled 1-D solver's first stage and of the PGR bounding stage [-]."""
+"""Grid points per line of the 1-D solver's first stage and of the one-joint PGR bounding stage [-]."""
 
 LINE_ZOOM_POINTS = 9
-"""Grid points of the compiled 1-D solver inside the bracket before Newton on the active pair
-(one problem at a time, so fewer than the batch solver's :data:`BATCH_ZOOM_POINTS`) [-]."""
+"""Grid points of the 1-D solver inside the bracket before Newton on the active pair [-]."""
 
 LP_TOL = 1e-12
 """Pivot and dual-sign tolerance of the vertex simplex, on unit-norm directions [-]."""
@@ -116,13 +106,6 @@ contacts first and best bound first among equals: the best states of a grasp rar
 than three or four contacts (every touching contact adds constraints to the minimum), so they
 set a strong incumbent early. The others follow in index order, where consecutive states share
 most contacts and the last optimal basis of the normal-component program is a good start [-]."""
-
-BATCH = 8192
-"""States (best bounds first) per batch of the numpy PGR search; each batch sets its own floor by
-probing its most promising states exactly, then prunes the rest on their grid bounds [-]."""
-
-PROBE = 8
-"""States of a numpy batch evaluated exactly first, best grid value first, to set a floor [-]."""
 
 PARALLEL_STATES = 65536
 """Searches of two- and three-joint grasps with more candidate states than this run on every

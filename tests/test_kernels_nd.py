@@ -12,7 +12,8 @@ from scipy.optimize import linprog
 import robustness as rb
 from robustness import kernels, kernels_nd
 from robustness.engine import GraspModel
-from robustness.inner import INNER_ATOL, solve_conic, solve_lp
+from robustness.inner import solve_conic, solve_lp
+from robustness.tolerances import INNER_ATOL
 
 SIGMA_RTOL = 1e-9  # [-] compiled sigma_max vs the numpy engine's
 FORCE_ATOL = 1e-8  # [N] t0 and the projector on F_a
@@ -49,34 +50,32 @@ def _model(seed, n, q, rigid, model, scale):
 
 @pytest.mark.parametrize(("seed", "n", "q", "rigid", "model", "scale"), CASES)
 def test_state_maps_and_value_match_numpy_engine_and_clarabel(seed, n, q, rigid, model, scale):
-    """Per random state: eq. 12, sigma, t0, span(E), m and max_y d_min equal the numpy engine's
-    batch maps with an independent conic (or LP) solve."""
+    """Per random state: eq. 12, sigma, t0, span(E), m and max_y d_min equal the reference maps
+    (robustness.maps) with an independent conic (or LP) solve."""
     gm = _model(seed, n, q, rigid, model, scale)
     rng = np.random.default_rng(seed)
     codes = rng.integers(0, 3, size=(40, n)).astype(np.int8)
     codes[0] = 0
-    feasible, batch = gm.evaluate(codes)
-    k = 0
     solved = 0
-    for j, code in enumerate(codes):
+    for code in codes:
         status, sigma, m, value, y, t0, E = gm.solve_state(code)
-        assert (status != kernels.SINGULAR) == bool(feasible[j]), code
-        if not feasible[j]:
+        ref = gm.reference_state(code)
+        assert (status != kernels.SINGULAR) == (ref is not None), code
+        if ref is None:
             continue
-        assert sigma == pytest.approx(batch.sigma[k], rel=SIGMA_RTOL)
-        assert m == batch.m[k]
-        np.testing.assert_allclose(t0, batch.t0[k], atol=FORCE_ATOL)
-        Eb = batch.E[k][:, : batch.m[k]]
-        np.testing.assert_allclose(E @ E.T, Eb @ Eb.T, atol=FORCE_ATOL)
+        sigma_ref, t0_ref, E_ref = ref
+        assert sigma == pytest.approx(sigma_ref, rel=SIGMA_RTOL)
+        assert m == E_ref.shape[1]
+        np.testing.assert_allclose(t0, t0_ref, atol=FORCE_ATOL)
+        np.testing.assert_allclose(E @ E.T, E_ref @ E_ref.T, atol=FORCE_ATOL)
         applies = gm.rows.applies(code[None])[0]
         solve = solve_lp if model == "pyramidal" else solve_conic
-        v, _ = solve(gm.rows, applies, batch.t0[k], Eb)
+        v, _ = solve(gm.rows, applies, t0_ref, E_ref)
         assert status == kernels.OK
         assert value == pytest.approx(v, rel=VALUE_RTOL, abs=VALUE_RTOL)
         # the maximiser reaches the value: d_min at t0 + E y
         d = _distances(gm.snapshot, (t0 + E @ y).reshape(n, 3), code)
         assert np.nanmin(d) == pytest.approx(value, abs=10 * INNER_ATOL)
-        k += 1
         solved += 1
     assert solved >= 10
 

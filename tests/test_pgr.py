@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 
@@ -12,8 +13,10 @@ from grasps import (
     RefGrasp,
     paper_grasp_from_table,
     random_grasp,
+    ref_distances,
     ref_immobilised,
     ref_pgr,
+    ref_sigma,
     ref_state_quantities,
     ref_state_value,
     two_pinches,
@@ -272,7 +275,9 @@ def test_pgr_result_fields():
     assert np.isclose(np.nanmin(d), res.d_min, rtol=1e-9, atol=1e-12)
     assert np.isclose(res.d_min / res.sigma_max, res.value, rtol=1e-12)
     out = json.loads(json.dumps(res.to_dict()))
-    assert out
+    assert out["value"] == res.value and out["states"] == list(res.states)
+    assert out["binding"]["contact"] == res.binding.contact
+    np.testing.assert_array_equal(np.array(out["forces"]), res.forces)
 
 
 @settings(max_examples=30, deadline=None)
@@ -307,3 +312,51 @@ def test_warm_start_on_the_paper_grasp_does_not_change_the_answer():
     for start in (["detach"] * 6, ["slip"] * 6, list(cold.states)):
         warm = rb.potential_grasp_robustness(snap, warm_start=start)
         assert rel_close(warm.value, cold.value, METHOD_RTOL)
+
+
+# ====================================================================== every path a user picks
+PATH_CONTACTS = 4
+"""Contacts of the grasps that try every solver path (3^4 = 81 states, each solved by the
+exhaustive baseline) [-]."""
+
+SIGMA_RTOL = 1e-9
+"""Engine sigma_max vs the independent numpy reference of the same state [-]."""
+
+
+@functools.cache
+def _path_case(q: int, rigid: bool, model: str):
+    g = random_grasp(2000 + 10 * q + rigid, PATH_CONTACTS, q=q, rigid=rigid, shape="box" if q % 2 else "sphere")
+    snap = snap_of(g, friction_model=model)
+    return g, snap, rb.potential_grasp_robustness(snap, method="exhaustive")
+
+
+PATHS = [
+    (q, rigid, model, solver)
+    for q in range(6)
+    for rigid in ((True,) if q == 0 else (True, False))
+    for model in ("elliptic", "pyramidal")
+    for solver in (("auto", "socp") + (("lp",) if model == "pyramidal" else ()))
+]
+
+
+@pytest.mark.parametrize(("q", "rigid", "model", "solver"), PATHS)
+def test_every_solver_path_matches_the_exhaustive_baseline(q, rigid, model, solver):
+    """q = 0..5 joints, rigid and finite joint stiffness, elliptic and pyramidal, every solver:
+    compiled kernels (q <= 3, "auto"), the reference maps with Clarabel or the LP (q >= 4,
+    "socp", "lp"). PGR equals the exhaustive baseline; its arg-max state's sigma_max equals the
+    independent numpy reference's; PCR equals the conic solver's and is at most PGR."""
+    g, snap, exhaustive = _path_case(q, rigid, model)
+    pgr = rb.potential_grasp_robustness(snap, solver=solver)
+    assert rel_close(pgr.value, exhaustive.value, METHOD_RTOL, BRUTE_ATOL), (pgr.value, exhaustive.value)
+    assert pgr.states_checked <= pgr.states_total == 3**PATH_CONTACTS
+    *_, GKR, _ = ref_state_quantities(g, pgr.states)
+    assert GKR is not None  # the arg-max state is immobilising by the reference's own test
+    assert rel_close(pgr.sigma_max, ref_sigma(GKR), SIGMA_RTOL)
+    if model == "elliptic":  # d_min at the optimal forces, from the reference's own distances
+        d = ref_distances(pgr.forces, g.friction, g.max_force, pgr.states)
+        assert rel_close(float(np.nanmin(d)) / pgr.sigma_max, pgr.value, METHOD_RTOL, BRUTE_ATOL)
+    pcr = rb.potential_contact_robustness(snap, solver=solver)
+    conic = rb.potential_contact_robustness(snap, solver="socp")
+    assert rel_close(pcr.value, conic.value, METHOD_RTOL, BRUTE_ATOL), (pcr.value, conic.value)
+    assert pcr.internal_dim == conic.internal_dim <= q
+    assert pgr.value >= pcr.value - ORDER_ATOL * max(1.0, abs(pcr.value))
