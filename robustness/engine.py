@@ -78,29 +78,34 @@ class GraspModel:
         return self.G / self.scale[:, None]
 
     @functools.cached_property
-    def kernel_args(self) -> tuple:
-        """The grasp as the compiled kernels take it (see :func:`robustness.kernels.pgr_chunk`)."""
+    def kernel_grasp(self) -> kernels.Grasp:
+        """The grasp as the compiled kernels take it (:class:`robustness.kernels.Grasp`)."""
         snap = self.snapshot
         rows = self.rows
         if rows is None:  # no force limits: the rows without them, for eq. 12 and sigma
             rows = constraint_rows(snap.friction, None, snap.friction_model, snap.pyramid_sides)
         ks = self.ks.reshape(-1)
-        T = kernels.contact_tables(self.G, ks, self.J)
-        if self.q >= 2:  # kernels_nd: the joints' tables, R_q (q, q) and whether the joints are rigid
-            Rq = snap.joint_stiffness
-            rigid = Rq is None
-            maps = (T, kernels_nd.joint_tables(self.G, ks, self.J), self.G, ks, self.J)
-            maps += (np.zeros((self.q, self.q)) if rigid else _f64(Rq), rigid, self.w, self.scale, self._uniform_k)
-        else:
-            maps = (T, self.G, ks, self.J, self._rq, self.w, self.scale, self._uniform_k)
-        return maps + (
-            rows.contact,
-            rows.kind,
-            rows.a,
-            rows.b,
-            rows.c,
-            rows.norm,
+        Rq = snap.joint_stiffness
+        rigid = Rq is None
+        return kernels.Grasp(
+            T=kernels.contact_tables(self.G, ks, self.J),
+            TQ=kernels_nd.joint_tables(self.G, ks, self.J) if self.q >= 2 else _NO_JOINT_TABLES,
+            G=self.G,
+            ks=ks,
+            J=self.J,
+            Rq=np.zeros((self.q, self.q)) if rigid else _f64(Rq),
+            rigid=rigid,
+            rq=self._rq,
+            w=self.w,
+            scale=self.scale,
+            uniform_k=self._uniform_k,
+            rows=kernels.Rows(rows.contact, rows.kind, rows.a, rows.b, rows.c, rows.norm),
         )
+
+    @functools.cached_property
+    def kernel_data(self) -> tuple:
+        """:attr:`kernel_grasp` as the kernels are called with it (:func:`robustness.kernels.packed`)."""
+        return kernels.packed(self.kernel_grasp)
 
     def solve_state(self, codes: np.ndarray) -> tuple:
         """One state (n,) in compiled code (``compiled`` grasps only): ``(status, sigma, m, value,
@@ -108,9 +113,9 @@ class GraspModel:
         :func:`robustness.kernels_nd.state_nd` (``status`` one of their codes)."""
         code = np.ascontiguousarray(codes, dtype=np.int8)
         if self.q >= 2:
-            status, sigma, m, value, y, t0, E = kernels_nd.state_nd(code, *self.kernel_args, INNER_ATOL)
+            status, sigma, m, value, y, t0, E = kernels_nd.state_nd(code, self.kernel_data, INNER_ATOL)
             return status, sigma, m, value, y[:m].copy(), t0, np.ascontiguousarray(E[:, :m])
-        status, sigma, m, value, y1, t0, e = kernels.pcr_state(code, *self.kernel_args, INNER_ATOL)
+        status, sigma, m, value, y1, t0, e = kernels.pcr_state(code, self.kernel_data, INNER_ATOL)
         return status, sigma, m, value, np.full(m, y1), t0, e.reshape(-1, 1)[:, :m]
 
     @functools.cached_property
@@ -135,6 +140,9 @@ def _f64(a: np.ndarray) -> np.ndarray:
     """A C-contiguous float64 array (what the kernels are compiled for), copied only if needed."""
     return np.ascontiguousarray(a, dtype=np.float64)
 
+
+_NO_JOINT_TABLES = np.zeros((0, 3, 0))
+"""The joints' tables of a grasp of at most one joint (only :mod:`robustness.kernels_nd` reads them)."""
 
 _NO_WRENCH = np.zeros(0)
 """What :func:`robustness.kernels.prepare` takes for "no wrench given: ``w = -G t``"."""

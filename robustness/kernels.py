@@ -1,21 +1,21 @@
 """Compiled per-state kernels for grasps with at most one controllable joint (numba).
 
-The numpy engine (:mod:`robustness.engine`, :mod:`robustness.inner`) evaluates many contact
-states at once, but every call pays numpy's per-call cost (about a microsecond) on arrays of a
-few dozen numbers, and a talon grasp is made of arrays of a few dozen numbers. These kernels do
-the same algebra one state at a time in compiled loops:
+The reference maps (:mod:`robustness.maps`) pay numpy's per-call cost (about a microsecond) on
+arrays of a few dozen numbers, and a talon grasp is made of arrays of a few dozen numbers. These
+kernels do the same algebra one state at a time in compiled loops, on one named structure per
+grasp (:class:`Grasp`, its constraint rows a :class:`Rows`):
 
 * :func:`prepare`: contact frames, ``G``, the contact-frame Jacobian and forces of a snapshot;
 * :func:`state_line`: eq. 5 and 8 for one state (``G K G^T`` with the compliant joint, its
   Cholesky factor, ``t0 = -G_K^R w`` and the unit direction of ``F_a``);
 * :func:`state_sigma`: eq. 12 and ``sigma_max(G_K^R diag(s))`` from the eigenvalues;
-* :func:`line_max`: the exact one-dimensional inner problem (the same certified method as
-  :func:`robustness.inner.maximise_1d`: bracket, pair Newton, row peaks, cutting planes);
+* :func:`line_max`: the exact one-dimensional inner problem (bracket, pair Newton, row peaks,
+  cutting planes, with a certified gap);
 * :func:`pcr_state` and :func:`pgr_chunk`: PCR, and a chunk of the PGR branch-and-bound.
 
 With ``q <= 1`` every contact state's inner problem is one-dimensional, so PCR and PGR never
 leave compiled code; grasps of two or three joints use :mod:`robustness.kernels_nd`, and of more
-the numpy engine and Clarabel. All paths compute the same quantities with the same tolerances;
+the reference maps and Clarabel. All paths compute the same quantities with the same tolerances;
 the tests check that they agree.
 
 Kernels are compiled on first use and cached on disk (:mod:`robustness.jit`), so
@@ -25,6 +25,8 @@ only the first run after installation pays the compilation (about 25 s for this 
 from __future__ import annotations
 
 import math
+from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -45,10 +47,117 @@ from .tolerances import (
     SHRINK_FOR_CUT,
 )
 
-__all__ = ["prepare", "state_line", "state_sigma", "line_max", "pcr_state", "pgr_chunk"]
+__all__ = ["Status", "Rows", "Grasp", "prepare", "state_line", "state_sigma", "line_max", "pcr_state", "pgr_search"]
 
-# Status codes of the kernels.
-OK, SINGULAR, UNBOUNDED = 0, 1, 2
+
+PACKED = 28
+"""Entries of a packed contact table: the upper triangle of ``G K_s G^T`` (21, row by row),
+``G K_s J`` (6) and ``J^T K_s J`` (1)."""
+
+
+class Status(IntEnum):
+    """What a kernel says of a state or of a search (the kernels return the plain ints)."""
+
+    OK = 0
+    SINGULAR = 1
+    UNBOUNDED = 2
+    PRUNED = 3
+    UNSETTLED = 4
+
+    @property
+    def message(self) -> str:
+        return _STATUS_MESSAGES[self]
+
+
+_STATUS_MESSAGES = {
+    Status.OK: "solved",
+    Status.SINGULAR: "not immobilised: G K G^T is singular (eq. 12 fails)",
+    Status.UNBOUNDED: "inner problem unbounded: no force limit bounds the internal force",
+    Status.PRUNED: "cannot beat the incumbent of the search",
+    Status.UNSETTLED: "the cutting planes did not settle the inner problem (only a lower bound is known)",
+}
+
+OK, SINGULAR, UNBOUNDED, PRUNED, UNSETTLED = (int(s) for s in Status)
+
+
+class Rows(NamedTuple):
+    """The constraint rows of :class:`robustness.distances.ConstraintRows` as the kernels take
+    them: row r is ``a[r]·p + b[r] - c[r] |P p|`` on contact ``contact[r]``, of ``kind`` 0
+    unilateral, 1 friction, 2 force limit, ``norm`` 0 none, 1 tangent, 2 full."""
+
+    contact: np.ndarray  # (r,) int
+    kind: np.ndarray  # (r,) int8
+    a: np.ndarray  # (r, 3)
+    b: np.ndarray  # (r,) [N]
+    c: np.ndarray  # (r,)
+    norm: np.ndarray  # (r,) int8
+
+
+class Grasp(NamedTuple):
+    """One grasp as every kernel takes it.
+
+    From Python it is passed as :func:`packed` (a plain tuple): numba types a named tuple of
+    arrays through a slow path (about 20 us a call on the talon, against 7 us for a plain
+    tuple); the kernel names it again with :func:`unpacked`, at no cost.
+    """
+
+    T: np.ndarray  # (n, 3, PACKED): per contact and state, its share of G K_s G^T, G K_s J, J^T K_s J
+    TQ: np.ndarray  # (n, 3, 6q + q^2): the joints' tables of robustness.kernels_nd (q >= 2; else empty)
+    G: np.ndarray  # (6, 3n)
+    ks: np.ndarray  # (3n,) stick stiffness per direction [N/m]
+    J: np.ndarray  # (3n, q) contact-frame hand Jacobian [m/rad]
+    Rq: np.ndarray  # (q, q) joint stiffness [N m/rad] (zeros when rigid)
+    rigid: bool  # rigid joints (K = K_s)
+    rq: float  # the one joint's stiffness (q = 1, finite), else 0 [N m/rad]
+    w: np.ndarray  # (6,) external wrench [N, N m]
+    scale: np.ndarray  # (6,) wrench scale
+    uniform_k: float  # the common stiffness of every direction with rigid joints, else 0 [N/m]
+    rows: Rows
+
+
+def packed(grasp: Grasp) -> tuple:
+    """A :class:`Grasp` as the kernels are called with it (a plain tuple of plain tuples)."""
+    return (*grasp[:-1], tuple(grasp.rows))
+
+
+@_jit
+def unpacked(flat):
+    """:func:`packed` named again, inside compiled code."""
+    return Grasp(*flat[:11], Rows(*flat[11]))
+
+
+class NormalCert(NamedTuple):
+    """The rows of the normal-force certificate (:func:`normal_rows`, :func:`contact_rows`)."""
+
+    crow: np.ndarray  # (n, 2, r) rows of each contact in stick and slip
+    ccount: np.ndarray  # (n, 2)
+    slope: np.ndarray  # (r,)
+    off: np.ndarray  # (r,) [N]
+
+
+class LineScratch(NamedTuple):
+    """Scratch of one state's maps and 1-D inner problem."""
+
+    M: np.ndarray  # (6, 6) G K G^T
+    L: np.ndarray  # (6, 6) its Cholesky factor
+    t0: np.ndarray  # (3n,)
+    e: np.ndarray  # (3n,)
+    work: np.ndarray  # (4, max(3n, PACKED)), see _factor
+    coef: np.ndarray  # (r, 6), see line_rows
+
+
+@_jit
+def line_scratch(n3, r):
+    """A :class:`LineScratch` for a grasp of ``n3 = 3n`` directions and ``r`` rows."""
+    return LineScratch(
+        np.empty((6, 6)), np.empty((6, 6)), np.empty(n3), np.empty(n3), np.empty((4, max(n3, PACKED))), np.empty((r, 6))
+    )
+
+
+# The search state of the 1-D solver, an array of 11 floats (see _grid): the bracket [LO, HI],
+# the values and slopes at its ends, the rows active there, the bounds LB <= max <= UB, and Y,
+# where LB is attained.
+LO, HI, FLO, GLO, FHI, GHI, KLO, KHI, LB, Y, UB = range(11)
 
 
 # ----------------------------------------------------------------------------- preparation
@@ -118,9 +227,6 @@ def prepare(normals, positions, reference_point, hand_jacobian, forces, stiffnes
 
 
 # ---------------------------------------------------------------------------- state maps
-PACKED = 28
-"""Entries of a packed contact table: the upper triangle of ``G K_s G^T`` (21, row by row),
-``G K_s J`` (6) and ``J^T K_s J`` (1)."""
 
 
 @_jit
@@ -238,7 +344,7 @@ def _kgt_times(G, wts, kj0, gkj, inv_n, v, out):
 
 
 @_jit
-def _factor(code, T, J, rq, ks, w, M, L, work):
+def _factor(code, g, M, L, work):
     """Eq. 5 of one state, up to the solves: ``G K G^T`` into M (6, 6), its Cholesky factor
     into L, and into ``work`` (4, max(3n, PACKED)): the stiffness diagonal, ``K_s J``, ``G K_s J``,
     ``x1 = M^-1 w``, ``x2 = M^-1 G K_s J`` and ``(1/N, (G K_s J)·x1 / N, (G K_s J)·x2 / N)``.
@@ -247,6 +353,7 @@ def _factor(code, T, J, rq, ks, w, M, L, work):
     ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + rq``. ``J`` has 0 or 1 column.
     Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails).
     """
+    T, J, rq, ks, w = g.T, g.J, g.rq, g.ks, g.w
     n = code.shape[0]
     n3 = 3 * n
     q = J.shape[1]
@@ -310,15 +417,16 @@ def _component(a, G, work):
 
 
 @_jit
-def state_line(code, T, G, ks, J, rq, w, M, L, t0, e, work):
+def state_line(code, g, M, L, t0, e, work):
     """Eq. 5 and 8 of one state (see :func:`_factor`): ``t0 = -G_K^R w`` into t0 (3n,) and the
     unit direction of ``F_a`` into e (3n,); ``work`` is scratch of shape (4, max(3n, PACKED)).
 
     Returns ``(status, m)``: ``SINGULAR`` when ``G K G^T`` has no Cholesky factor (eq. 12 then
     surely fails), and ``m = dim F_a`` (0 or 1).
     """
+    G = g.G
     n3 = G.shape[1]
-    if not _factor(code, T, J, rq, ks, w, M, L, work):
+    if not _factor(code, g, M, L, work):
         return SINGULAR, 0
     nrm = 0.0
     ref = 0.0
@@ -338,10 +446,11 @@ def state_line(code, T, G, ks, J, rq, w, M, L, t0, e, work):
 
 
 @_jit
-def normal_rows(kind, ra, rb, rc, rnorm):
+def normal_rows(rows):
     """Per constraint row, an upper bound of its distance by the normal component alone:
     ``d <= slope p_z + off`` (``||p|| >= p_z``, ``||p_t|| >= 0``). Rows whose linear part has
     tangential components get no bound (``usable`` False)."""
+    _, kind, ra, rb, rc, rnorm = rows
     R = kind.shape[0]
     slope = np.zeros(R)
     off = np.zeros(R)
@@ -374,7 +483,7 @@ def contact_rows(contact, kind, usable, n):
 
 
 @_jit
-def normals_below(code, G, work, tau, crow, ccount, slope, off):
+def normals_below(code, G, work, tau, cert):
     """After :func:`_factor`: True if no point of the state's line has every distance of its
     touching contacts above ``tau`` [N], judged on the normal components alone through
     :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <= f - p_z``; rows of
@@ -385,6 +494,7 @@ def normals_below(code, G, work, tau, crow, ccount, slope, off):
     direction need not be normalised, nor be judged of rank 1: a line through ``t0`` contains
     the point ``t0`` of a state with ``dim F_a = 0``.
     """
+    crow, ccount, slope, off = cert
     lo, hi = -np.inf, np.inf
     for i in range(code.shape[0]):
         c = code[i]
@@ -497,13 +607,14 @@ def largest_singular(cols, a):
 
 
 @_jit
-def state_sigma(G, M, L, scale, uniform_k, work):
+def state_sigma(g, M, L, work):
     """Eq. 12 and ``sigma_max(G_K^R diag(s))`` of a state after :func:`_factor` (which filled
     ``M``, ``L`` and ``work``). ``uniform_k > 0``: rigid joints and one stiffness for every
     direction, so that ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns NaN where eq. 12
     fails (``lambda_min <= RANK_RTOL lambda_max``)."""
+    G, scale = g.G, g.scale
     a = np.empty((6, 6))
-    done, sigma = sigma_shortcut(M, scale, uniform_k, a)
+    done, sigma = sigma_shortcut(M, scale, g.uniform_k, a)
     if done:
         return sigma
     # sigma^2 = lambda_max(S M^-1 (K G^T)^T (K G^T) M^-1 S): the columns of K G^T M^-1 S.
@@ -525,12 +636,13 @@ def state_sigma(G, M, L, scale, uniform_k, work):
 
 # --------------------------------------------------------------------- the 1-D inner problem
 @_jit
-def line_rows(code, contact, kind, ra, rb, rc, rnorm, t0, e, coef):
+def line_rows(code, rows, t0, e, coef):
     """The rows that apply in state ``code``, restricted to the line ``t0 + e y``.
 
     Row k of ``coef`` (r, 6) receives ``(alpha, beta, c, A, B, C)`` with the row's distance
     ``alpha + beta y - c sqrt(A y^2 + 2 B y + C)``. Returns how many rows apply.
     """
+    contact, kind, ra, rb, rc, rnorm = rows
     nr = 0
     for r in range(contact.shape[0]):
         i = contact[r]
@@ -617,7 +729,7 @@ def _limits(coef, nr):
 def _grid(coef, nr, lo, hi, points, st):
     """Evaluate f on ``points`` points of [lo, hi]; the bracket of the maximiser and bounds.
 
-    ``st`` (11,) receives ``lo, hi, flo, glo, fhi, ghi, klo, khi, lb, y, ub``.
+    ``st`` (11,) receives the search state (indices :data:`LO` ... :data:`UB`).
     """
     P = max(points, 2)
     j = P
@@ -646,25 +758,25 @@ def _grid(coef, nr, lo, hi, points, st):
     if j == P:
         yl, fl, gl, kl = yprev, fprev, gprev, kprev
         yh, fh, gh, kh = yprev, fprev, gprev, kprev
-    st[0], st[1], st[2], st[3], st[4], st[5] = yl, yh, fl, gl, fh, gh
-    st[6], st[7], st[8], st[9] = kl, kh, lb, yb
+    st[LO], st[HI], st[FLO], st[GLO], st[FHI], st[GHI] = yl, yh, fl, gl, fh, gh
+    st[KLO], st[KHI], st[LB], st[Y] = kl, kh, lb, yb
     if j == 0:
-        st[10] = f0
+        st[UB] = f0
     elif j == P:
-        st[10] = flast
+        st[UB] = flast
     else:
         yx = (fh - fl + gl * yl - gh * yh) / (gl - gh)
         ux = fl + gl * (yx - yl)
-        st[10] = max(ux, lb) if math.isfinite(ux) else np.inf
+        st[UB] = max(ux, lb) if math.isfinite(ux) else np.inf
 
 
 @_jit
 def _pair_newton(coef, nr, st):
     """Newton on the crossing of the rows active at both ends of the bracket (see
     :func:`robustness.inner._pair_newton`); updates the bounds in ``st``."""
-    lo, hi = st[0], st[1]
-    k0, k1 = int(st[6]), int(st[7])
-    y = (st[4] - st[2] + st[3] * lo - st[5] * hi) / (st[3] - st[5])
+    lo, hi = st[LO], st[HI]
+    k0, k1 = int(st[KLO]), int(st[KHI])
+    y = (st[FHI] - st[FLO] + st[GLO] * lo - st[GHI] * hi) / (st[GLO] - st[GHI])
     if not math.isfinite(y):
         y = 0.5 * (lo + hi)
     y = min(max(y, lo), hi)
@@ -682,12 +794,12 @@ def _pair_newton(coef, nr, st):
     v0, g0 = _row(coef, k0, y)
     v1, g1 = _row(coef, k1, y)
     f, _, _ = _f(coef, nr, y)
-    if f > st[8]:
-        st[8], st[9] = f, y
+    if f > st[LB]:
+        st[LB], st[Y] = f, y
     if g0 >= 0.0 and g1 <= 0.0 and g0 > g1:
         ub = v0 + g0 * (v1 - v0) / (g0 - g1)
         if math.isfinite(ub):
-            st[10] = min(st[10], max(ub, st[8]))
+            st[UB] = min(st[UB], max(ub, st[LB]))
 
 
 @_jit
@@ -700,49 +812,49 @@ def _peak(coef, nr, k, st):
     D = max(C - B * B / A, 0.0)
     yp = be * math.sqrt(D) / (math.sqrt(A) * math.sqrt(grow2)) - B / A
     val = al + be * yp - c * math.sqrt(max(A * yp * yp + 2.0 * B * yp + C, 0.0))
-    st[10] = min(st[10], max(val, st[8]))
-    yc = min(max(yp, st[0]), st[1])
+    st[UB] = min(st[UB], max(val, st[LB]))
+    yc = min(max(yp, st[LO]), st[HI])
     f, _, _ = _f(coef, nr, yc)
-    if f > st[8]:
-        st[8], st[9] = f, yc
+    if f > st[LB]:
+        st[LB], st[Y] = f, yc
 
 
 @_jit
 def _refine(coef, nr, st, atol):
     """Shrink the bracket until ``ub - lb <= atol`` (see :func:`robustness.inner.refine`)."""
-    if st[10] - st[8] <= atol:
+    if st[UB] - st[LB] <= atol:
         return
-    if st[1] > st[0]:
-        lb, yb, ub = st[8], st[9], st[10]
-        _grid(coef, nr, st[0], st[1], LINE_ZOOM_POINTS, st)
-        if lb > st[8]:
-            st[8], st[9] = lb, yb
-        st[10] = max(min(st[10], ub), st[8])
+    if st[HI] > st[LO]:
+        lb, yb, ub = st[LB], st[Y], st[UB]
+        _grid(coef, nr, st[LO], st[HI], LINE_ZOOM_POINTS, st)
+        if lb > st[LB]:
+            st[LB], st[Y] = lb, yb
+        st[UB] = max(min(st[UB], ub), st[LB])
     _pair_newton(coef, nr, st)
-    if st[10] - st[8] <= atol:
+    if st[UB] - st[LB] <= atol:
         return
-    _peak(coef, nr, int(st[6]), st)
-    _peak(coef, nr, int(st[7]), st)
-    width = st[1] - st[0]
+    _peak(coef, nr, int(st[KLO]), st)
+    _peak(coef, nr, int(st[KHI]), st)
+    width = st[HI] - st[LO]
     cut_ok = True
     for _ in range(MAX_BRACKET_ITERATIONS):
-        if st[10] - st[8] <= atol:
+        if st[UB] - st[LB] <= atol:
             return
-        lo, hi, flo, glo, fhi, ghi = st[0], st[1], st[2], st[3], st[4], st[5]
+        lo, hi, flo, glo, fhi, ghi = st[LO], st[HI], st[FLO], st[GLO], st[FHI], st[GHI]
         yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
         y = yx if (cut_ok and math.isfinite(yx) and lo < yx < hi) else 0.5 * (lo + hi)
         f, g, k = _f(coef, nr, y)
-        if f > st[8]:
-            st[8], st[9] = f, y
+        if f > st[LB]:
+            st[LB], st[Y] = f, y
         if g > 0.0:
-            st[0], st[2], st[3], st[6] = y, f, g, k
+            st[LO], st[FLO], st[GLO], st[KLO] = y, f, g, k
         else:
-            st[1], st[4], st[5], st[7] = y, f, g, k
-        lo, hi, flo, glo, fhi, ghi = st[0], st[1], st[2], st[3], st[4], st[5]
+            st[HI], st[FHI], st[GHI], st[KHI] = y, f, g, k
+        lo, hi, flo, glo, fhi, ghi = st[LO], st[HI], st[FLO], st[GLO], st[FHI], st[GHI]
         yx = (fhi - flo + glo * lo - ghi * hi) / (glo - ghi)
         ux = flo + glo * (yx - lo)
-        ux = max(ux, st[8]) if math.isfinite(ux) else np.inf
-        st[10] = f if g == 0.0 else min(st[10], ux)
+        ux = max(ux, st[LB]) if math.isfinite(ux) else np.inf
+        st[UB] = f if g == 0.0 else min(st[UB], ux)
         new_width = hi - lo
         cut_ok = new_width <= SHRINK_FOR_CUT * width
         width = new_width
@@ -761,80 +873,51 @@ def line_max(coef, nr, atol):
     st = np.empty(11)
     _grid(coef, nr, lo, hi, LINE_BOUND_POINTS, st)
     _refine(coef, nr, st, atol)
-    return OK, st[8], st[9], max(st[10] - st[8], 0.0)
+    return OK, st[LB], st[Y], max(st[UB] - st[LB], 0.0)
 
 
 # --------------------------------------------------------------------------- PCR and PGR
 @_jit
-def pcr_state(code, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
+def pcr_state(code, grasp, atol):
     """One state's maps and inner problem: ``(status, sigma, m, value, y, t0, e)``.
 
-    ``status`` is ``SINGULAR`` when eq. 12 fails (then sigma is NaN), ``UNBOUNDED`` when no
-    constraint bounds the internal force.
+    ``grasp`` is :func:`packed`; ``status`` is ``SINGULAR`` when eq. 12 fails (then sigma is
+    NaN), ``UNBOUNDED`` when no constraint bounds the internal force.
     """
-    n3 = G.shape[1]
-    M = np.empty((6, 6))
-    L = np.empty((6, 6))
-    t0 = np.empty(n3)
-    e = np.empty(n3)
-    work = np.empty((4, max(n3, PACKED)))
-    status, m = state_line(code, T, G, ks, J, rq, w, M, L, t0, e, work)
+    g = unpacked(grasp)
+    sc = line_scratch(g.G.shape[1], g.rows.contact.shape[0])
+    status, m = state_line(code, g, sc.M, sc.L, sc.t0, sc.e, sc.work)
     if status != OK:
-        return SINGULAR, np.nan, 0, np.nan, 0.0, t0, e
-    sigma = state_sigma(G, M, L, scale, uniform_k, work)
+        return SINGULAR, np.nan, 0, np.nan, 0.0, sc.t0, sc.e
+    sigma = state_sigma(g, sc.M, sc.L, sc.work)
     if not math.isfinite(sigma):
-        return SINGULAR, sigma, m, np.nan, 0.0, t0, e
-    coef = np.empty((contact.shape[0], 6))
-    nr = line_rows(code, contact, kind, ra, rb, rc, rnorm, t0, e, coef)
-    status, value, y, _ = line_max(coef, nr, atol)
-    return status, sigma, m, value, y, t0, e
+        return SINGULAR, sigma, m, np.nan, 0.0, sc.t0, sc.e
+    nr = line_rows(code, g.rows, sc.t0, sc.e, sc.coef)
+    status, value, y, _ = line_max(sc.coef, nr, atol)
+    return status, sigma, m, value, y, sc.t0, sc.e
 
 
 @_jit
-def _exact(code, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol, ub, best, scr):
+def _exact(code, g, atol, ub, best, sc):
     """Eq. 12, sigma and (if the bound ``ub / sigma`` can beat ``best``) the inner problem of
-    one state. Returns ``(stage, value, sigma, y)``: stage 0 infeasible, 1 pruned, 2 solved."""
-    M, L, t0, e, work, coef = scr
-    state_line(code, T, G, ks, J, rq, w, M, L, t0, e, work)
-    sigma = state_sigma(G, M, L, scale, uniform_k, work)
+    one state (``sc`` a :class:`LineScratch`). Returns ``(stage, value, sigma, y)``: stage 0
+    infeasible, 1 pruned, 2 solved."""
+    state_line(code, g, sc.M, sc.L, sc.t0, sc.e, sc.work)
+    sigma = state_sigma(g, sc.M, sc.L, sc.work)
     if not math.isfinite(sigma):
         return 0, -np.inf, sigma, 0.0
     if not ub / sigma > best:
         return 1, -np.inf, sigma, 0.0
-    nr = line_rows(code, contact, kind, ra, rb, rc, rnorm, t0, e, coef)
-    _, value, y, _ = line_max(coef, nr, atol)
+    nr = line_rows(code, g.rows, sc.t0, sc.e, sc.coef)
+    _, value, y, _ = line_max(sc.coef, nr, atol)
     return 2, value / sigma, sigma, y
 
 
 @_jit
-def pgr_chunk(
-    codes,
-    ub_state,
-    ub_edge,
-    sig_lb,
-    best_in,
-    T,
-    G,
-    ks,
-    J,
-    rq,
-    w,
-    scale,
-    uniform_k,
-    contact,
-    kind,
-    ra,
-    rb,
-    rc,
-    rnorm,
-    atol,
-    crow,
-    ccount,
-    slope,
-    off,
-):
+def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
     """The PGR branch-and-bound over states (rows of ``codes``) with bounds ``ub_state``, in an
-    order in which ``ub_edge >= ub_state`` does not increase (buckets of bounds).
+    order in which ``ub_edge >= ub_state`` does not increase (buckets of bounds); ``g`` a
+    :class:`Grasp`, ``cert`` its :class:`NormalCert`.
 
     Bounding stage: while ``ub_edge`` beats the incumbent, every state whose ``ub_state`` does
     is tested by :func:`normals_below`, and if it passes its line is bounded on a grid (with
@@ -847,17 +930,7 @@ def pgr_chunk(
     decided, that passed it, and whose inner problem was solved.
     """
     S = codes.shape[0]
-    n3 = G.shape[1]
-    scr = (
-        np.empty((6, 6)),
-        np.empty((6, 6)),
-        np.empty(n3),
-        np.empty(n3),
-        np.empty((4, max(n3, PACKED))),
-        np.empty((contact.shape[0], 6)),
-    )
-    M, L, t0, e, work, coef = scr
-    grasp = (T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm)
+    sc = line_scratch(g.G.shape[1], g.rows.contact.shape[0])
     st = np.empty(11)
     ratio_lb = np.full(S, -np.inf)
     ratio_ub = np.full(S, -np.inf)
@@ -873,23 +946,23 @@ def pgr_chunk(
         count = s + 1
         if not ub_state[s] > best:
             continue
-        if not _factor(codes[s], T, J, rq, ks, w, M, L, work):
+        if not _factor(codes[s], g, sc.M, sc.L, sc.work):
             done[s] = True  # no Cholesky factor: eq. 12 fails
             checked += 1
             continue
-        if best >= 0.0 and normals_below(codes[s], G, work, best * sig_lb[s], crow, ccount, slope, off):
+        if best >= 0.0 and normals_below(codes[s], g.G, sc.work, best * sig_lb[s], cert):
             done[s] = True  # its value cannot beat the incumbent (d_min <= best sigma_lb)
             continue
-        state_line(codes[s], T, G, ks, J, rq, w, M, L, t0, e, work)
-        nr = line_rows(codes[s], contact, kind, ra, rb, rc, rnorm, t0, e, coef)
-        lo, hi, ok = _limits(coef, nr)
+        state_line(codes[s], g, sc.M, sc.L, sc.t0, sc.e, sc.work)
+        nr = line_rows(codes[s], g.rows, sc.t0, sc.e, sc.coef)
+        lo, hi, ok = _limits(sc.coef, nr)
         if not ok:
             return UNBOUNDED, best_in, -1, 0, 0, 0
-        _grid(coef, nr, lo, hi, LINE_BOUND_POINTS, st)
-        ubs[s] = st[10]
-        ratio_lb[s] = st[8] / sig_lb[s]
+        _grid(sc.coef, nr, lo, hi, LINE_BOUND_POINTS, st)
+        ubs[s] = st[UB]
+        ratio_lb[s] = st[LB] / sig_lb[s]
         # sigma >= sig_lb bounds the ratio above only for a non-negative numerator.
-        ratio_ub[s] = min(st[10] / sig_lb[s] if st[10] >= 0.0 else 0.0, ub_state[s])
+        ratio_ub[s] = min(st[UB] / sig_lb[s] if st[UB] >= 0.0 else 0.0, ub_state[s])
         if ratio_lb[s] > block_best:
             block_best, block_idx = ratio_lb[s], s
         graded += 1
@@ -898,7 +971,7 @@ def pgr_chunk(
             block_best, block_idx = -np.inf, -1
             if ratio_ub[k] > best and not done[k]:
                 done[k] = True
-                stage, value, _, _ = _exact(codes[k], *grasp, atol, ubs[k], best, scr)
+                stage, value, _, _ = _exact(codes[k], g, atol, ubs[k], best, sc)
                 checked += 1
                 feasible += stage > 0
                 solved += stage == 2
@@ -912,7 +985,7 @@ def pgr_chunk(
         if done[k]:
             continue
         done[k] = True
-        stage, value, _, _ = _exact(codes[k], *grasp, atol, ubs[k], best, scr)
+        stage, value, _, _ = _exact(codes[k], g, atol, ubs[k], best, sc)
         checked += 1
         feasible += stage > 0
         solved += stage == 2
@@ -975,7 +1048,7 @@ def state_bounds(D, T):
 
 
 @_jit
-def distances(p, code, contact, kind, ra, rb, rc, rnorm, max_kind):
+def distances(p, code, rows, max_kind):
     """Distances of contact-frame forces ``p`` (n, 3) to their constraints, from the rows.
 
     Entry (i, k) of the result (n, 3) is the smallest row of kind ``k <= max_kind`` of contact
@@ -983,6 +1056,7 @@ def distances(p, code, contact, kind, ra, rb, rc, rnorm, max_kind):
     :func:`robustness.distances.constraint_distances` gives it. Also returns the smallest
     entry and its flat index ``3 i + k`` (the first one on ties; ``(inf, -1)`` if none).
     """
+    contact, kind, ra, rb, rc, rnorm = rows
     n = p.shape[0]
     d = np.full((n, 3), np.nan)
     for r in range(contact.shape[0]):
@@ -1126,8 +1200,17 @@ def bucket_order(ub, rmin, best_in, tiny, n):
 
 
 @_jit
-def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
-    """The whole PGR branch-and-bound of a compiled grasp after :func:`state_bounds`.
+def normal_cert(rows, n):
+    """The :class:`NormalCert` of a grasp of ``n`` contacts and constraint rows ``rows``."""
+    slope, off, usable = normal_rows(rows)
+    crow, ccount = contact_rows(rows[0], rows[1], usable, n)
+    return NormalCert(crow, ccount, slope, off)
+
+
+@_jit
+def pgr_search(ub, rmin, best_in, tiny, grasp, atol):
+    """The whole PGR branch-and-bound of a compiled grasp (``grasp`` is :func:`packed`) after
+    :func:`state_bounds`.
 
     The states whose bound ``ub`` beats ``best_in`` go through :func:`pgr_chunk` by buckets of
     ``ub`` (best first, :func:`bucket_order`), with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
@@ -1136,37 +1219,12 @@ def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, co
     beats ``best_in`` (else an empty array) and its value, and the counters of
     :func:`pgr_chunk`.
     """
-    n = G.shape[1] // 3
+    g = unpacked(grasp)
+    n = g.G.shape[1] // 3
     codes, ubs, edge, sig_lb = bucket_order(ub, rmin, best_in, tiny, n)
     if codes.shape[0] == 0:
         return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0
-    slope, off, usable = normal_rows(kind, ra, rb, rc, rnorm)
-    crow, ccount = contact_rows(contact, kind, usable, n)
-    status, best, idx, checked, feasible, solved = pgr_chunk(
-        codes,
-        ubs,
-        edge,
-        sig_lb,
-        best_in,
-        T,
-        G,
-        ks,
-        J,
-        rq,
-        w,
-        scale,
-        uniform_k,
-        contact,
-        kind,
-        ra,
-        rb,
-        rc,
-        rnorm,
-        atol,
-        crow,
-        ccount,
-        slope,
-        off,
-    )
+    cert = normal_cert(g.rows, n)
+    status, best, idx, checked, feasible, solved = pgr_chunk(codes, ubs, edge, sig_lb, best_in, g, atol, cert)
     code = codes[idx].copy() if idx >= 0 else np.empty(0, dtype=np.int8)
     return status, best, code, checked, feasible, solved

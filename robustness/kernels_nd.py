@@ -25,6 +25,7 @@ large grasps).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,15 +33,17 @@ from .jit import inline as _inline
 from .jit import jit as _jit
 from .kernels import (
     OK,
+    PRUNED,
     SINGULAR,
     UNBOUNDED,
+    UNSETTLED,
     _cho_solve,
     _cholesky,
     _weights,
-    contact_rows,
     largest_singular,
-    normal_rows,
+    normal_cert,
     sigma_shortcut,
+    unpacked,
 )
 from .tolerances import (
     BASES,
@@ -59,10 +62,27 @@ __all__ = ["QMAX", "joint_tables", "state_nd", "visiting_order", "scan"]
 QMAX = 3
 """Most controllable joints these kernels take (the linear programs have ``q + 1 <= 4`` unknowns) [-]."""
 
-# Status of the inner problem beyond kernels.OK / UNBOUNDED.
-PRUNED, UNSETTLED = 3, 4
 # Status of the linear program.
 _LP_OPT, _LP_ABOVE, _LP_RAY, _LP_STALL = 0, 1, 2, 3
+
+
+class Factor(NamedTuple):
+    """What :func:`_factor_arrays` computes of one state, with q joints (scratch of the search)."""
+
+    wts: np.ndarray  # (3n,) the stiffness diagonal of K_s(C) [N/m]
+    M: np.ndarray  # (6, 6) G K G^T
+    L: np.ndarray  # (6, 6) its Cholesky factor
+    GKJ: np.ndarray  # (6, q) G K_s J
+    P: np.ndarray  # (6, q) G K_s J N^-1 (zero with rigid joints)
+    x1: np.ndarray  # (6,) M^-1 w
+    X: np.ndarray  # (q, 6) M^-1 G K_s J, by columns
+    PX: np.ndarray  # (q, q) P^T X
+    px1: np.ndarray  # (q,) P^T x1
+    N: np.ndarray  # (q, q) J^T K_s J + R_q
+    Ninv: np.ndarray  # (q, q) its inverse
+    rhs: np.ndarray  # (6,) scratch
+    W: np.ndarray  # (4, 5) scratch of _inverse
+    C: np.ndarray  # (q, q) N^-1 R_q (in _basis)
 
 
 # ----------------------------------------------------------------------------- state maps
@@ -87,12 +107,11 @@ def joint_tables(G, ks, J):
 
 
 @_jit
-def _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
-    """:func:`_factor_arrays` with the scratch tuple of :func:`_scratch_nd`."""
-    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm = sc[:13]
-    TT = state_tables(T, TQ)
+def _factor_nd(code, g, f):
+    """:func:`_factor_arrays` of one state into the :class:`Factor` f, from scratch."""
+    TT = state_tables(g.T, g.TQ)
     partial = np.zeros((code.shape[0] + 1, TT.shape[2]))
-    return _factor_arrays(code, TT, 0, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm)
+    return _factor_arrays(code, TT, 0, partial, g, f)
 
 
 @_jit
@@ -107,10 +126,10 @@ def state_tables(T, TQ):
 
 
 @_jit
-def _factor_arrays(code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm):
+def _factor_arrays(code, TT, level, partial, g, f):
     """Eq. 5 of one state up to the solves, with ``q`` joints (see :func:`robustness.kernels._factor`).
 
-    Into the scratch ``sc``: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
+    Into the :class:`Factor` f: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
     factor (L), ``G K_s J`` (GKJ, 6 x q), ``P = G K_s J N^-1`` (zero with rigid joints), ``x1 =
     M^-1 w``, ``X = M^-1 G K_s J`` (q x 6), ``P^T x1`` and ``P^T X``, so that for every
     direction a (``g_a`` the column of G, ``J_a`` the row of J)
@@ -125,6 +144,9 @@ def _factor_arrays(code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P
 
     Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails).
     """
+    Rq, rigid, ks, w = g.Rq, g.rigid, g.ks, g.w
+    wts, M, L, GKJ, P, x1 = f.wts, f.M, f.L, f.GKJ, f.P, f.x1
+    X, PX, px1, Nm, Ninv, rhs, Wsm = f.X, f.PX, f.px1, f.N, f.Ninv, f.rhs, f.W
     n = code.shape[0]
     q = GKJ.shape[1]
     PT = TT.shape[2]
@@ -190,11 +212,13 @@ def _factor_arrays(code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P
 
 
 @_jit
-def _generators(code, G, J, wts, x1, X, PX, px1, t0, F):
+def _generators(code, g, f, t0, F):
     """After :func:`_factor_nd`: ``t0`` (3n,) and the generators F (3n, q) of ``F_a`` (only the
     first q columns of F are written), from the arrays :func:`_factor_arrays` filled:
     ``t0[a] = -wts[a] (g_a . x1 - J_a . P^T x1)`` and
     ``F[a, j] = wts[a] (J_aj - g_a . X_j + J_a . (P^T X)_j)``; zero for detached contacts."""
+    G, J = g.G, g.J
+    wts, x1, X, PX, px1 = f.wts, f.x1, f.X, f.PX, f.px1
     q = J.shape[1]
     for i in range(code.shape[0]):
         for k in range(3):
@@ -241,7 +265,7 @@ def _orthonormalise(V, k):
 
 
 @_jit
-def _basis(J, Rq, rigid, sc, E, F, tmp):
+def _basis(g, f, E, F, tmp):
     """An orthonormal basis E (3n, q) of ``F_a`` from the generators F of :func:`_generators`
     (overwritten); returns ``m = dim F_a``.
 
@@ -250,13 +274,14 @@ def _basis(J, Rq, rigid, sc, E, F, tmp):
     with column pivoting, orthogonalised twice) while that norm exceeds :data:`RANK_RTOL` times the
     Frobenius norm of ``K J``, scaled back to ``K J``'s columns.
     """
-    wts, GKJ, Ninv = sc[0], sc[3], sc[10]
+    J, Rq, rigid = g.J, g.Rq, g.rigid
+    wts, GKJ, Ninv = f.wts, f.GKJ, f.Ninv
     n3 = E.shape[0]
     q = GKJ.shape[1]
     ref = 0.0
     # to the columns of eq. 8: F C and K J = K_s J C, C = N^-1 R_q (identity with rigid joints)
     if not rigid:
-        Cq = sc[13]
+        Cq = f.C
         for j in range(q):
             for m in range(q):
                 s = 0.0
@@ -314,13 +339,14 @@ def _basis(J, Rq, rigid, sc, E, F, tmp):
 
 
 @_jit
-def _sigma_nd(G, J, scale, uniform_k, sc):
+def _sigma_nd(g, f):
     """Eq. 12 and ``sigma_max(G_K^R diag(s))`` after :func:`_factor_nd` (as
     :func:`robustness.kernels.state_sigma`); NaN where eq. 12 fails."""
-    wts, M, L, GKJ, P = sc[:5]
+    G, J, scale = g.G, g.J, g.scale
+    wts, M, L, GKJ, P = f.wts, f.M, f.L, f.GKJ, f.P
     q = GKJ.shape[1]
     a6 = np.empty((6, 6))
-    done, sigma = sigma_shortcut(M, scale, uniform_k, a6)
+    done, sigma = sigma_shortcut(M, scale, g.uniform_k, a6)
     if done:
         return sigma
     n3 = G.shape[1]
@@ -348,8 +374,8 @@ def _sigma_nd(G, J, scale, uniform_k, sc):
 
 
 def _scratch_nd(n3, q):
-    """Scratch arrays of :func:`_factor_nd` (a tuple, in its order)."""
-    return (
+    """A :class:`Factor` for 3n = ``n3`` directions and q joints."""
+    return Factor(
         np.empty(n3),
         np.empty((6, 6)),
         np.empty((6, 6)),
@@ -560,11 +586,12 @@ _lp_scratch = _jit(_lp_scratch)
 
 # --------------------------------------------------------------- the inner problem in R^m
 @_jit
-def plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows):
+def plane_rows(code, constraints, t0, E, m, rows):
     """The rows that apply in state ``code`` as functions of ``y`` (m,): row k's distance is
     ``al + be . y - c ||T0 + TE y||`` (``c = 0``: linear). ``rows = (al, be, c, T0, TE)`` of
     shapes (r,), (r, 3), (r,), (r, 3), (r, 3, 3); the norm's unused components are zero.
-    Returns how many rows apply."""
+    ``constraints`` are the grasp's :class:`robustness.kernels.Rows`. Returns how many rows apply."""
+    contact, kind, ra, rb, rc, rnorm = constraints
     al, be, cc, T0, TE = rows
     nr = 0
     for r in range(contact.shape[0]):
@@ -747,36 +774,41 @@ _state_scratch = _jit(_state_scratch)
 
 
 @_jit
-def state_nd(code, T, TQ, G, ks, J, Rq, rigid, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
-    """One state's maps and inner problem: ``(status, sigma, m, value, y, t0, E)``, y (3,) and
-    E (3n, 3) padded with zeros beyond m. ``status``: ``SINGULAR`` (eq. 12 fails), ``OK``,
-    ``UNBOUNDED`` or ``UNSETTLED`` (value is then only a lower bound)."""
-    n3 = G.shape[1]
-    q = J.shape[1]
-    sc = _scratch_nd(n3, q)
-    rows, work, F, tmp = _state_scratch(n3, q, contact.shape[0])
+def state_nd(code, grasp, atol):
+    """One state's maps and inner problem (``grasp``: :func:`robustness.kernels.packed`):
+    ``(status, sigma, m, value, y, t0, E)``, y (3,) and E (3n, 3) padded with zeros beyond m.
+    ``status``: ``SINGULAR`` (eq. 12 fails), ``OK``, ``UNBOUNDED`` or ``UNSETTLED`` (value is
+    then only a lower bound)."""
+    g = unpacked(grasp)
+    n3 = g.G.shape[1]
+    q = g.J.shape[1]
+    f = _scratch_nd(n3, q)
+    rows, work, F, tmp = _state_scratch(n3, q, g.rows.contact.shape[0])
     t0 = np.zeros(n3)
     E = np.zeros((n3, 3))
     y = np.zeros(3)
-    if not _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
+    if not _factor_nd(code, g, f):
         return SINGULAR, np.nan, 0, np.nan, y, t0, E
-    _generators(code, G, J, sc[0], sc[5], sc[6], sc[7], sc[8], t0, F)
-    m = _basis(J, Rq, rigid, sc, E, F, tmp)
-    sigma = _sigma_nd(G, J, scale, uniform_k, sc)
+    _generators(code, g, f, t0, F)
+    m = _basis(g, f, E, F, tmp)
+    sigma = _sigma_nd(g, f)
     if not math.isfinite(sigma):
         return SINGULAR, sigma, m, np.nan, y, t0, E
-    nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
+    nr = plane_rows(code, g.rows, t0, E, m, rows)
     status, lb, _ = plane_max(rows, nr, m, -np.inf, atol, y, work)
     return status, sigma, m, lb, y, t0, E
 
 
 @_jit
-def _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos):
+def _normal_program(code, Gn, Jn, f, cert, An, bn, rowid, pos):
     """After :func:`_factor_nd`: the rows ``s <= An_j . y + bn_j`` of the normal-component
     program of :func:`_normals_below_nd` (``rowid``: their constraint rows; ``pos``: the inverse
     map, -1 for rows that do not apply), from the normal columns ``Gn`` (n, 6) of G and rows
     ``Jn`` (n, q) of J (as :func:`_generators`) and the rows of :func:`contact_rows`. Returns how
-    many rows."""
+    many rows (``f`` the state's :class:`Factor`, ``cert`` the grasp's
+    :class:`robustness.kernels.NormalCert`)."""
+    wts, x1, X, PX, px1 = f.wts, f.x1, f.X, f.PX, f.px1
+    crow, ccount, slope, off = cert
     q = Jn.shape[1]
     pos[:] = -1
     g0 = g1 = g2 = 0.0
@@ -1064,34 +1096,11 @@ def visiting_order(ub, best_in, n):
 
 
 @_jit
-def scan(
-    order,
-    ranges,
-    shared,
-    ub,
-    rmin,
-    tiny,
-    T,
-    TQ,
-    G,
-    ks,
-    J,
-    Rq,
-    rigid,
-    w,
-    scale,
-    uniform_k,
-    contact,
-    kind,
-    ra,
-    rb,
-    rc,
-    rnorm,
-    atol,
-):
+def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     """The PGR branch-and-bound of a grasp with 2 or 3 joints after
     :func:`robustness.kernels.state_bounds`, over the states ``order[lo:hi]`` for each row
-    ``(lo, hi)`` of ``ranges`` (``order`` from :func:`visiting_order`).
+    ``(lo, hi)`` of ``ranges`` (``order`` from :func:`visiting_order`; ``grasp``:
+    :func:`robustness.kernels.packed`).
 
     ``shared[0]`` is the incumbent: read at the start of every range and raised whenever this
     scan beats it, so that scans of other ranges running at the same time (the kernel releases
@@ -1108,21 +1117,22 @@ def scan(
     :func:`robustness.kernels.pgr_chunk`; the codes (u, n) of the states whose inner problem
     the planes did not settle (the caller must solve them otherwise).
     """
+    g = unpacked(grasp)
+    G, J, contact = g.G, g.J, g.rows.contact
     n3 = G.shape[1]
     n = n3 // 3
     q = J.shape[1]
     S = order.shape[0]
-    sc = _scratch_nd(n3, q)
+    f = _scratch_nd(n3, q)
     rows, work, _, tmp = _state_scratch(n3, q, contact.shape[0])
     Ws, B, Bt, lam, rhs = work[2]
-    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, Wsm = sc[:13]
     Gn = np.ascontiguousarray(G[:, 2::3].T)
     Jn = np.ascontiguousarray(J[2::3, :])
-    TT = state_tables(T, TQ)
+    TT = state_tables(g.T, g.TQ)
     partial = np.zeros((n + 1, TT.shape[2]))
     R = contact.shape[0]
-    slope, off, usable = normal_rows(kind, ra, rb, rc, rnorm)
-    crow, ccount = contact_rows(contact, kind, usable, n)
+    cert = normal_cert(g.rows, n)
+    slope = cert.slope
     An = np.zeros((R, 3))
     bn = np.zeros(R)
     rowid = np.zeros(R, dtype=np.int64)
@@ -1158,33 +1168,31 @@ def scan(
                 v //= 3
             level = min(level, stale)
             stale = n
-            if not _factor_arrays(
-                code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, Wsm
-            ):
+            if not _factor_arrays(code, TT, level, partial, g, f):
                 checked += 1  # no Cholesky factor: eq. 12 fails
                 continue
             sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
             if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
-                nn = _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos)
+                nn = _normal_program(code, Gn, Jn, f, cert, An, bn, rowid, pos)
                 if _normals_below_nd(
                     An, bn, nn, q, rowid, pos, bases, contact, slope, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs
                 ):
                     continue
-            _generators(code, G, J, wts, x1, X, PX, px1, t0, Fp)
+            _generators(code, g, f, t0, Fp)
             if best >= 0.0:  # every constraint, linearised along the axes, on t0 + span of the generators
-                nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, Fp, q, rows)
+                nr = plane_rows(code, g.rows, t0, Fp, q, rows)
                 status, _, _ = plane_max(rows, nr, q, best * sig_lb, atol, y, work, True, PRE_ROUNDS)
                 if status == PRUNED:
                     continue
-            m = _basis(J, Rq, rigid, sc, E, Fp, tmp)
-            sigma = _sigma_nd(G, J, scale, uniform_k, sc)
+            m = _basis(g, f, E, Fp, tmp)
+            sigma = _sigma_nd(g, f)
             checked += 1
             if not math.isfinite(sigma):
                 continue
             feasible += 1
             if not ub[s] * sig_lb / sigma > best:
                 continue  # the caps bound D(C) / sigma with the exact sigma
-            nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
+            nr = plane_rows(code, g.rows, t0, E, m, rows)
             floor = best * sigma if best > -np.inf else -np.inf
             status, lb, _ = plane_max(rows, nr, m, floor, atol, y, work)
             solved += 1

@@ -73,8 +73,8 @@ def _distances(model: GraspModel, p: np.ndarray, codes: np.ndarray, max_kind: in
     """Distances (n, 3) of contact-frame forces p (n, 3) in state ``codes`` to the constraints
     of kinds up to ``max_kind`` (1: unilateral and friction, as CR; 2: with the force limits),
     their minimum and the binding constraint (:func:`robustness.kernels.distances`)."""
-    rows = model.kernel_args[-6:]
-    d, d_min, flat = kernels.distances(np.ascontiguousarray(p), np.asarray(codes, dtype=np.int8), *rows, max_kind)
+    rows = model.kernel_data[-1]
+    d, d_min, flat = kernels.distances(np.ascontiguousarray(p), np.asarray(codes, dtype=np.int8), rows, max_kind)
     if flat < 0:
         return d, math.inf, None
     i, k = divmod(flat, 3)
@@ -162,7 +162,7 @@ def _result_for_state(
 
 def _check_bounded(status: int) -> None:
     if status == kernels.UNBOUNDED:
-        raise SolverError("inner problem unbounded: no force limit bounds the internal force")
+        raise SolverError(kernels.Status.UNBOUNDED.message)
 
 
 def _need_max_force(model: GraspModel, who: str) -> None:
@@ -311,7 +311,7 @@ def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) 
     order, lead = kernels_nd.visiting_order(ub, floor, model.n)
     S = order.shape[0]
     shared = np.array([floor])
-    args = (ub, rmin, TINY, *model.kernel_args, INNER_ATOL)
+    args = (ub, rmin, TINY, model.kernel_data, INNER_ATOL)
     parts = [kernels_nd.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
     starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
     ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1) if starts.size else None
@@ -386,7 +386,7 @@ class _Search:
                 status, best, code, checked, feasible, solved, unsettled = _scan_nd(self.model, ub, rmin, floor)
             else:
                 status, best, code, checked, feasible, solved = kernels.pgr_search(
-                    ub, rmin, floor, TINY, *self.model.kernel_args, INNER_ATOL
+                    ub, rmin, floor, TINY, self.model.kernel_data, INNER_ATOL
                 )
             _check_bounded(status)
             self.checked += checked

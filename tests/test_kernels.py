@@ -22,10 +22,8 @@ def test_normals_below_is_sound(seed, rigid, model):
     state's exact max_y d_min is at most tau; and it does discard states."""
     g = random_grasp(seed, 6, q=1, rigid=rigid, shape="box" if seed % 2 else "sphere")
     gm = GraspModel(rb.GraspSnapshot(**g.kwargs(), friction_model=model))
-    T, G, ks, J, rq, w, *_ = gm.kernel_args
-    contact, kind, ra, rb_, rc, rnorm = gm.kernel_args[-6:]
-    slope, off, usable = kernels.normal_rows(kind, ra, rb_, rc, rnorm)
-    crow, ccount = kernels.contact_rows(contact, kind, usable, gm.n)
+    g = gm.kernel_grasp
+    cert = kernels.normal_cert(g.rows, gm.n)
     M, L = np.empty((6, 6)), np.empty((6, 6))
     work = np.empty((4, max(3 * gm.n, kernels.PACKED)))
     rng = np.random.default_rng(seed)
@@ -35,9 +33,9 @@ def test_normals_below_is_sound(seed, rigid, model):
         status, _, _, value, *_ = gm.solve_state(code)
         if status != kernels.OK:
             continue
-        assert kernels._factor(code, T, J, rq, ks, w, M, L, work)
+        assert kernels._factor(code, g, M, L, work)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
-            if kernels.normals_below(code, G, work, tau, crow, ccount, slope, off):
+            if kernels.normals_below(code, g.G, work, tau, cert):
                 assert value <= tau + CERT_ATOL
                 pruned += 1
             else:

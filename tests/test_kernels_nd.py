@@ -116,14 +116,11 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
     """Whenever the normal-component program says a state cannot reach tau, its exact
     max_y d_min is at most tau; and it does discard some states (it is not vacuous)."""
     gm = _model(seed, n, q, rigid, model, scale)
-    T, TQ, G, ks, J, Rq, rigid_, w, *_ = gm.kernel_args
-    contact, kind, ra, rb_, rc, rnorm = gm.kernel_args[-6:]
-    slope, off, usable = kernels.normal_rows(kind, ra, rb_, rc, rnorm)
-    crow, ccount = kernels.contact_rows(contact, kind, usable, n)
-    sc = kernels_nd._scratch_nd(3 * n, q)
-    wts, x1, X, PX, px1 = sc[0], sc[5], sc[6], sc[7], sc[8]
-    Gn, Jn = np.ascontiguousarray(G[:, 2::3].T), np.ascontiguousarray(J[2::3, :])
-    R = contact.shape[0]
+    g = gm.kernel_grasp
+    cert = kernels.normal_cert(g.rows, n)
+    f = kernels_nd._scratch_nd(3 * n, q)
+    Gn, Jn = np.ascontiguousarray(g.G[:, 2::3].T), np.ascontiguousarray(g.J[2::3, :])
+    R = g.rows.contact.shape[0]
     An, bn, rowid, pos = np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
     basis = np.full((kernels_nd.BASES, 4), -1, dtype=np.int64)  # carried from state to state, as in the search
     rng = np.random.default_rng(seed)
@@ -133,8 +130,8 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
         status, sigma, m, value, *_ = gm.solve_state(code)
         if status != kernels.OK:
             continue
-        assert kernels_nd._factor_nd(code, T, TQ, Rq, rigid_, ks, w, sc)
-        nn = kernels_nd._normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos)
+        assert kernels_nd._factor_nd(code, g, f)
+        nn = kernels_nd._normal_program(code, Gn, Jn, f, cert, An, bn, rowid, pos)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
             below = kernels_nd._normals_below_nd(
                 An,
@@ -144,8 +141,8 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
                 rowid,
                 pos,
                 basis,
-                contact,
-                slope,
+                g.rows.contact,
+                cert.slope,
                 tau,
                 np.zeros(4),
                 np.zeros(4, dtype=np.int64),
