@@ -104,6 +104,8 @@ class ConstraintRows:
         self.normal_only = bool(np.all(self.a[:, :2] == 0.0))  # linear parts only see p_z
         for arr in (self.contact, self.kind, self.a, self.b, self.c, self.norm):
             arr.setflags(write=False)  # instances are shared through the cache
+        self.kernel = (self.contact, self.kind, self.a, self.b, self.c, self.norm)
+        """The rows as the compiled kernels take them (in the order of :class:`robustness.kernels.Rows`)."""
 
     def __len__(self) -> int:
         return self.b.shape[0]

@@ -78,8 +78,8 @@ class GraspModel:
         return self.G / self.scale[:, None]
 
     @functools.cached_property
-    def kernel_grasp(self) -> kernels.Grasp:
-        """The grasp as the compiled kernels take it (:class:`robustness.kernels.Grasp`)."""
+    def kernel_data(self) -> tuple:
+        """The grasp as the compiled kernels are called with it (:func:`robustness.kernels.packed`)."""
         snap = self.snapshot
         rows = self.rows
         if rows is None:  # no force limits: the rows without them, for eq. 12 and sigma
@@ -87,7 +87,7 @@ class GraspModel:
         ks = self.ks.reshape(-1)
         Rq = snap.joint_stiffness
         rigid = Rq is None
-        return kernels.Grasp(
+        return kernels.packed(
             T=kernels.contact_tables(self.G, ks, self.J),
             TQ=kernels_nd.joint_tables(self.G, ks, self.J) if self.q >= 2 else _NO_JOINT_TABLES,
             G=self.G,
@@ -99,13 +99,13 @@ class GraspModel:
             w=self.w,
             scale=self.scale,
             uniform_k=self._uniform_k,
-            rows=kernels.Rows(rows.contact, rows.kind, rows.a, rows.b, rows.c, rows.norm),
+            rows=rows.kernel,
         )
 
     @functools.cached_property
-    def kernel_data(self) -> tuple:
-        """:attr:`kernel_grasp` as the kernels are called with it (:func:`robustness.kernels.packed`)."""
-        return kernels.packed(self.kernel_grasp)
+    def kernel_grasp(self) -> kernels.Grasp:
+        """:attr:`kernel_data` with its names (:class:`robustness.kernels.Grasp`)."""
+        return kernels.named(self.kernel_data)
 
     def solve_state(self, codes: np.ndarray) -> tuple:
         """One state (n,) in compiled code (``compiled`` grasps only): ``(status, sigma, m, value,

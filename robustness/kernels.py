@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .jit import inline as _inline
 from .jit import jit as _jit
 from .tolerances import (
     BUCKETS,
@@ -98,7 +99,8 @@ class Grasp(NamedTuple):
 
     From Python it is passed as :func:`packed` (a plain tuple): numba types a named tuple of
     arrays through a slow path (about 20 us a call on the talon, against 7 us for a plain
-    tuple); the kernel names it again with :func:`unpacked`, at no cost.
+    tuple), and building the named tuples costs as much again; the kernel names it again with
+    :func:`unpacked`, at no cost.
     """
 
     T: np.ndarray  # (n, 3, PACKED): per contact and state, its share of G K_s G^T, G K_s J, J^T K_s J
@@ -115,9 +117,15 @@ class Grasp(NamedTuple):
     rows: Rows
 
 
-def packed(grasp: Grasp) -> tuple:
-    """A :class:`Grasp` as the kernels are called with it (a plain tuple of plain tuples)."""
-    return (*grasp[:-1], tuple(grasp.rows))
+def packed(*, T, TQ, G, ks, J, Rq, rigid, rq, w, scale, uniform_k, rows) -> tuple:
+    """A :class:`Grasp` given by its fields (``rows`` a plain tuple in the order of :class:`Rows`)
+    as the kernels are called with it: a plain tuple in the order of Grasp's fields."""
+    return (T, TQ, G, ks, J, Rq, rigid, rq, w, scale, uniform_k, rows)
+
+
+def named(data: tuple) -> Grasp:
+    """:func:`packed` named again, in Python (for readers and tests)."""
+    return Grasp(*data[:-1], Rows(*data[-1]))
 
 
 @_jit
@@ -635,6 +643,14 @@ def state_sigma(g, M, L, work):
 
 
 # --------------------------------------------------------------------- the 1-D inner problem
+@_inline
+def applies(code, rows, r):
+    """Whether constraint row r applies in state ``code``: every row of a sticking contact, the
+    rows but friction of a slipping one, none of a detached one."""
+    st = code[rows[0][r]]
+    return st == 0 or (st == 1 and rows[1][r] != 1)
+
+
 @_jit
 def line_rows(code, rows, t0, e, coef):
     """The rows that apply in state ``code``, restricted to the line ``t0 + e y``.
@@ -642,13 +658,12 @@ def line_rows(code, rows, t0, e, coef):
     Row k of ``coef`` (r, 6) receives ``(alpha, beta, c, A, B, C)`` with the row's distance
     ``alpha + beta y - c sqrt(A y^2 + 2 B y + C)``. Returns how many rows apply.
     """
-    contact, kind, ra, rb, rc, rnorm = rows
+    contact, _, ra, rb, rc, rnorm = rows
     nr = 0
     for r in range(contact.shape[0]):
-        i = contact[r]
-        st = code[i]
-        if not (st == 0 or (st == 1 and kind[r] != 1)):
+        if not applies(code, rows, r):
             continue
+        i = contact[r]
         T0, T1, T2 = t0[3 * i], t0[3 * i + 1], t0[3 * i + 2]
         V0, V1, V2 = e[3 * i], e[3 * i + 1], e[3 * i + 2]
         coef[nr, 0] = ra[r, 0] * T0 + ra[r, 1] * T1 + ra[r, 2] * T2 + rb[r]
@@ -898,19 +913,23 @@ def pcr_state(code, grasp, atol):
 
 
 @_jit
-def _exact(code, g, atol, ub, best, sc):
+def _exact(code, g, atol, ub, best, sc, counts):
     """Eq. 12, sigma and (if the bound ``ub / sigma`` can beat ``best``) the inner problem of
-    one state (``sc`` a :class:`LineScratch`). Returns ``(stage, value, sigma, y)``: stage 0
-    infeasible, 1 pruned, 2 solved."""
+    one state (``sc`` a :class:`LineScratch`): its value ``d / sigma`` (``-inf`` if infeasible
+    or pruned). Adds 1 to ``counts[0]`` (eq. 12 decided), to ``counts[1]`` if it passes eq. 12
+    and to ``counts[2]`` if its inner problem is solved."""
+    counts[0] += 1
     state_line(code, g, sc.M, sc.L, sc.t0, sc.e, sc.work)
     sigma = state_sigma(g, sc.M, sc.L, sc.work)
     if not math.isfinite(sigma):
-        return 0, -np.inf, sigma, 0.0
+        return -np.inf
+    counts[1] += 1
     if not ub / sigma > best:
-        return 1, -np.inf, sigma, 0.0
+        return -np.inf
+    counts[2] += 1
     nr = line_rows(code, g.rows, sc.t0, sc.e, sc.coef)
-    _, value, y, _ = line_max(sc.coef, nr, atol)
-    return 2, value / sigma, sigma, y
+    _, value, _, _ = line_max(sc.coef, nr, atol)
+    return value / sigma
 
 
 @_jit
@@ -937,7 +956,7 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
     ubs = np.full(S, -np.inf)
     done = np.zeros(S, dtype=np.bool_)
     best, best_idx = best_in, -1
-    checked = feasible = solved = 0
+    counts = np.zeros(3, dtype=np.int64)  # states whose eq. 12 was decided, that passed it, solved
     count = graded = 0
     block_best, block_idx = -np.inf, -1
     for s in range(S):
@@ -948,7 +967,7 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
             continue
         if not _factor(codes[s], g, sc.M, sc.L, sc.work):
             done[s] = True  # no Cholesky factor: eq. 12 fails
-            checked += 1
+            counts[0] += 1
             continue
         if best >= 0.0 and normals_below(codes[s], g.G, sc.work, best * sig_lb[s], cert):
             done[s] = True  # its value cannot beat the incumbent (d_min <= best sigma_lb)
@@ -971,10 +990,7 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
             block_best, block_idx = -np.inf, -1
             if ratio_ub[k] > best and not done[k]:
                 done[k] = True
-                stage, value, _, _ = _exact(codes[k], g, atol, ubs[k], best, sc)
-                checked += 1
-                feasible += stage > 0
-                solved += stage == 2
+                value = _exact(codes[k], g, atol, ubs[k], best, sc, counts)
                 if value > best:
                     best, best_idx = value, k
     graded_idx = np.flatnonzero(ratio_ub[:count] > best)
@@ -985,13 +1001,10 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
         if done[k]:
             continue
         done[k] = True
-        stage, value, _, _ = _exact(codes[k], g, atol, ubs[k], best, sc)
-        checked += 1
-        feasible += stage > 0
-        solved += stage == 2
+        value = _exact(codes[k], g, atol, ubs[k], best, sc, counts)
         if value > best:
             best, best_idx = value, k
-    return OK, best, best_idx, checked, feasible, solved
+    return OK, best, best_idx, counts[0], counts[1], counts[2]
 
 
 @_jit
@@ -1062,8 +1075,7 @@ def distances(p, code, rows, max_kind):
     for r in range(contact.shape[0]):
         k = kind[r]
         i = contact[r]
-        st = code[i]
-        if k > max_kind or not (st == 0 or (st == 1 and k != 1)):
+        if k > max_kind or not applies(code, rows, r):
             continue
         p0, p1, p2 = p[i, 0], p[i, 1], p[i, 2]
         if rnorm[r] == 0:

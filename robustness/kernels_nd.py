@@ -40,6 +40,7 @@ from .kernels import (
     _cho_solve,
     _cholesky,
     _weights,
+    applies,
     largest_singular,
     normal_cert,
     sigma_shortcut,
@@ -64,6 +65,34 @@ QMAX = 3
 
 # Status of the linear program.
 _LP_OPT, _LP_ABOVE, _LP_RAY, _LP_STALL = 0, 1, 2, 3
+
+
+class LPScratch(NamedTuple):
+    """Scratch of the vertex simplex (:func:`_lp`) and of the dual simplex (:func:`_dual_run`)."""
+
+    W: np.ndarray  # (4, 5) of _inverse
+    B: np.ndarray  # (4, 4) the basis rows
+    Bt: np.ndarray  # (4, 4) their inverse
+    lam: np.ndarray  # (4,)
+    rhs: np.ndarray  # (4,)
+
+
+class NormalProgram(NamedTuple):
+    """The normal-component program of a state (:func:`_normal_program`): rows
+    ``s <= An_j . y + bn_j``, the constraint row of each (``rowid``) and the inverse map (``pos``)."""
+
+    An: np.ndarray  # (r, 3)
+    bn: np.ndarray  # (r,) [N]
+    rowid: np.ndarray  # (r,)
+    pos: np.ndarray  # (r,), -1 where a constraint row does not apply
+
+
+class Vertex(NamedTuple):
+    """A vertex of a linear program in (y, s): the point, its active rows, a direction."""
+
+    x: np.ndarray  # (4,)
+    act: np.ndarray  # (4,) int
+    d: np.ndarray  # (4,)
 
 
 class Factor(NamedTuple):
@@ -456,15 +485,16 @@ def _ratio(A, b, nc, m, x, act, na, d):
 
 
 @_jit
-def _lp(A, b, nc, m, x, act, floor, d, Ws, B, Bt, lam, rhs):
+def _lp(A, b, nc, m, x, act, floor, d, lp):
     """``max s`` subject to ``s <= A_j . y + b_j`` (j < nc, y in R^m), from the point whose y is
     ``x[:m]`` (x (4,) receives ``(y, s)``): a move to a vertex, then the primal simplex over
     vertices (Bland's rule: it cannot cycle).
 
     Returns ``_LP_OPT`` (x optimal), ``_LP_ABOVE`` (x feasible with ``s > floor``: stopped early),
     ``_LP_RAY`` (the objective grows without bound along d, or some direction changes nothing
-    while no row bounds it; d (4,) holds it) or ``_LP_STALL`` (pivot cap).
+    while no row bounds it; d (4,) holds it) or ``_LP_STALL`` (pivot cap). ``lp``: an :class:`LPScratch`.
     """
+    Ws, B, Bt, lam, rhs = lp
     D = m + 1
     s = np.inf
     j0 = -1
@@ -577,8 +607,8 @@ def _lp(A, b, nc, m, x, act, floor, d, Ws, B, Bt, lam, rhs):
 
 
 def _lp_scratch():
-    """Scratch of :func:`_lp`."""
-    return (np.empty((4, 5)), np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4))
+    """An :class:`LPScratch`."""
+    return LPScratch(np.empty((4, 5)), np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4))
 
 
 _lp_scratch = _jit(_lp_scratch)
@@ -591,14 +621,13 @@ def plane_rows(code, constraints, t0, E, m, rows):
     ``al + be . y - c ||T0 + TE y||`` (``c = 0``: linear). ``rows = (al, be, c, T0, TE)`` of
     shapes (r,), (r, 3), (r,), (r, 3), (r, 3, 3); the norm's unused components are zero.
     ``constraints`` are the grasp's :class:`robustness.kernels.Rows`. Returns how many rows apply."""
-    contact, kind, ra, rb, rc, rnorm = constraints
+    contact, _, ra, rb, rc, rnorm = constraints
     al, be, cc, T0, TE = rows
     nr = 0
     for r in range(contact.shape[0]):
-        i = contact[r]
-        st = code[i]
-        if not (st == 0 or (st == 1 and kind[r] != 1)):
+        if not applies(code, constraints, r):
             continue
+        i = contact[r]
         al[nr] = rb[r]
         for k in range(3):
             al[nr] += ra[r, k] * t0[3 * i + k]
@@ -702,7 +731,7 @@ def plane_max(rows, nr, m, floor, atol, y, work, axes=False, rounds=KELLEY_ROUND
     for _ in range(rounds):
         for j in range(m):
             x[j] = yk[j]
-        status = _lp(A, b, nc, m, x, act, np.inf, d, *lp)
+        status = _lp(A, b, nc, m, x, act, np.inf, d, lp)
         if status == _LP_STALL:
             return UNSETTLED, lb, ub
         if status == _LP_RAY:  # planes along the ray bound it (a force limit grows along any ray)
@@ -800,7 +829,7 @@ def state_nd(code, grasp, atol):
 
 
 @_jit
-def _normal_program(code, Gn, Jn, f, cert, An, bn, rowid, pos):
+def _normal_program(code, Gn, Jn, f, cert, prog):
     """After :func:`_factor_nd`: the rows ``s <= An_j . y + bn_j`` of the normal-component
     program of :func:`_normals_below_nd` (``rowid``: their constraint rows; ``pos``: the inverse
     map, -1 for rows that do not apply), from the normal columns ``Gn`` (n, 6) of G and rows
@@ -809,6 +838,7 @@ def _normal_program(code, Gn, Jn, f, cert, An, bn, rowid, pos):
     :class:`robustness.kernels.NormalCert`)."""
     wts, x1, X, PX, px1 = f.wts, f.x1, f.X, f.PX, f.px1
     crow, ccount, slope, off = cert
+    An, bn, rowid, pos = prog
     q = Jn.shape[1]
     pos[:] = -1
     g0 = g1 = g2 = 0.0
@@ -851,7 +881,7 @@ def _normal_program(code, Gn, Jn, f, cert, An, bn, rowid, pos):
 
 
 @_jit
-def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
+def _dual_below(prog, nn, m, basis, tau, x, act, lp):
     """Dual simplex on the program ``max s, s <= An_j . y + bn_j`` from the constraint rows
     ``basis`` (an optimal basis of an earlier state's program): +1 if a dual-feasible basis
     proves ``max s <= tau``, 0 if an optimal vertex has ``s > tau``, -1 if the start is not
@@ -860,22 +890,24 @@ def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
     Every dual-feasible basis bounds the maximum above by its vertex's ``s`` (weak duality), and
     the dual simplex lowers that bound at every pivot, so it stops as soon as it is below tau.
     """
+    pos = prog.pos
     D = m + 1
     for k in range(D):
         r = basis[k]
         if r < 0 or pos[r] < 0:
             return -1
         act[k] = pos[r]
-    return _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs)
+    return _dual_run(prog.An, prog.bn, nn, m, tau, x, act, lp)
 
 
 @_jit
-def _dual_start(An, bn, nn, m, rowid, contact, slope, act):
+def _dual_start(prog, nn, m, contact, slope, act):
     """A dual-feasible basis of the normal-component program without history, into ``act``:
     a contact's ``s <= k z + o`` row (k > 0) with its force-limit row (k < 0, the same normal
     force z, so that the multipliers ``(-k_-, k_+) / (k_+ - k_-)`` cancel the slopes), the pair
     with the lowest vertex value, and one row of each of the next m - 1 other contacts (zero
     multipliers; they only make the basis a vertex). Returns False if none is found."""
+    An, bn, rowid = prog.An, prog.bn, prog.rowid
     best, bp, bq = np.inf, -1, -1
     for p_ in range(nn):
         kp = slope[rowid[p_]]
@@ -941,10 +973,11 @@ def _dual_start(An, bn, nn, m, rowid, contact, slope, act):
 
 
 @_jit
-def _verified(An, bn, m, act, tau, Ws, B, Bt):
+def _verified(An, bn, m, act, tau, lp):
     """Whether the rows ``act`` (m + 1) of the program certify ``max s <= tau`` [N]: their basis
     is inverted afresh, is well conditioned (:data:`COND_MAX`), has non-negative multipliers
     ``lam = B^-T e_s`` and ``lam . b <= tau`` (weak duality)."""
+    Ws, B, Bt = lp.W, lp.B, lp.Bt
     D = m + 1
     for k in range(D):
         for c in range(D):
@@ -970,8 +1003,9 @@ def _verified(An, bn, m, act, tau, Ws, B, Bt):
 
 
 @_jit
-def _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs):
+def _dual_run(An, bn, nn, m, tau, x, act, lp):
     """The dual simplex of :func:`_dual_below` from the program rows ``act`` (m + 1)."""
+    Ws, B, Bt, lam, rhs = lp
     D = m + 1
     for k in range(D):
         for c in range(D):
@@ -988,7 +1022,7 @@ def _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs):
                 v += Bt[c, k] * bn[act[k]]
             x[c] = v
         if x[m] <= tau:
-            return 1 if _verified(An, bn, m, act, tau, Ws, B, Bt) else -1
+            return 1 if _verified(An, bn, m, act, tau, lp) else -1
         jb, worst = -1, LP_TOL
         for j in range(nn):  # the most violated row enters
             v = x[m] - bn[j]
@@ -1027,7 +1061,7 @@ def _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs):
 
 
 @_jit
-def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, contact, slope, tau, x, act, d, Ws, B, Bt, lam, rhs):
+def _normals_below_nd(prog, nn, q, bases, contact, slope, tau, vx, lp):
     """True if no force of the state's affine set ``t0 + span(F_a)`` has every distance of its
     touching contacts above ``tau`` [N], judged on the normal components alone through
     :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <= f - p_z``), from the rows
@@ -1037,23 +1071,27 @@ def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, contact, slope, tau, x, 
 
     The dual simplex starts from the rows ``bases`` (BASES, 4) of the last optimal bases, most
     recent first (updated here); where none applies, the primal simplex :func:`_lp` decides.
+    ``prog``: a :class:`NormalProgram` of ``nn`` rows; ``vx`` a :class:`Vertex` and ``lp`` an
+    :class:`LPScratch` (scratch).
     """
+    An, bn, rowid = prog.An, prog.bn, prog.rowid
+    x, act, d = vx
     nb = bases.shape[0]
     verdict = -1
     h = 0
     while h < nb and verdict < 0:
-        verdict = _dual_below(An, bn, nn, q, bases[h], pos, tau, x, act, Ws, B, Bt, lam, rhs)
+        verdict = _dual_below(prog, nn, q, bases[h], tau, x, act, lp)
         h += 1
-    if verdict < 0 and _dual_start(An, bn, nn, q, rowid, contact, slope, act):
-        verdict = _dual_run(An, bn, nn, q, tau, x, act, Ws, B, Bt, lam, rhs)
+    if verdict < 0 and _dual_start(prog, nn, q, contact, slope, act):
+        verdict = _dual_run(An, bn, nn, q, tau, x, act, lp)
         h = nb
     if verdict < 0:
         for j in range(4):
             x[j] = 0.0
-        status = _lp(An, bn, nn, q, x, act, tau, d, Ws, B, Bt, lam, rhs)
+        status = _lp(An, bn, nn, q, x, act, tau, d, lp)
         if status != _LP_OPT:
             return False
-        verdict = 1 if x[q] <= tau and _verified(An, bn, q, act, tau, Ws, B, Bt) else 0
+        verdict = 1 if x[q] <= tau and _verified(An, bn, q, act, tau, lp) else 0
         h = nb
     for g in range(h - 1, 0, -1):  # the basis that worked (or the new one) first
         for k in range(4):
@@ -1125,7 +1163,6 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     S = order.shape[0]
     f = _scratch_nd(n3, q)
     rows, work, _, tmp = _state_scratch(n3, q, contact.shape[0])
-    Ws, B, Bt, lam, rhs = work[2]
     Gn = np.ascontiguousarray(G[:, 2::3].T)
     Jn = np.ascontiguousarray(J[2::3, :])
     TT = state_tables(g.T, g.TQ)
@@ -1133,14 +1170,9 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     R = contact.shape[0]
     cert = normal_cert(g.rows, n)
     slope = cert.slope
-    An = np.zeros((R, 3))
-    bn = np.zeros(R)
-    rowid = np.zeros(R, dtype=np.int64)
-    pos = np.full(R, -1, dtype=np.int64)
+    prog = NormalProgram(np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.full(R, -1, dtype=np.int64))
     bases = np.full((BASES, 4), -1, dtype=np.int64)
-    x = np.zeros(4)
-    d = np.zeros(4)
-    act = np.zeros(4, dtype=np.int64)
+    vx = Vertex(np.zeros(4), np.zeros(4, dtype=np.int64), np.zeros(4))
     t0 = np.zeros(n3)
     E = np.zeros((n3, 3))
     Fp = np.zeros((n3, 3))
@@ -1173,10 +1205,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
                 continue
             sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
             if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
-                nn = _normal_program(code, Gn, Jn, f, cert, An, bn, rowid, pos)
-                if _normals_below_nd(
-                    An, bn, nn, q, rowid, pos, bases, contact, slope, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs
-                ):
+                nn = _normal_program(code, Gn, Jn, f, cert, prog)
+                if _normals_below_nd(prog, nn, q, bases, contact, slope, best * sig_lb, vx, work[2]):
                     continue
             _generators(code, g, f, t0, Fp)
             if best >= 0.0:  # every constraint, linearised along the axes, on t0 + span of the generators

@@ -98,3 +98,17 @@ def test_kernel_sources_cover_every_kernel_module():
         for _, obj in inspect.getmembers(module):
             if hasattr(obj, "py_func") and inspect.getmodule(obj.py_func) is module:
                 assert obj._cache._impl.locator.get_source_stamp() == jit.source_stamp(), obj
+
+
+def test_kernel_grasp_fields_are_what_they_name():
+    """The plain tuple the kernels are called with (GraspModel.kernel_data), read back by name,
+    holds the model's arrays in the right fields (a field order mistake would fail here)."""
+    g = random_grasp(403, 5, q=1, rigid=False)
+    gm = GraspModel(rb.GraspSnapshot(**g.kwargs()))
+    k = gm.kernel_grasp
+    assert k.G is gm.G and k.J is gm.J and k.w is gm.w and k.scale is gm.scale
+    assert not k.rigid and k.rq == gm.snapshot.joint_stiffness[0, 0] and k.uniform_k == 0.0
+    np.testing.assert_array_equal(k.ks, gm.ks.reshape(-1))
+    for name in kernels.Rows._fields:
+        assert getattr(k.rows, name) is getattr(gm.rows, name)
+    assert k.T.shape == (gm.n, 3, kernels.PACKED) and k.TQ.shape[0] == 0

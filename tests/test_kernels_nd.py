@@ -97,7 +97,7 @@ def test_vertex_simplex_matches_highs(m):
         x = np.zeros(4)
         x[:m] = rng.normal(size=m)  # any start
         act = np.zeros(4, dtype=np.int64)
-        status = kernels_nd._lp(A, b, A.shape[0], m, x, act, np.inf, np.zeros(4), *lp)
+        status = kernels_nd._lp(A, b, A.shape[0], m, x, act, np.inf, np.zeros(4), lp)
         assert status == kernels_nd._LP_OPT
         # HiGHS: min -s s.t. -A y + s <= b
         res = linprog(
@@ -121,7 +121,9 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
     f = kernels_nd._scratch_nd(3 * n, q)
     Gn, Jn = np.ascontiguousarray(g.G[:, 2::3].T), np.ascontiguousarray(g.J[2::3, :])
     R = g.rows.contact.shape[0]
-    An, bn, rowid, pos = np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
+    prog = kernels_nd.NormalProgram(
+        np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
+    )
     basis = np.full((kernels_nd.BASES, 4), -1, dtype=np.int64)  # carried from state to state, as in the search
     rng = np.random.default_rng(seed)
     pruned = 0
@@ -131,24 +133,11 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
         if status != kernels.OK:
             continue
         assert kernels_nd._factor_nd(code, g, f)
-        nn = kernels_nd._normal_program(code, Gn, Jn, f, cert, An, bn, rowid, pos)
+        nn = kernels_nd._normal_program(code, Gn, Jn, f, cert, prog)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
-            below = kernels_nd._normals_below_nd(
-                An,
-                bn,
-                nn,
-                q,
-                rowid,
-                pos,
-                basis,
-                g.rows.contact,
-                cert.slope,
-                tau,
-                np.zeros(4),
-                np.zeros(4, dtype=np.int64),
-                np.zeros(4),
-                *kernels_nd._lp_scratch(),
-            )
+            vx = kernels_nd.Vertex(np.zeros(4), np.zeros(4, dtype=np.int64), np.zeros(4))
+            lp = kernels_nd._lp_scratch()
+            below = kernels_nd._normals_below_nd(prog, nn, q, basis, g.rows.contact, cert.slope, tau, vx, lp)
             if below:
                 assert value <= tau + CERT_ATOL
                 pruned += 1
