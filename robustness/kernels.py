@@ -351,7 +351,7 @@ def _kgt_times(G, wts, kj0, gkj, inv_n, v, out):
         out[a] = wts[a] * s - kj0[a] * gv
 
 
-@_jit
+@_inline
 def _factor(code, g, M, L, work):
     """Eq. 5 of one state, up to the solves: ``G K G^T`` into M (6, 6), its Cholesky factor
     into L, and into ``work`` (4, max(3n, PACKED)): the stiffness diagonal, ``K_s J``, ``G K_s J``,
@@ -424,7 +424,7 @@ def _component(a, G, work):
     return ka * work[2, 19] - wa * s1, ka - (wa * s2 - ka * work[2, 20])
 
 
-@_jit
+@_inline
 def state_line(code, g, M, L, t0, e, work):
     """Eq. 5 and 8 of one state (see :func:`_factor`): ``t0 = -G_K^R w`` into t0 (3n,) and the
     unit direction of ``F_a`` into e (3n,); ``work`` is scratch of shape (4, max(3n, PACKED)).
@@ -614,7 +614,7 @@ def largest_singular(cols, a):
     return math.sqrt(_eigvalsh6(H, a)[5])
 
 
-@_jit
+@_inline
 def state_sigma(g, M, L, work):
     """Eq. 12 and ``sigma_max(G_K^R diag(s))`` of a state after :func:`_factor` (which filled
     ``M``, ``L`` and ``work``). ``uniform_k > 0``: rigid joints and one stiffness for every
@@ -912,7 +912,7 @@ def pcr_state(code, grasp, atol):
     return status, sigma, m, value, y, sc.t0, sc.e
 
 
-@_jit
+@_inline
 def _exact(code, g, atol, ub, best, sc, counts):
     """Eq. 12, sigma and (if the bound ``ub / sigma`` can beat ``best``) the inner problem of
     one state (``sc`` a :class:`LineScratch`): its value ``d / sigma`` (``-inf`` if infeasible

@@ -154,7 +154,7 @@ def state_tables(T, TQ):
     return TT
 
 
-@_jit
+@_inline
 def _factor_arrays(code, TT, level, partial, g, f):
     """Eq. 5 of one state up to the solves, with ``q`` joints (see :func:`robustness.kernels._factor`).
 
@@ -240,14 +240,37 @@ def _factor_arrays(code, TT, level, partial, g, f):
     return True
 
 
-@_jit
+@_inline
+def _direction(G, J, a, wa, f, out):
+    """``t0[a]`` and row a of the generators of ``F_a`` (into ``out[:q]``) for direction a of
+    stiffness ``wa``, from the arrays of the :class:`Factor` f (``g_a`` the column of G, ``J_a``
+    the row of J): ``t0[a] = -wa (g_a . x1 - J_a . P^T x1)`` and
+    ``out[j] = wa (J_aj - g_a . X_j + J_a . (P^T X)_j)``."""
+    x1, X, PX, px1 = f.x1, f.X, f.PX, f.px1
+    q = J.shape[1]
+    gx = 0.0
+    for r in range(6):
+        gx += G[r, a] * x1[r]
+    jp = 0.0
+    for m in range(q):
+        jp += J[a, m] * px1[m]
+    for j in range(q):
+        v = J[a, j]
+        for r in range(6):
+            v -= G[r, a] * X[j, r]
+        for m in range(q):
+            v += J[a, m] * PX[m, j]
+        out[j] = wa * v
+    return -wa * (gx - jp)
+
+
+@_inline
 def _generators(code, g, f, t0, F):
     """After :func:`_factor_nd`: ``t0`` (3n,) and the generators F (3n, q) of ``F_a`` (only the
     first q columns of F are written), from the arrays :func:`_factor_arrays` filled:
     ``t0[a] = -wts[a] (g_a . x1 - J_a . P^T x1)`` and
     ``F[a, j] = wts[a] (J_aj - g_a . X_j + J_a . (P^T X)_j)``; zero for detached contacts."""
-    G, J = g.G, g.J
-    wts, x1, X, PX, px1 = f.wts, f.x1, f.X, f.PX, f.px1
+    G, J, wts = g.G, g.J, f.wts
     q = J.shape[1]
     for i in range(code.shape[0]):
         for k in range(3):
@@ -258,20 +281,7 @@ def _generators(code, g, f, t0, F):
                 for j in range(q):
                     F[a, j] = 0.0
                 continue
-            gx = 0.0
-            for r in range(6):
-                gx += G[r, a] * x1[r]
-            jp = 0.0
-            for m in range(q):
-                jp += J[a, m] * px1[m]
-            t0[a] = -wa * (gx - jp)
-            for j in range(q):
-                v = J[a, j]
-                for r in range(6):
-                    v -= G[r, a] * X[j, r]
-                for m in range(q):
-                    v += J[a, m] * PX[m, j]
-                F[a, j] = wa * v
+            t0[a] = _direction(G, J, a, wa, f, F[a])
 
 
 @_inline
@@ -293,7 +303,7 @@ def _orthonormalise(V, k):
             V[k, c] /= nrm
 
 
-@_jit
+@_inline
 def _basis(g, f, E, F, tmp):
     """An orthonormal basis E (3n, q) of ``F_a`` from the generators F of :func:`_generators`
     (overwritten); returns ``m = dim F_a``.
@@ -367,7 +377,7 @@ def _basis(g, f, E, F, tmp):
     return m
 
 
-@_jit
+@_inline
 def _sigma_nd(g, f):
     """Eq. 12 and ``sigma_max(G_K^R diag(s))`` after :func:`_factor_nd` (as
     :func:`robustness.kernels.state_sigma`); NaN where eq. 12 fails."""
@@ -828,13 +838,13 @@ def state_nd(code, grasp, atol):
     return status, sigma, m, lb, y, t0, E
 
 
-@_jit
+@_inline
 def _normal_program(code, Gn, Jn, f, cert, prog):
     """After :func:`_factor_nd`: the rows ``s <= An_j . y + bn_j`` of the normal-component
     program of :func:`_normals_below_nd` (``rowid``: their constraint rows; ``pos``: the inverse
     map, -1 for rows that do not apply), from the normal columns ``Gn`` (n, 6) of G and rows
-    ``Jn`` (n, q) of J (as :func:`_generators`) and the rows of :func:`contact_rows`. Returns how
-    many rows (``f`` the state's :class:`Factor`, ``cert`` the grasp's
+    ``Jn`` (n, q) of J, contiguous copies (the algebra of :func:`_direction`), and the rows of
+    :func:`contact_rows`. Returns how many rows (``f`` the state's :class:`Factor`, ``cert`` the grasp's
     :class:`robustness.kernels.NormalCert`)."""
     wts, x1, X, PX, px1 = f.wts, f.x1, f.X, f.PX, f.px1
     crow, ccount, slope, off = cert

@@ -81,19 +81,24 @@ def _distances(model: GraspModel, p: np.ndarray, codes: np.ndarray, max_kind: in
     return d, d_min, Binding(i, CONSTRAINT_NAMES[k], d_min)
 
 
-def _empty(model: GraspModel, cls, reason: str, **extra):
-    n = model.n
+def _result(cls, value, reason, sigma, d_min, binding, d, p, **extra):
+    """A result object: ``reason`` None for an immobilised grasp, else why it is not."""
     return cls(
-        value=None,
-        immobilised=False,
+        value=value,
+        immobilised=reason is None,
         reason=reason,
-        sigma_max=None,
-        d_min=None,
-        binding=None,
-        distances=np.full((n, 3), np.nan),
-        forces=model.t.reshape(n, 3).copy(),
+        sigma_max=sigma,
+        d_min=d_min,
+        binding=binding,
+        distances=d,
+        forces=p,
         **extra,
     )
+
+
+def _empty(model: GraspModel, cls, reason: str, **extra):
+    n = model.n
+    return _result(cls, None, reason, None, None, None, np.full((n, 3), np.nan), model.t.reshape(n, 3).copy(), **extra)
 
 
 # ------------------------------------------------------------------------------------ CR
@@ -118,16 +123,7 @@ def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     sig = float(sig)
     p = model.t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, np.zeros(model.n, dtype=np.int8), max_kind=1)
-    return CRResult(
-        value=d_min / sig,
-        immobilised=True,
-        reason=None,
-        sigma_max=sig,
-        d_min=d_min,
-        binding=binding,
-        distances=d,
-        forces=p.copy(),
-    )
+    return _result(CRResult, d_min / sig, None, sig, d_min, binding, d, p.copy())
 
 
 # ------------------------------------------------------------------------- inner solves
@@ -144,15 +140,15 @@ def _result_for_state(
     p = t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, codes, max_kind=2)
     world = (model.frames @ p[:, :, None])[:, :, 0]
-    return cls(
-        value=d_min / sigma,
-        immobilised=True,
-        reason=None,
-        sigma_max=float(sigma),
-        d_min=d_min,
-        binding=binding,
-        distances=d,
-        forces=p.copy(),
+    return _result(
+        cls,
+        d_min / sigma,
+        None,
+        float(sigma),
+        d_min,
+        binding,
+        d,
+        p.copy(),
         y_star=np.asarray(y, dtype=float),
         forces_star_world=world,
         internal_dim=int(E.shape[1]),
