@@ -25,49 +25,93 @@ large grasps).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from .jit import inline as _inline
+from .jit import jit as _jit
 from .kernels import (
     OK,
+    PRUNED,
     SINGULAR,
     UNBOUNDED,
+    UNSETTLED,
     _cho_solve,
     _cholesky,
-    _jit,
     _weights,
-    contact_rows,
+    applies,
     largest_singular,
-    normal_rows,
+    normal_cert,
     sigma_shortcut,
+    unpacked,
 )
-from .maps import RANK_RTOL
+from .tolerances import (
+    BASES,
+    COND_MAX,
+    KELLEY_ROUNDS,
+    LEAD_TOUCHING,
+    LP_MAX_PIVOTS,
+    LP_TOL,
+    MAX_CUTS,
+    PRE_ROUNDS,
+    RANK_RTOL,
+)
 
 __all__ = ["QMAX", "joint_tables", "state_nd", "visiting_order", "scan"]
 
 QMAX = 3
 """Most controllable joints these kernels take (the linear programs have ``q + 1 <= 4`` unknowns) [-]."""
 
-LP_TOL = 1e-12
-"""Pivot and dual-sign tolerance of the vertex simplex, on unit-norm directions [-]."""
-
-LP_MAX_PIVOTS = 500
-"""Safety cap on the pivots of one linear program (a few are the rule) [-]."""
-
-KELLEY_ROUNDS = 300
-"""Safety cap on the rounds of tangent planes of one inner problem [-]."""
-
-MAX_CUTS = 4096
-"""Room for tangent planes of one inner problem (rows of the linear program) [-]."""
-
-_inline = njit(cache=True, nogil=True, error_model="numpy", inline="always")
-"""For small helpers called per row: inlined, so that no array argument is reference-counted per call."""
-
-# Status of the inner problem beyond kernels.OK / UNBOUNDED.
-PRUNED, UNSETTLED = 3, 4
 # Status of the linear program.
 _LP_OPT, _LP_ABOVE, _LP_RAY, _LP_STALL = 0, 1, 2, 3
+
+
+class LPScratch(NamedTuple):
+    """Scratch of the vertex simplex (:func:`_lp`) and of the dual simplex (:func:`_dual_run`)."""
+
+    W: np.ndarray  # (4, 5) of _inverse
+    B: np.ndarray  # (4, 4) the basis rows
+    Bt: np.ndarray  # (4, 4) their inverse
+    lam: np.ndarray  # (4,)
+    rhs: np.ndarray  # (4,)
+
+
+class NormalProgram(NamedTuple):
+    """The normal-component program of a state (:func:`_normal_program`): rows
+    ``s <= An_j . y + bn_j``, the constraint row of each (``rowid``) and the inverse map (``pos``)."""
+
+    An: np.ndarray  # (r, 3)
+    bn: np.ndarray  # (r,) [N]
+    rowid: np.ndarray  # (r,)
+    pos: np.ndarray  # (r,), -1 where a constraint row does not apply
+
+
+class Vertex(NamedTuple):
+    """A vertex of a linear program in (y, s): the point, its active rows, a direction."""
+
+    x: np.ndarray  # (4,)
+    act: np.ndarray  # (4,) int
+    d: np.ndarray  # (4,)
+
+
+class Factor(NamedTuple):
+    """What :func:`_factor_arrays` computes of one state, with q joints (scratch of the search)."""
+
+    wts: np.ndarray  # (3n,) the stiffness diagonal of K_s(C) [N/m]
+    M: np.ndarray  # (6, 6) G K G^T
+    L: np.ndarray  # (6, 6) its Cholesky factor
+    GKJ: np.ndarray  # (6, q) G K_s J
+    P: np.ndarray  # (6, q) G K_s J N^-1 (zero with rigid joints)
+    x1: np.ndarray  # (6,) M^-1 w
+    X: np.ndarray  # (q, 6) M^-1 G K_s J, by columns
+    PX: np.ndarray  # (q, q) P^T X
+    px1: np.ndarray  # (q,) P^T x1
+    N: np.ndarray  # (q, q) J^T K_s J + R_q
+    Ninv: np.ndarray  # (q, q) its inverse
+    rhs: np.ndarray  # (6,) scratch
+    W: np.ndarray  # (4, 5) scratch of _inverse
+    C: np.ndarray  # (q, q) N^-1 R_q (in _basis)
 
 
 # ----------------------------------------------------------------------------- state maps
@@ -92,12 +136,11 @@ def joint_tables(G, ks, J):
 
 
 @_jit
-def _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
-    """:func:`_factor_arrays` with the scratch tuple of :func:`_scratch_nd`."""
-    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm = sc[:13]
-    TT = state_tables(T, TQ)
+def _factor_nd(code, g, f):
+    """:func:`_factor_arrays` of one state into the :class:`Factor` f, from scratch."""
+    TT = state_tables(g.T, g.TQ)
     partial = np.zeros((code.shape[0] + 1, TT.shape[2]))
-    return _factor_arrays(code, TT, 0, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm)
+    return _factor_arrays(code, TT, 0, partial, g, f)
 
 
 @_jit
@@ -111,11 +154,11 @@ def state_tables(T, TQ):
     return TT
 
 
-@_jit
-def _factor_arrays(code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs, Wsm):
+@_inline
+def _factor_arrays(code, TT, level, partial, g, f):
     """Eq. 5 of one state up to the solves, with ``q`` joints (see :func:`robustness.kernels._factor`).
 
-    Into the scratch ``sc``: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
+    Into the :class:`Factor` f: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
     factor (L), ``G K_s J`` (GKJ, 6 x q), ``P = G K_s J N^-1`` (zero with rigid joints), ``x1 =
     M^-1 w``, ``X = M^-1 G K_s J`` (q x 6), ``P^T x1`` and ``P^T X``, so that for every
     direction a (``g_a`` the column of G, ``J_a`` the row of J)
@@ -130,6 +173,9 @@ def _factor_arrays(code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P
 
     Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails).
     """
+    Rq, rigid, ks, w = g.Rq, g.rigid, g.ks, g.w
+    wts, M, L, GKJ, P, x1 = f.wts, f.M, f.L, f.GKJ, f.P, f.x1
+    X, PX, px1, Nm, Ninv, rhs, Wsm = f.X, f.PX, f.px1, f.N, f.Ninv, f.rhs, f.W
     n = code.shape[0]
     q = GKJ.shape[1]
     PT = TT.shape[2]
@@ -194,12 +240,37 @@ def _factor_arrays(code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P
     return True
 
 
-@_jit
-def _generators(code, G, J, wts, x1, X, PX, px1, t0, F):
+@_inline
+def _direction(G, J, a, wa, f, out):
+    """``t0[a]`` and row a of the generators of ``F_a`` (into ``out[:q]``) for direction a of
+    stiffness ``wa``, from the arrays of the :class:`Factor` f (``g_a`` the column of G, ``J_a``
+    the row of J): ``t0[a] = -wa (g_a . x1 - J_a . P^T x1)`` and
+    ``out[j] = wa (J_aj - g_a . X_j + J_a . (P^T X)_j)``."""
+    x1, X, PX, px1 = f.x1, f.X, f.PX, f.px1
+    q = J.shape[1]
+    gx = 0.0
+    for r in range(6):
+        gx += G[r, a] * x1[r]
+    jp = 0.0
+    for m in range(q):
+        jp += J[a, m] * px1[m]
+    for j in range(q):
+        v = J[a, j]
+        for r in range(6):
+            v -= G[r, a] * X[j, r]
+        for m in range(q):
+            v += J[a, m] * PX[m, j]
+        out[j] = wa * v
+    return -wa * (gx - jp)
+
+
+@_inline
+def _generators(code, g, f, t0, F):
     """After :func:`_factor_nd`: ``t0`` (3n,) and the generators F (3n, q) of ``F_a`` (only the
     first q columns of F are written), from the arrays :func:`_factor_arrays` filled:
     ``t0[a] = -wts[a] (g_a . x1 - J_a . P^T x1)`` and
     ``F[a, j] = wts[a] (J_aj - g_a . X_j + J_a . (P^T X)_j)``; zero for detached contacts."""
+    G, J, wts = g.G, g.J, f.wts
     q = J.shape[1]
     for i in range(code.shape[0]):
         for k in range(3):
@@ -210,20 +281,7 @@ def _generators(code, G, J, wts, x1, X, PX, px1, t0, F):
                 for j in range(q):
                     F[a, j] = 0.0
                 continue
-            gx = 0.0
-            for r in range(6):
-                gx += G[r, a] * x1[r]
-            jp = 0.0
-            for m in range(q):
-                jp += J[a, m] * px1[m]
-            t0[a] = -wa * (gx - jp)
-            for j in range(q):
-                v = J[a, j]
-                for r in range(6):
-                    v -= G[r, a] * X[j, r]
-                for m in range(q):
-                    v += J[a, m] * PX[m, j]
-                F[a, j] = wa * v
+            t0[a] = _direction(G, J, a, wa, f, F[a])
 
 
 @_inline
@@ -245,8 +303,8 @@ def _orthonormalise(V, k):
             V[k, c] /= nrm
 
 
-@_jit
-def _basis(J, Rq, rigid, sc, E, F, tmp):
+@_inline
+def _basis(g, f, E, F, tmp):
     """An orthonormal basis E (3n, q) of ``F_a`` from the generators F of :func:`_generators`
     (overwritten); returns ``m = dim F_a``.
 
@@ -255,13 +313,14 @@ def _basis(J, Rq, rigid, sc, E, F, tmp):
     with column pivoting, orthogonalised twice) while that norm exceeds :data:`RANK_RTOL` times the
     Frobenius norm of ``K J``, scaled back to ``K J``'s columns.
     """
-    wts, GKJ, Ninv = sc[0], sc[3], sc[10]
+    J, Rq, rigid = g.J, g.Rq, g.rigid
+    wts, GKJ, Ninv = f.wts, f.GKJ, f.Ninv
     n3 = E.shape[0]
     q = GKJ.shape[1]
     ref = 0.0
     # to the columns of eq. 8: F C and K J = K_s J C, C = N^-1 R_q (identity with rigid joints)
     if not rigid:
-        Cq = sc[13]
+        Cq = f.C
         for j in range(q):
             for m in range(q):
                 s = 0.0
@@ -318,14 +377,15 @@ def _basis(J, Rq, rigid, sc, E, F, tmp):
     return m
 
 
-@_jit
-def _sigma_nd(G, J, scale, uniform_k, sc):
+@_inline
+def _sigma_nd(g, f):
     """Eq. 12 and ``sigma_max(G_K^R diag(s))`` after :func:`_factor_nd` (as
     :func:`robustness.kernels.state_sigma`); NaN where eq. 12 fails."""
-    wts, M, L, GKJ, P = sc[:5]
+    G, J, scale = g.G, g.J, g.scale
+    wts, M, L, GKJ, P = f.wts, f.M, f.L, f.GKJ, f.P
     q = GKJ.shape[1]
     a6 = np.empty((6, 6))
-    done, sigma = sigma_shortcut(M, scale, uniform_k, a6)
+    done, sigma = sigma_shortcut(M, scale, g.uniform_k, a6)
     if done:
         return sigma
     n3 = G.shape[1]
@@ -353,8 +413,8 @@ def _sigma_nd(G, J, scale, uniform_k, sc):
 
 
 def _scratch_nd(n3, q):
-    """Scratch arrays of :func:`_factor_nd` (a tuple, in its order)."""
-    return (
+    """A :class:`Factor` for 3n = ``n3`` directions and q joints."""
+    return Factor(
         np.empty(n3),
         np.empty((6, 6)),
         np.empty((6, 6)),
@@ -435,15 +495,16 @@ def _ratio(A, b, nc, m, x, act, na, d):
 
 
 @_jit
-def _lp(A, b, nc, m, x, act, floor, d, Ws, B, Bt, lam, rhs):
+def _lp(A, b, nc, m, x, act, floor, d, lp):
     """``max s`` subject to ``s <= A_j . y + b_j`` (j < nc, y in R^m), from the point whose y is
     ``x[:m]`` (x (4,) receives ``(y, s)``): a move to a vertex, then the primal simplex over
     vertices (Bland's rule: it cannot cycle).
 
     Returns ``_LP_OPT`` (x optimal), ``_LP_ABOVE`` (x feasible with ``s > floor``: stopped early),
     ``_LP_RAY`` (the objective grows without bound along d, or some direction changes nothing
-    while no row bounds it; d (4,) holds it) or ``_LP_STALL`` (pivot cap).
+    while no row bounds it; d (4,) holds it) or ``_LP_STALL`` (pivot cap). ``lp``: an :class:`LPScratch`.
     """
+    Ws, B, Bt, lam, rhs = lp
     D = m + 1
     s = np.inf
     j0 = -1
@@ -556,8 +617,8 @@ def _lp(A, b, nc, m, x, act, floor, d, Ws, B, Bt, lam, rhs):
 
 
 def _lp_scratch():
-    """Scratch of :func:`_lp`."""
-    return (np.empty((4, 5)), np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4))
+    """An :class:`LPScratch`."""
+    return LPScratch(np.empty((4, 5)), np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4))
 
 
 _lp_scratch = _jit(_lp_scratch)
@@ -565,18 +626,18 @@ _lp_scratch = _jit(_lp_scratch)
 
 # --------------------------------------------------------------- the inner problem in R^m
 @_jit
-def plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows):
+def plane_rows(code, constraints, t0, E, m, rows):
     """The rows that apply in state ``code`` as functions of ``y`` (m,): row k's distance is
     ``al + be . y - c ||T0 + TE y||`` (``c = 0``: linear). ``rows = (al, be, c, T0, TE)`` of
     shapes (r,), (r, 3), (r,), (r, 3), (r, 3, 3); the norm's unused components are zero.
-    Returns how many rows apply."""
+    ``constraints`` are the grasp's :class:`robustness.kernels.Rows`. Returns how many rows apply."""
+    contact, _, ra, rb, rc, rnorm = constraints
     al, be, cc, T0, TE = rows
     nr = 0
     for r in range(contact.shape[0]):
-        i = contact[r]
-        st = code[i]
-        if not (st == 0 or (st == 1 and kind[r] != 1)):
+        if not applies(code, constraints, r):
             continue
+        i = contact[r]
         al[nr] = rb[r]
         for k in range(3):
             al[nr] += ra[r, k] * t0[3 * i + k]
@@ -680,7 +741,7 @@ def plane_max(rows, nr, m, floor, atol, y, work, axes=False, rounds=KELLEY_ROUND
     for _ in range(rounds):
         for j in range(m):
             x[j] = yk[j]
-        status = _lp(A, b, nc, m, x, act, np.inf, d, *lp)
+        status = _lp(A, b, nc, m, x, act, np.inf, d, lp)
         if status == _LP_STALL:
             return UNSETTLED, lb, ub
         if status == _LP_RAY:  # planes along the ray bound it (a force limit grows along any ray)
@@ -752,36 +813,42 @@ _state_scratch = _jit(_state_scratch)
 
 
 @_jit
-def state_nd(code, T, TQ, G, ks, J, Rq, rigid, w, scale, uniform_k, contact, kind, ra, rb, rc, rnorm, atol):
-    """One state's maps and inner problem: ``(status, sigma, m, value, y, t0, E)``, y (3,) and
-    E (3n, 3) padded with zeros beyond m. ``status``: ``SINGULAR`` (eq. 12 fails), ``OK``,
-    ``UNBOUNDED`` or ``UNSETTLED`` (value is then only a lower bound)."""
-    n3 = G.shape[1]
-    q = J.shape[1]
-    sc = _scratch_nd(n3, q)
-    rows, work, F, tmp = _state_scratch(n3, q, contact.shape[0])
+def state_nd(code, grasp, atol):
+    """One state's maps and inner problem (``grasp``: :func:`robustness.kernels.packed`):
+    ``(status, sigma, m, value, y, t0, E)``, y (3,) and E (3n, 3) padded with zeros beyond m.
+    ``status``: ``SINGULAR`` (eq. 12 fails), ``OK``, ``UNBOUNDED`` or ``UNSETTLED`` (value is
+    then only a lower bound)."""
+    g = unpacked(grasp)
+    n3 = g.G.shape[1]
+    q = g.J.shape[1]
+    f = _scratch_nd(n3, q)
+    rows, work, F, tmp = _state_scratch(n3, q, g.rows.contact.shape[0])
     t0 = np.zeros(n3)
     E = np.zeros((n3, 3))
     y = np.zeros(3)
-    if not _factor_nd(code, T, TQ, Rq, rigid, ks, w, sc):
+    if not _factor_nd(code, g, f):
         return SINGULAR, np.nan, 0, np.nan, y, t0, E
-    _generators(code, G, J, sc[0], sc[5], sc[6], sc[7], sc[8], t0, F)
-    m = _basis(J, Rq, rigid, sc, E, F, tmp)
-    sigma = _sigma_nd(G, J, scale, uniform_k, sc)
+    _generators(code, g, f, t0, F)
+    m = _basis(g, f, E, F, tmp)
+    sigma = _sigma_nd(g, f)
     if not math.isfinite(sigma):
         return SINGULAR, sigma, m, np.nan, y, t0, E
-    nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
+    nr = plane_rows(code, g.rows, t0, E, m, rows)
     status, lb, _ = plane_max(rows, nr, m, -np.inf, atol, y, work)
     return status, sigma, m, lb, y, t0, E
 
 
-@_jit
-def _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos):
+@_inline
+def _normal_program(code, Gn, Jn, f, cert, prog):
     """After :func:`_factor_nd`: the rows ``s <= An_j . y + bn_j`` of the normal-component
     program of :func:`_normals_below_nd` (``rowid``: their constraint rows; ``pos``: the inverse
     map, -1 for rows that do not apply), from the normal columns ``Gn`` (n, 6) of G and rows
-    ``Jn`` (n, q) of J (as :func:`_generators`) and the rows of :func:`contact_rows`. Returns how
-    many rows."""
+    ``Jn`` (n, q) of J, contiguous copies (the algebra of :func:`_direction`), and the rows of
+    :func:`contact_rows`. Returns how many rows (``f`` the state's :class:`Factor`, ``cert`` the grasp's
+    :class:`robustness.kernels.NormalCert`)."""
+    wts, x1, X, PX, px1 = f.wts, f.x1, f.X, f.PX, f.px1
+    crow, ccount, slope, off = cert
+    An, bn, rowid, pos = prog
     q = Jn.shape[1]
     pos[:] = -1
     g0 = g1 = g2 = 0.0
@@ -824,7 +891,7 @@ def _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off,
 
 
 @_jit
-def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
+def _dual_below(prog, nn, m, basis, tau, x, act, lp):
     """Dual simplex on the program ``max s, s <= An_j . y + bn_j`` from the constraint rows
     ``basis`` (an optimal basis of an earlier state's program): +1 if a dual-feasible basis
     proves ``max s <= tau``, 0 if an optimal vertex has ``s > tau``, -1 if the start is not
@@ -833,22 +900,24 @@ def _dual_below(An, bn, nn, m, basis, pos, tau, x, act, Ws, B, Bt, lam, rhs):
     Every dual-feasible basis bounds the maximum above by its vertex's ``s`` (weak duality), and
     the dual simplex lowers that bound at every pivot, so it stops as soon as it is below tau.
     """
+    pos = prog.pos
     D = m + 1
     for k in range(D):
         r = basis[k]
         if r < 0 or pos[r] < 0:
             return -1
         act[k] = pos[r]
-    return _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs)
+    return _dual_run(prog.An, prog.bn, nn, m, tau, x, act, lp)
 
 
 @_jit
-def _dual_start(An, bn, nn, m, rowid, contact, slope, act):
+def _dual_start(prog, nn, m, contact, slope, act):
     """A dual-feasible basis of the normal-component program without history, into ``act``:
     a contact's ``s <= k z + o`` row (k > 0) with its force-limit row (k < 0, the same normal
     force z, so that the multipliers ``(-k_-, k_+) / (k_+ - k_-)`` cancel the slopes), the pair
     with the lowest vertex value, and one row of each of the next m - 1 other contacts (zero
     multipliers; they only make the basis a vertex). Returns False if none is found."""
+    An, bn, rowid = prog.An, prog.bn, prog.rowid
     best, bp, bq = np.inf, -1, -1
     for p_ in range(nn):
         kp = slope[rowid[p_]]
@@ -913,17 +982,12 @@ def _dual_start(An, bn, nn, m, rowid, contact, slope, act):
     return used >= m + 1
 
 
-COND_MAX = 1e8
-"""Largest condition estimate ``||B||_inf ||B^-1||_inf`` of a basis whose multipliers certify a
-bound [-]: a nearly singular basis (two rows of almost parallel slopes) gives multipliers that
-satisfy nothing, and its certificate is not used."""
-
-
 @_jit
-def _verified(An, bn, m, act, tau, Ws, B, Bt):
+def _verified(An, bn, m, act, tau, lp):
     """Whether the rows ``act`` (m + 1) of the program certify ``max s <= tau`` [N]: their basis
     is inverted afresh, is well conditioned (:data:`COND_MAX`), has non-negative multipliers
     ``lam = B^-T e_s`` and ``lam . b <= tau`` (weak duality)."""
+    Ws, B, Bt = lp.W, lp.B, lp.Bt
     D = m + 1
     for k in range(D):
         for c in range(D):
@@ -949,8 +1013,9 @@ def _verified(An, bn, m, act, tau, Ws, B, Bt):
 
 
 @_jit
-def _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs):
+def _dual_run(An, bn, nn, m, tau, x, act, lp):
     """The dual simplex of :func:`_dual_below` from the program rows ``act`` (m + 1)."""
+    Ws, B, Bt, lam, rhs = lp
     D = m + 1
     for k in range(D):
         for c in range(D):
@@ -967,7 +1032,7 @@ def _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs):
                 v += Bt[c, k] * bn[act[k]]
             x[c] = v
         if x[m] <= tau:
-            return 1 if _verified(An, bn, m, act, tau, Ws, B, Bt) else -1
+            return 1 if _verified(An, bn, m, act, tau, lp) else -1
         jb, worst = -1, LP_TOL
         for j in range(nn):  # the most violated row enters
             v = x[m] - bn[j]
@@ -1006,7 +1071,7 @@ def _dual_run(An, bn, nn, m, tau, x, act, Ws, B, Bt, lam, rhs):
 
 
 @_jit
-def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, contact, slope, tau, x, act, d, Ws, B, Bt, lam, rhs):
+def _normals_below_nd(prog, nn, q, bases, contact, slope, tau, vx, lp):
     """True if no force of the state's affine set ``t0 + span(F_a)`` has every distance of its
     touching contacts above ``tau`` [N], judged on the normal components alone through
     :func:`normal_rows` (``d_c = p_z``, ``d_f <= mu' p_z``, ``d_max <= f - p_z``), from the rows
@@ -1016,23 +1081,27 @@ def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, contact, slope, tau, x, 
 
     The dual simplex starts from the rows ``bases`` (BASES, 4) of the last optimal bases, most
     recent first (updated here); where none applies, the primal simplex :func:`_lp` decides.
+    ``prog``: a :class:`NormalProgram` of ``nn`` rows; ``vx`` a :class:`Vertex` and ``lp`` an
+    :class:`LPScratch` (scratch).
     """
+    An, bn, rowid = prog.An, prog.bn, prog.rowid
+    x, act, d = vx
     nb = bases.shape[0]
     verdict = -1
     h = 0
     while h < nb and verdict < 0:
-        verdict = _dual_below(An, bn, nn, q, bases[h], pos, tau, x, act, Ws, B, Bt, lam, rhs)
+        verdict = _dual_below(prog, nn, q, bases[h], tau, x, act, lp)
         h += 1
-    if verdict < 0 and _dual_start(An, bn, nn, q, rowid, contact, slope, act):
-        verdict = _dual_run(An, bn, nn, q, tau, x, act, Ws, B, Bt, lam, rhs)
+    if verdict < 0 and _dual_start(prog, nn, q, contact, slope, act):
+        verdict = _dual_run(An, bn, nn, q, tau, x, act, lp)
         h = nb
     if verdict < 0:
         for j in range(4):
             x[j] = 0.0
-        status = _lp(An, bn, nn, q, x, act, tau, d, Ws, B, Bt, lam, rhs)
+        status = _lp(An, bn, nn, q, x, act, tau, d, lp)
         if status != _LP_OPT:
             return False
-        verdict = 1 if x[q] <= tau and _verified(An, bn, q, act, tau, Ws, B, Bt) else 0
+        verdict = 1 if x[q] <= tau and _verified(An, bn, q, act, tau, lp) else 0
         h = nb
     for g in range(h - 1, 0, -1):  # the basis that worked (or the new one) first
         for k in range(4):
@@ -1040,20 +1109,6 @@ def _normals_below_nd(An, bn, nn, q, rowid, pos, bases, contact, slope, tau, x, 
     for k in range(4):
         bases[0, k] = rowid[act[k]] if k <= q else -1
     return verdict == 1
-
-
-BASES = 4
-"""Optimal bases of earlier normal-component programs kept as starts for the dual simplex [-]."""
-
-PRE_ROUNDS = 2
-"""Rounds of planes of the search's second certificate (every constraint, before E and sigma) [-]."""
-
-LEAD_TOUCHING = 4
-"""States with at most this many touching (non-detached) contacts are searched first, fewest
-contacts first and best bound first among equals: the best states of a grasp rarely need more
-than three or four contacts (every touching contact adds constraints to the minimum), so they
-set a strong incumbent early. The others follow in index order, where consecutive states share
-most contacts and the last optimal basis of the normal-component program is a good start [-]."""
 
 
 @_jit
@@ -1089,34 +1144,11 @@ def visiting_order(ub, best_in, n):
 
 
 @_jit
-def scan(
-    order,
-    ranges,
-    shared,
-    ub,
-    rmin,
-    tiny,
-    T,
-    TQ,
-    G,
-    ks,
-    J,
-    Rq,
-    rigid,
-    w,
-    scale,
-    uniform_k,
-    contact,
-    kind,
-    ra,
-    rb,
-    rc,
-    rnorm,
-    atol,
-):
+def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     """The PGR branch-and-bound of a grasp with 2 or 3 joints after
     :func:`robustness.kernels.state_bounds`, over the states ``order[lo:hi]`` for each row
-    ``(lo, hi)`` of ``ranges`` (``order`` from :func:`visiting_order`).
+    ``(lo, hi)`` of ``ranges`` (``order`` from :func:`visiting_order`; ``grasp``:
+    :func:`robustness.kernels.packed`).
 
     ``shared[0]`` is the incumbent: read at the start of every range and raised whenever this
     scan beats it, so that scans of other ranges running at the same time (the kernel releases
@@ -1133,29 +1165,24 @@ def scan(
     :func:`robustness.kernels.pgr_chunk`; the codes (u, n) of the states whose inner problem
     the planes did not settle (the caller must solve them otherwise).
     """
+    g = unpacked(grasp)
+    G, J, contact = g.G, g.J, g.rows.contact
     n3 = G.shape[1]
     n = n3 // 3
     q = J.shape[1]
     S = order.shape[0]
-    sc = _scratch_nd(n3, q)
+    f = _scratch_nd(n3, q)
     rows, work, _, tmp = _state_scratch(n3, q, contact.shape[0])
-    Ws, B, Bt, lam, rhs = work[2]
-    wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, Wsm = sc[:13]
     Gn = np.ascontiguousarray(G[:, 2::3].T)
     Jn = np.ascontiguousarray(J[2::3, :])
-    TT = state_tables(T, TQ)
+    TT = state_tables(g.T, g.TQ)
     partial = np.zeros((n + 1, TT.shape[2]))
     R = contact.shape[0]
-    slope, off, usable = normal_rows(kind, ra, rb, rc, rnorm)
-    crow, ccount = contact_rows(contact, kind, usable, n)
-    An = np.zeros((R, 3))
-    bn = np.zeros(R)
-    rowid = np.zeros(R, dtype=np.int64)
-    pos = np.full(R, -1, dtype=np.int64)
+    cert = normal_cert(g.rows, n)
+    slope = cert.slope
+    prog = NormalProgram(np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.full(R, -1, dtype=np.int64))
     bases = np.full((BASES, 4), -1, dtype=np.int64)
-    x = np.zeros(4)
-    d = np.zeros(4)
-    act = np.zeros(4, dtype=np.int64)
+    vx = Vertex(np.zeros(4), np.zeros(4, dtype=np.int64), np.zeros(4))
     t0 = np.zeros(n3)
     E = np.zeros((n3, 3))
     Fp = np.zeros((n3, 3))
@@ -1183,33 +1210,29 @@ def scan(
                 v //= 3
             level = min(level, stale)
             stale = n
-            if not _factor_arrays(
-                code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, Wsm
-            ):
+            if not _factor_arrays(code, TT, level, partial, g, f):
                 checked += 1  # no Cholesky factor: eq. 12 fails
                 continue
             sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
             if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
-                nn = _normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos)
-                if _normals_below_nd(
-                    An, bn, nn, q, rowid, pos, bases, contact, slope, best * sig_lb, x, act, d, Ws, B, Bt, lam, rhs
-                ):
+                nn = _normal_program(code, Gn, Jn, f, cert, prog)
+                if _normals_below_nd(prog, nn, q, bases, contact, slope, best * sig_lb, vx, work[2]):
                     continue
-            _generators(code, G, J, wts, x1, X, PX, px1, t0, Fp)
+            _generators(code, g, f, t0, Fp)
             if best >= 0.0:  # every constraint, linearised along the axes, on t0 + span of the generators
-                nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, Fp, q, rows)
+                nr = plane_rows(code, g.rows, t0, Fp, q, rows)
                 status, _, _ = plane_max(rows, nr, q, best * sig_lb, atol, y, work, True, PRE_ROUNDS)
                 if status == PRUNED:
                     continue
-            m = _basis(J, Rq, rigid, sc, E, Fp, tmp)
-            sigma = _sigma_nd(G, J, scale, uniform_k, sc)
+            m = _basis(g, f, E, Fp, tmp)
+            sigma = _sigma_nd(g, f)
             checked += 1
             if not math.isfinite(sigma):
                 continue
             feasible += 1
             if not ub[s] * sig_lb / sigma > best:
                 continue  # the caps bound D(C) / sigma with the exact sigma
-            nr = plane_rows(code, contact, kind, ra, rb, rc, rnorm, t0, E, m, rows)
+            nr = plane_rows(code, g.rows, t0, E, m, rows)
             floor = best * sigma if best > -np.inf else -np.inf
             status, lb, _ = plane_max(rows, nr, m, floor, atol, y, work)
             solved += 1

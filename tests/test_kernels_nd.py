@@ -12,7 +12,8 @@ from scipy.optimize import linprog
 import robustness as rb
 from robustness import kernels, kernels_nd
 from robustness.engine import GraspModel
-from robustness.inner import INNER_ATOL, solve_conic, solve_lp
+from robustness.inner import solve_conic, solve_lp
+from robustness.tolerances import INNER_ATOL
 
 SIGMA_RTOL = 1e-9  # [-] compiled sigma_max vs the numpy engine's
 FORCE_ATOL = 1e-8  # [N] t0 and the projector on F_a
@@ -49,34 +50,32 @@ def _model(seed, n, q, rigid, model, scale):
 
 @pytest.mark.parametrize(("seed", "n", "q", "rigid", "model", "scale"), CASES)
 def test_state_maps_and_value_match_numpy_engine_and_clarabel(seed, n, q, rigid, model, scale):
-    """Per random state: eq. 12, sigma, t0, span(E), m and max_y d_min equal the numpy engine's
-    batch maps with an independent conic (or LP) solve."""
+    """Per random state: eq. 12, sigma, t0, span(E), m and max_y d_min equal the reference maps
+    (robustness.maps) with an independent conic (or LP) solve."""
     gm = _model(seed, n, q, rigid, model, scale)
     rng = np.random.default_rng(seed)
     codes = rng.integers(0, 3, size=(40, n)).astype(np.int8)
     codes[0] = 0
-    feasible, batch = gm.evaluate(codes)
-    k = 0
     solved = 0
-    for j, code in enumerate(codes):
+    for code in codes:
         status, sigma, m, value, y, t0, E = gm.solve_state(code)
-        assert (status != kernels.SINGULAR) == bool(feasible[j]), code
-        if not feasible[j]:
+        ref = gm.reference_state(code)
+        assert (status != kernels.SINGULAR) == (ref is not None), code
+        if ref is None:
             continue
-        assert sigma == pytest.approx(batch.sigma[k], rel=SIGMA_RTOL)
-        assert m == batch.m[k]
-        np.testing.assert_allclose(t0, batch.t0[k], atol=FORCE_ATOL)
-        Eb = batch.E[k][:, : batch.m[k]]
-        np.testing.assert_allclose(E @ E.T, Eb @ Eb.T, atol=FORCE_ATOL)
+        sigma_ref, t0_ref, E_ref = ref
+        assert sigma == pytest.approx(sigma_ref, rel=SIGMA_RTOL)
+        assert m == E_ref.shape[1]
+        np.testing.assert_allclose(t0, t0_ref, atol=FORCE_ATOL)
+        np.testing.assert_allclose(E @ E.T, E_ref @ E_ref.T, atol=FORCE_ATOL)
         applies = gm.rows.applies(code[None])[0]
         solve = solve_lp if model == "pyramidal" else solve_conic
-        v, _ = solve(gm.rows, applies, batch.t0[k], Eb)
+        v, _ = solve(gm.rows, applies, t0_ref, E_ref)
         assert status == kernels.OK
         assert value == pytest.approx(v, rel=VALUE_RTOL, abs=VALUE_RTOL)
         # the maximiser reaches the value: d_min at t0 + E y
         d = _distances(gm.snapshot, (t0 + E @ y).reshape(n, 3), code)
         assert np.nanmin(d) == pytest.approx(value, abs=10 * INNER_ATOL)
-        k += 1
         solved += 1
     assert solved >= 10
 
@@ -98,7 +97,7 @@ def test_vertex_simplex_matches_highs(m):
         x = np.zeros(4)
         x[:m] = rng.normal(size=m)  # any start
         act = np.zeros(4, dtype=np.int64)
-        status = kernels_nd._lp(A, b, A.shape[0], m, x, act, np.inf, np.zeros(4), *lp)
+        status = kernels_nd._lp(A, b, A.shape[0], m, x, act, np.inf, np.zeros(4), lp)
         assert status == kernels_nd._LP_OPT
         # HiGHS: min -s s.t. -A y + s <= b
         res = linprog(
@@ -117,15 +116,14 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
     """Whenever the normal-component program says a state cannot reach tau, its exact
     max_y d_min is at most tau; and it does discard some states (it is not vacuous)."""
     gm = _model(seed, n, q, rigid, model, scale)
-    T, TQ, G, ks, J, Rq, rigid_, w, *_ = gm.kernel_args
-    contact, kind, ra, rb_, rc, rnorm = gm.kernel_args[-6:]
-    slope, off, usable = kernels.normal_rows(kind, ra, rb_, rc, rnorm)
-    crow, ccount = kernels.contact_rows(contact, kind, usable, n)
-    sc = kernels_nd._scratch_nd(3 * n, q)
-    wts, x1, X, PX, px1 = sc[0], sc[5], sc[6], sc[7], sc[8]
-    Gn, Jn = np.ascontiguousarray(G[:, 2::3].T), np.ascontiguousarray(J[2::3, :])
-    R = contact.shape[0]
-    An, bn, rowid, pos = np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
+    g = gm.kernel_grasp
+    cert = kernels.normal_cert(g.rows, n)
+    f = kernels_nd._scratch_nd(3 * n, q)
+    Gn, Jn = np.ascontiguousarray(g.G[:, 2::3].T), np.ascontiguousarray(g.J[2::3, :])
+    R = g.rows.contact.shape[0]
+    prog = kernels_nd.NormalProgram(
+        np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
+    )
     basis = np.full((kernels_nd.BASES, 4), -1, dtype=np.int64)  # carried from state to state, as in the search
     rng = np.random.default_rng(seed)
     pruned = 0
@@ -134,25 +132,12 @@ def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
         status, sigma, m, value, *_ = gm.solve_state(code)
         if status != kernels.OK:
             continue
-        assert kernels_nd._factor_nd(code, T, TQ, Rq, rigid_, ks, w, sc)
-        nn = kernels_nd._normal_program(code, Gn, Jn, wts, x1, X, PX, px1, crow, ccount, slope, off, An, bn, rowid, pos)
+        assert kernels_nd._factor_nd(code, g, f)
+        nn = kernels_nd._normal_program(code, Gn, Jn, f, cert, prog)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
-            below = kernels_nd._normals_below_nd(
-                An,
-                bn,
-                nn,
-                q,
-                rowid,
-                pos,
-                basis,
-                contact,
-                slope,
-                tau,
-                np.zeros(4),
-                np.zeros(4, dtype=np.int64),
-                np.zeros(4),
-                *kernels_nd._lp_scratch(),
-            )
+            vx = kernels_nd.Vertex(np.zeros(4), np.zeros(4, dtype=np.int64), np.zeros(4))
+            lp = kernels_nd._lp_scratch()
+            below = kernels_nd._normals_below_nd(prog, nn, q, basis, g.rows.contact, cert.slope, tau, vx, lp)
             if below:
                 assert value <= tau + CERT_ATOL
                 pruned += 1
