@@ -260,18 +260,18 @@ def _run(
             try:
                 loop = _Loop(plan, sim, monitor, held, sinks, stats, stop, progress)
                 loop.run()
-            except (KeyboardInterrupt, SystemError):
-                # The third stop signal abandons the step in progress (from inside compiled code
-                # it surfaces as a SystemError); anything else is not ours to swallow.
-                if stop.count < interrupts.ABORT_AT_SIGNAL:
-                    raise
-            finally:
+            except BaseException as exn:
                 stop.protected = True  # closing completes, whatever the signals
-                try:
-                    sinks.close()
-                finally:
-                    if loop is not None:
-                        loop.close_progress()
+                # The third stop signal abandons the step in progress (from inside compiled code
+                # it surfaces as a SystemError); anything else is not ours to swallow, and is the
+                # error to report even if closing fails too.
+                aborted = isinstance(exn, KeyboardInterrupt | SystemError) and stop.count >= interrupts.ABORT_AT_SIGNAL
+                _close_outputs(sinks, loop, quiet=not aborted)
+                if not aborted:
+                    raise
+            else:
+                stop.protected = True
+                _close_outputs(sinks, loop, quiet=False)
         finally:
             summary = stats.summary(
                 sc.name,
@@ -290,6 +290,20 @@ def _run(
     if summary.interrupted and stop.requested:
         raise RunInterrupted(summary)
     return summary
+
+
+def _close_outputs(sinks: Any, loop: _Loop | None, *, quiet: bool) -> None:
+    """Close the sinks and the progress bar; with ``quiet``, a failure to close is a warning (an
+    error already on its way out is the one to report)."""
+    try:
+        sinks.close()
+    except Exception as exn:
+        if not quiet:
+            raise
+        print(f"warning: closing the outputs: {exn}", file=sys.stderr)
+    finally:
+        if loop is not None:
+            loop.close_progress()
 
 
 def _open_sinks(
