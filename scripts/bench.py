@@ -1,7 +1,15 @@
 #!/usr/bin/env python3
-"""Benchmark of the robustness engine and of the online talon run (issue 5).
+"""Benchmark of the robustness engine and of the online talon run, in physics steps (issues 5, 11).
+
+Every cost is also reported in **physics steps**: divided by ``mj_step_us``, the median wall time
+of one ``mujoco.mj_step`` of the settled talon scene with MuJoCo's soft contacts
+(:data:`MJSTEP_SCENE`), measured in the same run. Ratios measured in one process travel between
+machines better than microseconds; the targets are checked on the ``*_steps`` keys (and on the
+speed-up, the factored fraction and the memory growth), the microseconds stay as information.
 
 Measures in one run, with warm-up and medians over many repetitions:
+
+* ``mj_step_us``: the unit (see above), sampled at the start and at the end of the run;
 
 * ``cr_talon_us``, ``pcr_talon_us``, ``pgr_talon_us``, ``analyze_talon_us``: one call of
   ``rb.contact_robustness(snap)`` etc. on the settled simulator's talon grasp
@@ -11,8 +19,14 @@ Measures in one run, with warm-up and medians over many repetitions:
   solver (``method="exhaustive"``, the GraspIt!-style baseline), the speed-up and the agreement;
 * ``pgr_scaling``: PGR time and states solved on seeded random grasps of 4..12 contacts with
   1..3 controllable joints, plus a pruned == exhaustive check on the small ones;
-* ``realtime_factor``, ``peak_rss_mb``: ``paper-disturbances`` with CR, PCR and PGR at every 1 ms
-  step and a Rerun recording, in a subprocess of its own.
+* ``realtime_factor``, ``peak_rss_mb``, ``monitor_step_us``, ``recorder_step_us``:
+  ``paper-disturbances`` with CR, PCR and PGR at every 1 ms step and a Rerun recording, in a
+  subprocess of its own (wall time per step, and the part of it spent in the recorder's methods);
+* ``rss_growth_mb_per_sim_min`` (full run only): ``hold`` for 10 simulated minutes with the measures
+  every 10 ms, in a subprocess; the slope of its resident set size over simulated time after the
+  first simulated minute;
+* ``pgr_n12_factored_fraction``: the largest fraction of the ``3^12`` states whose ``G K G^T`` the
+  search factored, over the 12-contact random grasps (``PGRResult.states_factored``).
 
 The table goes to stdout, progress to stderr, JSON to ``--json PATH`` (``-`` for stdout).
 Exit status 0 whether or not the targets are met (it is a measurement); 2 on bad arguments.
@@ -53,6 +67,29 @@ SCENARIO = "paper-disturbances"
 
 TALON_SETTLE = 1.0
 """Simulated time the talon holds the block before its snapshot is taken [s]."""
+
+MJSTEP_SCENE = REPO / "models" / "talon_scene.xml"
+"""The scene whose ``mj_step`` is the unit of every ``*_steps`` figure: today's talon scene with
+MuJoCo's soft contacts (``models/talon_scene.xml`` at commit e7741d6). When the default scene
+changes, this must keep pointing at that soft-contact scene (the ``soft`` model), so that the unit
+stays the same; its SHA-256 is in the report (``mj_step.scene_sha256``)."""
+
+MJSTEP_KEYFRAME = "grasp"
+"""Keyframe the unit's scene starts from (the grasp pose and its grip set-point)."""
+
+MJSTEP_PER_SAMPLE = 200
+"""``mj_step`` calls per timing sample of the unit [-]."""
+
+RSS_SCENARIO = "hold"
+"""Scenario of the memory measurement (issue 9)."""
+RSS_DURATION = 600.0
+"""Simulated duration of the memory measurement [s]."""
+RSS_ANALYSIS_PERIOD = 0.01
+"""Time between two analyses in the memory measurement [s]."""
+RSS_WARMUP = 60.0
+"""The memory growth is taken after this much simulated time [s]."""
+RSS_SAMPLE_EVERY = 1.0
+"""Simulated time between two samples of the resident set size [s]."""
 
 QUICK_DURATION = 2.0
 """Simulated duration of the real-time run with ``--quick`` [s] (the full run: the scenario's)."""
@@ -105,15 +142,40 @@ class Target:
 
 
 TARGETS = (
-    Target("pcr_talon_us", 50.0, True, "µs"),
-    Target("pgr_talon_us", 1000.0, True, "µs"),
-    Target("pgr_speedup_vs_naive", 100.0, False, "x"),
-    Target("pgr_n12_ms", 1000.0, True, "ms"),
-    Target("realtime_factor", 1.0, False, "x"),
+    Target("pcr_talon_steps", 0.5, True, "steps"),
+    Target("pgr_talon_steps", 5.0, True, "steps"),
+    Target("monitor_step_steps", 10.0, True, "steps"),
+    Target("recorder_step_steps", 1.0, True, "steps"),
+    Target("pgr_n12_steps", 5000.0, True, "steps"),
+    Target("pgr_n12_factored_fraction", 0.05, True, "-"),
+    Target("pgr_speedup_vs_naive", 1000.0, False, "x"),
+    Target("rss_growth_mb_per_sim_min", 1.0, True, "MiB/min"),
 )
+"""The targets of issue 11 (and the memory target of issue 9), on ratios measured in one run."""
+
+STEP_FIGURES = {
+    "cr_talon_steps": "cr_talon_us",
+    "pcr_talon_steps": "pcr_talon_us",
+    "pgr_talon_steps": "pgr_talon_us",
+    "analyze_talon_steps": "analyze_talon_us",
+    "naive_pgr_talon_steps": "naive_pgr_talon_us",
+    "pgr_n12_steps": "pgr_n12_us",
+    "monitor_step_steps": "monitor_step_us",
+    "recorder_step_steps": "recorder_step_us",
+}
+"""Figure in physics steps -> the figure in microseconds it is ``/ mj_step_us`` of."""
 
 REQUIRED_KEYS = (
     "mode",
+    "mj_step_us",
+    "mj_step",
+    *STEP_FIGURES,
+    "pgr_n12_us",
+    "pgr_n12_factored_fraction",
+    "monitor_step_us",
+    "recorder_step_us",
+    "rss_growth_mb_per_sim_min",
+    "rss",
     "cr_talon_us",
     "pcr_talon_us",
     "pgr_talon_us",
@@ -160,12 +222,28 @@ class Config:
     scaling_repeat: dict[int, int]  # n -> samples
     exact_contacts: tuple[int, ...]
     realtime_duration: float | None  # None: the scenario's own
+    mj_step_samples: int = 51  # timing samples of mj_step (each MJSTEP_PER_SAMPLE calls), at start and at end
+    rss_duration: float | None = None  # simulated time of the memory run; None: not measured
+    rss_warmup: float = RSS_WARMUP
+    rss_sample_every: float = RSS_SAMPLE_EVERY
 
     @classmethod
     def make(cls, quick: bool) -> Config:
         if quick:
-            return cls(True, 11, 2, 1, 1, (4, 6, 8, 10), {4: 5, 6: 5, 8: 3, 10: 3}, (4, 6), QUICK_DURATION)
-        return cls(False, 51, 3, 3, 3, SCALING_CONTACTS, {4: 9, 6: 9, 8: 7, 10: 5, 12: 3}, EXACT_CHECK_CONTACTS, None)
+            return cls(True, 11, 2, 1, 1, (4, 6, 8, 10), {4: 5, 6: 5, 8: 3, 10: 3}, (4, 6), QUICK_DURATION, 21)
+        return cls(
+            False,
+            51,
+            3,
+            3,
+            3,
+            SCALING_CONTACTS,
+            {4: 9, 6: 9, 8: 7, 10: 5, 12: 3},
+            EXACT_CHECK_CONTACTS,
+            None,
+            51,
+            RSS_DURATION,
+        )
 
 
 # ------------------------------------------------------------------------------ timing
@@ -234,6 +312,61 @@ def talon_snapshot() -> tuple[Any, str, str | None]:
     except Exception as exn:  # the model cannot load: fall back, and say why
         note = f"talon model unavailable ({type(exn).__name__}: {exn}); timed the reconstructed paper grasp"
         return rb.load_snapshot(rb.paper_grasp_path()), "paper reconstruction", note
+
+
+class MjStepClock:
+    """``mujoco.mj_step`` of the unit's scene (:data:`MJSTEP_SCENE`), settled, ready to be timed.
+
+    The scene is loaded with MuJoCo directly (not through :class:`talon.sim.TalonSim`, whose step
+    also reads sensors), put in its ``grasp`` keyframe and stepped for ``TALON_SETTLE`` so that
+    the block rests in the claw; :meth:`sample` then times blocks of plain ``mj_step`` calls.
+    """
+
+    def __init__(self, scene: Path = MJSTEP_SCENE) -> None:
+        import hashlib
+
+        import mujoco
+
+        self._mj = mujoco
+        self.scene = Path(scene)
+        self.model = mujoco.MjModel.from_xml_path(str(self.scene))
+        self.data = mujoco.MjData(self.model)
+        key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, MJSTEP_KEYFRAME)
+        if key >= 0:
+            mujoco.mj_resetDataKeyframe(self.model, self.data, key)
+        for _ in range(int(round(TALON_SETTLE / self.model.opt.timestep))):
+            mujoco.mj_step(self.model, self.data)
+        self.sha256 = hashlib.sha256(self.scene.read_bytes()).hexdigest()
+        self.samples: list[float] = []  # per-call times [µs]
+
+    def sample(self, count: int, per_sample: int = MJSTEP_PER_SAMPLE) -> list[float]:
+        """``count`` samples of ``per_sample`` calls each; per-call times [µs] (also kept)."""
+        mj_step, m, d = self._mj.mj_step, self.model, self.data
+        out = []
+        for _ in range(count):
+            t0 = time.perf_counter_ns()
+            for _ in range(per_sample):
+                mj_step(m, d)
+            out.append((time.perf_counter_ns() - t0) / per_sample / 1e3)
+        self.samples += out
+        return out
+
+    def summary(self, start: list[float], end: list[float]) -> dict[str, Any]:
+        """The unit's figures: the pooled median and the medians of the two batches [µs]."""
+        pooled = start + end
+        return {
+            "median_us": statistics.median(pooled),
+            "min_us": min(pooled),
+            "max_us": max(pooled),
+            "median_start_us": statistics.median(start),
+            "median_end_us": statistics.median(end) if end else None,
+            "samples": len(pooled),
+            "steps_per_sample": MJSTEP_PER_SAMPLE,
+            "scene": str(self.scene.relative_to(REPO) if self.scene.is_relative_to(REPO) else self.scene),
+            "scene_sha256": self.sha256,
+            "timestep_s": float(self.model.opt.timestep),
+            "contacts_at_end": int(self.data.ncon),
+        }
 
 
 def _world_grasp_matrix(positions: np.ndarray, origin: np.ndarray) -> np.ndarray:
@@ -429,6 +562,7 @@ def _scaling_child(conn, snap: Any, repeat: int, budget_s: float, exact: bool) -
                     "states_checked": r.states_checked,
                     "states_feasible": r.states_feasible,
                     "states_solved": r.states_solved,
+                    "states_factored": getattr(r, "states_factored", None),
                 },
             )
         )
@@ -558,6 +692,7 @@ def _scaling_row(n: int, q: int, grasps: list[dict[str, Any]]) -> dict[str, Any]
     bounds = [g["lower_bound_ms"] for g in grasps if g.get("lower_bound_ms") is not None]
     solved = [g["states_solved"] for g in grasps if g.get("states_solved") is not None]
     checked = [g["states_checked"] for g in grasps if g.get("states_checked") is not None]
+    factored = [g["states_factored"] / 3**n for g in grasps if g.get("states_factored") is not None]
     worst = max(times) if times else None
     lower = bool(bounds) and (worst is None or max(bounds) > worst)
     return {
@@ -570,6 +705,7 @@ def _scaling_row(n: int, q: int, grasps: list[dict[str, Any]]) -> dict[str, Any]
         "states_checked_median": statistics.median(checked) if checked else None,
         "states_solved_median": statistics.median(solved) if solved else None,
         "states_solved_max": max(solved) if solved else None,
+        "factored_fraction_max": max(factored) if factored else None,
         "measured": len(times),
         "grasps": grasps,
     }
@@ -585,10 +721,63 @@ def exact_summary(scaling: dict[str, Any]) -> tuple[bool | None, float | None, i
 
 
 # ------------------------------------------------------------------------------ real time
+RECORDER_CLASS = "Recorder"
+"""Class of :mod:`talon.recording` whose methods make up the recording's share of a step."""
+
+RECORDER_NOT_PER_STEP = ("__init__", "close", "__exit__")
+"""Its methods that run before or after the loop (not part of a step's wall time)."""
+
+
+class MethodClock:
+    """Wall time spent in the methods of one class (outermost calls only, so a method that
+    calls another is not counted twice), installed by replacing the class's functions."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.calls = 0
+        self.methods: list[str] = []
+        self._depth = 0
+
+    def install(self, cls: type, skip: tuple[str, ...] = ("__init__",)) -> None:
+        """Time every function of ``cls`` except the dunders; the methods in ``skip`` are not
+        timed, and neither is what they call (the constructor's own set-up calls, say)."""
+        import functools
+        import inspect
+
+        for name, fn in list(vars(cls).items()):
+            if not inspect.isfunction(fn) or (name.startswith("__") and name not in skip):
+                continue
+            counted = name not in skip
+
+            @functools.wraps(fn)
+            def timed(*args, _fn=fn, _counted=counted, **kwargs):
+                if self._depth:
+                    return _fn(*args, **kwargs)
+                self._depth += 1
+                t0 = time.perf_counter()
+                try:
+                    return _fn(*args, **kwargs)
+                finally:
+                    if _counted:
+                        self.seconds += time.perf_counter() - t0
+                        self.calls += 1
+                    self._depth -= 1
+
+            setattr(cls, name, timed)
+            if counted:
+                self.methods.append(name)
+
+
 def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_progress: bool) -> None:
-    """Runs in a subprocess of its own: the scenario, its wall time and the process's peak RSS."""
+    """Runs in a subprocess of its own: the scenario, its wall time, the recorder's share and
+    the process's peak RSS."""
+    import talon.recording as recording
     from talon.runner import run_scenario
 
+    clock = MethodClock()
+    recorder_cls = getattr(recording, RECORDER_CLASS, None)
+    if recorder_cls is not None:  # the share of the loop: construction and closing come before and after it
+        clock.install(recorder_cls, skip=RECORDER_NOT_PER_STEP)
     rss_before = _max_rss_mb()
     t0 = time.perf_counter()
     s = run_scenario(SCENARIO, rrd_path=rrd_path, duration=duration, progress=show_progress)
@@ -604,6 +793,10 @@ def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_pr
         "realtime_factor_incl_setup": s.sim_duration / call_wall,
         "step_cost_us": 1e6 * s.step_cost,
         "analysis_cost_us": 1e6 * s.analysis_cost,
+        "recorder_wall_s": clock.seconds if recorder_cls is not None else None,
+        "recorder_calls": clock.calls,
+        "recorder_methods": clock.methods,
+        "recorder_step_us": 1e6 * clock.seconds / s.steps if recorder_cls is not None and s.steps else None,
         "peak_rss_mb": _max_rss_mb(),
         "rss_before_run_mb": rss_before,
         "rrd_bytes": Path(rrd_path).stat().st_size if Path(rrd_path).exists() else None,
@@ -612,6 +805,114 @@ def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_pr
         "stopped_early": s.stopped_early,
     }
     Path(out_path).write_text(json.dumps(_clean(out)))
+
+
+def _rss_mb() -> float | None:
+    """Current resident set size of this process [MiB] (Linux ``/proc``; ``None`` elsewhere)."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
+    return pages * os.sysconf("SC_PAGE_SIZE") / (1024.0 * 1024.0)
+
+
+def rss_child(out_path: str, duration: float, sample_every: float) -> None:
+    """Runs in a subprocess of its own: ``hold`` with the measures every ``RSS_ANALYSIS_PERIOD``,
+    the resident set size sampled every ``sample_every`` of simulated time.
+
+    The samples are taken in :meth:`talon.sim.TalonSim.step` (wrapped for this process only),
+    so they follow simulated time whatever the run loop does around the step.
+    """
+    import talon.sim as sim_module
+    from talon.runner import run_scenario
+
+    samples: list[tuple[float, float]] = []
+    step = sim_module.TalonSim.step
+    next_t = [0.0]
+
+    def sampling_step(self, n: int = 1) -> None:
+        step(self, n)
+        t = self.time
+        if t >= next_t[0]:
+            rss = _rss_mb()
+            if rss is not None:
+                samples.append((t, rss))
+            next_t[0] = t + sample_every
+
+    sim_module.TalonSim.step = sampling_step
+    t0 = time.perf_counter()
+    s = run_scenario(
+        RSS_SCENARIO,
+        rrd_path=str(Path(out_path).with_suffix(".rrd")),
+        duration=duration,
+        analysis_period=RSS_ANALYSIS_PERIOD,
+        progress=False,
+    )
+    out = {
+        "scenario": s.scenario,
+        "sim_duration_s": s.sim_duration,
+        "analysed_steps": s.analysed,
+        "loop_wall_s": s.wall_time,
+        "call_wall_s": time.perf_counter() - t0,
+        "samples": samples,
+        "peak_rss_mb": _max_rss_mb(),
+    }
+    Path(out_path).write_text(json.dumps(_clean(out)))
+
+
+def rss_growth(samples: list[tuple[float, float]], warmup: float) -> dict[str, Any]:
+    """Growth of the RSS after ``warmup`` of simulated time [MiB per simulated minute]: the
+    least-squares slope over the samples with ``t >= warmup``, and the end-to-end difference."""
+    late = [(t, r) for t, r in samples if t >= warmup]
+    if len(late) < 2 or late[-1][0] <= late[0][0]:
+        return {"growth_mb_per_sim_min": None, "note": f"fewer than two RSS samples after {warmup:g} s simulated"}
+    t = np.array([x[0] for x in late])
+    r = np.array([x[1] for x in late])
+    slope = float(np.polyfit(t, r, 1)[0])  # [MiB / s]
+    return {
+        "growth_mb_per_sim_min": 60.0 * slope,
+        "end_to_end_mb_per_sim_min": 60.0 * (r[-1] - r[0]) / (t[-1] - t[0]),
+        "rss_at_warmup_mb": float(r[0]),
+        "rss_at_end_mb": float(r[-1]),
+        "samples_used": len(late),
+    }
+
+
+RSS_TIMEOUT_S = 3600.0
+"""The memory subprocess is stopped after this long [s]."""
+
+
+def bench_rss(cfg: Config) -> dict[str, Any] | None:
+    """The memory run in a subprocess (``None`` when ``cfg.rss_duration`` is ``None``)."""
+    if cfg.rss_duration is None:
+        return None
+    with tempfile.TemporaryDirectory(prefix="bench_rss_") as tmp:
+        out = Path(tmp) / "rss.json"
+        cmd = [
+            sys.executable,
+            str(Path(__file__).resolve()),
+            "--rss-child",
+            str(out),
+            "--rss-duration",
+            repr(cfg.rss_duration),
+            "--rss-sample-every",
+            repr(cfg.rss_sample_every),
+        ]
+        progress(
+            f"rss: {RSS_SCENARIO}, {cfg.rss_duration:g} s simulated, measures every {RSS_ANALYSIS_PERIOD:g} s "
+            "(subprocess; several minutes)"
+        )
+        try:
+            proc = subprocess.run(cmd, cwd=REPO, stdout=subprocess.PIPE, timeout=RSS_TIMEOUT_S, check=False)
+        except subprocess.TimeoutExpired:
+            return {"error": f"timed out after {RSS_TIMEOUT_S:g} s"}
+        if proc.returncode != 0 or not out.exists():
+            return {"error": f"memory subprocess exited with status {proc.returncode}"}
+        res = json.loads(out.read_text())
+    res["warmup_s"] = cfg.rss_warmup
+    res["analysis_period_s"] = RSS_ANALYSIS_PERIOD
+    res.update(rss_growth([tuple(x) for x in res["samples"]], cfg.rss_warmup))
+    return res
 
 
 def _max_rss_mb() -> float:
@@ -693,17 +994,18 @@ BENCHMARKED_PATHS = ("robustness", "talon", "scenarios")
 """The code whose speed the benchmark measures (others may edit it while it runs)."""
 
 
-def git_info() -> dict[str, Any]:
-    """Commit of the tree, and the benchmarked paths that differ from it (others edit concurrently)."""
+def git_info(repo: Path = REPO) -> dict[str, Any]:
+    """Commit of the tree, and the files under :data:`BENCHMARKED_PATHS` that differ from it (others
+    edit concurrently); changes elsewhere (docs, tests) are not listed."""
 
     def git(*args: str) -> str | None:
         try:
-            p = subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, timeout=10, check=False)
+            p = subprocess.run(["git", *args], cwd=repo, capture_output=True, text=True, timeout=10, check=False)
         except (OSError, subprocess.TimeoutExpired):
             return None
         return p.stdout.rstrip("\n") if p.returncode == 0 else None  # keep the leading status column
 
-    status = git("status", "--porcelain", "--", *BENCHMARKED_PATHS)
+    status = git("status", "--porcelain", "--untracked-files=all", "--", *BENCHMARKED_PATHS)
     modified = [line[3:] for line in status.splitlines()] if status else []
     return {
         "commit": git("rev-parse", "HEAD"),
@@ -713,14 +1015,14 @@ def git_info() -> dict[str, Any]:
     }
 
 
-def _changed_paths(start: dict[str, Any], end: dict[str, Any]) -> list[str]:
+def _changed_paths(start: dict[str, Any], end: dict[str, Any], repo: Path = REPO) -> list[str]:
     """Benchmarked paths (robustness/, talon/, scenarios/) that differ between two :func:`git_info`."""
     changed = set(start["modified"]) ^ set(end["modified"])
     if start["commit"] and end["commit"] and start["commit"] != end["commit"]:
         try:
             p = subprocess.run(
                 ["git", "diff", "--name-only", start["commit"], end["commit"], "--", *BENCHMARKED_PATHS],
-                cwd=REPO,
+                cwd=repo,
                 capture_output=True,
                 text=True,
                 timeout=10,
@@ -747,13 +1049,17 @@ def _clean(x: Any) -> Any:
     return x
 
 
+N12_TIME_KEYS = ("pgr_n12_ms", "pgr_n12_us", "pgr_n12_steps")
+"""Figures that are only a lower bound when a 12-contact call overran its cap."""
+
+
 def evaluate_targets(report: dict[str, Any]) -> dict[str, Any]:
     """Each target figure, its limit and whether it is met (``met`` false when not measured)."""
     out = {}
     for t in TARGETS:
         v = report.get(t.key)
         measured = v is not None
-        if t.key == "pgr_n12_ms" and report.get("pgr_n12_is_lower_bound"):
+        if t.key in N12_TIME_KEYS and report.get("pgr_n12_is_lower_bound"):
             met = False  # only a lower bound is known, and it is over the limit
         elif measured:
             met = v <= t.limit if t.at_most else v >= t.limit
@@ -782,6 +1088,8 @@ def build_report(
     realtime: dict[str, Any] | None,
     wall_s: float | None,
     notes: dict[str, str] | None = None,
+    mj_step: dict[str, Any] | None = None,
+    rss: dict[str, Any] | None = None,
     load_start: list[float] | None = None,
     git_start: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
@@ -841,6 +1149,19 @@ def build_report(
     notes.setdefault(
         "pgr_n12_ms_definition", "worst per-grasp median PGR time over every 12-contact random grasp (all q, seeds)"
     )
+    r["pgr_n12_us"] = None if r["pgr_n12_ms"] is None else 1e3 * r["pgr_n12_ms"]
+    n12_frac = [row["factored_fraction_max"] for row in (scaling or {}).get("rows", []) if row["n"] == 12]
+    n12_frac = [f for f in n12_frac if f is not None]
+    r["pgr_n12_factored_fraction"] = max(n12_frac) if n12_frac else None
+    if r["pgr_n12_factored_fraction"] is None:
+        notes.setdefault(
+            "pgr_n12_factored_fraction",
+            "not measured: no 12-contact grasp in this run, or PGRResult has no states_factored",
+        )
+    notes.setdefault(
+        "pgr_n12_factored_fraction_definition",
+        "largest states_factored / 3^12 over the 12-contact random grasps (states whose G K G^T was factored)",
+    )
     rt = realtime or {}
     r["realtime"] = realtime
     r["realtime_factor"] = rt.get("realtime_factor")
@@ -854,6 +1175,40 @@ def build_report(
     elif cfg.realtime_duration is not None:
         notes["realtime_factor"] = f"--quick: {cfg.realtime_duration:g} s simulated instead of the scenario's duration"
     notes.setdefault("peak_rss_mb", "ru_maxrss of the scenario's own subprocess [MiB]")
+    r["monitor_step_us"] = rt.get("step_cost_us")
+    r["recorder_step_us"] = rt.get("recorder_step_us")
+    notes.setdefault(
+        "monitor_step_us",
+        f"wall time per step of {SCENARIO} (CR, PCR, PGR every step, recording on), its own subprocess",
+    )
+    notes.setdefault(
+        "recorder_step_us",
+        f"time in talon.recording.{RECORDER_CLASS}'s methods during the loop (not {', '.join(RECORDER_NOT_PER_STEP)}) "
+        "per step of that run",
+    )
+    if realtime is not None and "error" not in realtime and r["recorder_step_us"] is None:
+        notes["recorder_step_us"] = f"not measured: talon.recording has no {RECORDER_CLASS}"
+    r["rss"] = rss
+    r["rss_growth_mb_per_sim_min"] = None if rss is None else rss.get("growth_mb_per_sim_min")
+    if rss is None:
+        notes.setdefault("rss_growth_mb_per_sim_min", "not measured (full run only)")
+    elif "error" in rss:
+        notes["rss_growth_mb_per_sim_min"] = f"memory run failed: {rss['error']}"
+    elif r["rss_growth_mb_per_sim_min"] is None:
+        notes["rss_growth_mb_per_sim_min"] = f"not measured: {rss.get('note')}"
+    else:
+        notes.setdefault(
+            "rss_growth_mb_per_sim_min",
+            f"{RSS_SCENARIO}, {rss['sim_duration_s']:g} s simulated, measures every {RSS_ANALYSIS_PERIOD:g} s: "
+            f"least-squares slope of the RSS after {rss['warmup_s']:g} s simulated [MiB per simulated minute]",
+        )
+    r["mj_step"] = mj_step
+    unit = None if mj_step is None else mj_step.get("median_us")
+    r["mj_step_us"] = unit
+    if unit is None:
+        notes.setdefault("mj_step_us", "not measured: no figure in physics steps")
+    for key, us in STEP_FIGURES.items():
+        r[key] = None if unit is None or r.get(us) is None else r[us] / unit
     r["timings"] = timings
     r["targets"] = evaluate_targets(r)
     r["targets_missed"] = [k for k, v in r["targets"].items() if v["measured"] and not v["met"]]
@@ -903,31 +1258,58 @@ def _num(v: Any, spec: str = ".1f") -> str:
 
 
 def format_table(r: dict[str, Any]) -> str:
-    """The readable report: headline figures with targets, scaling table, machine."""
+    """The readable report: the figures in physics steps with their targets and microseconds, the
+    other figures, the scaling table, the machine."""
     tg = r["targets"]
+    mj = r.get("mj_step") or {}
     lines = [f"scripts/bench.py ({r['mode']} run)", ""]
-    head = f"{'figure':<28}{'value':>14}{'(min)':>12}  {'unit':<5}{'target':>12}  met"
+    lines.append(
+        f"unit: mj_step_us = {_num(r.get('mj_step_us'), '.2f')} µs (median of {mj.get('samples', 0)} samples of "
+        f"{mj.get('steps_per_sample', MJSTEP_PER_SAMPLE)} mj_step calls, {mj.get('scene', MJSTEP_SCENE.name)}; "
+        f"start {_num(mj.get('median_start_us'), '.2f')}, end {_num(mj.get('median_end_us'), '.2f')} µs)"
+    )
+    lines.append("")
+
+    def mark_of(key: str) -> tuple[str, str]:
+        if key not in tg:
+            return "", ""
+        t = tg[key]
+        target = f"{'≤' if t['comparison'] == '<=' else '≥'} {t['limit']:g}"
+        return target, "✓" if t["met"] else ("✗" if t["measured"] else "–")
+
+    def lower(key: str, shown: str, v: Any) -> str:
+        return "> " + shown if key in N12_TIME_KEYS and r.get("pgr_n12_is_lower_bound") and v is not None else shown
+
+    head = f"{'figure':<28}{'steps':>12}{'µs':>14}  {'target':>10}  met"
+    lines += [head, "-" * len(head)]
+    target_keys = [t.key for t in TARGETS]
+    for key, us in STEP_FIGURES.items():
+        target, mark = mark_of(key)
+        lines.append(
+            f"{key:<28}{lower(key, _num(r.get(key), '.2f'), r.get(key)):>12}"
+            f"{lower(us, _num(r.get(us), '.1f'), r.get(us)):>14}  {target:>10}  {mark}"
+        )
+    for key in target_keys:
+        if key in STEP_FIGURES:
+            continue
+        target, mark = mark_of(key)
+        spec = ".4f" if key == "pgr_n12_factored_fraction" else ".2f"
+        unit = tg[key]["unit"]
+        lines.append(f"{key:<28}{_num(r.get(key), spec):>12}{unit:>14}  {target:>10}  {mark}")
+    lines += ["", "information (microseconds and others)"]
+    head = f"{'figure':<28}{'value':>14}{'(min)':>12}  {'unit':<5}"
     lines += [head, "-" * len(head)]
 
-    def row(key: str, unit: str, spec: str = ".1f", value: Any = None) -> None:
-        v = r.get(key) if value is None else value
-        target, mark = "", ""
-        if key in tg:
-            t = tg[key]
-            target = f"{'≤' if t['comparison'] == '<=' else '≥'} {t['limit']:g}"
-            mark = "✓" if t["met"] else ("✗" if t["measured"] else "–")
-        shown = _num(v, spec)
-        if key == "pgr_n12_ms" and r.get("pgr_n12_is_lower_bound") and v is not None:
-            shown = "> " + shown
+    def row(key: str, unit: str, spec: str = ".1f") -> None:
+        v = r.get(key)
         t_min = r["timings"].get(key, {}).get("min_us")
         lo = "" if t_min is None else _num(t_min, spec)
-        lines.append(f"{key:<28}{shown:>14}{lo:>12}  {unit:<5}{target:>12}  {mark}")
+        lines.append(f"{key:<28}{lower(key, _num(v, spec), v):>14}{lo:>12}  {unit:<5}")
 
     for label in ("talon", "paper"):
         for short in ("cr", "pcr", "pgr", "analyze"):
             row(f"{short}_{label}_us", "µs")
     row("naive_pgr_talon_us", "µs", ".0f")
-    row("pgr_speedup_vs_naive", "x")
     row("pgr_naive_agree", "")
     row("pgr_naive_rel_diff", "", ".2e")
     row("pgr_n12_ms", "ms")
@@ -936,6 +1318,13 @@ def format_table(r: dict[str, Any]) -> str:
     row("realtime_sim_duration_s", "s", ".2f")
     row("realtime_wall_s", "s", ".2f")
     row("peak_rss_mb", "MiB")
+    rss = r.get("rss") or {}
+    if rss.get("rss_at_end_mb") is not None:
+        lines.append(
+            f"memory run: {rss['scenario']}, {rss['sim_duration_s']:g} s simulated in {rss['loop_wall_s']:.0f} s, "
+            f"RSS {rss['rss_at_warmup_mb']:.1f} MiB at {rss['warmup_s']:g} s -> {rss['rss_at_end_mb']:.1f} MiB at "
+            f"the end (end to end {rss['end_to_end_mb_per_sim_min']:.3f} MiB/min)"
+        )
     g = r.get("talon_grasp") or {}
     if g:
         lines += [
@@ -950,7 +1339,7 @@ def format_table(r: dict[str, Any]) -> str:
             "",
             "pgr_scaling (seeded random grasps; per (n, q): median and worst of the per-grasp medians)",
             f"{'n':>3}{'q':>3}{'states':>9}{'median ms':>12}{'worst ms':>12}{'checked':>10}{'solved':>9}"
-            f"{'grasps':>8}{'reps':>6}  exact",
+            f"{'factored':>10}{'grasps':>8}{'reps':>6}  exact",
         ]
         for x in sc["rows"]:
             ex = [gr["exact_agree"] for gr in x["grasps"] if "exact_agree" in gr]
@@ -962,6 +1351,7 @@ def format_table(r: dict[str, Any]) -> str:
             lines.append(
                 f"{x['n']:>3}{x['q']:>3}{x['states_total']:>9}{_num(x['median_ms'], '.2f'):>12}{worst:>12}"
                 f"{_num(x['states_checked_median'], '.0f'):>10}{_num(x['states_solved_median'], '.0f'):>9}"
+                f"{_num(x.get('factored_fraction_max'), '.4f'):>10}"
                 f"{x['measured']:>6}/{len(x['grasps'])}{_reps(x):>6}  {exact}"
                 + (f"  errors: {len(errors)}" if errors else "")
             )
@@ -969,7 +1359,10 @@ def format_table(r: dict[str, Any]) -> str:
             for gr in x["grasps"]:
                 if gr.get("error"):
                     lines.append(f"  n={x['n']} q={x['q']} seed {gr['seed']}: {gr['error']}")
-        lines.append("reps: timed calls per grasp after one warm-up call; *: one call over the budget, timed cold")
+        lines.append(
+            "reps: timed calls per grasp after one warm-up call; *: one call over the budget, timed cold; "
+            "factored: largest fraction of the 3^n states factored"
+        )
     missed = r["targets_missed"]
     lines += ["", "targets missed: " + (", ".join(missed) if missed else "none")]
     if r["targets_not_measured"]:
@@ -1035,7 +1428,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument(
         "--quick",
         action="store_true",
-        help=f"< 1 min: fewer repetitions, one seed, scaling up to 10 contacts, {QUICK_DURATION:g} s of the scenario",
+        help=f"< 1 min: fewer repetitions, one seed, scaling up to 10 contacts, {QUICK_DURATION:g} s of the scenario, "
+        "no memory run",
     )
     p.add_argument(
         "--profile",
@@ -1048,6 +1442,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--realtime-rrd", help=argparse.SUPPRESS)
     p.add_argument("--realtime-duration", type=float, help=argparse.SUPPRESS)
     p.add_argument("--realtime-progress", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--rss-child", metavar="OUT", help=argparse.SUPPRESS)
+    p.add_argument("--rss-duration", type=float, default=RSS_DURATION, help=argparse.SUPPRESS)
+    p.add_argument("--rss-sample-every", type=float, default=RSS_SAMPLE_EVERY, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.json is not None and args.json != "-":
         parent = Path(args.json).resolve().parent
@@ -1066,6 +1463,13 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _mj_clock() -> tuple[MjStepClock | None, str | None]:
+    try:
+        return MjStepClock(), None
+    except Exception as exn:  # MuJoCo or the scene is missing: no figures in steps, and why
+        return None, f"not measured ({type(exn).__name__}: {exn}): no figure in physics steps"
+
+
 def run(cfg: Config) -> dict[str, Any]:
     """Every measurement of the benchmark, then the report."""
     import robustness as rb
@@ -1073,8 +1477,13 @@ def run(cfg: Config) -> dict[str, Any]:
     t_start = time.perf_counter()
     load_start = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     git_start = git_info()
+    clock, clock_note = _mj_clock()
+    notes = {} if clock_note is None else {"mj_step_us": clock_note}
+    progress(f"mj_step of {MJSTEP_SCENE.name}: {cfg.mj_step_samples} x {MJSTEP_PER_SAMPLE} calls")
+    mj_start = [] if clock is None else clock.sample(cfg.mj_step_samples)
     snap, source, note = talon_snapshot()
-    notes = {} if note is None else {"talon_grasp": note}
+    if note is not None:
+        notes["talon_grasp"] = note
     progress(f"talon grasp: {source}, {snap.n_contacts} contacts")
     talon_grasp = _grasp_info(snap, source, note)
     talon = time_measures(snap, cfg, "talon")
@@ -1084,6 +1493,8 @@ def run(cfg: Config) -> dict[str, Any]:
     naive = time_naive(snap, cfg)
     scaling = bench_scaling(cfg)
     realtime = bench_realtime(cfg)
+    mj_end = [] if clock is None else clock.sample(cfg.mj_step_samples)
+    rss = bench_rss(cfg)
     return build_report(
         cfg,
         talon=talon,
@@ -1097,6 +1508,8 @@ def run(cfg: Config) -> dict[str, Any]:
         notes=notes,
         load_start=load_start,
         git_start=git_start,
+        mj_step=None if clock is None else clock.summary(mj_start, mj_end),
+        rss=rss,
     )
 
 
@@ -1107,6 +1520,9 @@ def main(argv: list[str] | None = None) -> int:
     single_threaded_blas()  # as the talon command and scenario runs do (see robustness/runtime.py)
     if args.realtime_child is not None:
         realtime_child(args.realtime_child, args.realtime_rrd, args.realtime_duration, args.realtime_progress)
+        return 0
+    if args.rss_child is not None:
+        rss_child(args.rss_child, args.rss_duration, args.rss_sample_every)
         return 0
     if args.profile is not None:
         print(profile(args.profile, args.profile_calls))

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import importlib.util
 import json
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -36,7 +38,21 @@ def _tiny_config(bench):
         scaling_repeat={4: 1},
         exact_contacts=(4,),
         realtime_duration=0.01,
+        mj_step_samples=3,
+        rss_duration=TINY_RSS_DURATION,
+        rss_warmup=TINY_RSS_WARMUP,
+        rss_sample_every=TINY_RSS_EVERY,
     )
+
+
+TINY_RSS_DURATION = 0.4
+"""Simulated time of the tiny memory run [s]."""
+TINY_RSS_WARMUP = 0.3
+"""Its samples from this simulated time on make the growth [s] (the scenario settles first)."""
+TINY_RSS_EVERY = 0.02
+"""Its sampling period in simulated time [s]."""
+RATIO_RTOL = 1e-12
+"""Relative tolerance of a figure in steps against its µs figure over the unit (floating point) [-]."""
 
 
 @pytest.mark.parametrize(("n", "q", "joints"), [(4, 1, "rigid"), (6, 2, "finite"), (12, 3, "rigid")])
@@ -66,23 +82,129 @@ def test_random_grasps_differ_across_seeds(bench):
     assert not np.allclose(a.positions, b.positions)
 
 
-def test_timeit_reports_per_call_statistics(bench):
-    """timeit returns min <= median <= max over the requested number of samples."""
-    t = bench.timeit(lambda: sum(range(100)), repeat=5, warmup=1, min_sample_ns=10_000)
-    assert t.repeat == 5 and t.number >= 1
-    assert 0 < t.min_us <= t.median_us <= t.max_us
+def test_timeit_per_call_statistics_on_a_fake_clock(bench, monkeypatch):
+    """With a clock that each call advances by a known cost, timeit's calibration, samples and
+    statistics are the hand-computed ones (warm-up and calibration calls are not sampled)."""
+    now = [0]
+    costs = iter([5000, 5000, 1000, 3000, 2000, 2000, 9000, 1000])  # ns: warm-up, calibration, 3 x 2 calls
+    calls = []
+
+    def fn():
+        calls.append(1)
+        now[0] += next(costs)
+
+    monkeypatch.setattr(bench.time, "perf_counter_ns", lambda: now[0])
+    t = bench.timeit(fn, repeat=3, warmup=1, min_sample_ns=10_000)
+    assert len(calls) == 8  # 1 warm-up + 1 calibration + 3 samples of ceil(10000 / 5000) = 2 calls
+    assert t.number == 2 and t.repeat == 3
+    assert (t.median_us, t.min_us, t.max_us) == (2.0, 2.0, 5.0)  # samples 2.0, 2.0, 5.0 µs per call
+
+
+def test_rss_growth_is_the_slope_after_the_warmup(bench):
+    """A ramp of 0.5 MiB per simulated second after a 60 s warm-up gives 30 MiB per simulated minute;
+    the jump during the warm-up does not count."""
+    samples = [(t, 100.0 if t < 30 else 200.0) for t in range(0, 60)]
+    samples += [(60.0 + k, 250.0 + 0.5 * k) for k in range(61)]
+    g = bench.rss_growth(samples, 60.0)
+    assert g["growth_mb_per_sim_min"] == pytest.approx(30.0, rel=1e-9)
+    assert g["end_to_end_mb_per_sim_min"] == pytest.approx(30.0, rel=1e-9)
+    assert g["rss_at_warmup_mb"] == 250.0 and g["rss_at_end_mb"] == 280.0 and g["samples_used"] == 61
+    flat = bench.rss_growth([(t, 300.0) for t in range(0, 120)], 60.0)
+    assert flat["growth_mb_per_sim_min"] == pytest.approx(0.0, abs=1e-9)
+    assert bench.rss_growth([(0.0, 1.0), (10.0, 2.0)], 60.0)["growth_mb_per_sim_min"] is None
+
+
+def test_method_clock_counts_outermost_calls_only(bench):
+    """Methods that call each other are timed once per outer call; skipped methods are not timed."""
+
+    class Sink:
+        def __init__(self):
+            self.n = 0
+            self._buffer()  # inside a skipped method: not timed
+
+        def log(self):
+            self.n += 1
+            self._buffer()
+
+        def _buffer(self):
+            self.n += 10
+
+        def close(self):
+            self.log()
+
+    clock = bench.MethodClock()
+    clock.install(Sink, skip=("__init__", "close"))
+    sink = Sink()
+    for _ in range(3):
+        sink.log()
+    sink._buffer()
+    sink.close()
+    assert sink.n == 10 + 3 * 11 + 10 + 11  # behaviour unchanged
+    assert sorted(clock.methods) == ["_buffer", "log"]
+    assert clock.calls == 3 + 1  # close() and what it calls are not timed, like __init__
+    assert clock.seconds > 0
+
+
+def test_mj_step_clock_times_the_soft_scene(bench):
+    """The unit's scene is today's soft-contact talon scene, settled with the block in the claw."""
+    assert bench.MJSTEP_SCENE == bench.REPO / "models" / "talon_scene.xml"
+    clock = bench.MjStepClock()
+    a = clock.sample(2, per_sample=10)
+    b = clock.sample(3, per_sample=10)
+    s = clock.summary(a, b)
+    assert s["samples"] == 5 and len(clock.samples) == 5
+    assert s["median_us"] == statistics.median(a + b) and s["median_start_us"] == statistics.median(a)
+    assert s["contacts_at_end"] > 0  # the pads touch the block after settling
+    assert s["timestep_s"] == pytest.approx(1e-3)
+    assert s["scene_sha256"] == hashlib.sha256(bench.MJSTEP_SCENE.read_bytes()).hexdigest()
+
+
+def _git(repo, *args):
+    subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True)
+
+
+def test_git_info_lists_only_benchmarked_changes(bench, tmp_path):
+    """Changed and new files under robustness/, talon/, scenarios/ are listed, others are not;
+    _changed_paths sees what a commit between two snapshots changed."""
+    for rel in ("robustness/a.py", "talon/b.py", "docs/c.md", "tests/test_d.py"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("x = 1\n")
+    _git(tmp_path, "init", "-q")
+    _git(tmp_path, "add", ".")
+    _git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "one")
+    clean = bench.git_info(tmp_path)
+    assert clean["dirty"] is False and clean["modified"] == [] and len(clean["commit"]) == 40
+    for rel in ("robustness/a.py", "docs/c.md", "tests/test_d.py"):
+        (tmp_path / rel).write_text("x = 2\n")
+    (tmp_path / "scenarios").mkdir()
+    (tmp_path / "scenarios" / "new.py").write_text("y = 1\n")
+    dirty = bench.git_info(tmp_path)
+    assert dirty["dirty"] is True and sorted(dirty["modified"]) == ["robustness/a.py", "scenarios/new.py"]
+    _git(tmp_path, "add", ".")
+    _git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "two")
+    (tmp_path / "talon" / "b.py").write_text("x = 3\n")
+    end = bench.git_info(tmp_path)
+    assert end["modified"] == ["talon/b.py"]
+    changed = bench._changed_paths(dirty, end, tmp_path)
+    assert changed == ["robustness/a.py", "scenarios/new.py", "talon/b.py"]
 
 
 def test_report_has_every_key_and_targets(bench, tmp_path):
-    """A tiny end-to-end run (paper grasp, one random grasp, 10 ms of the scenario) writes every required key."""
+    """A tiny end-to-end run (paper grasp, one random grasp, 10 ms of the scenario, 0.4 s of hold)
+    writes every required key, and every figure in steps is its µs figure over the unit."""
     cfg = _tiny_config(bench)
     snap = rb.load_snapshot(rb.paper_grasp_path())
+    clock = bench.MjStepClock()
+    start = clock.sample(cfg.mj_step_samples, per_sample=20)
     timings = bench.time_measures(snap, cfg, "paper")
     scaling = bench.bench_scaling(cfg)
     small, _ = bench.random_grasp(4, 1, seed=1)  # the real baseline on the talon takes ~0.5 s
     naive = bench.time_naive(small, cfg)  # exhaustive vs pruned PGR on a 4-contact grasp
     realtime = bench.bench_realtime(cfg)
     assert "error" not in realtime, realtime
+    rss = bench.bench_rss(cfg)
+    assert "error" not in rss, rss
+    end = clock.sample(cfg.mj_step_samples, per_sample=20)
     report = bench.build_report(
         cfg,
         talon=timings,
@@ -93,6 +215,8 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
         scaling=scaling,
         realtime=realtime,
         wall_s=1.0,
+        mj_step=clock.summary(start, end),
+        rss=rss,
     )
     path = tmp_path / "bench.json"
     bench.write_json(report, str(path))
@@ -101,19 +225,49 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
     assert set(data["targets"]) == {t.key for t in bench.TARGETS}
     for t in data["targets"].values():
         assert isinstance(t["met"], bool) and {"value", "limit", "comparison"} <= set(t)
+        if t["measured"]:  # met is the comparison of the value with the limit
+            assert t["met"] == (t["value"] <= t["limit"] if t["comparison"] == "<=" else t["value"] >= t["limit"])
+    # The unit, and each figure in steps, recomputed from the raw samples and timings.
+    unit = statistics.median(clock.samples)
+    assert data["mj_step_us"] == pytest.approx(unit, rel=RATIO_RTOL)
+    raw_us = {
+        "cr_talon_steps": data["timings"]["cr_talon_us"]["median_us"],
+        "pcr_talon_steps": data["timings"]["pcr_talon_us"]["median_us"],
+        "pgr_talon_steps": data["timings"]["pgr_talon_us"]["median_us"],
+        "naive_pgr_talon_steps": data["timings"]["naive_pgr_talon_us"]["median_us"],
+        "monitor_step_steps": 1e6 * realtime["loop_wall_s"] / realtime["steps"],
+        "recorder_step_steps": 1e6 * realtime["recorder_wall_s"] / realtime["steps"],
+    }
+    for key, us in raw_us.items():
+        assert data[key] == pytest.approx(us / unit, rel=1e-9), key
+    assert data["pgr_n12_steps"] is None and data["pgr_n12_factored_fraction"] is None  # no 12-contact grasp
+    assert "log_step" in realtime["recorder_methods"] and "close" not in realtime["recorder_methods"]
+    assert 0 < realtime["recorder_wall_s"] < realtime["loop_wall_s"]  # a share of the loop
     assert data["pgr_n12_ms"] is None and "pgr_n12_ms" in data["notes"]
-    assert not data["targets"]["pgr_n12_ms"]["met"]
+    assert not data["targets"]["pgr_n12_steps"]["met"] and not data["targets"]["pgr_n12_steps"]["measured"]
     assert data["pgr_naive_agree"] is True
     assert data["pgr_exact_small_n_agree"] is True and data["pgr_exact_small_n_checked"] == 3
     row = data["pgr_scaling"]["rows"][0]
     assert row["n"] == 4 and row["states_total"] == 81 and row["states_solved_median"] >= 1
+    for row in data["pgr_scaling"]["rows"]:  # every state checked was factored; none twice
+        (g,) = row["grasps"]
+        assert g["states_checked"] <= g["states_factored"] <= row["states_total"]
+        assert row["factored_fraction_max"] == g["states_factored"] / row["states_total"]
     assert data["realtime_sim_duration_s"] > 0 and data["peak_rss_mb"] > 0
+    # The memory run: samples along simulated time, and the growth is their slope after the warm-up.
+    ts = [t for t, _ in data["rss"]["samples"]]
+    assert all(b - a >= TINY_RSS_EVERY * (1 - 1e-9) for a, b in zip(ts, ts[1:], strict=False))
+    assert ts[-1] >= TINY_RSS_DURATION  # the scenario settles before its duration starts
+    late = np.array([x for x in data["rss"]["samples"] if x[0] >= TINY_RSS_WARMUP])
+    slope = np.polyfit(late[:, 0], late[:, 1], 1)[0]
+    assert data["rss_growth_mb_per_sim_min"] == pytest.approx(60.0 * slope, rel=1e-9, abs=1e-9)
     assert data["machine"]["cpu_count"] >= 1 and "OPENBLAS_CORETYPE" in data["machine"]
-    assert all(path.startswith(bench.BENCHMARKED_PATHS) for path in data["git"]["modified"])
     table = bench.format_table(data)
     for key, t in data["targets"].items():  # each target has its row, marked as the JSON says
         row = next(line for line in table.splitlines() if line.startswith(key))
         assert row.rstrip().endswith("✓" if t["met"] else ("✗" if t["measured"] else "–")), row
+    pcr_row = next(line for line in table.splitlines() if line.startswith("pcr_talon_steps"))
+    assert f"{data['pcr_talon_steps']:.2f}" in pcr_row and f"{data['pcr_talon_us']:.1f}" in pcr_row
 
 
 def test_report_marks_unmeasured_figures(bench):
@@ -130,8 +284,10 @@ def test_report_marks_unmeasured_figures(bench):
         wall_s=None,
     )
     assert set(bench.REQUIRED_KEYS) <= set(data)
-    for key in ("pcr_talon_us", "pgr_speedup_vs_naive", "realtime_factor", "pgr_n12_ms"):
+    for key in ("pcr_talon_us", "pgr_speedup_vs_naive", "realtime_factor", "pgr_n12_ms", "mj_step_us"):
         assert data[key] is None and key in data["notes"]
+    for key in bench.STEP_FIGURES:
+        assert data[key] is None
     assert not any(t["met"] for t in data["targets"].values())
     assert data["targets_not_measured"] == [t.key for t in bench.TARGETS]
     bench.format_table(data)
