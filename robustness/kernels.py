@@ -845,9 +845,9 @@ def pgr_chunk(
     is evaluated exactly to raise the incumbent. Exact stage: the bounded states in decreasing
     order of their grid bound, until none can beat the incumbent.
 
-    Returns ``(status, best, index, checked, feasible, solved)``: ``index`` of the best state if
-    it beats ``best_in`` (else -1) and its value ``best``; counters of states whose eq. 12 was
-    decided, that passed it, and whose inner problem was solved.
+    Returns ``(status, best, index, checked, feasible, solved, factored)``: ``index`` of the best
+    state if it beats ``best_in`` (else -1) and its value ``best``; counters of states whose eq. 12
+    was decided, that passed it, whose inner problem was solved, and whose ``G K G^T`` was factored.
     """
     S = codes.shape[0]
     n3 = G.shape[1]
@@ -867,7 +867,7 @@ def pgr_chunk(
     ubs = np.full(S, -np.inf)
     done = np.zeros(S, dtype=np.bool_)
     best, best_idx = best_in, -1
-    checked = feasible = solved = 0
+    checked = feasible = solved = factored = 0
     count = graded = 0
     block_best, block_idx = -np.inf, -1
     for s in range(S):
@@ -876,6 +876,7 @@ def pgr_chunk(
         count = s + 1
         if not ub_state[s] > best:
             continue
+        factored += 1
         if not _factor(codes[s], T, J, rq, ks, w, M, L, work):
             done[s] = True  # no Cholesky factor: eq. 12 fails
             checked += 1
@@ -887,7 +888,7 @@ def pgr_chunk(
         nr = line_rows(codes[s], contact, kind, ra, rb, rc, rnorm, t0, e, coef)
         lo, hi, ok = _limits(coef, nr)
         if not ok:
-            return UNBOUNDED, best_in, -1, 0, 0, 0
+            return UNBOUNDED, best_in, -1, 0, 0, 0, factored
         _grid(coef, nr, lo, hi, BOUND_POINTS, st)
         ubs[s] = st[10]
         ratio_lb[s] = st[8] / sig_lb[s]
@@ -921,7 +922,7 @@ def pgr_chunk(
         solved += stage == 2
         if value > best:
             best, best_idx = value, k
-    return OK, best, best_idx, checked, feasible, solved
+    return OK, best, best_idx, checked, feasible, solved, factored
 
 
 @_jit
@@ -1149,17 +1150,17 @@ def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, co
     The states whose bound ``ub`` beats ``best_in`` go through :func:`pgr_chunk` by buckets of
     ``ub`` (best first, :func:`bucket_order`), with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
 
-    Returns ``(status, best, code, checked, feasible, solved)``: the best state (n,) if one
-    beats ``best_in`` (else an empty array) and its value, and the counters of
+    Returns ``(status, best, code, checked, feasible, solved, factored)``: the best state (n,) if
+    one beats ``best_in`` (else an empty array) and its value, and the counters of
     :func:`pgr_chunk`.
     """
     n = G.shape[1] // 3
     codes, ubs, edge, sig_lb = bucket_order(ub, rmin, best_in, tiny, n)
     if codes.shape[0] == 0:
-        return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0
+        return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0, 0
     slope, off, usable = normal_rows(kind, ra, rb, rc, rnorm)
     crow, ccount = contact_rows(contact, kind, usable, n)
-    status, best, idx, checked, feasible, solved = pgr_chunk(
+    status, best, idx, checked, feasible, solved, factored = pgr_chunk(
         codes,
         ubs,
         edge,
@@ -1186,4 +1187,4 @@ def pgr_search(ub, rmin, best_in, tiny, T, G, ks, J, rq, w, scale, uniform_k, co
         off,
     )
     code = codes[idx].copy() if idx >= 0 else np.empty(0, dtype=np.int8)
-    return status, best, code, checked, feasible, solved
+    return status, best, code, checked, feasible, solved, factored

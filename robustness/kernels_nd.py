@@ -1128,10 +1128,10 @@ def scan(
     bound is retried with the exact sigma, and :func:`plane_max` solves its inner problem or
     proves that it cannot beat the incumbent.
 
-    Returns ``(status, best, code, checked, feasible, solved, unsettled)``: the best state
-    (n,) if one beats ``best_in`` (else an empty array) and its value; counters as
+    Returns ``(status, best, code, checked, feasible, solved, unsettled, factored)``: the best
+    state (n,) if one beats ``best_in`` (else an empty array) and its value; counters as
     :func:`robustness.kernels.pgr_chunk`; the codes (u, n) of the states whose inner problem
-    the planes did not settle (the caller must solve them otherwise).
+    the planes did not settle (the caller must solve them otherwise); the states factored.
     """
     n3 = G.shape[1]
     n = n3 // 3
@@ -1166,7 +1166,7 @@ def scan(
     unsettled = np.zeros(S, dtype=np.bool_)
     best_in = shared[0]
     best, own, found = best_in, -np.inf, False  # best: to beat (own or shared); own: found here
-    checked = feasible = solved = 0
+    checked = feasible = solved = factored = 0
     for rg in range(ranges.shape[0]):
         best = max(best, shared[0])
         for k in range(ranges[rg, 0], ranges[rg, 1]):
@@ -1183,6 +1183,7 @@ def scan(
                 v //= 3
             level = min(level, stale)
             stale = n
+            factored += 1
             if not _factor_arrays(
                 code, TT, level, partial, Rq, rigid, ks, w, wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, rhs6, Wsm
             ):
@@ -1222,6 +1223,7 @@ def scan(
                     feasible,
                     solved,
                     np.empty((0, n), np.int8),
+                    factored,
                 )
             if status == PRUNED:
                 continue
@@ -1240,4 +1242,4 @@ def scan(
         for i in range(n - 1, -1, -1):
             out[j, i] = v % 3
             v //= 3
-    return OK, own, best_code if found else np.empty(0, dtype=np.int8), checked, feasible, solved, out
+    return OK, own, best_code if found else np.empty(0, dtype=np.int8), checked, feasible, solved, out, factored

@@ -344,7 +344,11 @@ def _pgr_exhaustive(model: GraspModel) -> PGRResult:
         if best is None or v / sig > best[0]:
             best = (v / sig, codes, sig, t0, E, y)
     counts = dict(
-        states_total=3**model.n, states_checked=len(codes_all), states_feasible=feasible, states_solved=solved
+        states_total=3**model.n,
+        states_checked=len(codes_all),
+        states_feasible=feasible,
+        states_solved=solved,
+        states_factored=len(codes_all),
     )
     if best is None:
         return _empty(model, PGRResult, NOT_IMMOBILISED, **counts)
@@ -436,7 +440,7 @@ def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) 
     best, code = (max(((p[1], p[2]) for p in found), key=lambda bc: bc[0])) if found else (floor, np.empty(0, np.int8))
     counts = [sum(p[i] for p in parts) for i in (3, 4, 5)]
     unsettled = np.concatenate([p[6] for p in parts], axis=0)
-    return status, best, code, *counts, unsettled
+    return status, best, code, *counts, unsettled, sum(p[7] for p in parts)
 
 
 class _Search:
@@ -447,7 +451,7 @@ class _Search:
         self.solver = solver
         self.best_val = -math.inf
         self.best = None
-        self.checked = self.feasible = self.solved = 0
+        self.checked = self.feasible = self.solved = self.factored = 0
 
     def offer(self, ratio: np.ndarray, codes, sigma, t0, E, m, ys) -> None:
         if ratio.size == 0:
@@ -460,6 +464,7 @@ class _Search:
     def compiled_state(self, code: np.ndarray) -> None:
         """Evaluate one state fully in compiled code (``model.compiled``)."""
         status, sigma, m, value, y, t0, e = self.model.solve_state(code)
+        self.factored += 1
         if status == kernels_nd.UNSETTLED:
             self.exact(code[None])
             return
@@ -486,15 +491,18 @@ class _Search:
         for floor in floors:
             unsettled = None
             if self.model.q >= 2:
-                status, best, code, checked, feasible, solved, unsettled = _scan_nd(self.model, ub, rmin, floor)
+                status, best, code, checked, feasible, solved, unsettled, factored = _scan_nd(
+                    self.model, ub, rmin, floor
+                )
             else:
-                status, best, code, checked, feasible, solved = kernels.pgr_search(
+                status, best, code, checked, feasible, solved, factored = kernels.pgr_search(
                     ub, rmin, floor, _TINY, *self.model.kernel_args, INNER_ATOL
                 )
             _check_bounded(status)
             self.checked += checked
             self.feasible += feasible
             self.solved += solved
+            self.factored += factored
             if code.size and best > self.best_val:
                 self.best_val = best
                 self.best = (code, None, None, None, None)
@@ -502,6 +510,7 @@ class _Search:
                 self.checked -= unsettled.shape[0]
                 self.feasible -= unsettled.shape[0]
                 self.solved -= unsettled.shape[0]
+                self.factored -= unsettled.shape[0]  # factored again by exact()
                 self.exact(unsettled)
             if self.best_val > floor:
                 return
@@ -510,6 +519,7 @@ class _Search:
         """Evaluate states fully: eq. 12, sigma, and their inner problems."""
         feasible, batch = self.model.evaluate(codes)
         self.checked += codes.shape[0]
+        self.factored += codes.shape[0]
         self.feasible += int(feasible.sum())
         if batch.codes.shape[0]:
             values, ys, solved = _solve_batch(self.model, batch, self.solver, self.best_val)
@@ -521,6 +531,7 @@ class _Search:
         then evaluated exactly only if they can still beat the incumbent."""
         model = self.model
         M, KGt, KJ, wts = model.stiffness_maps(codes, with_kgt=False)
+        self.factored += codes.shape[0]
         t0, E, m = model.lines(M, KGt, KJ, wts)
 
         def take(a, i):
@@ -568,7 +579,11 @@ class _Search:
 
     def result(self, total: int) -> PGRResult:
         counts = dict(
-            states_total=total, states_checked=self.checked, states_feasible=self.feasible, states_solved=self.solved
+            states_total=total,
+            states_checked=self.checked,
+            states_feasible=self.feasible,
+            states_solved=self.solved,
+            states_factored=self.factored,
         )
         if self.best is None:
             return _empty(self.model, PGRResult, NOT_IMMOBILISED, **counts)

@@ -115,6 +115,8 @@ class PGRResult(PCRResult):
         states_feasible: States found to pass eq. 12 among those checked (all of them with
             ``method="exhaustive"``).
         states_solved: Inner problems actually solved.
+        states_factored: States whose ``G K G^T`` was formed and factored (at least
+            ``states_checked``; the cost a bound that needs no factorisation saves).
     """
 
     states: tuple[str, ...] = ()
@@ -122,6 +124,7 @@ class PGRResult(PCRResult):
     states_checked: int = 0
     states_feasible: int = 0
     states_solved: int = 0
+    states_factored: int = 0
 
     name = "PGR"
 
@@ -133,6 +136,7 @@ class PGRResult(PCRResult):
             states_checked=self.states_checked,
             states_feasible=self.states_feasible,
             states_solved=self.states_solved,
+            states_factored=self.states_factored,
         )
         return out
 
