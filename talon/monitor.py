@@ -43,6 +43,9 @@ STATE_UNKNOWN = 3
 STATE_CODES = {"stick": STATE_STICK, "slip": STATE_SLIP, "detach": STATE_DETACH}
 """PGR contact state name -> pad code."""
 
+STATE_CACHE_SIZE = 4096
+"""Arg-max states whose pad codes the monitor keeps (the cache is emptied when full) [-]."""
+
 PERIOD_RTOL = 1e-9
 """Relative tolerance when converting an analysis period to a whole number of steps [-]."""
 
@@ -149,6 +152,8 @@ class Monitor:
         self._none_state = np.full(n, STATE_NONE, dtype=np.int8)
         self._nan_pad = np.full(n, np.nan)
         self._nan_pad3 = np.full((n, 3), np.nan)
+        self._all_pads = tuple(range(n))  # the common case: every pad touches, in pad order
+        self._state_codes: dict[tuple[str, ...], np.ndarray] = {}  # arg-max states -> pad codes
 
     @property
     def n_pads(self) -> int:
@@ -174,18 +179,27 @@ class Monitor:
             t: Simulated time [s].
         """
         pads = np.asarray(pad_index, dtype=np.int64).reshape(-1)
-        pad_state = self._none_state.copy()
-        pad_fn = self._nan_pad.copy()
-        pad_d = self._nan_pad.copy()
-        pad_star = self._nan_pad3.copy()
         nan = float("nan")
         if snap is None or snap.n_contacts == 0:
             self.reset()
             return MonitorSample(
-                step, t, nan, nan, nan, pads, (), pad_state, pad_fn, pad_d, pad_star, np.zeros(0), reason="no contact"
+                step,
+                t,
+                nan,
+                nan,
+                nan,
+                pads,
+                (),
+                self._none_state.copy(),
+                self._nan_pad.copy(),
+                self._nan_pad.copy(),
+                self._nan_pad3.copy(),
+                np.zeros(0),
+                reason="no contact",
             )
-        if pads.shape[0] != snap.n_contacts:
-            raise ValueError(f"pad_index: got {pads.shape[0]} pads for {snap.n_contacts} contacts")
+        k = pads.shape[0]
+        if k != snap.n_contacts:
+            raise ValueError(f"pad_index: got {k} pads for {snap.n_contacts} contacts")
 
         key = tuple(pads.tolist())
         warm = self._prev_states if key == self._prev_pads else None
@@ -199,25 +213,36 @@ class Monitor:
         self.n_analysed += 1
         self.n_warm += warm is not None
 
-        states = tuple(pgr.states) if pgr.value is not None and pgr.states else ()
+        valued = pgr.value is not None
+        states = tuple(pgr.states) if valued and pgr.states else ()
         self._prev_pads, self._prev_states = (key, states) if states else (None, None)
 
-        pad_fn[pads] = (snap.forces * snap.normals).sum(axis=1)
+        # Per-contact data, then onto the pads: written in place when every pad touches in pad order.
+        fn = np.einsum("ij,ij->i", snap.forces, snap.normals)
         dist = np.asarray(cr.distances, dtype=float)  # (k, 3): d_c, d_f, d_max
-        if dist.shape == (pads.shape[0], 3):
-            pad_d[pads] = np.fmin(dist[:, 0], dist[:, 1])  # fmin ignores a NaN (not applicable)
-        if states:
-            pad_state[pads] = [STATE_CODES[s] for s in states]
-        else:
-            pad_state[pads] = STATE_UNKNOWN
+        d = np.fmin(dist[:, 0], dist[:, 1]) if dist.shape == (k, 3) else None  # fmin ignores a NaN
+        code = self._codes(states) if states else None
         star = getattr(pgr, "forces_star_world", None)
-        if pgr.value is not None and star is not None and np.shape(star) == (pads.shape[0], 3):
-            pad_star[pads] = star
+        star = star if valued and star is not None and np.shape(star) == (k, 3) else None
+        if key == self._all_pads:
+            pad_fn = fn
+            pad_d = self._nan_pad.copy() if d is None else d
+            pad_state = np.full(k, STATE_UNKNOWN, dtype=np.int8) if code is None else code.copy()
+            pad_star = self._nan_pad3.copy() if star is None else np.array(star, dtype=float)
+        else:
+            pad_fn = self._nan_pad.copy()
+            pad_fn[pads] = fn
+            pad_d = self._nan_pad.copy()
+            if d is not None:
+                pad_d[pads] = d
+            pad_state = self._none_state.copy()
+            pad_state[pads] = STATE_UNKNOWN if code is None else code
+            pad_star = self._nan_pad3.copy()
+            if star is not None:
+                pad_star[pads] = star
         y = getattr(pgr, "y_star", None)
-        y_star = np.zeros(0) if (y is None or pgr.value is None) else np.asarray(y, dtype=float)
-        reason = None
-        if pgr.value is None:
-            reason = pgr.reason or "not immobilised"
+        y_star = np.zeros(0) if (y is None or not valued) else np.asarray(y, dtype=float)
+        reason = None if valued else (pgr.reason or "not immobilised")
         return MonitorSample(
             step,
             t,
@@ -237,3 +262,14 @@ class Monitor:
             reason,
             elapsed,
         )
+
+    def _codes(self, states: tuple[str, ...]) -> np.ndarray:
+        """Pad codes (``STATE_*``) of an arg-max state, int8; cached (a grasp has few arg-max states)."""
+        code = self._state_codes.get(states)
+        if code is None:
+            if len(self._state_codes) >= STATE_CACHE_SIZE:
+                self._state_codes.clear()
+            code = np.array([STATE_CODES[s] for s in states], dtype=np.int8)
+            code.flags.writeable = False
+            self._state_codes[states] = code
+        return code
