@@ -176,6 +176,7 @@ REQUIRED_KEYS = (
     "recorder_step_us",
     "rss_growth_mb_per_sim_min",
     "rss",
+    "steps_of_minima",
     "cr_talon_us",
     "pcr_talon_us",
     "pgr_talon_us",
@@ -1209,6 +1210,18 @@ def build_report(
         notes.setdefault("mj_step_us", "not measured: no figure in physics steps")
     for key, us in STEP_FIGURES.items():
         r[key] = None if unit is None or r.get(us) is None else r[us] / unit
+    # The same ratios of the fastest samples: on a loaded machine the medians of the unit and of
+    # the measures are inflated by different amounts, the minima much less.
+    unit_min = None if mj_step is None else mj_step.get("min_us")
+    r["steps_of_minima"] = {
+        key: timings[us]["min_us"] / unit_min
+        for key, us in STEP_FIGURES.items()
+        if unit_min and us in timings and timings[us].get("min_us") is not None
+    }
+    notes.setdefault(
+        "steps_of_minima",
+        "fastest sample of a figure over the fastest sample of mj_step (information; the targets use the medians)",
+    )
     r["timings"] = timings
     r["targets"] = evaluate_targets(r)
     r["targets_missed"] = [k for k, v in r["targets"].items() if v["measured"] and not v["met"]]
@@ -1280,13 +1293,14 @@ def format_table(r: dict[str, Any]) -> str:
     def lower(key: str, shown: str, v: Any) -> str:
         return "> " + shown if key in N12_TIME_KEYS and r.get("pgr_n12_is_lower_bound") and v is not None else shown
 
-    head = f"{'figure':<28}{'steps':>12}{'µs':>14}  {'target':>10}  met"
+    head = f"{'figure':<28}{'steps':>12}{'(of minima)':>12}{'µs':>14}  {'target':>10}  met"
     lines += [head, "-" * len(head)]
     target_keys = [t.key for t in TARGETS]
+    of_minima = r.get("steps_of_minima") or {}
     for key, us in STEP_FIGURES.items():
         target, mark = mark_of(key)
         lines.append(
-            f"{key:<28}{lower(key, _num(r.get(key), '.2f'), r.get(key)):>12}"
+            f"{key:<28}{lower(key, _num(r.get(key), '.2f'), r.get(key)):>12}{_num(of_minima.get(key), '.2f'):>12}"
             f"{lower(us, _num(r.get(us), '.1f'), r.get(us)):>14}  {target:>10}  {mark}"
         )
     for key in target_keys:
@@ -1295,7 +1309,7 @@ def format_table(r: dict[str, Any]) -> str:
         target, mark = mark_of(key)
         spec = ".4f" if key == "pgr_n12_factored_fraction" else ".2f"
         unit = tg[key]["unit"]
-        lines.append(f"{key:<28}{_num(r.get(key), spec):>12}{unit:>14}  {target:>10}  {mark}")
+        lines.append(f"{key:<28}{_num(r.get(key), spec):>12}{'':>12}{unit:>14}  {target:>10}  {mark}")
     lines += ["", "information (microseconds and others)"]
     head = f"{'figure':<28}{'value':>14}{'(min)':>12}  {'unit':<5}"
     lines += [head, "-" * len(head)]

@@ -240,6 +240,17 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
     }
     for key, us in raw_us.items():
         assert data[key] == pytest.approx(us / unit, rel=1e-9), key
+    unit_min = min(clock.samples)
+    assert set(data["steps_of_minima"]) == {
+        "cr_talon_steps",
+        "pcr_talon_steps",
+        "pgr_talon_steps",
+        "analyze_talon_steps",
+        "naive_pgr_talon_steps",
+    }
+    for key, of_min in data["steps_of_minima"].items():
+        us = key.removesuffix("_steps") + "_us"
+        assert of_min == pytest.approx(data["timings"][us]["min_us"] / unit_min, rel=RATIO_RTOL), key
     assert data["pgr_n12_steps"] is None and data["pgr_n12_factored_fraction"] is None  # no 12-contact grasp
     assert "log_step" in realtime["recorder_methods"] and "close" not in realtime["recorder_methods"]
     assert 0 < realtime["recorder_wall_s"] < realtime["loop_wall_s"]  # a share of the loop
