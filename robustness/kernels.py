@@ -944,9 +944,9 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
     is evaluated exactly to raise the incumbent. Exact stage: the bounded states in decreasing
     order of their grid bound, until none can beat the incumbent.
 
-    Returns ``(status, best, index, checked, feasible, solved)``: ``index`` of the best state if
-    it beats ``best_in`` (else -1) and its value ``best``; counters of states whose eq. 12 was
-    decided, that passed it, and whose inner problem was solved.
+    Returns ``(status, best, index, checked, feasible, solved, factored)``: ``index`` of the best
+    state if it beats ``best_in`` (else -1) and its value ``best``; counters of states whose eq. 12
+    was decided, that passed it, whose inner problem was solved, and whose ``G K G^T`` was factored.
     """
     S = codes.shape[0]
     sc = line_scratch(g.G.shape[1], g.rows.contact.shape[0])
@@ -957,6 +957,7 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
     done = np.zeros(S, dtype=np.bool_)
     best, best_idx = best_in, -1
     counts = np.zeros(3, dtype=np.int64)  # states whose eq. 12 was decided, that passed it, solved
+    factored = 0
     count = graded = 0
     block_best, block_idx = -np.inf, -1
     for s in range(S):
@@ -965,6 +966,7 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
         count = s + 1
         if not ub_state[s] > best:
             continue
+        factored += 1
         if not _factor(codes[s], g, sc.M, sc.L, sc.work):
             done[s] = True  # no Cholesky factor: eq. 12 fails
             counts[0] += 1
@@ -976,7 +978,7 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
         nr = line_rows(codes[s], g.rows, sc.t0, sc.e, sc.coef)
         lo, hi, ok = _limits(sc.coef, nr)
         if not ok:
-            return UNBOUNDED, best_in, -1, 0, 0, 0
+            return UNBOUNDED, best_in, -1, 0, 0, 0, factored
         _grid(sc.coef, nr, lo, hi, LINE_BOUND_POINTS, st)
         ubs[s] = st[UB]
         ratio_lb[s] = st[LB] / sig_lb[s]
@@ -1004,7 +1006,7 @@ def pgr_chunk(codes, ub_state, ub_edge, sig_lb, best_in, g, atol, cert):
         value = _exact(codes[k], g, atol, ubs[k], best, sc, counts)
         if value > best:
             best, best_idx = value, k
-    return OK, best, best_idx, counts[0], counts[1], counts[2]
+    return OK, best, best_idx, counts[0], counts[1], counts[2], factored
 
 
 @_jit
@@ -1227,16 +1229,16 @@ def pgr_search(ub, rmin, best_in, tiny, grasp, atol):
     The states whose bound ``ub`` beats ``best_in`` go through :func:`pgr_chunk` by buckets of
     ``ub`` (best first, :func:`bucket_order`), with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
 
-    Returns ``(status, best, code, checked, feasible, solved)``: the best state (n,) if one
-    beats ``best_in`` (else an empty array) and its value, and the counters of
+    Returns ``(status, best, code, checked, feasible, solved, factored)``: the best state (n,) if
+    one beats ``best_in`` (else an empty array) and its value, and the counters of
     :func:`pgr_chunk`.
     """
     g = unpacked(grasp)
     n = g.G.shape[1] // 3
     codes, ubs, edge, sig_lb = bucket_order(ub, rmin, best_in, tiny, n)
     if codes.shape[0] == 0:
-        return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0
+        return OK, best_in, np.empty(0, dtype=np.int8), 0, 0, 0, 0
     cert = normal_cert(g.rows, n)
-    status, best, idx, checked, feasible, solved = pgr_chunk(codes, ubs, edge, sig_lb, best_in, g, atol, cert)
+    status, best, idx, checked, feasible, solved, factored = pgr_chunk(codes, ubs, edge, sig_lb, best_in, g, atol, cert)
     code = codes[idx].copy() if idx >= 0 else np.empty(0, dtype=np.int8)
-    return status, best, code, checked, feasible, solved
+    return status, best, code, checked, feasible, solved, factored

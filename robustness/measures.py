@@ -269,7 +269,11 @@ def _pgr_exhaustive(model: GraspModel) -> PGRResult:
         if best is None or v / sig > best[0]:
             best = (v / sig, codes, sig, t0, E, y)
     counts = dict(
-        states_total=3**model.n, states_checked=len(codes_all), states_feasible=feasible, states_solved=solved
+        states_total=3**model.n,
+        states_checked=len(codes_all),
+        states_feasible=feasible,
+        states_solved=solved,
+        states_factored=len(codes_all),
     )
     if best is None:
         return _empty(model, PGRResult, NOT_IMMOBILISED, **counts)
@@ -353,7 +357,7 @@ def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) 
     best, code = (max(((p[1], p[2]) for p in found), key=lambda bc: bc[0])) if found else (floor, np.empty(0, np.int8))
     counts = [sum(p[i] for p in parts) for i in (3, 4, 5)]
     unsettled = np.concatenate([p[6] for p in parts], axis=0)
-    return status, best, code, *counts, unsettled
+    return status, best, code, *counts, unsettled, sum(p[7] for p in parts)
 
 
 class _Search:
@@ -364,11 +368,12 @@ class _Search:
         self.solver = solver
         self.best_val = -math.inf
         self.best = None
-        self.checked = self.feasible = self.solved = 0
+        self.checked = self.feasible = self.solved = self.factored = 0
 
     def compiled_state(self, code: np.ndarray) -> None:
         """Evaluate one state fully in compiled code (``model.compiled``)."""
         status, sigma, m, value, y, t0, e = self.model.solve_state(code)
+        self.factored += 1
         if status == kernels_nd.UNSETTLED:
             self.reference(code[None])
             return
@@ -395,15 +400,18 @@ class _Search:
         for floor in floors:
             unsettled = None
             if self.model.q >= 2:
-                status, best, code, checked, feasible, solved, unsettled = _scan_nd(self.model, ub, rmin, floor)
+                status, best, code, checked, feasible, solved, unsettled, factored = _scan_nd(
+                    self.model, ub, rmin, floor
+                )
             else:
-                status, best, code, checked, feasible, solved = kernels.pgr_search(
+                status, best, code, checked, feasible, solved, factored = kernels.pgr_search(
                     ub, rmin, floor, TINY, self.model.kernel_data, INNER_ATOL
                 )
             _check_bounded(status)
             self.checked += checked
             self.feasible += feasible
             self.solved += solved
+            self.factored += factored
             if code.size and best > self.best_val:
                 self.best_val = best
                 self.best = (code, None, None, None, None)
@@ -411,6 +419,7 @@ class _Search:
                 self.checked -= unsettled.shape[0]
                 self.feasible -= unsettled.shape[0]
                 self.solved -= unsettled.shape[0]
+                self.factored -= unsettled.shape[0]  # factored again by reference()
                 self.reference(unsettled)
             if self.best_val > floor:
                 return
@@ -423,6 +432,7 @@ class _Search:
         for k, code in enumerate(codes):
             ref = model.reference_state(code)
             self.checked += 1
+            self.factored += 1
             if ref is None:
                 continue
             self.feasible += 1
@@ -437,7 +447,11 @@ class _Search:
 
     def result(self, total: int) -> PGRResult:
         counts = dict(
-            states_total=total, states_checked=self.checked, states_feasible=self.feasible, states_solved=self.solved
+            states_total=total,
+            states_checked=self.checked,
+            states_feasible=self.feasible,
+            states_solved=self.solved,
+            states_factored=self.factored,
         )
         if self.best is None:
             return _empty(self.model, PGRResult, NOT_IMMOBILISED, **counts)
