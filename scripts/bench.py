@@ -826,6 +826,7 @@ def rss_child(out_path: str, duration: float, sample_every: float) -> None:
     so they follow simulated time whatever the run loop does around the step.
     """
     import talon.sim as sim_module
+    from scenarios import get_scenario
     from talon.runner import run_scenario
 
     samples: list[tuple[float, float]] = []
@@ -844,7 +845,7 @@ def rss_child(out_path: str, duration: float, sample_every: float) -> None:
     sim_module.TalonSim.step = sampling_step
     t0 = time.perf_counter()
     s = run_scenario(
-        RSS_SCENARIO,
+        get_scenario(RSS_SCENARIO),
         rrd_path=str(Path(out_path).with_suffix(".rrd")),
         duration=duration,
         analysis_period=RSS_ANALYSIS_PERIOD,
