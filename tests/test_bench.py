@@ -252,7 +252,7 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
         us = key.removesuffix("_steps") + "_us"
         assert of_min == pytest.approx(data["timings"][us]["min_us"] / unit_min, rel=RATIO_RTOL), key
     assert data["pgr_n12_steps"] is None and data["pgr_n12_factored_fraction"] is None  # no 12-contact grasp
-    assert "log_step" in realtime["recorder_methods"] and "close" not in realtime["recorder_methods"]
+    assert "write" in realtime["recorder_methods"] and "close" not in realtime["recorder_methods"]
     assert 0 < realtime["recorder_wall_s"] < realtime["loop_wall_s"]  # a share of the loop
     assert data["pgr_n12_ms"] is None and "pgr_n12_ms" in data["notes"]
     assert not data["targets"]["pgr_n12_steps"]["met"] and not data["targets"]["pgr_n12_steps"]["measured"]
