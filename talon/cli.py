@@ -17,6 +17,7 @@ SUBCOMMANDS = {
     "analyze": "talon.commands.analyze",
     "snapshot": "talon.commands.snapshot",
     "run": "talon.commands.run",
+    "compare-grip": "talon.commands.compare_grip",
 }
 
 EXIT_OK = 0

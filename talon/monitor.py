@@ -86,6 +86,8 @@ class MonitorSample:
         cr_result, pcr_result, pgr_result: The engine's full results (``None`` without contacts).
         reason: Why the measures are NaN, ``None`` when they are not.
         analysis_time: Wall time spent in the three measures [s].
+        model: The :class:`robustness.GraspModel` the measures were evaluated on (``None`` with
+            custom measures), for consumers that need the same maps (the grip controller).
     """
 
     step: int
@@ -105,6 +107,7 @@ class MonitorSample:
     pgr_result: Any = None
     reason: str | None = None
     analysis_time: float = 0.0
+    model: Any = None
 
 
 class Monitor:
@@ -236,4 +239,5 @@ class Monitor:
             pgr,
             reason,
             elapsed,
+            None if self._prepare is None else grasp,
         )

@@ -104,6 +104,8 @@ def build_blueprint() -> Any:
                     ),
                     rrb.TimeSeriesView(origin="/joints", name="Joint angles [rad]"),
                     rrb.TimeSeriesView(origin="/block", name="Block displacement [mm]"),
+                    rrb.TimeSeriesView(origin="/grip/internal_force", name="Grip: y_now vs y* [N]"),
+                    rrb.TimeSeriesView(origin="/grip/setpoint", name="Grip set-point [rad]"),
                 ),
                 row_shares=[3, 2, 2, 2],
             ),
@@ -258,6 +260,7 @@ class Recorder:
         if not self.spawned:
             self.rec.save(str(self.path), default_blueprint=blueprint)
         self._closed = False
+        self._grip_m = 1
         self.steps_recorded = 0
         self.samples_recorded = 0
         self._alloc()
@@ -289,6 +292,12 @@ class Recorder:
         self._s_d = np.zeros((B, P))
         self._s_state = np.zeros((B, P))
         self._s_star = np.zeros((B, P, 3))
+        # grip controller updates (analysed steps): y_now, y* (first coordinate per m) and set-point
+        self._g = 0
+        self._g_step = np.zeros(B, dtype=np.int64)
+        self._g_t = np.zeros(B)
+        self._g_y = np.full((B, 2, self._grip_m), np.nan)
+        self._g_sp = np.zeros(B)
         self._set_last_state(np.full(P, STATE_UNKNOWN, dtype=np.int8))
 
     def _set_last_state(self, state: np.ndarray) -> None:
@@ -434,6 +443,26 @@ class Recorder:
         if self._n == self.batch:
             self.flush()
 
+    def log_grip(self, step: int, t: float, grip: Any) -> None:
+        """Buffer one grip controller update (a :class:`talon.grip.GripStep`): ``/grip/internal_force``
+        (``y_now`` and ``y_star``, one series per coordinate) and ``/grip/setpoint`` [rad]."""
+        if self._closed:
+            raise RuntimeError("Recorder is closed")
+        m = max(grip.y_now.size, grip.y_star.size)
+        if m > self._grip_m:  # more coordinates than buffered so far: widen (rare; hands of q > 1)
+            wide = np.full((self.batch, 2, m), np.nan)
+            wide[:, :, : self._grip_m] = self._g_y
+            self._g_y, self._grip_m = wide, m
+        j = self._g
+        self._g_step[j], self._g_t[j], self._g_sp[j] = step, t, grip.setpoint
+        row = self._g_y[j]
+        row[:] = np.nan
+        row[0, : grip.y_now.size] = grip.y_now
+        row[1, : grip.y_star.size] = grip.y_star
+        self._g = j + 1
+        if self._g == self.batch:
+            self.flush()
+
     def _add_sample(self, s: MonitorSample) -> None:
         j = self._m
         self._s_step[j] = s.step
@@ -537,6 +566,21 @@ class Recorder:
                 indexes=sidx,
                 columns=rr.Arrows3D.columns(origins=cpos[have] - vec, vectors=vec).partition(have.sum(axis=1)),
             )
+        g = self._g
+        if g:
+            gidx = [
+                rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._g_t[:g])),
+                rr.TimeColumn(TIMELINE_STEP, sequence=self._g_step[:g]),
+            ]
+            rec.send_columns("/grip/setpoint", indexes=gidx, columns=rr.Scalars.columns(scalars=self._g_sp[:g]))
+            for c in range(self._grip_m):
+                suffix = "" if self._grip_m == 1 else f"_{c}"
+                for r, name in enumerate(("y_now", "y_star")):
+                    rec.send_columns(
+                        f"/grip/internal_force/{name}{suffix}",
+                        indexes=gidx,
+                        columns=rr.Scalars.columns(scalars=np.ascontiguousarray(self._g_y[:g, r, c])),
+                    )
         # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
         # hand them over and start new buffers rather than overwrite them.
         last_state = self._last_state
@@ -614,8 +658,11 @@ class JsonlWriter:
     Each line has ``step``, ``t`` [s], ``cr``, ``pcr``, ``pgr`` (``null`` when not immobilised),
     ``reason``, ``pgr_states`` (per contact), ``y_star``, ``contacts`` (pad, position [m], normal,
     force [N], world frame), ``block_position`` [m], ``block_displacement`` [m],
-    ``disturbance`` (6 numbers [N, N·m]), ``joint_angles`` [rad], ``grip_setpoint`` [rad] and,
-    when something happened at that step, ``events`` (e.g. a measure first reaching zero).
+    ``disturbance`` (6 numbers [N, N·m]), ``joint_angles`` [rad], ``grip_setpoint`` [rad] (applied
+    during the step), ``grip`` (the grip controller's update: ``policy``, ``status``, ``y_now`` and
+    ``y_star`` [N] in the engine's coordinates — the target, PCR's y* or PGR's —, the commanded
+    ``setpoint`` [rad] from the next step on, ``limit``, ``reason``) and, when something happened
+    at that step, ``events`` (e.g. a measure first reaching zero, the grip controller holding).
     """
 
     def __init__(self, path: str | Path, *, pad_names: Sequence[str], batch: int = DEFAULT_BATCH) -> None:
@@ -641,6 +688,8 @@ class JsonlWriter:
         joint_angles: np.ndarray,
         grip_setpoint: float,
         events: list[dict[str, Any]] | None = None,
+        grip: Any = None,
+        grip_policy: str | None = None,
     ) -> None:
         """Buffer the line of one analysed step (the snapshot's contacts: positions, normals, forces)."""
         # Formatted by hand: repr() of finite floats and of lists of them is valid JSON, and this
@@ -661,6 +710,12 @@ class JsonlWriter:
             f'"disturbance":{_jlist(disturbance)},"joint_angles":{_jlist(joint_angles)},'
             f'"grip_setpoint":{_jnum(grip_setpoint)}'
         )
+        if grip is not None:
+            line += (
+                f',"grip":{{"policy":{json.dumps(grip_policy)},"status":{json.dumps(grip.status)},'
+                f'"y_now":{_jlist(grip.y_now)},"y_star":{_jlist(grip.y_star)},"setpoint":{_jnum(grip.setpoint)},'
+                f'"limit":{json.dumps(grip.limit)},"reason":{json.dumps(grip.reason)}}}'
+            )
         if events:
             line += ',"events":' + json.dumps(events, allow_nan=False)
         self._lines.append(line + "}")

@@ -15,7 +15,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,7 @@ import numpy as np
 __all__ = [
     "BLOCK_MOVED_DISTANCE",
     "Event",
+    "GripStats",
     "MeasureStats",
     "RunInterrupted",
     "RunSummary",
@@ -94,6 +95,12 @@ class RunSummary:
         stopped_early: The block was lost (scenario's ``stop_displacement``) before the end.
         interrupted: The run was stopped by Ctrl-C (or an error) before the end.
         rrd_path, jsonl_path: Files written.
+        grip_policy: How the grip set-point was decided (:data:`talon.grip.GRIP_POLICIES`).
+        grip: The grip controller's figures (:class:`GripStats`).
+        peak_pad_force: Largest sensed force of any pad over the run [N]; max_force: the pads'
+            force limit ``f_max`` [N] (``None`` if the snapshots have none).
+        lost_force: Disturbance force when the run stopped because the block was lost [N]
+            (``None`` if it was not).
     """
 
     scenario: str
@@ -116,10 +123,79 @@ class RunSummary:
     interrupted: bool = False
     rrd_path: str | None = None
     jsonl_path: str | None = None
+    grip_policy: str = "fixed"
+    grip: GripStats | None = None
+    peak_pad_force: float = 0.0
+    max_force: float | None = None
+    lost_force: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (JSON-serialisable)."""
         return asdict(self)
+
+
+@dataclass(frozen=True)
+class GripStats:
+    """What the grip controller did over a run (see :mod:`talon.grip`).
+
+    Attributes:
+        y_now, y_star: Internal force and its target at the last analysed step where both were
+            defined (engine coordinates) [N], ``None`` if never.
+        tracking_error: ``|y_now - y*| / |y*|`` then [-].
+        setpoint_initial, setpoint_final, setpoint_min, setpoint_max: Commanded set-point [rad].
+        updates: Controller updates (analysed steps); held: updates that kept the set-point
+            because y* was undefined or the grasp not immobilised; limited: updates cut by a
+            limit, per limit (``rate``, ``f_max``, ``contact``, ``range``).
+    """
+
+    y_now: list[float] | None
+    y_star: list[float] | None
+    tracking_error: float | None
+    setpoint_initial: float
+    setpoint_final: float
+    setpoint_min: float
+    setpoint_max: float
+    updates: int
+    held: int
+    limited: dict[str, int]
+
+
+class _GripStats:
+    def __init__(self, setpoint: float) -> None:
+        self.initial = self.lo = self.hi = self.final = setpoint
+        self.y_now: np.ndarray | None = None
+        self.y_star: np.ndarray | None = None
+        self.updates = self.held = 0
+        self.limited: dict[str, int] = {}
+
+    def sample(self, g: Any) -> None:
+        self.updates += 1
+        self.final = g.setpoint
+        self.lo, self.hi = min(self.lo, g.setpoint), max(self.hi, g.setpoint)
+        if g.status == "hold":
+            self.held += 1
+        if g.limit is not None:
+            self.limited[g.limit] = self.limited.get(g.limit, 0) + 1
+        if g.y_now.size and g.y_star.size:
+            self.y_now, self.y_star = g.y_now, g.y_star
+
+    def result(self) -> GripStats:
+        err = None
+        if self.y_star is not None:
+            ref = float(np.linalg.norm(self.y_star))
+            err = float(np.linalg.norm(self.y_now - self.y_star)) / ref if ref > 0 else None
+        return GripStats(
+            None if self.y_now is None else self.y_now.tolist(),
+            None if self.y_star is None else self.y_star.tolist(),
+            err,
+            self.initial,
+            self.final,
+            self.lo,
+            self.hi,
+            self.updates,
+            self.held,
+            dict(self.limited),
+        )
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -169,6 +245,13 @@ class _Stats:
             return None
         return self._event("block_moved", step, t, force, moment, disp)
 
+    def grip_event(self, ev: dict[str, Any], step: int, force: float, moment: float, disp: float) -> dict[str, Any]:
+        """A grip controller's event (``grip_hold`` / ``grip_resume``, with its ``reason``) as a
+        JSON lines event; the summary keeps the first of each."""
+        e = Event(ev["name"], int(step), float(ev["t"]), float(force), float(moment), float(disp))
+        self.events.setdefault(e.name, e)
+        return {**asdict(e), "reason": ev.get("reason")}
+
     def _event(self, name: str, step: int, t: float, force: float, moment: float, disp: float) -> dict:
         ev = Event(name, int(step), float(t), float(force), float(moment), float(disp))
         self.events[name] = ev
@@ -217,6 +300,8 @@ def run_scenario(
     batch: int | None = None,
     sim_factory: Callable[..., Any] | None = None,
     measures: tuple[Callable, Callable, Callable] | None = None,
+    grip_policy: str = "fixed",
+    grip_config: Any = None,
 ) -> RunSummary:
     """Simulate a scenario with the monitor and the recorder.
 
@@ -232,6 +317,9 @@ def run_scenario(
         batch: Steps buffered between two Rerun flushes.
         sim_factory: ``f(sensor=..., seed=...) -> TalonSim``-like object (tests, other models).
         measures: ``(cr, pcr, pgr)`` functions instead of the engine's (see :class:`Monitor`).
+        grip_policy: ``fixed`` (the scenario's set-point profile), ``optimal`` (track PCR's y*)
+            or ``optimal:pgr`` (track the y* of PGR's arg-max state): see :mod:`talon.grip`.
+        grip_config: A :class:`talon.grip.GripConfig` (the controller's tuning), or ``None``.
 
     Returns:
         The :class:`RunSummary`.
@@ -246,9 +334,12 @@ def run_scenario(
     from scenarios import get_scenario
 
     from .errors import ConfigError
+    from .grip import GRIP_POLICIES, GripController
     from .monitor import Monitor, period_steps
     from .recording import DEFAULT_BATCH, JsonlWriter, Recorder
 
+    if grip_policy not in GRIP_POLICIES:
+        raise ConfigError("grip_policy", grip_policy, f"must be one of {', '.join(GRIP_POLICIES)}")
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     changes: dict[str, Any] = {}
     if duration is not None:
@@ -271,9 +362,17 @@ def run_scenario(
 
     sim.reset()
     sim.set_disturbance(np.zeros(6))
-    sim.set_grip(float(sc.grip_at(np.zeros(1))[0]))
+    grip0 = float(sc.grip_at(np.zeros(1))[0])
+    sim.set_grip(grip0)
     if sc.settle > 0:
         sim.settle(sc.settle)
+    # The grip controller starts from the settled set-point; with the fixed policy it only
+    # reports y_now and y* (on the steps written to the JSON lines and on the last one).
+    controller = GripController(
+        grip_policy, grip0, setpoint_range=getattr(sim, "_ctrl_range", None), config=grip_config
+    )
+    grip_stats = _GripStats(grip0)
+    max_force = None
     held = np.array(sim.block_pose()[0], dtype=float)
     pad_names = tuple(sim.pad_names)
     monitor = Monitor(pad_names, analysis_every=period_steps(sc.analysis_period, dt), measures=measures)
@@ -287,6 +386,7 @@ def run_scenario(
         "seed": sc.seed,
         "analysis period [s]": sc.analysis_period or dt,
         "description": sc.description,
+        "grip policy": grip_policy,
     }
     try:
         recorder = Recorder(
@@ -303,6 +403,8 @@ def run_scenario(
         raise ConfigError("--rrd", str(rrd), f"must be a writable file path ({exn.strerror or exn})") from exn
     jsonl = None
     stats = _Stats()
+    peak_pad = 0.0
+    lost_force = None
     bar = None
     interrupted = stopped = False
     stop_request = _StopRequest()
@@ -327,7 +429,7 @@ def run_scenario(
         grip_k, time_k, force_k, moment_k = (a.tolist() for a in (grip, times, force_mag, moment_mag))
         for k in range(n_steps):
             w = wrench[k]
-            g = grip_k[k]
+            g = controller.setpoint if controller.active else grip_k[k]
             sim.set_grip(g)
             sim.set_disturbance(w)
             sim.step()
@@ -336,6 +438,8 @@ def run_scenario(
             # and the same contacts the snapshot is built from (cached by the simulator per step).
             c_pads, c_pos, c_force = contacts_now()
             kc = c_pads.shape[0]
+            if kc:
+                peak_pad = max(peak_pad, float(np.sqrt((c_force * c_force).sum(axis=1).max())))
             block_pos = np.asarray(sim.block_pose()[0], dtype=float)
             d = block_pos - held
             disp = math.sqrt(d @ d)
@@ -354,6 +458,16 @@ def run_scenario(
                 sample = monitor.analyse(snap, _snapshot_pads(snap, c_pads), step=k, t=t)
                 events = stats.sample(sample, force_k[k], moment_k[k], disp) + pending
                 pending = []
+                if snap is not None and snap.max_force is not None:
+                    max_force = float(snap.max_force.max())
+                # The one place the grip set-point is decided: it applies from the next step on.
+                if controller.active or jsonl is not None or stop_now or k == last:
+                    controller.update(
+                        snap, sample.pcr_result, sample.pgr_result, t, model=sample.model, observe=not controller.active
+                    )
+                    grip_stats.sample(controller.last)
+                    for ev in controller.pop_events():
+                        events.append(stats.grip_event(ev, k, force_k[k], moment_k[k], disp))
                 if jsonl is not None:
                     if snap is None:
                         z = np.zeros((0, 3))
@@ -371,6 +485,8 @@ def run_scenario(
                         joint_angles=joints,
                         grip_setpoint=g,
                         events=events,
+                        grip=controller.last,
+                        grip_policy=grip_policy,
                     )
             gpos, gquat = sim.geom_poses()
             recorder.log_step(
@@ -388,12 +504,15 @@ def run_scenario(
                 contact_forces=c_force,
                 sample=sample,
             )
+            if sample is not None and controller.last is not None:
+                recorder.log_grip(k, t, controller.last)
             stats.steps = k + 1
             if bar is not None and (k + 1) % PROGRESS_EVERY == 0:
                 pgr = stats.final["pgr"]
                 bar.set_postfix_str(f"PGR {'—' if pgr is None else format(pgr, '.4f')}", refresh=False)
                 bar.update(PROGRESS_EVERY)
             if stop_now:
+                lost_force = force_k[k]
                 stopped = k + 1 < n_steps
                 break
             if stop_request.requested:
@@ -424,6 +543,14 @@ def run_scenario(
         interrupted,
         rrd,
         jsonl_path,
+    )
+    summary = replace(
+        summary,
+        grip_policy=grip_policy,
+        grip=grip_stats.result(),
+        peak_pad_force=peak_pad,
+        max_force=max_force,
+        lost_force=lost_force,
     )
     if interrupted:
         raise RunInterrupted(summary)
@@ -561,6 +688,34 @@ def _fmt(v: float | None, spec: str = ".4g") -> str:
     return "—" if v is None or not math.isfinite(v) else format(v, spec)
 
 
+def _grip_lines(s: RunSummary) -> list[str]:
+    """The summary's grip lines: policy, set-point, y_now against y*, peak pad force."""
+    g = s.grip
+    lines = [""]
+    pad = f"peak pad force        {s.peak_pad_force:.3f} N"
+    if s.max_force is not None:
+        pad += f" (f_max {s.max_force:g} N{', EXCEEDED' if s.peak_pad_force > s.max_force else ''})"
+    if g is None:
+        return lines + [f"grip policy           {s.grip_policy}", pad]
+    lines.append(
+        f"grip policy           {s.grip_policy}: set-point {g.setpoint_initial:.4f} -> {g.setpoint_final:.4f} rad "
+        f"(range {g.setpoint_min:.4f}..{g.setpoint_max:.4f})"
+    )
+    if g.y_star is not None:
+        y_now = ", ".join(f"{v:.3f}" for v in g.y_now)
+        y_star = ", ".join(f"{v:.3f}" for v in g.y_star)
+        lines.append(
+            f"internal force        y_now [{y_now}] N, y* [{y_star}] N (error {_fmt(g.tracking_error, '.1%')})"
+        )
+    if s.grip_policy != "fixed":
+        limited = ", ".join(f"{k} {v}" for k, v in sorted(g.limited.items())) or "none"
+        lines.append(f"controller updates    {g.updates} ({g.held} held; limited: {limited})")
+    lines.append(pad)
+    if s.lost_force is not None:
+        lines.append(f"block lost at         {s.lost_force:.3f} N")
+    return lines
+
+
 def format_summary(s: RunSummary) -> str:
     """A readable table of the summary."""
     lines = [
@@ -581,6 +736,7 @@ def format_summary(s: RunSummary) -> str:
         f"measures {_fmt(s.analysis_cost * 1e6, '.0f')} µs/analysed step)",
         f"real-time factor      {s.real_time_factor:.2f}x",
     ]
+    lines += _grip_lines(s)
     if s.events:
         lines += ["", f"{'event':<14}{'t [s]':>9}{'force [N]':>11}{'moment [N·m]':>14}{'disp [mm]':>11}"]
         for ev in sorted(s.events.values(), key=lambda e: e.step):

@@ -40,6 +40,20 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         help="time between two evaluations of the measures (default: every 1 ms step)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_grip_policy(parser)
+
+
+def add_grip_policy(parser: argparse.ArgumentParser) -> None:
+    """``--grip-policy fixed|optimal|optimal:pgr`` (a bad value is argparse's one-line error)."""
+    from ..grip import GRIP_POLICIES
+
+    parser.add_argument(
+        "--grip-policy",
+        choices=GRIP_POLICIES,
+        default="fixed",
+        help="how the grip set-point is decided: fixed (the scenario's own, default), optimal (track PCR's y*), "
+        "optimal:pgr (track the y* of PGR's arg-max state)",
+    )
 
 
 def _positive_float(text: str | None, option: str) -> float | None:
@@ -120,7 +134,12 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         summary = run_scenario(
-            scenario, rrd_path=rrd, jsonl_path=jsonl, progress=not args.no_progress, spawn=args.spawn
+            scenario,
+            rrd_path=rrd,
+            jsonl_path=jsonl,
+            progress=not args.no_progress,
+            spawn=args.spawn,
+            grip_policy=getattr(args, "grip_policy", "fixed"),
         )
     except RunInterrupted as exn:
         print(format_summary(exn.summary))
