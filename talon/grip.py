@@ -46,11 +46,16 @@ PGR's arg-max state for ``optimal:pgr``). Each update commands::
     dq_r = gain * B^+ (y* - y_now)
 
 an integral action on the internal-force error (the set-point accumulates the corrections), then
-limits it: at most ``max_rate`` [rad/s] times the time since the last update; never so far that
-the linear prediction ``t + A dq_r`` puts a pad's force above ``f_max - force_margin`` (and never
-increasing a pad's force that is already above it: the controller is never what pushes a pad
-past ``f_max``); never so far open that a touching pad's predicted normal force falls below
-``contact_force_min`` (never opening the hand past contact); and within the actuator's range.
+limits it, in this order of priority: at most ``max_rate`` [rad/s] times the time since the last
+update, and within the actuator's range; never so far closed that the linear prediction
+``t + A dq_r`` puts a pad's force above ``f_max - force_margin``, approaching that limit by at most
+the fraction ``gain`` of the predicted gap per update (a pad already above it, pushed there by a
+disturbance or by MuJoCo's friction creep, makes the controller open the hand by the step the
+prediction says brings it back, at most the rate: the controller never closes the hand while a
+pad is beyond its limit, so it is never what pushes a pad past ``f_max``); and never so far open
+that a touching pad's predicted normal force falls below ``contact_force_min`` (never opening the
+hand past contact; a pad already below it forbids opening unless a pad is beyond ``f_max``, and
+never makes the hand close).
 When there is no contact, the grasp is not immobilised or ``y*`` is undefined the controller
 holds its last set-point and reports it (:attr:`GripStep.status` ``"hold"`` and an event).
 
@@ -86,8 +91,10 @@ gain of 50 /s, well below the servo's own bandwidth (see README, "Robustness-opt
 DEFAULT_MAX_RATE = 1.0
 """Fastest set-point change the controller commands [rad/s]."""
 
-DEFAULT_FORCE_MARGIN = 0.2
-"""The controller keeps each pad's predicted force this far below its ``f_max`` [N]."""
+DEFAULT_FORCE_MARGIN = 1.0
+"""The controller keeps each pad's predicted force this far below its ``f_max`` [N]: MuJoCo's
+creeping contacts slip in small jumps at a steady set-point, and the largest jump of a pad's force
+seen in ``paper-disturbances`` was 0.85 N."""
 
 DEFAULT_CONTACT_FORCE_MIN = 0.5
 """The controller never opens the hand so far that a touching pad's predicted normal force falls
@@ -384,12 +391,12 @@ class GripController:
         """The allowed set-point step ``[lo, hi]`` [rad] and the limit giving each end.
 
         The limits narrow the interval in order of priority: the rate and the actuator's range;
-        then every touching pad's contact floor (never open past contact: a pad below it forbids
-        any opening, never forces a closing); then every pad's ``f_max``. The first two always
-        allow the step 0. When ``f_max`` cannot be met within what is left (a pad already beyond
-        it, pushed there by a disturbance or by creep), the step goes as far towards it as
-        allowed, which is never a closing: an overloaded pad makes the controller open the hand
-        (as fast as the rate allows) or, if a pad is at its contact floor, hold.
+        then every pad's ``f_max``; then every touching pad's contact floor. A limit that cannot be
+        met within what is left moves the step as far towards it as allowed (:func:`_narrow`): a
+        pad already beyond ``f_max`` (pushed there by a disturbance or by creep) makes the
+        controller open the hand, even if another pad then falls below its floor (the hand's force
+        limits come first; the pads the measures need are the loaded ones); a pad below its floor
+        forbids opening further but never makes the hand close.
         """
         cfg = self.config
         rate = cfg.max_rate * dt
@@ -399,6 +406,18 @@ class GripController:
         n = snapshot.n_contacts
         t = smap.t.reshape(n, 3)
         a = smap.A[:, 0].reshape(n, 3)  # force change per rad of set-point, contact frames
+        if snapshot.max_force is not None:
+            for i in range(n):
+                s_lo, s_hi = _ball_interval(t[i], a[i], float(snapshot.max_force[i]) - cfg.force_margin)
+                # Towards the limit, at most the fraction ``gain`` of the predicted gap per update:
+                # part of a pad's response comes tens of milliseconds late (the forces outside F_a
+                # settle and creep), and a full step to the predicted limit would overshoot it.
+                _narrow(
+                    iv,
+                    min(s_lo * cfg.gain, 0.0) if s_lo < 0.0 else s_lo,
+                    s_hi * cfg.gain if s_hi > 0.0 else s_hi,
+                    "f_max",
+                )
         floor = cfg.contact_force_min
         for fz, az in zip(t[:, 2].tolist(), a[:, 2].tolist(), strict=True):
             # The normal force t_z + a_z s stays >= the floor; a pad already below it (a disturbance
@@ -407,10 +426,6 @@ class GripController:
                 _narrow(iv, min((floor - fz) / az, 0.0), math.inf, "contact")
             elif az < 0.0:
                 _narrow(iv, -math.inf, max((floor - fz) / az, 0.0), "contact")
-        if snapshot.max_force is not None:
-            for i in range(n):
-                s_lo, s_hi = _ball_interval(t[i], a[i], float(snapshot.max_force[i]) - cfg.force_margin)
-                _narrow(iv, s_lo, s_hi, "f_max")
         return iv[0], iv[1], iv[2], iv[3]
 
 

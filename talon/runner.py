@@ -67,11 +67,13 @@ class Event:
 
 @dataclass(frozen=True)
 class MeasureStats:
-    """Minimum and final value of a measure over the analysed steps (``None`` if never valued)."""
+    """Minimum and final value of a measure over the analysed steps (``None`` if never valued), and
+    the number of analysed steps at which it was at or below zero (``MEASURE_ZERO``) or had no value."""
 
     minimum: float | None
     final: float | None
     valued_steps: int
+    zero_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -218,6 +220,7 @@ class _Stats:
         self.minimum = dict.fromkeys(MEASURES, math.inf)
         self.final: dict[str, float | None] = dict.fromkeys(MEASURES)
         self.valued = dict.fromkeys(MEASURES, 0)
+        self.zero = dict.fromkeys(MEASURES, 0)
         self.events: dict[str, Event] = {}
         self.analysed = 0
         self.steps = 0
@@ -235,6 +238,8 @@ class _Stats:
                 self.final[name] = v
             else:
                 self.final[name] = None
+            if not v > MEASURE_ZERO:
+                self.zero[name] += 1
             key = f"{name}_zero"
             if key not in self.events and (force > 0.0 or moment > 0.0) and not v > MEASURE_ZERO:
                 new.append(self._event(key, s.step, s.t, force, moment, disp))
@@ -658,7 +663,8 @@ def _summary(
 ) -> RunSummary:
     sim_duration = st.steps * dt
     measures = {
-        m: MeasureStats(None if not st.valued[m] else st.minimum[m], st.final[m], st.valued[m]) for m in MEASURES
+        m: MeasureStats(None if not st.valued[m] else st.minimum[m], st.final[m], st.valued[m], st.zero[m])
+        for m in MEASURES
     }
     return RunSummary(
         scenario=sc.name,

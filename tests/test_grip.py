@@ -220,6 +220,7 @@ def test_controller_never_pushes_a_pad_past_f_max(tmp_path):
     s = run_scenario(
         "hold",
         rrd_path=tmp_path / "h.rrd",
+        jsonl_path=tmp_path / "h.jsonl",
         duration=0.4,
         progress=False,
         measures=measures,
@@ -229,6 +230,21 @@ def test_controller_never_pushes_a_pad_past_f_max(tmp_path):
     assert s.grip.setpoint_max > s.grip.setpoint_initial + 0.05  # it did squeeze hard
     assert s.max_force == 20.0
     assert s.peak_pad_force <= s.max_force + F_MAX_ATOL
+    # the JSON lines and the recording carry y_now, y* and the commanded set-point
+    import json
+
+    from talon.recording import read_rrd
+
+    lines = [json.loads(x) for x in (tmp_path / "h.jsonl").read_text().splitlines()]
+    assert len(lines) == s.analysed
+    for a, b in zip(lines, lines[1:], strict=False):  # the set-point commanded at a step is applied at the next
+        assert b["grip_setpoint"] == pytest.approx(a["grip"]["setpoint"], abs=1e-12)
+    last = lines[-1]["grip"]
+    assert last["policy"] == "optimal" and len(last["y_now"]) == len(last["y_star"]) == 1
+    assert last["y_now"] == pytest.approx(s.grip.y_now) and last["setpoint"] == pytest.approx(s.grip.setpoint_final)
+    temporal, _ = read_rrd(tmp_path / "h.rrd")
+    for path in ("/grip/setpoint", "/grip/internal_force/y_now", "/grip/internal_force/y_star"):
+        assert len(temporal[path]["step"]) == s.analysed
 
 
 def test_step_response_settles_without_overshoot(settled):

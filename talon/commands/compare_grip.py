@@ -61,6 +61,12 @@ def comparison_rows(summaries: list[Any]) -> list[tuple[str, list[str]]]:
         rows.append((f"final {m.upper()}", measure(m, "final")))
     rows.append(
         (
+            "analysed steps with CR <= 0",
+            [f"{s.measures['cr'].zero_steps} / {s.analysed}" for s in summaries],
+        )
+    )
+    rows.append(
+        (
             "peak pad force [N]",
             [
                 f"{s.peak_pad_force:.2f} / {_num(s.max_force, 'g')}"
