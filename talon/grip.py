@@ -88,8 +88,11 @@ DEFAULT_GAIN = 0.05
 """Fraction of the predicted internal-force error corrected per update (1 ms) [-]: an integral
 gain of 50 /s, well below the servo's own bandwidth (see README, "Robustness-optimal grip")."""
 
-DEFAULT_MAX_RATE = 1.0
-"""Fastest set-point change the controller commands [rad/s]."""
+DEFAULT_MAX_RATE = 0.2
+"""Fastest set-point change the controller commands [rad/s]. Squeezing faster makes the inner pads
+slip for a moment (their force change per radian leans outside the friction cone, and MuJoCo's
+creep has no time to relax it): in ``hold`` at 1 rad/s CR was zero on 63 steps, at 0.2 rad/s on
+none."""
 
 DEFAULT_FORCE_MARGIN = 1.0
 """The controller keeps each pad's predicted force this far below its ``f_max`` [N]: MuJoCo's

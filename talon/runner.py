@@ -144,7 +144,8 @@ class GripStats:
         y_now, y_star: Internal force and its target at the last analysed step where both were
             defined (engine coordinates) [N], ``None`` if never.
         tracking_error: ``|y_now - y*| / |y*|`` then [-].
-        setpoint_initial, setpoint_final, setpoint_min, setpoint_max: Commanded set-point [rad].
+        setpoint_initial, setpoint_final, setpoint_min, setpoint_max: Set-point applied [rad] (the
+            scenario's profile with the fixed policy), first, last, smallest and largest.
         updates: Controller updates (analysed steps); held: updates that kept the set-point
             because y* was undefined or the grasp not immobilised; limited: updates cut by a
             limit, per limit (``rate``, ``f_max``, ``contact``, ``range``).
@@ -170,10 +171,18 @@ class _GripStats:
         self.updates = self.held = 0
         self.limited: dict[str, int] = {}
 
+    def applied(self, setpoint: float) -> None:
+        """The set-point applied during a step (the scenario's with the fixed policy)."""
+        self.final = setpoint
+        if setpoint < self.lo:
+            self.lo = setpoint
+        elif setpoint > self.hi:
+            self.hi = setpoint
+
     def sample(self, g: Any) -> None:
         self.updates += 1
-        self.final = g.setpoint
-        self.lo, self.hi = min(self.lo, g.setpoint), max(self.hi, g.setpoint)
+        if g.status != "fixed":  # the command for the next step
+            self.applied(g.setpoint)
         if g.status == "hold":
             self.held += 1
         if g.limit is not None:
@@ -435,6 +444,7 @@ def run_scenario(
         for k in range(n_steps):
             w = wrench[k]
             g = controller.setpoint if controller.active else grip_k[k]
+            grip_stats.applied(g)
             sim.set_grip(g)
             sim.set_disturbance(w)
             sim.step()

@@ -221,7 +221,7 @@ def test_controller_never_pushes_a_pad_past_f_max(tmp_path):
         "hold",
         rrd_path=tmp_path / "h.rrd",
         jsonl_path=tmp_path / "h.jsonl",
-        duration=0.4,
+        duration=0.8,
         progress=False,
         measures=measures,
         grip_policy="optimal",
