@@ -85,8 +85,10 @@ GRIP_POLICIES = ("fixed", "optimal", "optimal:pgr")
 ``optimal:pgr``: track the y* of PGR's arg-max contact state."""
 
 DEFAULT_GAIN = 0.05
-"""Fraction of the predicted internal-force error corrected per update (1 ms) [-]: an integral
-gain of 50 /s, well below the servo's own bandwidth (see README, "Robustness-optimal grip")."""
+"""Fraction of the predicted internal-force error corrected per update [-]: a time constant of
+20 updates (20 ms when every 1 ms step is analysed). The plant is far faster: the internal force
+follows a set-point step within one 1 ms step (99.7 % of the law's prediction), so the loop has
+no overshoot (see README, "Robustness-optimal grip")."""
 
 DEFAULT_MAX_RATE = 0.2
 """Fastest set-point change the controller commands [rad/s]. Squeezing faster makes the inner pads
