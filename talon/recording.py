@@ -123,6 +123,8 @@ def build_blueprint() -> Any:
                     ),
                     rrb.TimeSeriesView(origin="/joints", name="Joint angles [rad]"),
                     rrb.TimeSeriesView(origin="/block", name="Block displacement [mm]"),
+                    rrb.TimeSeriesView(origin="/grip/internal_force", name="Grip: y_now vs y* [N]"),
+                    rrb.TimeSeriesView(origin="/grip/setpoint", name="Grip set-point commanded [rad]"),
                 ),
                 row_shares=[3, 2, 2, 2],
             ),
@@ -291,6 +293,7 @@ class Recorder:
         self.failed: OutputError | None = None
         self.steps_recorded = 0
         self.samples_recorded = 0
+        self._grip_m = 1  # internal-force coordinates buffered per grip update (widened as needed)
         self._alloc()
         self._log_static(properties or {}, gravity)
 
@@ -322,6 +325,12 @@ class Recorder:
         self._s_d = np.zeros((B, P))
         self._s_state = np.zeros((B, P))
         self._s_star = np.zeros((B, P, 3))
+        # grip controller updates (a subset of the analysed steps): y_now, y* and the commanded set-point
+        self._g = 0
+        self._g_step = np.zeros(B, dtype=np.int64)
+        self._g_t = np.zeros(B)
+        self._g_y = np.full((B, 2, self._grip_m), np.nan)
+        self._g_sp = np.zeros(B)
         self._set_last_state(np.full(P, STATE_UNKNOWN, dtype=np.int8))
 
     def _set_last_state(self, state: np.ndarray) -> None:
@@ -434,6 +443,8 @@ class Recorder:
         if sample is not None:
             self._add_sample(sample)
             self._set_last_state(sample.pad_state)
+            if r.grip is not None:
+                self._add_grip(r)
         if k == inc.shape[0]:
             self._state[i] = self._touching_state
         else:
@@ -456,6 +467,23 @@ class Recorder:
         self._s_star[j] = s.pad_force_star
         self._m = j + 1
         self.samples_recorded += 1
+
+    def _add_grip(self, r: StepRecord) -> None:
+        """Buffer a grip controller update: ``/grip/internal_force`` (``y_now`` and ``y_star``, one
+        series per coordinate) [N] and ``/grip/setpoint`` (commanded from the next step on) [rad]."""
+        grip = r.grip
+        m = max(grip.y_now.size, grip.y_star.size)
+        if m > self._grip_m:  # more coordinates than buffered so far: widen (rare; hands of q > 1)
+            wide = np.full((self.batch, 2, m), np.nan)
+            wide[:, :, : self._grip_m] = self._g_y
+            self._g_y, self._grip_m = wide, m
+        j = self._g
+        self._g_step[j], self._g_t[j], self._g_sp[j] = r.step, r.t, grip.setpoint
+        row = self._g_y[j]
+        row[:] = np.nan
+        row[0, : grip.y_now.size] = grip.y_now
+        row[1, : grip.y_star.size] = grip.y_star
+        self._g = j + 1
 
     # ------------------------------------------------------------------- flush
     def flush(self) -> None:
@@ -571,6 +599,21 @@ class Recorder:
                 indexes=sidx,
                 columns=rr.Arrows3D.columns(origins=cpos[have] - vec, vectors=vec).partition(have.sum(axis=1)),
             )
+        g = self._g
+        if g:
+            gidx = [
+                rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._g_t[:g])),
+                rr.TimeColumn(TIMELINE_STEP, sequence=self._g_step[:g]),
+            ]
+            rec.send_columns("/grip/setpoint", indexes=gidx, columns=rr.Scalars.columns(scalars=self._g_sp[:g]))
+            for c in range(self._grip_m):
+                suffix = "" if self._grip_m == 1 else f"_{c}"
+                for k, name in enumerate(("y_now", "y_star")):
+                    rec.send_columns(
+                        f"/grip/internal_force/{name}{suffix}",
+                        indexes=gidx,
+                        columns=rr.Scalars.columns(scalars=np.ascontiguousarray(self._g_y[:g, k, c])),
+                    )
         # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
         # hand them over and start new buffers rather than overwrite them.
         last_state = self._last_state
@@ -670,8 +713,11 @@ class JsonlWriter:
     position [m], normal, force [N], world frame), ``block_position`` [m], ``block_displacement``
     [m], ``disturbance`` (6 numbers [N, N·m]), ``joint_angles`` [rad], ``grip_setpoint`` [rad];
     when a grip controller fills them, ``y_now`` and ``y_target`` (the record's ``y_now`` and
-    ``y_star``: the internal force applied now and the one tracked [N]); and, when something
-    happened at that step, ``events`` (e.g. a measure first reaching zero).
+    ``y_star``: the internal force applied now and the one tracked [N]) and ``grip`` (the
+    controller's update: ``policy``, ``status``, ``y_now`` and ``y_star`` [N] in the engine's
+    coordinates, the ``setpoint`` [rad] it commands from the next step on, the ``limit`` that cut
+    it, the ``reason`` it holds); and, when something happened at that step, ``events`` (e.g. a
+    measure first reaching zero, the grip controller holding).
 
     Args:
         path: Output file; its directory is created.
@@ -722,6 +768,13 @@ class JsonlWriter:
             line += ',"y_now":' + _jlist(r.y_now)
         if r.y_star is not None:
             line += ',"y_target":' + _jlist(r.y_star)
+        grip = r.grip
+        if grip is not None:
+            line += (
+                f',"grip":{{"policy":{json.dumps(grip.policy)},"status":{json.dumps(grip.status)},'
+                f'"y_now":{_jlist(grip.y_now)},"y_star":{_jlist(grip.y_star)},"setpoint":{_jnum(grip.setpoint)},'
+                f'"limit":{json.dumps(grip.limit)},"reason":{json.dumps(grip.reason)}}}'
+            )
         if r.events:
             line += ',"events":' + json.dumps(list(r.events), allow_nan=False)
         self._lines.append(line + "}")

@@ -33,6 +33,7 @@ from .summary import (
     MEASURE_ZERO,
     MEASURES,
     Event,
+    GripStats,
     MeasureStats,
     RunStats,
     RunSummary,
@@ -44,6 +45,7 @@ __all__ = [
     "MEASURES",
     "MEASURE_ZERO",
     "Event",
+    "GripStats",
     "MeasureStats",
     "RunInterrupted",
     "RunPlan",
@@ -158,6 +160,8 @@ def run_scenario(
     sinks: Iterable[Any] = (),
     report: Callable[[RunSummary], None] | None = None,
     frame_period: float | None = None,
+    grip_policy: str = "fixed",
+    grip_config: Any = None,
 ) -> RunSummary:
     """Simulate a scenario with the monitor and the recorder.
 
@@ -178,6 +182,9 @@ def run_scenario(
             error, a stop signal, the end), before the exception if any propagates.
         frame_period: Time between two 3D frames of the recording (body poses, contacts, force
             arrows) [s]; the time series keep every step (default: every step).
+        grip_policy: ``fixed`` (the scenario's set-point profile), ``optimal`` (track PCR's y*)
+            or ``optimal:pgr`` (track the y* of PGR's arg-max state): see :mod:`talon.grip`.
+        grip_config: A :class:`talon.grip.GripConfig` (the controller's tuning), or ``None``.
 
     Returns:
         The :class:`RunSummary`.
@@ -191,12 +198,15 @@ def run_scenario(
     from robustness.runtime import single_threaded_blas
 
     from .errors import ConfigError
+    from .grip import GRIP_POLICIES, GripController
     from .monitor import Monitor, period_steps
     from .outputs import output_problems
 
     single_threaded_blas()
     if isinstance(scenario, str):
         raise ConfigError("scenario", scenario, "must be a Scenario object (look names up with scenarios.get_scenario)")
+    if grip_policy not in GRIP_POLICIES:
+        raise ConfigError("grip_policy", grip_policy, f"must be one of {', '.join(GRIP_POLICIES)}")
     sc = with_overrides(scenario, duration=duration, seed=seed, analysis_period=analysis_period)
     rrd = Path(rrd_path) if rrd_path is not None else default_rrd_path(sc.name)
     for problem in output_problems({"--rrd": rrd, "--jsonl": jsonl_path}):
@@ -213,7 +223,15 @@ def run_scenario(
     if frame_period is not None and not (math.isfinite(frame_period) and frame_period > 0):
         raise ConfigError("--frame-period", frame_period, "must be a number of seconds > 0")
     recording = {"spawn": spawn, "batch": batch, "frame_every": period_steps(frame_period, plan.dt)}
-    return _run(plan, sim, monitor, held, rrd, jsonl_path, recording, list(sinks), progress, report)
+    # The grip controller starts from the settled set-point; with the fixed policy it only
+    # observes y_now and y* (on the steps written to the JSON lines and on the last one).
+    controller = GripController(
+        grip_policy, plan.initial_grip, setpoint_range=getattr(sim, "_ctrl_range", None), config=grip_config
+    )
+    observe = controller.active or jsonl_path is not None
+    return _run(
+        plan, sim, monitor, held, rrd, jsonl_path, recording, list(sinks), progress, report, (controller, observe)
+    )
 
 
 def make_sim(sc: Any, sim_factory: Callable[..., Any] | None = None) -> Any:
@@ -247,18 +265,21 @@ def _run(
     extra: list[Any],
     progress: bool,
     report: Callable[[RunSummary], None] | None,
+    grip: tuple[Any, bool],
 ) -> RunSummary:
     """Open the outputs, run the loop, close the outputs, summarise: whatever happens, in this order."""
     from . import interrupts
 
     sc = plan.scenario
-    stats = RunStats()
+    controller, observe = grip
+    stats = RunStats(controller.policy)
+    stats.start_grip(plan.initial_grip)
     loop = None
     with interrupts.deferred() as stop:
         try:
-            sinks = _open_sinks(plan, sim, rrd, jsonl_path, recording, extra)
+            sinks = _open_sinks(plan, sim, rrd, jsonl_path, recording, extra, controller.policy)
             try:
-                loop = _Loop(plan, sim, monitor, held, sinks, stats, stop, progress)
+                loop = _Loop(plan, sim, monitor, held, sinks, stats, stop, progress, controller, observe)
                 loop.run()
             except (KeyboardInterrupt, SystemError):
                 # The third stop signal abandons the step in progress (from inside compiled code
@@ -299,6 +320,7 @@ def _open_sinks(
     jsonl_path: str | Path | None,
     recording: dict[str, Any],
     extra: list[Any],
+    grip_policy: str = "fixed",
 ) -> Any:
     """The Rerun recorder, the JSON lines writer and the extra sinks, opened together: if one cannot
     be opened, those already open are closed again."""
@@ -322,6 +344,7 @@ def _open_sinks(
                         "seed": sc.seed,
                         "analysis period [s]": sc.analysis_period or plan.dt,
                         "description": sc.description,
+                        "grip policy": grip_policy,
                     },
                     gravity=_gravity(sim),
                     **recording,
@@ -360,8 +383,12 @@ class _Loop:
         stats: RunStats,
         stop: Any,
         progress: bool,
+        controller: Any = None,
+        observe_grip: bool = False,
     ) -> None:
         self.plan, self.sim, self.monitor, self.held = plan, sim, monitor, held
+        self.controller, self.observe_grip = controller, observe_grip
+        self.active = controller is not None and controller.active
         self.sinks, self.stats, self.stop = sinks, stats, stop
         self.contacts_now = _contact_arrays_source(sim)
         self.stopped_early = False
@@ -418,6 +445,7 @@ class _Loop:
             self.update_progress(k, record)
             if stop_disp is not None and record.displacement > stop_disp:
                 self.stopped_early = k < last
+                self.stats.lost_force = self.force[k]
                 break
             if final:
                 break
@@ -426,7 +454,11 @@ class _Loop:
         """Simulate step ``k`` and evaluate what is due; the step's record."""
         sim, stats = self.sim, self.stats
         w = self.plan.wrench[k]
-        setpoint = self.grip[k]  # the grip set-point of this step (a grip controller computes it here)
+        # The grip set-point of this step: the scenario's, or the one the grip controller
+        # commanded at the last analysed step.
+        setpoint = self.controller.setpoint if self.active else self.grip[k]
+        if stats.grip is not None:
+            stats.grip.applied(setpoint)
         sim.set_grip(setpoint)
         sim.set_disturbance(w)
         sim.step()
@@ -438,11 +470,25 @@ class _Loop:
         d = block - self.held
         disp = math.sqrt(d @ d)
         stats.step(k, t, force, moment, disp)
-        sample, events = None, ()
-        if self.monitor.due(k) or final or (stop_disp is not None and disp > stop_disp):
+        stats.pad_forces(forces)
+        sample, events, grip = None, (), None
+        lost = stop_disp is not None and disp > stop_disp
+        if self.monitor.due(k) or final or lost:
             snap = sim.snapshot() if pads.shape[0] else None
             sample = self.monitor.analyse(snap, _snapshot_pads(snap, pads), step=k, t=t)
             events = stats.sample(sample, force, moment, disp)
+            if snap is not None and snap.max_force is not None:
+                stats.max_force = float(np.max(snap.max_force))
+            # The one place the grip set-point is decided: it applies from the next step on.
+            if self.controller is not None and (self.active or self.observe_grip or final or lost):
+                c = self.controller
+                c.update(snap, sample.pcr_result, sample.pgr_result, t, model=sample.model, observe=not self.active)
+                grip = c.last
+                if stats.grip is not None:
+                    stats.grip.update(grip)
+                more = [stats.grip_event(ev, k, force, moment, disp) for ev in c.pop_events()]
+                if more:
+                    events = (*events, *more)
         gpos, gquat = sim.geom_poses()
         return StepRecord(
             step=k,
@@ -460,6 +506,9 @@ class _Loop:
             contact_forces=forces,
             sample=sample,
             events=events,
+            y_now=None if grip is None or not grip.y_now.size else grip.y_now,
+            y_star=None if grip is None or not grip.y_star.size else grip.y_star,
+            grip=grip,
         )
 
     def update_progress(self, k: int, record: StepRecord) -> None:

@@ -57,6 +57,20 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         help="contact model of the talon scene: lumped (default, the paper's lumped springs) or soft "
         "(MuJoCo's soft contacts)",
     )
+    add_grip_policy(parser)
+
+
+def add_grip_policy(parser: argparse.ArgumentParser) -> None:
+    """``--grip-policy fixed|optimal|optimal:pgr`` (a bad value is argparse's one-line error)."""
+    from ..grip import GRIP_POLICIES
+
+    parser.add_argument(
+        "--grip-policy",
+        choices=GRIP_POLICIES,
+        default="fixed",
+        help="how the grip set-point is decided: fixed (the scenario's own, default), optimal (track PCR's y*), "
+        "optimal:pgr (track the y* of PGR's arg-max state)",
+    )
 
 
 def _positive_float(text: str | None, option: str) -> float | None:
@@ -162,6 +176,7 @@ def run(args: argparse.Namespace) -> int:
             report=report,
             frame_period=frame_period,
             sim_factory=sim_factory,
+            grip_policy=getattr(args, "grip_policy", "fixed"),
         )
     except RunInterrupted as exn:
         print(f"{prog}: interrupted; the recording so far is in {exn.summary.rrd_path}", file=sys.stderr)
