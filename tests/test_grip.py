@@ -46,6 +46,9 @@ the internal-force coordinate the law predicts stays within 0.5 % of it."""
 F_MAX_ATOL = 1e-6
 """A pad force above f_max by more than this counts as exceeding it [N]."""
 
+CONTACT_FLOOR_ATOL = 0.01
+"""A pad's sensed normal force may fall this far below the controller's contact floor [N]."""
+
 SETTLE_TOLERANCE = 0.02
 """The step response counts as settled within this fraction of the step [-]."""
 
@@ -288,9 +291,11 @@ def test_never_opens_past_contact(settled):
         assert snap.n_contacts == n0
         fn_min = min(fn_min, float((snap.forces * snap.normals).sum(axis=1).min()))
     assert c.last.limit == "contact"
-    # The floor holds on the linear prediction; the forces outside F_a move on their own (creep),
-    # so the sensed normal force dips below it (to 0.24 N for the 0.5 N floor), but never to zero.
-    assert fn_min > 0.0
+    # The floor holds on the linear prediction, approached by a fraction of the gap: on the
+    # default lumped contacts (no creep) the sensed normal force settles on it (0.5000 N measured;
+    # before the gradual approach a pad lagging the set-point let go); on the soft contacts the
+    # forces outside F_a creep and it dips below it (0.44 N), never to zero.
+    assert fn_min >= cfg.contact_force_min - CONTACT_FLOOR_ATOL
 
 
 # ------------------------------------------------------------------ command line

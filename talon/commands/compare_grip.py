@@ -59,7 +59,10 @@ def comparison_rows(summaries: list[Any]) -> list[tuple[str, list[str]]]:
 
     def event_force(s: Any, name: str) -> str:
         ev = s.events.get(name)
-        return "—" if ev is None else f"{ev.force:.2f}"
+        if ev is None:
+            return "—"
+        # a pure moment (the twist) has no force: give the moment then
+        return f"{ev.force:.2f}" if ev.force > 0.0 or ev.moment == 0.0 else f"{ev.moment:.3f} N·m"
 
     rows: list[tuple[str, list[str]]] = []
     for m in ("cr", "pcr", "pgr"):
@@ -83,8 +86,8 @@ def comparison_rows(summaries: list[Any]) -> list[tuple[str, list[str]]]:
     )
     rows.append(("max block displacement [mm]", [f"{s.max_displacement * 1e3:.3f}" for s in summaries]))
     rows.append(("final block displacement [mm]", [f"{s.final_displacement * 1e3:.3f}" for s in summaries]))
-    rows.append(("CR zero at force [N]", [event_force(s, "cr_zero") for s in summaries]))
-    rows.append(("block moved 2 mm at force [N]", [event_force(s, "block_moved") for s in summaries]))
+    rows.append(("CR zero at force [N] (or moment)", [event_force(s, "cr_zero") for s in summaries]))
+    rows.append(("block moved 2 mm at force [N] (or moment)", [event_force(s, "block_moved") for s in summaries]))
     if any(s.stopped_early or s.lost_force is not None for s in summaries):
         rows.append(("block lost at force [N]", [_num(s.lost_force, ".2f") for s in summaries]))
     rows.append(("peak disturbance [N]", [f"{s.peak_force:.2f}" for s in summaries]))
