@@ -299,6 +299,13 @@ def test_never_opens_past_contact(settled):
 
 
 # ------------------------------------------------------------------ command line
+def test_cli_grip_policies_are_the_controllers():
+    from talon.commands.run import GRIP_POLICY_CHOICES
+    from talon.grip import GRIP_POLICIES
+
+    assert GRIP_POLICY_CHOICES == GRIP_POLICIES
+
+
 @pytest.mark.parametrize(
     "argv",
     [["run", "hold", "--grip-policy", "best"], ["compare-grip", "hold", "--optimal", "fixed"]],

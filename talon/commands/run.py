@@ -60,13 +60,16 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
     add_grip_policy(parser)
 
 
+GRIP_POLICY_CHOICES = ("fixed", "optimal", "optimal:pgr")
+""":data:`talon.grip.GRIP_POLICIES`, spelled out: building the parser must not import numpy (``talon
+--help`` stays instant, and a signal during start-up finds the modules still loading)."""
+
+
 def add_grip_policy(parser: argparse.ArgumentParser) -> None:
     """``--grip-policy fixed|optimal|optimal:pgr`` (a bad value is argparse's one-line error)."""
-    from ..grip import GRIP_POLICIES
-
     parser.add_argument(
         "--grip-policy",
-        choices=GRIP_POLICIES,
+        choices=GRIP_POLICY_CHOICES,
         default="fixed",
         help="how the grip set-point is decided: fixed (the scenario's own, default), optimal (track PCR's y*), "
         "optimal:pgr (track the y* of PGR's arg-max state)",
