@@ -319,3 +319,41 @@ def test_bad_grip_policy_is_a_one_line_error(argv, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert "invalid choice" in err and "optimal:pgr" in err and "Traceback" not in err
+
+
+def test_compare_grip_bad_contact_model_is_a_one_line_error(capsys):
+    from talon.cli import main
+    from talon.model import CONTACT_MODELS
+
+    assert main(["compare-grip", "hold", "--contact-model", "rigid"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.splitlines() == [
+        "talon compare-grip: error: --contact-model: got 'rigid'; must be one of: " + ", ".join(CONTACT_MODELS)
+    ]
+
+
+def test_comparison_shows_a_pure_moment_event_by_its_moment():
+    """The twist has no force: the table gives the moment CR reached zero at, not '0.00'."""
+    from talon.commands.compare_grip import comparison_rows
+    from talon.summary import Event, MeasureStats
+
+    def summary(event):
+        ms = MeasureStats(0.0, 0.1, 10, 2)
+        return SimpleNamespace(
+            measures=dict.fromkeys(("cr", "pcr", "pgr"), ms),
+            events={"cr_zero": event},
+            analysed=10,
+            peak_pad_force=5.0,
+            max_force=20.0,
+            max_displacement=0.0,
+            final_displacement=0.0,
+            stopped_early=False,
+            lost_force=None,
+            peak_force=3.0,
+            grip=None,
+        )
+
+    twist = Event("cr_zero", 5, 0.005, 0.0, 0.069, 0.0)
+    pull = Event("cr_zero", 5, 0.005, 3.06, 0.0, 0.0)
+    rows = dict(comparison_rows([summary(twist), summary(pull)]))
+    assert rows["CR zero at force [N] (or moment)"] == ["0.069 N·m", "3.06"]
