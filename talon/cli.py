@@ -19,6 +19,7 @@ SUBCOMMANDS = {
     "snapshot": "talon.commands.snapshot",
     "run": "talon.commands.run",
     "check-contacts": "talon.commands.check_contacts",
+    "compare-grip": "talon.commands.compare_grip",
 }
 
 EXIT_OK = 0

@@ -39,6 +39,9 @@ class StepRecord:
         y_now: Internal force the hand applies now, in the coordinates of the controllable
             internal forces, when a grip controller computes it (``None`` otherwise). Shape (m,) [N].
         y_star: The internal force a grip controller tracks (``None`` without one). Shape (m,) [N].
+        grip: The grip controller's update at this step (a :class:`talon.grip.GripStep`: its
+            status, the set-point it commands from the next step on, the limit that cut it, why
+            it holds), or ``None`` when the controller did not run at this step.
     """
 
     step: int
@@ -58,6 +61,7 @@ class StepRecord:
     events: tuple[dict[str, Any], ...] = ()
     y_now: np.ndarray | None = None
     y_star: np.ndarray | None = None
+    grip: Any = None
 
     @property
     def analysed(self) -> bool:

@@ -13,6 +13,7 @@ __all__ = [
     "MEASURES",
     "MEASURE_ZERO",
     "Event",
+    "GripStats",
     "MeasureStats",
     "RunStats",
     "RunSummary",
@@ -50,11 +51,40 @@ class Event:
 
 @dataclass(frozen=True)
 class MeasureStats:
-    """Minimum and final value of a measure over the analysed steps (``None`` if never valued)."""
+    """Minimum and final value of a measure over the analysed steps (``None`` if never valued), and
+    the number of analysed steps at which it was at or below zero (``MEASURE_ZERO``) or had no value."""
 
     minimum: float | None
     final: float | None
     valued_steps: int
+    zero_steps: int = 0
+
+
+@dataclass(frozen=True)
+class GripStats:
+    """What the grip controller did over a run (see :mod:`talon.grip`).
+
+    Attributes:
+        y_now, y_star: Internal force and its target at the last analysed step where both were
+            defined (engine coordinates) [N], ``None`` if never.
+        tracking_error: ``|y_now - y*| / |y*|`` then [-].
+        setpoint_initial, setpoint_final, setpoint_min, setpoint_max: Set-point applied [rad] (the
+            scenario's profile with the fixed policy), first, last, smallest and largest.
+        updates: Controller updates (analysed steps); held: updates that kept the set-point
+            because y* was undefined or the grasp not immobilised; limited: updates cut by a
+            limit, per limit (``rate``, ``f_max``, ``contact``, ``range``).
+    """
+
+    y_now: list[float] | None
+    y_star: list[float] | None
+    tracking_error: float | None
+    setpoint_initial: float
+    setpoint_final: float
+    setpoint_min: float
+    setpoint_max: float
+    updates: int
+    held: int
+    limited: dict[str, int]
 
 
 @dataclass(frozen=True)
@@ -78,6 +108,12 @@ class RunSummary:
         stopped_early: The block was lost (scenario's ``stop_displacement``) before the end.
         interrupted: The run was stopped by a signal (Ctrl-C, SIGTERM, SIGHUP) or an error before the end.
         rrd_path, jsonl_path: Files written.
+        grip_policy: How the grip set-point was decided (:data:`talon.grip.GRIP_POLICIES`).
+        grip: The grip controller's figures (:class:`GripStats`), ``None`` if no step ran.
+        peak_pad_force: Largest sensed force of any pad over the run [N]; max_force: the pads'
+            force limit ``f_max`` [N] (``None`` if the snapshots have none).
+        lost_force: Disturbance force when the run stopped because the block was lost [N]
+            (``None`` if it was not).
     """
 
     scenario: str
@@ -100,19 +136,79 @@ class RunSummary:
     interrupted: bool = False
     rrd_path: str | None = None
     jsonl_path: str | None = None
+    grip_policy: str = "fixed"
+    grip: GripStats | None = None
+    peak_pad_force: float = 0.0
+    max_force: float | None = None
+    lost_force: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (JSON-serialisable)."""
         return asdict(self)
 
 
+class _GripStats:
+    """Running figures of the grip controller (constant memory)."""
+
+    def __init__(self, setpoint: float) -> None:
+        self.initial = self.lo = self.hi = self.final = float(setpoint)
+        self.y_now: np.ndarray | None = None
+        self.y_star: np.ndarray | None = None
+        self.updates = self.held = 0
+        self.limited: dict[str, int] = {}
+
+    def applied(self, setpoint: float) -> None:
+        """The set-point applied during a step (the scenario's with the fixed policy)."""
+        self.final = setpoint
+        if setpoint < self.lo:
+            self.lo = setpoint
+        elif setpoint > self.hi:
+            self.hi = setpoint
+
+    def update(self, g: Any) -> None:
+        """One controller update (a :class:`talon.grip.GripStep`)."""
+        self.updates += 1
+        if g.status != "fixed":  # the command from the next step on (the last one: where the run left it)
+            self.applied(g.setpoint)
+        if g.status == "hold":
+            self.held += 1
+        if g.limit is not None:
+            self.limited[g.limit] = self.limited.get(g.limit, 0) + 1
+        if g.y_now.size and g.y_star.size:
+            self.y_now, self.y_star = g.y_now, g.y_star
+
+    def result(self) -> GripStats:
+        err = None
+        if self.y_star is not None and self.y_now is not None:
+            ref = float(np.linalg.norm(self.y_star))
+            err = float(np.linalg.norm(self.y_now - self.y_star)) / ref if ref > 0 else None
+        return GripStats(
+            None if self.y_now is None else self.y_now.tolist(),
+            None if self.y_star is None else self.y_star.tolist(),
+            err,
+            self.initial,
+            self.final,
+            self.lo,
+            self.hi,
+            self.updates,
+            self.held,
+            dict(self.limited),
+        )
+
+
 class RunStats:
     """Running statistics of the loop (constant memory), turned into a :class:`RunSummary` at the end."""
 
-    def __init__(self) -> None:
+    def __init__(self, grip_policy: str = "fixed") -> None:
         self.minimum = dict.fromkeys(MEASURES, math.inf)
         self.final: dict[str, float | None] = dict.fromkeys(MEASURES)
         self.valued = dict.fromkeys(MEASURES, 0)
+        self.zero = dict.fromkeys(MEASURES, 0)
+        self.grip_policy = grip_policy
+        self.grip: _GripStats | None = None
+        self.peak_pad_force = 0.0
+        self.max_force: float | None = None
+        self.lost_force: float | None = None
         self.events: dict[str, Event] = {}
         self.analysed = 0
         self.steps = 0
@@ -142,12 +238,30 @@ class RunStats:
                 self.final[name] = v
             else:
                 self.final[name] = None
+            if not v > MEASURE_ZERO:
+                self.zero[name] += 1
             key = f"{name}_zero"
             if key not in self.events and (force > 0.0 or moment > 0.0) and not v > MEASURE_ZERO:
                 new.append(self._event(key, s.step, s.t, force, moment, disp))
         events = tuple(new + self._pending)
         self._pending.clear()
         return events
+
+    def start_grip(self, setpoint: float) -> None:
+        """The grip set-point the grasp was settled with [rad]: the grip figures start here."""
+        self.grip = _GripStats(setpoint)
+
+    def pad_forces(self, forces: np.ndarray) -> None:
+        """Account for one step's sensed pad forces. Shape (k, 3) [N]."""
+        if forces.shape[0]:
+            self.peak_pad_force = max(self.peak_pad_force, float(np.sqrt((forces * forces).sum(axis=1).max())))
+
+    def grip_event(self, ev: dict[str, Any], step: int, force: float, moment: float, disp: float) -> dict[str, Any]:
+        """A grip controller's event (``grip_hold`` / ``grip_resume``, with its ``reason``) as a
+        reported event; the summary keeps the first of each."""
+        e = Event(ev["name"], int(step), float(ev["t"]), float(force), float(moment), float(disp))
+        self.events.setdefault(e.name, e)
+        return {**asdict(e), "reason": ev.get("reason")}
 
     def written(self, step: int, analysed: bool) -> None:
         """Step ``step`` reached the outputs: the summary counts the steps the files hold."""
@@ -176,7 +290,9 @@ class RunStats:
         """The :class:`RunSummary` of the steps accounted for."""
         sim_duration = self.steps * dt
         measures = {
-            m: MeasureStats(None if not self.valued[m] else self.minimum[m], self.final[m], self.valued[m])
+            m: MeasureStats(
+                None if not self.valued[m] else self.minimum[m], self.final[m], self.valued[m], self.zero[m]
+            )
             for m in MEASURES
         }
         return RunSummary(
@@ -200,11 +316,44 @@ class RunStats:
             interrupted=interrupted,
             rrd_path=rrd_path,
             jsonl_path=jsonl_path,
+            grip_policy=self.grip_policy,
+            grip=None if self.grip is None else self.grip.result(),
+            peak_pad_force=self.peak_pad_force,
+            max_force=self.max_force,
+            lost_force=self.lost_force,
         )
 
 
 def _fmt(v: float | None, spec: str = ".4g") -> str:
     return "—" if v is None or not np.isfinite(v) else format(v, spec)
+
+
+def _grip_lines(s: RunSummary) -> list[str]:
+    """The summary's grip lines: policy, set-point, y_now against y*, peak pad force."""
+    g = s.grip
+    lines = [""]
+    pad = f"peak pad force        {s.peak_pad_force:.3f} N"
+    if s.max_force is not None:
+        pad += f" (f_max {s.max_force:g} N{', EXCEEDED' if s.peak_pad_force > s.max_force else ''})"
+    if g is None:
+        return lines + [f"grip policy           {s.grip_policy}", pad]
+    lines.append(
+        f"grip policy           {s.grip_policy}: set-point {g.setpoint_initial:.4f} -> {g.setpoint_final:.4f} rad "
+        f"(range {g.setpoint_min:.4f}..{g.setpoint_max:.4f})"
+    )
+    if g.y_star is not None and g.y_now is not None:
+        y_now = ", ".join(f"{v:.3f}" for v in g.y_now)
+        y_star = ", ".join(f"{v:.3f}" for v in g.y_star)
+        lines.append(
+            f"internal force        y_now [{y_now}] N, y* [{y_star}] N (error {_fmt(g.tracking_error, '.1%')})"
+        )
+    if s.grip_policy != "fixed":
+        limited = ", ".join(f"{k} {v}" for k, v in sorted(g.limited.items())) or "none"
+        lines.append(f"controller updates    {g.updates} ({g.held} held; limited: {limited})")
+    lines.append(pad)
+    if s.lost_force is not None:
+        lines.append(f"block lost at         {s.lost_force:.3f} N")
+    return lines
 
 
 def format_summary(s: RunSummary) -> str:
@@ -227,6 +376,7 @@ def format_summary(s: RunSummary) -> str:
         f"measures {_fmt(s.analysis_cost * 1e6, '.0f')} µs/analysed step)",
         f"real-time factor      {s.real_time_factor:.2f}x",
     ]
+    lines += _grip_lines(s)
     if s.events:
         lines += ["", f"{'event':<14}{'t [s]':>9}{'force [N]':>11}{'moment [N·m]':>14}{'disp [mm]':>11}"]
         for ev in sorted(s.events.values(), key=lambda e: e.step):

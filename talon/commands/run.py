@@ -57,6 +57,23 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         help="contact model of the talon scene: lumped (default, the paper's lumped springs) or soft "
         "(MuJoCo's soft contacts)",
     )
+    add_grip_policy(parser)
+
+
+GRIP_POLICY_CHOICES = ("fixed", "optimal", "optimal:pgr")
+""":data:`talon.grip.GRIP_POLICIES`, spelled out: building the parser must not import numpy (``talon
+--help`` stays instant, and a signal during start-up finds the modules still loading)."""
+
+
+def add_grip_policy(parser: argparse.ArgumentParser) -> None:
+    """``--grip-policy fixed|optimal|optimal:pgr`` (a bad value is argparse's one-line error)."""
+    parser.add_argument(
+        "--grip-policy",
+        choices=GRIP_POLICY_CHOICES,
+        default="fixed",
+        help="how the grip set-point is decided: fixed (the scenario's own, default), optimal (track PCR's y*), "
+        "optimal:pgr (track the y* of PGR's arg-max state)",
+    )
 
 
 def _positive_float(text: str | None, option: str) -> float | None:
@@ -162,6 +179,7 @@ def run(args: argparse.Namespace) -> int:
             report=report,
             frame_period=frame_period,
             sim_factory=sim_factory,
+            grip_policy=getattr(args, "grip_policy", "fixed"),
         )
     except RunInterrupted as exn:
         print(f"{prog}: interrupted; the recording so far is in {exn.summary.rrd_path}", file=sys.stderr)
