@@ -223,8 +223,16 @@ def setpoint_map(snapshot: Any, states: Any = None) -> SetpointMap | None:
         KJ = KsJ - KsJ @ (Ninv_JtKs @ J)
         KGt = GKs.T - KsJ @ (Ninv_JtKs @ G.T)
         A = KJ - KGt @ np.linalg.solve(G @ KGt, G @ KJ)
+    # The engine's arrays are non-dimensional (robustness.scaling): forces in units F, K_s in k0,
+    # J in J0. The projector (I - G_K^R G) does not depend on units or on the moment point, so
+    # dt [N] = k0 J0 A_engine dq_r; t and t0 are F times the engine's; E (a unit basis) is unitless.
+    sc = model.scaling
     return SetpointMap(
-        A=A, E=np.asarray(E, dtype=float)[:, :m], t0=np.asarray(t0, dtype=float), t=model.t, frames=model.frames
+        A=A * (sc.stiffness * sc.jacobian),
+        E=np.asarray(E, dtype=float)[:, :m],
+        t0=np.asarray(t0, dtype=float) * sc.force,
+        t=model.t * sc.force,
+        frames=model.frames,
     )
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import robustness as rb
+from robustness import maps
 from talon.grip import (
     GripConfig,
     GripController,
@@ -90,12 +91,16 @@ def test_setpoint_map_solves_the_equilibrium_equations(seed):
     model = rb.GraspModel(snap)
     smap = setpoint_map(model)
     assert smap is not None
-    ks = model.ks.reshape(-1)
-    expected = _dense_setpoint_response(model.G, model.J, ks, snap.joint_stiffness)
+    # the reference maps in SI, from the snapshot itself (the engine works in its own units)
+    frames = maps.contact_frames(snap.normals)
+    G = maps.grasp_matrix(snap.positions, frames, snap.reference_point)
+    J = maps.contact_jacobian(snap.hand_jacobian, frames)
+    ks = maps.contact_stiffness(snap.stiffness)
+    expected = _dense_setpoint_response(G, J, ks, snap.joint_stiffness)
     scale = np.abs(expected).max()
     assert np.allclose(smap.A, expected, rtol=0, atol=MAP_RTOL * scale)
     # the set-point moves only internal forces, inside F_a: G A = 0 and A = E E^T A
-    assert np.abs(model.G @ smap.A).max() <= MAP_RTOL * scale * np.abs(model.G).max()
+    assert np.abs(G @ smap.A).max() <= MAP_RTOL * scale * np.abs(G).max()
     assert np.allclose(smap.E @ (smap.E.T @ smap.A), smap.A, atol=MAP_RTOL * scale)
 
 
