@@ -4,6 +4,7 @@ Pure numerics: numpy, scipy and the conic solvers; never MuJoCo or Rerun. The in
 :class:`GraspSnapshot`; the outputs are frozen result objects that explain themselves.
 """
 
+from .classical import ClassicalMetrics, classical_metrics
 from .distances import CONSTRAINT_NAMES, constraint_distances
 from .engine import GraspModel
 from .errors import MissingDataError, RobustnessError, SnapshotError, SolverError
@@ -34,12 +35,14 @@ __all__ = [
     "Binding",
     "CONSTRAINT_NAMES",
     "CRResult",
+    "ClassicalMetrics",
     "GraspAnalysis",
     "GraspModel",
     "PCRResult",
     "PGRResult",
     "STATES",
     "analyze",
+    "classical_metrics",
     "composite_stiffness",
     "constraint_distances",
     "contact_frames",

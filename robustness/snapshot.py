@@ -51,6 +51,7 @@ _TOP_FIELDS = {
     "wrench_scale",
     "friction_model",
     "pyramid_sides",
+    "characteristic_length",
 }
 
 
@@ -75,6 +76,9 @@ class GraspSnapshot:
             ``diag(s)^-1 dw``. Shape (6,) [N, N·m].
         friction_model: ``"elliptic"`` or ``"pyramidal"``.
         pyramid_sides: Number of sides of the friction pyramid (pyramidal model only), >= 3.
+        characteristic_length: Length dividing the moments in the classical metrics (ε, σ(G)),
+            > 0, or ``None`` for their default, the largest contact distance from
+            ``reference_point`` [m].
     """
 
     positions: np.ndarray
@@ -90,6 +94,7 @@ class GraspSnapshot:
     wrench_scale: np.ndarray | None = None
     friction_model: str = "elliptic"
     pyramid_sides: int = DEFAULT_PYRAMID_SIDES
+    characteristic_length: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -140,6 +145,11 @@ class GraspSnapshot:
         if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or sides < 3:
             raise SnapshotError("pyramid_sides", sides, "must be an integer >= 3")
         set_(self, "pyramid_sides", int(sides))
+        length = self.characteristic_length
+        if length is not None:
+            if isinstance(length, bool) or not isinstance(length, (int, float, np.number)) or not 0 < length < np.inf:
+                raise SnapshotError("characteristic_length", length, "must be a finite number > 0 m, or absent")
+            set_(self, "characteristic_length", float(length))
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -207,6 +217,7 @@ class GraspSnapshot:
             wrench_scale=_json_array(data.get("wrench_scale"), "wrench_scale"),
             friction_model=data.get("friction_model", "elliptic"),
             pyramid_sides=data.get("pyramid_sides", DEFAULT_PYRAMID_SIDES),
+            characteristic_length=data.get("characteristic_length"),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -234,6 +245,8 @@ class GraspSnapshot:
         }
         if self.friction_model == "pyramidal":
             out["pyramid_sides"] = self.pyramid_sides
+        if self.characteristic_length is not None:
+            out["characteristic_length"] = self.characteristic_length
         return out
 
     def to_json(self, path: str | Path | None = None, indent: int = 1) -> str:

@@ -30,10 +30,12 @@ def run(args: argparse.Namespace) -> int:
 
     snapshot = rb.load_snapshot(args.file)
     analysis = rb.analyze(snapshot, solver=args.solver)
+    classical = rb.classical_metrics(snapshot)
     if args.json:
-        print(json.dumps(analysis.to_dict(), indent=1))
+        print(json.dumps({**analysis.to_dict(), **classical.to_dict()}, indent=1))
     else:
         print(format_table(analysis, snapshot))
+        print(format_classical(classical))
     if not analysis.cr.immobilised:
         if not args.json:
             print(f"talon analyze: {analysis.cr.reason}", file=sys.stderr)
@@ -43,6 +45,16 @@ def run(args: argparse.Namespace) -> int:
 
 def _fmt(x: float | None, spec: str = ".6g") -> str:
     return "—" if x is None or x != x else format(x, spec)
+
+
+def format_classical(m) -> str:
+    """The classical metrics (Ferrari–Canny ε, σ_min(G), isotropy) in three lines."""
+    eps = _fmt(m.epsilon_l1, ".4g") + ("" if m.force_closure else f" ({m.reason})")
+    return (
+        f"\nClassical metrics (moments / L = {m.characteristic_length:.4g} m):\n"
+        f"  epsilon_l1 = {eps}  [N per N of total normal force, {m.pyramid_sides}-sided pyramids]\n"
+        f"  sigma_min_g = {_fmt(m.sigma_min_g, '.4g')}, isotropy_g = {_fmt(m.isotropy_g, '.4g')}"
+    )
 
 
 def format_table(analysis, snapshot) -> str:
