@@ -17,6 +17,7 @@ SUBCOMMANDS = {
     "analyze": "talon.commands.analyze",
     "snapshot": "talon.commands.snapshot",
     "run": "talon.commands.run",
+    "validate": "talon.commands.validate",
 }
 
 EXIT_OK = 0

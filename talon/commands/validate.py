@@ -1,0 +1,73 @@
+"""``talon validate``: do the measures predict the physics? Ramps on MuJoCo, on Dask."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "validation study: ramp disturbances on MuJoCo until slip and loss; compare with CR, PCR, PGR and epsilon"
+
+DEFAULT_OUT = "runs/validate"
+"""Default output directory."""
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the command's options to ``parser``."""
+    parser.add_argument(
+        "--quick", action="store_true", help="3 grasps x 2 directions, 1 quasi-static check (under two minutes)"
+    )
+    parser.add_argument("--directions", type=int, default=None, metavar="N", help="directions per grasp (default 64)")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the directions (default 0)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDR", help="run on an existing Dask scheduler")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="K",
+        help="worker processes of the local Dask cluster (default: one per core; 1 runs in this process)",
+    )
+    parser.add_argument(
+        "--quasi-static",
+        type=int,
+        default=None,
+        metavar="N",
+        help="ramps re-run at half the rate to check quasi-staticity (default 6, --quick 1)",
+    )
+    parser.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output directory (default {DEFAULT_OUT})")
+    parser.add_argument("--no-recording", action="store_true", help="skip the Rerun recording of the worst ramp")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from talon.errors import ConfigError
+    from talon.validate import StudyConfig, format_report, run_study
+
+    if args.directions is not None and args.directions < 1:
+        raise ConfigError("--directions", args.directions, "must be an integer >= 1")
+    if args.seed < 0:
+        raise ConfigError("--seed", args.seed, "must be an integer >= 0")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", args.workers, "must be an integer >= 1")
+    if args.quasi_static is not None and args.quasi_static < 0:
+        raise ConfigError("--quasi-static", args.quasi_static, "must be an integer >= 0")
+    if args.scheduler is not None and args.workers is not None:
+        raise ConfigError("--workers", args.workers, "cannot be given with --scheduler (the cluster has its own)")
+    changes = {"seed": args.seed}
+    if args.directions is not None:
+        changes["n_directions"] = args.directions
+    if args.quasi_static is not None:
+        changes["quasi_static"] = args.quasi_static
+    config = StudyConfig.quick(**changes) if args.quick else StudyConfig(**changes)
+    summary = run_study(
+        config,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+        record=not args.no_recording,
+    )
+    print(format_report(summary))
+    print(
+        f"\nwrote {args.out}/results.csv, summary.json, predicted_vs_actual.png, rank_correlation.png"
+        + ("" if args.no_recording else ", worst.rrd")
+    )
+    return 0
