@@ -647,7 +647,7 @@ def execute(
     if scheduler is None:
         n = workers or os.cpu_count() or 1
         cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40
         )
     client = Client(scheduler if scheduler is not None else cluster)
     try:
@@ -686,6 +686,29 @@ def write_table(rows: Sequence[dict[str, Any]], path: str | Path) -> None:
             w.writerow(
                 ["" if r.get(c) is None else (repr(r[c]) if isinstance(r[c], float) else r[c]) for c in TABLE_COLUMNS]
             )
+
+
+def read_table(path: str | Path) -> list[dict[str, Any]]:
+    """Rows of a table written by :func:`write_table` (empty cells back to ``None``)."""
+    import csv
+
+    ints = {"direction", "contacts", "slip_pad", "slide_pad", "detach_pad", "steps"}
+    texts = {"grasp", "contact_model", "loss_kind"}
+    rows = []
+    with open(path, newline="") as f:
+        for raw in csv.DictReader(f):
+            row: dict[str, Any] = {}
+            for k, v in raw.items():
+                if v == "":
+                    row[k] = None
+                elif k in texts:
+                    row[k] = v
+                elif k in ints:
+                    row[k] = int(v)
+                else:
+                    row[k] = float(v)
+            rows.append(row)
+    return rows
 
 
 def _ratio(a: float | None, b: float | None) -> float | None:
@@ -729,6 +752,9 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
         r0 = rs[0]
         slips = [r["s_slip"] for r in rs if r["s_slip"] is not None]
         losses = [r["s_loss"] for r in rs if r["s_loss"] is not None]
+        # For ranks only: a censored ramp at its end (>= every value seen below its cap).
+        slips_c = [r["s_end"] if r["s_slip"] is None else r["s_slip"] for r in rs]
+        losses_c = [r["s_end"] if r["s_loss"] is None else r["s_loss"] for r in rs]
         cr, pgr = r0["cr"], r0["pgr"]
         violations = [
             {"direction": r["direction"], "s_slip": r["s_slip"], "cr": cr, "shortfall": cr - r["s_slip"],
@@ -762,14 +788,18 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
                 "mean_s_slip": float(np.mean(slips)) if slips else None,
                 "min_loss_over_pgr": _ratio(min(losses) if losses else None, pgr),
                 "min_loss_over_pcr": _ratio(min(losses) if losses else None, r0["pcr"]),
-                "pgr_below_every_loss": None if pgr is None or not losses else bool(pgr <= min(losses)),
+                "pgr_below_every_loss": None if pgr is None else bool(pgr <= min(losses_c)),
+                "min_s_loss_capped": min(losses_c),
+                "mean_s_loss_capped": float(np.mean(losses_c)),
+                "min_s_slip_capped": min(slips_c),
+                "mean_s_slip_capped": float(np.mean(slips_c)),
                 "fd_rel_error_median": float(np.median(fd)) if fd else None,
                 "fd_rel_error_max": float(np.max(fd)) if fd else None,
                 **{f"{k}_median": (float(np.median(v)) if v else None) for k, v in online.items()},
             }
         )
     metrics = ("cr", "pcr", "pgr", "epsilon_l1", "sigma_min_g", "isotropy_g")
-    targets = ("min_s_loss", "mean_s_loss", "min_s_slip", "mean_s_slip")
+    targets = ("min_s_loss_capped", "mean_s_loss_capped", "min_s_slip_capped", "mean_s_slip_capped")
     corr: dict[str, dict[str, Any]] = {}
     for m in metrics:
         corr[m] = {}
@@ -860,9 +890,12 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
         ("s_pcr0", "s_slip", "s where online PCR reached 0", "s_slip"),
         ("s_pgr0", "s_loss", "s where online PGR reached 0", "s_loss"),
     )
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
     fig, axes = plt.subplots(2, 3, figsize=(15, 9.5))
     for ax, (x, y, xlabel, ylabel) in zip(axes.flat, panels, strict=True):
         lo, hi = math.inf, 0.0
+        hidden = sum(1 for r in rows if r[x] is None or not r[x] > 0)
         for g in names:
             rs = [r for r in rows if r["grasp"] == g and r[x] is not None and r[x] > 0]
             seen = [(r[x], r[y]) for r in rs if r[y] is not None and r[y] > 0]
@@ -877,42 +910,51 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
             ax.plot([lo / 1.5, hi * 1.5], [lo / 1.5, hi * 1.5], "k--", lw=1, label="y = x")
             ax.set_xscale("log")
             ax.set_yscale("log")
+            for axis in (ax.xaxis, ax.yaxis):
+                axis.set_major_locator(LogLocator(base=10, subs=(1.0,) if hi / lo > 300 else (1.0, 2.0, 5.0)))
+                axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+                axis.set_minor_formatter(NullFormatter())
+        if hidden:
+            ax.text(0.02, 0.98, f"{hidden} directions with x <= 0 or undefined not shown", transform=ax.transAxes,
+                    va="top", fontsize=8)  # fmt: skip
         ax.set_xlabel(xlabel + " [scaled units]")
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.25)
-    axes[0, 0].legend(fontsize=7, loc="lower right")
+    handles = [plt.Line2D([], [], marker="o", ls="", color=colours[g], label=g) for g in names]
+    handles.append(plt.Line2D([], [], ls="--", color="k", label="y = x"))
+    fig.legend(handles=handles, loc="lower center", ncol=min(6, len(handles)), fontsize=8)
     fig.suptitle(
         "Predicted (x) vs simulated (y), one point per direction; above y = x the measure is conservative. "
         "Hollow triangles: censored (event not seen by the ramp's end, plotted at s_end).",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    fig.tight_layout(rect=(0, 0.06, 1, 0.96))
     p1 = out / "predicted_vs_actual.png"
     fig.savefig(p1, dpi=110)
     plt.close(fig)
 
     corr = summary["spearman"]
-    targets = ("min_s_loss", "mean_s_loss", "min_s_slip", "mean_s_slip")
+    targets = ("min_s_loss_capped", "mean_s_loss_capped", "min_s_slip_capped", "mean_s_slip_capped")
     cells = [
         [("—" if corr[m][t]["rho"] is None else f"{corr[m][t]['rho']:+.2f} (p={corr[m][t]['p']:.2g})") for t in targets]
         for m in corr
     ]
     fig, (ax_t, ax_s) = plt.subplots(1, 2, figsize=(15, 4.8), gridspec_kw={"width_ratios": [1.5, 1]})
     ax_t.axis("off")
-    table = ax_t.table(cellText=cells, rowLabels=list(corr), colLabels=list(targets), loc="center",
-                       cellLoc="center")  # fmt: skip
+    labels = [t.replace("_capped", "") for t in targets]
+    table = ax_t.table(cellText=cells, rowLabels=list(corr), colLabels=labels, loc="center", cellLoc="center")
     table.auto_set_font_size(False)
     table.set_fontsize(10)
     table.scale(1, 1.6)
-    ax_t.set_title(f"Spearman rank correlation across {summary['grasps']} grasps")
+    ax_t.set_title(f"Spearman rank correlation across {summary['grasps']} grasps (censored ramps ranked at the cap)")
     pg = summary["per_grasp"]
     for key, marker, label in (("pgr", "o", "PGR"), ("cr", "s", "CR"), ("epsilon_l1", "^", "ε (L1) × 10")):
-        pts = [(g[key] * (10 if key == "epsilon_l1" else 1), g["min_s_loss"]) for g in pg
-               if g[key] is not None and g["min_s_loss"] is not None]  # fmt: skip
+        pts = [(g[key] * (10 if key == "epsilon_l1" else 1), g["min_s_loss_capped"]) for g in pg
+               if g[key] is not None]  # fmt: skip
         if pts:
             ax_s.scatter(*zip(*pts, strict=True), marker=marker, label=label)
     ax_s.set_xlabel("metric of the grasp at s = 0")
-    ax_s.set_ylabel("min over u of s_loss")
+    ax_s.set_ylabel("min over u of s_loss (censored: at the cap)")
     ax_s.set_title("one point per grasp")
     ax_s.grid(True, alpha=0.25)
     ax_s.legend(fontsize=8)
@@ -971,6 +1013,21 @@ def run_study(
         task = next(t for t in tasks if t.variant.name == worst["grasp"] and t.direction_index == worst["direction"])
         record_ramp(task, out / "worst.rrd")
         summary["worst"]["recording"] = "worst.rrd"
+    write_figures(base, summary, out)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    return summary
+
+
+def resummarise(out: str | Path) -> dict[str, Any]:
+    """Recompute ``summary.json`` and the figures of a finished study from its tables (no simulation)."""
+    out = Path(out)
+    base = read_table(out / "results.csv")
+    half = read_table(out / "quasi_static.csv") if (out / "quasi_static.csv").is_file() else []
+    old = json.loads((out / "summary.json").read_text()) if (out / "summary.json").is_file() else {}
+    summary = summarise(base, half)
+    for key in ("compute_time_s", "wall_time_s", "directions_seed", "worst"):
+        if key in old:
+            summary[key] = old[key]
     write_figures(base, summary, out)
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return summary

@@ -33,13 +33,26 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="ramps re-run at half the rate to check quasi-staticity (default 6, --quick 1)",
     )
     parser.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output directory (default {DEFAULT_OUT})")
+    parser.add_argument(
+        "--from-table",
+        action="store_true",
+        help="no simulation: recompute summary.json and the figures from the results.csv already in --out",
+    )
     parser.add_argument("--no-recording", action="store_true", help="skip the Rerun recording of the worst ramp")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
     from talon.errors import ConfigError
-    from talon.validate import StudyConfig, format_report, run_study
+    from talon.validate import StudyConfig, format_report, resummarise, run_study
+
+    if args.from_table:
+        from pathlib import Path
+
+        if not (Path(args.out) / "results.csv").is_file():
+            raise ConfigError("--out", args.out, "must hold a results.csv of an earlier run for --from-table")
+        print(format_report(resummarise(args.out)))
+        return 0
 
     if args.directions is not None and args.directions < 1:
         raise ConfigError("--directions", args.directions, "must be an integer >= 1")

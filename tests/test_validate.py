@@ -1,0 +1,177 @@
+"""The validation study: event detection in closed form, the force distribution, Dask, the summary."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from talon.contacts import PadContactReader
+from talon.validate import (
+    CONE_RTOL,
+    LOSS_DISTANCE,
+    GraspVariant,
+    StudyConfig,
+    Task,
+    execute,
+    force_distribution_check,
+    ramp_events,
+    read_table,
+    settle,
+    summarise,
+    write_table,
+)
+
+GRAVITY = 9.81
+"""[m/s^2]"""
+
+SLIP_RTOL = 0.02
+"""Agreement of the detected slip with μ f_n: the cone tolerance plus MuJoCo's soft friction [-]."""
+
+FD_RTOL = 0.25
+"""Largest accepted relative error of the force distribution under a small pull [-]."""
+
+SLAB_XML = """
+<mujoco>
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10" gravity="0 0 -{g}"/>
+  <default><geom friction="{mu} 0.005 0.0001" solref="0.005 1" solimp="0.95 0.99 0.001"/></default>
+  <worldbody>
+    <geom name="pad" type="plane" size="1 1 0.1"/>
+    <body name="block" pos="0 0 0.01">
+      <freejoint/>
+      <geom name="block" type="box" size="0.05 0.05 0.01" mass="{mass}"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _slab(mu: float, mass: float):
+    """A block pressed by its weight on one frictional contact (a plane), settled."""
+    m = mujoco.MjModel.from_xml_string(SLAB_XML.format(g=GRAVITY, mu=mu, mass=mass))
+    d = mujoco.MjData(m)
+    for _ in range(500):
+        mujoco.mj_step(m, d)
+    G = mujoco.mjtObj.mjOBJ_GEOM
+    reader = PadContactReader(m, [mujoco.mj_name2id(m, G, "pad")], [mujoco.mj_name2id(m, G, "block")])
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "block")
+    return m, d, reader, body
+
+
+@pytest.mark.parametrize(("mu", "mass"), [(0.5, 1.0), (1.0, 0.4)])
+def test_block_pulled_sideways_slips_at_mu_fn(mu, mass):
+    m, d, reader, body = _slab(mu, mass)
+    fn = float(reader.read_arrays(d).force[0] @ [0, 0, 1])
+    assert fn == pytest.approx(mass * GRAVITY, rel=1e-6)  # settled: the normal force is the weight
+    pull = np.array([1.0, 0, 0, 0, 0, 0])  # 1 N per unit s, along x, at the centre of mass
+    ev = ramp_events(m, d, reader, body=body, reference_body=0, pad_bodies=[0], wrench_per_s=pull, rate=2.0, cap=10)
+    limit = mu * fn
+    # The cone is reached within its tolerance just below μ f_n ...
+    assert ev.s_slip == pytest.approx((1 - CONE_RTOL) * limit, rel=SLIP_RTOL)
+    assert ev.s_slip <= limit
+    # ... the block then slides ...
+    assert ev.s_slip <= ev.s_slide <= (1 + SLIP_RTOL) * limit
+    # ... driven by the excess force r t beyond μ f_n, it has moved x = r t^3 / (6 m) after t:
+    # lost (x = LOSS_DISTANCE) at s = μ f_n + r (6 m LOSS_DISTANCE / r)^(1/3).
+    rate = 2.0
+    expected_loss = limit + rate * (6 * mass * LOSS_DISTANCE / rate) ** (1 / 3)
+    assert ev.s_loss == pytest.approx(expected_loss, rel=SLIP_RTOL)
+    assert ev.loss_kind == "moved"
+
+
+def test_a_ramp_below_the_friction_limit_is_censored():
+    m, d, reader, body = _slab(0.5, 1.0)
+    limit = 0.5 * 1.0 * GRAVITY
+    pull = np.array([1.0, 0, 0, 0, 0, 0])
+    ev = ramp_events(
+        m, d, reader, body=body, reference_body=0, pad_bodies=[0], wrench_per_s=pull, rate=4.0, cap=0.8 * limit
+    )
+    assert ev.s_slip is None and ev.s_slide is None and ev.s_loss is None and ev.s_detach is None
+    assert ev.s_end == pytest.approx(0.8 * limit)
+
+
+def test_force_distribution_matches_the_stiffness_model_for_a_small_pull():
+    task = Task(GraspVariant(2.5, 0.78), 0, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0))
+    sim, snap, pads, ws = settle(task)
+    before = sim.data.qpos.copy()
+    err = force_distribution_check(sim, snap, pads, 0.05 * ws * np.asarray(task.direction))
+    assert err < FD_RTOL
+    np.testing.assert_array_equal(sim.data.qpos, before)  # the simulator's state is restored
+    # A large pull (beyond where the first pad reaches its cone) departs from the linear model.
+    assert force_distribution_check(sim, snap, pads, 5.0 * ws * np.asarray(task.direction)) > err
+
+
+def _strip(rows):
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows]
+
+
+def test_dask_with_two_workers_gives_the_same_table_as_one(tmp_path):
+    config = StudyConfig(variants=(GraspVariant(2.5, 0.78),), n_directions=2, seed=3, cap=3.0, quasi_static=0)
+    tasks = config.tasks()
+    one = execute(tasks, workers=1, progress=False)
+    two = execute(tasks, workers=2, progress=False)
+    assert _strip(one) == _strip(two)
+    write_table(one, tmp_path / "a.csv")
+    write_table(two, tmp_path / "b.csv")
+    assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()
+    # The table reads back as written; the ramps capped at s = 3 are censored, not numbers.
+    back = read_table(tmp_path / "a.csv")
+    assert [r["s_loss"] for r in back] == [r["s_loss"] for r in one]
+    assert all(r["s_end"] <= 3.0 for r in back)
+
+
+def _row(grasp, direction, cr, pgr, s_slip, s_loss, s_end=30.0):
+    return {
+        "grasp": grasp, "squeeze_deg": 1.0, "friction": 0.5, "contacts": 6, "direction": direction,
+        "cr": cr, "pcr": cr, "pgr": pgr, "epsilon_l1": cr / 10, "sigma_min_g": 0.5, "isotropy_g": 0.2,
+        "length": 0.05, "fd_rel_error": 0.1, "s_slip": s_slip, "s_loss": s_loss, "s_end": s_end,
+        "s_cr0": None, "s_pcr0": None, "s_pgr0": None, "rate": 10.0, "cap": 30.0, "analysis_period": 0.01,
+    }  # fmt: skip
+
+
+def test_summary_counts_violations_and_keeps_censored_ramps_out_of_the_numbers():
+    rows = [
+        _row("a", 0, cr=1.0, pgr=2.0, s_slip=0.5, s_loss=4.0),  # a violation of Proposition 1
+        _row("a", 1, cr=1.0, pgr=2.0, s_slip=3.0, s_loss=None),  # loss censored at the cap
+        _row("b", 0, cr=2.0, pgr=3.0, s_slip=4.0, s_loss=6.0),
+        _row("c", 0, cr=3.0, pgr=9.0, s_slip=5.0, s_loss=8.0),
+    ]
+    s = summarise(rows)
+    a = s["per_grasp"][0]
+    assert a["prop1_violations"] == 1 and a["violations"][0]["shortfall"] == pytest.approx(0.5)
+    assert a["min_slip_over_cr"] == pytest.approx(0.5)
+    assert a["loss_censored"] == 1 and a["mean_s_loss"] == 4.0  # the censored ramp is no number
+    assert not s["proposition_1"]["holds"]
+    assert s["per_grasp"][2]["pgr_below_every_loss"] is False  # PGR 9 above the loss at 8
+    # CR ranks the three grasps as min s_loss does: rank correlation 1.
+    assert s["spearman"]["cr"]["min_s_loss_capped"]["rho"] == pytest.approx(1.0)
+
+
+def test_validate_bad_option_is_one_line(capsys):
+    from talon.cli import main
+
+    assert main(["validate", "--directions", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--directions" in err[0]
+
+
+def test_robustness_imports_no_simulator_plotting_or_cluster():
+    code = (
+        "import sys, robustness, robustness.classical; "
+        "bad = [m for m in ('mujoco', 'rerun', 'dask', 'distributed', 'matplotlib') if m in sys.modules]; "
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_directions_are_unit_and_seeded():
+    from talon.validate import directions
+
+    a, b = directions(5, 1), directions(8, 1)
+    np.testing.assert_allclose(np.linalg.norm(a, axis=1), 1.0, rtol=1e-12)
+    np.testing.assert_array_equal(a, b[:5])  # a larger study extends a smaller one
+    assert not np.allclose(directions(5, 2), a)
