@@ -70,8 +70,9 @@ __all__ = [
 ]
 
 # ---------------------------------------------------------------------- named constants
-CONE_RTOL = 0.01
-"""A pad is at its friction cone when ``‖f_t‖ >= (1 − CONE_RTOL) μ f_n`` [-]."""
+CONE_RTOL = 1e-3
+"""A pad is at its friction cone when ``‖f_t‖ >= (1 − CONE_RTOL) μ f_n`` [-] (MuJoCo's elliptic
+cone holds a sliding contact's force on the cone to solver precision)."""
 SLIDE_SPEED = 2e-3
 """A pad slides when the block's tangential speed against it at the contact exceeds this [m/s]."""
 LOSS_DISTANCE = 2e-3
@@ -86,6 +87,9 @@ ANALYSIS_PERIOD = 0.01
 """Time between two online evaluations of CR, PCR and PGR along a ramp [s]."""
 SETTLE_TIME = 1.0
 """Time the grasp is held undisturbed before the ramp [s]."""
+PROP1_ATOL = 1e-6
+"""A direction violates Proposition 1 when ``s_slip < CR − PROP1_ATOL`` [scaled units]: below it
+the shortfall is numerical (a pad on its cone at s = 0, where CR is 0 to rounding)."""
 QUASI_STATIC_RTOL = 0.05
 """The ramp counts as quasi-static when halving its rate changes s_slip and s_loss by less [-]."""
 FD_MAGNITUDE = 0.05
@@ -314,11 +318,13 @@ def ramp_events(
     ev = RampEvents()
     n_max = int(math.ceil(cap / (rate * dt)))
     s = 0.0
-    for k in range(1, n_max + 1):
-        s = min(cap, rate * k * dt)
-        data.xfrc_applied[body] = s * wrench_per_s
-        step()
-        c = read()
+    c = start
+    for k in range(0, n_max + 1):
+        if k > 0:  # k = 0: the events already present at s = 0 (a pad at its cone, a measure at 0)
+            s = min(cap, rate * k * dt)
+            data.xfrc_applied[body] = s * wrench_per_s
+            step()
+            c = read()
         ev.steps = k
         idx = c.index
         if ev.s_detach is None:
@@ -342,7 +348,7 @@ def ramp_events(
             for name, v in zip(("s_cr0", "s_pcr0", "s_pgr0"), values, strict=True):
                 if getattr(ev, name) is None and not v > 0.0:  # NaN (not immobilised) counts as zero
                     setattr(ev, name, s)
-        if on_step is not None:
+        if on_step is not None and k > 0:
             on_step(s, c)
         dist, angle = tracker.displacement()
         if dist > LOSS_DISTANCE or angle > LOSS_ANGLE:
@@ -647,7 +653,7 @@ def execute(
     if scheduler is None:
         n = workers or os.cpu_count() or 1
         cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=50
         )
     client = Client(scheduler if scheduler is not None else cluster)
     try:
@@ -728,6 +734,11 @@ def quasi_static_report(base: Sequence[dict], half: Sequence[dict]) -> dict[str,
             x, y = b[name], h[name]
             if x is None and y is None:
                 entry[name] = None  # censored at both rates
+            elif x == 0.0 and y == 0.0:
+                entry[name] = 0.0  # present at s = 0 at both rates
+            elif x == 0.0 or y == 0.0:
+                entry[name] = "at s = 0 at one rate only"
+                ok = False
             elif x is None or y is None:
                 entry[name] = "censored at one rate only"
                 ok = False
@@ -760,7 +771,7 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
             {"direction": r["direction"], "s_slip": r["s_slip"], "cr": cr, "shortfall": cr - r["s_slip"],
              "ratio": r["s_slip"] / cr}
             for r in rs
-            if r["s_slip"] is not None and cr is not None and r["s_slip"] < cr
+            if r["s_slip"] is not None and cr is not None and r["s_slip"] < cr - PROP1_ATOL
         ]  # fmt: skip
         fd = [r["fd_rel_error"] for r in rs if r["fd_rel_error"] is not None and r["fd_rel_error"] == r["fd_rel_error"]]
         online = {
@@ -825,6 +836,7 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
             "loss_angle_deg": math.degrees(LOSS_ANGLE),
             "analysis_period_s": rows[0]["analysis_period"],
             "rate_per_s": rows[0]["rate"],
+            "prop1_atol": PROP1_ATOL,
             "cap": rows[0]["cap"],
             "settle_s": SETTLE_TIME,
             "fd_magnitude": FD_MAGNITUDE,
