@@ -868,19 +868,22 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
 def worst_row(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """The direction that strains the paper's claims most.
 
-    The largest violation of Proposition 1 (smallest ``s_slip / CR`` below 1); without one, the
-    smallest ``s_loss / PGR``; without any loss, the smallest ``s_slip / CR``.
+    The largest violation of Proposition 1 (``s_slip < CR − PROP1_ATOL``, smallest
+    ``s_slip / CR``); without one, the smallest ``s_loss / PGR``; without any loss, the
+    smallest ``s_slip / CR``.
     """
 
     def key(r: dict, a: str, b: str) -> float:
         x = _ratio(r[a], r[b])
         return math.inf if x is None else x
 
-    v = min(rows, key=lambda r: key(r, "s_slip", "cr"))
-    if key(v, "s_slip", "cr") < 1.0:
-        return v
+    violations = [
+        r for r in rows if r["s_slip"] is not None and r["cr"] is not None and r["s_slip"] < r["cr"] - PROP1_ATOL
+    ]
+    if violations:
+        return min(violations, key=lambda r: key(r, "s_slip", "cr"))
     loss = min(rows, key=lambda r: key(r, "s_loss", "pgr"))
-    return loss if key(loss, "s_loss", "pgr") < math.inf else v
+    return loss if key(loss, "s_loss", "pgr") < math.inf else min(rows, key=lambda r: key(r, "s_slip", "cr"))
 
 
 # ---------------------------------------------------------------------- figures and the study
@@ -1030,16 +1033,27 @@ def run_study(
     return summary
 
 
-def resummarise(out: str | Path) -> dict[str, Any]:
-    """Recompute ``summary.json`` and the figures of a finished study from its tables (no simulation)."""
+def resummarise(out: str | Path, *, record: bool = False) -> dict[str, Any]:
+    """Recompute ``summary.json`` and the figures of a finished study from its tables.
+
+    No simulation, except with ``record``: the worst ramp is run again for ``worst.rrd``.
+    """
     out = Path(out)
     base = read_table(out / "results.csv")
     half = read_table(out / "quasi_static.csv") if (out / "quasi_static.csv").is_file() else []
     old = json.loads((out / "summary.json").read_text()) if (out / "summary.json").is_file() else {}
     summary = summarise(base, half)
-    for key in ("compute_time_s", "wall_time_s", "directions_seed", "worst"):
+    for key in ("compute_time_s", "wall_time_s", "directions_seed"):
         if key in old:
             summary[key] = old[key]
+    worst = worst_row(base)
+    summary["worst"] = {k: worst[k] for k in ("grasp", "direction", "cr", "pgr", "s_slip", "s_loss")}
+    if record:
+        variant = GraspVariant(worst["squeeze_deg"], worst["friction"])
+        u = tuple(float(worst[f"u{i}"]) for i in range(6))
+        task = Task(variant, worst["direction"], u, worst["rate"], worst["cap"], worst["analysis_period"])
+        record_ramp(task, out / "worst.rrd")
+        summary["worst"]["recording"] = "worst.rrd"
     write_figures(base, summary, out)
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return summary

@@ -36,7 +36,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--from-table",
         action="store_true",
-        help="no simulation: recompute summary.json and the figures from the results.csv already in --out",
+        help="recompute summary.json, the figures and worst.rrd from the results.csv already in --out (no study)",
     )
     parser.add_argument("--no-recording", action="store_true", help="skip the Rerun recording of the worst ramp")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
 
         if not (Path(args.out) / "results.csv").is_file():
             raise ConfigError("--out", args.out, "must hold a results.csv of an earlier run for --from-table")
-        print(format_report(resummarise(args.out)))
+        print(format_report(resummarise(args.out, record=not args.no_recording)))
         return 0
 
     if args.directions is not None and args.directions < 1:
