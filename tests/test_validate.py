@@ -175,3 +175,26 @@ def test_directions_are_unit_and_seeded():
     np.testing.assert_allclose(np.linalg.norm(a, axis=1), 1.0, rtol=1e-12)
     np.testing.assert_array_equal(a, b[:5])  # a larger study extends a smaller one
     assert not np.allclose(directions(5, 2), a)
+
+
+def test_from_table_recomputes_the_summary_and_draws_the_figures(tmp_path):
+    import json
+
+    from talon.validate import TABLE_COLUMNS, resummarise
+
+    rows = [
+        _row("a", 0, cr=1.0, pgr=2.0, s_slip=0.5, s_loss=4.0),
+        _row("a", 1, cr=1.0, pgr=2.0, s_slip=3.0, s_loss=None),
+        _row("b", 0, cr=2.0, pgr=3.0, s_slip=4.0, s_loss=6.0),
+        _row("c", 0, cr=3.0, pgr=9.0, s_slip=5.0, s_loss=8.0),
+    ]
+    for r in rows:
+        for c in TABLE_COLUMNS:
+            r.setdefault(c, 0.0 if c.startswith("u") else None)
+    write_table(rows, tmp_path / "results.csv")
+    summary = resummarise(tmp_path)
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["proposition_1"]["violations"] == summary["proposition_1"]["violations"] == 1
+    assert on_disk["worst"]["grasp"] == "a" and on_disk["worst"]["direction"] == 0  # the violation
+    for name in ("predicted_vs_actual.png", "rank_correlation.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
