@@ -213,6 +213,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         wrench_scale=_ONES6,
         friction_model=snap.friction_model,
         pyramid_sides=snap.pyramid_sides,
+        characteristic_length=None if snap.characteristic_length is None else snap.characteristic_length / L,
     )
     return Scaling(inner, L, F, k0, J0, basis, scale)
 

@@ -84,6 +84,7 @@ _TOP_FIELDS = {
     "wrench_scale",
     "friction_model",
     "pyramid_sides",
+    "characteristic_length",
 }
 
 
@@ -109,6 +110,9 @@ class GraspSnapshot:
         friction_model: ``"elliptic"`` or ``"pyramidal"``.
         pyramid_sides: Number of sides of the friction pyramid (pyramidal model only), from 3
             to 256 (:data:`PYRAMID_SIDES_RANGE`).
+        characteristic_length: Length dividing the moments in the classical metrics (ε, σ(G)),
+            > 0, or ``None`` for their default, the largest contact distance from
+            ``reference_point`` [m].
 
     Every array is a read-only copy: a validated snapshot cannot be changed afterwards
     (``snap.forces[0, 0] = nan`` raises ``ValueError``); :meth:`replace` makes a new one.
@@ -127,6 +131,7 @@ class GraspSnapshot:
     wrench_scale: np.ndarray | None = None
     friction_model: str = "elliptic"
     pyramid_sides: int = DEFAULT_PYRAMID_SIDES
+    characteristic_length: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -178,6 +183,11 @@ class GraspSnapshot:
         if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or not lo <= sides <= hi:
             raise SnapshotError("pyramid_sides", sides, f"must be an integer from {lo} to {hi}")
         set_(self, "pyramid_sides", int(sides))
+        length = self.characteristic_length
+        if length is not None:
+            if isinstance(length, bool) or not isinstance(length, (int, float, np.number)) or not 0 < length < np.inf:
+                raise SnapshotError("characteristic_length", length, "must be a finite number > 0 m, or absent")
+            set_(self, "characteristic_length", float(length))
         for name in _ARRAY_FIELDS:  # immutable after validation
             a = getattr(self, name)
             if a is not None:
@@ -275,6 +285,7 @@ class GraspSnapshot:
             wrench_scale=_json_array(data.get("wrench_scale"), "wrench_scale"),
             friction_model=model,
             pyramid_sides=sides,
+            characteristic_length=data.get("characteristic_length"),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -302,6 +313,8 @@ class GraspSnapshot:
         }
         if self.friction_model == "pyramidal":
             out["pyramid_sides"] = self.pyramid_sides
+        if self.characteristic_length is not None:
+            out["characteristic_length"] = self.characteristic_length
         return out
 
     def to_json(self, path: str | Path | None = None, indent: int = 1) -> str:

@@ -35,7 +35,11 @@ def run(args: argparse.Namespace) -> int:
 
     snapshot = rb.load_snapshot(args.file)
     analysis = rb.analyze(snapshot, solver=args.solver)
-    text = json.dumps(analysis.to_dict(), indent=1) if args.json else format_table(analysis, snapshot)
+    classical = rb.classical_metrics(snapshot)
+    if args.json:
+        text = json.dumps({**analysis.to_dict(), **classical.to_dict()}, indent=1)
+    else:
+        text = format_table(analysis, snapshot) + "\n" + format_classical(classical)
     if not _write_stdout(text + "\n"):
         return EXIT_BAD_INPUT
     if not analysis.cr.immobilised:
@@ -68,6 +72,16 @@ def _write_stdout(text: str) -> bool:
 
 def _fmt(x: float | None, spec: str = ".6g") -> str:
     return "—" if x is None or x != x else format(x, spec)
+
+
+def format_classical(m) -> str:
+    """The classical metrics (Ferrari–Canny ε, σ_min(G), isotropy) in three lines."""
+    eps = _fmt(m.epsilon_l1, ".4g") + ("" if m.force_closure else f" ({m.reason})")
+    return (
+        f"\nClassical metrics (moments / L = {m.characteristic_length:.4g} m):\n"
+        f"  epsilon_l1 = {eps}  [N per N of total normal force, {m.pyramid_sides}-sided pyramids]\n"
+        f"  sigma_min_g = {_fmt(m.sigma_min_g, '.4g')}, isotropy_g = {_fmt(m.isotropy_g, '.4g')}"
+    )
 
 
 def format_table(analysis, snapshot) -> str:
