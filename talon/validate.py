@@ -37,7 +37,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -173,6 +173,13 @@ def make_sim(variant: GraspVariant, sim_factory: Callable[..., Any] | None = Non
     sim.reset()
     sim.set_grip(variant.grip)
     return sim
+
+
+def study_contact_model(sim: Any, variant: GraspVariant) -> str:
+    """The contact model a ramp ran on: the simulator's name for it (``TalonSim.contact_model``),
+    else the variant's, else ``"default"`` (a factory that does not say)."""
+    name = getattr(sim, "contact_model", None) or variant.contact_model
+    return str(name) if name else "default"
 
 
 def study_wrench_scale(snapshot: Any) -> np.ndarray:
@@ -474,7 +481,7 @@ def run_task(task: Task, *, recorder_factory: Callable[[Any], Any] | None = None
         "grasp": task.variant.name,
         "squeeze_deg": task.variant.squeeze,
         "friction": task.variant.friction,
-        "contact_model": task.variant.contact_model or "default",
+        "contact_model": study_contact_model(sim, task.variant),
         "direction": task.direction_index,
         **{f"u{i}": float(u[i]) for i in range(6)},
         "rate": task.rate,
@@ -584,6 +591,10 @@ class StudyConfig:
         """Three grasps (light / paper / firm, with rising friction), two directions each."""
         variants = (GraspVariant(1.0, 0.5), GraspVariant(2.5, 0.78), GraspVariant(5.0, 1.0))
         return cls(**{"variants": variants, "n_directions": 2, "quasi_static": 1, **changes})
+
+    def on_contact_model(self, name: str | None) -> StudyConfig:
+        """The same study with every grasp on contact model ``name`` (``None``: the simulator's default)."""
+        return replace(self, variants=tuple(replace(v, contact_model=name) for v in self.variants))
 
     def tasks(self) -> list[Task]:
         """Every (grasp, direction) ramp, grasp-major."""
@@ -829,6 +840,7 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
     return {
         "ramps": len(rows),
         "grasps": len(per_grasp),
+        "contact_models": sorted({str(r.get("contact_model") or "default") for r in rows}),
         "constants": {
             "cone_rtol": CONE_RTOL,
             "slide_speed_m_s": SLIDE_SPEED,
@@ -939,6 +951,7 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
     handles.append(plt.Line2D([], [], ls="--", color="k", label="y = x"))
     fig.legend(handles=handles, loc="lower center", ncol=min(6, len(handles)), fontsize=8)
     fig.suptitle(
+        f"[contact model: {', '.join(summary.get('contact_models') or ['default'])}] "
         "Predicted (x) vs simulated (y), one point per direction; above y = x the measure is conservative. "
         "Hollow triangles: censored (event not seen by the ramp's end, plotted at s_end).",
         fontsize=10,
@@ -961,7 +974,10 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
     table.auto_set_font_size(False)
     table.set_fontsize(10)
     table.scale(1, 1.6)
-    ax_t.set_title(f"Spearman rank correlation across {summary['grasps']} grasps (censored ramps ranked at the cap)")
+    models = ", ".join(summary.get("contact_models") or ["default"])
+    ax_t.set_title(
+        f"[{models}] Spearman rank correlation across {summary['grasps']} grasps (censored ramps ranked at the cap)"
+    )
     pg = summary["per_grasp"]
     for key, marker, label in (("pgr", "o", "PGR"), ("cr", "s", "CR"), ("epsilon_l1", "^", "ε (L1) × 10")):
         pts = [(g[key] * (10 if key == "epsilon_l1" else 1), g["min_s_loss_capped"]) for g in pg
@@ -1049,7 +1065,8 @@ def resummarise(out: str | Path, *, record: bool = False) -> dict[str, Any]:
     worst = worst_row(base)
     summary["worst"] = {k: worst[k] for k in ("grasp", "direction", "cr", "pgr", "s_slip", "s_loss")}
     if record:
-        variant = GraspVariant(worst["squeeze_deg"], worst["friction"])
+        model = worst.get("contact_model")
+        variant = GraspVariant(worst["squeeze_deg"], worst["friction"], None if model in (None, "default") else model)
         u = tuple(float(worst[f"u{i}"]) for i in range(6))
         task = Task(variant, worst["direction"], u, worst["rate"], worst["cap"], worst["analysis_period"])
         record_ramp(task, out / "worst.rrd")
@@ -1061,7 +1078,8 @@ def resummarise(out: str | Path, *, record: bool = False) -> dict[str, Any]:
 
 def format_report(summary: dict[str, Any]) -> str:
     """The findings in a few lines of text (the command's output)."""
-    lines = [f"{summary['ramps']} ramps over {summary['grasps']} grasps"]
+    models = ", ".join(summary.get("contact_models") or ["default"])
+    lines = [f"{summary['ramps']} ramps over {summary['grasps']} grasps, contact model: {models}"]
     p1 = summary["proposition_1"]
     lines.append(
         f"Proposition 1 (|dw| < CR keeps every pad in its cone): {p1['violations']} violations in "

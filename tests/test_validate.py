@@ -198,3 +198,50 @@ def test_from_table_recomputes_the_summary_and_draws_the_figures(tmp_path):
     assert on_disk["worst"]["grasp"] == "a" and on_disk["worst"]["direction"] == 0  # the violation
     for name in ("predicted_vs_actual.png", "rank_correlation.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("model", ["lumped", "soft"])
+def test_contact_model_option_reaches_the_simulator(model, monkeypatch):
+    """``--contact-model`` is in every grasp of the study, and ``make_sim`` builds that scene."""
+    import talon.validate as tv
+    from talon.cli import main
+
+    seen = {}
+
+    def fake_run_study(config, out, **kw):
+        seen["config"] = config
+        return summarise([_row("a", 0, cr=1.0, pgr=2.0, s_slip=3.0, s_loss=4.0)])
+
+    monkeypatch.setattr(tv, "run_study", fake_run_study)
+    assert main(["validate", "--quick", "--contact-model", model, "--no-progress", "--out", "unused"]) == 0
+    variants = seen["config"].variants
+    assert variants and all(v.contact_model == model for v in variants)
+    built = []
+
+    def factory(**kwargs):
+        from talon.sim import TalonSim
+
+        built.append(kwargs)
+        return TalonSim(**kwargs)
+
+    sim = tv.make_sim(variants[0], factory)
+    assert built == [{"contact_model": model}] and sim.contact_model == model
+    assert tv.study_contact_model(sim, variants[0]) == model
+
+
+@pytest.mark.parametrize("model", ["lumped", "soft"])
+def test_study_friction_and_grip_reach_the_contacts_of_either_scene(model):
+    """MuJoCo's own contacts (not only the geoms we wrote) carry the study's friction, and the
+    thumb holds the study's set-point, on both scenes (their pads and block geoms differ)."""
+    mu = 0.5
+    variant = GraspVariant(1.0, mu, model)
+    sim, _, pads, _ = settle(Task(variant, 0, (1.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
+    assert len(pads) > 0
+    hand_block = [
+        c
+        for c in sim.data.contact[: sim.data.ncon]
+        if {int(c.geom1), int(c.geom2)} & set(sim.ids.pads) and {int(c.geom1), int(c.geom2)} & set(sim.ids.block_geoms)
+    ]
+    assert hand_block, "no pad touches the block"
+    assert all(c.friction[0] == pytest.approx(mu, rel=1e-12) for c in hand_block)
+    assert sim.grip_setpoint == pytest.approx(np.radians(36.0), rel=1e-12)

@@ -16,6 +16,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--quick", action="store_true", help="3 grasps x 2 directions, 1 quasi-static check (under two minutes)"
     )
     parser.add_argument("--directions", type=int, default=None, metavar="N", help="directions per grasp (default 64)")
+    parser.add_argument(
+        "--contact-model",
+        default=None,
+        metavar="NAME",
+        help="contact model of the scene: lumped (the default) or soft (MuJoCo's soft contacts)",
+    )
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the directions (default 0)")
     parser.add_argument("--scheduler", default=None, metavar="ADDR", help="run on an existing Dask scheduler")
     parser.add_argument(
@@ -44,6 +50,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from talon.errors import ConfigError
+    from talon.model import CONTACT_MODELS, DEFAULT_CONTACT_MODEL
     from talon.validate import StudyConfig, format_report, resummarise, run_study
 
     if args.from_table:
@@ -54,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
         print(format_report(resummarise(args.out, record=not args.no_recording)))
         return 0
 
+    model = DEFAULT_CONTACT_MODEL if args.contact_model is None else args.contact_model
+    if model not in CONTACT_MODELS:
+        raise ConfigError("--contact-model", model, f"must be one of: {', '.join(CONTACT_MODELS)}")
     if args.directions is not None and args.directions < 1:
         raise ConfigError("--directions", args.directions, "must be an integer >= 1")
     if args.seed < 0:
@@ -69,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         changes["n_directions"] = args.directions
     if args.quasi_static is not None:
         changes["quasi_static"] = args.quasi_static
-    config = StudyConfig.quick(**changes) if args.quick else StudyConfig(**changes)
+    config = (StudyConfig.quick(**changes) if args.quick else StudyConfig(**changes)).on_contact_model(model)
     summary = run_study(
         config,
         args.out,
