@@ -514,26 +514,31 @@ def run_task(task: Task, *, recorder_factory: Callable[[Any], Any] | None = None
     on_step = None
     recorder = None if recorder_factory is None else recorder_factory(sim)
     if recorder is not None:
+        from .step_record import StepRecord
+
         t0 = sim.time
         held = sim.block_com()
 
         def on_step(s: float, c: Any) -> None:
             gp, gq = sim.geom_poses()
-            sample = last.pop("sample", None)
-            recorder.log_step(
-                sim.steps,
-                sim.time - t0,
-                geom_positions=gp,
-                geom_quats_wxyz=gq,
-                block_position=sim.block_com(),
-                disturbance=sim.disturbance,
-                joint_angles=sim.joint_angles(),
-                grip_setpoint=sim.grip_setpoint,
-                displacement=float(np.linalg.norm(sim.block_com() - held)),
-                contact_pads=c.index,
-                contact_positions=c.position,
-                contact_forces=c.force,
-                sample=sample,
+            block = sim.block_com()
+            recorder.write(
+                StepRecord(
+                    step=sim.steps,  # the monitor's samples carry the same absolute step
+                    t=sim.time - t0,
+                    grip_setpoint=sim.grip_setpoint,
+                    disturbance=sim.disturbance,
+                    block_position=block,
+                    displacement=float(np.linalg.norm(block - held)),
+                    joint_angles=sim.joint_angles(),
+                    geom_positions=gp,
+                    geom_quats_wxyz=gq,
+                    contact_pads=c.index,
+                    contact_positions=c.position,
+                    contact_normals=c.normal,
+                    contact_forces=c.force,
+                    sample=last.pop("sample", None),
+                )
             )
 
     ev = ramp_events(

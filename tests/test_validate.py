@@ -245,3 +245,16 @@ def test_study_friction_and_grip_reach_the_contacts_of_either_scene(model):
     assert hand_block, "no pad touches the block"
     assert all(c.friction[0] == pytest.approx(mu, rel=1e-12) for c in hand_block)
     assert sim.grip_setpoint == pytest.approx(np.radians(36.0), rel=1e-12)
+
+
+def test_worst_ramp_recording_holds_every_step_of_the_ramp(tmp_path):
+    """``record_ramp`` writes the ramp it re-runs, one recorded step per simulated step."""
+    from talon.recording import read_rrd
+    from talon.validate import record_ramp
+
+    task = Task(GraspVariant(2.5, 0.78), 0, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0), cap=0.2, force_check=False)
+    row = record_ramp(task, tmp_path / "worst.rrd")
+    temporal, _ = read_rrd(tmp_path / "worst.rrd")
+    steps = {int(k) for cols in temporal.values() for k in cols.get("step", [])}
+    # Every ramp step is recorded, and the measures' sample at s = 0 one step before the first.
+    assert row["steps"] > 0 and len(steps) == max(steps) - min(steps) + 1 == row["steps"] + 1
