@@ -1108,13 +1108,13 @@ def format_report(summary: dict[str, Any]) -> str:
         )
     lines.append("")
     hdr = (
-        f"{'grasp':<20}{'CR':>8}{'PCR':>8}{'PGR':>8}{'eps':>8}{'viol':>6}{'min slip/CR':>12}{'min loss':>10}"
+        f"{'grasp':<26}{'CR':>8}{'PCR':>8}{'PGR':>8}{'eps':>8}{'viol':>6}{'min slip/CR':>12}{'min loss':>10}"
         f"{'loss/PGR':>10}{'cens':>6}"
     )
     lines.append(hdr)
     for g in summary["per_grasp"]:
         lines.append(
-            f"{g['grasp']:<20}{_f(g['cr']):>8}{_f(g['pcr']):>8}{_f(g['pgr']):>8}{_f(g['epsilon_l1']):>8}"
+            f"{g['grasp']:<26}{_f(g['cr']):>8}{_f(g['pcr']):>8}{_f(g['pgr']):>8}{_f(g['epsilon_l1']):>8}"
             f"{g['prop1_violations']:>6}{_f(g['min_slip_over_cr']):>12}{_f(g['min_s_loss']):>10}"
             f"{_f(g['min_loss_over_pgr']):>10}{g['loss_censored']:>6}"
         )

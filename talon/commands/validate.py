@@ -13,7 +13,7 @@ DEFAULT_OUT = "runs/validate"
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the command's options to ``parser``."""
     parser.add_argument(
-        "--quick", action="store_true", help="3 grasps x 2 directions, 1 quasi-static check (under two minutes)"
+        "--quick", action="store_true", help="3 grasps x 2 directions, 1 quasi-static check (a few minutes)"
     )
     parser.add_argument("--directions", type=int, default=None, metavar="N", help="directions per grasp (default 64)")
     parser.add_argument(
