@@ -20,6 +20,7 @@ SUBCOMMANDS = {
     "run": "talon.commands.run",
     "check-contacts": "talon.commands.check_contacts",
     "compare-grip": "talon.commands.compare_grip",
+    "validate": "talon.commands.validate",
 }
 
 EXIT_OK = 0
