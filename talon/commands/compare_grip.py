@@ -28,23 +28,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--rrd-dir", metavar="DIR", default="runs", help="directory of the two recordings NAME-<policy>.rrd"
     )
     parser.add_argument("--json", metavar="PATH", default=None, help="also write both run summaries as JSON")
-    parser.add_argument(
-        "--duration", metavar="SECONDS", default=None, help="simulated duration (default: the scenario's)"
-    )
-    parser.add_argument("--seed", metavar="N", default=None, help="random seed (default: the scenario's)")
-    parser.add_argument(
-        "--analysis-period",
-        metavar="SECONDS",
-        default=None,
-        help="time between two evaluations of the measures and grip updates (default: every 1 ms step)",
-    )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
-    parser.add_argument(
-        "--contact-model",
-        metavar="NAME",
-        default=None,
-        help="contact model of the talon scene: lumped (default) or soft (as talon run --contact-model)",
-    )
+    from .run import add_scenario_options
+
+    add_scenario_options(parser, analysis="the measures and grip updates")
 
 
 def _num(v: float | None, spec: str) -> str:

@@ -33,6 +33,21 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         "--jsonl", metavar="PATH", default=None, help="also write one JSON object per analysed step to PATH"
     )
     parser.add_argument(
+        "--frame-period",
+        metavar="SECONDS",
+        default=None,
+        help="time between two 3D frames in the recording (bodies, contacts, force arrows; the time series "
+        "keep every step); makes long recordings smaller (default: every step)",
+    )
+    add_scenario_options(parser, analysis="the measures")
+    add_grip_policy(parser)
+
+
+def add_scenario_options(parser: argparse.ArgumentParser, *, analysis: str) -> None:
+    """The options every command that runs a scenario takes: ``--duration``, ``--seed``,
+    ``--analysis-period`` (what is evaluated then: ``analysis``), ``--no-progress`` and
+    ``--contact-model`` (values checked by :func:`_positive_float`, :func:`_seed`, :func:`_sim_factory`)."""
+    parser.add_argument(
         "--duration", metavar="SECONDS", default=None, help="simulated duration (default: the scenario's)"
     )
     parser.add_argument("--seed", metavar="N", default=None, help="random seed (default: the scenario's)")
@@ -40,14 +55,7 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         "--analysis-period",
         metavar="SECONDS",
         default=None,
-        help="time between two evaluations of the measures (default: every 1 ms step)",
-    )
-    parser.add_argument(
-        "--frame-period",
-        metavar="SECONDS",
-        default=None,
-        help="time between two 3D frames in the recording (bodies, contacts, force arrows; the time series "
-        "keep every step); makes long recordings smaller (default: every step)",
+        help=f"time between two evaluations of {analysis} (default: every 1 ms step)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -57,7 +65,6 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         help="contact model of the talon scene: lumped (default, the paper's lumped springs) or soft "
         "(MuJoCo's soft contacts)",
     )
-    add_grip_policy(parser)
 
 
 GRIP_POLICY_CHOICES = ("fixed", "optimal", "optimal:pgr")
