@@ -23,9 +23,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import mujoco
+import numba
 import numpy as np
 
 __all__ = [
@@ -106,6 +106,9 @@ class PadContactArrays:
         stiffness: Normal stiffness of each pad. Shape (k,) [N/m].
         points: MuJoCo contact points aggregated. Shape (k,) int.
         penetration: Normal-force-weighted penetration depths. Shape (k,) [m].
+        checked: True when the reader checked that every value is finite and every friction and
+            stiffness is > 0 (what a :class:`robustness.GraspSnapshot` requires of them); the
+            arrays are then read-only views of one table.
     """
 
     index: np.ndarray
@@ -116,6 +119,7 @@ class PadContactArrays:
     stiffness: np.ndarray
     points: np.ndarray
     penetration: np.ndarray
+    checked: bool = False
 
     def __len__(self) -> int:
         return self.index.shape[0]
@@ -149,57 +153,115 @@ class PadContactArrays:
         )
 
 
-# Columns of the per-point table of PadContactReader.read_arrays (each summed over a pad's points).
-_FORCE = slice(0, 3)  # force on the object [N]
-_FN_POSITION = slice(3, 6)  # fn * position [N m]
-_FN_DIST = 6  # fn * dist (the signed distance, < 0 when penetrating) [N m]
-_FN_NORMAL = slice(7, 10)  # fn * normal into the object [N]
-_FN = 10  # fn, the clamped normal force [N]
-_STIFFNESS = 11  # K I / R [N/m]
+# Columns of the float table the aggregation kernel fills, one row per active pad.
+_POSITION = slice(0, 3)  # normal-force-weighted centroid [m]
+_NORMAL = slice(3, 6)  # unit normal into the object [-]
+_FORCE = slice(6, 9)  # force on the object [N]
+_FRICTION = 9  # the pad's last point's sliding friction [-]
+_STIFFNESS = 10  # sum of K I / R over the points [N/m]
+_PENETRATION = 11  # normal-force-weighted penetration [m]
+_COLUMNS = 12
 
 
-@dataclass(frozen=True, eq=False)
-class _Layout:
-    """What :meth:`PadContactReader.read_arrays` needs of a contact list's structure.
+@numba.njit(cache=True, nogil=True)
+def _aggregate(
+    geom: np.ndarray,
+    efc_address: np.ndarray,
+    dim: np.ndarray,
+    frame: np.ndarray,
+    pos: np.ndarray,
+    dist: np.ndarray,
+    friction: np.ndarray,
+    efc_force: np.ndarray,
+    efc_kbip: np.ndarray,
+    efc_r: np.ndarray,
+    role: np.ndarray,
+    n_pads: int,
+    local: np.ndarray,
+    min_normal_force: float,
+) -> tuple[np.ndarray, np.ndarray, int, bool]:
+    """Aggregate MuJoCo's contact points into one row per active pad (see the module docstring).
 
-    It depends only on which geoms touch (``contact.geom``), which points the solver uses
-    (``contact.efc_address``) and their dimensions (``contact.dim``), the ``key``; the contact
-    list of a held grasp keeps the same structure from step to step.
+    ``role[g]`` is 0 for a geom that is neither a pad nor the object, ``1 + p`` for pad ``p``,
+    ``n_pads + 1`` for the object. ``local`` holds the contact-frame forces [normal, t1, t2] of
+    every point (from ``mj_contactForce``), or has no rows: then each point's are its first
+    ``efc_force`` rows (elliptic cones; a frictionless point has its normal row only).
 
-    Attributes:
-        key: The bytes of ``geom``, ``efc_address`` and ``dim``.
-        use: Indices of the used pad-object points in the contact list, ``None`` when all are.
-        adr: ``efc_address`` of the used points. Shape (m,).
-        rows: ``efc_force`` rows [normal, t1, t2] of each used point (elliptic cones), or
-            ``None`` (``mj_contactForce``). Shape (m, 3).
-        side: +1 when the point's frame normal points into the object, else -1. Shape (m, 1, 1).
-        total: (pad x point) matrix of ones, a row per pad with points. Shape (p, m).
-        pads: Pad index of each row of ``total``. Shape (p,).
-        count: Number of points of each of those pads. Shape (p,).
-        last: The last used point of each of those pads. Shape (p,).
+    Returns:
+        ``(table, ints, k, valid)``: ``table[:k]`` the columns ``_POSITION`` ... ``_PENETRATION``,
+        ``ints[:k]`` the pad index and the number of points of each active pad (increasing pad
+        index), ``valid`` whether every value is finite and every friction and stiffness > 0.
     """
-
-    key: bytes
-    use: np.ndarray | None
-    adr: np.ndarray
-    rows: np.ndarray | None
-    side: np.ndarray
-    total: np.ndarray
-    pads: np.ndarray
-    count: np.ndarray
-    last: np.ndarray
+    acc = np.zeros((n_pads, 12))  # force (3), fn * position (3), fn * dist, fn * normal (3), fn, K I / R
+    count = np.zeros(n_pads, dtype=np.int64)
+    mu = np.zeros(n_pads)
+    given = local.shape[0] > 0
+    obj = n_pads + 1
+    for i in range(geom.shape[0]):
+        adr = efc_address[i]
+        if adr < 0:
+            continue
+        r0 = role[geom[i, 0]]
+        r1 = role[geom[i, 1]]
+        if 1 <= r0 <= n_pads and r1 == obj:
+            p = r0 - 1
+            side = 1.0  # MuJoCo's normal points from geom[0] (the pad) into geom[1] (the object)
+        elif r0 == obj and 1 <= r1 <= n_pads:
+            p = r1 - 1
+            side = -1.0
+        else:
+            continue
+        if given:
+            f0, f1, f2 = local[i, 0], local[i, 1], local[i, 2]
+        elif dim[i] >= 3:
+            f0, f1, f2 = efc_force[adr], efc_force[adr + 1], efc_force[adr + 2]
+        else:
+            f0, f1, f2 = efc_force[adr], 0.0, 0.0
+        fn = max(f0, 0.0)
+        a = acc[p]
+        for j in range(3):
+            # frame rows: normal, t1, t2 (world); turned so that the normal points into the object
+            a[j] += side * (f0 * frame[i, j] + f1 * frame[i, 3 + j] + f2 * frame[i, 6 + j])
+            a[3 + j] += fn * pos[i, j]
+            a[7 + j] += fn * side * frame[i, j]
+        a[6] += fn * dist[i]
+        a[10] += fn
+        a[11] += efc_kbip[adr, 0] * efc_kbip[adr, 2] / efc_r[adr]  # see normal_stiffness
+        count[p] += 1
+        mu[p] = friction[i, 0]
+    table = np.empty((n_pads, _COLUMNS))
+    ints = np.empty((n_pads, 2), dtype=np.int64)
+    k = 0
+    valid = True
+    for p in range(n_pads):
+        a = acc[p]
+        fn = a[10]
+        if count[p] == 0 or not fn > min_normal_force:
+            continue
+        row = table[k]
+        nn = np.sqrt(a[7] * a[7] + a[8] * a[8] + a[9] * a[9])
+        for j in range(3):
+            row[j] = a[3 + j] / fn
+            row[3 + j] = a[7 + j] / nn
+            row[6 + j] = a[j]
+        row[_FRICTION] = mu[p]
+        row[_STIFFNESS] = a[11]
+        row[_PENETRATION] = -a[6] / fn  # penetration = -dist
+        for j in range(_COLUMNS):
+            valid = valid and np.isfinite(row[j])
+        valid = valid and row[_FRICTION] > 0.0 and row[_STIFFNESS] > 0.0
+        ints[k, 0] = p
+        ints[k, 1] = count[p]
+        k += 1
+    return table, ints, k, valid
 
 
 class PadContactReader:
-    """Aggregates a model's contact points into per-pad contacts, vectorised over points.
+    """Aggregates a model's contact points into per-pad contacts, in one compiled call per step.
 
     What depends on the model only is tabulated once here: each geom's role (a pad, the object,
-    neither) and, for each pair of roles, which pad a contact point belongs to and on which
-    side of it the object is; what depends on the contact list's structure only (which used
-    point belongs to which pad, see :class:`_Layout`) is kept while that structure stays the
-    same. :meth:`read_arrays` then costs a fixed number of numpy operations per step, whatever
-    the number of points: the sums over each pad's points are one product of a (pad x point)
-    matrix of ones with a table of the points' quantities.
+    neither). :meth:`read_arrays` hands MuJoCo's contact arrays to a compiled loop over the
+    points (:func:`_aggregate`), which sums each pad's points in MuJoCo's order.
 
     Args:
         model: The MuJoCo model.
@@ -224,31 +286,20 @@ class PadContactReader:
         if np.intersect1d(pads, objects).size:
             raise ValueError(f"pad_geoms {pads.tolist()} and object_geoms {objects.tolist()} must not overlap")
         # Role of each geom: 0 neither, 1 + p pad p, n + 1 the object.
-        self._role = np.zeros(model.ngeom, dtype=np.int64)
+        self._role = np.zeros(model.ngeom, dtype=np.int32)
         self._role[pads] = 1 + np.arange(n)
         self._role[objects] = n + 1
-        # Point code of each (role of geom[0], role of geom[1]): 0 not a pad-object point,
-        # 1 + p pad p first (MuJoCo's normal points pad -> object), n + 1 + p pad p second.
-        self._code = np.zeros((n + 2, n + 2), dtype=np.int64)
-        self._code[1 + np.arange(n), n + 1] = 1 + np.arange(n)
-        self._code[n + 1, 1 + np.arange(n)] = n + 1 + np.arange(n)
-        # Per code: the pad's column of the (pad x point) sum matrix, the side (+1 when the
-        # contact frame's normal points into the object, as when the pad is geom[0]) and the pad.
-        self._sum_of_code = np.zeros((n, 2 * n + 1))
-        self._sum_of_code[:, 1 : n + 1] = np.eye(n)
-        self._sum_of_code[:, n + 1 :] = np.eye(n)
-        self._side_of_code = np.concatenate(([0.0], np.ones(n), -np.ones(n)))[:, None, None]  # (2n + 1, 1, 1)
-        self._pad_of_code = np.concatenate(([-1], np.arange(n), np.arange(n)))
         self.names = (
             list(pad_names)
             if pad_names is not None
             else [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in pad_geoms]
         )
-        self.min_normal_force = min_normal_force
+        self.min_normal_force = float(min_normal_force)
+        # Elliptic cones: a point's first efc_force rows are its contact-frame force; otherwise
+        # (pyramids) mj_contactForce decodes them.
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-        self._rows3 = np.arange(3)  # an elliptic contact's normal, t1, t2 rows from its efc_address
+        self._no_local = np.zeros((0, 3))
         self._empty = PadContactArrays.empty()
-        self._layout: _Layout | None = None  # that of the last contact list read
 
     def read(self, data: mujoco.MjData) -> list[PadContact]:
         """The active pads now (after ``mj_forward`` or ``mj_step``), in pad-index order."""
@@ -283,102 +334,51 @@ class PadContactReader:
         ]
 
     def read_arrays(self, data: mujoco.MjData) -> PadContactArrays:
-        """The active pads now as arrays (the rows of :meth:`read`)."""
+        """The active pads now as arrays (the rows of :meth:`read`), read-only."""
         if data.ncon == 0:
             return self._empty
         con = data.contact
-        layout = self._layout_of(con)
-        if layout.pads.size == 0:
-            return self._empty
-        frame, pos, dist, friction = con.frame, con.pos, con.dist, con.friction[:, 0]
-        if layout.use is not None:
-            frame, pos, dist, friction = frame[layout.use], pos[layout.use], dist[layout.use], friction[layout.use]
-        adr = layout.adr
-        m = adr.shape[0]
-        if layout.rows is not None:  # elliptic cones: the solver's rows are the contact-frame force itself
-            local = data.efc_force[layout.rows]  # (m, 3) normal, t1, t2
-        else:
-            local = self._contact_forces(data, layout.use)
-        # The contact frames turned so that the normal points into the object: rows normal, t1, t2.
-        frame = layout.side * frame.reshape(m, 3, 3)  # (m, 3, 3)
-        fn = np.maximum(local[:, 0], 0.0)  # (m,)
-        kbip = data.efc_KBIP[adr]  # (m, 4)
-        # The per-point table (columns _FORCE ... _STIFFNESS), summed over each pad's points by one
-        # product with the (pad x point) matrix of ones. A pad of one or two points (a box pad on
-        # a block edge) sums exactly as a loop would; more points may round in another order.
-        table = np.concatenate(
-            (
-                np.einsum("ck,ckj->cj", local, frame),  # force on the object
-                # fn * (position, dist, normal), and fn
-                fn[:, None] * np.concatenate((pos, dist[:, None], frame[:, 0]), axis=1),
-                fn[:, None],
-                (kbip[:, 0] * kbip[:, 2] / data.efc_R[adr])[:, None],  # see normal_stiffness
-            ),
-            axis=1,
+        local = self._no_local if self._elliptic else self._contact_forces(data)
+        table, ints, k, checked = _aggregate(
+            con.geom,
+            con.efc_address,
+            con.dim,
+            con.frame,
+            con.pos,
+            con.dist,
+            con.friction,
+            data.efc_force,
+            data.efc_KBIP,
+            data.efc_R,
+            self._role,
+            self.n_pads,
+            local,
+            self.min_normal_force,
         )
-        sums = layout.total @ table  # (pads with points, 12)
-        keep = np.flatnonzero(sums[:, _FN] > self.min_normal_force)
-        if keep.size == 0:
+        if k == 0:
             return self._empty
-        sums = sums[keep]
-        fn_sum = sums[:, _FN]
-        nrm = sums[:, _FN_NORMAL]
+        table.flags.writeable = False  # views of a read-only array are read-only
+        ints.flags.writeable = False
+        table, ints = table[:k], ints[:k]
         return PadContactArrays(
-            index=layout.pads[keep],
-            position=sums[:, _FN_POSITION] / fn_sum[:, None],
-            normal=nrm / np.sqrt(np.einsum("ij,ij->i", nrm, nrm))[:, None],
-            force=sums[:, _FORCE],
-            friction=friction[layout.last[keep]],
-            stiffness=sums[:, _STIFFNESS],
-            points=layout.count[keep],
-            penetration=-sums[:, _FN_DIST] / fn_sum,  # penetration = -dist
+            ints[:, 0],
+            table[:, _POSITION],
+            table[:, _NORMAL],
+            table[:, _FORCE],
+            table[:, _FRICTION],
+            table[:, _STIFFNESS],
+            ints[:, 1],
+            table[:, _PENETRATION],
+            checked,
         )
 
-    def _layout_of(self, con: Any) -> _Layout:
-        """The layout of the contact list ``con`` (``data.contact``): the last one if it is the same."""
-        adr, dim = con.efc_address, con.dim
-        key = con.geom.tobytes() + adr.tobytes() + dim.tobytes()
-        if self._layout is not None and self._layout.key == key:
-            return self._layout
-        role = self._role[con.geom]  # (ncon, 2)
-        code = self._code[role[:, 0], role[:, 1]] * (adr >= 0)  # (ncon,), 0: not used
-        use = None
-        if code.min() == 0:
-            use = np.flatnonzero(code)
-            code, adr, dim = code[use], adr[use], dim[use]
-        pad = self._pad_of_code[code]  # (m,)
-        total = self._sum_of_code[:, code]  # (n_pads, m): 1 where the point is the pad's
-        count = total.sum(axis=1).astype(np.int64)  # (n_pads,)
-        pads = np.flatnonzero(count)
-        # The last point of each pad (its friction is the pad's, as in a loop over the points;
-        # MuJoCo's is the same for all the points of a geom pair anyway).
-        last = np.array([np.flatnonzero(pad == p)[-1] for p in pads.tolist()], dtype=np.int64)
-        elliptic = self._elliptic and (dim.size == 0 or dim.min() >= 3)
-        self._layout = _Layout(
-            key=key,
-            use=use,
-            adr=adr.astype(np.int64),
-            rows=adr[:, None] + self._rows3 if elliptic else None,
-            side=self._side_of_code[code],
-            total=total[pads],
-            pads=pads,
-            count=count[pads],
-            last=last,
-        )
-        return self._layout
-
-    def _contact_forces(self, data: mujoco.MjData, use: np.ndarray | None) -> np.ndarray:
-        """Contact-frame forces [normal, t1, t2] of the used points from ``mj_contactForce``.
-
-        ``use`` holds the used points' indices in ``data.contact`` (``None``: all of them).
-        Shape (m, 3) [N].
-        """
-        points = range(data.ncon) if use is None else use.tolist()
-        out = np.zeros((len(points), 3))
+    def _contact_forces(self, data: mujoco.MjData) -> np.ndarray:
+        """Contact-frame forces [normal, t1, t2] of every point from ``mj_contactForce``. Shape (ncon, 3) [N]."""
+        out = np.zeros((data.ncon, 3))
         buf = np.zeros(6)
-        for row, i in enumerate(points):
+        for i in range(data.ncon):
             mujoco.mj_contactForce(self.model, data, i, buf)
-            out[row] = buf[:3]
+            out[i] = buf[:3]
         return out
 
 

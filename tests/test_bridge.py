@@ -152,6 +152,73 @@ def test_aggregated_force_is_the_sum_of_mujocos_points(settled):
     np.testing.assert_allclose(d.cfrc_ext[b, 3:], total, atol=1e-9)
 
 
+def _pads_by_point_loop(sim: TalonSim) -> dict[int, dict[str, np.ndarray | float]]:
+    """The per-pad aggregation of the module docstring of talon.contacts, written out as a loop over
+    MuJoCo's points with mj_contactForce (the reference of the reader's compiled loop)."""
+    m, d = sim.model, sim.data
+    pad_of = {g: i for i, g in enumerate(sim.ids.pads)}
+    block = set(sim.ids.block_geoms)
+    out: dict[int, dict] = {}
+    buf = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        g0, g1 = int(c.geom[0]), int(c.geom[1])
+        if c.efc_address < 0:
+            continue
+        if g0 in pad_of and g1 in block:
+            pad, side = pad_of[g0], 1.0
+        elif g1 in pad_of and g0 in block:
+            pad, side = pad_of[g1], -1.0
+        else:
+            continue
+        mujoco.mj_contactForce(m, d, i, buf)
+        frame = side * c.frame.reshape(3, 3)
+        fn = max(buf[0], 0.0)
+        e = out.setdefault(pad, {"force": np.zeros(3), "fp": np.zeros(3), "fnrm": np.zeros(3), "fn": 0.0, "n": 0})
+        e["force"] += buf[:3] @ frame
+        e["fp"] += fn * c.pos
+        e["fnrm"] += fn * frame[0]
+        e["fn"] += fn
+        e["n"] += 1
+        e["friction"] = float(c.friction[0])
+    return {p: e for p, e in out.items() if e["fn"] > 1e-9}
+
+
+READER_ATOL = 1e-12  # [N], [m], [-] compiled aggregation vs the loop (same sums, maybe rounded in another order)
+
+
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_reader_matches_a_loop_over_mujocos_points(contact_model, cone, tmp_path):
+    """Every pad's force, centroid, normal, friction and point count equal a plain loop over MuJoCo's
+    points under a disturbance (elliptic cones read efc_force; pyramids go through mj_contactForce)."""
+    path = MODELS_DIR / CONTACT_MODELS[contact_model]
+    if cone == "pyramidal":
+        text = path.read_text()
+        assert 'cone="elliptic"' in text
+        for f in path.parent.glob("*.xml"):
+            shutil.copy(f, tmp_path / f.name)
+        path = tmp_path / path.name
+        path.write_text(text.replace('cone="elliptic"', 'cone="pyramidal"'))
+    sim = TalonSim(path)
+    sim.settle(0.3)
+    sim.set_disturbance([1.0, 2.0, 0.5, 0.01, 0.0, 0.01])
+    sim.step(30)
+    arrays = sim._reader.read_arrays(sim.data)
+    ref = _pads_by_point_loop(sim)
+    assert arrays.index.tolist() == sorted(ref)
+    assert arrays.checked
+    for row, p in enumerate(arrays.index.tolist()):
+        e = ref[p]
+        np.testing.assert_allclose(arrays.force[row], e["force"], atol=READER_ATOL)
+        np.testing.assert_allclose(arrays.position[row], e["fp"] / e["fn"], atol=READER_ATOL)
+        np.testing.assert_allclose(arrays.normal[row], e["fnrm"] / np.linalg.norm(e["fnrm"]), atol=READER_ATOL)
+        assert arrays.friction[row] == e["friction"]
+        assert arrays.points[row] == e["n"]
+    with pytest.raises(ValueError, match="read-only"):
+        arrays.force[0, 0] = 0.0
+
+
 FLIP_FORCE_TOL = 0.01  # [N] same grasp simulated with the contact geoms in the other order
 # [m] the reordered model is a slightly different simulation (bodies and geoms in another order
 # change the solver's sweep): 12 um apart after the settle with MuJoCo 4.1, against 1 mm pads.
