@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import mujoco
+import numba
 import numpy as np
 
 from robustness.snapshot import GraspSnapshot
@@ -87,6 +88,60 @@ _GEOM_TYPES = {
     int(mujoco.mjtGeom.mjGEOM_BOX): "box",
     int(mujoco.mjtGeom.mjGEOM_MESH): "mesh",
 }
+
+
+_TRUSTED_SNAPSHOT = getattr(GraspSnapshot, "_trusted", None)
+"""The engine's constructor of a snapshot from arrays it need not check again (``None`` if the
+engine has none: then every snapshot is validated)."""
+
+
+@numba.njit(cache=True, nogil=True)
+def _coupled_jacobian(
+    pads: np.ndarray,
+    positions: np.ndarray,
+    C: np.ndarray,
+    chain: np.ndarray,
+    dof_joint: np.ndarray,
+    dof_hinge: np.ndarray,
+    xaxis: np.ndarray,
+    xanchor: np.ndarray,
+) -> tuple[np.ndarray, bool]:
+    """``J_q C`` of each contact, from the joints' world axes and anchors (what ``mj_jac`` computes).
+
+    ``chain[p]`` lists the dofs that move pad ``p``'s body and may have ``C != 0`` (padded with
+    -1), each a hinge (``dof_hinge``: velocity ``axis x (point - anchor)``) or a slide (``axis``).
+
+    Returns:
+        ``(J, finite)``: shape (3k, 1) [m/rad], and whether every entry is finite.
+    """
+    k = pads.shape[0]
+    out = np.zeros((3 * k, 1))
+    finite = True
+    for i in range(k):
+        p = pads[i]
+        for c in range(chain.shape[1]):
+            d = chain[p, c]
+            if d < 0:
+                break
+            cd = C[d]
+            if cd == 0.0:
+                continue
+            j = dof_joint[d]
+            ax, ay, az = xaxis[j, 0], xaxis[j, 1], xaxis[j, 2]
+            if dof_hinge[d]:
+                rx = positions[i, 0] - xanchor[j, 0]
+                ry = positions[i, 1] - xanchor[j, 1]
+                rz = positions[i, 2] - xanchor[j, 2]
+                out[3 * i, 0] += cd * (ay * rz - az * ry)
+                out[3 * i + 1, 0] += cd * (az * rx - ax * rz)
+                out[3 * i + 2, 0] += cd * (ax * ry - ay * rx)
+            else:
+                out[3 * i, 0] += cd * ax
+                out[3 * i + 1, 0] += cd * ay
+                out[3 * i + 2, 0] += cd * az
+        for r in range(3):
+            finite = finite and np.isfinite(out[3 * i + r, 0])
+    return out, finite
 
 
 class TalonSim:
@@ -317,7 +372,36 @@ class TalonSim:
             if np.allclose(self._pad_springs, k[:, None, None] * np.eye(3), rtol=0.0, atol=1e-12 * k.max()):
                 self._isotropic_springs = np.stack([k, k], axis=1)
         self._jacp = np.zeros((len(ids.pads), 3, m.nv))  # mj_jac's output, one (3, nv) block per pad
+        self._jacobian_chain = self._find_jacobian_chain()
+        self._readonly: dict[Any, np.ndarray] = {}  # constant read-only arrays of the snapshot, by key
         self._joint_qpos = np.array(ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
+
+    def _find_jacobian_chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """What :func:`_coupled_jacobian` needs: per pad, the dofs that move its body and may be
+        coupled (the thumb's and those of the joints tied to it), and of each dof its joint and
+        whether it is a hinge; ``None`` when one of them is neither a hinge nor a slide (then
+        ``mj_jac`` computes the Jacobian)."""
+        m = self.model
+        coupled = {int(self.ids.dofs[0])} | {dof for _, dof, _ in self._thumb_couplings}
+        hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
+        chains = []
+        for body in self.ids.pad_bodies:
+            b, dofs = int(body), []
+            while b > 0 and m.body_dofnum[b] == 0:
+                b = int(m.body_parentid[b])
+            d = int(m.body_dofadr[b] + m.body_dofnum[b] - 1) if b > 0 else -1
+            while d >= 0:  # the dofs of the body and of its ancestors, as mj_jac walks them
+                if d in coupled:
+                    dofs.append(d)
+                d = int(m.dof_parentid[d])
+            chains.append(dofs)
+        if any(int(m.jnt_type[m.dof_jntid[d]]) not in (hinge, slide) for dofs in chains for d in dofs):
+            return None
+        table = np.full((len(chains), max(1, max(len(c) for c in chains))), -1, dtype=np.int64)
+        for p, dofs in enumerate(chains):
+            table[p, : len(dofs)] = dofs
+        dof_joint = np.asarray(m.dof_jntid, dtype=np.int64)
+        return table, dof_joint, np.asarray(m.jnt_type[dof_joint] == hinge)
 
     def _find_pad_springs(self) -> np.ndarray | None:
         """Each pad's spring matrix in its body frame, from the slide joints of the pad's body.
@@ -425,10 +509,22 @@ class TalonSim:
         contacts = self.pad_contacts() if contacts is None else contacts
         pads = [c.index for c in contacts]
         positions = np.array([c.position for c in contacts], dtype=float).reshape(len(contacts), 3)
-        return self._hand_jacobian(pads, positions, self.coupling_column())
+        return self._hand_jacobian(pads, positions, self.coupling_column())[0]
 
-    def _hand_jacobian(self, pads: list[int], positions: np.ndarray, C: np.ndarray) -> np.ndarray:
-        """:meth:`hand_jacobian` of pads ``pads`` at points ``positions`` (k, 3) [m], coupling ``C``."""
+    def _hand_jacobian(self, pads: Any, positions: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
+        """:meth:`hand_jacobian` of pads ``pads`` at points ``positions`` (k, 3) [m], coupling ``C``,
+        and whether it is finite."""
+        chain = self._jacobian_chain
+        if chain is None:
+            J = self._hand_jacobian_mj_jac(pads, positions, C)
+            return J, bool(np.isfinite(J).all())
+        d = self.data
+        return _coupled_jacobian(
+            np.asarray(pads, dtype=np.int64), np.asarray(positions, dtype=float), C, *chain, d.xaxis, d.xanchor
+        )
+
+    def _hand_jacobian_mj_jac(self, pads: Any, positions: np.ndarray, C: np.ndarray) -> np.ndarray:
+        """:meth:`_hand_jacobian` through ``mj_jac``, one call per contact (any joint type)."""
         k = len(pads)
         if k > self._jacp.shape[0]:  # more contacts than pads: only through hand_jacobian(contacts)
             self._jacp = np.zeros((k, 3, self.model.nv))
@@ -518,7 +614,14 @@ class TalonSim:
         return -self.estimated_wrench(self.pad_contacts() if contacts is None else contacts)
 
     def snapshot(self) -> GraspSnapshot:
-        """The grasp at this step, through the sensor model, as a :class:`GraspSnapshot`."""
+        """The grasp at this step, through the sensor model, as a :class:`GraspSnapshot`.
+
+        When the contact reader checked its arrays (ground-truth sensing: finite, friction and
+        stiffness > 0) and the Jacobian is finite, the snapshot is made of them as they are,
+        read-only, without the engine validating them again: every other field comes from the
+        model's constants or the validated disturbance. Otherwise the engine validates it (and
+        names a bad value).
+        """
         contacts = self.sensed_contact_arrays()
         n = len(contacts)
         if self.pad_stiffness is None and self._pad_springs is not None:
@@ -531,26 +634,49 @@ class TalonSim:
             wrench = self.known_wrench()
         else:
             wrench = self.estimated_wrench(self.sensed_contacts())
-        cone = self._friction_model
-        extra = {}
-        if cone == "pyramidal":
-            # MuJoCo's pyramid for condim 3 has 4 sides.
-            extra["pyramid_sides"] = 4
         C = self.coupling_column()
-        return GraspSnapshot(
-            positions=contacts.position,
-            normals=contacts.normal,
-            forces=contacts.force,
-            friction=contacts.friction,
-            max_force=np.full(n, self.max_force),
-            stiffness=k,
-            reference_point=self.block_com(),
-            hand_jacobian=self._hand_jacobian(contacts.index.tolist(), contacts.position, C),
-            joint_stiffness=None if self.rigid_joints else np.array([[self._servo_stiffness(C)]]),
-            wrench=wrench,
-            friction_model=cone,
-            **extra,
+        jac, jac_finite = self._hand_jacobian(contacts.index, contacts.position, C)
+        fields = {
+            "positions": contacts.position,
+            "normals": contacts.normal,
+            "forces": contacts.force,
+            "friction": contacts.friction,
+            "max_force": self._constant(("max_force", n), lambda: np.full(n, self.max_force)),
+            "stiffness": k,
+            "reference_point": self.data.xipos[self.ids.block_body].copy(),
+            "hand_jacobian": jac,
+            "joint_stiffness": None if self.rigid_joints else self._joint_stiffness(self._servo_stiffness(C)),
+            "wrench": wrench,
+            "friction_model": self._friction_model,
+            # MuJoCo's pyramid for condim 3 has 4 sides.
+            "pyramid_sides": 4,
+        }
+        Rq = fields["joint_stiffness"]
+        if (
+            _TRUSTED_SNAPSHOT is None
+            or not (contacts.checked and jac_finite and np.isfinite(wrench).all())
+            or (Rq is not None and not Rq[0, 0] > 0.0)
+        ):
+            return GraspSnapshot(**fields)
+        for name in ("stiffness", "reference_point", "hand_jacobian", "wrench"):
+            fields[name].flags.writeable = False
+        return _TRUSTED_SNAPSHOT(
+            **fields, wrench_scale=self._constant("wrench_scale", lambda: np.ones(6)), characteristic_length=None
         )
+
+    def _joint_stiffness(self, value: float) -> np.ndarray:
+        """``[[value]]``, read-only (the servo stiffness of one coupled DOF) [N m/rad]."""
+        return self._constant(("joint_stiffness", value), lambda: np.array([[value]]))
+
+    def _constant(self, key: Any, make: Any) -> np.ndarray:
+        """A read-only array made once per key (the snapshot's constants: they cannot be changed)."""
+        a = self._readonly.get(key)
+        if a is None:
+            if len(self._readonly) > 64:  # e.g. a servo stiffness that changes with the joint angle
+                self._readonly.clear()
+            a = self._readonly[key] = make()
+            a.flags.writeable = False
+        return a
 
     # ------------------------------------------------------------------ visualisation
     def geometry(self) -> list[dict[str, Any]]:

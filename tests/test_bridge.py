@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
@@ -9,6 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from robustness.errors import SnapshotError
 from robustness.snapshot import GraspSnapshot, load_snapshot
 from talon.errors import ConfigError, GraspLostError, ModelError, TalonError
 from talon.model import CONTACT_MODELS, MODELS_DIR, PAD_NAMES, SOFT_MODEL
@@ -426,6 +428,46 @@ def _contact_frames(normals: np.ndarray) -> np.ndarray:
 def _rank(A: np.ndarray) -> int:
     s = np.linalg.svd(A, compute_uv=False)
     return int(np.sum(s > RANK_RTOL * max(s.max(initial=0.0), 1e-300)))
+
+
+SNAPSHOT_RTOL = 1e-14  # [-] snapshot of the reader's arrays vs the validated copy (its normals renormalised)
+
+
+def test_snapshot_of_checked_arrays_is_the_validated_one(settled):
+    """The snapshot built without validation equals the engine's validated copy of it, field by
+    field, under a disturbance; every array is read-only."""
+    settled.set_disturbance([1.0, -2.0, 0.5, 0.01, -0.01, 0.02])
+    settled.step(20)
+    try:
+        snap = settled.snapshot()
+        validated = GraspSnapshot(**{f.name: getattr(snap, f.name) for f in dataclasses.fields(GraspSnapshot)})
+    finally:
+        settled.set_disturbance(np.zeros(6))
+    for f in dataclasses.fields(GraspSnapshot):
+        a, b = getattr(snap, f.name), getattr(validated, f.name)
+        if isinstance(b, np.ndarray):
+            assert not a.flags.writeable, f.name
+            np.testing.assert_allclose(a, b, rtol=SNAPSHOT_RTOL, atol=0.0, err_msg=f.name)
+        else:
+            assert a == b, f.name
+
+
+def test_compiled_jacobian_is_mj_jacs(settled):
+    """J C from the joints' axes and anchors equals mj_jac's Jacobian times C at every pad."""
+    contacts = settled.sensed_contact_arrays()
+    C = settled.coupling_column()
+    J, finite = settled._hand_jacobian(contacts.index, contacts.position, C)
+    assert finite
+    np.testing.assert_allclose(J, settled._hand_jacobian_mj_jac(contacts.index, contacts.position, C), atol=1e-15)
+
+
+def test_snapshot_of_a_diverged_state_is_a_clear_error():
+    """A non-finite state is not trusted: the engine's validation names the field."""
+    sim = TalonSim()
+    sim.settle(0.05)
+    sim.data.xanchor[:] = np.nan  # the joints' anchors, what the Jacobian is made of
+    with pytest.raises(SnapshotError, match="hand_jacobian"):
+        sim.snapshot()
 
 
 def test_settled_snapshot_dimensions_are_the_papers(settled):
