@@ -144,6 +144,20 @@ def _coupled_jacobian(
     return out, finite
 
 
+@numba.njit(cache=True, nogil=True)
+def _geom_quats(xquat: np.ndarray, bodies: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """World orientation ``xquat[bodies[i]] * local[i]`` of each geom (Hamilton product, wxyz). Shape (k, 4)."""
+    out = np.empty((bodies.shape[0], 4))
+    for i in range(bodies.shape[0]):
+        a = xquat[bodies[i]]
+        b = local[i]
+        out[i, 0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+        out[i, 1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+        out[i, 2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+        out[i, 3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+    return out
+
+
 class TalonSim:
     """The talon scene in MuJoCo, one coupled degree of freedom, one block.
 
@@ -209,7 +223,8 @@ class TalonSim:
         self._reader = PadContactReader(self.model, self.ids.pads, self.ids.block_geoms, PAD_NAMES)
         self._vis_geoms = np.flatnonzero(self.model.geom_rgba[:, 3] > 0.0)
         self._cache_model_constants()
-        self._pose_views_of: mujoco.MjData | None = None  # the MjData of the geom_poses views
+        self._vis_bodies = np.asarray(self.model.geom_bodyid[self._vis_geoms], dtype=np.int64)
+        self._vis_quats = np.array(self.model.geom_quat[self._vis_geoms], dtype=float)  # in the body, wxyz
         lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
         self._ctrl_range = (float(lo), float(hi)) if self.model.actuator_ctrllimited[self.ids.actuator] else None
         self.reset()
@@ -706,20 +721,10 @@ class TalonSim:
         return out
 
     def geom_poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """World poses of the :meth:`geometry` geoms now: positions (k, 3) [m], quats wxyz (k, 4)."""
-        if self._pose_views_of is not self.data:
-            self._pose_views()
-        for quat, mat in self._quat_mat_views:
-            mujoco.mju_mat2Quat(quat, mat)
-        return self.data.geom_xpos[self._vis_geoms], self._quat_buffer.copy()
+        """World poses of the :meth:`geometry` geoms now: positions (k, 3) [m], quats wxyz (k, 4).
 
-    def _pose_views(self) -> None:
-        """Pair each drawn geom's row of ``geom_xmat`` with its row of a quaternion buffer.
-
-        The rows are views into ``self.data``'s memory (which MuJoCo never reallocates), made
-        once rather than at every :meth:`geom_poses`.
+        A geom's orientation is its body's (``xquat``) times its constant one in the body
+        (``geom_quat``), the product MuJoCo turns into ``geom_xmat``; one compiled call.
         """
-        xmat = self.data.geom_xmat
-        self._quat_buffer = np.empty((len(self._vis_geoms), 4))
-        self._quat_mat_views = [(self._quat_buffer[r], xmat[g]) for r, g in enumerate(self._vis_geoms.tolist())]
-        self._pose_views_of = self.data
+        d = self.data
+        return d.geom_xpos[self._vis_geoms], _geom_quats(d.xquat, self._vis_bodies, self._vis_quats)

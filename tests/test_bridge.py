@@ -539,5 +539,8 @@ def test_geometry_and_poses_are_consistent(settled):
     pads = [g for g in geoms if g["pad"] is not None]
     assert [g["name"] for g in pads] == list(PAD_NAMES)
     assert all(g["type"] == "box" for g in pads)
+    mat = np.zeros(9)
     for row, g in enumerate(geoms):
         np.testing.assert_allclose(pos[row], settled.data.geom_xpos[g["geom_id"]])
+        mujoco.mju_quat2Mat(mat, quat[row])
+        np.testing.assert_allclose(mat, settled.data.geom_xmat[g["geom_id"]], atol=1e-12)
