@@ -33,6 +33,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
+import numba
 import numpy as np
 
 from .errors import OutputError
@@ -211,6 +212,67 @@ def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
 
 def _entity_name(text: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in str(text)) or "unnamed"
+
+
+@numba.njit(cache=True, nogil=True)
+def _buffer_step(
+    i, step, t, frame, setpoint, disp, gpos, gquat, body_ref, block, wrench, joints, pads, cpos, cforce,
+    touching, last, b_step, b_t, b_frame, b_setpoint, b_disp, b_body_pos, b_body_quat, b_block, b_wrench,
+    b_joints, b_in_contact, b_cpos, b_cforce, b_state,
+):  # fmt: skip
+    """Write one control step into row ``i`` of the step buffers (see :meth:`Recorder.write`).
+
+    The pads that touch get ``touching`` (their state at the last analysed step, "in contact, no
+    PGR state" if they had none), the others ``last``; rows of pads not in contact keep old values
+    that ``b_in_contact`` masks.
+    """
+    b_step[i] = step
+    b_t[i] = t
+    b_frame[i] = frame
+    b_setpoint[i] = setpoint
+    b_disp[i] = disp
+    for b in range(body_ref.shape[0]):
+        g = body_ref[b]
+        for j in range(3):
+            b_body_pos[i, b, j] = gpos[g, j]
+        for j in range(4):
+            b_body_quat[i, b, j] = gquat[g, j]
+    for j in range(3):
+        b_block[i, j] = block[j]
+        b_joints[i, j] = joints[j]
+    for j in range(6):
+        b_wrench[i, j] = wrench[j]
+    for p in range(b_in_contact.shape[1]):
+        b_in_contact[i, p] = False
+        b_state[i, p] = last[p]
+    for r in range(pads.shape[0]):
+        p = pads[r]
+        b_in_contact[i, p] = True
+        b_state[i, p] = touching[p]
+        for j in range(3):
+            b_cpos[i, p, j] = cpos[r, j]
+            b_cforce[i, p, j] = cforce[r, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _buffer_sample(
+    j, step, t, cr, pcr, pgr, fn, dist, state, star, none, unknown, s_step, s_t, s_meas, s_fn, s_d, s_state, s_star,
+    touching,
+):  # fmt: skip
+    """Write one analysed step into row ``j`` of the sample buffers; ``touching`` gets each pad's
+    code when it touches (its state, ``unknown`` for a pad not in contact now)."""
+    s_step[j] = step
+    s_t[j] = t
+    s_meas[j, 0] = cr
+    s_meas[j, 1] = pcr
+    s_meas[j, 2] = pgr
+    for p in range(fn.shape[0]):
+        s_fn[j, p] = fn[p]
+        s_d[j, p] = dist[p]
+        s_state[j, p] = np.nan if state[p] == none else state[p]
+        touching[p] = unknown if state[p] == none else state[p]
+        for c in range(3):
+            s_star[j, p, c] = star[p, c]
 
 
 class Recorder:
@@ -414,57 +476,35 @@ class Recorder:
         if self._closed:
             raise RuntimeError("Recorder is closed")
         i = self._n
-        self._step[i] = r.step
-        self._t[i] = r.t
         if not self._relative_logged:
             self._log_relative_poses(np.asarray(r.geom_positions, float), np.asarray(r.geom_quats_wxyz, float))
-        np.take(r.geom_positions, self._body_ref, axis=0, out=self._body_pos[i])
-        np.take(r.geom_quats_wxyz, self._body_ref, axis=0, out=self._body_quat[i])
-        self._block[i] = r.block_position
-        self._wrench[i] = r.disturbance
-        self._joints[i] = r.joint_angles
-        self._setpoint[i] = r.grip_setpoint
-        self._disp[i] = r.displacement
-        self._frame[i] = r.step % self.frame_every == 0
-        inc = self._in_contact[i]
-        pads = r.contact_pads
-        k = len(pads)
-        if k == inc.shape[0]:  # every pad touches (pads come in index order): plain row copies
-            inc[:] = True
-            self._cpos[i] = r.contact_positions
-            self._cforce[i] = r.contact_forces
-        else:
-            inc[:] = False
-            if k:
-                inc[pads] = True
-                self._cpos[i, pads] = r.contact_positions
-                self._cforce[i, pads] = r.contact_forces
         sample = r.sample
-        if sample is not None:
+        if sample is not None:  # first: the step's pads take the states of this analysis
             self._add_sample(sample)
-            self._set_last_state(sample.pad_state)
             if r.grip is not None:
                 self._add_grip(r)
-        if k == inc.shape[0]:
-            self._state[i] = self._touching_state
-        else:
-            self._state[i] = np.where(inc, self._touching_state, self._last_state)
+        _buffer_step(
+            i, r.step, r.t, r.step % self.frame_every == 0, r.grip_setpoint, r.displacement, r.geom_positions,
+            r.geom_quats_wxyz, self._body_ref, r.block_position, r.disturbance, r.joint_angles, r.contact_pads,
+            r.contact_positions, r.contact_forces, self._touching_state, self._last_state, self._step, self._t,
+            self._frame, self._setpoint, self._disp, self._body_pos, self._body_quat, self._block, self._wrench,
+            self._joints, self._in_contact, self._cpos, self._cforce, self._state,
+        )  # fmt: skip
         self._n = i + 1
         self.steps_recorded += 1
         if self._n == self.batch:
             self.flush()
 
     def _add_sample(self, s: MonitorSample) -> None:
+        """Buffer an analysed step; the pads keep its states until the next one."""
         j = self._m
-        self._s_step[j] = s.step
-        self._s_t[j] = s.t
-        self._s_meas[j] = (s.cr, s.pcr, s.pgr)
-        self._s_fn[j] = s.pad_normal_force
-        self._s_d[j] = s.pad_distance
-        st = s.pad_state.astype(float)
-        st[s.pad_state == STATE_NONE] = np.nan
-        self._s_state[j] = st
-        self._s_star[j] = s.pad_force_star
+        touching = np.empty(len(self.pad_names), dtype=np.int8)
+        _buffer_sample(
+            j, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance, s.pad_state, s.pad_force_star,
+            STATE_NONE, STATE_UNKNOWN, self._s_step, self._s_t, self._s_meas, self._s_fn, self._s_d, self._s_state,
+            self._s_star, touching,
+        )  # fmt: skip
+        self._last_state, self._touching_state = s.pad_state, touching
         self._m = j + 1
         self.samples_recorded += 1
 
