@@ -78,7 +78,7 @@ class MonitorSample:
         pad_index: Pad index of each snapshot contact. Shape (k,).
         pgr_states: PGR arg-max state of each snapshot contact ("stick"/"slip"/"detach"),
             empty when PGR has no value.
-        pad_state: Code of each pad (``STATE_*``). Shape (n_pads,).
+        pad_state: Code of each pad (``STATE_*``), read-only. Shape (n_pads,).
         pad_normal_force: Sensed normal force of each pad, NaN when not in contact. Shape
             (n_pads,) [N].
         pad_distance: Distance to the nearest violated constraint (min of d_c, d_f) at the sensed
@@ -156,6 +156,8 @@ class Monitor:
         self._nan_pad = np.full(n, np.nan)
         self._nan_pad3 = np.full((n, 3), np.nan)
         self._all_pads = tuple(range(n))  # the common case: every pad touches, in pad order
+        self._unknown_state = np.full(n, STATE_UNKNOWN, dtype=np.int8)
+        self._unknown_state.flags.writeable = False
         self._state_codes: dict[tuple[str, ...], np.ndarray] = {}  # arg-max states -> pad codes
 
     @property
@@ -181,7 +183,9 @@ class Monitor:
             step: Control step index.
             t: Simulated time [s].
         """
-        pads = np.asarray(pad_index, dtype=np.int64).reshape(-1)
+        pads = pad_index
+        if not (isinstance(pads, np.ndarray) and pads.dtype == np.int64 and pads.ndim == 1):
+            pads = np.asarray(pad_index, dtype=np.int64).reshape(-1)
         nan = float("nan")
         if snap is None or snap.n_contacts == 0:
             self.reset()
@@ -230,8 +234,8 @@ class Monitor:
         if key == self._all_pads:
             pad_fn = fn
             pad_d = self._nan_pad.copy() if d is None else d
-            pad_state = np.full(k, STATE_UNKNOWN, dtype=np.int8) if code is None else code.copy()
-            pad_star = self._nan_pad3.copy() if star is None else np.array(star, dtype=float)
+            pad_state = self._unknown_state if code is None else code  # both read-only
+            pad_star = self._nan_pad3.copy() if star is None else np.asarray(star, dtype=float)
         else:
             pad_fn = self._nan_pad.copy()
             pad_fn[pads] = fn

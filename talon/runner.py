@@ -405,6 +405,8 @@ class _Loop:
         self.active = controller is not None and controller.active
         self.sinks, self.stats, self.stop = sinks, stats, stop
         self.contacts_now = _contact_arrays_source(sim)
+        position = getattr(sim, "block_position", None)  # a TalonSim's; another simulator's block_pose
+        self.block_position = position if position is not None else lambda: np.asarray(sim.block_pose()[0], float)
         self.stopped_early = False
         self.finished = False
         self._wall0 = time.perf_counter()
@@ -480,7 +482,7 @@ class _Loop:
         # The contacts as sensed (ground truth with ideal sensing): the forces the measures see,
         # and the same contacts the snapshot is built from (cached by the simulator per step).
         pads, positions, normals, forces = self.contacts_now()
-        block = np.asarray(sim.block_pose()[0], dtype=float)
+        block = self.block_position()
         d = block - self.held
         disp = math.sqrt(d @ d)
         stats.step(k, t, force, moment, disp)

@@ -33,6 +33,7 @@ points through the palm's pose for models built otherwise.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Literal
 
@@ -282,7 +283,7 @@ class TalonSim:
             self._steps += 1
             if every:
                 self._sensor.sample(self.pad_contacts())
-        if n and not np.isfinite(d.qpos).all():
+        if n and not math.isfinite(d.qpos @ d.qpos):  # a NaN or an inf anywhere (or a diverged |qpos|)
             raise SimulationError("qpos", "non-finite", f"must stay finite (diverged at t = {d.time:.3f} s)")
 
     def settle(self, seconds: float = 1.0) -> None:
@@ -326,7 +327,7 @@ class TalonSim:
 
     def set_grip(self, q: float) -> None:
         """Set the thumb joint set-point [rad]; the fingers follow through the coupling."""
-        if not np.isfinite(q):
+        if not math.isfinite(q):
             raise ConfigError("grip", q, "must be a finite angle [rad]")
         if self._ctrl_range is not None and not (self._ctrl_range[0] <= q <= self._ctrl_range[1]):
             lo, hi = self._ctrl_range
@@ -358,6 +359,10 @@ class TalonSim:
         """Block body position (3,) [m] and orientation quaternion wxyz (4,)."""
         b = self.ids.block_body
         return self.data.xpos[b].copy(), self.data.xquat[b].copy()
+
+    def block_position(self) -> np.ndarray:
+        """Block body position, the first of :meth:`block_pose`. Shape (3,) [m]."""
+        return self.data.xpos[self.ids.block_body].copy()
 
     def block_com(self) -> np.ndarray:
         """Block centre of mass, the snapshot's reference point. Shape (3,) [m]."""

@@ -254,7 +254,7 @@ class RunStats:
     def pad_forces(self, forces: np.ndarray) -> None:
         """Account for one step's sensed pad forces. Shape (k, 3) [N]."""
         if forces.shape[0]:
-            self.peak_pad_force = max(self.peak_pad_force, float(np.sqrt((forces * forces).sum(axis=1).max())))
+            self.peak_pad_force = max(self.peak_pad_force, math.sqrt(np.einsum("ij,ij->i", forces, forces).max()))
 
     def grip_event(self, ev: dict[str, Any], step: int, force: float, moment: float, disp: float) -> dict[str, Any]:
         """A grip controller's event (``grip_hold`` / ``grip_resume``, with its ``reason``) as a
