@@ -393,6 +393,11 @@ class TalonSim:
                 self._isotropic_springs = np.stack([k, k], axis=1)
         self._jacp = np.zeros((len(ids.pads), 3, m.nv))  # mj_jac's output, one (3, nv) block per pad
         self._jacobian_chain = self._find_jacobian_chain()
+        self._linear_couplings = all(not np.any(c[2:]) for _, _, c in self._thumb_couplings)
+        self._coupling_cache: tuple[bytes, np.ndarray, float] | None = None
+        self._isotropic_springs_readonly = None if self._isotropic_springs is None else self._isotropic_springs.copy()
+        if self._isotropic_springs_readonly is not None:
+            self._isotropic_springs_readonly.flags.writeable = False
         self._readonly: dict[Any, np.ndarray] = {}  # constant read-only arrays of the snapshot, by key
         self._joint_qpos = np.array(ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
 
@@ -500,6 +505,19 @@ class TalonSim:
         k_n = np.einsum("ki,kij,kj->k", normals, S, normals)
         k_t = 0.5 * (np.trace(S, axis1=1, axis2=2) - k_n)
         return np.stack([k_t, k_n], axis=1)
+
+    def _coupling(self) -> tuple[np.ndarray, float]:
+        """:meth:`coupling_column` (read-only) and :meth:`servo_stiffness`; kept while the couplings
+        are linear (``C`` does not depend on the angle) and the same equalities are active."""
+        if not self._linear_couplings:
+            C = self.coupling_column()
+            return C, self._servo_stiffness(C)
+        key = self.data.eq_active.tobytes()
+        if self._coupling_cache is None or self._coupling_cache[0] != key:
+            C = self.coupling_column()
+            C.flags.writeable = False
+            self._coupling_cache = (key, C, self._servo_stiffness(C))
+        return self._coupling_cache[1], self._coupling_cache[2]
 
     def coupling_column(self) -> np.ndarray:
         """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
@@ -644,17 +662,21 @@ class TalonSim:
         """
         contacts = self.sensed_contact_arrays()
         n = len(contacts)
-        if self.pad_stiffness is None and self._pad_springs is not None:
+        if self.pad_stiffness is None and self._isotropic_springs is not None and n == len(self.ids.pads):
+            k = self._isotropic_springs_readonly  # every pad touches (increasing, unique: in pad order)
+        elif self.pad_stiffness is None and self._pad_springs is not None:
             k = self.pad_spring_stiffness(contacts.index, contacts.normal)  # (n, 2): the pads' springs
         elif self.pad_stiffness is None:
             k = np.repeat(contacts.stiffness[:, None], 2, axis=1)  # (n, 2): k_t = k_n
         else:
             k = np.full((n, 2), self.pad_stiffness)
         if self.wrench_source == "known":
-            wrench = self.known_wrench()
+            wrench = self.known_wrench()  # finite: set_disturbance checks the disturbance
+            wrench_finite = True
         else:
             wrench = self.estimated_wrench(self.sensed_contacts())
-        C = self.coupling_column()
+            wrench_finite = bool(np.isfinite(wrench).all())
+        C, servo = self._coupling()
         jac, jac_finite = self._hand_jacobian(contacts.index, contacts.position, C)
         fields = {
             "positions": contacts.position,
@@ -665,7 +687,7 @@ class TalonSim:
             "stiffness": k,
             "reference_point": self.data.xipos[self.ids.block_body].copy(),
             "hand_jacobian": jac,
-            "joint_stiffness": None if self.rigid_joints else self._joint_stiffness(self._servo_stiffness(C)),
+            "joint_stiffness": None if self.rigid_joints else self._joint_stiffness(servo),
             "wrench": wrench,
             "friction_model": self._friction_model,
             # MuJoCo's pyramid for condim 3 has 4 sides.
@@ -674,7 +696,7 @@ class TalonSim:
         Rq = fields["joint_stiffness"]
         if (
             _TRUSTED_SNAPSHOT is None
-            or not (contacts.checked and jac_finite and np.isfinite(wrench).all())
+            or not (contacts.checked and jac_finite and wrench_finite)
             or (Rq is not None and not Rq[0, 0] > 0.0)
         ):
             return GraspSnapshot(**fields)
