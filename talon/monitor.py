@@ -148,6 +148,9 @@ class Monitor:
         self._cr, self._pcr, self._pgr = measures
         self._prev_pads: tuple[int, ...] | None = None
         self._prev_states: tuple[str, ...] | None = None
+        self.previous_pgr: Any = None
+        """The last analysed step's PGR result and its pads (``(pads, result)``), ``None`` after
+        a step without contact or a :meth:`reset`: what a warm start of the next call can reuse."""
         self.n_analysed = 0
         self.n_warm = 0
         self.analysis_time = 0.0
@@ -173,6 +176,7 @@ class Monitor:
         """Forget the warm start (e.g. after a simulator reset)."""
         self._prev_pads = None
         self._prev_states = None
+        self.previous_pgr = None
 
     def analyse(self, snap: Any, pad_index: Sequence[int], *, step: int, t: float) -> MonitorSample:
         """Evaluate the three measures on one snapshot.
@@ -223,6 +227,7 @@ class Monitor:
         valued = pgr.value is not None
         states = tuple(pgr.states) if valued and pgr.states else ()
         self._prev_pads, self._prev_states = (key, states) if states else (None, None)
+        self.previous_pgr = (key, pgr)
 
         # Per-contact data, then onto the pads: written in place when every pad touches in pad order.
         fn = np.einsum("ij,ij->i", snap.forces, snap.normals)

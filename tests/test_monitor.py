@@ -131,6 +131,15 @@ def test_warm_start_only_with_the_same_pads(paper_snapshot):
     assert mon.n_warm == 2
 
 
+def test_previous_pgr_result_is_kept_until_contact_is_lost(paper_snapshot):
+    """The last PGR result and its pads are at hand for the next call; a step without contact drops them."""
+    mon = Monitor(PADS, measures=_Recording(("stick",) * 6).measures())
+    s = mon.analyse(paper_snapshot, range(6), step=0, t=0.0)
+    assert mon.previous_pgr[0] == tuple(range(6)) and mon.previous_pgr[1] is s.pgr_result
+    mon.analyse(None, [], step=1, t=0.001)
+    assert mon.previous_pgr is None
+
+
 def test_not_immobilised_and_no_contact_give_nan_with_a_reason(paper_snapshot):
     """PGR without a value: NaN measures, pads in contact marked 'unknown', no warm start kept."""
     fake = _Recording((), value=None)
