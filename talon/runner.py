@@ -218,6 +218,9 @@ def run_scenario(
     monitor = Monitor(sim.pad_names, analysis_every=period_steps(sc.analysis_period, plan.dt), measures=measures)
     if measures is None:
         _compile_kernels(progress)
+    warm_up = getattr(sim, "warm_up", None)  # the simulator's own compiled readouts
+    if warm_up is not None:
+        warm_up()
     if batch is None:
         batch = max(1, int(round((SPAWN_FLUSH_PERIOD if spawn else RRD_FLUSH_PERIOD) / plan.dt)))
     if frame_period is not None and not (math.isfinite(frame_period) and frame_period > 0):

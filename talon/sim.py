@@ -286,6 +286,13 @@ class TalonSim:
         if n and not math.isfinite(d.qpos @ d.qpos):  # a NaN or an inf anywhere (or a diverged |qpos|)
             raise SimulationError("qpos", "non-finite", f"must stay finite (diverged at t = {d.time:.3f} s)")
 
+    def warm_up(self) -> None:
+        """Load the compiled readouts (contacts, snapshot, geom poses) from numba's cache now, by
+        using them once on the current state (which they leave unchanged): the first call in a
+        process takes 0.1-0.5 s, which a timed loop should not pay at its first step."""
+        self.snapshot()
+        self.geom_poses()
+
     def settle(self, seconds: float = 1.0) -> None:
         """Hold the grip set-point for ``seconds`` so that the grasp comes to rest.
 

@@ -253,8 +253,8 @@ class RunStats:
 
     def pad_forces(self, forces: np.ndarray) -> None:
         """Account for one step's sensed pad forces. Shape (k, 3) [N]."""
-        if forces.shape[0]:
-            self.peak_pad_force = max(self.peak_pad_force, math.sqrt(np.einsum("ij,ij->i", forces, forces).max()))
+        if forces.shape[0]:  # a few pads: plain floats cost less than numpy calls
+            self.peak_pad_force = max(self.peak_pad_force, *(math.hypot(*f) for f in forces.tolist()))
 
     def grip_event(self, ev: dict[str, Any], step: int, force: float, moment: float, disp: float) -> dict[str, Any]:
         """A grip controller's event (``grip_hold`` / ``grip_resume``, with its ``reason``) as a
