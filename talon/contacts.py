@@ -107,8 +107,9 @@ class PadContactArrays:
         points: MuJoCo contact points aggregated. Shape (k,) int.
         penetration: Normal-force-weighted penetration depths. Shape (k,) [m].
         checked: True when the reader checked that every value is finite and every friction and
-            stiffness is > 0 (what a :class:`robustness.GraspSnapshot` requires of them); the
-            arrays are then read-only views of one table.
+            stiffness is > 0 (what a :class:`robustness.GraspSnapshot` requires of them).
+
+    The arrays are read-only and C-contiguous.
     """
 
     index: np.ndarray
@@ -127,8 +128,15 @@ class PadContactArrays:
     @classmethod
     def empty(cls) -> PadContactArrays:
         """No active pad."""
-        z, z3 = np.zeros(0), np.zeros((0, 3))
-        return cls(np.zeros(0, dtype=np.int64), z3, z3, z3, z, z, np.zeros(0, dtype=np.int64), z)
+        return cls._readonly(np.zeros(0, dtype=np.int64), *(np.zeros((0, 3)) for _ in range(3)),
+                             np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0))  # fmt: skip
+
+    @classmethod
+    def _readonly(cls, *fields: np.ndarray) -> PadContactArrays:
+        """Made of these arrays, made read-only (as the reader's: compiled consumers see one type)."""
+        for a in fields:
+            a.flags.writeable = False
+        return cls(*fields)
 
     @classmethod
     def stack(cls, contacts: Sequence[PadContact]) -> PadContactArrays:
@@ -141,26 +149,16 @@ class PadContactArrays:
         def column(name: str, dtype: type) -> np.ndarray:
             return np.array([getattr(c, name) for c in contacts], dtype=dtype).reshape(k)
 
-        return cls(
-            index=column("index", np.int64),
-            position=rows("position"),
-            normal=rows("normal"),
-            force=rows("force"),
-            friction=column("friction", float),
-            stiffness=column("stiffness", float),
-            points=column("points", np.int64),
-            penetration=column("penetration", float),
+        return cls._readonly(
+            column("index", np.int64),
+            rows("position"),
+            rows("normal"),
+            rows("force"),
+            column("friction", float),
+            column("stiffness", float),
+            column("points", np.int64),
+            column("penetration", float),
         )
-
-
-# Columns of the float table the aggregation kernel fills, one row per active pad.
-_POSITION = slice(0, 3)  # normal-force-weighted centroid [m]
-_NORMAL = slice(3, 6)  # unit normal into the object [-]
-_FORCE = slice(6, 9)  # force on the object [N]
-_FRICTION = 9  # the pad's last point's sliding friction [-]
-_STIFFNESS = 10  # sum of K I / R over the points [N/m]
-_PENETRATION = 11  # normal-force-weighted penetration [m]
-_COLUMNS = 12
 
 
 @numba.njit(cache=True, nogil=True)
@@ -179,7 +177,7 @@ def _aggregate(
     n_pads: int,
     local: np.ndarray,
     min_normal_force: float,
-) -> tuple[np.ndarray, np.ndarray, int, bool]:
+) -> tuple:
     """Aggregate MuJoCo's contact points into one row per active pad (see the module docstring).
 
     ``role[g]`` is 0 for a geom that is neither a pad nor the object, ``1 + p`` for pad ``p``,
@@ -188,9 +186,9 @@ def _aggregate(
     ``efc_force`` rows (elliptic cones; a frictionless point has its normal row only).
 
     Returns:
-        ``(table, ints, k, valid)``: ``table[:k]`` the columns ``_POSITION`` ... ``_PENETRATION``,
-        ``ints[:k]`` the pad index and the number of points of each active pad (increasing pad
-        index), ``valid`` whether every value is finite and every friction and stiffness > 0.
+        The :class:`PadContactArrays` fields of the active pads (increasing pad index: index,
+        position, normal, force, friction, stiffness, points, penetration), then whether every
+        value is finite and every friction and stiffness > 0.
     """
     acc = np.zeros((n_pads, 12))  # force (3), fn * position (3), fn * dist, fn * normal (3), fn, K I / R
     count = np.zeros(n_pads, dtype=np.int64)
@@ -229,31 +227,40 @@ def _aggregate(
         a[11] += efc_kbip[adr, 0] * efc_kbip[adr, 2] / efc_r[adr]  # see normal_stiffness
         count[p] += 1
         mu[p] = friction[i, 0]
-    table = np.empty((n_pads, _COLUMNS))
-    ints = np.empty((n_pads, 2), dtype=np.int64)
     k = 0
+    for p in range(n_pads):
+        if count[p] > 0 and acc[p, 10] > min_normal_force:
+            k += 1
+    # One C-contiguous array per field, whatever k (the compiled consumers see the same types).
+    index = np.empty(k, dtype=np.int64)
+    points = np.empty(k, dtype=np.int64)
+    position = np.empty((k, 3))
+    normal = np.empty((k, 3))
+    force = np.empty((k, 3))
+    mu_out = np.empty(k)
+    stiffness = np.empty(k)
+    penetration = np.empty(k)
+    r = 0
     valid = True
     for p in range(n_pads):
         a = acc[p]
         fn = a[10]
         if count[p] == 0 or not fn > min_normal_force:
             continue
-        row = table[k]
         nn = np.sqrt(a[7] * a[7] + a[8] * a[8] + a[9] * a[9])
         for j in range(3):
-            row[j] = a[3 + j] / fn
-            row[3 + j] = a[7 + j] / nn
-            row[6 + j] = a[j]
-        row[_FRICTION] = mu[p]
-        row[_STIFFNESS] = a[11]
-        row[_PENETRATION] = -a[6] / fn  # penetration = -dist
-        for j in range(_COLUMNS):
-            valid = valid and np.isfinite(row[j])
-        valid = valid and row[_FRICTION] > 0.0 and row[_STIFFNESS] > 0.0
-        ints[k, 0] = p
-        ints[k, 1] = count[p]
-        k += 1
-    return table, ints, k, valid
+            position[r, j] = a[3 + j] / fn
+            normal[r, j] = a[7 + j] / nn
+            force[r, j] = a[j]
+            valid = valid and np.isfinite(position[r, j]) and np.isfinite(normal[r, j]) and np.isfinite(force[r, j])
+        mu_out[r] = mu[p]
+        stiffness[r] = a[11]
+        penetration[r] = -a[6] / fn  # penetration = -dist
+        valid = valid and np.isfinite(penetration[r]) and mu[p] > 0.0 and a[11] > 0.0 and np.isfinite(a[11])
+        index[r] = p
+        points[r] = count[p]
+        r += 1
+    return index, position, normal, force, mu_out, stiffness, points, penetration, valid
 
 
 class PadContactReader:
@@ -339,7 +346,7 @@ class PadContactReader:
             return self._empty
         con = data.contact
         local = self._no_local if self._elliptic else self._contact_forces(data)
-        table, ints, k, checked = _aggregate(
+        *fields, checked = _aggregate(
             con.geom,
             con.efc_address,
             con.dim,
@@ -355,22 +362,11 @@ class PadContactReader:
             local,
             self.min_normal_force,
         )
-        if k == 0:
+        if fields[0].shape[0] == 0:
             return self._empty
-        table.flags.writeable = False  # views of a read-only array are read-only
-        ints.flags.writeable = False
-        table, ints = table[:k], ints[:k]
-        return PadContactArrays(
-            ints[:, 0],
-            table[:, _POSITION],
-            table[:, _NORMAL],
-            table[:, _FORCE],
-            table[:, _FRICTION],
-            table[:, _STIFFNESS],
-            ints[:, 1],
-            table[:, _PENETRATION],
-            checked,
-        )
+        for a in fields:
+            a.flags.writeable = False
+        return PadContactArrays(*fields, checked)
 
     def _contact_forces(self, data: mujoco.MjData) -> np.ndarray:
         """Contact-frame forces [normal, t1, t2] of every point from ``mj_contactForce``. Shape (ncon, 3) [N]."""

@@ -254,27 +254,6 @@ def _buffer_step(
             b_cforce[i, p, j] = cforce[r, j]
 
 
-@numba.njit(cache=True, nogil=True)
-def _buffer_sample(
-    j, step, t, cr, pcr, pgr, fn, dist, state, star, none, unknown, s_step, s_t, s_meas, s_fn, s_d, s_state, s_star,
-    touching,
-):  # fmt: skip
-    """Write one analysed step into row ``j`` of the sample buffers; ``touching`` gets each pad's
-    code when it touches (its state, ``unknown`` for a pad not in contact now)."""
-    s_step[j] = step
-    s_t[j] = t
-    s_meas[j, 0] = cr
-    s_meas[j, 1] = pcr
-    s_meas[j, 2] = pgr
-    for p in range(fn.shape[0]):
-        s_fn[j, p] = fn[p]
-        s_d[j, p] = dist[p]
-        s_state[j, p] = np.nan if state[p] == none else state[p]
-        touching[p] = unknown if state[p] == none else state[p]
-        for c in range(3):
-            s_star[j, p, c] = star[p, c]
-
-
 class Recorder:
     """Buffers a run's state step by step and writes it to an ``.rrd`` file (and a viewer).
 
@@ -356,6 +335,8 @@ class Recorder:
         self.steps_recorded = 0
         self.samples_recorded = 0
         self._grip_m = 1  # internal-force coordinates buffered per grip update (widened as needed)
+        self._last_state = np.empty(len(self.pad_names), dtype=np.int8)  # see _set_last_state
+        self._touching_state = np.empty(len(self.pad_names), dtype=np.int8)
         self._alloc()
         self._log_static(properties or {}, gravity)
 
@@ -402,8 +383,10 @@ class Recorder:
         "in contact, no PGR state" (blue), not "not in contact" (grey): ``_touching_state`` is
         the code of each pad when it touches, worked out once per analysed step.
         """
-        self._last_state = state
-        self._touching_state = np.where(state == STATE_NONE, STATE_UNKNOWN, state).astype(np.int8)
+        # Copied into the recorder's own arrays: the compiled step writer always sees the same types.
+        self._last_state[:] = state
+        self._touching_state[:] = state
+        self._touching_state[self._last_state == STATE_NONE] = STATE_UNKNOWN
 
     def _log_static(self, properties: dict[str, Any], gravity: Sequence[float] | None) -> None:
         rr, rec = self._rr, self.rec
@@ -498,13 +481,16 @@ class Recorder:
     def _add_sample(self, s: MonitorSample) -> None:
         """Buffer an analysed step; the pads keep its states until the next one."""
         j = self._m
-        touching = np.empty(len(self.pad_names), dtype=np.int8)
-        _buffer_sample(
-            j, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance, s.pad_state, s.pad_force_star,
-            STATE_NONE, STATE_UNKNOWN, self._s_step, self._s_t, self._s_meas, self._s_fn, self._s_d, self._s_state,
-            self._s_star, touching,
-        )  # fmt: skip
-        self._last_state, self._touching_state = s.pad_state, touching
+        self._s_step[j] = s.step
+        self._s_t[j] = s.t
+        self._s_meas[j] = (s.cr, s.pcr, s.pgr)
+        self._s_fn[j] = s.pad_normal_force
+        self._s_d[j] = s.pad_distance
+        st = self._s_state[j]
+        st[:] = s.pad_state
+        st[s.pad_state == STATE_NONE] = np.nan
+        self._s_star[j] = s.pad_force_star
+        self._set_last_state(s.pad_state)
         self._m = j + 1
         self.samples_recorded += 1
 
@@ -656,7 +642,7 @@ class Recorder:
                     )
         # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
         # hand them over and start new buffers rather than overwrite them.
-        last_state = self._last_state
+        last_state = self._last_state.copy()
         self._alloc()
         self._set_last_state(last_state)
 
