@@ -156,6 +156,7 @@ class Monitor:
         self.analysis_time = 0.0
         n = len(self.pad_names)
         self._none_state = np.full(n, STATE_NONE, dtype=np.int8)
+        self._none_state.flags.writeable = False  # the pad codes of a sample are read-only, whatever the case
         self._nan_pad = np.full(n, np.nan)
         self._nan_pad3 = np.full((n, 3), np.nan)
         self._all_pads = tuple(range(n))  # the common case: every pad touches, in pad order
@@ -201,7 +202,7 @@ class Monitor:
                 nan,
                 pads,
                 (),
-                self._none_state.copy(),
+                self._none_state,
                 self._nan_pad.copy(),
                 self._nan_pad.copy(),
                 self._nan_pad3.copy(),
@@ -240,7 +241,7 @@ class Monitor:
             pad_fn = fn
             pad_d = self._nan_pad.copy() if d is None else d
             pad_state = self._unknown_state if code is None else code  # both read-only
-            pad_star = self._nan_pad3.copy() if star is None else np.asarray(star, dtype=float)
+            pad_star = self._nan_pad3.copy() if star is None else np.array(star, dtype=float)
         else:
             pad_fn = self._nan_pad.copy()
             pad_fn[pads] = fn
@@ -249,6 +250,7 @@ class Monitor:
                 pad_d[pads] = d
             pad_state = self._none_state.copy()
             pad_state[pads] = STATE_UNKNOWN if code is None else code
+            pad_state.flags.writeable = False
             pad_star = self._nan_pad3.copy()
             if star is not None:
                 pad_star[pads] = star

@@ -254,6 +254,28 @@ def _buffer_step(
             b_cforce[i, p, j] = cforce[r, j]
 
 
+@numba.njit(cache=True, nogil=True)
+def _buffer_sample(
+    j, step, t, cr, pcr, pgr, fn, dist, state, star, none, unknown, s_step, s_t, s_meas, s_fn, s_d, s_state, s_star,
+    last, touching,
+):  # fmt: skip
+    """Write one analysed step into row ``j`` of the sample buffers; ``last`` gets the pads' codes
+    and ``touching`` each pad's code when it touches (``unknown`` for a pad not in contact now)."""
+    s_step[j] = step
+    s_t[j] = t
+    s_meas[j, 0] = cr
+    s_meas[j, 1] = pcr
+    s_meas[j, 2] = pgr
+    for p in range(fn.shape[0]):
+        s_fn[j, p] = fn[p]
+        s_d[j, p] = dist[p]
+        s_state[j, p] = np.nan if state[p] == none else state[p]
+        last[p] = state[p]
+        touching[p] = unknown if state[p] == none else state[p]
+        for c in range(3):
+            s_star[j, p, c] = star[p, c]
+
+
 class Recorder:
     """Buffers a run's state step by step and writes it to an ``.rrd`` file (and a viewer).
 
@@ -338,6 +360,7 @@ class Recorder:
         self._last_state = np.empty(len(self.pad_names), dtype=np.int8)  # see _set_last_state
         self._touching_state = np.empty(len(self.pad_names), dtype=np.int8)
         self._alloc()
+        self._warm_up()
         self._log_static(properties or {}, gravity)
 
     # ----------------------------------------------------------------- buffers
@@ -375,6 +398,35 @@ class Recorder:
         self._g_y = np.full((B, 2, self._grip_m), np.nan)
         self._g_sp = np.zeros(B)
         self._set_last_state(np.full(P, STATE_UNKNOWN, dtype=np.int8))
+
+    def _warm_up(self) -> None:
+        """Load the compiled buffer writers from numba's cache before the first step (the first
+        call in a process takes tens of milliseconds, which a timed loop should not pay): one call
+        each on a dummy step of the types the run loop gives, written to row 0 (overwritten by the
+        first step) with the pads' states restored after."""
+        P, g = len(self.pad_names), max(len(self.geometry), 1)
+
+        def readonly(a: np.ndarray) -> np.ndarray:
+            a.flags.writeable = False
+            return a
+
+        pads = readonly(np.arange(P, dtype=np.int64))
+        cpos = readonly(np.zeros((P, 3)))
+        body_ref = np.minimum(self._body_ref, g - 1)
+        state = readonly(np.full(P, STATE_UNKNOWN, dtype=np.int8))
+        last = self._last_state.copy()
+        _buffer_sample(
+            0, 0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)), STATE_NONE, STATE_UNKNOWN,
+            self._s_step, self._s_t, self._s_meas, self._s_fn, self._s_d, self._s_state, self._s_star,
+            self._last_state, self._touching_state,
+        )  # fmt: skip
+        _buffer_step(
+            0, 0, 0.0, True, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), body_ref, np.zeros(3), np.zeros(6),
+            np.zeros(3), pads, cpos, cpos, self._touching_state, self._last_state, self._step, self._t, self._frame,
+            self._setpoint, self._disp, self._body_pos, self._body_quat, self._block, self._wrench, self._joints,
+            self._in_contact, self._cpos, self._cforce, self._state,
+        )  # fmt: skip
+        self._set_last_state(last)
 
     def _set_last_state(self, state: np.ndarray) -> None:
         """The pads' codes at the last analysed step, kept until the next one. Shape (P,).
@@ -479,18 +531,14 @@ class Recorder:
             self.flush()
 
     def _add_sample(self, s: MonitorSample) -> None:
-        """Buffer an analysed step; the pads keep its states until the next one."""
+        """Buffer an analysed step; the pads keep its states until the next one (one compiled call:
+        the monitor's per-pad arrays have one type each)."""
         j = self._m
-        self._s_step[j] = s.step
-        self._s_t[j] = s.t
-        self._s_meas[j] = (s.cr, s.pcr, s.pgr)
-        self._s_fn[j] = s.pad_normal_force
-        self._s_d[j] = s.pad_distance
-        st = self._s_state[j]
-        st[:] = s.pad_state
-        st[s.pad_state == STATE_NONE] = np.nan
-        self._s_star[j] = s.pad_force_star
-        self._set_last_state(s.pad_state)
+        _buffer_sample(
+            j, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance, s.pad_state, s.pad_force_star,
+            STATE_NONE, STATE_UNKNOWN, self._s_step, self._s_t, self._s_meas, self._s_fn, self._s_d, self._s_state,
+            self._s_star, self._last_state, self._touching_state,
+        )  # fmt: skip
         self._m = j + 1
         self.samples_recorded += 1
 
