@@ -412,6 +412,7 @@ class _Loop:
         self.block_position = position if position is not None else lambda: np.asarray(sim.block_pose()[0], float)
         self.stopped_early = False
         self.finished = False
+        self._max_force_seen: Any = None
         self._wall0 = time.perf_counter()
         self._wall1: float | None = None
         # The profiles as Python floats (the same values, cheaper per step than numpy scalars).
@@ -496,8 +497,9 @@ class _Loop:
             snap = sim.snapshot() if pads.shape[0] else None
             sample = self.monitor.analyse(snap, _snapshot_pads(snap, pads), step=k, t=t)
             events = stats.sample(sample, force, moment, disp)
-            if snap is not None and snap.max_force is not None:
+            if snap is not None and snap.max_force is not None and snap.max_force is not self._max_force_seen:
                 stats.max_force = float(np.max(snap.max_force))
+                self._max_force_seen = snap.max_force  # the simulator's constant array: once per run
             # The one place the grip set-point is decided: it applies from the next step on.
             if self.controller is not None and (self.active or self.observe_grip or final or lost):
                 c = self.controller
