@@ -78,7 +78,7 @@ class MonitorSample:
         pad_index: Pad index of each snapshot contact. Shape (k,).
         pgr_states: PGR arg-max state of each snapshot contact ("stick"/"slip"/"detach"),
             empty when PGR has no value.
-        pad_state: Code of each pad (``STATE_*``). Shape (n_pads,).
+        pad_state: Code of each pad (``STATE_*``), read-only. Shape (n_pads,).
         pad_normal_force: Sensed normal force of each pad, NaN when not in contact. Shape
             (n_pads,) [N].
         pad_distance: Distance to the nearest violated constraint (min of d_c, d_f) at the sensed
@@ -148,14 +148,20 @@ class Monitor:
         self._cr, self._pcr, self._pgr = measures
         self._prev_pads: tuple[int, ...] | None = None
         self._prev_states: tuple[str, ...] | None = None
+        self.previous_pgr: Any = None
+        """The last analysed step's PGR result and its pads (``(pads, result)``), ``None`` after
+        a step without contact or a :meth:`reset`: what a warm start of the next call can reuse."""
         self.n_analysed = 0
         self.n_warm = 0
         self.analysis_time = 0.0
         n = len(self.pad_names)
         self._none_state = np.full(n, STATE_NONE, dtype=np.int8)
+        self._none_state.flags.writeable = False  # the pad codes of a sample are read-only, whatever the case
         self._nan_pad = np.full(n, np.nan)
         self._nan_pad3 = np.full((n, 3), np.nan)
         self._all_pads = tuple(range(n))  # the common case: every pad touches, in pad order
+        self._unknown_state = np.full(n, STATE_UNKNOWN, dtype=np.int8)
+        self._unknown_state.flags.writeable = False
         self._state_codes: dict[tuple[str, ...], np.ndarray] = {}  # arg-max states -> pad codes
 
     @property
@@ -171,6 +177,7 @@ class Monitor:
         """Forget the warm start (e.g. after a simulator reset)."""
         self._prev_pads = None
         self._prev_states = None
+        self.previous_pgr = None
 
     def analyse(self, snap: Any, pad_index: Sequence[int], *, step: int, t: float) -> MonitorSample:
         """Evaluate the three measures on one snapshot.
@@ -181,7 +188,9 @@ class Monitor:
             step: Control step index.
             t: Simulated time [s].
         """
-        pads = np.asarray(pad_index, dtype=np.int64).reshape(-1)
+        pads = pad_index
+        if not (isinstance(pads, np.ndarray) and pads.dtype == np.int64 and pads.ndim == 1):
+            pads = np.asarray(pad_index, dtype=np.int64).reshape(-1)
         nan = float("nan")
         if snap is None or snap.n_contacts == 0:
             self.reset()
@@ -193,7 +202,7 @@ class Monitor:
                 nan,
                 pads,
                 (),
-                self._none_state.copy(),
+                self._none_state,
                 self._nan_pad.copy(),
                 self._nan_pad.copy(),
                 self._nan_pad3.copy(),
@@ -219,6 +228,7 @@ class Monitor:
         valued = pgr.value is not None
         states = tuple(pgr.states) if valued and pgr.states else ()
         self._prev_pads, self._prev_states = (key, states) if states else (None, None)
+        self.previous_pgr = (key, pgr)
 
         # Per-contact data, then onto the pads: written in place when every pad touches in pad order.
         fn = np.einsum("ij,ij->i", snap.forces, snap.normals)
@@ -230,7 +240,7 @@ class Monitor:
         if key == self._all_pads:
             pad_fn = fn
             pad_d = self._nan_pad.copy() if d is None else d
-            pad_state = np.full(k, STATE_UNKNOWN, dtype=np.int8) if code is None else code.copy()
+            pad_state = self._unknown_state if code is None else code  # both read-only
             pad_star = self._nan_pad3.copy() if star is None else np.array(star, dtype=float)
         else:
             pad_fn = self._nan_pad.copy()
@@ -240,6 +250,7 @@ class Monitor:
                 pad_d[pads] = d
             pad_state = self._none_state.copy()
             pad_state[pads] = STATE_UNKNOWN if code is None else code
+            pad_state.flags.writeable = False
             pad_star = self._nan_pad3.copy()
             if star is not None:
                 pad_star[pads] = star

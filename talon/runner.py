@@ -218,6 +218,9 @@ def run_scenario(
     monitor = Monitor(sim.pad_names, analysis_every=period_steps(sc.analysis_period, plan.dt), measures=measures)
     if measures is None:
         _compile_kernels(progress)
+    warm_up = getattr(sim, "warm_up", None)  # the simulator's own compiled readouts
+    if warm_up is not None:
+        warm_up()
     if batch is None:
         batch = max(1, int(round((SPAWN_FLUSH_PERIOD if spawn else RRD_FLUSH_PERIOD) / plan.dt)))
     if frame_period is not None and not (math.isfinite(frame_period) and frame_period > 0):
@@ -405,8 +408,11 @@ class _Loop:
         self.active = controller is not None and controller.active
         self.sinks, self.stats, self.stop = sinks, stats, stop
         self.contacts_now = _contact_arrays_source(sim)
+        position = getattr(sim, "block_position", None)  # a TalonSim's; another simulator's block_pose
+        self.block_position = position if position is not None else lambda: np.asarray(sim.block_pose()[0], float)
         self.stopped_early = False
         self.finished = False
+        self._max_force_seen: Any = None
         self._wall0 = time.perf_counter()
         self._wall1: float | None = None
         # The profiles as Python floats (the same values, cheaper per step than numpy scalars).
@@ -480,7 +486,7 @@ class _Loop:
         # The contacts as sensed (ground truth with ideal sensing): the forces the measures see,
         # and the same contacts the snapshot is built from (cached by the simulator per step).
         pads, positions, normals, forces = self.contacts_now()
-        block = np.asarray(sim.block_pose()[0], dtype=float)
+        block = self.block_position()
         d = block - self.held
         disp = math.sqrt(d @ d)
         stats.step(k, t, force, moment, disp)
@@ -491,8 +497,9 @@ class _Loop:
             snap = sim.snapshot() if pads.shape[0] else None
             sample = self.monitor.analyse(snap, _snapshot_pads(snap, pads), step=k, t=t)
             events = stats.sample(sample, force, moment, disp)
-            if snap is not None and snap.max_force is not None:
+            if snap is not None and snap.max_force is not None and snap.max_force is not self._max_force_seen:
                 stats.max_force = float(np.max(snap.max_force))
+                self._max_force_seen = snap.max_force  # the simulator's constant array: once per run
             # The one place the grip set-point is decided: it applies from the next step on.
             if self.controller is not None and (self.active or self.observe_grip or final or lost):
                 c = self.controller

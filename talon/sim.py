@@ -33,10 +33,12 @@ points through the palm's pose for models built otherwise.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Literal
 
 import mujoco
+import numba
 import numpy as np
 
 from robustness.snapshot import GraspSnapshot
@@ -87,6 +89,74 @@ _GEOM_TYPES = {
     int(mujoco.mjtGeom.mjGEOM_BOX): "box",
     int(mujoco.mjtGeom.mjGEOM_MESH): "mesh",
 }
+
+
+_TRUSTED_SNAPSHOT = getattr(GraspSnapshot, "_trusted", None)
+"""The engine's constructor of a snapshot from arrays it need not check again (``None`` if the
+engine has none: then every snapshot is validated)."""
+
+
+@numba.njit(cache=True, nogil=True)
+def _coupled_jacobian(
+    pads: np.ndarray,
+    positions: np.ndarray,
+    C: np.ndarray,
+    chain: np.ndarray,
+    dof_joint: np.ndarray,
+    dof_hinge: np.ndarray,
+    xaxis: np.ndarray,
+    xanchor: np.ndarray,
+) -> tuple[np.ndarray, bool]:
+    """``J_q C`` of each contact, from the joints' world axes and anchors (what ``mj_jac`` computes).
+
+    ``chain[p]`` lists the dofs that move pad ``p``'s body and may have ``C != 0`` (padded with
+    -1), each a hinge (``dof_hinge``: velocity ``axis x (point - anchor)``) or a slide (``axis``).
+
+    Returns:
+        ``(J, finite)``: shape (3k, 1) [m/rad], and whether every entry is finite.
+    """
+    k = pads.shape[0]
+    out = np.zeros((3 * k, 1))
+    finite = True
+    for i in range(k):
+        p = pads[i]
+        for c in range(chain.shape[1]):
+            d = chain[p, c]
+            if d < 0:
+                break
+            cd = C[d]
+            if cd == 0.0:
+                continue
+            j = dof_joint[d]
+            ax, ay, az = xaxis[j, 0], xaxis[j, 1], xaxis[j, 2]
+            if dof_hinge[d]:
+                rx = positions[i, 0] - xanchor[j, 0]
+                ry = positions[i, 1] - xanchor[j, 1]
+                rz = positions[i, 2] - xanchor[j, 2]
+                out[3 * i, 0] += cd * (ay * rz - az * ry)
+                out[3 * i + 1, 0] += cd * (az * rx - ax * rz)
+                out[3 * i + 2, 0] += cd * (ax * ry - ay * rx)
+            else:
+                out[3 * i, 0] += cd * ax
+                out[3 * i + 1, 0] += cd * ay
+                out[3 * i + 2, 0] += cd * az
+        for r in range(3):
+            finite = finite and np.isfinite(out[3 * i + r, 0])
+    return out, finite
+
+
+@numba.njit(cache=True, nogil=True)
+def _geom_quats(xquat: np.ndarray, bodies: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """World orientation ``xquat[bodies[i]] * local[i]`` of each geom (Hamilton product, wxyz). Shape (k, 4)."""
+    out = np.empty((bodies.shape[0], 4))
+    for i in range(bodies.shape[0]):
+        a = xquat[bodies[i]]
+        b = local[i]
+        out[i, 0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+        out[i, 1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+        out[i, 2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+        out[i, 3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+    return out
 
 
 class TalonSim:
@@ -154,7 +224,8 @@ class TalonSim:
         self._reader = PadContactReader(self.model, self.ids.pads, self.ids.block_geoms, PAD_NAMES)
         self._vis_geoms = np.flatnonzero(self.model.geom_rgba[:, 3] > 0.0)
         self._cache_model_constants()
-        self._pose_views_of: mujoco.MjData | None = None  # the MjData of the geom_poses views
+        self._vis_bodies = np.asarray(self.model.geom_bodyid[self._vis_geoms], dtype=np.int64)
+        self._vis_quats = np.array(self.model.geom_quat[self._vis_geoms], dtype=float)  # in the body, wxyz
         lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
         self._ctrl_range = (float(lo), float(hi)) if self.model.actuator_ctrllimited[self.ids.actuator] else None
         self.reset()
@@ -212,8 +283,15 @@ class TalonSim:
             self._steps += 1
             if every:
                 self._sensor.sample(self.pad_contacts())
-        if n and not np.isfinite(d.qpos).all():
+        if n and not math.isfinite(d.qpos @ d.qpos):  # a NaN or an inf anywhere (or a diverged |qpos|)
             raise SimulationError("qpos", "non-finite", f"must stay finite (diverged at t = {d.time:.3f} s)")
+
+    def warm_up(self) -> None:
+        """Load the compiled readouts (contacts, snapshot, geom poses) from numba's cache now, by
+        using them once on the current state (which they leave unchanged): the first call in a
+        process takes 0.1-0.5 s, which a timed loop should not pay at its first step."""
+        self.snapshot()
+        self.geom_poses()
 
     def settle(self, seconds: float = 1.0) -> None:
         """Hold the grip set-point for ``seconds`` so that the grasp comes to rest.
@@ -256,7 +334,7 @@ class TalonSim:
 
     def set_grip(self, q: float) -> None:
         """Set the thumb joint set-point [rad]; the fingers follow through the coupling."""
-        if not np.isfinite(q):
+        if not math.isfinite(q):
             raise ConfigError("grip", q, "must be a finite angle [rad]")
         if self._ctrl_range is not None and not (self._ctrl_range[0] <= q <= self._ctrl_range[1]):
             lo, hi = self._ctrl_range
@@ -289,6 +367,10 @@ class TalonSim:
         b = self.ids.block_body
         return self.data.xpos[b].copy(), self.data.xquat[b].copy()
 
+    def block_position(self) -> np.ndarray:
+        """Block body position, the first of :meth:`block_pose`. Shape (3,) [m]."""
+        return self.data.xpos[self.ids.block_body].copy()
+
     def block_com(self) -> np.ndarray:
         """Block centre of mass, the snapshot's reference point. Shape (3,) [m]."""
         return self.data.xipos[self.ids.block_body].copy()
@@ -317,7 +399,41 @@ class TalonSim:
             if np.allclose(self._pad_springs, k[:, None, None] * np.eye(3), rtol=0.0, atol=1e-12 * k.max()):
                 self._isotropic_springs = np.stack([k, k], axis=1)
         self._jacp = np.zeros((len(ids.pads), 3, m.nv))  # mj_jac's output, one (3, nv) block per pad
+        self._jacobian_chain = self._find_jacobian_chain()
+        self._linear_couplings = all(not np.any(c[2:]) for _, _, c in self._thumb_couplings)
+        self._coupling_cache: tuple[bytes, np.ndarray, float] | None = None
+        self._isotropic_springs_readonly = None if self._isotropic_springs is None else self._isotropic_springs.copy()
+        if self._isotropic_springs_readonly is not None:
+            self._isotropic_springs_readonly.flags.writeable = False
+        self._readonly: dict[Any, np.ndarray] = {}  # constant read-only arrays of the snapshot, by key
         self._joint_qpos = np.array(ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
+
+    def _find_jacobian_chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """What :func:`_coupled_jacobian` needs: per pad, the dofs that move its body and may be
+        coupled (the thumb's and those of the joints tied to it), and of each dof its joint and
+        whether it is a hinge; ``None`` when one of them is neither a hinge nor a slide (then
+        ``mj_jac`` computes the Jacobian)."""
+        m = self.model
+        coupled = {int(self.ids.dofs[0])} | {dof for _, dof, _ in self._thumb_couplings}
+        hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
+        chains = []
+        for body in self.ids.pad_bodies:
+            b, dofs = int(body), []
+            while b > 0 and m.body_dofnum[b] == 0:
+                b = int(m.body_parentid[b])
+            d = int(m.body_dofadr[b] + m.body_dofnum[b] - 1) if b > 0 else -1
+            while d >= 0:  # the dofs of the body and of its ancestors, as mj_jac walks them
+                if d in coupled:
+                    dofs.append(d)
+                d = int(m.dof_parentid[d])
+            chains.append(dofs)
+        if any(int(m.jnt_type[m.dof_jntid[d]]) not in (hinge, slide) for dofs in chains for d in dofs):
+            return None
+        table = np.full((len(chains), max(1, max(len(c) for c in chains))), -1, dtype=np.int64)
+        for p, dofs in enumerate(chains):
+            table[p, : len(dofs)] = dofs
+        dof_joint = np.asarray(m.dof_jntid, dtype=np.int64)
+        return table, dof_joint, np.asarray(m.jnt_type[dof_joint] == hinge)
 
     def _find_pad_springs(self) -> np.ndarray | None:
         """Each pad's spring matrix in its body frame, from the slide joints of the pad's body.
@@ -397,6 +513,19 @@ class TalonSim:
         k_t = 0.5 * (np.trace(S, axis1=1, axis2=2) - k_n)
         return np.stack([k_t, k_n], axis=1)
 
+    def _coupling(self) -> tuple[np.ndarray, float]:
+        """:meth:`coupling_column` (read-only) and :meth:`servo_stiffness`; kept while the couplings
+        are linear (``C`` does not depend on the angle) and the same equalities are active."""
+        if not self._linear_couplings:
+            C = self.coupling_column()
+            return C, self._servo_stiffness(C)
+        key = self.data.eq_active.tobytes()
+        if self._coupling_cache is None or self._coupling_cache[0] != key:
+            C = self.coupling_column()
+            C.flags.writeable = False
+            self._coupling_cache = (key, C, self._servo_stiffness(C))
+        return self._coupling_cache[1], self._coupling_cache[2]
+
     def coupling_column(self) -> np.ndarray:
         """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
 
@@ -425,10 +554,22 @@ class TalonSim:
         contacts = self.pad_contacts() if contacts is None else contacts
         pads = [c.index for c in contacts]
         positions = np.array([c.position for c in contacts], dtype=float).reshape(len(contacts), 3)
-        return self._hand_jacobian(pads, positions, self.coupling_column())
+        return self._hand_jacobian(pads, positions, self.coupling_column())[0]
 
-    def _hand_jacobian(self, pads: list[int], positions: np.ndarray, C: np.ndarray) -> np.ndarray:
-        """:meth:`hand_jacobian` of pads ``pads`` at points ``positions`` (k, 3) [m], coupling ``C``."""
+    def _hand_jacobian(self, pads: Any, positions: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
+        """:meth:`hand_jacobian` of pads ``pads`` at points ``positions`` (k, 3) [m], coupling ``C``,
+        and whether it is finite."""
+        chain = self._jacobian_chain
+        if chain is None:
+            J = self._hand_jacobian_mj_jac(pads, positions, C)
+            return J, bool(np.isfinite(J).all())
+        d = self.data
+        return _coupled_jacobian(
+            np.asarray(pads, dtype=np.int64), np.asarray(positions, dtype=float), C, *chain, d.xaxis, d.xanchor
+        )
+
+    def _hand_jacobian_mj_jac(self, pads: Any, positions: np.ndarray, C: np.ndarray) -> np.ndarray:
+        """:meth:`_hand_jacobian` through ``mj_jac``, one call per contact (any joint type)."""
         k = len(pads)
         if k > self._jacp.shape[0]:  # more contacts than pads: only through hand_jacobian(contacts)
             self._jacp = np.zeros((k, 3, self.model.nv))
@@ -518,39 +659,73 @@ class TalonSim:
         return -self.estimated_wrench(self.pad_contacts() if contacts is None else contacts)
 
     def snapshot(self) -> GraspSnapshot:
-        """The grasp at this step, through the sensor model, as a :class:`GraspSnapshot`."""
+        """The grasp at this step, through the sensor model, as a :class:`GraspSnapshot`.
+
+        When the contact reader checked its arrays (ground-truth sensing: finite, friction and
+        stiffness > 0) and the Jacobian is finite, the snapshot is made of them as they are,
+        read-only, without the engine validating them again: every other field comes from the
+        model's constants or the validated disturbance. Otherwise the engine validates it (and
+        names a bad value).
+        """
         contacts = self.sensed_contact_arrays()
         n = len(contacts)
-        if self.pad_stiffness is None and self._pad_springs is not None:
+        if self.pad_stiffness is None and self._isotropic_springs is not None and n == len(self.ids.pads):
+            k = self._isotropic_springs_readonly  # every pad touches (increasing, unique: in pad order)
+        elif self.pad_stiffness is None and self._pad_springs is not None:
             k = self.pad_spring_stiffness(contacts.index, contacts.normal)  # (n, 2): the pads' springs
         elif self.pad_stiffness is None:
             k = np.repeat(contacts.stiffness[:, None], 2, axis=1)  # (n, 2): k_t = k_n
         else:
             k = np.full((n, 2), self.pad_stiffness)
         if self.wrench_source == "known":
-            wrench = self.known_wrench()
+            wrench = self.known_wrench()  # finite: set_disturbance checks the disturbance
+            wrench_finite = True
         else:
             wrench = self.estimated_wrench(self.sensed_contacts())
-        cone = self._friction_model
-        extra = {}
-        if cone == "pyramidal":
+            wrench_finite = bool(np.isfinite(wrench).all())
+        C, servo = self._coupling()
+        jac, jac_finite = self._hand_jacobian(contacts.index, contacts.position, C)
+        fields = {
+            "positions": contacts.position,
+            "normals": contacts.normal,
+            "forces": contacts.force,
+            "friction": contacts.friction,
+            "max_force": self._constant(("max_force", n), lambda: np.full(n, self.max_force)),
+            "stiffness": k,
+            "reference_point": self.data.xipos[self.ids.block_body].copy(),
+            "hand_jacobian": jac,
+            "joint_stiffness": None if self.rigid_joints else self._joint_stiffness(servo),
+            "wrench": wrench,
+            "friction_model": self._friction_model,
             # MuJoCo's pyramid for condim 3 has 4 sides.
-            extra["pyramid_sides"] = 4
-        C = self.coupling_column()
-        return GraspSnapshot(
-            positions=contacts.position,
-            normals=contacts.normal,
-            forces=contacts.force,
-            friction=contacts.friction,
-            max_force=np.full(n, self.max_force),
-            stiffness=k,
-            reference_point=self.block_com(),
-            hand_jacobian=self._hand_jacobian(contacts.index.tolist(), contacts.position, C),
-            joint_stiffness=None if self.rigid_joints else np.array([[self._servo_stiffness(C)]]),
-            wrench=wrench,
-            friction_model=cone,
-            **extra,
+            "pyramid_sides": 4,
+        }
+        Rq = fields["joint_stiffness"]
+        if (
+            _TRUSTED_SNAPSHOT is None
+            or not (contacts.checked and jac_finite and wrench_finite)
+            or (Rq is not None and not Rq[0, 0] > 0.0)
+        ):
+            return GraspSnapshot(**fields)
+        for name in ("stiffness", "reference_point", "hand_jacobian", "wrench"):
+            fields[name].flags.writeable = False
+        return _TRUSTED_SNAPSHOT(
+            **fields, wrench_scale=self._constant("wrench_scale", lambda: np.ones(6)), characteristic_length=None
         )
+
+    def _joint_stiffness(self, value: float) -> np.ndarray:
+        """``[[value]]``, read-only (the servo stiffness of one coupled DOF) [N m/rad]."""
+        return self._constant(("joint_stiffness", value), lambda: np.array([[value]]))
+
+    def _constant(self, key: Any, make: Any) -> np.ndarray:
+        """A read-only array made once per key (the snapshot's constants: they cannot be changed)."""
+        a = self._readonly.get(key)
+        if a is None:
+            if len(self._readonly) > 64:  # e.g. a servo stiffness that changes with the joint angle
+                self._readonly.clear()
+            a = self._readonly[key] = make()
+            a.flags.writeable = False
+        return a
 
     # ------------------------------------------------------------------ visualisation
     def geometry(self) -> list[dict[str, Any]]:
@@ -580,20 +755,10 @@ class TalonSim:
         return out
 
     def geom_poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """World poses of the :meth:`geometry` geoms now: positions (k, 3) [m], quats wxyz (k, 4)."""
-        if self._pose_views_of is not self.data:
-            self._pose_views()
-        for quat, mat in self._quat_mat_views:
-            mujoco.mju_mat2Quat(quat, mat)
-        return self.data.geom_xpos[self._vis_geoms], self._quat_buffer.copy()
+        """World poses of the :meth:`geometry` geoms now: positions (k, 3) [m], quats wxyz (k, 4).
 
-    def _pose_views(self) -> None:
-        """Pair each drawn geom's row of ``geom_xmat`` with its row of a quaternion buffer.
-
-        The rows are views into ``self.data``'s memory (which MuJoCo never reallocates), made
-        once rather than at every :meth:`geom_poses`.
+        A geom's orientation is its body's (``xquat``) times its constant one in the body
+        (``geom_quat``), the product MuJoCo turns into ``geom_xmat``; one compiled call.
         """
-        xmat = self.data.geom_xmat
-        self._quat_buffer = np.empty((len(self._vis_geoms), 4))
-        self._quat_mat_views = [(self._quat_buffer[r], xmat[g]) for r, g in enumerate(self._vis_geoms.tolist())]
-        self._pose_views_of = self.data
+        d = self.data
+        return d.geom_xpos[self._vis_geoms], _geom_quats(d.xquat, self._vis_bodies, self._vis_quats)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
@@ -9,6 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from robustness.errors import SnapshotError
 from robustness.snapshot import GraspSnapshot, load_snapshot
 from talon.errors import ConfigError, GraspLostError, ModelError, TalonError
 from talon.model import CONTACT_MODELS, MODELS_DIR, PAD_NAMES, SOFT_MODEL
@@ -150,6 +152,73 @@ def test_aggregated_force_is_the_sum_of_mujocos_points(settled):
     # cfrc_ext: [torque, force] about the subtree COM of the world, world frame, on the body.
     total = sum(c.force for c in settled.pad_contacts())
     np.testing.assert_allclose(d.cfrc_ext[b, 3:], total, atol=1e-9)
+
+
+def _pads_by_point_loop(sim: TalonSim) -> dict[int, dict[str, np.ndarray | float]]:
+    """The per-pad aggregation of the module docstring of talon.contacts, written out as a loop over
+    MuJoCo's points with mj_contactForce (the reference of the reader's compiled loop)."""
+    m, d = sim.model, sim.data
+    pad_of = {g: i for i, g in enumerate(sim.ids.pads)}
+    block = set(sim.ids.block_geoms)
+    out: dict[int, dict] = {}
+    buf = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        g0, g1 = int(c.geom[0]), int(c.geom[1])
+        if c.efc_address < 0:
+            continue
+        if g0 in pad_of and g1 in block:
+            pad, side = pad_of[g0], 1.0
+        elif g1 in pad_of and g0 in block:
+            pad, side = pad_of[g1], -1.0
+        else:
+            continue
+        mujoco.mj_contactForce(m, d, i, buf)
+        frame = side * c.frame.reshape(3, 3)
+        fn = max(buf[0], 0.0)
+        e = out.setdefault(pad, {"force": np.zeros(3), "fp": np.zeros(3), "fnrm": np.zeros(3), "fn": 0.0, "n": 0})
+        e["force"] += buf[:3] @ frame
+        e["fp"] += fn * c.pos
+        e["fnrm"] += fn * frame[0]
+        e["fn"] += fn
+        e["n"] += 1
+        e["friction"] = float(c.friction[0])
+    return {p: e for p, e in out.items() if e["fn"] > 1e-9}
+
+
+READER_ATOL = 1e-12  # [N], [m], [-] compiled aggregation vs the loop (same sums, maybe rounded in another order)
+
+
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+@pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
+def test_reader_matches_a_loop_over_mujocos_points(contact_model, cone, tmp_path):
+    """Every pad's force, centroid, normal, friction and point count equal a plain loop over MuJoCo's
+    points under a disturbance (elliptic cones read efc_force; pyramids go through mj_contactForce)."""
+    path = MODELS_DIR / CONTACT_MODELS[contact_model]
+    if cone == "pyramidal":
+        text = path.read_text()
+        assert 'cone="elliptic"' in text
+        for f in path.parent.glob("*.xml"):
+            shutil.copy(f, tmp_path / f.name)
+        path = tmp_path / path.name
+        path.write_text(text.replace('cone="elliptic"', 'cone="pyramidal"'))
+    sim = TalonSim(path)
+    sim.settle(0.3)
+    sim.set_disturbance([1.0, 2.0, 0.5, 0.01, 0.0, 0.01])
+    sim.step(30)
+    arrays = sim._reader.read_arrays(sim.data)
+    ref = _pads_by_point_loop(sim)
+    assert arrays.index.tolist() == sorted(ref)
+    assert arrays.checked
+    for row, p in enumerate(arrays.index.tolist()):
+        e = ref[p]
+        np.testing.assert_allclose(arrays.force[row], e["force"], atol=READER_ATOL)
+        np.testing.assert_allclose(arrays.position[row], e["fp"] / e["fn"], atol=READER_ATOL)
+        np.testing.assert_allclose(arrays.normal[row], e["fnrm"] / np.linalg.norm(e["fnrm"]), atol=READER_ATOL)
+        assert arrays.friction[row] == e["friction"]
+        assert arrays.points[row] == e["n"]
+    with pytest.raises(ValueError, match="read-only"):
+        arrays.force[0, 0] = 0.0
 
 
 FLIP_FORCE_TOL = 0.01  # [N] same grasp simulated with the contact geoms in the other order
@@ -361,6 +430,46 @@ def _rank(A: np.ndarray) -> int:
     return int(np.sum(s > RANK_RTOL * max(s.max(initial=0.0), 1e-300)))
 
 
+SNAPSHOT_RTOL = 1e-14  # [-] snapshot of the reader's arrays vs the validated copy (its normals renormalised)
+
+
+def test_snapshot_of_checked_arrays_is_the_validated_one(settled):
+    """The snapshot built without validation equals the engine's validated copy of it, field by
+    field, under a disturbance; every array is read-only."""
+    settled.set_disturbance([1.0, -2.0, 0.5, 0.01, -0.01, 0.02])
+    settled.step(20)
+    try:
+        snap = settled.snapshot()
+        validated = GraspSnapshot(**{f.name: getattr(snap, f.name) for f in dataclasses.fields(GraspSnapshot)})
+    finally:
+        settled.set_disturbance(np.zeros(6))
+    for f in dataclasses.fields(GraspSnapshot):
+        a, b = getattr(snap, f.name), getattr(validated, f.name)
+        if isinstance(b, np.ndarray):
+            assert not a.flags.writeable, f.name
+            np.testing.assert_allclose(a, b, rtol=SNAPSHOT_RTOL, atol=0.0, err_msg=f.name)
+        else:
+            assert a == b, f.name
+
+
+def test_compiled_jacobian_is_mj_jacs(settled):
+    """J C from the joints' axes and anchors equals mj_jac's Jacobian times C at every pad."""
+    contacts = settled.sensed_contact_arrays()
+    C = settled.coupling_column()
+    J, finite = settled._hand_jacobian(contacts.index, contacts.position, C)
+    assert finite
+    np.testing.assert_allclose(J, settled._hand_jacobian_mj_jac(contacts.index, contacts.position, C), atol=1e-15)
+
+
+def test_snapshot_of_a_diverged_state_is_a_clear_error():
+    """A non-finite state is not trusted: the engine's validation names the field."""
+    sim = TalonSim()
+    sim.settle(0.05)
+    sim.data.xanchor[:] = np.nan  # the joints' anchors, what the Jacobian is made of
+    with pytest.raises(SnapshotError, match="hand_jacobian"):
+        sim.snapshot()
+
+
 def test_settled_snapshot_dimensions_are_the_papers(settled):
     """dim ker G = 12 and dim F_a = 1 for the settled grasp (paper, section 4)."""
     snap = settled.snapshot()
@@ -430,5 +539,8 @@ def test_geometry_and_poses_are_consistent(settled):
     pads = [g for g in geoms if g["pad"] is not None]
     assert [g["name"] for g in pads] == list(PAD_NAMES)
     assert all(g["type"] == "box" for g in pads)
+    mat = np.zeros(9)
     for row, g in enumerate(geoms):
         np.testing.assert_allclose(pos[row], settled.data.geom_xpos[g["geom_id"]])
+        mujoco.mju_quat2Mat(mat, quat[row])
+        np.testing.assert_allclose(mat, settled.data.geom_xmat[g["geom_id"]], atol=1e-12)
