@@ -285,6 +285,7 @@ def ramp_events(
     analysis_every: int = 1,
     on_step: Callable[[float, Any], None] | None = None,
     read: Callable[[], Any] | None = None,
+    control: Callable[[float], None] | None = None,
 ) -> RampEvents:
     """Ramp ``s`` from 0 at ``rate`` per second and detect the events (see the module docstring).
 
@@ -305,6 +306,9 @@ def ramp_events(
         on_step: ``f(s, contact_arrays)`` after each step (recording).
         read: Returns the contacts now (default ``reader.read_arrays(data)``); e.g. a
             simulator's cached ``sensed_contact_arrays``.
+        control: ``f(s)`` every ``analysis_every`` steps, after ``analyse`` (also once every
+            measure has reached zero): a grip controller's update, whose set-point applies from
+            the next step on.
     """
     if step is None:
 
@@ -355,6 +359,8 @@ def ramp_events(
             for name, v in zip(("s_cr0", "s_pcr0", "s_pgr0"), values, strict=True):
                 if getattr(ev, name) is None and not v > 0.0:  # NaN (not immobilised) counts as zero
                     setattr(ev, name, s)
+        if control is not None and k % analysis_every == 0:
+            control(s)
         if on_step is not None and k > 0:
             on_step(s, c)
         dist, angle = tracker.displacement()
@@ -383,7 +389,13 @@ def _pad_forces(sim: Any) -> dict[int, np.ndarray]:
     return {int(p.index): np.array(p.force) for p in c}
 
 
-def force_distribution_check(sim: Any, snapshot: Any, pads: Sequence[int], dw: np.ndarray) -> float:
+def force_distribution_check(
+    sim: Any,
+    snapshot: Any,
+    pads: Sequence[int],
+    dw: np.ndarray,
+    control: Callable[[], Callable[[int], None] | None] | None = None,
+) -> float:
     """Relative error of the stiffness model's force distribution under a small disturbance.
 
     From the simulator's present state (restored afterwards), ``dw`` is applied with a smooth
@@ -392,10 +404,16 @@ def force_distribution_check(sim: Any, snapshot: Any, pads: Sequence[int], dw: n
     own drift). The prediction is ``δt = −G_K^R δw`` of ``snapshot`` (all contacts sticking,
     ``K`` composite with the servo stiffness, eq. 5), turned into world forces.
 
+    With ``control`` (a factory called at the start of each of the two runs, returning
+    ``f(k)`` called after step ``k`` or ``None``), a grip controller acts in both runs the same
+    way, from the same state: the error then also holds what the controller's response to the
+    disturbance adds to the stiffness model's (the model holds the set-point fixed).
+
     Args:
         sim: A settled simulator (``TalonSim``-like).
         snapshot: Its grasp snapshot now; ``pads``: the pad of each snapshot contact.
         dw: The disturbance wrench at the block's centre of mass. Shape (6,) [N, N·m].
+        control: See above (default: the set-point held).
 
     Returns:
         ``‖Δf_measured − Δf_predicted‖ / ‖Δf_predicted‖`` over the stacked pad forces [-];
@@ -408,11 +426,14 @@ def force_distribution_check(sim: Any, snapshot: Any, pads: Sequence[int], dw: n
     state = _get_state(sim)
     runs = []
     for scale in (0.0, 1.0):
-        _set_state(sim, state)
+        _set_state(sim, state)  # the set-point (MuJoCo's ctrl) included
+        after_step = None if control is None else control()
         for k in range(1, n_rise + n_hold + 1):
             a = min(1.0, k / n_rise)
             sim.set_disturbance(scale * (0.5 - 0.5 * math.cos(math.pi * a)) * dw)
             sim.step(1)
+            if after_step is not None:
+                after_step(k)
         runs.append(_pad_forces(sim))
     _set_state(sim, state)
     sim.set_disturbance(np.zeros(6))
@@ -431,7 +452,10 @@ def force_distribution_check(sim: Any, snapshot: Any, pads: Sequence[int], dw: n
 
 @dataclass(frozen=True)
 class Task:
-    """One ramp: a grasp variant, a direction, a rate (all it needs to run anywhere, picklable)."""
+    """One ramp: a grasp variant, a direction, a rate, the grip policy (all it needs to run anywhere,
+    picklable). ``grip_policy`` is one of :data:`talon.grip.GRIP_POLICIES`: ``fixed`` holds the
+    variant's set-point; ``optimal`` and ``optimal:pgr`` run :class:`talon.grip.GripController`
+    from the settled set-point during the force-distribution check and the ramp (see :func:`run_task`)."""
 
     variant: GraspVariant
     direction_index: int
@@ -441,6 +465,7 @@ class Task:
     analysis_period: float = ANALYSIS_PERIOD
     force_check: bool = True
     sim_factory: Callable[..., Any] | None = None
+    grip_policy: str = "fixed"
 
 
 def settle(task: Task) -> tuple[Any, Any, np.ndarray, np.ndarray]:
@@ -452,6 +477,60 @@ def settle(task: Task) -> tuple[Any, Any, np.ndarray, np.ndarray]:
     snap = sim.snapshot()
     ws = study_wrench_scale(snap)
     return sim, snap.replace(wrench_scale=ws), pads, ws
+
+
+class RampGrip:
+    """The grip controller of one study run (``optimal`` or ``optimal:pgr``) on its simulator.
+
+    A fresh :class:`talon.grip.GripController` starts from the simulator's present set-point
+    (the variant's, settled). Each :meth:`update` takes the sensed snapshot (with the study's
+    ``wrench_scale``), the measures' y* (of a monitor sample of this step when given, else of
+    its own monitor) and commands the new set-point, which applies from the next step on, as
+    in ``talon run``. It reads the sensed grasp only.
+    """
+
+    def __init__(self, policy: str, sim: Any, wrench_scale: np.ndarray) -> None:
+        from .grip import GripController
+        from .monitor import Monitor
+
+        self.sim, self.ws = sim, wrench_scale
+        self.controller = GripController(policy, sim.grip_setpoint, setpoint_range=getattr(sim, "_ctrl_range", None))
+        self.monitor = Monitor(sim.pad_names)
+        self.lowest = self.highest = sim.grip_setpoint
+        self.updates = 0
+        self.limited: dict[str, int] = {}
+        self.holds = 0
+
+    def update(self, snapshot: Any = None, sample: Any = None) -> None:
+        """One update; ``snapshot`` and its monitor ``sample`` of this step, if taken already."""
+        sim = self.sim
+        if sample is None:
+            c = sim.sensed_contact_arrays()
+            snapshot = sim.snapshot().replace(wrench_scale=self.ws) if len(c) else None
+            if snapshot is not None:
+                sample = self.monitor.analyse(snapshot, c.index, step=sim.steps, t=sim.time)
+        pcr = None if sample is None else sample.pcr_result
+        pgr = None if sample is None else sample.pgr_result
+        model = None if sample is None else sample.model
+        q = self.controller.update(snapshot, pcr, pgr, sim.time, model=model)
+        self.controller.pop_events()
+        step = self.controller.last
+        self.updates += 1
+        if step.status == "hold":
+            self.holds += 1
+        if step.limit is not None:
+            self.limited[step.limit] = self.limited.get(step.limit, 0) + 1
+        self.lowest, self.highest = min(self.lowest, q), max(self.highest, q)
+        sim.set_grip(q)
+
+    def after_step(self, every: int) -> Callable[[int], None]:
+        """``f(k)``: an update after every ``every``-th step (the force-distribution check's)."""
+
+        def f(k: int) -> None:
+            if k % every == 0:
+                self.update()
+
+        return f
 
 
 def run_task(task: Task, *, recorder_factory: Callable[[Any], Any] | None = None) -> dict[str, Any]:
@@ -496,11 +575,26 @@ def run_task(task: Task, *, recorder_factory: Callable[[Any], Any] | None = None
         "sigma_min_g": classical.sigma_min_g,
         "isotropy_g": classical.isotropy_g,
     }
+    row["grip_policy"] = task.grip_policy
+    every = period_steps(task.analysis_period, sim.dt)
+    active = task.grip_policy != "fixed"
+    if active:
+        from .grip import GRIP_POLICIES
+
+        if task.grip_policy not in GRIP_POLICIES:
+            raise ValueError(f"grip_policy: got {task.grip_policy!r}; must be one of {', '.join(GRIP_POLICIES)}")
+    fd_control = None
+    if active:
+
+        def fd_control() -> Callable[[int], None]:
+            return RampGrip(task.grip_policy, sim, ws).after_step(every)
+
     row["fd_rel_error"] = (
-        force_distribution_check(sim, snap, pads, FD_MAGNITUDE * wrench_per_s) if task.force_check else None
+        force_distribution_check(sim, snap, pads, FD_MAGNITUDE * wrench_per_s, fd_control) if task.force_check else None
     )
-    monitor = Monitor(sim.pad_names, analysis_every=period_steps(task.analysis_period, sim.dt))
-    last = {}
+    monitor = Monitor(sim.pad_names, analysis_every=every)
+    grip = RampGrip(task.grip_policy, sim, ws) if active else None
+    last: dict[str, Any] = {}
 
     def analyse(s: float) -> tuple[float, float, float]:
         c = sim.sensed_contact_arrays()
@@ -509,7 +603,18 @@ def run_task(task: Task, *, recorder_factory: Callable[[Any], Any] | None = None
         now = sim.snapshot().replace(wrench_scale=ws)
         sample = monitor.analyse(now, c.index, step=sim.steps, t=sim.time)
         last["sample"] = sample
+        last["at"] = (sim.steps, now)
         return sample.cr, sample.pcr, sample.pgr
+
+    control = None
+    if grip is not None:
+
+        def control(s: float) -> None:
+            at = last.get("at")
+            if at is not None and at[0] == sim.steps:  # this step's analysis: its snapshot and y*
+                grip.update(at[1], last.get("sample"))
+            else:  # every measure has reached zero already: the controller's own analysis
+                grip.update()
 
     on_step = None
     recorder = None if recorder_factory is None else recorder_factory(sim)
@@ -556,10 +661,17 @@ def run_task(task: Task, *, recorder_factory: Callable[[Any], Any] | None = None
         analyse=analyse,
         analysis_every=monitor.analysis_every,
         on_step=on_step,
+        control=control,
     )
     if recorder is not None:
         recorder.close()
     row.update(asdict(ev))
+    q0 = float(task.variant.grip)
+    row["setpoint_min"] = q0 if grip is None else grip.lowest
+    row["setpoint_max"] = q0 if grip is None else grip.highest
+    row["grip_updates"] = None if grip is None else grip.updates
+    row["grip_f_max_limited"] = None if grip is None else grip.limited.get("f_max", 0)
+    row["grip_holds"] = None if grip is None else grip.holds
     row["wall_time"] = time.perf_counter() - t_wall  # informative only; not compared between runs
     return row
 
@@ -580,6 +692,7 @@ class StudyConfig:
         rate, cap, analysis_period: Of every ramp (see :class:`Task`).
         quasi_static: Number of (grasp, direction) ramps re-run at half the rate.
         sim_factory: Simulator factory (default ``TalonSim``), see :func:`make_sim`.
+        grip_policy: The grip controller of every ramp (see :class:`Task`).
     """
 
     variants: tuple[GraspVariant, ...] = field(default_factory=lambda: tuple(grasp_variants()))
@@ -590,6 +703,7 @@ class StudyConfig:
     analysis_period: float = ANALYSIS_PERIOD
     quasi_static: int = 6
     sim_factory: Callable[..., Any] | None = None
+    grip_policy: str = "fixed"
 
     @classmethod
     def quick(cls, **changes: Any) -> StudyConfig:
@@ -614,6 +728,7 @@ class StudyConfig:
                 self.analysis_period,
                 True,
                 self.sim_factory,
+                self.grip_policy,
             )
             for v in self.variants
             for k in range(self.n_directions)
@@ -629,10 +744,7 @@ class StudyConfig:
             k = (j * 7 + j // n_g) % self.n_directions
             picks.append(g * self.n_directions + k)
         picks = list(dict.fromkeys(picks))
-        return [
-            Task(t.variant, t.direction_index, t.direction, t.rate / 2, t.cap, t.analysis_period, False, t.sim_factory)
-            for t in (tasks[i] for i in picks)
-        ]
+        return [replace(t, rate=t.rate / 2, force_check=False) for t in (tasks[i] for i in picks)]
 
 
 def execute(
@@ -693,6 +805,7 @@ TABLE_COLUMNS = (
     "isotropy_g",
     "fd_rel_error", "s_slip", "slip_pad", "s_slide", "slide_pad", "s_detach", "detach_pad", "s_loss",
     "loss_kind", "s_cr0", "s_pcr0", "s_pgr0", "s_end", "steps",
+    "grip_policy", "setpoint_min", "setpoint_max", "grip_updates", "grip_f_max_limited", "grip_holds",
 )  # fmt: skip
 """Columns of the results table (``wall_time`` is left out: it is not a result)."""
 
@@ -714,8 +827,9 @@ def read_table(path: str | Path) -> list[dict[str, Any]]:
     """Rows of a table written by :func:`write_table` (empty cells back to ``None``)."""
     import csv
 
-    ints = {"direction", "contacts", "slip_pad", "slide_pad", "detach_pad", "steps"}
-    texts = {"grasp", "contact_model", "loss_kind"}
+    ints = {"direction", "contacts", "slip_pad", "slide_pad", "detach_pad", "steps", "grip_updates",
+            "grip_f_max_limited", "grip_holds"}  # fmt: skip
+    texts = {"grasp", "contact_model", "loss_kind", "grip_policy"}
     rows = []
     with open(path, newline="") as f:
         for raw in csv.DictReader(f):
@@ -846,6 +960,7 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
         "ramps": len(rows),
         "grasps": len(per_grasp),
         "contact_models": sorted({str(r.get("contact_model") or "default") for r in rows}),
+        "grip_policies": sorted({str(r.get("grip_policy") or "fixed") for r in rows}),
         "constants": {
             "cone_rtol": CONE_RTOL,
             "slide_speed_m_s": SLIDE_SPEED,
@@ -956,7 +1071,8 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
     handles.append(plt.Line2D([], [], ls="--", color="k", label="y = x"))
     fig.legend(handles=handles, loc="lower center", ncol=min(6, len(handles)), fontsize=8)
     fig.suptitle(
-        f"[contact model: {', '.join(summary.get('contact_models') or ['default'])}] "
+        f"[contact model: {', '.join(summary.get('contact_models') or ['default'])}; "
+        f"grip: {', '.join(summary.get('grip_policies') or ['fixed'])}] "
         "Predicted (x) vs simulated (y), one point per direction; above y = x the measure is conservative. "
         "Hollow triangles: censored (event not seen by the ramp's end, plotted at s_end).",
         fontsize=10,
@@ -980,8 +1096,10 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
     table.set_fontsize(10)
     table.scale(1, 1.6)
     models = ", ".join(summary.get("contact_models") or ["default"])
+    policies = ", ".join(summary.get("grip_policies") or ["fixed"])
     ax_t.set_title(
-        f"[{models}] Spearman rank correlation across {summary['grasps']} grasps (censored ramps ranked at the cap)"
+        f"[{models}; grip: {policies}] Spearman rank correlation across {summary['grasps']} grasps "
+        "(censored ramps ranked at the cap)"
     )
     pg = summary["per_grasp"]
     for key, marker, label in (("pgr", "o", "PGR"), ("cr", "s", "CR"), ("epsilon_l1", "^", "ε (L1) × 10")):
@@ -1010,8 +1128,13 @@ def record_ramp(task: Task, path: str | Path) -> dict[str, Any]:
             path,
             pad_names=sim.pad_names,
             geometry=sim.geometry(),
-            recording_name=f"validate {task.variant.name} u{task.direction_index}",
-            properties={"grasp": task.variant.name, "direction": str(list(task.direction)), "rate": task.rate},
+            recording_name=f"validate {task.variant.name} u{task.direction_index} grip {task.grip_policy}",
+            properties={
+                "grasp": task.variant.name,
+                "direction": str(list(task.direction)),
+                "rate": task.rate,
+                "grip policy": task.grip_policy,
+            },
             gravity=np.array(sim.model.opt.gravity, dtype=float),
         )
 
@@ -1073,7 +1196,15 @@ def resummarise(out: str | Path, *, record: bool = False) -> dict[str, Any]:
         model = worst.get("contact_model")
         variant = GraspVariant(worst["squeeze_deg"], worst["friction"], None if model in (None, "default") else model)
         u = tuple(float(worst[f"u{i}"]) for i in range(6))
-        task = Task(variant, worst["direction"], u, worst["rate"], worst["cap"], worst["analysis_period"])
+        task = Task(
+            variant,
+            worst["direction"],
+            u,
+            worst["rate"],
+            worst["cap"],
+            worst["analysis_period"],
+            grip_policy=worst.get("grip_policy") or "fixed",
+        )
         record_ramp(task, out / "worst.rrd")
         summary["worst"]["recording"] = "worst.rrd"
     write_figures(base, summary, out)
@@ -1084,7 +1215,8 @@ def resummarise(out: str | Path, *, record: bool = False) -> dict[str, Any]:
 def format_report(summary: dict[str, Any]) -> str:
     """The findings in a few lines of text (the command's output)."""
     models = ", ".join(summary.get("contact_models") or ["default"])
-    lines = [f"{summary['ramps']} ramps over {summary['grasps']} grasps, contact model: {models}"]
+    policies = ", ".join(summary.get("grip_policies") or ["fixed"])
+    lines = [f"{summary['ramps']} ramps over {summary['grasps']} grasps, contact model: {models}, grip: {policies}"]
     p1 = summary["proposition_1"]
     lines.append(
         f"Proposition 1 (|dw| < CR keeps every pad in its cone): {p1['violations']} violations in "

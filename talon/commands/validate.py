@@ -22,6 +22,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="contact model of the scene: lumped (the default) or soft (MuJoCo's soft contacts)",
     )
+    parser.add_argument(
+        "--grip-policy",
+        default=None,
+        metavar="P",
+        help="the grip controller during each ramp: fixed (the grasp's set-point held, default), optimal (track "
+        "PCR's y*), optimal:pgr (track the y* of PGR's arg-max state)",
+    )
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the directions (default 0)")
     parser.add_argument("--scheduler", default=None, metavar="ADDR", help="run on an existing Dask scheduler")
     parser.add_argument(
@@ -58,12 +65,21 @@ def run(args: argparse.Namespace) -> int:
 
         if not (Path(args.out) / "results.csv").is_file():
             raise ConfigError("--out", args.out, "must hold a results.csv of an earlier run for --from-table")
+        if args.grip_policy is not None:
+            raise ConfigError(
+                "--grip-policy", args.grip_policy, "cannot be given with --from-table (the table records its own)"
+            )
         print(format_report(resummarise(args.out, record=not args.no_recording)))
         return 0
 
     model = DEFAULT_CONTACT_MODEL if args.contact_model is None else args.contact_model
     if model not in CONTACT_MODELS:
         raise ConfigError("--contact-model", model, f"must be one of: {', '.join(CONTACT_MODELS)}")
+    from talon.grip import GRIP_POLICIES
+
+    policy = "fixed" if args.grip_policy is None else args.grip_policy
+    if policy not in GRIP_POLICIES:
+        raise ConfigError("--grip-policy", policy, f"must be one of: {', '.join(GRIP_POLICIES)}")
     if args.directions is not None and args.directions < 1:
         raise ConfigError("--directions", args.directions, "must be an integer >= 1")
     if args.seed < 0:
@@ -74,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--quasi-static", args.quasi_static, "must be an integer >= 0")
     if args.scheduler is not None and args.workers is not None:
         raise ConfigError("--workers", args.workers, "cannot be given with --scheduler (the cluster has its own)")
-    changes = {"seed": args.seed}
+    changes = {"seed": args.seed, "grip_policy": policy}
     if args.directions is not None:
         changes["n_directions"] = args.directions
     if args.quasi_static is not None:
