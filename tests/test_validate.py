@@ -258,3 +258,65 @@ def test_worst_ramp_recording_holds_every_step_of_the_ramp(tmp_path):
     steps = {int(k) for cols in temporal.values() for k in cols.get("step", [])}
     # Every ramp step is recorded, and the measures' sample at s = 0 one step before the first.
     assert row["steps"] > 0 and len(steps) == max(steps) - min(steps) + 1 == row["steps"] + 1
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["validate", "--grip-policy", "greedy"], "--grip-policy"),
+        (["validate", "--grip-policy", ""], "--grip-policy"),
+        (["validate", "--from-table", "--grip-policy", "optimal", "--out", "."], "--grip-policy"),
+    ],
+)
+def test_validate_bad_grip_policy_is_one_line(argv, option, capsys, tmp_path, monkeypatch):
+    from talon.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    if "--from-table" in argv:
+        (tmp_path / "results.csv").write_text("grasp\n")
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and option in err[0] and "Traceback" not in err[0]
+
+
+MAX_RATE_SLACK = 1e-12
+"""Rounding allowed on the controller's set-point travel against its rate limit [rad]."""
+
+
+def test_optimal_grip_study_records_its_policy_and_does_not_depend_on_workers(tmp_path):
+    """A tiny study with the optimal grip: every row, the summary and the report name the policy;
+    the grasp at s = 0 is the fixed study's (same predictions), the controller moved the set-point
+    by no more than its rate limit allows over the ramp, and two Dask workers give the table of one."""
+    import json
+
+    from talon.grip import DEFAULT_MAX_RATE
+    from talon.validate import format_report, run_study
+
+    base = StudyConfig(variants=(GraspVariant(2.5, 0.78),), n_directions=2, seed=3, cap=3.0, quasi_static=0)
+    optimal = replace_policy(base, "optimal")
+    summary = run_study(optimal, tmp_path, workers=1, progress=False, record=False)
+    rows = read_table(tmp_path / "results.csv")
+    assert [r["grip_policy"] for r in rows] == ["optimal", "optimal"]
+    assert summary["grip_policies"] == ["optimal"]
+    assert json.loads((tmp_path / "summary.json").read_text())["grip_policies"] == ["optimal"]
+    assert "grip: optimal" in format_report(summary).splitlines()[0]
+    fixed = execute(base.tasks(), workers=1, progress=False)
+    q0 = np.radians(35.0 + 2.5)
+    for f, o in zip(fixed, rows, strict=True):
+        assert f["grip_policy"] == "fixed" and f["setpoint_min"] == f["setpoint_max"] == pytest.approx(q0)
+        assert f["grip_updates"] is None
+        for k in ("cr", "pcr", "pgr", "epsilon_l1", "contacts"):
+            assert o[k] == f[k]  # the same settled grasp: the controller starts with the ramp
+        duration = o["steps"] * 1e-3  # [s], one 1 ms step per ramp step
+        assert o["grip_updates"] == o["steps"] // 10 + 1  # every analysed step (10 ms), s = 0 included
+        assert o["setpoint_min"] == pytest.approx(q0, abs=MAX_RATE_SLACK)  # it squeezes, never opens here
+        assert 0.0 < o["setpoint_max"] - q0 <= DEFAULT_MAX_RATE * duration + MAX_RATE_SLACK
+    two = execute(optimal.tasks(), workers=2, progress=False)
+    write_table(two, tmp_path / "two.csv")
+    assert (tmp_path / "two.csv").read_text() == (tmp_path / "results.csv").read_text()
+
+
+def replace_policy(config, policy):
+    from dataclasses import replace
+
+    return replace(config, grip_policy=policy)
