@@ -1072,12 +1072,12 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
     fig.legend(handles=handles, loc="lower center", ncol=min(6, len(handles)), fontsize=8)
     fig.suptitle(
         f"[contact model: {', '.join(summary.get('contact_models') or ['default'])}; "
-        f"grip: {', '.join(summary.get('grip_policies') or ['fixed'])}] "
+        f"grip: {', '.join(summary.get('grip_policies') or ['fixed'])}]\n"
         "Predicted (x) vs simulated (y), one point per direction; above y = x the measure is conservative. "
         "Hollow triangles: censored (event not seen by the ramp's end, plotted at s_end).",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0.06, 1, 0.96))
+    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
     p1 = out / "predicted_vs_actual.png"
     fig.savefig(p1, dpi=110)
     plt.close(fig)
