@@ -14,15 +14,15 @@ set-point law of ``talon.grip`` from the present forces), with f_max, with f_max
 the limit lifted. Prints one line per case and the numbers behind them, and writes every step to
 ``twist_cr_zero_<policy>.json`` in the working directory.
 
-    .venv/bin/python docs/validate/twist_cr_zero.py optimal
-    .venv/bin/python docs/validate/twist_cr_zero.py fixed
+    .venv/bin/python scripts/twist_cr_zero.py optimal
+    .venv/bin/python scripts/twist_cr_zero.py fixed
 """
 
 from __future__ import annotations
 
+import argparse
 import collections
 import json
-import sys
 import tempfile
 from pathlib import Path
 
@@ -31,7 +31,7 @@ from scipy.optimize import minimize_scalar
 
 import robustness as rb
 from scenarios import get_scenario
-from talon.grip import DEFAULT_FORCE_MARGIN, setpoint_map
+from talon.grip import DEFAULT_FORCE_MARGIN, GRIP_POLICIES, setpoint_map
 from talon.model import PAD_NAMES
 from talon.runner import run_scenario
 from talon.summary import MEASURE_ZERO
@@ -188,4 +188,7 @@ def main(policy: str) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "optimal")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("policy", nargs="?", default="optimal", choices=GRIP_POLICIES,
+                        help="the grip policy of the run (default: optimal)")  # fmt: skip
+    main(parser.parse_args().policy)
