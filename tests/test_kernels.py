@@ -14,7 +14,7 @@ import robustness as rb
 from robustness import kernels
 from robustness.engine import GraspModel
 from robustness.kernels import certificates, search
-from robustness.kernels.factor import factor
+from robustness.kernels.factor import directions, factor, generators
 from robustness.kernels.grasp import unpacked
 from robustness.tolerances import BASES
 
@@ -56,7 +56,14 @@ def test_normal_certificate_is_sound(seed, n, q, rigid, model):
         assert factor_state(code, data, work.f)
         nn = normal_program_of(code, data, work.f, cert, prog)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
-            if certificates.normals_below(prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp):
+            if q <= 1:  # the interval test, and the same program by the simplex: the same verdict
+                below = certificates.interval_below(prog, nn, tau)
+                assert below == certificates.program_below(
+                    prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp
+                )
+            else:
+                below = certificates.program_below(prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp)
+            if below:
                 assert value <= tau + CERT_ATOL
                 pruned += 1
             else:
@@ -71,7 +78,9 @@ def factor_state(code, data, f):
 
 @njit
 def normal_program_of(code, data, f, cert, prog):
-    return certificates.normal_program(code, unpacked(data), f, cert, prog)
+    t0, F = np.zeros(3 * code.shape[0]), np.zeros((3 * code.shape[0], 3))
+    generators(code, directions(unpacked(data), f), t0, F, True)
+    return certificates.normal_program(code, t0, F, cert, prog)
 
 
 KERNEL_MODULE = """

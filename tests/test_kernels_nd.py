@@ -84,7 +84,7 @@ def test_state_maps_and_value_match_numpy_engine_and_clarabel(seed, n, q, rigid,
 def test_vertex_simplex_matches_highs(m):
     """max s s.t. s <= a_j . y + b_j on random bounded programs: same optimum as scipy's HiGHS."""
     rng = np.random.default_rng(10 + m)
-    work = planes.plane_work(1)
+    work = planes.plane_work(1, 0)
     for _ in range(30):
         r = int(rng.integers(m + 2, 25))
         A = np.zeros((r + 2 * m, 3))

@@ -4,9 +4,9 @@ Every constraint row whose linear part has no tangential component is bounded ab
 normal component of the contact force: ``d_c = p_z``, ``d_f <= mu' p_z`` (``||p_t|| >= 0``),
 ``d_max <= f - p_z`` (``||p|| >= p_z``) (:func:`normal_rows`). Over the state's affine set
 ``t0 + span(F_a)`` these bounds are affine in the generators' coordinates, so ``max d_min <= tau``
-follows from a linear program without square roots, ``E`` or ``sigma`` (:func:`normals_below`):
-an interval test for one joint, a dual simplex warm-started from the last optimal bases for two
-or three, and the primal simplex where no start applies.
+follows from a linear program without square roots, ``E`` or ``sigma``: an interval test for one
+joint (:func:`interval_below`), for two or three a dual simplex warm-started from the last
+optimal bases, and the primal simplex where no start applies (:func:`program_below`).
 """
 
 from __future__ import annotations
@@ -18,10 +18,18 @@ import numpy as np
 
 from ..jit import inline, jit
 from ..tolerances import COND_MAX, LP_MAX_PIVOTS, LP_TOL
-from .factor import direction, inverse
+from .factor import inverse
 from .planes import LP_OPT, entering, exchange, lp_max
 
-__all__ = ["NormalCert", "NormalProgram", "normal_cert", "normal_program", "program_scratch", "normals_below"]
+__all__ = [
+    "NormalCert",
+    "NormalProgram",
+    "normal_cert",
+    "normal_program",
+    "program_scratch",
+    "interval_below",
+    "program_below",
+]
 
 
 class NormalCert(NamedTuple):
@@ -96,23 +104,22 @@ def normal_cert(rows, n):
 
 
 @inline
-def normal_program(code, g, f, cert, prog):
-    """After :func:`robustness.kernels.factor.factor`: the rows ``s <= An_j . y + bn_j`` of the
-    normal-component program into ``prog``, a :class:`NormalProgram` (``rowid``: their
-    constraint rows; ``pos``: the inverse map, -1 for rows that do not apply), from the normal
-    direction of every touching contact (:func:`robustness.kernels.factor.direction`) and the
-    rows of :func:`contact_rows`. Returns how many rows (``f`` the state's Factor, ``cert`` the
-    grasp's :class:`NormalCert`)."""
+def normal_program(code, t0, F, cert, prog):
+    """The rows ``s <= An_j . y + bn_j`` of the normal-component program into ``prog``, a
+    :class:`NormalProgram` (``rowid``: their constraint rows; ``pos``: the inverse map, -1 for
+    rows that do not apply), from the normal directions of ``t0`` and of the generators F
+    (:func:`robustness.kernels.factor.generators`) of every touching contact and the rows of
+    :func:`contact_rows`. Returns how many rows (``cert`` the grasp's :class:`NormalCert`)."""
     crow, ccount, slope, off, _ = cert
     An, bn, rowid, pos = prog
-    Gt, J, wts, x1, X, PX, px1 = g.Gt, g.J, f.wts, f.x1, f.X, f.PX, f.px1
     pos[:] = -1
     nn = 0
     for i in range(code.shape[0]):
         c = code[i]
         if c == 2:
             continue
-        t, v0, v1, v2 = direction(Gt, J, 3 * i + 2, wts[3 * i + 2], x1, X, PX, px1)
+        a = 3 * i + 2
+        t, v0, v1, v2 = t0[a], F[a, 0], F[a, 1], F[a, 2]
         for h in range(ccount[i, c]):
             r = crow[i, c, h]
             k = slope[r]
@@ -295,20 +302,18 @@ def _dual_run(An, bn, nn, m, tau, x, act, lp):
 
 
 @jit
-def normals_below(prog, nn, q, bases, cert, tau, vx, lp):
+def program_below(prog, nn, q, bases, cert, tau, vx, lp):
     """True if no force of the state's affine set ``t0 + span(F_a)`` has every distance of its
     touching contacts above ``tau`` [N], judged on the normal components alone (see the module),
     from the ``nn`` rows of :func:`normal_program`: a linear program in the ``q`` generators
     (which need not be independent).
 
-    With ``q <= 1`` each row keeps ``y`` on one side of a point, and the sides must meet. With
-    two or three, the dual simplex starts from the rows ``bases`` (BASES, 4) of the last optimal
-    bases, most recent first (updated here); where none applies, the primal simplex
+    The dual simplex starts from the rows ``bases`` (BASES, 4) of the last optimal bases, most
+    recent first (updated here); where none applies, the primal simplex
     :func:`robustness.kernels.planes.lp_max` decides. ``vx`` (a Vertex) and ``lp`` (an
-    LPScratch) are scratch.
+    LPScratch) are scratch. With at most one generator, :func:`interval_below` says the same
+    faster.
     """
-    if q <= 1:
-        return _interval_below(prog, nn, tau)
     An, bn, rowid = prog.An, prog.bn, prog.rowid
     x, act, _ = vx
     nb = bases.shape[0]
@@ -337,8 +342,9 @@ def normals_below(prog, nn, q, bases, cert, tau, vx, lp):
 
 
 @jit
-def _interval_below(prog, nn, tau):
-    """:func:`normals_below` with at most one generator: row j needs ``An_j0 y > tau - bn_j``."""
+def interval_below(prog, nn, tau):
+    """:func:`program_below` with at most one generator (q <= 1): row j needs
+    ``An_j0 y > tau - bn_j``, so each row keeps ``y`` on one side of a point, and the sides must meet."""
     An, bn = prog.An, prog.bn
     lo, hi = -np.inf, np.inf
     for j in range(nn):

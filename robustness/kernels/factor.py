@@ -19,7 +19,19 @@ from ..jit import inline, jit
 from ..tolerances import JACOBI_SWEEPS, RANK_RTOL
 from .grasp import weights
 
-__all__ = ["Factor", "factor_scratch", "factor", "generators", "basis", "sigma", "cholesky", "cho_solve", "inverse"]
+__all__ = [
+    "Factor",
+    "Directions",
+    "factor_scratch",
+    "factor",
+    "directions",
+    "generators",
+    "basis",
+    "sigma",
+    "cholesky",
+    "cho_solve",
+    "inverse",
+]
 
 
 class Factor(NamedTuple):
@@ -224,6 +236,25 @@ def largest_singular(cols, a):
     return math.sqrt(eigvalsh6(H, a)[5])
 
 
+class Directions(NamedTuple):
+    """What :func:`generators` reads: G's columns, J and the arrays of a :class:`Factor` (the
+    same arrays, bundled apart so that the per-state helpers do not carry the whole Factor)."""
+
+    Gt: np.ndarray  # (3n, 6) G^T
+    J: np.ndarray  # (3n, q)
+    wts: np.ndarray  # (3n,)
+    x1: np.ndarray  # (6,)
+    X: np.ndarray  # (q, 6)
+    PX: np.ndarray  # (q, q)
+    px1: np.ndarray  # (q,)
+
+
+@jit
+def directions(g, f):
+    """The :class:`Directions` of grasp g and Factor f."""
+    return Directions(g.Gt, g.J, f.wts, f.x1, f.X, f.PX, f.px1)
+
+
 @jit
 def factor_scratch(n, q):
     """A :class:`Factor` for n contacts and q joints."""
@@ -246,7 +277,7 @@ def factor_scratch(n, q):
     )
 
 
-@inline
+@jit
 def factor(code, level, g, f):
     """Eq. 5 of one state up to the solves, with q = 0 to 3 joints.
 
@@ -263,7 +294,8 @@ def factor(code, level, g, f):
     contact ``level`` on are recomputed (the earlier contacts' states are those of the previous
     call; ``level = 0`` computes all).
 
-    Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails).
+    Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails). Compiled
+    apart (not inlined): only the fields it reads are then reference-counted per call.
     """
     Rq, rigid, ks, w = g.Rq, g.rigid, g.ks, g.w
     wts, M, L, GKJ, P, x1 = f.wts, f.M, f.L, f.GKJ, f.P, f.x1
@@ -331,42 +363,35 @@ def factor(code, level, g, f):
 
 
 @inline
-def direction(Gt, J, a, wa, x1, X, PX, px1):
-    """``t0[a]`` and row a of the generators of ``F_a`` (zero beyond q) for direction a of
-    stiffness ``wa``, from the arrays of a :class:`Factor` (``g_a`` the column of G, a row of
-    ``Gt``; ``J_a`` the row of J): ``t0[a] = -wa (g_a . x1 - J_a . P^T x1)`` and
-    ``F[a, j] = wa (J_aj - g_a . X_j + J_a . (P^T X)_j)``. The arrays are passed one by one:
-    a field read from a named tuple inside a loop costs a reference count."""
-    q = J.shape[1]
-    gx = 0.0
-    for r in range(6):
-        gx += Gt[a, r] * x1[r]
-    jp = 0.0
-    for m in range(q):
-        jp += J[a, m] * px1[m]
-    v0 = v1 = v2 = 0.0
-    for j in range(q):
-        v = J[a, j]
-        for r in range(6):
-            v -= Gt[a, r] * X[j, r]
-        for m in range(q):
-            v += J[a, m] * PX[m, j]
-        if j == 0:
-            v0 = wa * v
-        elif j == 1:
-            v1 = wa * v
-        else:
-            v2 = wa * v
-    return -wa * (gx - jp), v0, v1, v2
-
-
-@inline
-def generators(code, g, f, t0, F):
+def generators(code, d, t0, F, normals):
     """After :func:`factor`: ``t0`` (3n,) and the generators F (3n, 3) of ``F_a`` (zero beyond
-    q, and for detached contacts), by :func:`direction`."""
-    Gt, J, wts, x1, X, PX, px1 = g.Gt, g.J, f.wts, f.x1, f.X, f.PX, f.px1
-    for a in range(3 * code.shape[0]):
-        t0[a], F[a, 0], F[a, 1], F[a, 2] = direction(Gt, J, a, wts[a], x1, X, PX, px1)
+    q, and for detached contacts), from the state's :class:`Directions` d: for direction a of
+    stiffness ``w_a`` (``g_a`` the column of G, a row of ``Gt``; ``J_a`` the row of J)
+    ``t0[a] = -w_a (g_a . x1 - J_a . P^T x1)`` and ``F[a, j] = w_a (J_aj - g_a . X_j + J_a . (P^T X)_j)``.
+    ``normals``: only the normal directions (3i + 2), which the certificates read.
+
+    One loop for every direction: a helper called per direction would cost more than its
+    arithmetic (each array it takes is reference-counted per call)."""
+    Gt, J, wts, x1, X, PX, px1 = d
+    q = J.shape[1]
+    for a in range(2 if normals else 0, 3 * code.shape[0], 3 if normals else 1):
+        wa = wts[a]
+        gx = 0.0
+        for r in range(6):
+            gx += Gt[a, r] * x1[r]
+        jp = 0.0
+        for m in range(q):
+            jp += J[a, m] * px1[m]
+        t0[a] = -wa * (gx - jp)
+        for j in range(3):
+            v = 0.0
+            if j < q:
+                v = J[a, j]
+                for r in range(6):
+                    v -= Gt[a, r] * X[j, r]
+                for m in range(q):
+                    v += J[a, m] * PX[m, j]
+            F[a, j] = wa * v
 
 
 @inline

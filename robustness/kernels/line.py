@@ -28,7 +28,7 @@ from ..tolerances import (
 )
 from .grasp import OK, UNBOUNDED, applies
 
-__all__ = ["line_rows", "line_bound", "line_refine", "line_max", "LO", "HI", "LB", "Y", "UB"]
+__all__ = ["line_rows", "line_bound", "line_refine", "LO", "HI", "LB", "Y", "UB"]
 
 LO, HI, FLO, GLO, FHI, GHI, KLO, KHI, LB, Y, UB = range(11)
 
@@ -267,14 +267,3 @@ def line_bound(coef, nr, st):
         return UNBOUNDED
     _grid(coef, nr, lo, hi, LINE_BOUND_POINTS, st)
     return OK
-
-
-@jit
-def line_max(coef, nr, atol, st):
-    """Exact ``max_y min_k d_k(y)`` of the ``nr`` rows of ``coef`` (see :func:`line_rows`):
-    ``UNBOUNDED`` if no row bounds ``|y|``, else ``OK`` with the best value ``st[LB]`` [N], its
-    maximiser ``st[Y]`` and ``st[UB] - st[LB] <= atol``."""
-    status = line_bound(coef, nr, st)
-    if status == OK:
-        line_refine(coef, nr, st, atol)
-    return status

@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..jit import inline, jit
-from ..tolerances import KELLEY_ROUNDS, LP_MAX_PIVOTS, LP_TOL, MAX_CUTS, PRE_ROUNDS
+from ..tolerances import KELLEY_ROUNDS, LP_MAX_PIVOTS, LP_TOL, PRE_ROUNDS
 from .factor import inverse, orthonormalise
 from .grasp import OK, PRUNED, UNBOUNDED, UNSETTLED, applies
 
@@ -69,12 +69,12 @@ class PlaneWork(NamedTuple):
 
 
 @jit
-def plane_work(r):
-    """A :class:`PlaneWork` for a grasp of ``r`` constraint rows."""
+def plane_work(r, cuts):
+    """A :class:`PlaneWork` for a grasp of ``r`` constraint rows, room for ``cuts`` planes."""
     rows = PlaneRows(np.empty(r), np.empty((r, 3)), np.empty(r), np.empty((r, 3)), np.empty((r, 3, 3)))
     lp = LPScratch(np.empty((4, 5)), np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4))
     vx = Vertex(np.zeros(4), np.zeros(4, dtype=np.int64), np.zeros(4))
-    return PlaneWork(rows, np.empty((MAX_CUTS, 3)), np.empty(MAX_CUTS), lp, vx)
+    return PlaneWork(rows, np.empty((cuts, 3)), np.empty(cuts), lp, vx)
 
 
 @inline

@@ -16,10 +16,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..jit import inline, jit
-from ..tolerances import BASES, LEAD_TOUCHING
-from .certificates import normal_cert, normal_program, normals_below, program_scratch
-from .factor import Factor, basis, factor, factor_scratch, generators, sigma
+from ..jit import jit
+from ..tolerances import BASES, LEAD_TOUCHING, MAX_CUTS
+from .certificates import interval_below, normal_cert, normal_program, program_below, program_scratch
+from .factor import Factor, basis, directions, factor, factor_scratch, generators, sigma
 from .grasp import OK, PRUNED, SINGULAR, UNBOUNDED, UNSETTLED, unpacked
 from .line import LB, UB, Y, line_bound, line_refine, line_rows
 from .planes import PlaneWork, plane_max, plane_rows, plane_work
@@ -48,7 +48,7 @@ def state_work(n, q, r):
     """A :class:`StateWork` for n contacts, q joints and r constraint rows."""
     return StateWork(
         factor_scratch(n, q),
-        plane_work(r),
+        plane_work(r, MAX_CUTS if q >= 2 else 0),  # the 1-D problem of q <= 1 needs no planes
         np.empty((r, 6)),
         np.empty(11),
         np.zeros(3 * n),
@@ -58,7 +58,7 @@ def state_work(n, q, r):
     )
 
 
-@inline
+@jit
 def _bound(code, g, w, m, floor, atol):
     """A first bound of the state's inner problem (after :func:`_basis_of`): ``PRUNED`` if its
     maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else ``OK``. With at most one joint
@@ -75,7 +75,7 @@ def _bound(code, g, w, m, floor, atol):
     return PRUNED if status == PRUNED else OK
 
 
-@inline
+@jit
 def _solve(code, g, w, m, floor, atol):
     """The state's inner problem after :func:`_bound`, stopped if its maximum is at most
     ``floor``: ``(status, value)``, the maximiser in ``w.y`` (``status`` UNSETTLED: ``value`` is
@@ -93,11 +93,11 @@ def _solve(code, g, w, m, floor, atol):
     return status, lb
 
 
-@inline
-def _basis_of(code, g, w):
-    """``t0`` and the basis of ``F_a`` of a factored state (:func:`robustness.kernels.factor.factor`);
-    returns ``m = dim F_a``."""
-    generators(code, g, w.f, w.t0, w.F)
+@jit
+def _basis_of(code, g, w, d):
+    """``t0`` and the basis of ``F_a`` of a factored state (:func:`robustness.kernels.factor.factor`;
+    ``d`` its Directions); returns ``m = dim F_a``."""
+    generators(code, d, w.t0, w.F, False)
     return basis(g, w.f, w.E, w.F)
 
 
@@ -112,7 +112,7 @@ def solve_state(code, grasp, atol):
     w = state_work(n, g.J.shape[1], g.rows.contact.shape[0])
     if not factor(code, 0, g, w.f):
         return SINGULAR, np.nan, 0, np.nan, w.y, w.t0, w.E
-    m = _basis_of(code, g, w)
+    m = _basis_of(code, g, w, directions(g, w.f))
     s = sigma(g, w.f)
     if not math.isfinite(s):
         return SINGULAR, s, m, np.nan, w.y, w.t0, w.E
@@ -169,7 +169,7 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
 
     A state whose bound beats the incumbent is factored (the sums of the contacts' tables are
     kept from the previous state for the contacts whose state did not change); if the
-    incumbent is not negative, :func:`robustness.kernels.certificates.normals_below` and then
+    incumbent is not negative, the normal-force certificate (:mod:`robustness.kernels.certificates`) and then
     :func:`_bound` (with ``sigma_lb``) may discard it; else its ``sigma`` is formed, the caps
     bound is retried with the exact sigma, and :func:`_solve` solves its inner problem or proves
     that it cannot beat the incumbent.
@@ -189,6 +189,7 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     prog = program_scratch(g.rows.contact.shape[0])
     bases = np.full((BASES, 4), -1, dtype=np.int64)
     vx, lp = w.planes.vx, w.planes.lp
+    d = directions(g, w.f)
     code = np.zeros(n, dtype=np.int8)
     stale = 0  # partial sums from this contact on are not those of ``code``
     best_code = np.zeros(n, dtype=np.int8)
@@ -219,10 +220,12 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
                 continue
             sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
             if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
-                nn = normal_program(code, g, w.f, cert, prog)
-                if normals_below(prog, nn, q, bases, cert, best * sig_lb, vx, lp):
+                generators(code, d, w.t0, w.F, True)
+                nn = normal_program(code, w.t0, w.F, cert, prog)
+                tau = best * sig_lb
+                if interval_below(prog, nn, tau) if q <= 1 else program_below(prog, nn, q, bases, cert, tau, vx, lp):
                     continue
-            m = _basis_of(code, g, w)
+            m = _basis_of(code, g, w, d)
             status = _bound(code, g, w, m, best * sig_lb if best >= 0.0 else -np.inf, atol)
             if status == UNBOUNDED:
                 return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
