@@ -172,7 +172,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     incumbent is not negative, the normal-force certificate (:mod:`robustness.kernels.certificates`) and then
     :func:`_bound` (with ``sigma_lb``) may discard it; else its ``sigma`` is formed, the caps
     bound is retried with the exact sigma, and :func:`_solve` solves its inner problem or proves
-    that it cannot beat the incumbent.
+    that it cannot beat the incumbent. With at most one joint the exact line comes before sigma
+    (it costs less) and must beat the incumbent with ``sigma_lb`` already.
 
     Returns ``(status, best, code, checked, feasible, solved, unsettled, factored)``: the best
     state (n,) if one beats ``shared[0]`` as given (else an empty array) and its value; the
@@ -231,6 +232,11 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
                 return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
             if status == PRUNED:
                 continue
+            early = q <= 1 and best >= 0.0  # the exact line costs less than sigma: first, against sigma_lb
+            if early:
+                status, lb = _solve(code, g, w, m, best * sig_lb, atol)
+                if status == PRUNED or not lb > best * sig_lb:
+                    continue
             sig = sigma(g, w.f)
             checked += 1
             if not math.isfinite(sig):
@@ -238,7 +244,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
             feasible += 1
             if not ub[s] * sig_lb / sig > best:
                 continue  # the caps bound D(C) / sigma with the exact sigma
-            status, lb = _solve(code, g, w, m, best * sig if best > -np.inf else -np.inf, atol)
+            if not early:
+                status, lb = _solve(code, g, w, m, best * sig if best > -np.inf else -np.inf, atol)
             solved += 1
             if status == UNBOUNDED:
                 return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
