@@ -295,7 +295,8 @@ def factor(code, level, g, f):
     call; ``level = 0`` computes all).
 
     Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails). Compiled
-    apart (not inlined): only the fields it reads are then reference-counted per call.
+    apart (not inlined into the search): only the fields it reads are then reference-counted
+    per call, not every array of the grasp and of the Factor.
     """
     Rq, rigid, ks, w = g.Rq, g.rigid, g.ks, g.w
     wts, M, L, GKJ, P, x1 = f.wts, f.M, f.L, f.GKJ, f.P, f.x1
@@ -327,7 +328,11 @@ def factor(code, level, g, f):
         for j in range(q):
             for m in range(q):
                 Nm[j, m] = acc[21 + 6 * q + q * j + m] + Rq[j, m]
-        if not inverse(Nm, q, Ninv, Wsm):  # N is symmetric positive definite
+        if q == 1:  # the common hand of one joint: no elimination
+            if not Nm[0, 0] > 0.0:
+                return False
+            Ninv[0, 0] = 1.0 / Nm[0, 0]
+        elif not inverse(Nm, q, Ninv, Wsm):  # N is symmetric positive definite
             return False
         for r in range(6):
             for j in range(q):

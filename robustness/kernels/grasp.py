@@ -110,7 +110,7 @@ def applies(code, contact, kind, r):
     return st == 0 or (st == 1 and kind[r] != 1)
 
 
-@jit
+@inline
 def weights(code, ks, wts):
     """Diagonal of ``K_s(C)`` into ``wts`` (3n,): stick all three directions, slip the normal,
     detach none."""
