@@ -341,7 +341,7 @@ def program_below(prog, nn, q, bases, cert, tau, vx, lp):
     return verdict == 1
 
 
-@jit
+@inline
 def interval_below(prog, nn, tau):
     """:func:`program_below` with at most one generator (q <= 1): row j needs
     ``An_j0 y > tau - bn_j``, so each row keeps ``y`` on one side of a point, and the sides must meet."""

@@ -54,7 +54,7 @@ class Factor(NamedTuple):
     partial: np.ndarray  # (n + 1, table width) sums of the tables over the first contacts
 
 
-@jit
+@inline
 def cholesky(M, L):
     """Cholesky factor of the 6x6 M into L; False if M is not numerically positive definite."""
     for j in range(6):
@@ -75,7 +75,7 @@ def cholesky(M, L):
     return True
 
 
-@jit
+@inline
 def cho_solve(L, b, x):
     """Solve ``L L^T x = b`` (6,)."""
     for i in range(6):
@@ -277,7 +277,7 @@ def factor_scratch(n, q):
     )
 
 
-@jit
+@inline
 def factor(code, level, g, f):
     """Eq. 5 of one state up to the solves, with q = 0 to 3 joints.
 

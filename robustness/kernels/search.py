@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..jit import jit
+from ..jit import inline, jit
 from ..tolerances import BASES, LEAD_TOUCHING, MAX_CUTS
 from .certificates import interval_below, normal_cert, normal_program, program_below, program_scratch
 from .factor import Factor, basis, directions, factor, factor_scratch, generators, sigma
@@ -58,7 +58,7 @@ def state_work(n, q, r):
     )
 
 
-@jit
+@inline
 def _bound(code, g, w, m, floor, atol):
     """A first bound of the state's inner problem (after :func:`_basis_of`): ``PRUNED`` if its
     maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else ``OK``. With at most one joint
@@ -75,7 +75,7 @@ def _bound(code, g, w, m, floor, atol):
     return PRUNED if status == PRUNED else OK
 
 
-@jit
+@inline
 def _solve(code, g, w, m, floor, atol):
     """The state's inner problem after :func:`_bound`, stopped if its maximum is at most
     ``floor``: ``(status, value)``, the maximiser in ``w.y`` (``status`` UNSETTLED: ``value`` is
@@ -93,7 +93,7 @@ def _solve(code, g, w, m, floor, atol):
     return status, lb
 
 
-@jit
+@inline
 def _basis_of(code, g, w, d):
     """``t0`` and the basis of ``F_a`` of a factored state (:func:`robustness.kernels.factor.factor`;
     ``d`` its Directions); returns ``m = dim F_a``."""
