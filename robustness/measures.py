@@ -328,13 +328,13 @@ def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> 
     S = order.shape[0]
     shared = np.array([floor])
     args = (ub, rmin, TINY, model.kernel_data, INNER_ATOL)
-    parts = [kernels.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
-    starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
-    ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1) if starts.size else None
-    workers = min(_cores(), starts.size) if S - lead > PARALLEL_STATES else 1
-    if ranges is not None and workers <= 1:
-        parts.append(kernels.scan(order, ranges, shared, *args))
-    elif ranges is not None:
+    workers = min(_cores(), -(-(S - lead) // SCAN_BLOCK)) if S - lead > PARALLEL_STATES else 1
+    if workers <= 1:  # one call: the leading states, then the rest
+        parts = [kernels.scan(order, np.array([[0, lead], [lead, S]], dtype=np.int64), shared, *args)]
+    else:
+        parts = [kernels.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
+        starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
+        ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1)
         results: list = [None] * workers
 
         def work(k: int) -> None:
