@@ -257,24 +257,31 @@ def directions(g, f):
 
 @jit
 def factor_scratch(n, q):
-    """A :class:`Factor` for n contacts and q joints."""
-    return Factor(
-        np.empty(3 * n),
-        np.empty((6, 6)),
-        np.empty((6, 6)),
-        np.empty((q, 6)),
-        np.empty((6, q)),
-        np.empty(6),
-        np.empty((q, 6)),
-        np.empty((q, q)),
-        np.empty(q),
-        np.empty((q, q)),
-        np.empty((q, q)),
-        np.empty((q, q)),
-        np.empty((4, 5)),
-        np.empty(q),
-        np.zeros((n + 1, 21 + 6 * q + q * q)),
-    )
+    """A :class:`Factor` for n contacts and q joints: views of one zeroed buffer (one
+    allocation instead of fifteen, which :func:`robustness.kernels.search.solve_state` pays per call)."""
+    pt = 21 + 6 * q + q * q
+    buf = np.zeros(3 * n + 98 + 18 * q + 4 * q * q + 2 * q + (n + 1) * pt)
+    o = 3 * n
+    wts = buf[:o]
+    M = buf[o : o + 36].reshape((6, 6))
+    L = buf[o + 36 : o + 72].reshape((6, 6))
+    x1 = buf[o + 72 : o + 78]
+    W = buf[o + 78 : o + 98].reshape((4, 5))
+    o += 98
+    GKJ = buf[o : o + 6 * q].reshape((q, 6))
+    P = buf[o + 6 * q : o + 12 * q].reshape((6, q))
+    X = buf[o + 12 * q : o + 18 * q].reshape((q, 6))
+    o += 18 * q
+    PX = buf[o : o + q * q].reshape((q, q))
+    Nm = buf[o + q * q : o + 2 * q * q].reshape((q, q))
+    Ninv = buf[o + 2 * q * q : o + 3 * q * q].reshape((q, q))
+    C = buf[o + 3 * q * q : o + 4 * q * q].reshape((q, q))
+    o += 4 * q * q
+    px1 = buf[o : o + q]
+    row = buf[o + q : o + 2 * q]
+    o += 2 * q
+    partial = buf[o : o + (n + 1) * pt].reshape((n + 1, pt))
+    return Factor(wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, C, W, row, partial)
 
 
 @inline
@@ -294,9 +301,9 @@ def factor(code, level, g, f):
     contact ``level`` on are recomputed (the earlier contacts' states are those of the previous
     call; ``level = 0`` computes all).
 
-    Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails). Compiled
-    apart (not inlined into the search): only the fields it reads are then reference-counted
-    per call, not every array of the grasp and of the Factor.
+    Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails). Inlined
+    into the search, like every helper of its per-state path: a compiled call taking the grasp
+    and the Factor would reference-count each of their arrays per call.
     """
     Rq, rigid, ks, w = g.Rq, g.rigid, g.ks, g.w
     wts, M, L, GKJ, P, x1 = f.wts, f.M, f.L, f.GKJ, f.P, f.x1

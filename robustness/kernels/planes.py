@@ -70,11 +70,26 @@ class PlaneWork(NamedTuple):
 
 @jit
 def plane_work(r, cuts):
-    """A :class:`PlaneWork` for a grasp of ``r`` constraint rows, room for ``cuts`` planes."""
-    rows = PlaneRows(np.empty(r), np.empty((r, 3)), np.empty(r), np.empty((r, 3)), np.empty((r, 3, 3)))
-    lp = LPScratch(np.empty((4, 5)), np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4))
-    vx = Vertex(np.zeros(4), np.zeros(4, dtype=np.int64), np.zeros(4))
-    return PlaneWork(rows, np.empty((cuts, 3)), np.empty(cuts), lp, vx)
+    """A :class:`PlaneWork` for a grasp of ``r`` constraint rows, room for ``cuts`` planes: the
+    float arrays are views of one zeroed buffer (two allocations instead of fifteen)."""
+    buf = np.zeros(17 * r + 4 * cuts + 68)
+    rows = PlaneRows(
+        buf[:r],
+        buf[r : 4 * r].reshape((r, 3)),
+        buf[4 * r : 5 * r],
+        buf[5 * r : 8 * r].reshape((r, 3)),
+        buf[8 * r : 17 * r].reshape((r, 3, 3)),
+    )
+    o = 17 * r
+    A = buf[o : o + 3 * cuts].reshape((cuts, 3))
+    b = buf[o + 3 * cuts : o + 4 * cuts]
+    o += 4 * cuts
+    W = buf[o : o + 20].reshape((4, 5))
+    B = buf[o + 20 : o + 36].reshape((4, 4))
+    Bt = buf[o + 36 : o + 52].reshape((4, 4))
+    lp = LPScratch(W, B, Bt, buf[o + 52 : o + 56], buf[o + 56 : o + 60])
+    vx = Vertex(buf[o + 60 : o + 64], np.zeros(4, dtype=np.int64), buf[o + 64 : o + 68])
+    return PlaneWork(rows, A, b, lp, vx)
 
 
 @inline

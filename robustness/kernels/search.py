@@ -45,16 +45,19 @@ class StateWork(NamedTuple):
 
 @jit
 def state_work(n, q, r):
-    """A :class:`StateWork` for n contacts, q joints and r constraint rows."""
+    """A :class:`StateWork` for n contacts, q joints and r constraint rows (its own arrays views
+    of one zeroed buffer)."""
+    buf = np.zeros(6 * r + 11 + 21 * n + 3)
+    o = 6 * r + 11
     return StateWork(
         factor_scratch(n, q),
         plane_work(r, MAX_CUTS if q >= 2 else 0),  # the 1-D problem of q <= 1 needs no planes
-        np.empty((r, 6)),
-        np.empty(11),
-        np.zeros(3 * n),
-        np.zeros((3 * n, 3)),
-        np.zeros((3 * n, 3)),
-        np.zeros(3),
+        buf[: 6 * r].reshape((r, 6)),
+        buf[6 * r : o],
+        buf[o : o + 3 * n],
+        buf[o + 3 * n : o + 12 * n].reshape((3 * n, 3)),
+        buf[o + 12 * n : o + 21 * n].reshape((3 * n, 3)),
+        buf[o + 21 * n : o + 21 * n + 3],
     )
 
 
