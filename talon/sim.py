@@ -91,11 +91,6 @@ _GEOM_TYPES = {
 }
 
 
-_TRUSTED_SNAPSHOT = getattr(GraspSnapshot, "_trusted", None)
-"""The engine's constructor of a snapshot from arrays it need not check again (``None`` if the
-engine has none: then every snapshot is validated)."""
-
-
 @numba.njit(cache=True, nogil=True)
 def _coupled_jacobian(
     pads: np.ndarray,
@@ -701,15 +696,11 @@ class TalonSim:
             "pyramid_sides": 4,
         }
         Rq = fields["joint_stiffness"]
-        if (
-            _TRUSTED_SNAPSHOT is None
-            or not (contacts.checked and jac_finite and wrench_finite)
-            or (Rq is not None and not Rq[0, 0] > 0.0)
-        ):
+        if not (contacts.checked and jac_finite and wrench_finite) or (Rq is not None and not Rq[0, 0] > 0.0):
             return GraspSnapshot(**fields)
         for name in ("stiffness", "reference_point", "hand_jacobian", "wrench"):
             fields[name].flags.writeable = False
-        return _TRUSTED_SNAPSHOT(
+        return GraspSnapshot._trusted(  # the arrays above are checked: no second validation
             **fields, wrench_scale=self._constant("wrench_scale", lambda: np.ones(6)), characteristic_length=None
         )
 
