@@ -43,7 +43,6 @@ from .monitor import (
     STATE_SLIP,
     STATE_STICK,
     STATE_UNKNOWN,
-    MonitorSample,
 )
 from .step_record import StepRecord
 
@@ -214,66 +213,125 @@ def _entity_name(text: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in str(text)) or "unnamed"
 
 
-@numba.njit(cache=True, nogil=True)
-def _buffer_step(
-    i, step, t, frame, setpoint, disp, gpos, gquat, body_ref, block, wrench, joints, pads, cpos, cforce,
-    touching, last, b_step, b_t, b_frame, b_setpoint, b_disp, b_body_pos, b_body_quat, b_block, b_wrench,
-    b_joints, b_in_contact, b_cpos, b_cforce, b_state,
-):  # fmt: skip
-    """Write one control step into row ``i`` of the step buffers (see :meth:`Recorder.write`).
+class _Packed:
+    """Fields side by side in the float64 rows of one buffer: ``fields`` is name -> shape per row.
 
-    The pads that touch get ``touching`` (their state at the last analysed step, "in contact, no
-    PGR state" if they had none), the others ``last``; rows of pads not in contact keep old values
-    that ``b_in_contact`` masks.
+    A recorder buffers a step as one row of such a buffer (and an analysed step as one row of
+    another), so that a step is one compiled call with few arguments: numba converts each
+    argument of a call, and an array per field cost more than the copying itself. Integers
+    (steps, state codes) and flags are stored as floats (exact below 2**53) and converted back
+    when the rows are sent.
     """
-    b_step[i] = step
-    b_t[i] = t
-    b_frame[i] = frame
-    b_setpoint[i] = setpoint
-    b_disp[i] = disp
-    for b in range(body_ref.shape[0]):
-        g = body_ref[b]
+
+    def __init__(self, fields: dict[str, tuple[int, ...]]) -> None:
+        self.shape = dict(fields)
+        self.start: dict[str, int] = {}
+        width = 0
+        for name, shape in self.shape.items():
+            self.start[name] = width
+            width += math.prod(shape)
+        self.width = width
+
+    def view(self, rows: np.ndarray, name: str) -> np.ndarray:
+        """The field of every row of ``rows``: shape (rows, *shape of the field)."""
+        a, shape = self.start[name], self.shape[name]
+        if not shape:
+            return rows[:, a]
+        return rows[:, a : a + math.prod(shape)].reshape(rows.shape[0], *shape)
+
+
+# Fixed columns of the scalars the compiled writers store (first in their rows, see Recorder._layout).
+_C_STEP, _C_T, _C_FRAME, _C_SETPOINT, _C_DISP = range(5)
+_S_STEP, _S_T, _S_MEAS = 0, 1, 2
+# Entries of a recorder's int64 ``_aux`` array: its layout and constants, then ``body_ref`` (the
+# geom giving each body's pose, nb), the pads' codes at the last analysed step (P) and the code of
+# each pad when it touches (P).
+(
+    _A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN,
+    _A_BODY_POS, _A_BODY_QUAT, _A_BLOCK, _A_WRENCH, _A_JOINTS, _A_IN_CONTACT, _A_CPOS, _A_CFORCE, _A_STATE,
+    _A_S_FN, _A_S_D, _A_S_STATE, _A_S_STAR,
+    _A_HEADER,
+) = range(19)  # fmt: skip
+
+
+@numba.njit(cache=True, nogil=True)
+def _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, rows, aux):
+    """Write one control step into row ``i`` of the step rows; returns ``i + 1`` (see
+    :meth:`Recorder.write`).
+
+    The pads that touch get their code when touching (their state at the last analysed step, "in
+    contact, no PGR state" if they had none), the others their last code; the contact columns of
+    pads not in contact keep old values that the in-contact flags mask.
+    """
+    nb, P = aux[_A_BODIES], aux[_A_PADS]
+    ref, last, touching = _A_HEADER, _A_HEADER + nb, _A_HEADER + nb + P
+    row = rows[i]
+    row[_C_STEP] = step
+    row[_C_T] = t
+    row[_C_FRAME] = 1.0 if step % aux[_A_FRAME_EVERY] == 0 else 0.0
+    row[_C_SETPOINT] = setpoint
+    row[_C_DISP] = disp
+    o, q = aux[_A_BODY_POS], aux[_A_BODY_QUAT]
+    for b in range(nb):
+        g = aux[ref + b]
         for j in range(3):
-            b_body_pos[i, b, j] = gpos[g, j]
+            row[o + 3 * b + j] = gpos[g, j]
         for j in range(4):
-            b_body_quat[i, b, j] = gquat[g, j]
+            row[q + 4 * b + j] = gquat[g, j]
+    o, q, w = aux[_A_BLOCK], aux[_A_JOINTS], aux[_A_WRENCH]
     for j in range(3):
-        b_block[i, j] = block[j]
-        b_joints[i, j] = joints[j]
+        row[o + j] = block[j]
+        row[q + j] = joints[j]
     for j in range(6):
-        b_wrench[i, j] = wrench[j]
-    for p in range(b_in_contact.shape[1]):
-        b_in_contact[i, p] = False
-        b_state[i, p] = last[p]
+        row[w + j] = wrench[j]
+    inc, st, cp, cf = aux[_A_IN_CONTACT], aux[_A_STATE], aux[_A_CPOS], aux[_A_CFORCE]
+    for p in range(P):
+        row[inc + p] = 0.0
+        row[st + p] = aux[last + p]
     for r in range(pads.shape[0]):
         p = pads[r]
-        b_in_contact[i, p] = True
-        b_state[i, p] = touching[p]
+        row[inc + p] = 1.0
+        row[st + p] = aux[touching + p]
         for j in range(3):
-            b_cpos[i, p, j] = cpos[r, j]
-            b_cforce[i, p, j] = cforce[r, j]
+            row[cp + 3 * p + j] = cpos[r, j]
+            row[cf + 3 * p + j] = cforce[r, j]
+    return i + 1
 
 
 @numba.njit(cache=True, nogil=True)
-def _buffer_sample(
-    j, step, t, cr, pcr, pgr, fn, dist, state, star, none, unknown, s_step, s_t, s_meas, s_fn, s_d, s_state, s_star,
-    last, touching,
-):  # fmt: skip
-    """Write one analysed step into row ``j`` of the sample buffers; ``last`` gets the pads' codes
-    and ``touching`` each pad's code when it touches (``unknown`` for a pad not in contact now)."""
-    s_step[j] = step
-    s_t[j] = t
-    s_meas[j, 0] = cr
-    s_meas[j, 1] = pcr
-    s_meas[j, 2] = pgr
-    for p in range(fn.shape[0]):
-        s_fn[j, p] = fn[p]
-        s_d[j, p] = dist[p]
-        s_state[j, p] = np.nan if state[p] == none else state[p]
-        last[p] = state[p]
-        touching[p] = unknown if state[p] == none else state[p]
+def _put_sample(j, step, t, cr, pcr, pgr, fn, dist, state, star, srows, aux):  # fmt: skip
+    """Write one analysed step into row ``j`` of the sample rows; the pads' last codes become its
+    states, and their codes when touching too (``unknown`` for a pad not in contact now)."""
+    nb, P = aux[_A_BODIES], aux[_A_PADS]
+    none, unknown = aux[_A_NONE], aux[_A_UNKNOWN]
+    last, touching = _A_HEADER + nb, _A_HEADER + nb + P
+    row = srows[j]
+    row[_S_STEP] = step
+    row[_S_T] = t
+    row[_S_MEAS] = cr
+    row[_S_MEAS + 1] = pcr
+    row[_S_MEAS + 2] = pgr
+    fo, do, so, xo = aux[_A_S_FN], aux[_A_S_D], aux[_A_S_STATE], aux[_A_S_STAR]
+    for p in range(P):
+        code = state[p]
+        row[fo + p] = fn[p]
+        row[do + p] = dist[p]
+        row[so + p] = np.nan if code == none else code
+        aux[last + p] = code
+        aux[touching + p] = unknown if code == none else code
         for c in range(3):
-            s_star[j, p, c] = star[p, c]
+            row[xo + 3 * p + c] = star[p, c]
+
+
+@numba.njit(cache=True, nogil=True)
+def _put_analysed_step(
+    i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, rows, aux,
+    j, s_step, s_t, cr, pcr, pgr, fn, dist, state, star, srows,
+):  # fmt: skip
+    """:func:`_put_sample` then :func:`_put_step` (the step's pads take this analysis's states),
+    in one call; returns ``i + 1``."""
+    _put_sample(j, s_step, s_t, cr, pcr, pgr, fn, dist, state, star, srows, aux)
+    return _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, rows, aux)
 
 
 class Recorder:
@@ -354,50 +412,72 @@ class Recorder:
                 raise OSError(_first_line(exn)) from exn
         self._closed = False
         self.failed: OutputError | None = None
-        self.steps_recorded = 0
-        self.samples_recorded = 0
+        self._steps_sent = 0  # steps and analysed steps of the batches sent so far
+        self._samples_sent = 0
         self._grip_m = 1  # internal-force coordinates buffered per grip update (widened as needed)
-        self._last_state = np.empty(len(self.pad_names), dtype=np.int8)  # see _set_last_state
-        self._touching_state = np.empty(len(self.pad_names), dtype=np.int8)
+        self._first_poses: tuple[np.ndarray, np.ndarray] | None = None  # see write
+        self._layout()
         self._alloc()
         self._warm_up()
         self._log_static(properties or {}, gravity)
 
+    @property
+    def steps_recorded(self) -> int:
+        """Control steps written so far (sent or buffered)."""
+        return self._steps_sent + self._n
+
+    @property
+    def samples_recorded(self) -> int:
+        """Analysed steps written so far (sent or buffered)."""
+        return self._samples_sent + self._m
+
     # ----------------------------------------------------------------- buffers
+    def _layout(self) -> None:
+        """The fields of the step rows and of the sample rows, and ``_aux`` (see ``_A_*``)."""
+        nb, P = len(self._bodies), len(self.pad_names)
+        self._steps = _Packed(
+            {"step": (), "t": (), "frame": (), "setpoint": (), "disp": (), "body_pos": (nb, 3), "body_quat": (nb, 4),
+             "block": (3,), "wrench": (6,), "joints": (3,), "in_contact": (P,), "cpos": (P, 3), "cforce": (P, 3),
+             "state": (P,)}
+        )  # fmt: skip
+        self._samples = _Packed(
+            {"step": (), "t": (), "meas": (3,), "fn": (P,), "d": (P,), "state": (P,), "star": (P, 3)}
+        )
+        # The scalars come first, at the columns the compiled writers use.
+        assert [self._steps.start[k] for k in ("step", "t", "frame", "setpoint", "disp")] == [
+            _C_STEP, _C_T, _C_FRAME, _C_SETPOINT, _C_DISP,
+        ]  # fmt: skip
+        assert [self._samples.start[k] for k in ("step", "t", "meas")] == [_S_STEP, _S_T, _S_MEAS]
+        aux = np.zeros(_A_HEADER + nb + 2 * P, dtype=np.int64)
+        aux[[_A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN]] = (
+            self.frame_every, nb, P, STATE_NONE, STATE_UNKNOWN,
+        )  # fmt: skip
+        for a, name in ((_A_BODY_POS, "body_pos"), (_A_BODY_QUAT, "body_quat"), (_A_BLOCK, "block"),
+                        (_A_WRENCH, "wrench"), (_A_JOINTS, "joints"), (_A_IN_CONTACT, "in_contact"),
+                        (_A_CPOS, "cpos"), (_A_CFORCE, "cforce"), (_A_STATE, "state")):  # fmt: skip
+            aux[a] = self._steps.start[name]
+        for a, name in ((_A_S_FN, "fn"), (_A_S_D, "d"), (_A_S_STATE, "state"), (_A_S_STAR, "star")):
+            aux[a] = self._samples.start[name]
+        aux[_A_HEADER : _A_HEADER + nb] = self._body_ref
+        self._aux = aux
+        # The pads' codes at the last analysed step and when touching (views of _aux).
+        self._last_state = aux[_A_HEADER + nb : _A_HEADER + nb + P]
+        self._touching_state = aux[_A_HEADER + nb + P :]
+        self._set_last_state(np.full(P, STATE_UNKNOWN, dtype=np.int8))
+
     def _alloc(self) -> None:
-        B, P = self.batch, len(self.pad_names)
+        """New, empty buffers (those sent are Rerun's until it has encoded them)."""
+        B = self.batch
         self._n = 0  # steps buffered
-        self._step = np.zeros(B, dtype=np.int64)
-        self._t = np.zeros(B)
-        Nb = len(self._bodies)
-        self._body_pos = np.zeros((B, Nb, 3))  # the pose of each body's first geom
-        self._body_quat = np.zeros((B, Nb, 4))  # wxyz, as MuJoCo gives them
-        self._block = np.zeros((B, 3))
-        self._wrench = np.zeros((B, 6))
-        self._joints = np.zeros((B, 3))
-        self._setpoint = np.zeros(B)
-        self._disp = np.zeros(B)
-        self._in_contact = np.zeros((B, P), dtype=bool)
-        self._frame = np.zeros(B, dtype=bool)  # the step's 3D state is recorded
-        self._cpos = np.zeros((B, P, 3))
-        self._cforce = np.zeros((B, P, 3))
-        self._state = np.full((B, P), STATE_NONE, dtype=np.int8)
-        # analysed steps (a subset)
-        self._m = 0
-        self._s_step = np.zeros(B, dtype=np.int64)
-        self._s_t = np.zeros(B)
-        self._s_meas = np.zeros((B, 3))
-        self._s_fn = np.zeros((B, P))
-        self._s_d = np.zeros((B, P))
-        self._s_state = np.zeros((B, P))
-        self._s_star = np.zeros((B, P, 3))
+        self._rows = np.zeros((B, self._steps.width))
+        self._m = 0  # analysed steps buffered
+        self._srows = np.zeros((B, self._samples.width))
         # grip controller updates (a subset of the analysed steps): y_now, y* and the commanded set-point
         self._g = 0
         self._g_step = np.zeros(B, dtype=np.int64)
         self._g_t = np.zeros(B)
         self._g_y = np.full((B, 2, self._grip_m), np.nan)
         self._g_sp = np.zeros(B)
-        self._set_last_state(np.full(P, STATE_UNKNOWN, dtype=np.int8))
 
     def _warm_up(self) -> None:
         """Load the compiled buffer writers from numba's cache before the first step (the first
@@ -412,20 +492,13 @@ class Recorder:
 
         pads = readonly(np.arange(P, dtype=np.int64))
         cpos = readonly(np.zeros((P, 3)))
-        body_ref = np.minimum(self._body_ref, g - 1)
         state = readonly(np.full(P, STATE_UNKNOWN, dtype=np.int8))
         last = self._last_state.copy()
-        _buffer_sample(
-            0, 0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)), STATE_NONE, STATE_UNKNOWN,
-            self._s_step, self._s_t, self._s_meas, self._s_fn, self._s_d, self._s_state, self._s_star,
-            self._last_state, self._touching_state,
-        )  # fmt: skip
-        _buffer_step(
-            0, 0, 0.0, True, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), body_ref, np.zeros(3), np.zeros(6),
-            np.zeros(3), pads, cpos, cpos, self._touching_state, self._last_state, self._step, self._t, self._frame,
-            self._setpoint, self._disp, self._body_pos, self._body_quat, self._block, self._wrench, self._joints,
-            self._in_contact, self._cpos, self._cforce, self._state,
-        )  # fmt: skip
+        step = (0, 0.0, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), np.zeros(3), np.zeros(6), np.zeros(3))
+        contacts = (pads, cpos, cpos, self._rows, self._aux)
+        _put_step(0, *step, *contacts)
+        sample = (0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)), self._srows)
+        _put_analysed_step(0, *step, *contacts, 0, *sample)
         self._set_last_state(last)
 
     def _set_last_state(self, state: np.ndarray) -> None:
@@ -435,7 +508,6 @@ class Recorder:
         "in contact, no PGR state" (blue), not "not in contact" (grey): ``_touching_state`` is
         the code of each pad when it touches, worked out once per analysed step.
         """
-        # Copied into the recorder's own arrays: the compiled step writer always sees the same types.
         self._last_state[:] = state
         self._touching_state[:] = state
         self._touching_state[self._last_state == STATE_NONE] = STATE_UNKNOWN
@@ -503,44 +575,34 @@ class Recorder:
 
     # ------------------------------------------------------------------ logging
     def write(self, r: StepRecord) -> None:
-        """Buffer one control step (sent with the next flush).
+        """Buffer one control step (sent with the next flush): one compiled call.
 
         Raises:
             OutputError: the file could not be written (e.g. the disk is full).
         """
         if self._closed:
             raise RuntimeError("Recorder is closed")
-        i = self._n
-        if not self._relative_logged:
-            self._log_relative_poses(np.asarray(r.geom_positions, float), np.asarray(r.geom_quats_wxyz, float))
-        sample = r.sample
-        if sample is not None:  # first: the step's pads take the states of this analysis
-            self._add_sample(sample)
+        if self._first_poses is None:  # the geoms' poses in their bodies, logged with the first batch
+            self._first_poses = (np.array(r.geom_positions, dtype=float), np.array(r.geom_quats_wxyz, dtype=float))
+        s = r.sample
+        if s is None:
+            self._n = n = _put_step(
+                self._n, r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
+                r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
+                self._rows, self._aux,
+            )  # fmt: skip
+        else:  # the step's pads take the states of this analysis (which they keep until the next)
+            self._n = n = _put_analysed_step(
+                self._n, r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
+                r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
+                self._rows, self._aux, self._m, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance,
+                s.pad_state, s.pad_force_star, self._srows,
+            )  # fmt: skip
+            self._m += 1
             if r.grip is not None:
                 self._add_grip(r)
-        _buffer_step(
-            i, r.step, r.t, r.step % self.frame_every == 0, r.grip_setpoint, r.displacement, r.geom_positions,
-            r.geom_quats_wxyz, self._body_ref, r.block_position, r.disturbance, r.joint_angles, r.contact_pads,
-            r.contact_positions, r.contact_forces, self._touching_state, self._last_state, self._step, self._t,
-            self._frame, self._setpoint, self._disp, self._body_pos, self._body_quat, self._block, self._wrench,
-            self._joints, self._in_contact, self._cpos, self._cforce, self._state,
-        )  # fmt: skip
-        self._n = i + 1
-        self.steps_recorded += 1
-        if self._n == self.batch:
+        if n == self.batch:
             self.flush()
-
-    def _add_sample(self, s: MonitorSample) -> None:
-        """Buffer an analysed step; the pads keep its states until the next one (one compiled call:
-        the monitor's per-pad arrays have one type each)."""
-        j = self._m
-        _buffer_sample(
-            j, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance, s.pad_state, s.pad_force_star,
-            STATE_NONE, STATE_UNKNOWN, self._s_step, self._s_t, self._s_meas, self._s_fn, self._s_d, self._s_state,
-            self._s_star, self._last_state, self._touching_state,
-        )  # fmt: skip
-        self._m = j + 1
-        self.samples_recorded += 1
 
     def _add_grip(self, r: StepRecord) -> None:
         """Buffer a grip controller update: ``/grip/internal_force`` (``y_now`` and ``y_star``, one
@@ -577,23 +639,25 @@ class Recorder:
     def _send(self) -> None:
         rr, rec = self._rr, self.rec
         n, m = self._n, self._m
+        if not self._relative_logged and self._first_poses is not None:
+            self._log_relative_poses(*self._first_poses)
         if n:
-            idx = [
-                rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
-                rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n]),
-            ]
+            steps, rows = self._steps, self._rows[:n]
+            t = steps.view(rows, "t")
+            step = steps.view(rows, "step").astype(np.int64)
+            idx = [rr.TimeColumn(TIMELINE_TIME, duration=_ns(t)), rr.TimeColumn(TIMELINE_STEP, sequence=step)]
             # 3D frames: every step, or one in `frame_every` (and the last one sent at close).
-            f = slice(n) if self.frame_every == 1 else np.flatnonzero(self._frame[:n])
-            fidx = (
-                idx
-                if self.frame_every == 1
-                else [
-                    rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[f])),
-                    rr.TimeColumn(TIMELINE_STEP, sequence=self._step[f]),
+            if self.frame_every == 1:
+                frows, fidx = rows, idx
+            else:
+                f = np.flatnonzero(steps.view(rows, "frame"))
+                frows = rows[f]
+                fidx = [
+                    rr.TimeColumn(TIMELINE_TIME, duration=_ns(t[f])),
+                    rr.TimeColumn(TIMELINE_STEP, sequence=step[f]),
                 ]
-            )
-            body_pos = self._body_pos[f]  # (nf, nb, 3)
-            body_quat = self._body_quat[f][:, :, [1, 2, 3, 0]]  # (nf, nb, 4) xyzw
+            body_pos = steps.view(frows, "body_pos")  # (nf, nb, 3)
+            body_quat = steps.view(frows, "body_quat")[:, :, [1, 2, 3, 0]]  # (nf, nb, 4) xyzw
             for b in range(len(self._bodies)):
                 rec.send_columns(
                     self._body_path(b),
@@ -603,12 +667,12 @@ class Recorder:
                         quaternion=np.ascontiguousarray(body_quat[:, b]),
                     ),
                 )
-            inc = self._in_contact[f]
+            inc = steps.view(frows, "in_contact") != 0
             counts = inc.sum(axis=1)
-            pos = self._cpos[f][inc]  # (total, 3)
-            force = self._cforce[f][inc]
+            pos = steps.view(frows, "cpos")[inc]  # (total, 3)
+            force = steps.view(frows, "cforce")[inc]
             vec = force * FORCE_ARROW_SCALE
-            codes = self._state[f][inc].astype(np.int64) + 1
+            codes = steps.view(frows, "state")[inc].astype(np.int64) + 1
             colors = _STATE_COLORS[codes]
             rec.send_columns(
                 "/world/contacts", indexes=fidx, columns=rr.Points3D.columns(positions=pos).partition(counts)
@@ -620,17 +684,19 @@ class Recorder:
                     origins=pos - vec, vectors=vec, colors=colors, labels=_STATE_LABELS[codes]
                 ).partition(counts),
             )
-            w = self._wrench[:n]
-            block = self._block[f]
-            fvec = self._wrench[f, :3] * FORCE_ARROW_SCALE
-            mvec = self._wrench[f, 3:] * MOMENT_ARROW_SCALE
+            w = steps.view(rows, "wrench")
+            block = steps.view(frows, "block")
+            fvec = steps.view(frows, "wrench")[:, :3] * FORCE_ARROW_SCALE
+            mvec = steps.view(frows, "wrench")[:, 3:] * MOMENT_ARROW_SCALE
             rec.send_columns(
                 "/world/disturbance/force",
                 indexes=fidx,
                 columns=rr.Arrows3D.columns(origins=block - fvec, vectors=fvec),
             )
             rec.send_columns(
-                "/world/disturbance/moment", indexes=fidx, columns=rr.Arrows3D.columns(origins=block, vectors=mvec)
+                "/world/disturbance/moment",
+                indexes=fidx,
+                columns=rr.Arrows3D.columns(origins=np.ascontiguousarray(block), vectors=mvec),
             )
             rec.send_columns(
                 "/disturbance/force", indexes=idx, columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, :3], axis=1))
@@ -641,32 +707,42 @@ class Recorder:
             rec.send_columns(
                 "/joints/angles",
                 indexes=idx,
-                columns=rr.Scalars.columns(scalars=self._joints[:n]).partition(np.full(n, 3)),
+                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(steps.view(rows, "joints"))).partition(
+                    np.full(n, 3)
+                ),
             )
-            rec.send_columns("/joints/setpoint", indexes=idx, columns=rr.Scalars.columns(scalars=self._setpoint[:n]))
             rec.send_columns(
-                "/block/displacement", indexes=idx, columns=rr.Scalars.columns(scalars=self._disp[:n] * 1e3)
+                "/joints/setpoint",
+                indexes=idx,
+                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(steps.view(rows, "setpoint"))),
+            )
+            rec.send_columns(
+                "/block/displacement", indexes=idx, columns=rr.Scalars.columns(scalars=steps.view(rows, "disp") * 1e3)
             )
         if m:
             P = len(self.pad_names)
+            samples, srows = self._samples, self._srows[:m]
+            s_step = samples.view(srows, "step").astype(np.int64)
             sidx = [
-                rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._s_t[:m])),
-                rr.TimeColumn(TIMELINE_STEP, sequence=self._s_step[:m]),
+                rr.TimeColumn(TIMELINE_TIME, duration=_ns(samples.view(srows, "t"))),
+                rr.TimeColumn(TIMELINE_STEP, sequence=s_step),
             ]
+            meas = samples.view(srows, "meas")
             for k, path in enumerate(MEASURE_ENTITIES.values()):
-                rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=self._s_meas[:m, k]))
-            per_pad = np.full(m, P)
-            for path, data in (
-                ("/contacts/normal_force", self._s_fn),
-                ("/contacts/distance", self._s_d),
-                ("/contacts/pgr_state", self._s_state),
-            ):
                 rec.send_columns(
-                    path, indexes=sidx, columns=rr.Scalars.columns(scalars=data[:m].reshape(-1)).partition(per_pad)
+                    path, indexes=sidx, columns=rr.Scalars.columns(scalars=np.ascontiguousarray(meas[:, k]))
                 )
-            star = self._s_star[:m]
+            per_pad = np.full(m, P)
+            for path, name in (
+                ("/contacts/normal_force", "fn"),
+                ("/contacts/distance", "d"),
+                ("/contacts/pgr_state", "state"),
+            ):
+                data = samples.view(srows, name).reshape(-1)  # a copy: the rows hold other fields between
+                rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=data).partition(per_pad))
+            star = samples.view(srows, "star")
             have = ~np.isnan(star[:, :, 0])  # (m, P); a row without any clears the arrows
-            cpos = self._contact_positions_for_samples(m)
+            cpos = self._contact_positions_for_samples(s_step)
             vec = star[have] * FORCE_ARROW_SCALE
             rec.send_columns(
                 "/world/forces_star",
@@ -690,15 +766,16 @@ class Recorder:
                     )
         # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
         # hand them over and start new buffers rather than overwrite them.
-        last_state = self._last_state.copy()
+        self._steps_sent += n
+        self._samples_sent += m
         self._alloc()
-        self._set_last_state(last_state)
 
-    def _contact_positions_for_samples(self, m: int) -> np.ndarray:
-        """Contact positions at each buffered analysed step. Shape (m, P, 3) [m]."""
-        row = np.searchsorted(self._step[: self._n], self._s_step[:m])
-        row = np.clip(row, 0, max(self._n - 1, 0))
-        return self._cpos[row]
+    def _contact_positions_for_samples(self, s_step: np.ndarray) -> np.ndarray:
+        """Contact positions at each buffered analysed step (``s_step``: their steps). Shape (m, P, 3) [m]."""
+        n = self._n
+        step = self._steps.view(self._rows[:n], "step")
+        row = np.clip(np.searchsorted(step, s_step), 0, max(n - 1, 0))
+        return self._steps.view(self._rows, "cpos")[row]
 
     def _wait_for_writer(self) -> None:
         """Wait until what was sent is written; a failed write becomes :attr:`failed`, raised."""
@@ -720,7 +797,7 @@ class Recorder:
             return
         self._closed = True
         if self._n:
-            self._frame[self._n - 1] = True  # the final state is always drawn
+            self._rows[self._n - 1, _C_FRAME] = 1.0  # the final state is always drawn
         try:
             if self.failed is None:
                 self._send()
