@@ -468,10 +468,12 @@ class Recorder:
     def _alloc(self) -> None:
         """New, empty buffers (those sent are Rerun's until it has encoded them)."""
         B = self.batch
+        # Filled now rather than lazily zeroed by the system (np.zeros): a first write to each page
+        # would otherwise fault inside the timed loop (~0.3 us per step here).
         self._n = 0  # steps buffered
-        self._rows = np.zeros((B, self._steps.width))
+        self._rows = np.full((B, self._steps.width), 0.0)
         self._m = 0  # analysed steps buffered
-        self._srows = np.zeros((B, self._samples.width))
+        self._srows = np.full((B, self._samples.width), 0.0)
         # grip controller updates (a subset of the analysed steps): y_now, y* and the commanded set-point
         self._g = 0
         self._g_step = np.zeros(B, dtype=np.int64)
