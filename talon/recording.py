@@ -213,125 +213,130 @@ def _entity_name(text: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in str(text)) or "unnamed"
 
 
-class _Packed:
-    """Fields side by side in the float64 rows of one buffer: ``fields`` is name -> shape per row.
+class _Blocks:
+    """Fields of ``rows`` buffered rows, each a C-contiguous block of one flat float64 buffer.
 
-    A recorder buffers a step as one row of such a buffer (and an analysed step as one row of
-    another), so that a step is one compiled call with few arguments: numba converts each
-    argument of a call, and an array per field cost more than the copying itself. Integers
-    (steps, state codes) and flags are stored as floats (exact below 2**53) and converted back
-    when the rows are sent.
+    ``fields`` is name -> shape per row; :meth:`view` gives a field's block as a (rows, *shape)
+    array. A recorder buffers its steps in one such buffer and its analysed steps in another, so
+    that a step is one compiled call with few arguments (numba converts each argument of a call,
+    and an array per field cost more than the copying itself), while every field stays contiguous
+    for the flush. Integers (steps, state codes) and flags are stored as floats (exact below 2**53)
+    and converted back at flush.
     """
 
-    def __init__(self, fields: dict[str, tuple[int, ...]]) -> None:
+    def __init__(self, fields: dict[str, tuple[int, ...]], rows: int) -> None:
+        self.rows = rows
         self.shape = dict(fields)
-        self.start: dict[str, int] = {}
-        width = 0
+        self.offset: dict[str, int] = {}  # first element of each block
+        size = 0
         for name, shape in self.shape.items():
-            self.start[name] = width
-            width += math.prod(shape)
-        self.width = width
+            self.offset[name] = size
+            size += rows * math.prod(shape)
+        self.size = size
 
-    def view(self, rows: np.ndarray, name: str) -> np.ndarray:
-        """The field of every row of ``rows``: shape (rows, *shape of the field)."""
-        a, shape = self.start[name], self.shape[name]
-        if not shape:
-            return rows[:, a]
-        return rows[:, a : a + math.prod(shape)].reshape(rows.shape[0], *shape)
+    def view(self, buffer: np.ndarray, name: str) -> np.ndarray:
+        """The block of field ``name`` in ``buffer``. Shape (rows, *shape of the field)."""
+        o, shape = self.offset[name], self.shape[name]
+        return buffer[o : o + self.rows * math.prod(shape)].reshape(self.rows, *shape)
 
 
-# Fixed columns of the scalars the compiled writers store (first in their rows, see Recorder._layout).
-_C_STEP, _C_T, _C_FRAME, _C_SETPOINT, _C_DISP = range(5)
-_S_STEP, _S_T, _S_MEAS = 0, 1, 2
-# Entries of a recorder's int64 ``_aux`` array: its layout and constants, then ``body_ref`` (the
-# geom giving each body's pose, nb), the pads' codes at the last analysed step (P) and the code of
-# each pad when it touches (P).
+_STEP_FIELDS = ("step", "t", "frame", "setpoint", "disp", "body_pos", "body_quat", "block", "wrench", "joints",
+                "in_contact", "cpos", "cforce", "state")  # fmt: skip
+"""Fields of a buffered step (see :meth:`Recorder._layout` for their shapes)."""
+_SAMPLE_FIELDS = ("step", "t", "meas", "fn", "d", "state", "star")
+"""Fields of a buffered analysed step."""
+# Entries of a recorder's int64 ``_aux`` array: constants, the offset of each field's block in the
+# step buffer and in the sample buffer, then ``body_ref`` (the geom giving each body's pose, nb),
+# the pads' codes at the last analysed step (P) and the code of each pad when it touches (P).
+_A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN = range(5)
+_A_STEP_FIELD = 5  # + index in _STEP_FIELDS
+_A_SAMPLE_FIELD = _A_STEP_FIELD + len(_STEP_FIELDS)  # + index in _SAMPLE_FIELDS
+_A_HEADER = _A_SAMPLE_FIELD + len(_SAMPLE_FIELDS)
 (
-    _A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN,
-    _A_BODY_POS, _A_BODY_QUAT, _A_BLOCK, _A_WRENCH, _A_JOINTS, _A_IN_CONTACT, _A_CPOS, _A_CFORCE, _A_STATE,
-    _A_S_FN, _A_S_D, _A_S_STATE, _A_S_STAR,
-    _A_HEADER,
-) = range(19)  # fmt: skip
+    _A_STEP, _A_T, _A_FRAME, _A_SETPOINT, _A_DISP, _A_BODY_POS, _A_BODY_QUAT, _A_BLOCK, _A_WRENCH, _A_JOINTS,
+    _A_IN_CONTACT, _A_CPOS, _A_CFORCE, _A_STATE,
+) = range(_A_STEP_FIELD, _A_SAMPLE_FIELD)  # fmt: skip
+_A_S_STEP, _A_S_T, _A_S_MEAS, _A_S_FN, _A_S_D, _A_S_STATE, _A_S_STAR = range(_A_SAMPLE_FIELD, _A_HEADER)
 
 
 @numba.njit(cache=True, nogil=True)
-def _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, rows, aux):
-    """Write one control step into row ``i`` of the step rows; returns ``i + 1`` (see
+def _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux):
+    """Write one control step into row ``i`` of the step buffer ``buf``; returns ``i + 1`` (see
     :meth:`Recorder.write`).
 
     The pads that touch get their code when touching (their state at the last analysed step, "in
-    contact, no PGR state" if they had none), the others their last code; the contact columns of
+    contact, no PGR state" if they had none), the others their last code; the contact fields of
     pads not in contact keep old values that the in-contact flags mask.
     """
     nb, P = aux[_A_BODIES], aux[_A_PADS]
     ref, last, touching = _A_HEADER, _A_HEADER + nb, _A_HEADER + nb + P
-    row = rows[i]
-    row[_C_STEP] = step
-    row[_C_T] = t
-    row[_C_FRAME] = 1.0 if step % aux[_A_FRAME_EVERY] == 0 else 0.0
-    row[_C_SETPOINT] = setpoint
-    row[_C_DISP] = disp
-    o, q = aux[_A_BODY_POS], aux[_A_BODY_QUAT]
+    buf[aux[_A_STEP] + i] = step
+    buf[aux[_A_T] + i] = t
+    buf[aux[_A_FRAME] + i] = 1.0 if step % aux[_A_FRAME_EVERY] == 0 else 0.0
+    buf[aux[_A_SETPOINT] + i] = setpoint
+    buf[aux[_A_DISP] + i] = disp
+    o, q = aux[_A_BODY_POS] + 3 * nb * i, aux[_A_BODY_QUAT] + 4 * nb * i
     for b in range(nb):
         g = aux[ref + b]
         for j in range(3):
-            row[o + 3 * b + j] = gpos[g, j]
+            buf[o + 3 * b + j] = gpos[g, j]
         for j in range(4):
-            row[q + 4 * b + j] = gquat[g, j]
-    o, q, w = aux[_A_BLOCK], aux[_A_JOINTS], aux[_A_WRENCH]
+            buf[q + 4 * b + j] = gquat[g, j]
+    o, q, w = aux[_A_BLOCK] + 3 * i, aux[_A_JOINTS] + 3 * i, aux[_A_WRENCH] + 6 * i
     for j in range(3):
-        row[o + j] = block[j]
-        row[q + j] = joints[j]
+        buf[o + j] = block[j]
+        buf[q + j] = joints[j]
     for j in range(6):
-        row[w + j] = wrench[j]
-    inc, st, cp, cf = aux[_A_IN_CONTACT], aux[_A_STATE], aux[_A_CPOS], aux[_A_CFORCE]
+        buf[w + j] = wrench[j]
+    inc, st = aux[_A_IN_CONTACT] + P * i, aux[_A_STATE] + P * i
+    cp, cf = aux[_A_CPOS] + 3 * P * i, aux[_A_CFORCE] + 3 * P * i
     for p in range(P):
-        row[inc + p] = 0.0
-        row[st + p] = aux[last + p]
+        buf[inc + p] = 0.0
+        buf[st + p] = aux[last + p]
     for r in range(pads.shape[0]):
         p = pads[r]
-        row[inc + p] = 1.0
-        row[st + p] = aux[touching + p]
+        buf[inc + p] = 1.0
+        buf[st + p] = aux[touching + p]
         for j in range(3):
-            row[cp + 3 * p + j] = cpos[r, j]
-            row[cf + 3 * p + j] = cforce[r, j]
+            buf[cp + 3 * p + j] = cpos[r, j]
+            buf[cf + 3 * p + j] = cforce[r, j]
     return i + 1
 
 
 @numba.njit(cache=True, nogil=True)
-def _put_sample(j, step, t, cr, pcr, pgr, fn, dist, state, star, srows, aux):  # fmt: skip
-    """Write one analysed step into row ``j`` of the sample rows; the pads' last codes become its
-    states, and their codes when touching too (``unknown`` for a pad not in contact now)."""
+def _put_sample(j, step, t, cr, pcr, pgr, fn, dist, state, star, sbuf, aux):
+    """Write one analysed step into row ``j`` of the sample buffer ``sbuf``; the pads' last codes
+    become its states, and their codes when touching too (``unknown`` for a pad not in contact now)."""
     nb, P = aux[_A_BODIES], aux[_A_PADS]
     none, unknown = aux[_A_NONE], aux[_A_UNKNOWN]
     last, touching = _A_HEADER + nb, _A_HEADER + nb + P
-    row = srows[j]
-    row[_S_STEP] = step
-    row[_S_T] = t
-    row[_S_MEAS] = cr
-    row[_S_MEAS + 1] = pcr
-    row[_S_MEAS + 2] = pgr
-    fo, do, so, xo = aux[_A_S_FN], aux[_A_S_D], aux[_A_S_STATE], aux[_A_S_STAR]
+    sbuf[aux[_A_S_STEP] + j] = step
+    sbuf[aux[_A_S_T] + j] = t
+    o = aux[_A_S_MEAS] + 3 * j
+    sbuf[o] = cr
+    sbuf[o + 1] = pcr
+    sbuf[o + 2] = pgr
+    fo, do, so, xo = aux[_A_S_FN] + P * j, aux[_A_S_D] + P * j, aux[_A_S_STATE] + P * j, aux[_A_S_STAR] + 3 * P * j
     for p in range(P):
         code = state[p]
-        row[fo + p] = fn[p]
-        row[do + p] = dist[p]
-        row[so + p] = np.nan if code == none else code
+        sbuf[fo + p] = fn[p]
+        sbuf[do + p] = dist[p]
+        sbuf[so + p] = np.nan if code == none else code
         aux[last + p] = code
         aux[touching + p] = unknown if code == none else code
         for c in range(3):
-            row[xo + 3 * p + c] = star[p, c]
+            sbuf[xo + 3 * p + c] = star[p, c]
 
 
 @numba.njit(cache=True, nogil=True)
 def _put_analysed_step(
-    i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, rows, aux,
-    j, s_step, s_t, cr, pcr, pgr, fn, dist, state, star, srows,
+    i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux,
+    j, s_step, s_t, cr, pcr, pgr, fn, dist, state, star, sbuf,
 ):  # fmt: skip
     """:func:`_put_sample` then :func:`_put_step` (the step's pads take this analysis's states),
     in one call; returns ``i + 1``."""
-    _put_sample(j, s_step, s_t, cr, pcr, pgr, fn, dist, state, star, srows, aux)
-    return _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, rows, aux)
+    _put_sample(j, s_step, s_t, cr, pcr, pgr, fn, dist, state, star, sbuf, aux)
+    return _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux)
 
 
 class Recorder:
@@ -433,31 +438,17 @@ class Recorder:
 
     # ----------------------------------------------------------------- buffers
     def _layout(self) -> None:
-        """The fields of the step rows and of the sample rows, and ``_aux`` (see ``_A_*``)."""
-        nb, P = len(self._bodies), len(self.pad_names)
-        self._steps = _Packed(
-            {"step": (), "t": (), "frame": (), "setpoint": (), "disp": (), "body_pos": (nb, 3), "body_quat": (nb, 4),
-             "block": (3,), "wrench": (6,), "joints": (3,), "in_contact": (P,), "cpos": (P, 3), "cforce": (P, 3),
-             "state": (P,)}
-        )  # fmt: skip
-        self._samples = _Packed(
-            {"step": (), "t": (), "meas": (3,), "fn": (P,), "d": (P,), "state": (P,), "star": (P, 3)}
-        )
-        # The scalars come first, at the columns the compiled writers use.
-        assert [self._steps.start[k] for k in ("step", "t", "frame", "setpoint", "disp")] == [
-            _C_STEP, _C_T, _C_FRAME, _C_SETPOINT, _C_DISP,
-        ]  # fmt: skip
-        assert [self._samples.start[k] for k in ("step", "t", "meas")] == [_S_STEP, _S_T, _S_MEAS]
+        """The fields of the step buffer and of the sample buffer, and ``_aux`` (see ``_A_*``)."""
+        nb, P, B = len(self._bodies), len(self.pad_names), self.batch
+        shapes = {"body_pos": (nb, 3), "body_quat": (nb, 4), "block": (3,), "wrench": (6,), "joints": (3,),
+                  "in_contact": (P,), "cpos": (P, 3), "cforce": (P, 3), "state": (P,)}  # fmt: skip
+        self._steps = _Blocks({name: shapes.get(name, ()) for name in _STEP_FIELDS}, B)
+        shapes = {"meas": (3,), "fn": (P,), "d": (P,), "state": (P,), "star": (P, 3)}
+        self._samples = _Blocks({name: shapes.get(name, ()) for name in _SAMPLE_FIELDS}, B)
         aux = np.zeros(_A_HEADER + nb + 2 * P, dtype=np.int64)
-        aux[[_A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN]] = (
-            self.frame_every, nb, P, STATE_NONE, STATE_UNKNOWN,
-        )  # fmt: skip
-        for a, name in ((_A_BODY_POS, "body_pos"), (_A_BODY_QUAT, "body_quat"), (_A_BLOCK, "block"),
-                        (_A_WRENCH, "wrench"), (_A_JOINTS, "joints"), (_A_IN_CONTACT, "in_contact"),
-                        (_A_CPOS, "cpos"), (_A_CFORCE, "cforce"), (_A_STATE, "state")):  # fmt: skip
-            aux[a] = self._steps.start[name]
-        for a, name in ((_A_S_FN, "fn"), (_A_S_D, "d"), (_A_S_STATE, "state"), (_A_S_STAR, "star")):
-            aux[a] = self._samples.start[name]
+        aux[:_A_STEP_FIELD] = (self.frame_every, nb, P, STATE_NONE, STATE_UNKNOWN)
+        aux[_A_STEP_FIELD:_A_SAMPLE_FIELD] = [self._steps.offset[name] for name in _STEP_FIELDS]
+        aux[_A_SAMPLE_FIELD:_A_HEADER] = [self._samples.offset[name] for name in _SAMPLE_FIELDS]
         aux[_A_HEADER : _A_HEADER + nb] = self._body_ref
         self._aux = aux
         # The pads' codes at the last analysed step and when touching (views of _aux).
@@ -471,9 +462,9 @@ class Recorder:
         # Filled now rather than lazily zeroed by the system (np.zeros): a first write to each page
         # would otherwise fault inside the timed loop (~0.3 us per step here).
         self._n = 0  # steps buffered
-        self._rows = np.full((B, self._steps.width), 0.0)
+        self._buf = np.full(self._steps.size, 0.0)
         self._m = 0  # analysed steps buffered
-        self._srows = np.full((B, self._samples.width), 0.0)
+        self._sbuf = np.full(self._samples.size, 0.0)
         # grip controller updates (a subset of the analysed steps): y_now, y* and the commanded set-point
         self._g = 0
         self._g_step = np.zeros(B, dtype=np.int64)
@@ -497,9 +488,9 @@ class Recorder:
         state = readonly(np.full(P, STATE_UNKNOWN, dtype=np.int8))
         last = self._last_state.copy()
         step = (0, 0.0, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), np.zeros(3), np.zeros(6), np.zeros(3))
-        contacts = (pads, cpos, cpos, self._rows, self._aux)
+        contacts = (pads, cpos, cpos, self._buf, self._aux)
         _put_step(0, *step, *contacts)
-        sample = (0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)), self._srows)
+        sample = (0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)), self._sbuf)
         _put_analysed_step(0, *step, *contacts, 0, *sample)
         self._set_last_state(last)
 
@@ -591,14 +582,14 @@ class Recorder:
             self._n = n = _put_step(
                 self._n, r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
                 r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
-                self._rows, self._aux,
+                self._buf, self._aux,
             )  # fmt: skip
         else:  # the step's pads take the states of this analysis (which they keep until the next)
             self._n = n = _put_analysed_step(
                 self._n, r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
                 r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
-                self._rows, self._aux, self._m, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance,
-                s.pad_state, s.pad_force_star, self._srows,
+                self._buf, self._aux, self._m, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance,
+                s.pad_state, s.pad_force_star, self._sbuf,
             )  # fmt: skip
             self._m += 1
             if r.grip is not None:
@@ -637,29 +628,38 @@ class Recorder:
             # normally returns at once); Rerun's file writer reports a failed write only here.
             self._wait_for_writer()
         self._send()
+        self._alloc()
 
     def _send(self) -> None:
+        """Send the buffered steps; the buffers are Rerun's from then on (see :meth:`_alloc`)."""
         rr, rec = self._rr, self.rec
         n, m = self._n, self._m
         if not self._relative_logged and self._first_poses is not None:
             self._log_relative_poses(*self._first_poses)
         if n:
-            steps, rows = self._steps, self._rows[:n]
-            t = steps.view(rows, "t")
-            step = steps.view(rows, "step").astype(np.int64)
+
+            def steps(name: str) -> np.ndarray:
+                return self._steps.view(self._buf, name)[:n]
+
+            t = steps("t")
+            step = steps("step").astype(np.int64)
             idx = [rr.TimeColumn(TIMELINE_TIME, duration=_ns(t)), rr.TimeColumn(TIMELINE_STEP, sequence=step)]
             # 3D frames: every step, or one in `frame_every` (and the last one sent at close).
-            if self.frame_every == 1:
-                frows, fidx = rows, idx
-            else:
-                f = np.flatnonzero(steps.view(rows, "frame"))
-                frows = rows[f]
-                fidx = [
+            f = slice(n) if self.frame_every == 1 else np.flatnonzero(steps("frame"))
+            fidx = (
+                idx
+                if self.frame_every == 1
+                else [
                     rr.TimeColumn(TIMELINE_TIME, duration=_ns(t[f])),
                     rr.TimeColumn(TIMELINE_STEP, sequence=step[f]),
                 ]
-            body_pos = steps.view(frows, "body_pos")  # (nf, nb, 3)
-            body_quat = steps.view(frows, "body_quat")[:, :, [1, 2, 3, 0]]  # (nf, nb, 4) xyzw
+            )
+
+            def frames(name: str) -> np.ndarray:
+                return steps(name)[f]
+
+            body_pos = frames("body_pos")  # (nf, nb, 3)
+            body_quat = frames("body_quat")[:, :, [1, 2, 3, 0]]  # (nf, nb, 4) xyzw
             for b in range(len(self._bodies)):
                 rec.send_columns(
                     self._body_path(b),
@@ -669,12 +669,12 @@ class Recorder:
                         quaternion=np.ascontiguousarray(body_quat[:, b]),
                     ),
                 )
-            inc = steps.view(frows, "in_contact") != 0
+            inc = frames("in_contact") != 0
             counts = inc.sum(axis=1)
-            pos = steps.view(frows, "cpos")[inc]  # (total, 3)
-            force = steps.view(frows, "cforce")[inc]
+            pos = frames("cpos")[inc]  # (total, 3)
+            force = frames("cforce")[inc]
             vec = force * FORCE_ARROW_SCALE
-            codes = steps.view(frows, "state")[inc].astype(np.int64) + 1
+            codes = frames("state")[inc].astype(np.int64) + 1
             colors = _STATE_COLORS[codes]
             rec.send_columns(
                 "/world/contacts", indexes=fidx, columns=rr.Points3D.columns(positions=pos).partition(counts)
@@ -686,19 +686,17 @@ class Recorder:
                     origins=pos - vec, vectors=vec, colors=colors, labels=_STATE_LABELS[codes]
                 ).partition(counts),
             )
-            w = steps.view(rows, "wrench")
-            block = steps.view(frows, "block")
-            fvec = steps.view(frows, "wrench")[:, :3] * FORCE_ARROW_SCALE
-            mvec = steps.view(frows, "wrench")[:, 3:] * MOMENT_ARROW_SCALE
+            w = steps("wrench")
+            block = frames("block")
+            fvec = frames("wrench")[:, :3] * FORCE_ARROW_SCALE
+            mvec = frames("wrench")[:, 3:] * MOMENT_ARROW_SCALE
             rec.send_columns(
                 "/world/disturbance/force",
                 indexes=fidx,
                 columns=rr.Arrows3D.columns(origins=block - fvec, vectors=fvec),
             )
             rec.send_columns(
-                "/world/disturbance/moment",
-                indexes=fidx,
-                columns=rr.Arrows3D.columns(origins=np.ascontiguousarray(block), vectors=mvec),
+                "/world/disturbance/moment", indexes=fidx, columns=rr.Arrows3D.columns(origins=block, vectors=mvec)
             )
             rec.send_columns(
                 "/disturbance/force", indexes=idx, columns=rr.Scalars.columns(scalars=np.linalg.norm(w[:, :3], axis=1))
@@ -709,40 +707,38 @@ class Recorder:
             rec.send_columns(
                 "/joints/angles",
                 indexes=idx,
-                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(steps.view(rows, "joints"))).partition(
-                    np.full(n, 3)
-                ),
+                columns=rr.Scalars.columns(scalars=steps("joints")).partition(np.full(n, 3)),
             )
+            rec.send_columns("/joints/setpoint", indexes=idx, columns=rr.Scalars.columns(scalars=steps("setpoint")))
             rec.send_columns(
-                "/joints/setpoint",
-                indexes=idx,
-                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(steps.view(rows, "setpoint"))),
-            )
-            rec.send_columns(
-                "/block/displacement", indexes=idx, columns=rr.Scalars.columns(scalars=steps.view(rows, "disp") * 1e3)
+                "/block/displacement", indexes=idx, columns=rr.Scalars.columns(scalars=steps("disp") * 1e3)
             )
         if m:
             P = len(self.pad_names)
-            samples, srows = self._samples, self._srows[:m]
-            s_step = samples.view(srows, "step").astype(np.int64)
+
+            def samples(name: str) -> np.ndarray:
+                return self._samples.view(self._sbuf, name)[:m]
+
+            s_step = samples("step").astype(np.int64)
             sidx = [
-                rr.TimeColumn(TIMELINE_TIME, duration=_ns(samples.view(srows, "t"))),
+                rr.TimeColumn(TIMELINE_TIME, duration=_ns(samples("t"))),
                 rr.TimeColumn(TIMELINE_STEP, sequence=s_step),
             ]
-            meas = samples.view(srows, "meas")
+            meas = samples("meas")
             for k, path in enumerate(MEASURE_ENTITIES.values()):
-                rec.send_columns(
-                    path, indexes=sidx, columns=rr.Scalars.columns(scalars=np.ascontiguousarray(meas[:, k]))
-                )
+                rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=meas[:, k]))
             per_pad = np.full(m, P)
             for path, name in (
                 ("/contacts/normal_force", "fn"),
                 ("/contacts/distance", "d"),
                 ("/contacts/pgr_state", "state"),
             ):
-                data = samples.view(srows, name).reshape(-1)  # a copy: the rows hold other fields between
-                rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=data).partition(per_pad))
-            star = samples.view(srows, "star")
+                rec.send_columns(
+                    path,
+                    indexes=sidx,
+                    columns=rr.Scalars.columns(scalars=samples(name).reshape(-1)).partition(per_pad),
+                )
+            star = samples("star")
             have = ~np.isnan(star[:, :, 0])  # (m, P); a row without any clears the arrows
             cpos = self._contact_positions_for_samples(s_step)
             vec = star[have] * FORCE_ARROW_SCALE
@@ -767,17 +763,16 @@ class Recorder:
                         columns=rr.Scalars.columns(scalars=np.ascontiguousarray(self._g_y[:g, k, c])),
                     )
         # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
-        # hand them over and start new buffers rather than overwrite them.
+        # hand them over, and write the next steps to new buffers (flush) rather than to these.
         self._steps_sent += n
         self._samples_sent += m
-        self._alloc()
+        self._n = self._m = self._g = 0
 
     def _contact_positions_for_samples(self, s_step: np.ndarray) -> np.ndarray:
         """Contact positions at each buffered analysed step (``s_step``: their steps). Shape (m, P, 3) [m]."""
         n = self._n
-        step = self._steps.view(self._rows[:n], "step")
-        row = np.clip(np.searchsorted(step, s_step), 0, max(n - 1, 0))
-        return self._steps.view(self._rows, "cpos")[row]
+        row = np.clip(np.searchsorted(self._steps.view(self._buf, "step")[:n], s_step), 0, max(n - 1, 0))
+        return self._steps.view(self._buf, "cpos")[row]
 
     def _wait_for_writer(self) -> None:
         """Wait until what was sent is written; a failed write becomes :attr:`failed`, raised."""
@@ -799,7 +794,7 @@ class Recorder:
             return
         self._closed = True
         if self._n:
-            self._rows[self._n - 1, _C_FRAME] = 1.0  # the final state is always drawn
+            self._steps.view(self._buf, "frame")[self._n - 1] = 1.0  # the final state is always drawn
         try:
             if self.failed is None:
                 self._send()
