@@ -214,25 +214,26 @@ def _entity_name(text: str) -> str:
 
 
 class _Blocks:
-    """Fields of ``rows`` buffered rows, each a C-contiguous block of one flat float64 buffer.
+    """Fields of ``rows`` buffered rows, each a C-contiguous block of a flat float64 buffer, from
+    element ``start`` on.
 
     ``fields`` is name -> shape per row; :meth:`view` gives a field's block as a (rows, *shape)
-    array. A recorder buffers its steps in one such buffer and its analysed steps in another, so
-    that a step is one compiled call with few arguments (numba converts each argument of a call,
-    and an array per field cost more than the copying itself), while every field stays contiguous
-    for the flush. Integers (steps, state codes) and flags are stored as floats (exact below 2**53)
-    and converted back at flush.
+    array. A recorder buffers its steps and its analysed steps in one such buffer, so that a step
+    is one compiled call with few arguments (numba converts each argument of a call, and an array
+    per field cost more than the copying itself), while every field stays contiguous for the
+    flush. Integers (steps, state codes) and flags are stored as floats (exact below 2**53) and
+    converted back at flush.
     """
 
-    def __init__(self, fields: dict[str, tuple[int, ...]], rows: int) -> None:
+    def __init__(self, fields: dict[str, tuple[int, ...]], rows: int, start: int = 0) -> None:
         self.rows = rows
         self.shape = dict(fields)
         self.offset: dict[str, int] = {}  # first element of each block
-        size = 0
+        end = start
         for name, shape in self.shape.items():
-            self.offset[name] = size
-            size += rows * math.prod(shape)
-        self.size = size
+            self.offset[name] = end
+            end += rows * math.prod(shape)
+        self.end = end  # the element after the last block
 
     def view(self, buffer: np.ndarray, name: str) -> np.ndarray:
         """The block of field ``name`` in ``buffer``. Shape (rows, *shape of the field)."""
@@ -245,11 +246,11 @@ _STEP_FIELDS = ("step", "t", "frame", "setpoint", "disp", "body_pos", "body_quat
 """Fields of a buffered step (see :meth:`Recorder._layout` for their shapes)."""
 _SAMPLE_FIELDS = ("step", "t", "meas", "fn", "d", "state", "star")
 """Fields of a buffered analysed step."""
-# Entries of a recorder's int64 ``_aux`` array: constants, the offset of each field's block in the
-# step buffer and in the sample buffer, then ``body_ref`` (the geom giving each body's pose, nb),
-# the pads' codes at the last analysed step (P) and the code of each pad when it touches (P).
-_A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN = range(5)
-_A_STEP_FIELD = 5  # + index in _STEP_FIELDS
+# Entries of a recorder's int64 ``_aux`` array: the steps and analysed steps buffered, constants,
+# the offset of each field's block in the buffer, then ``body_ref`` (the geom giving each body's
+# pose, nb), the pads' codes at the last analysed step (P) and the code of each pad when it touches (P).
+_A_N, _A_M, _A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN = range(7)
+_A_STEP_FIELD = 7  # + index in _STEP_FIELDS
 _A_SAMPLE_FIELD = _A_STEP_FIELD + len(_STEP_FIELDS)  # + index in _SAMPLE_FIELDS
 _A_HEADER = _A_SAMPLE_FIELD + len(_SAMPLE_FIELDS)
 (
@@ -260,8 +261,8 @@ _A_S_STEP, _A_S_T, _A_S_MEAS, _A_S_FN, _A_S_D, _A_S_STATE, _A_S_STAR = range(_A_
 
 
 @numba.njit(cache=True, nogil=True)
-def _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux):
-    """Write one control step into row ``i`` of the step buffer ``buf``; returns ``i + 1`` (see
+def _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux):
+    """Write one control step into the next step row of ``buf``; returns the steps buffered (see
     :meth:`Recorder.write`).
 
     The pads that touch get their code when touching (their state at the last analysed step, "in
@@ -270,6 +271,7 @@ def _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pa
     """
     nb, P = aux[_A_BODIES], aux[_A_PADS]
     ref, last, touching = _A_HEADER, _A_HEADER + nb, _A_HEADER + nb + P
+    i = aux[_A_N]
     buf[aux[_A_STEP] + i] = step
     buf[aux[_A_T] + i] = t
     buf[aux[_A_FRAME] + i] = 1.0 if step % aux[_A_FRAME_EVERY] == 0 else 0.0
@@ -300,16 +302,19 @@ def _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pa
         for j in range(3):
             buf[cp + 3 * p + j] = cpos[r, j]
             buf[cf + 3 * p + j] = cforce[r, j]
+    aux[_A_N] = i + 1
     return i + 1
 
 
 @numba.njit(cache=True, nogil=True)
-def _put_sample(j, step, t, cr, pcr, pgr, fn, dist, state, star, sbuf, aux):
-    """Write one analysed step into row ``j`` of the sample buffer ``sbuf``; the pads' last codes
-    become its states, and their codes when touching too (``unknown`` for a pad not in contact now)."""
+def _put_sample(step, t, cr, pcr, pgr, fn, dist, state, star, sbuf, aux):
+    """Write one analysed step into the next sample row of ``sbuf``; the pads' last codes become
+    its states, and their codes when touching too (``unknown`` for a pad not in contact now)."""
     nb, P = aux[_A_BODIES], aux[_A_PADS]
     none, unknown = aux[_A_NONE], aux[_A_UNKNOWN]
     last, touching = _A_HEADER + nb, _A_HEADER + nb + P
+    j = aux[_A_M]
+    aux[_A_M] = j + 1
     sbuf[aux[_A_S_STEP] + j] = step
     sbuf[aux[_A_S_T] + j] = t
     o = aux[_A_S_MEAS] + 3 * j
@@ -330,13 +335,13 @@ def _put_sample(j, step, t, cr, pcr, pgr, fn, dist, state, star, sbuf, aux):
 
 @numba.njit(cache=True, nogil=True)
 def _put_analysed_step(
-    i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux,
-    j, s_step, s_t, cr, pcr, pgr, fn, dist, state, star, sbuf,
+    step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux,
+    s_step, s_t, cr, pcr, pgr, fn, dist, state, star,
 ):  # fmt: skip
     """:func:`_put_sample` then :func:`_put_step` (the step's pads take this analysis's states),
-    in one call; returns ``i + 1``."""
-    _put_sample(j, s_step, s_t, cr, pcr, pgr, fn, dist, state, star, sbuf, aux)
-    return _put_step(i, step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux)
+    in one call; returns the steps buffered."""
+    _put_sample(s_step, s_t, cr, pcr, pgr, fn, dist, state, star, buf, aux)
+    return _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux)
 
 
 class Recorder:
@@ -436,17 +441,27 @@ class Recorder:
         """Analysed steps written so far (sent or buffered)."""
         return self._samples_sent + self._m
 
+    @property
+    def _n(self) -> int:
+        """Steps buffered (counted by the compiled writers)."""
+        return int(self._aux[_A_N])
+
+    @property
+    def _m(self) -> int:
+        """Analysed steps buffered."""
+        return int(self._aux[_A_M])
+
     # ----------------------------------------------------------------- buffers
     def _layout(self) -> None:
-        """The fields of the step buffer and of the sample buffer, and ``_aux`` (see ``_A_*``)."""
+        """The fields of the steps and of the analysed steps in the buffer, and ``_aux`` (see ``_A_*``)."""
         nb, P, B = len(self._bodies), len(self.pad_names), self.batch
         shapes = {"body_pos": (nb, 3), "body_quat": (nb, 4), "block": (3,), "wrench": (6,), "joints": (3,),
                   "in_contact": (P,), "cpos": (P, 3), "cforce": (P, 3), "state": (P,)}  # fmt: skip
         self._steps = _Blocks({name: shapes.get(name, ()) for name in _STEP_FIELDS}, B)
         shapes = {"meas": (3,), "fn": (P,), "d": (P,), "state": (P,), "star": (P, 3)}
-        self._samples = _Blocks({name: shapes.get(name, ()) for name in _SAMPLE_FIELDS}, B)
+        self._samples = _Blocks({name: shapes.get(name, ()) for name in _SAMPLE_FIELDS}, B, self._steps.end)
         aux = np.zeros(_A_HEADER + nb + 2 * P, dtype=np.int64)
-        aux[:_A_STEP_FIELD] = (self.frame_every, nb, P, STATE_NONE, STATE_UNKNOWN)
+        aux[:_A_STEP_FIELD] = (0, 0, self.frame_every, nb, P, STATE_NONE, STATE_UNKNOWN)
         aux[_A_STEP_FIELD:_A_SAMPLE_FIELD] = [self._steps.offset[name] for name in _STEP_FIELDS]
         aux[_A_SAMPLE_FIELD:_A_HEADER] = [self._samples.offset[name] for name in _SAMPLE_FIELDS]
         aux[_A_HEADER : _A_HEADER + nb] = self._body_ref
@@ -461,10 +476,8 @@ class Recorder:
         B = self.batch
         # Filled now rather than lazily zeroed by the system (np.zeros): a first write to each page
         # would otherwise fault inside the timed loop (~0.3 us per step here).
-        self._n = 0  # steps buffered
-        self._buf = np.full(self._steps.size, 0.0)
-        self._m = 0  # analysed steps buffered
-        self._sbuf = np.full(self._samples.size, 0.0)
+        self._buf = np.full(self._samples.end, 0.0)
+        self._aux[[_A_N, _A_M]] = 0
         # grip controller updates (a subset of the analysed steps): y_now, y* and the commanded set-point
         self._g = 0
         self._g_step = np.zeros(B, dtype=np.int64)
@@ -476,7 +489,7 @@ class Recorder:
         """Load the compiled buffer writers from numba's cache before the first step (the first
         call in a process takes tens of milliseconds, which a timed loop should not pay): one call
         each on a dummy step of the types the run loop gives, written to row 0 (overwritten by the
-        first step) with the pads' states restored after."""
+        first step) with the pads' states and the counts restored after."""
         P, g = len(self.pad_names), max(len(self.geometry), 1)
 
         def readonly(a: np.ndarray) -> np.ndarray:
@@ -489,9 +502,10 @@ class Recorder:
         last = self._last_state.copy()
         step = (0, 0.0, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), np.zeros(3), np.zeros(6), np.zeros(3))
         contacts = (pads, cpos, cpos, self._buf, self._aux)
-        _put_step(0, *step, *contacts)
-        sample = (0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)), self._sbuf)
-        _put_analysed_step(0, *step, *contacts, 0, *sample)
+        _put_step(*step, *contacts)
+        self._aux[[_A_N, _A_M]] = 0
+        _put_analysed_step(*step, *contacts, 0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)))
+        self._aux[[_A_N, _A_M]] = 0
         self._set_last_state(last)
 
     def _set_last_state(self, state: np.ndarray) -> None:
@@ -579,19 +593,18 @@ class Recorder:
             self._first_poses = (np.array(r.geom_positions, dtype=float), np.array(r.geom_quats_wxyz, dtype=float))
         s = r.sample
         if s is None:
-            self._n = n = _put_step(
-                self._n, r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
+            n = _put_step(
+                r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
                 r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
                 self._buf, self._aux,
             )  # fmt: skip
         else:  # the step's pads take the states of this analysis (which they keep until the next)
-            self._n = n = _put_analysed_step(
-                self._n, r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
+            n = _put_analysed_step(
+                r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
                 r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
-                self._buf, self._aux, self._m, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance,
-                s.pad_state, s.pad_force_star, self._sbuf,
+                self._buf, self._aux, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance,
+                s.pad_state, s.pad_force_star,
             )  # fmt: skip
-            self._m += 1
             if r.grip is not None:
                 self._add_grip(r)
         if n == self.batch:
@@ -717,7 +730,7 @@ class Recorder:
             P = len(self.pad_names)
 
             def samples(name: str) -> np.ndarray:
-                return self._samples.view(self._sbuf, name)[:m]
+                return self._samples.view(self._buf, name)[:m]
 
             s_step = samples("step").astype(np.int64)
             sidx = [
@@ -766,7 +779,8 @@ class Recorder:
         # hand them over, and write the next steps to new buffers (flush) rather than to these.
         self._steps_sent += n
         self._samples_sent += m
-        self._n = self._m = self._g = 0
+        self._aux[[_A_N, _A_M]] = 0
+        self._g = 0
 
     def _contact_positions_for_samples(self, s_step: np.ndarray) -> np.ndarray:
         """Contact positions at each buffered analysed step (``s_step``: their steps). Shape (m, P, 3) [m]."""
