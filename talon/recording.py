@@ -209,6 +209,15 @@ def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
     return None
 
 
+def _labels(codes: np.ndarray) -> Any:
+    """The state label of each code + 1 (``_STATE_LABELS``), as an Arrow string array: decoded from
+    a dictionary by Arrow, ~10x faster than converting the numpy strings."""
+    import pyarrow as pa
+
+    labels = pa.array(_STATE_LABELS.tolist(), type=pa.utf8())
+    return pa.DictionaryArray.from_arrays(pa.array(codes.astype(np.int32)), labels).cast(pa.utf8())
+
+
 def _entity_name(text: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in str(text)) or "unnamed"
 
@@ -696,7 +705,7 @@ class Recorder:
                 "/world/forces",
                 indexes=fidx,
                 columns=rr.Arrows3D.columns(
-                    origins=pos - vec, vectors=vec, colors=colors, labels=_STATE_LABELS[codes]
+                    origins=pos - vec, vectors=vec, colors=colors, labels=_labels(codes)
                 ).partition(counts),
             )
             w = steps("wrench")
