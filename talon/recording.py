@@ -255,11 +255,12 @@ _STEP_FIELDS = ("step", "t", "frame", "setpoint", "disp", "body_pos", "body_quat
 """Fields of a buffered step (see :meth:`Recorder._layout` for their shapes)."""
 _SAMPLE_FIELDS = ("step", "t", "meas", "fn", "d", "state", "star")
 """Fields of a buffered analysed step."""
-# Entries of a recorder's int64 ``_aux`` array: the steps and analysed steps buffered, constants,
-# the offset of each field's block in the buffer, then ``body_ref`` (the geom giving each body's
-# pose, nb), the pads' codes at the last analysed step (P) and the code of each pad when it touches (P).
-_A_N, _A_M, _A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN = range(7)
-_A_STEP_FIELD = 7  # + index in _STEP_FIELDS
+# Entries of a recorder's int64 ``_aux`` array: the steps and analysed steps buffered, the rows of
+# the buffer, constants, the offset of each field's block in the buffer, then ``body_ref`` (the geom
+# giving each body's pose, nb), the pads' codes at the last analysed step (P) and the code of each
+# pad when it touches (P).
+_A_N, _A_M, _A_ROWS, _A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN = range(8)
+_A_STEP_FIELD = 8  # + index in _STEP_FIELDS
 _A_SAMPLE_FIELD = _A_STEP_FIELD + len(_STEP_FIELDS)  # + index in _SAMPLE_FIELDS
 _A_HEADER = _A_SAMPLE_FIELD + len(_SAMPLE_FIELDS)
 (
@@ -278,9 +279,11 @@ def _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads,
     contact, no PGR state" if they had none), the others their last code; the contact fields of
     pads not in contact keep old values that the in-contact flags mask.
     """
+    i = aux[_A_N]
+    if i >= aux[_A_ROWS]:
+        raise IndexError("Recorder: the buffer is full (its flush failed)")
     nb, P = aux[_A_BODIES], aux[_A_PADS]
     ref, last, touching = _A_HEADER, _A_HEADER + nb, _A_HEADER + nb + P
-    i = aux[_A_N]
     buf[aux[_A_STEP] + i] = step
     buf[aux[_A_T] + i] = t
     buf[aux[_A_FRAME] + i] = 1.0 if step % aux[_A_FRAME_EVERY] == 0 else 0.0
@@ -316,30 +319,30 @@ def _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads,
 
 
 @numba.njit(cache=True, nogil=True)
-def _put_sample(step, t, cr, pcr, pgr, fn, dist, state, star, sbuf, aux):
-    """Write one analysed step into the next sample row of ``sbuf``; the pads' last codes become
+def _put_sample(step, t, cr, pcr, pgr, fn, dist, state, star, buf, aux):
+    """Write one analysed step into the next sample row of ``buf``; the pads' last codes become
     its states, and their codes when touching too (``unknown`` for a pad not in contact now)."""
     nb, P = aux[_A_BODIES], aux[_A_PADS]
     none, unknown = aux[_A_NONE], aux[_A_UNKNOWN]
     last, touching = _A_HEADER + nb, _A_HEADER + nb + P
     j = aux[_A_M]
     aux[_A_M] = j + 1
-    sbuf[aux[_A_S_STEP] + j] = step
-    sbuf[aux[_A_S_T] + j] = t
+    buf[aux[_A_S_STEP] + j] = step
+    buf[aux[_A_S_T] + j] = t
     o = aux[_A_S_MEAS] + 3 * j
-    sbuf[o] = cr
-    sbuf[o + 1] = pcr
-    sbuf[o + 2] = pgr
+    buf[o] = cr
+    buf[o + 1] = pcr
+    buf[o + 2] = pgr
     fo, do, so, xo = aux[_A_S_FN] + P * j, aux[_A_S_D] + P * j, aux[_A_S_STATE] + P * j, aux[_A_S_STAR] + 3 * P * j
     for p in range(P):
         code = state[p]
-        sbuf[fo + p] = fn[p]
-        sbuf[do + p] = dist[p]
-        sbuf[so + p] = np.nan if code == none else code
+        buf[fo + p] = fn[p]
+        buf[do + p] = dist[p]
+        buf[so + p] = np.nan if code == none else code
         aux[last + p] = code
         aux[touching + p] = unknown if code == none else code
         for c in range(3):
-            sbuf[xo + 3 * p + c] = star[p, c]
+            buf[xo + 3 * p + c] = star[p, c]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -349,6 +352,8 @@ def _put_analysed_step(
 ):  # fmt: skip
     """:func:`_put_sample` then :func:`_put_step` (the step's pads take this analysis's states),
     in one call; returns the steps buffered."""
+    if aux[_A_N] >= aux[_A_ROWS]:  # (as many analysed steps as steps at most)
+        raise IndexError("Recorder: the buffer is full (its flush failed)")
     _put_sample(s_step, s_t, cr, pcr, pgr, fn, dist, state, star, buf, aux)
     return _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux)
 
@@ -470,7 +475,7 @@ class Recorder:
         shapes = {"meas": (3,), "fn": (P,), "d": (P,), "state": (P,), "star": (P, 3)}
         self._samples = _Blocks({name: shapes.get(name, ()) for name in _SAMPLE_FIELDS}, B, self._steps.end)
         aux = np.zeros(_A_HEADER + nb + 2 * P, dtype=np.int64)
-        aux[:_A_STEP_FIELD] = (0, 0, self.frame_every, nb, P, STATE_NONE, STATE_UNKNOWN)
+        aux[:_A_STEP_FIELD] = (0, 0, B, self.frame_every, nb, P, STATE_NONE, STATE_UNKNOWN)
         aux[_A_STEP_FIELD:_A_SAMPLE_FIELD] = [self._steps.offset[name] for name in _STEP_FIELDS]
         aux[_A_SAMPLE_FIELD:_A_HEADER] = [self._samples.offset[name] for name in _SAMPLE_FIELDS]
         aux[_A_HEADER : _A_HEADER + nb] = self._body_ref

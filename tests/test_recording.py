@@ -406,3 +406,22 @@ def test_frame_every_decimates_the_3d_state_only(tmp_path):
     assert temporal["/joints/setpoint"]["step"] == list(range(n))
     assert temporal["/measures/pgr"]["step"] == list(range(0, n, 10))
     assert paths[every].stat().st_size < paths[1].stat().st_size
+
+
+def test_writes_after_a_failed_flush_raise(tmp_path):
+    """Once a flush has failed, the full buffer takes no more steps: every further write raises
+    (nothing is written past the buffer), and the recorder still closes."""
+    from talon.errors import OutputError
+
+    path = tmp_path / "failed.rrd"
+    rec = Recorder(path, pad_names=PADS, geometry=GEOMS, batch=3)
+    rec.failed = OutputError("--rrd", str(path), "could not be written (simulated)")
+    for k in range(2):
+        rec.write(_record(k, (k + 1) * 1e-3, sample=_sample(k, np.array([0]), 0.1)))
+    with pytest.raises(OutputError):
+        rec.write(_record(2, 3e-3))  # the batch is full: its flush raises the failure
+    for k in (3, 4):
+        with pytest.raises(IndexError, match="buffer is full"):
+            rec.write(_record(k, (k + 1) * 1e-3, sample=_sample(k, np.array([0]), 0.1)))
+    assert (rec.steps_recorded, rec.samples_recorded) == (3, 2)
+    rec.close()
