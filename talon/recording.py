@@ -210,12 +210,21 @@ def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
 
 
 def _labels(codes: np.ndarray) -> Any:
-    """The state label of each code + 1 (``_STATE_LABELS``), as an Arrow string array: decoded from
-    a dictionary by Arrow, ~10x faster than converting the numpy strings."""
+    """The state label of each code + 1 (``_STATE_LABELS``), as an Arrow string array built from
+    its offsets and bytes: ~5x faster than converting the numpy strings, and without the ~0.1 s
+    that Arrow's compute functions (a dictionary cast, ``take``) cost on their first call."""
     import pyarrow as pa
 
-    labels = pa.array(_STATE_LABELS.tolist(), type=pa.utf8())
-    return pa.DictionaryArray.from_arrays(pa.array(codes.astype(np.int32)), labels).cast(pa.utf8())
+    encoded = [label.encode() for label in _STATE_LABELS.tolist()]
+    lengths = np.array([len(e) for e in encoded], dtype=np.int32)
+    table = np.zeros((len(encoded), lengths.max()), dtype=np.uint8)  # one row of bytes per label
+    for k, e in enumerate(encoded):
+        table[k, : len(e)] = np.frombuffer(e, dtype=np.uint8)
+    n = lengths[codes]
+    offsets = np.zeros(codes.size + 1, dtype=np.int32)
+    np.cumsum(n, out=offsets[1:])
+    data = table[codes][np.arange(table.shape[1]) < n[:, None]]
+    return pa.StringArray.from_buffers(codes.size, pa.py_buffer(offsets), pa.py_buffer(data))
 
 
 def _entity_name(text: str) -> str:
