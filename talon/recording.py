@@ -43,7 +43,6 @@ from .monitor import (
     STATE_SLIP,
     STATE_STICK,
     STATE_UNKNOWN,
-    MonitorSample,
 )
 from .step_record import StepRecord
 
@@ -210,70 +209,162 @@ def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
     return None
 
 
+def _labels(codes: np.ndarray) -> Any:
+    """The state label of each code + 1 (``_STATE_LABELS``), as an Arrow string array built from
+    its offsets and bytes: ~5x faster than converting the numpy strings, and without the ~0.1 s
+    that Arrow's compute functions (a dictionary cast, ``take``) cost on their first call."""
+    import pyarrow as pa
+
+    encoded = [label.encode() for label in _STATE_LABELS.tolist()]
+    lengths = np.array([len(e) for e in encoded], dtype=np.int32)
+    table = np.zeros((len(encoded), lengths.max()), dtype=np.uint8)  # one row of bytes per label
+    for k, e in enumerate(encoded):
+        table[k, : len(e)] = np.frombuffer(e, dtype=np.uint8)
+    n = lengths[codes]
+    offsets = np.zeros(codes.size + 1, dtype=np.int32)
+    np.cumsum(n, out=offsets[1:])
+    data = table[codes][np.arange(table.shape[1]) < n[:, None]]
+    return pa.StringArray.from_buffers(codes.size, pa.py_buffer(offsets), pa.py_buffer(data))
+
+
 def _entity_name(text: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in str(text)) or "unnamed"
 
 
-@numba.njit(cache=True, nogil=True)
-def _buffer_step(
-    i, step, t, frame, setpoint, disp, gpos, gquat, body_ref, block, wrench, joints, pads, cpos, cforce,
-    touching, last, b_step, b_t, b_frame, b_setpoint, b_disp, b_body_pos, b_body_quat, b_block, b_wrench,
-    b_joints, b_in_contact, b_cpos, b_cforce, b_state,
-):  # fmt: skip
-    """Write one control step into row ``i`` of the step buffers (see :meth:`Recorder.write`).
+class _Blocks:
+    """Fields of ``rows`` buffered rows, each a C-contiguous block of a flat float64 buffer, from
+    element ``start`` on.
 
-    The pads that touch get ``touching`` (their state at the last analysed step, "in contact, no
-    PGR state" if they had none), the others ``last``; rows of pads not in contact keep old values
-    that ``b_in_contact`` masks.
+    ``fields`` is name -> shape per row; :meth:`view` gives a field's block as a (rows, *shape)
+    array. A recorder buffers its steps and its analysed steps in one such buffer, so that a step
+    is one compiled call with few arguments (numba converts each argument of a call, and an array
+    per field cost more than the copying itself), while every field stays contiguous for the
+    flush. Integers (steps, state codes) and flags are stored as floats (exact below 2**53) and
+    converted back at flush.
     """
-    b_step[i] = step
-    b_t[i] = t
-    b_frame[i] = frame
-    b_setpoint[i] = setpoint
-    b_disp[i] = disp
-    for b in range(body_ref.shape[0]):
-        g = body_ref[b]
+
+    def __init__(self, fields: dict[str, tuple[int, ...]], rows: int, start: int = 0) -> None:
+        self.rows = rows
+        self.shape = dict(fields)
+        self.offset: dict[str, int] = {}  # first element of each block
+        end = start
+        for name, shape in self.shape.items():
+            self.offset[name] = end
+            end += rows * math.prod(shape)
+        self.end = end  # the element after the last block
+
+    def view(self, buffer: np.ndarray, name: str) -> np.ndarray:
+        """The block of field ``name`` in ``buffer``. Shape (rows, *shape of the field)."""
+        o, shape = self.offset[name], self.shape[name]
+        return buffer[o : o + self.rows * math.prod(shape)].reshape(self.rows, *shape)
+
+
+_STEP_FIELDS = ("step", "t", "frame", "setpoint", "disp", "body_pos", "body_quat", "block", "wrench", "joints",
+                "in_contact", "cpos", "cforce", "state")  # fmt: skip
+"""Fields of a buffered step (see :meth:`Recorder._layout` for their shapes)."""
+_SAMPLE_FIELDS = ("step", "t", "meas", "fn", "d", "state", "star")
+"""Fields of a buffered analysed step."""
+# Entries of a recorder's int64 ``_aux`` array: the steps and analysed steps buffered, the rows of
+# the buffer, constants, the offset of each field's block in the buffer, then ``body_ref`` (the geom
+# giving each body's pose, nb), the pads' codes at the last analysed step (P) and the code of each
+# pad when it touches (P).
+_A_N, _A_M, _A_ROWS, _A_FRAME_EVERY, _A_BODIES, _A_PADS, _A_NONE, _A_UNKNOWN = range(8)
+_A_STEP_FIELD = 8  # + index in _STEP_FIELDS
+_A_SAMPLE_FIELD = _A_STEP_FIELD + len(_STEP_FIELDS)  # + index in _SAMPLE_FIELDS
+_A_HEADER = _A_SAMPLE_FIELD + len(_SAMPLE_FIELDS)
+(
+    _A_STEP, _A_T, _A_FRAME, _A_SETPOINT, _A_DISP, _A_BODY_POS, _A_BODY_QUAT, _A_BLOCK, _A_WRENCH, _A_JOINTS,
+    _A_IN_CONTACT, _A_CPOS, _A_CFORCE, _A_STATE,
+) = range(_A_STEP_FIELD, _A_SAMPLE_FIELD)  # fmt: skip
+_A_S_STEP, _A_S_T, _A_S_MEAS, _A_S_FN, _A_S_D, _A_S_STATE, _A_S_STAR = range(_A_SAMPLE_FIELD, _A_HEADER)
+
+
+@numba.njit(cache=True, nogil=True)
+def _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux):
+    """Write one control step into the next step row of ``buf``; returns the steps buffered (see
+    :meth:`Recorder.write`).
+
+    The pads that touch get their code when touching (their state at the last analysed step, "in
+    contact, no PGR state" if they had none), the others their last code; the contact fields of
+    pads not in contact keep old values that the in-contact flags mask.
+    """
+    i = aux[_A_N]
+    if i >= aux[_A_ROWS]:
+        raise IndexError("Recorder: the buffer is full (its flush failed)")
+    nb, P = aux[_A_BODIES], aux[_A_PADS]
+    ref, last, touching = _A_HEADER, _A_HEADER + nb, _A_HEADER + nb + P
+    buf[aux[_A_STEP] + i] = step
+    buf[aux[_A_T] + i] = t
+    buf[aux[_A_FRAME] + i] = 1.0 if step % aux[_A_FRAME_EVERY] == 0 else 0.0
+    buf[aux[_A_SETPOINT] + i] = setpoint
+    buf[aux[_A_DISP] + i] = disp
+    o, q = aux[_A_BODY_POS] + 3 * nb * i, aux[_A_BODY_QUAT] + 4 * nb * i
+    for b in range(nb):
+        g = aux[ref + b]
         for j in range(3):
-            b_body_pos[i, b, j] = gpos[g, j]
+            buf[o + 3 * b + j] = gpos[g, j]
         for j in range(4):
-            b_body_quat[i, b, j] = gquat[g, j]
+            buf[q + 4 * b + j] = gquat[g, j]
+    o, q, w = aux[_A_BLOCK] + 3 * i, aux[_A_JOINTS] + 3 * i, aux[_A_WRENCH] + 6 * i
     for j in range(3):
-        b_block[i, j] = block[j]
-        b_joints[i, j] = joints[j]
+        buf[o + j] = block[j]
+        buf[q + j] = joints[j]
     for j in range(6):
-        b_wrench[i, j] = wrench[j]
-    for p in range(b_in_contact.shape[1]):
-        b_in_contact[i, p] = False
-        b_state[i, p] = last[p]
+        buf[w + j] = wrench[j]
+    inc, st = aux[_A_IN_CONTACT] + P * i, aux[_A_STATE] + P * i
+    cp, cf = aux[_A_CPOS] + 3 * P * i, aux[_A_CFORCE] + 3 * P * i
+    for p in range(P):
+        buf[inc + p] = 0.0
+        buf[st + p] = aux[last + p]
     for r in range(pads.shape[0]):
         p = pads[r]
-        b_in_contact[i, p] = True
-        b_state[i, p] = touching[p]
+        buf[inc + p] = 1.0
+        buf[st + p] = aux[touching + p]
         for j in range(3):
-            b_cpos[i, p, j] = cpos[r, j]
-            b_cforce[i, p, j] = cforce[r, j]
+            buf[cp + 3 * p + j] = cpos[r, j]
+            buf[cf + 3 * p + j] = cforce[r, j]
+    aux[_A_N] = i + 1
+    return i + 1
 
 
 @numba.njit(cache=True, nogil=True)
-def _buffer_sample(
-    j, step, t, cr, pcr, pgr, fn, dist, state, star, none, unknown, s_step, s_t, s_meas, s_fn, s_d, s_state, s_star,
-    last, touching,
-):  # fmt: skip
-    """Write one analysed step into row ``j`` of the sample buffers; ``last`` gets the pads' codes
-    and ``touching`` each pad's code when it touches (``unknown`` for a pad not in contact now)."""
-    s_step[j] = step
-    s_t[j] = t
-    s_meas[j, 0] = cr
-    s_meas[j, 1] = pcr
-    s_meas[j, 2] = pgr
-    for p in range(fn.shape[0]):
-        s_fn[j, p] = fn[p]
-        s_d[j, p] = dist[p]
-        s_state[j, p] = np.nan if state[p] == none else state[p]
-        last[p] = state[p]
-        touching[p] = unknown if state[p] == none else state[p]
+def _put_sample(step, t, cr, pcr, pgr, fn, dist, state, star, buf, aux):
+    """Write one analysed step into the next sample row of ``buf``; the pads' last codes become
+    its states, and their codes when touching too (``unknown`` for a pad not in contact now)."""
+    nb, P = aux[_A_BODIES], aux[_A_PADS]
+    none, unknown = aux[_A_NONE], aux[_A_UNKNOWN]
+    last, touching = _A_HEADER + nb, _A_HEADER + nb + P
+    j = aux[_A_M]
+    aux[_A_M] = j + 1
+    buf[aux[_A_S_STEP] + j] = step
+    buf[aux[_A_S_T] + j] = t
+    o = aux[_A_S_MEAS] + 3 * j
+    buf[o] = cr
+    buf[o + 1] = pcr
+    buf[o + 2] = pgr
+    fo, do, so, xo = aux[_A_S_FN] + P * j, aux[_A_S_D] + P * j, aux[_A_S_STATE] + P * j, aux[_A_S_STAR] + 3 * P * j
+    for p in range(P):
+        code = state[p]
+        buf[fo + p] = fn[p]
+        buf[do + p] = dist[p]
+        buf[so + p] = np.nan if code == none else code
+        aux[last + p] = code
+        aux[touching + p] = unknown if code == none else code
         for c in range(3):
-            s_star[j, p, c] = star[p, c]
+            buf[xo + 3 * p + c] = star[p, c]
+
+
+@numba.njit(cache=True, nogil=True)
+def _put_analysed_step(
+    step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux,
+    s_step, s_t, cr, pcr, pgr, fn, dist, state, star,
+):  # fmt: skip
+    """:func:`_put_sample` then :func:`_put_step` (the step's pads take this analysis's states),
+    in one call; returns the steps buffered."""
+    if aux[_A_N] >= aux[_A_ROWS]:  # (as many analysed steps as steps at most)
+        raise IndexError("Recorder: the buffer is full (its flush failed)")
+    _put_sample(s_step, s_t, cr, pcr, pgr, fn, dist, state, star, buf, aux)
+    return _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux)
 
 
 class Recorder:
@@ -354,56 +445,74 @@ class Recorder:
                 raise OSError(_first_line(exn)) from exn
         self._closed = False
         self.failed: OutputError | None = None
-        self.steps_recorded = 0
-        self.samples_recorded = 0
+        self._steps_sent = 0  # steps and analysed steps of the batches sent so far
+        self._samples_sent = 0
         self._grip_m = 1  # internal-force coordinates buffered per grip update (widened as needed)
-        self._last_state = np.empty(len(self.pad_names), dtype=np.int8)  # see _set_last_state
-        self._touching_state = np.empty(len(self.pad_names), dtype=np.int8)
+        self._first_poses: tuple[np.ndarray, np.ndarray] | None = None  # see write
+        self._layout()
         self._alloc()
         self._warm_up()
         self._log_static(properties or {}, gravity)
 
+    @property
+    def steps_recorded(self) -> int:
+        """Control steps written so far (sent or buffered)."""
+        return self._steps_sent + self._n
+
+    @property
+    def samples_recorded(self) -> int:
+        """Analysed steps written so far (sent or buffered)."""
+        return self._samples_sent + self._m
+
+    @property
+    def _n(self) -> int:
+        """Steps buffered (counted by the compiled writers)."""
+        return int(self._aux[_A_N])
+
+    @property
+    def _m(self) -> int:
+        """Analysed steps buffered."""
+        return int(self._aux[_A_M])
+
     # ----------------------------------------------------------------- buffers
+    def _layout(self) -> None:
+        """The fields of the steps and of the analysed steps in the buffer, and ``_aux`` (see ``_A_*``)."""
+        nb, P, B = len(self._bodies), len(self.pad_names), self.batch
+        shapes = {"body_pos": (nb, 3), "body_quat": (nb, 4), "block": (3,), "wrench": (6,), "joints": (3,),
+                  "in_contact": (P,), "cpos": (P, 3), "cforce": (P, 3), "state": (P,)}  # fmt: skip
+        self._steps = _Blocks({name: shapes.get(name, ()) for name in _STEP_FIELDS}, B)
+        shapes = {"meas": (3,), "fn": (P,), "d": (P,), "state": (P,), "star": (P, 3)}
+        self._samples = _Blocks({name: shapes.get(name, ()) for name in _SAMPLE_FIELDS}, B, self._steps.end)
+        aux = np.zeros(_A_HEADER + nb + 2 * P, dtype=np.int64)
+        aux[:_A_STEP_FIELD] = (0, 0, B, self.frame_every, nb, P, STATE_NONE, STATE_UNKNOWN)
+        aux[_A_STEP_FIELD:_A_SAMPLE_FIELD] = [self._steps.offset[name] for name in _STEP_FIELDS]
+        aux[_A_SAMPLE_FIELD:_A_HEADER] = [self._samples.offset[name] for name in _SAMPLE_FIELDS]
+        aux[_A_HEADER : _A_HEADER + nb] = self._body_ref
+        self._aux = aux
+        # The pads' codes at the last analysed step and when touching (views of _aux).
+        self._last_state = aux[_A_HEADER + nb : _A_HEADER + nb + P]
+        self._touching_state = aux[_A_HEADER + nb + P :]
+        self._set_last_state(np.full(P, STATE_UNKNOWN, dtype=np.int8))
+
     def _alloc(self) -> None:
-        B, P = self.batch, len(self.pad_names)
-        self._n = 0  # steps buffered
-        self._step = np.zeros(B, dtype=np.int64)
-        self._t = np.zeros(B)
-        Nb = len(self._bodies)
-        self._body_pos = np.zeros((B, Nb, 3))  # the pose of each body's first geom
-        self._body_quat = np.zeros((B, Nb, 4))  # wxyz, as MuJoCo gives them
-        self._block = np.zeros((B, 3))
-        self._wrench = np.zeros((B, 6))
-        self._joints = np.zeros((B, 3))
-        self._setpoint = np.zeros(B)
-        self._disp = np.zeros(B)
-        self._in_contact = np.zeros((B, P), dtype=bool)
-        self._frame = np.zeros(B, dtype=bool)  # the step's 3D state is recorded
-        self._cpos = np.zeros((B, P, 3))
-        self._cforce = np.zeros((B, P, 3))
-        self._state = np.full((B, P), STATE_NONE, dtype=np.int8)
-        # analysed steps (a subset)
-        self._m = 0
-        self._s_step = np.zeros(B, dtype=np.int64)
-        self._s_t = np.zeros(B)
-        self._s_meas = np.zeros((B, 3))
-        self._s_fn = np.zeros((B, P))
-        self._s_d = np.zeros((B, P))
-        self._s_state = np.zeros((B, P))
-        self._s_star = np.zeros((B, P, 3))
+        """New, empty buffers (those sent are Rerun's until it has encoded them)."""
+        B = self.batch
+        # Filled now rather than lazily zeroed by the system (np.zeros): a first write to each page
+        # would otherwise fault inside the timed loop (~0.3 us per step here).
+        self._buf = np.full(self._samples.end, 0.0)
+        self._aux[[_A_N, _A_M]] = 0
         # grip controller updates (a subset of the analysed steps): y_now, y* and the commanded set-point
         self._g = 0
         self._g_step = np.zeros(B, dtype=np.int64)
         self._g_t = np.zeros(B)
         self._g_y = np.full((B, 2, self._grip_m), np.nan)
         self._g_sp = np.zeros(B)
-        self._set_last_state(np.full(P, STATE_UNKNOWN, dtype=np.int8))
 
     def _warm_up(self) -> None:
         """Load the compiled buffer writers from numba's cache before the first step (the first
         call in a process takes tens of milliseconds, which a timed loop should not pay): one call
         each on a dummy step of the types the run loop gives, written to row 0 (overwritten by the
-        first step) with the pads' states restored after."""
+        first step) with the pads' states and the counts restored after."""
         P, g = len(self.pad_names), max(len(self.geometry), 1)
 
         def readonly(a: np.ndarray) -> np.ndarray:
@@ -412,20 +521,14 @@ class Recorder:
 
         pads = readonly(np.arange(P, dtype=np.int64))
         cpos = readonly(np.zeros((P, 3)))
-        body_ref = np.minimum(self._body_ref, g - 1)
         state = readonly(np.full(P, STATE_UNKNOWN, dtype=np.int8))
         last = self._last_state.copy()
-        _buffer_sample(
-            0, 0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)), STATE_NONE, STATE_UNKNOWN,
-            self._s_step, self._s_t, self._s_meas, self._s_fn, self._s_d, self._s_state, self._s_star,
-            self._last_state, self._touching_state,
-        )  # fmt: skip
-        _buffer_step(
-            0, 0, 0.0, True, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), body_ref, np.zeros(3), np.zeros(6),
-            np.zeros(3), pads, cpos, cpos, self._touching_state, self._last_state, self._step, self._t, self._frame,
-            self._setpoint, self._disp, self._body_pos, self._body_quat, self._block, self._wrench, self._joints,
-            self._in_contact, self._cpos, self._cforce, self._state,
-        )  # fmt: skip
+        step = (0, 0.0, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), np.zeros(3), np.zeros(6), np.zeros(3))
+        contacts = (pads, cpos, cpos, self._buf, self._aux)
+        _put_step(*step, *contacts)
+        self._aux[[_A_N, _A_M]] = 0
+        _put_analysed_step(*step, *contacts, 0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)))
+        self._aux[[_A_N, _A_M]] = 0
         self._set_last_state(last)
 
     def _set_last_state(self, state: np.ndarray) -> None:
@@ -435,7 +538,6 @@ class Recorder:
         "in contact, no PGR state" (blue), not "not in contact" (grey): ``_touching_state`` is
         the code of each pad when it touches, worked out once per analysed step.
         """
-        # Copied into the recorder's own arrays: the compiled step writer always sees the same types.
         self._last_state[:] = state
         self._touching_state[:] = state
         self._touching_state[self._last_state == STATE_NONE] = STATE_UNKNOWN
@@ -503,44 +605,33 @@ class Recorder:
 
     # ------------------------------------------------------------------ logging
     def write(self, r: StepRecord) -> None:
-        """Buffer one control step (sent with the next flush).
+        """Buffer one control step (sent with the next flush): one compiled call.
 
         Raises:
             OutputError: the file could not be written (e.g. the disk is full).
         """
         if self._closed:
             raise RuntimeError("Recorder is closed")
-        i = self._n
-        if not self._relative_logged:
-            self._log_relative_poses(np.asarray(r.geom_positions, float), np.asarray(r.geom_quats_wxyz, float))
-        sample = r.sample
-        if sample is not None:  # first: the step's pads take the states of this analysis
-            self._add_sample(sample)
+        if self._first_poses is None:  # the geoms' poses in their bodies, logged with the first batch
+            self._first_poses = (np.array(r.geom_positions, dtype=float), np.array(r.geom_quats_wxyz, dtype=float))
+        s = r.sample
+        if s is None:
+            n = _put_step(
+                r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
+                r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
+                self._buf, self._aux,
+            )  # fmt: skip
+        else:  # the step's pads take the states of this analysis (which they keep until the next)
+            n = _put_analysed_step(
+                r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
+                r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
+                self._buf, self._aux, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance,
+                s.pad_state, s.pad_force_star,
+            )  # fmt: skip
             if r.grip is not None:
                 self._add_grip(r)
-        _buffer_step(
-            i, r.step, r.t, r.step % self.frame_every == 0, r.grip_setpoint, r.displacement, r.geom_positions,
-            r.geom_quats_wxyz, self._body_ref, r.block_position, r.disturbance, r.joint_angles, r.contact_pads,
-            r.contact_positions, r.contact_forces, self._touching_state, self._last_state, self._step, self._t,
-            self._frame, self._setpoint, self._disp, self._body_pos, self._body_quat, self._block, self._wrench,
-            self._joints, self._in_contact, self._cpos, self._cforce, self._state,
-        )  # fmt: skip
-        self._n = i + 1
-        self.steps_recorded += 1
-        if self._n == self.batch:
+        if n == self.batch:
             self.flush()
-
-    def _add_sample(self, s: MonitorSample) -> None:
-        """Buffer an analysed step; the pads keep its states until the next one (one compiled call:
-        the monitor's per-pad arrays have one type each)."""
-        j = self._m
-        _buffer_sample(
-            j, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance, s.pad_state, s.pad_force_star,
-            STATE_NONE, STATE_UNKNOWN, self._s_step, self._s_t, self._s_meas, self._s_fn, self._s_d, self._s_state,
-            self._s_star, self._last_state, self._touching_state,
-        )  # fmt: skip
-        self._m = j + 1
-        self.samples_recorded += 1
 
     def _add_grip(self, r: StepRecord) -> None:
         """Buffer a grip controller update: ``/grip/internal_force`` (``y_now`` and ``y_star``, one
@@ -573,27 +664,38 @@ class Recorder:
             # normally returns at once); Rerun's file writer reports a failed write only here.
             self._wait_for_writer()
         self._send()
+        self._alloc()
 
     def _send(self) -> None:
+        """Send the buffered steps; the buffers are Rerun's from then on (see :meth:`_alloc`)."""
         rr, rec = self._rr, self.rec
         n, m = self._n, self._m
+        if not self._relative_logged and self._first_poses is not None:
+            self._log_relative_poses(*self._first_poses)
         if n:
-            idx = [
-                rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[:n])),
-                rr.TimeColumn(TIMELINE_STEP, sequence=self._step[:n]),
-            ]
+
+            def steps(name: str) -> np.ndarray:
+                return self._steps.view(self._buf, name)[:n]
+
+            t = steps("t")
+            step = steps("step").astype(np.int64)
+            idx = [rr.TimeColumn(TIMELINE_TIME, duration=_ns(t)), rr.TimeColumn(TIMELINE_STEP, sequence=step)]
             # 3D frames: every step, or one in `frame_every` (and the last one sent at close).
-            f = slice(n) if self.frame_every == 1 else np.flatnonzero(self._frame[:n])
+            f = slice(n) if self.frame_every == 1 else np.flatnonzero(steps("frame"))
             fidx = (
                 idx
                 if self.frame_every == 1
                 else [
-                    rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._t[f])),
-                    rr.TimeColumn(TIMELINE_STEP, sequence=self._step[f]),
+                    rr.TimeColumn(TIMELINE_TIME, duration=_ns(t[f])),
+                    rr.TimeColumn(TIMELINE_STEP, sequence=step[f]),
                 ]
             )
-            body_pos = self._body_pos[f]  # (nf, nb, 3)
-            body_quat = self._body_quat[f][:, :, [1, 2, 3, 0]]  # (nf, nb, 4) xyzw
+
+            def frames(name: str) -> np.ndarray:
+                return steps(name)[f]
+
+            body_pos = frames("body_pos")  # (nf, nb, 3)
+            body_quat = frames("body_quat")[:, :, [1, 2, 3, 0]]  # (nf, nb, 4) xyzw
             for b in range(len(self._bodies)):
                 rec.send_columns(
                     self._body_path(b),
@@ -603,12 +705,12 @@ class Recorder:
                         quaternion=np.ascontiguousarray(body_quat[:, b]),
                     ),
                 )
-            inc = self._in_contact[f]
+            inc = frames("in_contact") != 0
             counts = inc.sum(axis=1)
-            pos = self._cpos[f][inc]  # (total, 3)
-            force = self._cforce[f][inc]
+            pos = frames("cpos")[inc]  # (total, 3)
+            force = frames("cforce")[inc]
             vec = force * FORCE_ARROW_SCALE
-            codes = self._state[f][inc].astype(np.int64) + 1
+            codes = frames("state")[inc].astype(np.int64) + 1
             colors = _STATE_COLORS[codes]
             rec.send_columns(
                 "/world/contacts", indexes=fidx, columns=rr.Points3D.columns(positions=pos).partition(counts)
@@ -617,13 +719,13 @@ class Recorder:
                 "/world/forces",
                 indexes=fidx,
                 columns=rr.Arrows3D.columns(
-                    origins=pos - vec, vectors=vec, colors=colors, labels=_STATE_LABELS[codes]
+                    origins=pos - vec, vectors=vec, colors=colors, labels=_labels(codes)
                 ).partition(counts),
             )
-            w = self._wrench[:n]
-            block = self._block[f]
-            fvec = self._wrench[f, :3] * FORCE_ARROW_SCALE
-            mvec = self._wrench[f, 3:] * MOMENT_ARROW_SCALE
+            w = steps("wrench")
+            block = frames("block")
+            fvec = frames("wrench")[:, :3] * FORCE_ARROW_SCALE
+            mvec = frames("wrench")[:, 3:] * MOMENT_ARROW_SCALE
             rec.send_columns(
                 "/world/disturbance/force",
                 indexes=fidx,
@@ -641,32 +743,40 @@ class Recorder:
             rec.send_columns(
                 "/joints/angles",
                 indexes=idx,
-                columns=rr.Scalars.columns(scalars=self._joints[:n]).partition(np.full(n, 3)),
+                columns=rr.Scalars.columns(scalars=steps("joints")).partition(np.full(n, 3)),
             )
-            rec.send_columns("/joints/setpoint", indexes=idx, columns=rr.Scalars.columns(scalars=self._setpoint[:n]))
+            rec.send_columns("/joints/setpoint", indexes=idx, columns=rr.Scalars.columns(scalars=steps("setpoint")))
             rec.send_columns(
-                "/block/displacement", indexes=idx, columns=rr.Scalars.columns(scalars=self._disp[:n] * 1e3)
+                "/block/displacement", indexes=idx, columns=rr.Scalars.columns(scalars=steps("disp") * 1e3)
             )
         if m:
             P = len(self.pad_names)
+
+            def samples(name: str) -> np.ndarray:
+                return self._samples.view(self._buf, name)[:m]
+
+            s_step = samples("step").astype(np.int64)
             sidx = [
-                rr.TimeColumn(TIMELINE_TIME, duration=_ns(self._s_t[:m])),
-                rr.TimeColumn(TIMELINE_STEP, sequence=self._s_step[:m]),
+                rr.TimeColumn(TIMELINE_TIME, duration=_ns(samples("t"))),
+                rr.TimeColumn(TIMELINE_STEP, sequence=s_step),
             ]
+            meas = samples("meas")
             for k, path in enumerate(MEASURE_ENTITIES.values()):
-                rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=self._s_meas[:m, k]))
+                rec.send_columns(path, indexes=sidx, columns=rr.Scalars.columns(scalars=meas[:, k]))
             per_pad = np.full(m, P)
-            for path, data in (
-                ("/contacts/normal_force", self._s_fn),
-                ("/contacts/distance", self._s_d),
-                ("/contacts/pgr_state", self._s_state),
+            for path, name in (
+                ("/contacts/normal_force", "fn"),
+                ("/contacts/distance", "d"),
+                ("/contacts/pgr_state", "state"),
             ):
                 rec.send_columns(
-                    path, indexes=sidx, columns=rr.Scalars.columns(scalars=data[:m].reshape(-1)).partition(per_pad)
+                    path,
+                    indexes=sidx,
+                    columns=rr.Scalars.columns(scalars=samples(name).reshape(-1)).partition(per_pad),
                 )
-            star = self._s_star[:m]
+            star = samples("star")
             have = ~np.isnan(star[:, :, 0])  # (m, P); a row without any clears the arrows
-            cpos = self._contact_positions_for_samples(m)
+            cpos = self._contact_positions_for_samples(s_step)
             vec = star[have] * FORCE_ARROW_SCALE
             rec.send_columns(
                 "/world/forces_star",
@@ -689,16 +799,17 @@ class Recorder:
                         columns=rr.Scalars.columns(scalars=np.ascontiguousarray(self._g_y[:g, k, c])),
                     )
         # Rerun keeps references to the arrays it was given (zero-copy) and encodes them later:
-        # hand them over and start new buffers rather than overwrite them.
-        last_state = self._last_state.copy()
-        self._alloc()
-        self._set_last_state(last_state)
+        # hand them over, and write the next steps to new buffers (flush) rather than to these.
+        self._steps_sent += n
+        self._samples_sent += m
+        self._aux[[_A_N, _A_M]] = 0
+        self._g = 0
 
-    def _contact_positions_for_samples(self, m: int) -> np.ndarray:
-        """Contact positions at each buffered analysed step. Shape (m, P, 3) [m]."""
-        row = np.searchsorted(self._step[: self._n], self._s_step[:m])
-        row = np.clip(row, 0, max(self._n - 1, 0))
-        return self._cpos[row]
+    def _contact_positions_for_samples(self, s_step: np.ndarray) -> np.ndarray:
+        """Contact positions at each buffered analysed step (``s_step``: their steps). Shape (m, P, 3) [m]."""
+        n = self._n
+        row = np.clip(np.searchsorted(self._steps.view(self._buf, "step")[:n], s_step), 0, max(n - 1, 0))
+        return self._steps.view(self._buf, "cpos")[row]
 
     def _wait_for_writer(self) -> None:
         """Wait until what was sent is written; a failed write becomes :attr:`failed`, raised."""
@@ -720,7 +831,7 @@ class Recorder:
             return
         self._closed = True
         if self._n:
-            self._frame[self._n - 1] = True  # the final state is always drawn
+            self._steps.view(self._buf, "frame")[self._n - 1] = 1.0  # the final state is always drawn
         try:
             if self.failed is None:
                 self._send()
