@@ -21,7 +21,8 @@ Measures in one run, with warm-up and medians over many repetitions:
   1..3 controllable joints, plus a pruned == exhaustive check on the small ones;
 * ``realtime_factor``, ``peak_rss_mb``, ``monitor_step_us``, ``recorder_step_us``:
   ``paper-disturbances`` with CR, PCR and PGR at every 1 ms step and a Rerun recording, in a
-  subprocess of its own (wall time per step, and the part of it spent in the recorder's methods);
+  subprocess of its own (wall time per step, and the part of it spent in the recorder's methods;
+  ``recorder_close_step_us``: its close, the last flush, per step);
 * ``rss_growth_mb_per_sim_min`` (full run only): ``hold`` for 10 simulated minutes with the measures
   every 10 ms, in a subprocess; the slope of its resident set size over simulated time after the
   first simulated minute;
@@ -162,6 +163,7 @@ STEP_FIGURES = {
     "pgr_n12_steps": "pgr_n12_us",
     "monitor_step_steps": "monitor_step_us",
     "recorder_step_steps": "recorder_step_us",
+    "recorder_close_step_steps": "recorder_close_step_us",
 }
 """Figure in physics steps -> the figure in microseconds it is ``/ mj_step_us`` of."""
 
@@ -777,9 +779,21 @@ def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_pr
     from talon.runner import run_scenario
 
     clock = MethodClock()
+    closing = [0.0]  # time in the recorder's close [s]: the last flush, which a run within one batch only has
     recorder_cls = getattr(recording, RECORDER_CLASS, None)
     if recorder_cls is not None:  # the share of the loop: construction and closing come before and after it
         clock.install(recorder_cls, skip=RECORDER_NOT_PER_STEP)
+        close = getattr(recorder_cls, "close", None)
+        if close is not None:
+
+            def timed_close(*args, **kwargs):
+                t = time.perf_counter()
+                try:
+                    return close(*args, **kwargs)
+                finally:
+                    closing[0] += time.perf_counter() - t
+
+            recorder_cls.close = timed_close
     rss_before = _max_rss_mb()
     t0 = time.perf_counter()
     s = run_scenario(get_scenario(SCENARIO), rrd_path=rrd_path, duration=duration, progress=show_progress)
@@ -799,6 +813,8 @@ def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_pr
         "recorder_calls": clock.calls,
         "recorder_methods": clock.methods,
         "recorder_step_us": 1e6 * clock.seconds / s.steps if recorder_cls is not None and s.steps else None,
+        "recorder_close_s": closing[0] if recorder_cls is not None else None,
+        "recorder_close_step_us": 1e6 * closing[0] / s.steps if recorder_cls is not None and s.steps else None,
         "peak_rss_mb": _max_rss_mb(),
         "rss_before_run_mb": rss_before,
         "rrd_bytes": Path(rrd_path).stat().st_size if Path(rrd_path).exists() else None,
@@ -1180,6 +1196,12 @@ def build_report(
     notes.setdefault("peak_rss_mb", "ru_maxrss of the scenario's own subprocess [MiB]")
     r["monitor_step_us"] = rt.get("step_cost_us")
     r["recorder_step_us"] = rt.get("recorder_step_us")
+    r["recorder_close_step_us"] = rt.get("recorder_close_step_us")
+    notes.setdefault(
+        "recorder_close_step_us",
+        f"time in {RECORDER_CLASS}.close per step of that run: the last flush (a run longer than one batch "
+        "flushes inside the loop, where recorder_step_us counts it)",
+    )
     notes.setdefault(
         "monitor_step_us",
         f"wall time per step of {SCENARIO} (CR, PCR, PGR every step, recording on), its own subprocess",
