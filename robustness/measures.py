@@ -321,9 +321,12 @@ def _cores() -> int:
 
 
 def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> tuple:
-    """:func:`robustness.kernels.search.scan` over every state whose bound beats ``floor``: the
-    leading states (best bounds) first, then the rest, split over the cores when there are
-    more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
+    """The compiled search over every state whose bound beats ``floor``: with at most one joint
+    :func:`robustness.kernels.search.line_search`; with more, :func:`robustness.kernels.search.scan`
+    over the leading states (best bounds) first, then the rest, split over the cores when there
+    are more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
+    if model.q <= 1:  # lines: graded first, then solved (one call, no threads)
+        return kernels.line_search(ub, rmin, TINY, floor, model.kernel_data, INNER_ATOL)
     order, lead = kernels.visiting_order(ub, floor, model.n)
     S = order.shape[0]
     shared = np.array([floor])

@@ -99,6 +99,15 @@ than three or four contacts (every touching contact adds constraints to the mini
 set a strong incumbent early. The others follow in index order, where consecutive states share
 most contacts and the last optimal basis of the normal-component program is a good start [-]."""
 
+PROBE_BLOCK = 32
+"""In the one-joint search's grading pass, after every PROBE_BLOCK graded states the best of them
+(by its grid value) is evaluated exactly, to raise the incumbent that ends the pass [-]."""
+
+BUCKETS = 64
+"""The one-joint search grades the states by buckets of their bounds (best bucket first, index
+order within one, so that consecutive states share most contacts' sums) and stops at the first
+bucket whose upper edge cannot beat the incumbent [-]."""
+
 PARALLEL_STATES = 65536
 """Searches of two- and three-joint grasps with more candidate states than this run on every
 available core (threads of the GIL-free kernel sharing one incumbent) [-]."""

@@ -57,7 +57,7 @@ def test_normal_certificate_is_sound(seed, n, q, rigid, model):
         nn = normal_program_of(code, data, work.f, cert, prog)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
             if q <= 1:  # the interval test, and the same program by the simplex: the same verdict
-                below = certificates.interval_below(prog, nn, tau)
+                below = line_below_of(code, data, work.f, cert, tau)
                 assert below == certificates.program_below(
                     prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp
                 )
@@ -81,6 +81,11 @@ def normal_program_of(code, data, f, cert, prog):
     t0, F = np.zeros(3 * code.shape[0]), np.zeros((3 * code.shape[0], 3))
     generators(code, directions(unpacked(data), f), t0, F, True)
     return certificates.normal_program(code, t0, F, cert, prog)
+
+
+@njit
+def line_below_of(code, data, f, cert, tau):
+    return certificates.line_below(code, directions(unpacked(data), f), cert, tau)
 
 
 KERNEL_MODULE = """

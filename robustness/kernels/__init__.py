@@ -24,7 +24,7 @@ run after installation pays the compilation.
 from .bounds import rayleigh_tables, state_bounds
 from .grasp import OK, PRUNED, SINGULAR, UNBOUNDED, UNSETTLED, Grasp, Rows, Status, named, packed, table_width
 from .prepare import contact_tables, distances, prepare
-from .search import QMAX, scan, solve_state, visiting_order
+from .search import QMAX, bucket_order, line_search, scan, solve_state, visiting_order
 
 __all__ = [
     "OK",
@@ -36,8 +36,10 @@ __all__ = [
     "Grasp",
     "Rows",
     "Status",
+    "bucket_order",
     "contact_tables",
     "distances",
+    "line_search",
     "named",
     "packed",
     "prepare",

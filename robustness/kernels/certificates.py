@@ -5,7 +5,7 @@ normal component of the contact force: ``d_c = p_z``, ``d_f <= mu' p_z`` (``||p_
 ``d_max <= f - p_z`` (``||p|| >= p_z``) (:func:`normal_rows`). Over the state's affine set
 ``t0 + span(F_a)`` these bounds are affine in the generators' coordinates, so ``max d_min <= tau``
 follows from a linear program without square roots, ``E`` or ``sigma``: an interval test for one
-joint (:func:`interval_below`), for two or three a dual simplex warm-started from the last
+joint (:func:`line_below`), for two or three a dual simplex warm-started from the last
 optimal bases, and the primal simplex where no start applies (:func:`program_below`).
 """
 
@@ -18,7 +18,7 @@ import numpy as np
 
 from ..jit import inline, jit
 from ..tolerances import COND_MAX, LP_MAX_PIVOTS, LP_TOL
-from .factor import inverse
+from .factor import inverse, t0_at
 from .planes import LP_OPT, entering, exchange, lp_max
 
 __all__ = [
@@ -27,7 +27,7 @@ __all__ = [
     "normal_cert",
     "normal_program",
     "program_scratch",
-    "interval_below",
+    "line_below",
     "program_below",
 ]
 
@@ -311,7 +311,7 @@ def program_below(prog, nn, q, bases, cert, tau, vx, lp):
     The dual simplex starts from the rows ``bases`` (BASES, 4) of the last optimal bases, most
     recent first (updated here); where none applies, the primal simplex
     :func:`robustness.kernels.planes.lp_max` decides. ``vx`` (a Vertex) and ``lp`` (an
-    LPScratch) are scratch. With at most one generator, :func:`interval_below` says the same
+    LPScratch) are scratch. With at most one generator, :func:`line_below` says the same
     faster.
     """
     An, bn, rowid = prog.An, prog.bn, prog.rowid
@@ -342,18 +342,37 @@ def program_below(prog, nn, q, bases, cert, tau, vx, lp):
 
 
 @inline
-def interval_below(prog, nn, tau):
-    """:func:`program_below` with at most one generator (q <= 1): row j needs
-    ``An_j0 y > tau - bn_j``, so each row keeps ``y`` on one side of a point, and the sides must meet."""
-    An, bn = prog.An, prog.bn
+def line_below(code, d, cert, tau):
+    """:func:`program_below` with at most one joint, straight from the state's Directions ``d``
+    (:func:`robustness.kernels.factor.directions`, after ``factor``) without forming the program:
+    row j needs ``An_j0 y > tau - bn_j``, so each row keeps ``y`` on one side of a point, and the
+    sides must meet."""
+    crow, ccount, slope, off, _ = cert
+    Gt, J, wts, x1, X, PX, px1 = d
+    one = J.shape[1] == 1
     lo, hi = -np.inf, np.inf
-    for j in range(nn):
-        a = An[j, 0]
-        b = tau - bn[j]
-        if a > 0.0:
-            lo = max(lo, b / a)
-        elif a < 0.0:
-            hi = min(hi, b / a)
-        elif not b < 0.0:
-            return True
+    for i in range(code.shape[0]):
+        c = code[i]
+        if c == 2:
+            continue
+        a = 3 * i + 2
+        if one:  # t0_at and generator_at in one pass over G's column
+            gx = gv = 0.0
+            for r in range(6):
+                gx += Gt[a, r] * x1[r]
+                gv += Gt[a, r] * X[0, r]
+            t = -wts[a] * (gx - J[a, 0] * px1[0])
+            v = wts[a] * (J[a, 0] - gv + J[a, 0] * PX[0, 0])
+        else:
+            t, v = t0_at(d, a), 0.0
+        for h in range(ccount[i, c]):
+            k = slope[crow[i, c, h]]
+            a = k * v
+            b = tau - k * t - off[crow[i, c, h]]
+            if a > 0.0:
+                lo = max(lo, b / a)
+            elif a < 0.0:
+                hi = min(hi, b / a)
+            elif not b < 0.0:
+                return True
     return not lo < hi

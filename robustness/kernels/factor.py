@@ -26,6 +26,8 @@ __all__ = [
     "factor",
     "directions",
     "generators",
+    "t0_at",
+    "generator_at",
     "basis",
     "sigma",
     "cholesky",
@@ -249,13 +251,13 @@ class Directions(NamedTuple):
     px1: np.ndarray  # (q,)
 
 
-@jit
+@inline
 def directions(g, f):
     """The :class:`Directions` of grasp g and Factor f."""
     return Directions(g.Gt, g.J, f.wts, f.x1, f.X, f.PX, f.px1)
 
 
-@jit
+@inline
 def factor_scratch(n, q):
     """A :class:`Factor` for n contacts and q joints: views of one zeroed buffer (one
     allocation instead of fifteen, which :func:`robustness.kernels.search.solve_state` pays per call)."""
@@ -384,26 +386,59 @@ def generators(code, d, t0, F, normals):
 
     One loop for every direction: a helper called per direction would cost more than its
     arithmetic (each array it takes is reference-counted per call)."""
-    Gt, J, wts, x1, X, PX, px1 = d
-    q = J.shape[1]
+    q = d.J.shape[1]
     for a in range(2 if normals else 0, 3 * code.shape[0], 3 if normals else 1):
-        wa = wts[a]
-        gx = 0.0
-        for r in range(6):
-            gx += Gt[a, r] * x1[r]
-        jp = 0.0
-        for m in range(q):
-            jp += J[a, m] * px1[m]
-        t0[a] = -wa * (gx - jp)
-        for j in range(3):
-            v = 0.0
-            if j < q:
-                v = J[a, j]
-                for r in range(6):
-                    v -= Gt[a, r] * X[j, r]
-                for m in range(q):
-                    v += J[a, m] * PX[m, j]
-            F[a, j] = wa * v
+        if normals and code[a // 3] == 2:
+            continue  # a detached contact's normal: no certificate row reads it
+        t0[a] = t0_at(d, a)
+        for j in range(q):  # columns q.. stay zero (scratch zeroed when made, never written)
+            F[a, j] = generator_at(d, a, j)
+
+
+@inline
+def t0_at(d, a):
+    """Direction ``a`` of ``t0`` (see :func:`generators`; ``d`` the state's Directions)."""
+    Gt, J, wts, x1, _, _, px1 = d
+    gx = 0.0
+    for r in range(6):
+        gx += Gt[a, r] * x1[r]
+    jp = 0.0
+    for m in range(J.shape[1]):
+        jp += J[a, m] * px1[m]
+    return -wts[a] * (gx - jp)
+
+
+@inline
+def generator_at(d, a, j):
+    """Direction ``a`` of column ``j`` of the generators of ``F_a`` (see :func:`generators`)."""
+    Gt, J, wts, _, X, PX, _ = d
+    v = J[a, j]
+    for r in range(6):
+        v -= Gt[a, r] * X[j, r]
+    for m in range(J.shape[1]):
+        v += J[a, m] * PX[m, j]
+    return wts[a] * v
+
+
+@inline
+def _unit_column(F, E, wts, J, c):
+    """:func:`basis` of one joint: ``E[:, 0] = F[:, 0] / ||F[:, 0]||`` if ``||c F|| >`` :data:`RANK_RTOL`
+    ``||c K_s J||`` (``c >= 0``, the scale of eq. 8's column), else zero; returns ``dim F_a``."""
+    n3 = E.shape[0]
+    nb = 0.0
+    ref = 0.0
+    for a in range(n3):
+        nb += F[a, 0] * F[a, 0]
+        ref += (wts[a] * J[a, 0]) ** 2
+    nb = math.sqrt(nb)
+    if not c * nb > RANK_RTOL * c * math.sqrt(ref):
+        for a in range(n3):
+            E[a, 0] = 0.0
+        return 0
+    inv = 1.0 / nb
+    for a in range(n3):
+        E[a, 0] = F[a, 0] * inv
+    return 1
 
 
 @inline
@@ -420,6 +455,8 @@ def basis(g, f, E, F):
     wts, Ninv, tmp = f.wts, f.Ninv, f.row
     n3 = E.shape[0]
     q = g.J.shape[1]
+    if q == 1:  # one column, scaled by C = R_q / N (1 with rigid joints): the same test, unit norm
+        return _unit_column(F, E, wts, J, 1.0 if rigid else abs(Ninv[0, 0] * Rq[0, 0]))
     ref = 0.0
     # to the columns of eq. 8: F C and K J = K_s J C, C = N^-1 R_q (identity with rigid joints)
     if not rigid:

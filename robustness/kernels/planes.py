@@ -68,7 +68,7 @@ class PlaneWork(NamedTuple):
     vx: Vertex
 
 
-@jit
+@inline
 def plane_work(r, cuts):
     """A :class:`PlaneWork` for a grasp of ``r`` constraint rows, room for ``cuts`` planes: the
     float arrays are views of one zeroed buffer (two allocations instead of fifteen)."""
