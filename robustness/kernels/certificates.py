@@ -18,7 +18,7 @@ import numpy as np
 
 from ..jit import inline, jit
 from ..tolerances import COND_MAX, LP_MAX_PIVOTS, LP_TOL
-from .factor import inverse, t0_at
+from .factor import inverse
 from .planes import LP_OPT, entering, exchange, lp_max
 
 __all__ = [
@@ -355,16 +355,18 @@ def line_below(code, d, cert, tau):
         c = code[i]
         if c == 2:
             continue
-        a = 3 * i + 2
-        if one:  # t0_at and generator_at in one pass over G's column
-            gx = gv = 0.0
+        a = 3 * i + 2  # t0 and the generator at the normal (factor.t0_at, generator_at), in line
+        gx = 0.0
+        for r in range(6):
+            gx += Gt[a, r] * x1[r]
+        t = -wts[a] * gx
+        v = 0.0
+        if one:
+            gv = 0.0
             for r in range(6):
-                gx += Gt[a, r] * x1[r]
                 gv += Gt[a, r] * X[0, r]
-            t = -wts[a] * (gx - J[a, 0] * px1[0])
+            t += wts[a] * J[a, 0] * px1[0]
             v = wts[a] * (J[a, 0] - gv + J[a, 0] * PX[0, 0])
-        else:
-            t, v = t0_at(d, a), 0.0
         for h in range(ccount[i, c]):
             k = slope[crow[i, c, h]]
             a = k * v
