@@ -209,17 +209,21 @@ def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
     return None
 
 
+_LABEL_LENGTHS = np.array([len(label.encode()) for label in _STATE_LABELS.tolist()], dtype=np.int32)
+_LABEL_BYTES = np.zeros((_STATE_LABELS.size, _LABEL_LENGTHS.max()), dtype=np.uint8)
+"""The UTF-8 bytes of each state label, one zero-padded row per label (for :func:`_labels`)."""
+for _k, _label in enumerate(_STATE_LABELS.tolist()):
+    _LABEL_BYTES[_k, : _LABEL_LENGTHS[_k]] = np.frombuffer(_label.encode(), dtype=np.uint8)
+del _k, _label
+
+
 def _labels(codes: np.ndarray) -> Any:
     """The state label of each code + 1 (``_STATE_LABELS``), as an Arrow string array built from
     its offsets and bytes: ~5x faster than converting the numpy strings, and without the ~0.1 s
     that Arrow's compute functions (a dictionary cast, ``take``) cost on their first call."""
     import pyarrow as pa
 
-    encoded = [label.encode() for label in _STATE_LABELS.tolist()]
-    lengths = np.array([len(e) for e in encoded], dtype=np.int32)
-    table = np.zeros((len(encoded), lengths.max()), dtype=np.uint8)  # one row of bytes per label
-    for k, e in enumerate(encoded):
-        table[k, : len(e)] = np.frombuffer(e, dtype=np.uint8)
+    table, lengths = _LABEL_BYTES, _LABEL_LENGTHS
     n = lengths[codes]
     offsets = np.zeros(codes.size + 1, dtype=np.int32)
     np.cumsum(n, out=offsets[1:])
@@ -724,8 +728,9 @@ class Recorder:
             )
             w = steps("wrench")
             block = frames("block")
-            fvec = frames("wrench")[:, :3] * FORCE_ARROW_SCALE
-            mvec = frames("wrench")[:, 3:] * MOMENT_ARROW_SCALE
+            wf = frames("wrench")
+            fvec = wf[:, :3] * FORCE_ARROW_SCALE
+            mvec = wf[:, 3:] * MOMENT_ARROW_SCALE
             rec.send_columns(
                 "/world/disturbance/force",
                 indexes=fidx,
