@@ -4,15 +4,7 @@ A :class:`GraspSnapshot` is built from numpy arrays (the simulator does this eve
 the JSON file format (users' own grasps). It is validated on construction: a bad value raises
 :class:`~robustness.errors.SnapshotError` naming the field in the file format
 (``contacts[2].friction``), the value and what is allowed. Its arrays are read-only afterwards.
-
-Conventions (SI units, world frame):
-
-* ``normals`` point *into* the object; ``forces`` are the forces the hand applies *on* the object.
-* ``hand_jacobian`` rows ``3i..3i+2`` are the world velocity [m/s] of the hand's material point at
-  contact ``i`` per unit joint velocity [rad/s]; ``q`` columns, possibly zero.
-* ``joint_stiffness`` is the servo stiffness ``R_q`` [N·m/rad], ``None`` for rigid joints.
-* ``wrench`` is the external wrench on the object about ``reference_point`` (forces [N] first,
-  then moments [N·m]); ``None`` means "estimate it from the contact forces", ``w = -G t``.
+SI units and the world frame throughout (see :class:`GraspSnapshot`).
 """
 
 from __future__ import annotations
@@ -28,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import _REPR, SnapshotError
+from .errors import SnapshotError, _short
 
 __all__ = [
     "GraspSnapshot",
@@ -61,19 +53,6 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 """Largest snapshot file :func:`load_snapshot` reads [bytes] (64 MiB: a 14-contact grasp takes
 a few kB; the cap keeps a wrong path, a device or a runaway file from filling the memory)."""
 
-_ARRAY_FIELDS = (
-    "positions",
-    "normals",
-    "forces",
-    "friction",
-    "max_force",
-    "stiffness",
-    "reference_point",
-    "hand_jacobian",
-    "joint_stiffness",
-    "wrench",
-    "wrench_scale",
-)
 _CONTACT_FIELDS = {"position", "normal", "force", "friction", "max_force", "stiffness"}
 _TOP_FIELDS = {
     "contacts",
@@ -101,10 +80,13 @@ class GraspSnapshot:
             Shape (n,) [N].
         stiffness: Contact stiffness ``(k_t, k_n)`` per contact, both > 0. Shape (n, 2) [N/m].
         reference_point: Point ``o`` about which moments are taken. Shape (3,) [m].
-        hand_jacobian: World-frame hand Jacobian. Shape (3n, q) [m/rad].
+        hand_jacobian: World-frame hand Jacobian: rows ``3i..3i+2`` are the velocity [m/s] of
+            the hand's material point at contact ``i`` per unit joint velocity [rad/s]; ``q``
+            columns, possibly zero. Shape (3n, q) [m/rad].
         joint_stiffness: Servo stiffness ``R_q``, symmetric positive definite, or ``None`` for
             rigid joints. Shape (q, q) [N·m/rad].
-        wrench: External wrench on the object, or ``None`` for ``-G t``. Shape (6,) [N, N·m].
+        wrench: External wrench on the object about ``reference_point``, forces first, or
+            ``None`` to estimate it from the contact forces, ``-G t``. Shape (6,) [N, N·m].
         wrench_scale: Nominal disturbance magnitudes ``s``; disturbances are measured as
             ``diag(s)^-1 dw``. Shape (6,) [N, N·m].
         friction_model: ``"elliptic"`` or ``"pyramidal"``.
@@ -141,34 +123,27 @@ class GraspSnapshot:
             raise SnapshotError("contacts[*].position", _shape(positions), "shape must be (n, 3)")
         set_(self, "positions", positions)
         set_(self, "normals", _normals(self.normals, n))
-        set_(self, "forces", _vectors(self.forces, n, "force"))
+        set_(self, "forces", _shaped(self.forces, "force", (n, 3), per_contact=True))
         set_(self, "friction", _positive_per_contact(self.friction, n, "friction"))
         if self.max_force is not None:
             set_(self, "max_force", _positive_per_contact(self.max_force, n, "max_force"))
         if self.stiffness is None:
             set_(self, "stiffness", np.ones((n, 2)))
         else:
-            k = _array(self.stiffness, "stiffness", per_contact=True)
-            if k.shape != (n, 2):
-                raise SnapshotError("contacts[*].stiffness", _shape(k), f"shape must be ({n}, 2)")
+            k = _shaped(self.stiffness, "stiffness", (n, 2), per_contact=True)
             for i in np.flatnonzero((k <= 0.0).any(axis=1)):
                 raise SnapshotError(f"contacts[{i}].stiffness", k[i].tolist(), "both [k_t, k_n] must be > 0 N/m")
             set_(self, "stiffness", k)
         if self.reference_point is None:
             ref = positions.mean(axis=0) if n > 0 else np.zeros(3)
         else:
-            ref = _array(self.reference_point, "reference_point")
-            if ref.shape != (3,):
-                raise SnapshotError("reference_point", _shape(ref), "shape must be (3,)")
+            ref = _shaped(self.reference_point, "reference_point", (3,))
         set_(self, "reference_point", ref)
         set_(self, "hand_jacobian", _jacobian(self.hand_jacobian, n))
         q = self.hand_jacobian.shape[1]
         set_(self, "joint_stiffness", _joint_stiffness(self.joint_stiffness, q))
         if self.wrench is not None:
-            w = _array(self.wrench, "wrench")
-            if w.shape != (6,):
-                raise SnapshotError("wrench", _shape(w), "shape must be (6,): [fx, fy, fz, mx, my, mz]")
-            set_(self, "wrench", w)
+            set_(self, "wrench", _shaped(self.wrench, "wrench", (6,), ": [fx, fy, fz, mx, my, mz]"))
         if self.wrench_scale is None:
             set_(self, "wrench_scale", np.ones(6))
         else:
@@ -188,9 +163,8 @@ class GraspSnapshot:
             if isinstance(length, bool) or not isinstance(length, (int, float, np.number)) or not 0 < length < np.inf:
                 raise SnapshotError("characteristic_length", length, "must be a finite number > 0 m, or absent")
             set_(self, "characteristic_length", float(length))
-        for name in _ARRAY_FIELDS:  # immutable after validation
-            a = getattr(self, name)
-            if a is not None:
+        for a in vars(self).values():  # immutable after validation
+            if isinstance(a, np.ndarray):
                 a.flags.writeable = False
 
     @classmethod
@@ -228,10 +202,7 @@ class GraspSnapshot:
         """
         if not isinstance(data, dict):
             raise SnapshotError("(top level)", type(data).__name__, "must be a JSON object")
-        _no_duplicates(data, "")
-        unknown = sorted(set(data) - _TOP_FIELDS)
-        if unknown:
-            raise SnapshotError(unknown[0], data[unknown[0]], f"unknown field; allowed: {sorted(_TOP_FIELDS)}")
+        _check_keys(data, _TOP_FIELDS, "")
         contacts = data.get("contacts")
         if not isinstance(contacts, list):
             raise SnapshotError("contacts", _describe(contacts), "must be a list of contact objects")
@@ -239,12 +210,7 @@ class GraspSnapshot:
         for i, c in enumerate(contacts):
             if not isinstance(c, dict):
                 raise SnapshotError(f"contacts[{i}]", _describe(c), "must be an object")
-            _no_duplicates(c, f"contacts[{i}].")
-            unknown = sorted(set(c) - _CONTACT_FIELDS)
-            if unknown:
-                raise SnapshotError(
-                    f"contacts[{i}].{unknown[0]}", c[unknown[0]], f"unknown field; allowed: {sorted(_CONTACT_FIELDS)}"
-                )
+            _check_keys(c, _CONTACT_FIELDS, f"contacts[{i}].")
             for key in ("position", "normal", "force", "friction"):
                 if key not in c:
                     raise SnapshotError(f"contacts[{i}].{key}", None, "required field is missing")
@@ -261,8 +227,6 @@ class GraspSnapshot:
         if any(have_fmax) and not all(have_fmax):
             i = have_fmax.index(False)
             raise SnapshotError(f"contacts[{i}].max_force", None, "give max_force for every contact or for none")
-        jac = data.get("hand_jacobian")
-        jac = np.zeros((3 * n, 0)) if jac is None or (isinstance(jac, list) and len(jac) == 0) else jac
         model = data.get("friction_model", "elliptic")
         if not isinstance(model, str):
             raise SnapshotError("friction_model", _describe(model), f"must be one of {FRICTION_MODELS}")
@@ -279,7 +243,7 @@ class GraspSnapshot:
             max_force=np.asarray(cols["max_force"], dtype=float).reshape(n) if n and all(have_fmax) else None,
             stiffness=np.reshape(np.asarray(cols["stiffness"], dtype=float), (n, 2)),
             reference_point=_json_array(data.get("reference_point"), "reference_point"),
-            hand_jacobian=_json_array(jac, "hand_jacobian"),
+            hand_jacobian=_json_array(data.get("hand_jacobian"), "hand_jacobian"),  # absent or []: no joint
             joint_stiffness=_json_array(data.get("joint_stiffness"), "joint_stiffness"),
             wrench=_json_array(data.get("wrench"), "wrench"),
             wrench_scale=_json_array(data.get("wrench_scale"), "wrench_scale"),
@@ -372,11 +336,10 @@ _FILE_KINDS = (
 )
 
 
-def _kind(mode: int) -> str:
-    for test, name in _FILE_KINDS:
-        if test(mode):
-            return name
-    return "not a regular file"
+def _check_regular(st: os.stat_result, path: Path) -> None:
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((name for test, name in _FILE_KINDS if test(st.st_mode)), "not a regular file")
+        raise SnapshotError("(file)", str(path), f"must be a regular file (it is {kind})")
 
 
 def _read_bounded(path: Path) -> str:
@@ -387,8 +350,7 @@ def _read_bounded(path: Path) -> str:
     except (OSError, ValueError) as exn:
         reason = exn.strerror if isinstance(exn, OSError) else str(exn)
         raise SnapshotError("(file)", str(path), f"must be a readable file ({reason})") from exn
-    if not stat.S_ISREG(st.st_mode):
-        raise SnapshotError("(file)", str(path), f"must be a regular file (it is {_kind(st.st_mode)})")
+    _check_regular(st, path)
     if st.st_size > MAX_FILE_BYTES:
         raise SnapshotError("(file)", str(path), f"must be at most {cap} (it has {st.st_size} bytes)")
     try:
@@ -396,9 +358,7 @@ def _read_bounded(path: Path) -> str:
     except OSError as exn:
         raise SnapshotError("(file)", str(path), f"must be a readable file ({exn.strerror})") from exn
     try:
-        st = os.fstat(fd)  # the path may have been replaced between stat and open
-        if not stat.S_ISREG(st.st_mode):
-            raise SnapshotError("(file)", str(path), f"must be a regular file (it is {_kind(st.st_mode)})")
+        _check_regular(os.fstat(fd), path)  # the path may have been replaced between stat and open
         chunks, size = [], 0
         while size <= MAX_FILE_BYTES:
             chunk = os.read(fd, min(1 << 20, MAX_FILE_BYTES + 1 - size))
@@ -472,11 +432,15 @@ def _parse_constant(text: str) -> _Unrepresentable:
 _FLOAT_MAX = float(np.finfo(float).max)
 
 
-def _no_duplicates(obj: dict, prefix: str) -> None:
+def _check_keys(obj: dict, allowed: set, prefix: str) -> None:
+    """No key of a JSON object (at path ``prefix``) given twice (see :class:`_JsonObject`) or unknown."""
     for key, first, second in getattr(obj, "duplicates", ()):
         raise SnapshotError(
             f"{prefix}{key}", f"{_describe(first)} and then {_describe(second)}", "each key may appear only once"
         )
+    unknown = sorted(set(obj) - allowed)
+    if unknown:
+        raise SnapshotError(f"{prefix}{unknown[0]}", obj[unknown[0]], f"unknown field; allowed: {sorted(allowed)}")
 
 
 def _describe(value: Any) -> str:
@@ -489,12 +453,7 @@ def _describe(value: Any) -> str:
         return "null"
     if isinstance(value, dict):
         return "an object"
-    return repr(value) if not isinstance(value, list) else f"a list {_short_list(value)}"
-
-
-def _short_list(value: list) -> str:
-    text = _REPR.repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    return repr(value) if not isinstance(value, list) else f"a list {_short(value, 60)}"
 
 
 _MAX_DEPTH = 3
@@ -548,26 +507,28 @@ def _array(value: Any, name: str, per_contact: bool = False) -> np.ndarray:
     return a
 
 
-def _vectors(value: Any, n: int, name: str) -> np.ndarray:
-    a = _array(value, name, per_contact=True)
-    if a.shape != (n, 3):
-        raise SnapshotError(f"contacts[*].{name}", _shape(a), f"shape must be ({n}, 3)")
+def _shaped(value: Any, name: str, shape: tuple, what: str = "", per_contact: bool = False) -> np.ndarray:
+    """``value`` as a float array of shape ``shape`` (``what``: the components, for the message)."""
+    a = _array(value, name, per_contact)
+    if a.shape != shape:
+        raise SnapshotError(f"contacts[*].{name}" if per_contact else name, _shape(a), f"shape must be {shape}{what}")
     return a
 
 
 def _normals(value: Any, n: int) -> np.ndarray:
-    a = _vectors(value, n, "normal")
+    a = _shaped(value, "normal", (n, 3), per_contact=True)
     # Divide by the largest component first: the squares of a normal given as 1e155 * u
     # would overflow (and of 1e-170 * u underflow) before the square root.
-    big = np.abs(a).max(axis=1) if n > 0 else np.zeros(0)
-    for i in np.flatnonzero(~(big > 0.0)):
+    big = np.abs(a).max(axis=1, initial=0.0)
+    u = a / np.maximum(big, _TINY)[:, None]  # a zero normal stays zero
+    length = np.sqrt((u * u).sum(axis=1))
+    for i in np.flatnonzero(length * big < NORMAL_MIN_NORM):
         raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
-    u = a / big[:, None]
-    norms = np.sqrt((u * u).sum(axis=1)) * big
-    for i in np.flatnonzero(norms < NORMAL_MIN_NORM):
-        raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
-    u /= np.sqrt((u * u).sum(axis=1))[:, None]
+    u /= length[:, None]
     return u
+
+
+_TINY = float(np.finfo(float).tiny)
 
 
 def _positive_per_contact(value: Any, n: int, name: str) -> np.ndarray:
@@ -580,10 +541,8 @@ def _positive_per_contact(value: Any, n: int, name: str) -> np.ndarray:
 
 
 def _jacobian(value: Any, n: int) -> np.ndarray:
-    if value is None:
-        return np.zeros((3 * n, 0))
-    a = _array(value, "hand_jacobian")
-    if a.ndim == 1 and a.size == 0:
+    a = np.zeros((3 * n, 0)) if value is None else _array(value, "hand_jacobian")
+    if a.ndim == 1 and a.size == 0:  # []: no joint
         a = a.reshape(3 * n, 0)
     if a.ndim != 2 or a.shape[0] != 3 * n:
         raise SnapshotError("hand_jacobian", _shape(a), f"must have 3n = {3 * n} rows of q numbers each")
@@ -598,21 +557,12 @@ def _joint_stiffness(value: Any, q: int) -> np.ndarray | None:
         return a.reshape(0, 0)
     if a.shape != (q, q):
         raise SnapshotError("joint_stiffness", _shape(a), f"must be a {q}x{q} matrix (q = hand_jacobian columns)")
-    if q == 0:
-        return a
-    if q == 1:  # one joint: a positive number (the usual case, checked without LAPACK)
-        if not a[0, 0] > 0.0:
-            raise SnapshotError(
-                "joint_stiffness", a.tolist(), f"must be positive definite (smallest eigenvalue {a[0, 0]:.3g})"
-            )
-        return a
-    scale = max(np.abs(a).max(), np.finfo(float).tiny)
-    if np.abs(a - a.T).max() > SYMMETRY_RTOL * scale:
+    if q > 1 and np.abs(a - a.T).max() > SYMMETRY_RTOL * max(np.abs(a).max(), _TINY):
         raise SnapshotError("joint_stiffness", a.tolist(), "must be symmetric")
-    eig = np.linalg.eigvalsh(a)
-    if eig[0] <= 0.0:
+    smallest = a[0, 0] if q == 1 else np.linalg.eigvalsh(a)[0]  # one joint (the usual case): no LAPACK
+    if not smallest > 0.0:
         raise SnapshotError(
-            "joint_stiffness", a.tolist(), f"must be positive definite (smallest eigenvalue {eig[0]:.3g})"
+            "joint_stiffness", a.tolist(), f"must be positive definite (smallest eigenvalue {smallest:.3g})"
         )
     return a
 
@@ -627,6 +577,4 @@ def _contact_value(value: Any, name: str, size: int) -> Any:
 
 
 def _json_array(value: Any, name: str) -> Any:
-    if value is None:
-        return None
-    return _array(_strict_numbers(value, name), name)
+    return None if value is None else _array(_strict_numbers(value, name), name)
