@@ -12,7 +12,7 @@ import functools
 
 import numpy as np
 
-from . import kernels, kernels_nd
+from . import kernels
 from .distances import constraint_rows
 from .maps import (
     composite_stiffness,
@@ -76,10 +76,8 @@ class GraspModel:
         )
         self.uniform_stiffness = uniform if uniform > 0.0 else None
         Rq = snapshot.joint_stiffness
-        self.compiled = self.q <= kernels_nd.QMAX
-        """Whether PCR and PGR run in compiled kernels: :mod:`robustness.kernels` for ``q <= 1``
-        (every inner problem one-dimensional), :mod:`robustness.kernels_nd` for 2 or 3 joints."""
-        self._rq = float(Rq[0, 0]) if Rq is not None and self.q == 1 else 0.0
+        self.compiled = self.q <= kernels.QMAX
+        """Whether PCR and PGR run in the compiled tier (:mod:`robustness.kernels`)."""
         self._uniform_k = uniform if Rq is None else 0.0
 
     @functools.cached_property
@@ -89,7 +87,7 @@ class GraspModel:
 
     @functools.cached_property
     def kernel_data(self) -> tuple:
-        """The grasp as the compiled kernels are called with it (:func:`robustness.kernels.packed`)."""
+        """The grasp as the compiled kernels are called with it (:func:`robustness.kernels.grasp.packed`)."""
         snap = self.snapshot
         rows = self.rows
         if rows is None:  # no force limits: the rows without them, for eq. 12 and sigma
@@ -99,13 +97,12 @@ class GraspModel:
         rigid = Rq is None
         return kernels.packed(
             T=kernels.contact_tables(self.G, ks, self.J),
-            TQ=kernels_nd.joint_tables(self.G, ks, self.J) if self.q >= 2 else _NO_JOINT_TABLES,
             G=self.G,
+            Gt=np.ascontiguousarray(self.G.T),
             ks=ks,
             J=self.J,
             Rq=np.zeros((self.q, self.q)) if rigid else _f64(Rq),
             rigid=rigid,
-            rq=self._rq,
             w=self.w,
             scale=self.scale,
             uniform_k=self._uniform_k,
@@ -114,19 +111,16 @@ class GraspModel:
 
     @functools.cached_property
     def kernel_grasp(self) -> kernels.Grasp:
-        """:attr:`kernel_data` with its names (:class:`robustness.kernels.Grasp`)."""
+        """:attr:`kernel_data` with its names (:class:`robustness.kernels.grasp.Grasp`)."""
         return kernels.named(self.kernel_data)
 
     def solve_state(self, codes: np.ndarray) -> tuple:
         """One state (n,) in compiled code (``compiled`` grasps only): ``(status, sigma, m, value,
-        y, t0, E)`` with y (m,) and E (3n, m), from :func:`robustness.kernels.pcr_state` or
-        :func:`robustness.kernels_nd.state_nd` (``status`` one of their codes)."""
+        y, t0, E)`` with y (m,) and E (3n, m), from :func:`robustness.kernels.search.solve_state`
+        (``status`` one of its codes)."""
         code = np.ascontiguousarray(codes, dtype=np.int8)
-        if self.q >= 2:
-            status, sigma, m, value, y, t0, E = kernels_nd.state_nd(code, self.kernel_data, INNER_ATOL)
-            return status, sigma, m, value, y[:m].copy(), t0, np.ascontiguousarray(E[:, :m])
-        status, sigma, m, value, y1, t0, e = kernels.pcr_state(code, self.kernel_data, INNER_ATOL)
-        return status, sigma, m, value, np.full(m, y1), t0, e.reshape(-1, 1)[:, :m]
+        status, sigma, m, value, y, t0, E = kernels.solve_state(code, self.kernel_data, INNER_ATOL)
+        return status, sigma, m, value, y[:m].copy(), t0, np.ascontiguousarray(E[:, :m])
 
     @functools.cached_property
     def stick_solution(self) -> tuple:
@@ -151,9 +145,6 @@ def _f64(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-_NO_JOINT_TABLES = np.zeros((0, 3, 0))
-"""The joints' tables of a grasp of at most one joint (only :mod:`robustness.kernels_nd` reads them)."""
-
 _NO_WRENCH = np.zeros(0)
 _NO_WRENCH.flags.writeable = False  # read-only, as every snapshot array the kernels take
-"""What :func:`robustness.kernels.prepare` takes for "no wrench given: ``w = -G t``"."""
+"""What :func:`robustness.kernels.prepare.prepare` takes for "no wrench given: ``w = -G t``"."""

@@ -3,8 +3,8 @@
 Numba's own cache judges each function by the file it is defined in, but a kernel's machine code
 also holds the code of the kernels it calls in other files and the constants it reads from
 :mod:`robustness.tolerances`. So every kernel here is cached under one stamp: a hash of every
-kernel file (a module of this package that imports this one) and of every module of this package
-they import from. Edit any of them and every kernel is recompiled on its next use, with no
+kernel file (a module of this package or of its subpackages that imports this one) and of every
+module of the package they import from. Edit any of them and every kernel is recompiled on its next use, with no
 manual step; the cache lives in ``robustness/__pycache__/kernels-<hash>`` (or under
 ``NUMBA_CACHE_DIR`` if that is set), and the directories of other hashes are removed.
 """
@@ -24,14 +24,25 @@ from numba.core import caching, config
 __all__ = ["jit", "inline", "kernel_sources", "source_stamp"]
 
 _PACKAGE = Path(__file__).resolve().parent
-_RELATIVE_IMPORT = re.compile(r"^from \.(\w*) import", re.MULTILINE)
+_RELATIVE_IMPORT = re.compile(r"^from (\.+)([\w.]*) import", re.MULTILINE)
+_IMPORTS_JIT = re.compile(r"^from \.+jit import", re.MULTILINE)
+
+
+def _module_file(path: Path, dots: str, name: str) -> Path:
+    """The file of the module ``from <dots><name> import`` names in the file ``path``."""
+    base = path.parent
+    for _ in range(len(dots) - 1):
+        base = base.parent
+    target = base.joinpath(*name.split(".")) if name else base
+    return target / "__init__.py" if target.is_dir() else target.with_suffix(".py")
 
 
 def kernel_sources() -> tuple[Path, ...]:
-    """The files whose change must recompile the kernels, sorted: every module of the package that
-    imports this one, this one, and every module they import from (transitively)."""
-    texts = {p: p.read_text(encoding="utf-8") for p in _PACKAGE.glob("*.py")}
-    todo = [p for p, text in texts.items() if re.search(r"^from \.jit import", text, re.MULTILINE)]
+    """The files whose change must recompile the kernels, sorted: every module of the package
+    (subpackages included) that imports this one, this one, and every module of the package
+    they import from (transitively)."""
+    texts = {p: p.read_text(encoding="utf-8") for p in _PACKAGE.rglob("*.py")}
+    todo = [p for p, text in texts.items() if _IMPORTS_JIT.search(text)]
     todo.append(_PACKAGE / "jit.py")
     seen: set[Path] = set()
     while todo:
@@ -39,7 +50,7 @@ def kernel_sources() -> tuple[Path, ...]:
         if path in seen or path not in texts:
             continue
         seen.add(path)
-        todo.extend(_PACKAGE / f"{name or '__init__'}.py" for name in _RELATIVE_IMPORT.findall(texts[path]))
+        todo.extend(_module_file(path, dots, name) for dots, name in _RELATIVE_IMPORT.findall(texts[path]))
     return tuple(sorted(seen))
 
 
@@ -48,7 +59,7 @@ def source_stamp() -> str:
     """SHA-256 of the kernel sources (names and contents), hex."""
     h = hashlib.sha256()
     for path in kernel_sources():
-        h.update(path.name.encode())
+        h.update(str(path.relative_to(_PACKAGE)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()
 
@@ -75,7 +86,7 @@ class _KernelCacheLocator(caching.InTreeCacheLocator):
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        if Path(py_file).resolve().parent != _PACKAGE:
+        if _PACKAGE not in Path(py_file).resolve().parents:
             return None  # another library's function: numba's own locators
         return super().from_function(py_func, py_file)
 

@@ -28,7 +28,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import kernels, kernels_nd
+from . import kernels
 from .distances import CONSTRAINT_NAMES
 from .engine import GraspModel
 from .errors import MissingDataError, RobustnessError, SolverError
@@ -197,7 +197,7 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
     model = _model(snapshot)
     _need_max_force(model, "PCR")
     _check_solver(solver, model)
-    if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels_nd.UNSETTLED:
+    if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels.UNSETTLED:
         status, sigma, _, _, y, t0, E = model.stick_solution  # without the batch around it
         if status == kernels.SINGULAR:
             return _empty(model, PCRResult, NOT_IMMOBILISED)
@@ -320,26 +320,29 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> tuple:
-    """:func:`robustness.kernels_nd.scan` over every state whose bound beats ``floor``: the
-    leading states (best bounds) first, then the rest, split over the cores when there are
-    more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
-    order, lead = kernels_nd.visiting_order(ub, floor, model.n)
+def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> tuple:
+    """The compiled search over every state whose bound beats ``floor``: with at most one joint
+    :func:`robustness.kernels.search.line_search`; with more, :func:`robustness.kernels.search.scan`
+    over the leading states (best bounds) first, then the rest, split over the cores when there
+    are more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
+    if model.q <= 1:  # lines: graded first, then solved (one call, no threads)
+        return kernels.line_search(ub, rmin, TINY, floor, model.kernel_data, INNER_ATOL)
+    order, lead = kernels.visiting_order(ub, floor, model.n)
     S = order.shape[0]
     shared = np.array([floor])
     args = (ub, rmin, TINY, model.kernel_data, INNER_ATOL)
-    parts = [kernels_nd.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
-    starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
-    ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1) if starts.size else None
-    workers = min(_cores(), starts.size) if S - lead > PARALLEL_STATES else 1
-    if ranges is not None and workers <= 1:
-        parts.append(kernels_nd.scan(order, ranges, shared, *args))
-    elif ranges is not None:
+    workers = min(_cores(), -(-(S - lead) // SCAN_BLOCK)) if S - lead > PARALLEL_STATES else 1
+    if workers <= 1:  # one call: the leading states, then the rest
+        parts = [kernels.scan(order, np.array([[0, lead], [lead, S]], dtype=np.int64), shared, *args)]
+    else:
+        parts = [kernels.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
+        starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
+        ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1)
         results: list = [None] * workers
 
         def work(k: int) -> None:
             try:
-                results[k] = kernels_nd.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args)
+                results[k] = kernels.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args)
             except BaseException as exn:  # re-raised in the calling thread
                 results[k] = exn
 
@@ -374,7 +377,7 @@ class _Search:
         """Evaluate one state fully in compiled code (``model.compiled``)."""
         status, sigma, m, value, y, t0, e = self.model.solve_state(code)
         self.factored += 1
-        if status == kernels_nd.UNSETTLED:
+        if status == kernels.UNSETTLED:
             self.reference(code[None])
             return
         self.checked += 1
@@ -388,25 +391,15 @@ class _Search:
             self.best = (code, sigma, None, None, None)
 
     def compiled_search(self, ub: np.ndarray, rmin: np.ndarray) -> None:
-        """Every state whose bound ``ub`` beats the incumbent, through
-        :func:`robustness.kernels.pgr_search` (``model.compiled``).
+        """Every state whose bound ``ub`` beats the incumbent, through :func:`_scan` (``model.compiled``).
 
         Without a positive incumbent the search first looks for a state of positive value only:
-        the cheap certificate :func:`robustness.kernels.normals_below` needs a non-negative floor,
-        and a grasp worth measuring has one. Only if no state beats zero is the search repeated
-        from the actual incumbent.
+        the cheap certificates need a non-negative floor, and a grasp worth measuring has one.
+        Only if no state beats zero is the search repeated from the actual incumbent.
         """
         floors = [self.best_val] if self.best_val >= 0.0 else [0.0, self.best_val]
         for floor in floors:
-            unsettled = None
-            if self.model.q >= 2:
-                status, best, code, checked, feasible, solved, unsettled, factored = _scan_nd(
-                    self.model, ub, rmin, floor
-                )
-            else:
-                status, best, code, checked, feasible, solved, factored = kernels.pgr_search(
-                    ub, rmin, floor, TINY, self.model.kernel_data, INNER_ATOL
-                )
+            status, best, code, checked, feasible, solved, unsettled, factored = _scan(self.model, ub, rmin, floor)
             _check_bounded(status)
             self.checked += checked
             self.feasible += feasible
@@ -415,7 +408,7 @@ class _Search:
             if code.size and best > self.best_val:
                 self.best_val = best
                 self.best = (code, None, None, None, None)
-            if unsettled is not None and unsettled.shape[0]:  # what the cutting planes left: Clarabel
+            if unsettled.shape[0]:  # what the cutting planes left: Clarabel
                 self.checked -= unsettled.shape[0]
                 self.feasible -= unsettled.shape[0]
                 self.solved -= unsettled.shape[0]

@@ -142,16 +142,18 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
     Rq = snap.joint_stiffness
     w = snap.wrench
     stats = _stats(
-        snap.positions,
-        snap.reference_point,
-        snap.forces,
-        _EMPTY if fmax is None else fmax,
-        snap.friction,
-        snap.stiffness,
-        snap.hand_jacobian,
-        _EMPTY2 if Rq is None else Rq,
-        _EMPTY if w is None else w,
-        snap.wrench_scale,
+        (
+            snap.positions,
+            snap.reference_point,
+            snap.forces,
+            _EMPTY if fmax is None else fmax,
+            snap.friction,
+            snap.stiffness,
+            snap.hand_jacobian,
+            _EMPTY2 if Rq is None else Rq,
+            _EMPTY if w is None else w,
+            snap.wrench_scale,
+        ),
         _LIMITS,
     )
     v = stats.tolist()
@@ -276,10 +278,13 @@ _jit = njit(cache=True, nogil=True)
 
 
 @_jit
-def _stats(p, o, f, fmax, mu, k, J, Rq, w, s, lim):
+def _stats(arrays, lim):
     """The magnitudes the limits are stated on, in one pass (see :func:`_raise_out_of_range`
     for their meaning), the centroid (3,) and whether every limit ``lim`` (:data:`_LIMITS`)
-    holds (1.0) or not (0.0): shape (21,)."""
+    holds (1.0) or not (0.0): shape (21,). ``arrays``: the snapshot's positions, reference
+    point, forces, force limits, friction, stiffness, hand Jacobian, joint stiffness, wrench
+    and wrench scale (empty where not given)."""
+    p, o, f, fmax, mu, k, J, Rq, w, s = arrays
     n = p.shape[0]
     out = np.zeros(27)
     coord = 0.0

@@ -4,7 +4,7 @@ Both tiers import them from here: the reference tier (:mod:`robustness.maps`, th
 solvers of :mod:`robustness.inner`, the search of :mod:`robustness.measures`) and the compiled
 kernels. A tolerance changes results; a tuning constant changes only speed (the tests check
 that the answer does not depend on it). Numba freezes these values into the compiled kernels;
-the kernel cache notices a change of this file (see :mod:`robustness.kernels`).
+the kernel cache notices a change of this file (see :mod:`robustness.jit`).
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ SHRINK_FOR_CUT = 0.5
 below this ratio; otherwise the next step bisects [-]."""
 
 LINE_BOUND_POINTS = 3
-"""Grid points per line of the 1-D solver's first stage and of the one-joint PGR bounding stage [-]."""
+"""Grid points per line of the 1-D solver's first stage, whose bound the PGR search tries first [-]."""
 
 LINE_ZOOM_POINTS = 9
 """Grid points of the 1-D solver inside the bracket before Newton on the active pair [-]."""
@@ -86,14 +86,6 @@ MAX_CUTS = 4096
 """Room for tangent planes of one inner problem (rows of the linear program) [-]."""
 
 # ---------------------------------------------------------------------------- the PGR search
-PROBE_BLOCK = 32
-"""In the one-joint PGR bounding stage, after every PROBE_BLOCK states the best of them (by its
-grid value) is evaluated exactly, to raise the floor that ends the stage [-]."""
-
-BUCKETS = 64
-"""The states to search are visited by buckets of their bounds (best bucket first, states in
-index order within one), which costs O(states) where a sort would cost O(states log states) [-]."""
-
 BASES = 4
 """Optimal bases of earlier normal-component programs kept as starts for the dual simplex [-]."""
 
@@ -106,6 +98,15 @@ contacts first and best bound first among equals: the best states of a grasp rar
 than three or four contacts (every touching contact adds constraints to the minimum), so they
 set a strong incumbent early. The others follow in index order, where consecutive states share
 most contacts and the last optimal basis of the normal-component program is a good start [-]."""
+
+PROBE_BLOCK = 32
+"""In the one-joint search's grading pass, after every PROBE_BLOCK graded states the best of them
+(by its grid value) is evaluated exactly, to raise the incumbent that ends the pass [-]."""
+
+BUCKETS = 64
+"""The one-joint search grades the states by buckets of their bounds (best bucket first, index
+order within one, so that consecutive states share most contacts' sums) and stops at the first
+bucket whose upper edge cannot beat the incumbent [-]."""
 
 PARALLEL_STATES = 65536
 """Searches of two- and three-joint grasps with more candidate states than this run on every

@@ -1,46 +1,91 @@
-"""The one-joint compiled kernels (robustness.kernels): the normal-component certificate that
-discards PGR states is sound (checked against each state's exact value) and not vacuous."""
+"""The compiled tier's infrastructure (robustness.kernels, robustness.jit): the normal-component
+certificate that discards PGR states is sound (checked against each state's exact value) and not
+vacuous for every number of joints, the kernel cache follows every kernel file, and the grasp
+structure holds what its fields name."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from grasps import random_grasp
+from numba import njit
 
 import robustness as rb
 from robustness import kernels
 from robustness.engine import GraspModel
+from robustness.kernels import certificates, search
+from robustness.kernels.factor import directions, factor, generators
+from robustness.kernels.grasp import unpacked
+from robustness.tolerances import BASES
 
 CERT_ATOL = 1e-9  # [N] soundness margin of the certificate
 
 
 @pytest.mark.parametrize(
-    ("seed", "rigid", "model"), [(400, True, "elliptic"), (401, False, "elliptic"), (402, True, "pyramidal")]
+    ("seed", "n", "q", "rigid", "model"),
+    [
+        (400, 6, 1, True, "elliptic"),
+        (401, 6, 1, False, "elliptic"),
+        (402, 6, 1, True, "pyramidal"),
+        (300, 5, 2, True, "elliptic"),
+        (301, 5, 2, False, "elliptic"),
+        (302, 6, 3, True, "elliptic"),
+        (303, 6, 3, False, "elliptic"),
+    ],
 )
-def test_normals_below_is_sound(seed, rigid, model):
-    """Whenever normals_below says no point of a state's line reaches tau on every distance, the
-    state's exact max_y d_min is at most tau; and it does discard states."""
-    g = random_grasp(seed, 6, q=1, rigid=rigid, shape="box" if seed % 2 else "sphere")
+def test_normal_certificate_is_sound(seed, n, q, rigid, model):
+    """Whenever the normal-component certificate says no force of a state's affine set reaches
+    tau on every distance, the state's exact max_y d_min is at most tau; and it discards states
+    and keeps others (it is neither vacuous nor always true). The optimal bases are carried from
+    state to state, as in the search."""
+    g = random_grasp(seed, n, q=q, rigid=rigid, shape="box" if seed % 2 else "sphere")
     gm = GraspModel(rb.GraspSnapshot(**g.kwargs(), friction_model=model))
-    g = gm.kernel_grasp
-    cert = kernels.normal_cert(g.rows, gm.n)
-    M, L = np.empty((6, 6)), np.empty((6, 6))
-    work = np.empty((4, max(3 * gm.n, kernels.PACKED)))
+    data, g = gm.kernel_data, gm.kernel_grasp
+    R = g.rows.contact.shape[0]
+    cert = certificates.normal_cert(data[-1], n)
+    prog = certificates.program_scratch(R)
+    work = search.state_work(n, q, R)
+    bases = np.full((BASES, 4), -1, dtype=np.int64)
     rng = np.random.default_rng(seed)
     pruned = kept = 0
     for _ in range(80):
-        code = rng.integers(0, 3, size=gm.n).astype(np.int8)
+        code = rng.integers(0, 3, size=n).astype(np.int8)
         status, _, _, value, *_ = gm.solve_state(code)
         if status != kernels.OK:
             continue
-        assert kernels._factor(code, g, M, L, work)
+        assert factor_state(code, data, work.f)
+        nn = normal_program_of(code, data, work.f, cert, prog)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
-            if kernels.normals_below(code, g.G, work, tau, cert):
+            if q <= 1:  # the interval test, and the same program by the simplex: the same verdict
+                below = line_below_of(code, data, work.f, cert, tau)
+                assert below == certificates.program_below(
+                    prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp
+                )
+            else:
+                below = certificates.program_below(prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp)
+            if below:
                 assert value <= tau + CERT_ATOL
                 pruned += 1
             else:
                 kept += 1
     assert pruned > 0 and kept > 0
+
+
+@njit
+def factor_state(code, data, f):
+    return factor(code, 0, unpacked(data), f)
+
+
+@njit
+def normal_program_of(code, data, f, cert, prog):
+    t0, F = np.zeros(3 * code.shape[0]), np.zeros((3 * code.shape[0], 3))
+    generators(code, directions(unpacked(data), f), t0, F, True)
+    return certificates.normal_program(code, t0, F, cert, prog)
+
+
+@njit
+def line_below_of(code, data, f, cert, tau):
+    return certificates.line_below(code, directions(unpacked(data), f), cert, tau)
 
 
 KERNEL_MODULE = """
@@ -89,15 +134,24 @@ def test_kernel_sources_cover_every_kernel_module():
     """Every module of the package that defines a compiled kernel is hashed into the cache stamp,
     with the modules they import from (the constants of robustness.tolerances)."""
     import inspect
+    import pkgutil
+    from importlib import import_module
+    from pathlib import Path
 
-    from robustness import jit, kernels, kernels_nd
+    from robustness import jit
 
-    names = {p.name for p in jit.kernel_sources()}
-    assert {"kernels.py", "kernels_nd.py", "tolerances.py", "jit.py"} <= names
-    for module in (kernels, kernels_nd):
+    sources = set(jit.kernel_sources())
+    pkg = Path(kernels.__file__).parent
+    modules = [import_module(f"robustness.kernels.{m.name}") for m in pkgutil.iter_modules([str(pkg)])]
+    assert {Path(m.__file__) for m in modules} <= sources  # every kernel file
+    assert {"tolerances.py", "jit.py"} <= {p.name for p in sources}
+    compiled = 0
+    for module in modules:
         for _, obj in inspect.getmembers(module):
             if hasattr(obj, "py_func") and inspect.getmodule(obj.py_func) is module:
                 assert obj._cache._impl.locator.get_source_stamp() == jit.source_stamp(), obj
+                compiled += 1
+    assert compiled >= 8
 
 
 def test_kernel_grasp_fields_are_what_they_name():
@@ -107,8 +161,9 @@ def test_kernel_grasp_fields_are_what_they_name():
     gm = GraspModel(rb.GraspSnapshot(**g.kwargs()))
     k = gm.kernel_grasp
     assert k.G is gm.G and k.J is gm.J and k.w is gm.w and k.scale is gm.scale
-    assert not k.rigid and k.rq == gm.snapshot.joint_stiffness[0, 0] and k.uniform_k == 0.0
+    assert not k.rigid and k.Rq[0, 0] == gm.snapshot.joint_stiffness[0, 0] and k.uniform_k == 0.0
+    np.testing.assert_array_equal(k.Gt, gm.G.T)
     np.testing.assert_array_equal(k.ks, gm.ks.reshape(-1))
     for name in kernels.Rows._fields:
         assert getattr(k.rows, name) is getattr(gm.rows, name)
-    assert k.T.shape == (gm.n, 3, kernels.PACKED) and k.TQ.shape[0] == 0
+    assert k.T.shape == (gm.n, 3, kernels.table_width(1))

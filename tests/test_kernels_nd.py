@@ -1,6 +1,6 @@
-"""The compiled kernels for two- and three-joint hands (robustness.kernels_nd) against
-independent computations: the numpy engine with Clarabel per state, scipy's LP solver, and the
-exhaustive PGR."""
+"""The compiled tier's states and inner problems for two- and three-joint hands (the cutting
+planes of robustness.kernels.planes) against independent computations: the reference maps with
+Clarabel per state, scipy's LP solver, and the exhaustive PGR."""
 
 from __future__ import annotations
 
@@ -10,16 +10,16 @@ from grasps import RefGrasp, random_grasp
 from scipy.optimize import linprog
 
 import robustness as rb
-from robustness import kernels, kernels_nd
+from robustness import kernels
 from robustness.engine import GraspModel
 from robustness.inner import solve_conic, solve_lp
+from robustness.kernels import planes
 from robustness.tolerances import INNER_ATOL
 
 SIGMA_RTOL = 1e-9  # [-] compiled sigma_max vs the numpy engine's
 FORCE_ATOL = 1e-8  # [N] t0 and the projector on F_a
 VALUE_RTOL = 1e-7  # [-] inner maximum vs Clarabel (whose tolerance is 1e-11 N on O(1) N values)
 LP_ATOL = 1e-7  # [N] vertex simplex vs HiGHS
-CERT_ATOL = 1e-9  # [N] soundness margin of the normal-component certificate
 
 
 def snap_of(g: RefGrasp, **extra) -> rb.GraspSnapshot:
@@ -84,7 +84,7 @@ def test_state_maps_and_value_match_numpy_engine_and_clarabel(seed, n, q, rigid,
 def test_vertex_simplex_matches_highs(m):
     """max s s.t. s <= a_j . y + b_j on random bounded programs: same optimum as scipy's HiGHS."""
     rng = np.random.default_rng(10 + m)
-    lp = kernels_nd._lp_scratch()
+    work = planes.plane_work(1, 0)
     for _ in range(30):
         r = int(rng.integers(m + 2, 25))
         A = np.zeros((r + 2 * m, 3))
@@ -94,11 +94,10 @@ def test_vertex_simplex_matches_highs(m):
         for j in range(m):  # a box keeps every program bounded: s <= 5 - |y_j|
             A[r + 2 * j, j], A[r + 2 * j + 1, j] = 1.0, -1.0
             b[r + 2 * j] = b[r + 2 * j + 1] = 5.0
-        x = np.zeros(4)
+        x = work.vx.x
         x[:m] = rng.normal(size=m)  # any start
-        act = np.zeros(4, dtype=np.int64)
-        status = kernels_nd._lp(A, b, A.shape[0], m, x, act, np.inf, np.zeros(4), lp)
-        assert status == kernels_nd._LP_OPT
+        status = planes.lp_max(A, b, A.shape[0], m, work.vx, np.inf, work.lp)
+        assert status == planes.LP_OPT
         # HiGHS: min -s s.t. -A y + s <= b
         res = linprog(
             np.r_[np.zeros(m), -1.0],
@@ -109,39 +108,6 @@ def test_vertex_simplex_matches_highs(m):
         assert res.status == 0
         assert x[m] == pytest.approx(-res.fun, abs=LP_ATOL)
         assert np.min(A[:, :m] @ x[:m] + b) == pytest.approx(x[m], abs=LP_ATOL)  # feasible, tight
-
-
-@pytest.mark.parametrize(("seed", "n", "q", "rigid", "model", "scale"), CASES[:4])
-def test_normal_component_certificate_is_sound(seed, n, q, rigid, model, scale):
-    """Whenever the normal-component program says a state cannot reach tau, its exact
-    max_y d_min is at most tau; and it does discard some states (it is not vacuous)."""
-    gm = _model(seed, n, q, rigid, model, scale)
-    g = gm.kernel_grasp
-    cert = kernels.normal_cert(g.rows, n)
-    f = kernels_nd._scratch_nd(3 * n, q)
-    Gn, Jn = np.ascontiguousarray(g.G[:, 2::3].T), np.ascontiguousarray(g.J[2::3, :])
-    R = g.rows.contact.shape[0]
-    prog = kernels_nd.NormalProgram(
-        np.zeros((R, 3)), np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
-    )
-    basis = np.full((kernels_nd.BASES, 4), -1, dtype=np.int64)  # carried from state to state, as in the search
-    rng = np.random.default_rng(seed)
-    pruned = 0
-    for _ in range(60):
-        code = rng.integers(0, 3, size=n).astype(np.int8)
-        status, sigma, m, value, *_ = gm.solve_state(code)
-        if status != kernels.OK:
-            continue
-        assert kernels_nd._factor_nd(code, g, f)
-        nn = kernels_nd._normal_program(code, Gn, Jn, f, cert, prog)
-        for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
-            vx = kernels_nd.Vertex(np.zeros(4), np.zeros(4, dtype=np.int64), np.zeros(4))
-            lp = kernels_nd._lp_scratch()
-            below = kernels_nd._normals_below_nd(prog, nn, q, basis, g.rows.contact, cert.slope, tau, vx, lp)
-            if below:
-                assert value <= tau + CERT_ATOL
-                pruned += 1
-    assert pruned > 0
 
 
 @pytest.mark.parametrize(

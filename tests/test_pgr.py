@@ -199,6 +199,21 @@ def test_warm_start_does_not_change_the_answer():
     assert warm.states_solved <= cold.states_solved
 
 
+@pytest.mark.parametrize(("seed", "q", "rigid"), [(250, 0, True), (251, 1, False), (252, 2, True), (253, 3, False)])
+def test_warm_start_any_hint_gives_the_exhaustive_answer(seed, q, rigid):
+    """The hint is only a first incumbent: the good one (the arg-max), a feasible poor one (all
+    stick, PCR's state) and an infeasible one (all detached) give the exhaustive value, for 0 to
+    3 joints; the good one needs no more inner solves than none."""
+    n = 5
+    snap = snap_of(random_grasp(seed, n, q=q, rigid=rigid))
+    exhaustive = rb.potential_grasp_robustness(snap, method="exhaustive")
+    cold = rb.potential_grasp_robustness(snap)
+    for hint in (cold.states, ("stick",) * n, ("detach",) * n, np.array([1, 0, 2, 0, 1], dtype=np.int8)):
+        warm = rb.potential_grasp_robustness(snap, warm_start=hint)
+        assert rel_close(warm.value, exhaustive.value, METHOD_RTOL), (hint, warm.value, exhaustive.value)
+    assert rb.potential_grasp_robustness(snap, warm_start=cold.states).states_solved <= cold.states_solved
+
+
 # =============================================================================== orderings
 @pytest.mark.parametrize("seed", range(230, 242))
 def test_pgr_at_least_pcr(seed):

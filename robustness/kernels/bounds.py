@@ -1,0 +1,147 @@
+"""The bounds of every contact state at once, before any state is factored.
+
+The bound of state C is ``D(C) / sigma_lb(C)``: ``D(C)`` the smallest per-contact cap over the
+touching contacts (no contact's own constraints can all exceed it, see
+:func:`robustness.measures._contact_caps`), and ``sigma_lb(C) = 1 / sqrt(min_v v^T S^-1 G_C G_C^T
+S^-1 v)`` over a few unit directions v, since ``G_K(C)^R`` restricted to the active directions
+is a right inverse of ``G_C``. The tables of :func:`rayleigh_tables` make both outer sums over
+contacts, so :func:`state_bounds` costs no linear algebra per state.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..jit import jit
+from ..tolerances import GRAM_SHIFT, GRAM_SHIFT_FLOOR, INVERSE_ITERATIONS
+from .factor import cho_solve, cholesky
+
+__all__ = ["state_bounds", "rayleigh_tables"]
+
+
+@jit
+def state_bounds(D, T):
+    """Bounds of every state, C order (contact 0 slowest), as :func:`robustness.measures._bounds`.
+
+    Args:
+        D: Per contact and state, the cap on its own distances [N]. Shape (n, 3).
+        T: Per candidate direction v, contact and state, ``|v^T S^-1 G_i|^2`` of the directions
+            the contact resists. Shape (V, n, 3).
+
+    Returns:
+        ``(ub, dmin, rmin)``, each of shape (3^n,): ``D(C) sqrt(rmin)`` (``-inf`` where eq. 12
+        surely fails), ``D(C)`` and ``min_v`` of the Rayleigh sums. Partial sums over the first
+        contacts are kept per level of an odometer, so each state costs about ``1.5 V`` additions.
+    """
+    V, n, _ = T.shape
+    S = 3**n
+    ub = np.empty(S)
+    dmin = np.empty(S)
+    rmin = np.empty(S)
+    partial = np.zeros((n + 1, V))
+    pd = np.full(n + 1, np.inf)
+    pc = np.zeros(n + 1, dtype=np.int64)  # resisting directions
+    ph = np.zeros(n + 1, dtype=np.int64)  # non-detached contacts
+    code = np.zeros(n, dtype=np.int64)
+    level = 0
+    for s in range(S):
+        for i in range(level, n):
+            c = code[i]
+            for v in range(V):
+                partial[i + 1, v] = partial[i, v] + T[v, i, c]
+            pd[i + 1] = min(pd[i], D[i, c])
+            pc[i + 1] = pc[i] + (3 if c == 0 else (1 if c == 1 else 0))
+            ph[i + 1] = ph[i] + (1 if c < 2 else 0)
+        r = np.inf
+        for v in range(V):
+            r = min(r, partial[n, v])
+        r = max(r, 0.0)
+        dmin[s] = pd[n]
+        rmin[s] = r
+        # Singular: fewer than 6 directions, or than 3 contacts (forces through two points cannot
+        # resist a moment about the line joining them), or a wrench direction none resists.
+        ub[s] = pd[n] * math.sqrt(r) if (pc[n] >= 6 and ph[n] >= 3 and r > 0.0) else -np.inf
+        i = n - 1
+        while i >= 0 and code[i] == 2:
+            code[i] = 0
+            i -= 1
+        if i < 0:
+            break
+        code[i] += 1
+        level = i
+    return ub, dmin, rmin
+
+
+@jit
+def rayleigh_tables(Gs):
+    """Per candidate direction v, contact i and state c, ``|v^T S^-1 G_i|^2`` summed over the
+    directions contact i resists in state c (3 when sticking, the normal when slipping, none
+    when detached). Shape (V, n, 3), input for :func:`state_bounds`.
+
+    Directions: the coordinate axes (an exact zero reveals a state that misses a whole wrench
+    component), and the eigenvector of the smallest eigenvalue (by inverse iteration) of the
+    scaled ``G_C G_C^T`` of the all-stick and all-slip states and of the states with one
+    contact detached. On the talon, the other eigenvectors of these states, or those of the
+    states with one contact slipping, bound no more states.
+    """
+    n3 = Gs.shape[1]
+    n = n3 // 3
+    A = 2 + n
+    V = 6 + A
+    dirs = np.zeros((V, 6))
+    for i in range(6):
+        dirs[i, i] = 1.0
+    gram = np.empty((6, 6))
+    L = np.empty((6, 6))
+    v = np.empty(6)
+    x = np.empty(6)
+    for g in range(A):
+        for r in range(6):
+            for s in range(6):
+                gram[r, s] = 0.0
+        for a in range(n3):
+            if g == 1 and a % 3 != 2:
+                continue  # all slip: normals only
+            if g >= 2 and a // 3 == g - 2:
+                continue  # contact g - 2 detached
+            for r in range(6):
+                for s in range(6):
+                    gram[r, s] += Gs[r, a] * Gs[s, a]
+        trace = 0.0
+        for r in range(6):
+            trace += gram[r, r]
+        shift = GRAM_SHIFT * trace + GRAM_SHIFT_FLOOR
+        ok = False
+        for _ in range(8):
+            for r in range(6):
+                gram[r, r] += shift
+            if cholesky(gram, L):
+                ok = True
+                break
+            shift *= 1e3
+        if not ok:
+            continue  # leave the zero direction: it bounds nothing (the axes still do)
+        for r in range(6):
+            v[r] = 1.0 + 0.1 * r  # not orthogonal to any eigenvector in practice
+        for _ in range(INVERSE_ITERATIONS):
+            cho_solve(L, v, x)
+            nrm = 0.0
+            for r in range(6):
+                nrm += x[r] * x[r]
+            nrm = math.sqrt(nrm)
+            for r in range(6):
+                v[r] = x[r] / nrm
+        dirs[6 + g, :] = v
+    T = np.zeros((V, n, 3))
+    for k in range(V):
+        for a in range(n3):
+            s = 0.0
+            for r in range(6):
+                s += dirs[k, r] * Gs[r, a]
+            p = s * s
+            T[k, a // 3, 0] += p
+            if a % 3 == 2:
+                T[k, a // 3, 1] += p
+    return T

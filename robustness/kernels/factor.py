@@ -1,0 +1,553 @@
+"""Factorisation and sigma: eq. 5, 8 and 12 of one contact state, in compiled code.
+
+``G K G^T`` of a state is the sum of its contacts' tables (:func:`robustness.kernels.prepare.contact_tables`)
+with the compliant joints' correction, factored by Cholesky (:func:`factor`); ``t0 = -G_K^R w``
+and the generators of ``F_a`` follow from two solves per column (:func:`generators`), an
+orthonormal basis of ``F_a`` from Gram-Schmidt with column pivoting (:func:`basis`), and eq. 12
+with ``sigma_max(G_K^R diag(s))`` from the eigenvalues of 6x6 matrices (:func:`sigma`). The same
+quantities as :mod:`robustness.maps` (the tests check that they agree), for 0 to 3 joints.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..jit import inline, jit
+from ..tolerances import JACOBI_SWEEPS, RANK_RTOL
+from .grasp import weights
+
+__all__ = [
+    "Factor",
+    "Directions",
+    "factor_scratch",
+    "factor",
+    "directions",
+    "generators",
+    "t0_at",
+    "generator_at",
+    "basis",
+    "sigma",
+    "cholesky",
+    "cho_solve",
+    "inverse",
+]
+
+
+class Factor(NamedTuple):
+    """What :func:`factor` computes of one state, with q joints (scratch of the search)."""
+
+    wts: np.ndarray  # (3n,) the stiffness diagonal of K_s(C) [N/m]
+    M: np.ndarray  # (6, 6) G K G^T
+    L: np.ndarray  # (6, 6) its Cholesky factor
+    GKJ: np.ndarray  # (q, 6) G K_s J, by columns
+    P: np.ndarray  # (6, q) G K_s J N^-1 (zero with rigid joints)
+    x1: np.ndarray  # (6,) M^-1 w
+    X: np.ndarray  # (q, 6) M^-1 G K_s J, by columns
+    PX: np.ndarray  # (q, q) P^T X
+    px1: np.ndarray  # (q,) P^T x1
+    N: np.ndarray  # (q, q) J^T K_s J + R_q
+    Ninv: np.ndarray  # (q, q) its inverse
+    C: np.ndarray  # (q, q) N^-1 R_q (in basis)
+    W: np.ndarray  # (4, 5) scratch of inverse
+    row: np.ndarray  # (q,) scratch of basis
+    partial: np.ndarray  # (n + 1, table width) sums of the tables over the first contacts
+
+
+@inline
+def cholesky(M, L):
+    """Cholesky factor of the 6x6 M into L; False if M is not numerically positive definite."""
+    for j in range(6):
+        s = M[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, 6):
+            s = M[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / d
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@inline
+def cho_solve(L, b, x):
+    """Solve ``L L^T x = b`` (6,)."""
+    for i in range(6):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(5, -1, -1):
+        s = x[i]
+        for k in range(i + 1, 6):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+
+
+# ------------------------------------------------------------------- the linear program
+@jit
+def inverse(A, D, Ainv, W):
+    """``Ainv = A^-1`` of the D x D matrix A (Gauss-Jordan with partial pivoting in the scratch
+    W (4, 5)); False if A is numerically singular."""
+    for i in range(D):
+        for j in range(D):
+            W[i, j] = A[i, j]
+            Ainv[i, j] = 1.0 if i == j else 0.0
+    for col in range(D):
+        piv = col
+        big = abs(W[col, col])
+        for r in range(col + 1, D):
+            if abs(W[r, col]) > big:
+                big, piv = abs(W[r, col]), r
+        if not big > 0.0:
+            return False
+        if piv != col:
+            for j in range(D):
+                W[col, j], W[piv, j] = W[piv, j], W[col, j]
+                Ainv[col, j], Ainv[piv, j] = Ainv[piv, j], Ainv[col, j]
+        inv = 1.0 / W[col, col]
+        for j in range(D):
+            W[col, j] *= inv
+            Ainv[col, j] *= inv
+        for r in range(D):
+            if r != col:
+                f = W[r, col]
+                if f != 0.0:
+                    for j in range(D):
+                        W[r, j] -= f * W[col, j]
+                        Ainv[r, j] -= f * Ainv[col, j]
+    return True
+
+
+@inline
+def orthonormalise(V, k):
+    """Row k of V made orthogonal to rows 0..k-1 (orthonormal already) and of unit norm:
+    Gram-Schmidt, twice for accuracy."""
+    for _twice in range(2):
+        for i in range(k):
+            dot = 0.0
+            for c in range(V.shape[1]):
+                dot += V[k, c] * V[i, c]
+            for c in range(V.shape[1]):
+                V[k, c] -= dot * V[i, c]
+        nrm = 0.0
+        for c in range(V.shape[1]):
+            nrm += V[k, c] * V[k, c]
+        nrm = math.sqrt(nrm)
+        for c in range(V.shape[1]):
+            V[k, c] /= nrm
+
+
+@jit
+def eigvalsh6(A, a):
+    """Eigenvalues of the symmetric 6x6 A, ascending (cyclic Jacobi; ``a`` is 6x6 scratch)."""
+    for i in range(6):
+        for j in range(6):
+            a[i, j] = A[i, j]
+    for sweep in range(JACOBI_SWEEPS):
+        off = 0.0
+        for p in range(5):
+            for q in range(p + 1, 6):
+                off += abs(a[p, q])
+        if off == 0.0:
+            break
+        for p in range(5):
+            for q in range(p + 1, 6):
+                apq = a[p, q]
+                g = 100.0 * abs(apq)
+                if sweep > 3 and abs(a[p, p]) + g == abs(a[p, p]) and abs(a[q, q]) + g == abs(a[q, q]):
+                    a[p, q] = 0.0
+                    a[q, p] = 0.0
+                    continue
+                if apq == 0.0:
+                    continue
+                h = a[q, q] - a[p, p]
+                if abs(h) + g == abs(h):
+                    t = apq / h
+                else:
+                    theta = 0.5 * h / apq
+                    t = 1.0 / (abs(theta) + math.sqrt(1.0 + theta * theta))
+                    if theta < 0.0:
+                        t = -t
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = t * c
+                tau = s / (1.0 + c)
+                a[p, p] -= t * apq
+                a[q, q] += t * apq
+                a[p, q] = 0.0
+                a[q, p] = 0.0
+                for r in range(6):
+                    if r == p or r == q:
+                        continue
+                    arp, arq = a[r, p], a[r, q]
+                    a[r, p] = arp - s * (arq + tau * arp)
+                    a[r, q] = arq + s * (arp - tau * arq)
+                    a[p, r] = a[r, p]
+                    a[q, r] = a[r, q]
+    lam = np.empty(6)
+    for i in range(6):
+        lam[i] = a[i, i]
+    lam.sort()
+    return lam
+
+
+@jit
+def sigma_shortcut(M, scale, uniform_k, a):
+    """The part of ``sigma_max(G_K^R diag(s))`` that needs only ``M = G K G^T``: eq. 12 (NaN
+    where ``lambda_min <= RANK_RTOL lambda_max``) and, with ``uniform_k > 0`` (rigid joints, one
+    stiffness for every direction), ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns
+    ``(done, sigma)``: ``done`` False when sigma needs ``K G^T`` (``a``: 6x6 scratch)."""
+    lam = eigvalsh6(M, a)
+    if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
+        return True, np.nan
+    if uniform_k > 0.0:
+        unit = True
+        for i in range(6):
+            if scale[i] != 1.0:
+                unit = False
+        if unit:
+            return True, math.sqrt(uniform_k / lam[0])
+        Ms = np.empty((6, 6))
+        for i in range(6):
+            for j in range(6):
+                Ms[i, j] = M[i, j] / (scale[i] * scale[j])
+        return True, math.sqrt(uniform_k / eigvalsh6(Ms, a)[0])
+    return False, 0.0
+
+
+@jit
+def largest_singular(cols, a):
+    """The largest singular value of ``cols`` (6, k), ``sqrt(lambda_max(cols cols^T))`` (``a``:
+    6x6 scratch): sigma from the columns of ``K G^T M^-1 S``."""
+    H = np.empty((6, 6))
+    for i in range(6):
+        for j in range(i, 6):
+            s = 0.0
+            for c in range(cols.shape[1]):
+                s += cols[i, c] * cols[j, c]
+            H[i, j] = s
+            H[j, i] = s
+    return math.sqrt(eigvalsh6(H, a)[5])
+
+
+class Directions(NamedTuple):
+    """What :func:`generators` reads: G's columns, J and the arrays of a :class:`Factor` (the
+    same arrays, bundled apart so that the per-state helpers do not carry the whole Factor)."""
+
+    Gt: np.ndarray  # (3n, 6) G^T
+    J: np.ndarray  # (3n, q)
+    wts: np.ndarray  # (3n,)
+    x1: np.ndarray  # (6,)
+    X: np.ndarray  # (q, 6)
+    PX: np.ndarray  # (q, q)
+    px1: np.ndarray  # (q,)
+
+
+@inline
+def directions(g, f):
+    """The :class:`Directions` of grasp g and Factor f."""
+    return Directions(g.Gt, g.J, f.wts, f.x1, f.X, f.PX, f.px1)
+
+
+@inline
+def factor_scratch(n, q):
+    """A :class:`Factor` for n contacts and q joints: views of one zeroed buffer (one
+    allocation instead of fifteen, which :func:`robustness.kernels.search.solve_state` pays per call)."""
+    pt = 21 + 6 * q + q * q
+    buf = np.zeros(3 * n + 98 + 18 * q + 4 * q * q + 2 * q + (n + 1) * pt)
+    o = 3 * n
+    wts = buf[:o]
+    M = buf[o : o + 36].reshape((6, 6))
+    L = buf[o + 36 : o + 72].reshape((6, 6))
+    x1 = buf[o + 72 : o + 78]
+    W = buf[o + 78 : o + 98].reshape((4, 5))
+    o += 98
+    GKJ = buf[o : o + 6 * q].reshape((q, 6))
+    P = buf[o + 6 * q : o + 12 * q].reshape((6, q))
+    X = buf[o + 12 * q : o + 18 * q].reshape((q, 6))
+    o += 18 * q
+    PX = buf[o : o + q * q].reshape((q, q))
+    Nm = buf[o + q * q : o + 2 * q * q].reshape((q, q))
+    Ninv = buf[o + 2 * q * q : o + 3 * q * q].reshape((q, q))
+    C = buf[o + 3 * q * q : o + 4 * q * q].reshape((q, q))
+    o += 4 * q * q
+    px1 = buf[o : o + q]
+    row = buf[o + q : o + 2 * q]
+    o += 2 * q
+    partial = buf[o : o + (n + 1) * pt].reshape((n + 1, pt))
+    return Factor(wts, M, L, GKJ, P, x1, X, PX, px1, Nm, Ninv, C, W, row, partial)
+
+
+@inline
+def factor(code, level, g, f):
+    """Eq. 5 of one state up to the solves, with q = 0 to 3 joints.
+
+    Into the :class:`Factor` f: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
+    factor (L), ``G K_s J`` (GKJ, by columns), ``P = G K_s J N^-1`` (zero with rigid joints),
+    ``x1 = M^-1 w``, ``X = M^-1 G K_s J`` (q x 6), ``P^T x1`` and ``P^T X``, so that for every
+    direction a (``g_a`` the column of G, ``J_a`` the row of J)
+
+    * ``t0[a] = -wts[a] (g_a . x1 - J_a . P^T x1)``,
+    * column j of the ``F_a`` generator: ``wts[a] (J_aj - g_a . X_j + J_a . (P^T X)_j)``.
+
+    ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
+    The sums of the contacts' tables are kept per contact in ``f.partial``: only those from
+    contact ``level`` on are recomputed (the earlier contacts' states are those of the previous
+    call; ``level = 0`` computes all).
+
+    Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails). Inlined
+    into the search, like every helper of its per-state path: a compiled call taking the grasp
+    and the Factor would reference-count each of their arrays per call.
+    """
+    Rq, rigid, ks, w = g.Rq, g.rigid, g.ks, g.w
+    wts, M, L, GKJ, P, x1 = f.wts, f.M, f.L, f.GKJ, f.P, f.x1
+    X, PX, px1, Nm, Ninv, Wsm, partial, TT = f.X, f.PX, f.px1, f.N, f.Ninv, f.W, f.partial, g.T
+    n = code.shape[0]
+    q = GKJ.shape[0]
+    PT = TT.shape[2]
+    weights(code, ks, wts)
+    for i in range(level, n):
+        c = code[i]
+        if c == 2:
+            for p in range(PT):
+                partial[i + 1, p] = partial[i, p]
+        else:
+            for p in range(PT):
+                partial[i + 1, p] = partial[i, p] + TT[i, c, p]
+    acc = partial[n]
+    p = 0
+    for r in range(6):
+        for s in range(r, 6):
+            M[r, s] = acc[p]
+            p += 1
+    for j in range(q):
+        for r in range(6):
+            GKJ[j, r] = acc[21 + 6 * j + r]
+    if rigid:
+        P[:, :] = 0.0
+    else:
+        for j in range(q):
+            for m in range(q):
+                Nm[j, m] = acc[21 + 6 * q + q * j + m] + Rq[j, m]
+        if q == 1:  # the common hand of one joint: no elimination
+            if not Nm[0, 0] > 0.0:
+                return False
+            Ninv[0, 0] = 1.0 / Nm[0, 0]
+        elif not inverse(Nm, q, Ninv, Wsm):  # N is symmetric positive definite
+            return False
+        for r in range(6):
+            for j in range(q):
+                s = 0.0
+                for m in range(q):
+                    s += GKJ[m, r] * Ninv[m, j]
+                P[r, j] = s
+        for r in range(6):
+            for s in range(r, 6):
+                v = 0.0
+                for j in range(q):
+                    v += P[r, j] * GKJ[j, s]
+                M[r, s] -= v
+    for r in range(6):
+        for s in range(r):
+            M[r, s] = M[s, r]
+    if not cholesky(M, L):
+        return False
+    cho_solve(L, w, x1)
+    for j in range(q):
+        cho_solve(L, GKJ[j], X[j])
+    for m in range(q):
+        s = 0.0
+        for r in range(6):
+            s += P[r, m] * x1[r]
+        px1[m] = s
+        for j in range(q):
+            s = 0.0
+            for r in range(6):
+                s += P[r, m] * X[j, r]
+            PX[m, j] = s
+    return True
+
+
+@inline
+def generators(code, d, t0, F, normals):
+    """After :func:`factor`: ``t0`` (3n,) and the generators F (3n, 3) of ``F_a`` (zero beyond
+    q, and for detached contacts), from the state's :class:`Directions` d: for direction a of
+    stiffness ``w_a`` (``g_a`` the column of G, a row of ``Gt``; ``J_a`` the row of J)
+    ``t0[a] = -w_a (g_a . x1 - J_a . P^T x1)`` and ``F[a, j] = w_a (J_aj - g_a . X_j + J_a . (P^T X)_j)``.
+    ``normals``: only the normal directions (3i + 2), which the certificates read.
+
+    One loop for every direction: a helper called per direction would cost more than its
+    arithmetic (each array it takes is reference-counted per call)."""
+    q = d.J.shape[1]
+    for a in range(2 if normals else 0, 3 * code.shape[0], 3 if normals else 1):
+        if normals and code[a // 3] == 2:
+            continue  # a detached contact's normal: no certificate row reads it
+        t0[a] = t0_at(d, a)
+        for j in range(q):  # columns q.. stay zero (scratch zeroed when made, never written)
+            F[a, j] = generator_at(d, a, j)
+
+
+@inline
+def t0_at(d, a):
+    """Direction ``a`` of ``t0`` (see :func:`generators`; ``d`` the state's Directions)."""
+    Gt, J, wts, x1, _, _, px1 = d
+    gx = 0.0
+    for r in range(6):
+        gx += Gt[a, r] * x1[r]
+    jp = 0.0
+    for m in range(J.shape[1]):
+        jp += J[a, m] * px1[m]
+    return -wts[a] * (gx - jp)
+
+
+@inline
+def generator_at(d, a, j):
+    """Direction ``a`` of column ``j`` of the generators of ``F_a`` (see :func:`generators`)."""
+    Gt, J, wts, _, X, PX, _ = d
+    v = J[a, j]
+    for r in range(6):
+        v -= Gt[a, r] * X[j, r]
+    for m in range(J.shape[1]):
+        v += J[a, m] * PX[m, j]
+    return wts[a] * v
+
+
+@inline
+def _unit_column(F, E, wts, J, c):
+    """:func:`basis` of one joint: ``E[:, 0] = F[:, 0] / ||F[:, 0]||`` if ``||c F|| >`` :data:`RANK_RTOL`
+    ``||c K_s J||`` (``c >= 0``, the scale of eq. 8's column), else zero; returns ``dim F_a``."""
+    n3 = E.shape[0]
+    nb = 0.0
+    ref = 0.0
+    for a in range(n3):
+        nb += F[a, 0] * F[a, 0]
+        ref += (wts[a] * J[a, 0]) ** 2
+    nb = math.sqrt(nb)
+    if not c * nb > RANK_RTOL * c * math.sqrt(ref):
+        for a in range(n3):
+            E[a, 0] = 0.0
+        return 0
+    inv = 1.0 / nb
+    for a in range(n3):
+        E[a, 0] = F[a, 0] * inv
+    return 1
+
+
+@inline
+def basis(g, f, E, F):
+    """An orthonormal basis E (3n, q) of ``F_a`` from the generators F of :func:`generators`
+    (overwritten); returns ``m = dim F_a``.
+
+    The generators are ``(I - G_K^R G) K_s J``, whose image is that of eq. 8's ``(I - G_K^R G) K J``
+    (``K J = K_s J N^-1 R_q``). Columns are taken greedily by largest remaining norm (Gram-Schmidt
+    with column pivoting, orthogonalised twice) while that norm exceeds :data:`RANK_RTOL` times the
+    Frobenius norm of ``K J``, scaled back to ``K J``'s columns.
+    """
+    J, Rq, rigid = g.J, g.Rq, g.rigid
+    wts, Ninv, tmp = f.wts, f.Ninv, f.row
+    n3 = E.shape[0]
+    q = g.J.shape[1]
+    if q == 1:  # one column, scaled by C = R_q / N (1 with rigid joints): the same test, unit norm
+        return _unit_column(F, E, wts, J, 1.0 if rigid else abs(Ninv[0, 0] * Rq[0, 0]))
+    ref = 0.0
+    # to the columns of eq. 8: F C and K J = K_s J C, C = N^-1 R_q (identity with rigid joints)
+    if not rigid:
+        Cq = f.C
+        for j in range(q):
+            for m in range(q):
+                s = 0.0
+                for k in range(q):
+                    s += Ninv[j, k] * Rq[k, m]
+                Cq[j, m] = s
+        for a in range(n3):
+            for j in range(q):
+                tmp[j] = F[a, j]
+            for j in range(q):
+                s = 0.0
+                kj = 0.0
+                for m in range(q):
+                    s += tmp[m] * Cq[m, j]
+                    kj += J[a, m] * Cq[m, j]
+                F[a, j] = s
+                ref += (wts[a] * kj) ** 2
+    else:
+        for a in range(n3):
+            for j in range(q):
+                ref += (wts[a] * J[a, j]) ** 2
+    ref = math.sqrt(ref)
+    m = 0
+    used = np.zeros(q, dtype=np.bool_)
+    for _ in range(q):
+        kb, nb = -1, -1.0
+        for j in range(q):
+            if used[j]:
+                continue
+            s = 0.0
+            for a in range(n3):
+                s += F[a, j] * F[a, j]
+            if s > nb:
+                kb, nb = j, s
+        if kb < 0 or not math.sqrt(nb) > RANK_RTOL * ref:
+            break
+        used[kb] = True
+        inv = 1.0 / math.sqrt(nb)
+        for a in range(n3):
+            E[a, m] = F[a, kb] * inv
+        orthonormalise(E.T, m)
+        for j in range(q):  # the remaining generators lose their component along E[:, m]
+            if used[j]:
+                continue
+            s = 0.0
+            for a in range(n3):
+                s += E[a, m] * F[a, j]
+            for a in range(n3):
+                F[a, j] -= s * E[a, m]
+        m += 1
+    for j in range(m, q):
+        for a in range(n3):
+            E[a, j] = 0.0
+    return m
+
+
+@inline
+def sigma(g, f):
+    """Eq. 12 and ``sigma_max(G_K^R diag(s))`` after :func:`factor`: NaN where eq. 12 fails
+    (:func:`sigma_shortcut`), else the largest singular value of the columns of
+    ``K G^T M^-1 diag(s)``."""
+    G, J, scale = g.G, g.J, g.scale
+    wts, M, L, P = f.wts, f.M, f.L, f.P
+    q = g.J.shape[1]
+    a6 = np.empty((6, 6))
+    done, value = sigma_shortcut(M, scale, g.uniform_k, a6)
+    if done:
+        return value
+    n3 = G.shape[1]
+    cols = np.empty((6, n3))
+    e = np.zeros(6)
+    x = np.empty(6)
+    px = np.empty(q)
+    for j in range(6):
+        e[:] = 0.0
+        e[j] = scale[j]
+        cho_solve(L, e, x)
+        for m in range(q):
+            s = 0.0
+            for r in range(6):
+                s += P[r, m] * x[r]
+            px[m] = s
+        for a in range(n3):  # K G^T x = W (G^T x - J P^T x)
+            s = 0.0
+            for r in range(6):
+                s += G[r, a] * x[r]
+            for m in range(q):
+                s -= J[a, m] * px[m]
+            cols[j, a] = wts[a] * s
+    return largest_singular(cols, a6)

@@ -1,0 +1,411 @@
+"""One contact state's evaluation, and the PGR branch-and-bound over states, for 0 to 3 joints.
+
+A state goes through the same steps in both: its factorisation (:mod:`.factor`), ``t0`` and the
+basis of ``F_a``, ``sigma``, and its inner problem, dispatched by the number of joints: the exact
+line search of :mod:`.line` for at most one (``dim F_a <= 1``), the cutting planes of
+:mod:`.planes` for two or three. In the search a state meets, in order of cost, the reasons it
+cannot beat the incumbent: its bound, the normal-force certificate (:mod:`.certificates`), a
+cheap bound of its inner problem with ``sigma >= sigma_lb``, the caps bound with the exact
+``sigma``, and the inner problem itself stopped at the incumbent.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..jit import inline, jit
+from ..tolerances import BASES, BUCKETS, LEAD_TOUCHING, MAX_CUTS, PROBE_BLOCK
+from .certificates import line_below, normal_cert, normal_program, program_below, program_scratch
+from .factor import Factor, basis, directions, factor, factor_scratch, generators, sigma
+from .grasp import OK, PRUNED, SINGULAR, UNBOUNDED, UNSETTLED, unpacked
+from .line import LB, UB, Y, line_bound, line_refine, line_rows
+from .planes import PlaneWork, plane_max, plane_rows, plane_work
+
+__all__ = ["QMAX", "solve_state", "visiting_order", "scan", "bucket_order", "line_search"]
+
+QMAX = 3
+"""Most controllable joints the compiled tier takes (its linear programs have ``q + 1 <= 4`` unknowns) [-]."""
+
+
+class StateWork(NamedTuple):
+    """Scratch of one state's evaluation."""
+
+    f: Factor
+    planes: PlaneWork  # rows and program of the cutting planes (q >= 2)
+    coef: np.ndarray  # (r, 6) rows of the line (q <= 1)
+    st: np.ndarray  # (11,) state of the line search
+    t0: np.ndarray  # (3n,) [N]
+    F: np.ndarray  # (3n, 3) generators of F_a
+    E: np.ndarray  # (3n, 3) its orthonormal basis, zero beyond m
+    y: np.ndarray  # (3,) the maximiser
+
+
+@inline
+def state_work(n, q, r):
+    """A :class:`StateWork` for n contacts, q joints and r constraint rows (its own arrays views
+    of one zeroed buffer)."""
+    buf = np.zeros(6 * r + 11 + 21 * n + 3)
+    o = 6 * r + 11
+    return StateWork(
+        factor_scratch(n, q),
+        plane_work(r, MAX_CUTS if q >= 2 else 0),  # the 1-D problem of q <= 1 needs no planes
+        buf[: 6 * r].reshape((r, 6)),
+        buf[6 * r : o],
+        buf[o : o + 3 * n],
+        buf[o + 3 * n : o + 12 * n].reshape((3 * n, 3)),
+        buf[o + 12 * n : o + 21 * n].reshape((3 * n, 3)),
+        buf[o + 21 * n : o + 21 * n + 3],
+    )
+
+
+@inline
+def _bound(code, g, w, m, floor, atol):
+    """A first bound of the state's inner problem (after :func:`_basis_of`): ``PRUNED`` if its
+    maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else ``OK``. With at most one joint
+    the line's rows, bracket and coarse grid, which :func:`_solve` goes on from; with more, a
+    few rounds of planes (every friction row also along the tangent axes)."""
+    if g.J.shape[1] <= 1:
+        nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
+        status = line_bound(w.coef, nr, w.st)
+        return status if status != OK or w.st[UB] > floor else PRUNED
+    if floor == -np.inf:
+        return OK
+    nr = plane_rows(code, g.rows, w.t0, w.E, m, w.planes.rows)
+    status, _, _ = plane_max(w.planes, nr, m, floor, atol, w.y, True)
+    return PRUNED if status == PRUNED else OK
+
+
+@inline
+def _solve(code, g, w, m, floor, atol):
+    """The state's inner problem after :func:`_bound`, stopped if its maximum is at most
+    ``floor``: ``(status, value)``, the maximiser in ``w.y`` (``status`` UNSETTLED: ``value`` is
+    only a lower bound)."""
+    if g.J.shape[1] <= 1:
+        st = w.st
+        if not st[UB] > floor:
+            return PRUNED, st[LB]
+        nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
+        line_refine(w.coef, nr, st, atol)
+        w.y[0] = st[Y]
+        return OK, st[LB]
+    nr = plane_rows(code, g.rows, w.t0, w.E, m, w.planes.rows)
+    status, lb, _ = plane_max(w.planes, nr, m, floor, atol, w.y, False)
+    return status, lb
+
+
+@inline
+def _basis_of(code, g, w, d):
+    """``t0`` and the basis of ``F_a`` of a factored state (:func:`robustness.kernels.factor.factor`;
+    ``d`` its Directions); returns ``m = dim F_a``."""
+    generators(code, d, w.t0, w.F, False)
+    return basis(g, w.f, w.E, w.F)
+
+
+@inline
+def _decode(s, code):
+    """Overwrite ``code`` (n,) with the digits of state index ``s`` (base 3, last contact least
+    significant); returns the first contact whose state changed (n if none did)."""
+    n = code.shape[0]
+    level = n
+    for i in range(n - 1, -1, -1):
+        c = s % 3
+        if c != code[i]:
+            code[i] = c
+            level = i
+        s //= 3
+    return level
+
+
+@jit
+def solve_state(code, grasp, atol):
+    """One state's maps and inner problem (``grasp``: :func:`robustness.kernels.grasp.packed`):
+    ``(status, sigma, m, value, y, t0, E)``, y (3,) and E (3n, 3) zero beyond ``m = dim F_a``.
+    ``status``: ``SINGULAR`` (eq. 12 fails; sigma NaN), ``OK``, ``UNBOUNDED`` (no constraint
+    bounds the internal force) or ``UNSETTLED`` (value is then only a lower bound)."""
+    g = unpacked(grasp)
+    n = code.shape[0]
+    w = state_work(n, g.J.shape[1], g.rows.contact.shape[0])
+    if not factor(code, 0, g, w.f):
+        return SINGULAR, np.nan, 0, np.nan, w.y, w.t0, w.E
+    m = _basis_of(code, g, w, directions(g, w.f))
+    s = sigma(g, w.f)
+    if not math.isfinite(s):
+        return SINGULAR, s, m, np.nan, w.y, w.t0, w.E
+    status = _bound(code, g, w, m, -np.inf, atol)
+    if status != OK:
+        return status, s, m, np.nan, w.y, w.t0, w.E
+    status, value = _solve(code, g, w, m, -np.inf, atol)
+    return status, s, m, value, w.y, w.t0, w.E
+
+
+@jit
+def visiting_order(ub, best_in, n):
+    """The states whose bound beats ``best_in``: those with at most :data:`LEAD_TOUCHING`
+    touching contacts first (by number of touching contacts, then bound, best first), then the
+    others in index order. Returns the order and how many lead."""
+    cand = np.flatnonzero(ub > best_in)
+    S = cand.shape[0]
+    touching = np.empty(S, dtype=np.int64)
+    for j in range(S):
+        v = cand[j]
+        t = 0
+        for _ in range(n):
+            if v % 3 != 2:
+                t += 1
+            v //= 3
+        touching[j] = t
+    lead = np.flatnonzero(touching <= LEAD_TOUCHING)
+    key = touching[lead] * 4.0 - np.arctan(ub[cand[lead]]) * (2.0 / np.pi)  # touching, then -ub
+    lead = lead[np.argsort(key)]
+    order = np.empty(S, dtype=np.int64)
+    k = 0
+    for j in lead:
+        order[k] = cand[j]
+        k += 1
+    nl = k
+    for j in range(S):
+        if touching[j] > LEAD_TOUCHING:
+            order[k] = cand[j]
+            k += 1
+    return order, nl
+
+
+@jit
+def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
+    """The PGR branch-and-bound of a hand of two or three joints (:func:`line_search` takes
+    fewer) after :func:`robustness.kernels.bounds.state_bounds`, over the states ``order[lo:hi]`` for each row ``(lo, hi)`` of ``ranges`` (``order`` from
+    :func:`visiting_order`; ``grasp``: :func:`robustness.kernels.grasp.packed`), with
+    ``sigma >= 1 / sqrt(max(rmin, tiny))``.
+
+    ``shared[0]`` is the incumbent: read at the start of every range and raised whenever this
+    scan beats it, so that scans of other ranges running at the same time (the kernel releases
+    the GIL) prune with each other's finds. Any value it holds was reached by some state, so a
+    stale read only prunes less.
+
+    A state whose bound beats the incumbent is factored (the sums of the contacts' tables are
+    kept from the previous state for the contacts whose state did not change); if the
+    incumbent is not negative, the normal-force certificate (:mod:`robustness.kernels.certificates`) and then
+    :func:`_bound` (with ``sigma_lb``) may discard it; else its ``sigma`` is formed, the caps
+    bound is retried with the exact sigma, and :func:`_solve` solves its inner problem or proves
+    that it cannot beat the incumbent.
+
+    Returns ``(status, best, code, checked, feasible, solved, unsettled, factored)``: the best
+    state (n,) if one beats ``shared[0]`` as given (else an empty array) and its value; the
+    counts of states whose eq. 12 was decided, that passed it, and whose inner problem was
+    solved; the codes (u, n) of the states whose inner problem the planes did not settle (the
+    caller must solve them otherwise); the states factored.
+    """
+    g = unpacked(grasp)
+    n = g.G.shape[1] // 3
+    q = g.J.shape[1]
+    S = order.shape[0]
+    w = state_work(n, q, g.rows.contact.shape[0])
+    cert = normal_cert(g.rows, n)
+    prog = program_scratch(g.rows.contact.shape[0])
+    bases = np.full((BASES, 4), -1, dtype=np.int64)
+    vx, lp = w.planes.vx, w.planes.lp
+    d = directions(g, w.f)
+    code = np.zeros(n, dtype=np.int8)
+    stale = 0  # partial sums from this contact on are not those of ``code``
+    best_code = np.zeros(n, dtype=np.int8)
+    unsettled = np.zeros(S, dtype=np.bool_)
+    no_code, no_codes = np.empty(0, dtype=np.int8), np.empty((0, n), dtype=np.int8)
+    best_in = shared[0]
+    best, own, found = best_in, -np.inf, False  # best: to beat (own or shared); own: found here
+    checked = feasible = solved = factored = 0
+    for rg in range(ranges.shape[0]):
+        best = max(best, shared[0])
+        for k in range(ranges[rg, 0], ranges[rg, 1]):
+            s = order[k]
+            if not ub[s] > best:
+                continue
+            level = min(_decode(s, code), stale)
+            stale = n
+            factored += 1
+            if not factor(code, level, g, w.f):
+                checked += 1  # no Cholesky factor: eq. 12 fails
+                continue
+            sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
+            if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
+                generators(code, d, w.t0, w.F, True)
+                nn = normal_program(code, w.t0, w.F, cert, prog)
+                tau = best * sig_lb
+                if program_below(prog, nn, q, bases, cert, tau, vx, lp):
+                    continue
+            m = _basis_of(code, g, w, d)
+            status = _bound(code, g, w, m, best * sig_lb if best >= 0.0 else -np.inf, atol)
+            if status == UNBOUNDED:
+                return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
+            if status == PRUNED:
+                continue
+            sig = sigma(g, w.f)
+            checked += 1
+            if not math.isfinite(sig):
+                continue
+            feasible += 1
+            if not ub[s] * sig_lb / sig > best:
+                continue  # the caps bound D(C) / sigma with the exact sigma
+            status, lb = _solve(code, g, w, m, best * sig if best > -np.inf else -np.inf, atol)
+            solved += 1
+            if status == UNBOUNDED:
+                return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
+            if status == PRUNED:
+                continue
+            if status == UNSETTLED:
+                unsettled[k] = True
+            if lb / sig > best:  # a value the state reaches (exact when OK)
+                best = own = lb / sig
+                found = True
+                best_code[:] = code
+                if best > shared[0]:
+                    shared[0] = best
+    left = np.flatnonzero(unsettled)
+    out = np.empty((left.shape[0], n), dtype=np.int8)
+    for j in range(left.shape[0]):
+        v = order[left[j]]
+        for i in range(n - 1, -1, -1):
+            out[j, i] = v % 3
+            v //= 3
+    return OK, own, best_code if found else no_code, checked, feasible, solved, out, factored
+
+
+@jit
+def bucket_order(ub, best_in):
+    """The states whose bound ``ub`` beats ``best_in`` by :data:`BUCKETS` buckets of ``ub``
+    (best bucket first, index order within one): the states and the upper edge of each one's
+    bucket, which does not increase along the order."""
+    cand = np.flatnonzero(ub > best_in)
+    S = cand.shape[0]
+    order = np.empty(S, dtype=np.int64)
+    edge = np.empty(S)
+    if S == 0:
+        return order, edge
+    top = ub[cand].max()
+    width = (top - max(ub[cand].min(), best_in)) / BUCKETS
+    bucket = np.zeros(S, dtype=np.int64)
+    start = np.zeros(BUCKETS + 1, dtype=np.int64)
+    for j in range(S):
+        b = min(max(int((top - ub[cand[j]]) / width) if width > 0.0 else 0, 0), BUCKETS - 1)
+        bucket[j] = b
+        start[b + 1] += 1
+    for b in range(BUCKETS):
+        start[b + 1] += start[b]
+    for j in range(S):
+        b = bucket[j]
+        order[start[b]] = cand[j]
+        edge[start[b]] = top - b * width if b > 0 else top
+        start[b] += 1
+    return order, edge
+
+
+@inline
+def _line_exact(code, level, g, w, best, atol, counts):
+    """Eq. 12, sigma and (if the grid bound ``UB / sigma`` of its line beats ``best``) the
+    exact line of the state ``code`` (factored from contact ``level`` on): its value, or
+    ``-inf``. Adds 1 to ``counts[0]`` (eq. 12 decided), ``counts[1]`` (passed) and
+    ``counts[2]`` (inner problem solved)."""
+    counts[0] += 1
+    if not factor(code, level, g, w.f):
+        return -np.inf
+    _basis_of(code, g, w, directions(g, w.f))
+    nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
+    line_bound(w.coef, nr, w.st)  # bounded: the grading pass bracketed this line
+    sig = sigma(g, w.f)
+    if not math.isfinite(sig):
+        return -np.inf
+    counts[1] += 1
+    if not w.st[UB] / sig > best:
+        return -np.inf
+    counts[2] += 1
+    line_refine(w.coef, nr, w.st, atol)
+    return w.st[LB] / sig
+
+
+@jit
+def line_search(ub, rmin, tiny, best_in, grasp, atol):
+    """The PGR branch-and-bound of a hand of at most one joint, whose inner problems are lines
+    (:mod:`.line`), after :func:`robustness.kernels.bounds.state_bounds`, with
+    ``sigma >= sig_lb = 1 / sqrt(max(rmin, tiny))``.
+
+    A line's grid bound costs little beside sigma, so the states are graded first and solved
+    after, best grade first. Grading, in :func:`bucket_order` while a bucket's edge beats the
+    incumbent: a state whose bound beats it is factored (the contacts' sums kept from the
+    previous state where their states did not change), tested by the normal-force certificate
+    against ``incumbent * sig_lb`` when the incumbent is not negative, and its line bracketed and
+    bounded on a coarse grid: ``min(UB / sig_lb, ub)`` (0 for ``UB < 0``) bounds its value.
+    After every :data:`PROBE_BLOCK` graded states the best of them by grid value is solved
+    (:func:`_line_exact`) to raise the incumbent. Then the graded states in decreasing order of
+    their grade, until none can beat the incumbent.
+
+    Returns what :func:`scan` returns (no state is ever unsettled: the line search is exact).
+    """
+    g = unpacked(grasp)
+    n = g.G.shape[1] // 3
+    q = g.J.shape[1]
+    order, edge = bucket_order(ub, best_in)
+    S = order.shape[0]
+    w = state_work(n, q, g.rows.contact.shape[0])
+    cert = normal_cert(g.rows, n)
+    d = directions(g, w.f)
+    code = np.zeros(n, dtype=np.int8)
+    stale = 0  # partial sums from this contact on are not those of ``code``
+    best_code = np.zeros(n, dtype=np.int8)
+    grade = np.full(S, -np.inf)
+    done = np.zeros(S, dtype=np.bool_)
+    counts = np.zeros(3, dtype=np.int64)  # eq. 12 decided, passed, inner problem solved
+    best, found = best_in, False
+    factored = graded = count = 0
+    probe_val, probe = -np.inf, -1
+    for k in range(S):
+        if not edge[k] > best:
+            break
+        count = k + 1
+        s = order[k]
+        if not ub[s] > best:
+            continue
+        level = min(_decode(s, code), stale)
+        stale = n
+        factored += 1
+        if not factor(code, level, g, w.f):
+            counts[0] += 1  # no Cholesky factor: eq. 12 fails
+            done[k] = True
+            continue
+        sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
+        if best >= 0.0 and line_below(code, d, cert, best * sig_lb):  # value <= best sigma_lb
+            done[k] = True
+            continue
+        _basis_of(code, g, w, d)
+        nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
+        if line_bound(w.coef, nr, w.st) == UNBOUNDED:
+            return UNBOUNDED, best_in, np.empty(0, dtype=np.int8), 0, 0, 0, np.empty((0, n), dtype=np.int8), factored
+        # sigma >= sig_lb bounds the value above only for a non-negative numerator
+        grade[k] = min(w.st[UB] / sig_lb if w.st[UB] >= 0.0 else 0.0, ub[s])
+        if w.st[LB] / sig_lb > probe_val:
+            probe_val, probe = w.st[LB] / sig_lb, k
+        graded += 1
+        if graded % PROBE_BLOCK == 0 and probe >= 0:
+            j, probe_val, probe = probe, -np.inf, -1
+            if grade[j] > best and not done[j]:
+                done[j] = True
+                value = _line_exact(code, _decode(order[j], code), g, w, best, atol, counts)
+                if value > best:
+                    best, found = value, True
+                    best_code[:] = code
+    graded_k = np.flatnonzero(grade[:count] > best)
+    for j in graded_k[np.argsort(-grade[graded_k])]:
+        if not grade[j] > best:
+            break
+        if done[j]:
+            continue
+        done[j] = True
+        value = _line_exact(code, min(_decode(order[j], code), stale), g, w, best, atol, counts)
+        stale = n
+        if value > best:
+            best, found = value, True
+            best_code[:] = code
+    own = best if found else -np.inf
+    no_codes = np.empty((0, n), dtype=np.int8)
+    return OK, own, best_code if found else np.empty(0, dtype=np.int8), counts[0], counts[1], counts[2], no_codes, factored
