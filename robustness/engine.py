@@ -109,11 +109,6 @@ class GraspModel:
             rows=rows.kernel,
         )
 
-    @functools.cached_property
-    def kernel_grasp(self) -> kernels.Grasp:
-        """:attr:`kernel_data` with its names (:class:`robustness.kernels.grasp.Grasp`)."""
-        return kernels.named(self.kernel_data)
-
     def solve_state(self, codes: np.ndarray) -> tuple:
         """One state (n,) in compiled code (``compiled`` grasps only): ``(status, sigma, m, value,
         y, t0, E)`` with y (m,) and E (3n, m), from :func:`robustness.kernels.search.solve_state`

@@ -3,18 +3,9 @@
 Public entry points: :func:`contact_robustness`, :func:`potential_contact_robustness`,
 :func:`potential_grasp_robustness` and :func:`analyze` (all three, sharing the work).
 
-PGR searches the ``3^n`` contact states without solving them all: a valid upper bound on every
-state's value is computed for all states at once (outer sums over contacts, no per-state linear
-algebra), states are visited best bound first, and a state is discarded as soon as its bound is
-below the best value found. The bound of state C is ``D(C) / sigma_lb(C)`` with
-
-* ``D(C) = min_i beta_i(C_i) f_i`` over non-detached contacts, since each contact's own
-  constraints cannot all exceed ``beta f`` (``beta = a/(1+a)`` with ``a`` the friction slope for a
-  sticking contact, ``1/2`` for a slipping one);
-* ``sigma_lb(C) = 1 / sigma_min(diag(s)^-1 G_C) >= 1/sqrt(v^T G_C G_C^T v)`` for any unit ``v``,
-  because ``G_K(C)^R`` restricted to the active directions is a right inverse of ``G_C``.
-
-Surviving states get their exact ``sigma_max`` (a tighter bound), then their inner problem.
+PGR searches the ``3^n`` contact states without solving them all: every state gets a valid upper
+bound at once (:mod:`robustness.kernels.bounds`), states are visited best bound first, and a state
+is discarded as soon as its bound cannot beat the best value found.
 """
 
 from __future__ import annotations
@@ -23,8 +14,8 @@ import functools
 import itertools
 import math
 import os
-import threading
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -254,31 +245,9 @@ def _all_codes(n: int) -> np.ndarray:
 
 def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     """Every state solved on its own with the single-state maps and Clarabel (the baseline)."""
-    best = None
-    feasible = solved = 0
-    codes_all = _all_codes(model.n)
-    for codes in codes_all:
-        ref = model.reference_state(codes)
-        if ref is None:
-            continue
-        feasible += 1
-        sig, t0, E = ref
-        applies = model.rows.applies(codes[None])[0]
-        v, y = solve_conic(model.rows, applies, t0, E)
-        solved += 1
-        if best is None or v / sig > best[0]:
-            best = (v / sig, codes, sig, t0, E, y)
-    counts = dict(
-        states_total=3**model.n,
-        states_checked=len(codes_all),
-        states_feasible=feasible,
-        states_solved=solved,
-        states_factored=len(codes_all),
-    )
-    if best is None:
-        return _empty(model, PGRResult, NOT_IMMOBILISED, **counts)
-    _, codes, sig, t0, E, y = best
-    return _result_for_state(model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts)
+    search = _Search(model, "socp")
+    search.reference(_all_codes(model.n))
+    return search.result(3**model.n)
 
 
 def _contact_caps(model: GraspModel) -> np.ndarray:
@@ -338,23 +307,10 @@ def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> 
         parts = [kernels.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
         starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
         ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1)
-        results: list = [None] * workers
-
-        def work(k: int) -> None:
-            try:
-                results[k] = kernels.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args)
-            except BaseException as exn:  # re-raised in the calling thread
-                results[k] = exn
-
-        threads = [threading.Thread(target=work, args=(k,), daemon=True) for k in range(workers)]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-        for r in results:
-            if isinstance(r, BaseException):
-                raise r
-        parts.extend(results)
+        with ThreadPoolExecutor(workers) as pool:  # the kernel releases the GIL
+            parts += pool.map(
+                lambda k: kernels.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args), range(workers)
+            )
     status = max(p[0] for p in parts)  # OK = 0 < UNBOUNDED
     found = [p for p in parts if p[2].size]
     best, code = (max(((p[1], p[2]) for p in found), key=lambda bc: bc[0])) if found else (floor, np.empty(0, np.int8))

@@ -40,7 +40,7 @@ def test_normal_certificate_is_sound(seed, n, q, rigid, model):
     state to state, as in the search."""
     g = random_grasp(seed, n, q=q, rigid=rigid, shape="box" if seed % 2 else "sphere")
     gm = GraspModel(rb.GraspSnapshot(**g.kwargs(), friction_model=model))
-    data, g = gm.kernel_data, gm.kernel_grasp
+    data, g = gm.kernel_data, kernels.named(gm.kernel_data)
     R = g.rows.contact.shape[0]
     cert = certificates.normal_cert(data[-1], n)
     prog = certificates.program_scratch(R)
@@ -159,7 +159,7 @@ def test_kernel_grasp_fields_are_what_they_name():
     holds the model's arrays in the right fields (a field order mistake would fail here)."""
     g = random_grasp(403, 5, q=1, rigid=False)
     gm = GraspModel(rb.GraspSnapshot(**g.kwargs()))
-    k = gm.kernel_grasp
+    k = kernels.named(gm.kernel_data)
     assert k.G is gm.G and k.J is gm.J and k.w is gm.w and k.scale is gm.scale
     assert not k.rigid and k.Rq[0, 0] == gm.snapshot.joint_stiffness[0, 0] and k.uniform_k == 0.0
     np.testing.assert_array_equal(k.Gt, gm.G.T)

@@ -1,12 +1,8 @@
 """One contact state's evaluation, and the PGR branch-and-bound over states, for 0 to 3 joints.
 
 A state goes through the same steps in both: its factorisation (:mod:`.factor`), ``t0`` and the
-basis of ``F_a``, ``sigma``, and its inner problem, dispatched by the number of joints: the exact
-line search of :mod:`.line` for at most one (``dim F_a <= 1``), the cutting planes of
-:mod:`.planes` for two or three. In the search a state meets, in order of cost, the reasons it
-cannot beat the incumbent: its bound, the normal-force certificate (:mod:`.certificates`), a
-cheap bound of its inner problem with ``sigma >= sigma_lb``, the caps bound with the exact
-``sigma``, and the inner problem itself stopped at the incumbent.
+basis of ``F_a``, ``sigma``, and its inner problem: the exact line of :mod:`.line` for at most
+one joint (``dim F_a <= 1``), the cutting planes of :mod:`.planes` for two or three.
 """
 
 from __future__ import annotations
@@ -176,21 +172,20 @@ def visiting_order(ub, best_in, n):
 @jit
 def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     """The PGR branch-and-bound of a hand of two or three joints (:func:`line_search` takes
-    fewer) after :func:`robustness.kernels.bounds.state_bounds`, over the states ``order[lo:hi]`` for each row ``(lo, hi)`` of ``ranges`` (``order`` from
-    :func:`visiting_order`; ``grasp``: :func:`robustness.kernels.grasp.packed`), with
-    ``sigma >= 1 / sqrt(max(rmin, tiny))``.
+    fewer) after :func:`robustness.kernels.bounds.state_bounds`, over the states ``order[lo:hi]``
+    for each row ``(lo, hi)`` of ``ranges`` (``order`` from :func:`visiting_order`; ``grasp``:
+    :func:`robustness.kernels.grasp.packed`), with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
 
     ``shared[0]`` is the incumbent: read at the start of every range and raised whenever this
     scan beats it, so that scans of other ranges running at the same time (the kernel releases
     the GIL) prune with each other's finds. Any value it holds was reached by some state, so a
     stale read only prunes less.
 
-    A state whose bound beats the incumbent is factored (the sums of the contacts' tables are
-    kept from the previous state for the contacts whose state did not change); if the
-    incumbent is not negative, the normal-force certificate (:mod:`robustness.kernels.certificates`) and then
-    :func:`_bound` (with ``sigma_lb``) may discard it; else its ``sigma`` is formed, the caps
-    bound is retried with the exact sigma, and :func:`_solve` solves its inner problem or proves
-    that it cannot beat the incumbent.
+    A state whose bound beats the incumbent meets, in order of cost, the reasons it cannot beat
+    it: (with a non-negative incumbent) the normal-force certificate (:mod:`.certificates`) and
+    :func:`_bound` with ``sigma_lb``; the caps bound with the exact ``sigma``; and its inner
+    problem (:func:`_solve`), stopped at the incumbent. Factorisations keep the sums of the
+    contacts whose state did not change since the previous state.
 
     Returns ``(status, best, code, checked, feasible, solved, unsettled, factored)``: the best
     state (n,) if one beats ``shared[0]`` as given (else an empty array) and its value; the
@@ -263,12 +258,9 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
                 if best > shared[0]:
                     shared[0] = best
     left = np.flatnonzero(unsettled)
-    out = np.empty((left.shape[0], n), dtype=np.int8)
+    out = np.zeros((left.shape[0], n), dtype=np.int8)
     for j in range(left.shape[0]):
-        v = order[left[j]]
-        for i in range(n - 1, -1, -1):
-            out[j, i] = v % 3
-            v //= 3
+        _decode(order[left[j]], out[j])
     return OK, own, best_code if found else no_code, checked, feasible, solved, out, factored
 
 
@@ -406,6 +398,5 @@ def line_search(ub, rmin, tiny, best_in, grasp, atol):
         if value > best:
             best, found = value, True
             best_code[:] = code
-    own = best if found else -np.inf
-    no_codes = np.empty((0, n), dtype=np.int8)
-    return OK, own, best_code if found else np.empty(0, dtype=np.int8), counts[0], counts[1], counts[2], no_codes, factored
+    own, won = (best, best_code) if found else (-np.inf, np.empty(0, dtype=np.int8))
+    return OK, own, won, counts[0], counts[1], counts[2], np.empty((0, n), dtype=np.int8), factored
