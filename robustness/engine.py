@@ -81,11 +81,6 @@ class GraspModel:
         self._uniform_k = uniform if Rq is None else 0.0
 
     @functools.cached_property
-    def Gs(self) -> np.ndarray:
-        """``diag(s)^-1 G``, the grasp matrix of the scaled wrench space. Shape (6, 3n)."""
-        return self.G / self.scale[:, None]
-
-    @functools.cached_property
     def kernel_data(self) -> tuple:
         """The grasp as the compiled kernels are called with it (:func:`robustness.kernels.grasp.packed`)."""
         snap = self.snapshot

@@ -250,36 +250,26 @@ def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     return search.result(3**model.n)
 
 
-def _contact_caps(model: GraspModel) -> np.ndarray:
-    """Per contact and state, a bound [N] on the smallest of its own distances, shape (n, 3).
+def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bounds for every state, C order (contact 0 slowest), shapes (3^n,): ``(ub, dmin, rmin)``,
+    an upper bound on the state's PGR value (``-inf`` where eq. 12 surely fails), the caps
+    ``D(C)`` [N] and ``rmin`` with ``sigma(C) >= 1 / sqrt(rmin)`` (:mod:`robustness.kernels.bounds`).
 
-    A sticking contact cannot have ``d_f`` and ``d_max`` both above ``cap a / (1 + a)`` (``a`` the
-    friction slope, ``cap`` the force limit), a slipping one ``d_c`` and ``d_max`` above
-    ``cap / 2``; a detached contact has no constraint (``inf``).
+    The caps per contact and state bound its own smallest distance [N]: a sticking contact cannot
+    have ``d_f`` and ``d_max`` both above ``cap a / (1 + a)`` (``a`` the friction slope, ``cap``
+    the force limit), a slipping one ``d_c`` and ``d_max`` above ``cap / 2``; a detached contact
+    has no constraint (``inf``).
     """
     snap = model.snapshot
-    mu = snap.friction
+    mu, cap = snap.friction, snap.max_force
     if snap.friction_model == "pyramidal":
         from .distances import _ball_facets, _pyramid_faces
 
-        mu_eff = mu * _pyramid_faces(snap.pyramid_sides)[1]
-        cap = snap.max_force * _ball_facets(snap.pyramid_sides)[1]
-    else:
-        mu_eff = mu
-        cap = snap.max_force
-    a = mu_eff / np.sqrt(1.0 + mu_eff**2)
-    return np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)
-
-
-def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Bounds for every state, C order (contact 0 slowest), shapes (3^n,).
-
-    Returns ``(ub, dmin, rmin)``: an upper bound on the state's PGR value (``-inf`` where eq. 12
-    surely fails), the per-contact cap ``D(C)`` [N], and ``rmin >= lambda_min(S^-1 G_C G_C^T
-    S^-1)`` so that ``sigma(C) >= 1 / sqrt(rmin)``.
-    """
-    D = _contact_caps(model)  # (n, 3) [N]
-    return kernels.state_bounds(np.ascontiguousarray(D), kernels.rayleigh_tables(np.ascontiguousarray(model.Gs)))
+        mu, cap = mu * _pyramid_faces(snap.pyramid_sides)[1], cap * _ball_facets(snap.pyramid_sides)[1]
+    a = mu / np.sqrt(1.0 + mu**2)
+    D = np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)  # (n, 3) [N]
+    Gs = np.ascontiguousarray(model.G / model.scale[:, None])  # diag(s)^-1 G: the scaled wrench space
+    return kernels.state_bounds(D, kernels.rayleigh_tables(Gs))
 
 
 def _cores() -> int:

@@ -1,21 +1,5 @@
 """The compiled tier (numba): the measures' per-state algebra and the PGR search for hands of at
-most :data:`QMAX` joints, one concept per module.
-
-========================  ===================================================================
-module                    concept
-========================  ===================================================================
-:mod:`.grasp`             the grasp as one named structure (:class:`Grasp`, :class:`Rows`),
-                          its packing, the status codes (:class:`Status`)
-:mod:`.prepare`           a snapshot's frames, ``G``, ``J``, forces; per-contact tables;
-                          distances of given forces
-:mod:`.factor`            eq. 5, 8, 12 of one state: factorisation, ``t0``, basis of ``F_a``,
-                          ``sigma``
-:mod:`.line`              the exact 1-D inner problem (at most one joint)
-:mod:`.planes`            the inner problem in R^m by cutting planes and a vertex simplex
-:mod:`.certificates`      the normal-force certificate that a state cannot win
-:mod:`.bounds`            the bounds of every state at once
-:mod:`.search`            one state's evaluation and the branch-and-bound over states
-========================  ===================================================================
+most :data:`QMAX` joints, one concept per module (the README's table lists them).
 
 Kernels are compiled on first use and cached on disk (:mod:`robustness.jit`), so only the first
 run after installation pays the compilation.

@@ -2,7 +2,7 @@
 
 The bound of state C is ``D(C) / sigma_lb(C)``: ``D(C)`` the smallest per-contact cap over the
 touching contacts (no contact's own constraints can all exceed it, see
-:func:`robustness.measures._contact_caps`), and ``sigma_lb(C) = 1 / sqrt(min_v v^T S^-1 G_C G_C^T
+:func:`robustness.measures._bounds`), and ``sigma_lb(C) = 1 / sqrt(min_v v^T S^-1 G_C G_C^T
 S^-1 v)`` over a few unit directions v, since ``G_K(C)^R`` restricted to the active directions
 is a right inverse of ``G_C``. The tables of :func:`rayleigh_tables` make both outer sums over
 contacts, so :func:`state_bounds` costs no linear algebra per state.
