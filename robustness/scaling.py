@@ -127,11 +127,6 @@ class Scaling:
         return result
 
 
-def _pow2(x: float) -> float:
-    """The power of two nearest to ``x > 0`` (in log scale): dividing by it is exact."""
-    return math.ldexp(1.0, round(math.log2(x)))
-
-
 def nondimensionalise(snap: GraspSnapshot) -> Scaling:
     """The engine's non-dimensional version of ``snap`` (see the module docstring).
 
@@ -154,19 +149,20 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
             _EMPTY if w is None else w,
             snap.wrench_scale,
         ),
-        _LIMITS,
+        _LO,
+        _HI,
     )
     v = stats.tolist()
-    if not v[20]:
-        _raise_out_of_range(snap)  # the readable statement of the same limits, with the message
-    L, F, k0, J0 = v[21:25]
-    recentre = v[25] > 0.0
+    if v[0] >= 0.0:
+        _raise_limit(snap, v)
+    L, F, k0, J0 = v[5:9]
+    recentre = v[9] > 0.0
     lim = LIMITS
     if not recentre and L == 1.0 and F == 1.0 and k0 == 1.0 and J0 == 1.0 and Rq is None:
-        if v[26] > lim["wrench_condition"]:
-            _raise_condition("wrench_scale", snap.wrench_scale.tolist(), v[26], F, L)
+        if v[10] > lim["wrench_condition"]:
+            _raise_condition("wrench_scale", snap.wrench_scale.tolist(), v[10], F, L)
         return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, snap.wrench_scale)
-    c = stats[17:20]
+    c = stats[2:5]
     o = snap.reference_point
     s = snap.wrench_scale
     if recentre:
@@ -184,7 +180,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         basis = None
         scale = s if F == 1.0 and L == 1.0 else _frozen(s / np.array([F, F, F, F * L, F * L, F * L]))
         field = "wrench_scale"
-        cond = v[26]  # computed by _stats for this case
+        cond = v[10]  # computed by _stats for this case
     if cond > lim["wrench_condition"]:
         _raise_condition(field, o.tolist() if recentre else s.tolist(), cond, F, L)
     Rq = None if Rq is None else Rq / (k0 * J0 * J0)  # always a new, writeable array (see below)
@@ -225,6 +221,70 @@ UNIT_WINDOW = 64.0
 relative within that factor, and the common grasps (centimetres, newtons) run on their own
 numbers, with no array to divide. Beyond it the unit is the magnitude's nearest power of two [-]."""
 
+_LIM = LIMITS
+_INF = math.inf
+_K_RANGE = "both [k_t, k_n] must be from {lim[stiffness][0]:g} to {lim[stiffness][1]:g} N/m"
+_RQ_RANGE = (
+    "its diagonal must be within a factor {hi:g} of k0 J0^2 = {unit:.4g} N·m/rad (k0 the largest "
+    "contact stiffness, J0 the largest hand_jacobian entry); give null for rigid joints"
+)
+_S_RANGE = "every component must be from {lim[wrench_scale][0]:g} to {lim[wrench_scale][1]:g} (N, N·m)"
+_CHECKS = (  # (lowest, highest, field, allowed), in the order checked, on the statistics of _stats
+    (0.0, _LIM["coordinate"], "contacts[{i}].position", "must be within {hi:g} m of the origin"),
+    (0.0, _LIM["coordinate"], "reference_point", "must be within {hi:g} m of the origin"),
+    (*_LIM["grasp_size"], "contacts[*].position", "the grasp size must be from {lo:g} to {hi:g} m"),
+    (
+        0.0,
+        _LIM["coordinate_per_size"],
+        "contacts[*].position",
+        "coordinates must be within {hi:g} grasp sizes of the origin (move the origin near the grasp)",
+    ),
+    (0.0, _LIM["reference_distance"], "reference_point", "must be within {hi:g} grasp sizes ({far:.4g} m) of it"),
+    (0.0, _LIM["force"], "contacts[{i}].force", "must be at most {hi:g} N in magnitude"),
+    (0.0, _LIM["force"], "contacts[{i}].max_force", "must be from {lim[min_max_force]:g} to {hi:g} N"),
+    (_LIM["min_max_force"], _INF, "contacts[{i}].max_force", "must be from {lo:g} to {lim[force]:g} N"),
+    (0.0, _LIM["friction"], "contacts[{i}].friction", "must be at most {hi:g}"),
+    (0.0, _LIM["stiffness"][1], "contacts[{i}].stiffness", _K_RANGE),
+    (_LIM["stiffness"][0], _INF, "contacts[{i}].stiffness", _K_RANGE),
+    (
+        0.0,
+        _LIM["stiffness_ratio"],
+        "contacts[{i}].stiffness",
+        "may be at most {hi:g} times the softest contact stiffness ({klo:.4g} N/m)",
+    ),
+    (0.0, _LIM["joint_stiffness_ratio"], "joint_stiffness", _RQ_RANGE),  # largest R_q,ii / (k0 J0^2)
+    (0.0, _LIM["joint_stiffness_ratio"], "joint_stiffness", _RQ_RANGE),  # k0 J0^2 / smallest R_q,ii
+    (0.0, _LIM["force"], "wrench", "forces must be at most {hi:g} N"),
+    (0.0, _LIM["moment"], "wrench", "moments must be at most {hi:g} N·m"),
+    (0.0, _LIM["wrench_scale"][1], "wrench_scale", _S_RANGE),
+    (_LIM["wrench_scale"][0], _INF, "wrench_scale", _S_RANGE),
+)
+"""The one statement of :data:`LIMITS` the engine checks (compiled, by :func:`_stats`)."""
+_LO = np.array([check[0] for check in _CHECKS])
+_HI = np.array([check[1] for check in _CHECKS])
+_SHOWN = {  # the value a check on the grasp's geometry shows; the others show the field's value
+    2: "a grasp of size {x:.4g} m (largest distance of a contact from the contacts' centroid)",
+    3: "coordinates up to {coord:.4g} m for a grasp of size {size:.4g} m",
+    4: "{value}, {dist:.4g} m from the contacts' centroid",
+}
+_ATTRIBUTES = {"position": "positions", "force": "forces"}  # the snapshot's name of a file field
+
+
+def _raise_limit(snap: GraspSnapshot, stats: list) -> None:
+    """Raise the SnapshotError of the check ``stats[0]`` of :data:`_CHECKS` that failed, at the
+    contact ``stats[1]`` (``stats``: the output of :func:`_stats`, as a list)."""
+    j, i = int(stats[0]), int(stats[1])
+    lo, hi, field, allowed = _CHECKS[j]
+    name = field.rsplit(".", 1)[-1]
+    value = getattr(snap, _ATTRIBUTES.get(name, name))
+    value = (value if i < 0 else value[i]).tolist()
+    x = stats[11:]
+    size = x[2]
+    ctx = dict(lim=LIMITS, lo=lo, hi=hi, x=x[j], value=value, size=size, coord=max(x[0], x[1]), klo=x[10])
+    ctx.update(dist=x[4] * size, far=hi * size, unit=stats[7] * stats[8] ** 2)
+    shown = _SHOWN[j].format(**ctx) if j in _SHOWN else value
+    raise SnapshotError(field.format(i=i), shown, allowed.format(**ctx))
+
 
 def _raise_condition(field: str, value, cond: float, F: float, L: float) -> None:
     raise SnapshotError(
@@ -235,36 +295,10 @@ def _raise_condition(field: str, value, cond: float, F: float, L: float) -> None
     )
 
 
-def _unit(x: float) -> float:
-    """The unit of a magnitude ``x`` (see :data:`UNIT_WINDOW`); 1 for ``x = 0``."""
-    if not x > 0.0:
-        return 1.0
-    u = _pow2(x)
-    return 1.0 if 1.0 / UNIT_WINDOW <= u <= UNIT_WINDOW else u
-
-
 def _frozen(a: np.ndarray) -> np.ndarray:
     a.flags.writeable = False
     return a
 
-
-_LIMITS = np.array(
-    [
-        LIMITS["coordinate"],
-        *LIMITS["grasp_size"],
-        LIMITS["coordinate_per_size"],
-        LIMITS["reference_distance"],
-        LIMITS["force"],
-        LIMITS["min_max_force"],
-        LIMITS["moment"],
-        LIMITS["friction"],
-        *LIMITS["stiffness"],
-        LIMITS["stiffness_ratio"],
-        LIMITS["joint_stiffness_ratio"],
-        *LIMITS["wrench_scale"],
-    ]
-)
-"""LIMITS as :func:`_stats` takes them."""
 
 _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
@@ -278,204 +312,88 @@ _jit = njit(cache=True, nogil=True)
 
 
 @_jit
-def _stats(arrays, lim):
-    """The magnitudes the limits are stated on, in one pass (see :func:`_raise_out_of_range`
-    for their meaning), the centroid (3,) and whether every limit ``lim`` (:data:`_LIMITS`)
-    holds (1.0) or not (0.0): shape (21,). ``arrays``: the snapshot's positions, reference
-    point, forces, force limits, friction, stiffness, hand Jacobian, joint stiffness, wrench
-    and wrench scale (empty where not given)."""
+def _stats(arrays, lo, hi):
+    """The statistics the limits :data:`_CHECKS` (``lo``, ``hi``) are stated on, in one pass, and
+    the units. ``arrays``: the snapshot's positions, reference point, forces, force limits,
+    friction, stiffness, hand Jacobian, joint stiffness, wrench and wrench scale (empty where not
+    given). Returns, shape (11 + len(lo),): the index of the first check that fails (-1: none)
+    and the contact it names (-1: none), the centroid (3,), ``L, F, k0, J0``, whether to recentre
+    (1.0) or not, the condition number of ``diag(s) / D`` (the weighting without recentring),
+    then the statistics (NaN where a check does not apply)."""
     p, o, f, fmax, mu, k, J, Rq, w, s = arrays
     n = p.shape[0]
-    out = np.zeros(27)
-    coord = 0.0
+    x = np.full(lo.shape[0], np.nan)
+    at = np.full(lo.shape[0], -1)  # the contact of a per-contact statistic
     c = np.zeros(3)
     for i in range(n):
-        for j in range(3):
-            coord = max(coord, abs(p[i, j]))
-            c[j] += p[i, j]
-    ocoord = max(abs(o[0]), abs(o[1]), abs(o[2]))
-    if n:
-        c /= n
-    else:
-        c[:] = o
+        c += p[i]
+    c = c / n if n else o.copy()
     size = 0.0
     for i in range(n):
+        _most(x, at, 0, i, max(abs(p[i, 0]), abs(p[i, 1]), abs(p[i, 2])))
         size = max(size, math.sqrt((p[i, 0] - c[0]) ** 2 + (p[i, 1] - c[1]) ** 2 + (p[i, 2] - c[2]) ** 2))
+        _most(x, at, 5, i, math.sqrt(f[i, 0] ** 2 + f[i, 1] ** 2 + f[i, 2] ** 2))
+        if fmax.shape[0]:
+            _most(x, at, 6, i, fmax[i])
+            _most(x, at, 7, i, -fmax[i])
+        _most(x, at, 8, i, mu[i])
+        _most(x, at, 9, i, max(k[i, 0], k[i, 1]))
+        _most(x, at, 10, i, -min(k[i, 0], k[i, 1]))
+    x[7], x[10] = -x[7], -x[10]  # the smallest force limit and contact stiffness
+    x[1] = max(abs(o[0]), abs(o[1]), abs(o[2]))
     dist = math.sqrt((o[0] - c[0]) ** 2 + (o[1] - c[1]) ** 2 + (o[2] - c[2]) ** 2)
-    fnorm = 0.0
-    for i in range(n):
-        fnorm = max(fnorm, math.sqrt(f[i, 0] ** 2 + f[i, 1] ** 2 + f[i, 2] ** 2))
-    fhi, flo = 0.0, np.inf
-    for i in range(fmax.shape[0]):
-        fhi, flo = max(fhi, fmax[i]), min(flo, fmax[i])
-    muhi = 0.0
-    for i in range(mu.shape[0]):
-        muhi = max(muhi, mu[i])
-    khi, klo = 0.0, np.inf
-    for i in range(k.shape[0]):
-        for j in range(2):
-            khi, klo = max(khi, k[i, j]), min(klo, k[i, j])
+    if n >= 2:
+        x[2] = size
+    if n >= 2 and size > 0.0:  # (a grasp of size 0 fails the check of x[2])
+        x[3], x[4] = max(x[0], x[1]) / size, dist / size
+    x[11], at[11] = x[9] / x[10], at[9]
     jtop = 0.0
     for i in range(J.shape[0]):
         for j in range(J.shape[1]):
             jtop = max(jtop, abs(J[i, j]))
-    rhi, rlo = 0.0, np.inf
+    k0 = _unit(x[9])
+    J0 = _unit(jtop)
     for i in range(Rq.shape[0]):
-        rhi, rlo = max(rhi, Rq[i, i]), min(rlo, Rq[i, i])
-    wf = wm = 0.0
-    if w.shape[0] == 6:
-        wf = max(abs(w[0]), abs(w[1]), abs(w[2]))
-        wm = max(abs(w[3]), abs(w[4]), abs(w[5]))
-    shi, slo = 0.0, np.inf
-    for i in range(6):
-        shi, slo = max(shi, s[i]), min(slo, s[i])
-    vals = (coord, ocoord, size, dist, fnorm, fhi, flo, muhi, khi, klo, jtop, rhi, rlo, wf, wm, shi, slo)
-    for i in range(17):
-        out[i] = vals[i]
-    out[17:20] = c
-    coord = max(coord, ocoord)
-    sized = n >= 2
-    k0 = _unit_jit(khi) if n else 1.0
-    J0 = _unit_jit(jtop)
-    rq_unit = k0 * J0 * J0
-    ok = (
-        coord <= lim[0]
-        and (not sized or (lim[1] <= size and size <= lim[2]))
-        and (not sized or coord <= lim[3] * size)
-        and (not sized or dist <= lim[4] * size)
-        and fnorm <= lim[5]
-        and (fmax.shape[0] == 0 or (fhi <= lim[5] and flo >= lim[6]))
-        and muhi <= lim[8]
-        and (n == 0 or (lim[9] <= klo and khi <= lim[10] and khi <= lim[11] * klo))
-        and (Rq.shape[0] == 0 or (rhi <= lim[12] * rq_unit and rlo * lim[12] >= rq_unit))
-        and (w.shape[0] == 0 or (wf <= lim[5] and wm <= lim[7]))
-        and lim[13] <= slo
-        and shi <= lim[14]
-    )
-    out[20] = 1.0 if ok else 0.0
-    L = _unit_jit(size)
-    F = _unit_jit(fhi if fmax.shape[0] and n else fnorm)
-    out[21], out[22], out[23], out[24] = L, F, k0, J0
-    out[25] = 1.0 if dist > RECENTRE_DISTANCE * size else 0.0
-    smax, smin = 0.0, np.inf  # condition number of diag(s) / D, the weighting without recentring
+        _most(x, at, 12, -1, Rq[i, i] / (k0 * J0 * J0))
+        _most(x, at, 13, -1, k0 * J0 * J0 / Rq[i, i])
+    if w.shape[0]:
+        x[14], x[15] = max(abs(w[0]), abs(w[1]), abs(w[2])), max(abs(w[3]), abs(w[4]), abs(w[5]))
+    x[16], x[17] = s.max(), s.min()
+    out = np.empty(11 + x.shape[0])
+    out[0] = out[1] = -1.0
+    for j in range(x.shape[0]):
+        if x[j] < lo[j] or x[j] > hi[j]:  # NaN passes
+            out[0], out[1] = j, at[j]
+            break
+    out[2:5] = c
+    L = _unit(size)
+    F = _unit(x[6] if fmax.shape[0] else x[5])  # NaN (no contact): 1
+    out[5], out[6], out[7], out[8] = L, F, k0, J0
+    out[9] = 1.0 if dist > RECENTRE_DISTANCE * size else 0.0
+    smax, smin = 0.0, np.inf
     for i in range(6):
         v = s[i] / (F if i < 3 else F * L)
         smax, smin = max(smax, v), min(smin, v)
-    out[26] = smax / smin
+    out[10] = smax / smin
+    out[11:] = x
     return out
 
 
 @_jit
-def _unit_jit(x):
+def _most(x, at, j, i, v):
+    """``x[j] = v`` and ``at[j] = i`` when ``v`` is larger than ``x[j]`` or ``x[j]`` is NaN."""
+    if not x[j] >= v:
+        x[j], at[j] = v, i
+
+
+@_jit
+def _unit(x):
+    """The unit of a magnitude ``x`` (see :data:`UNIT_WINDOW`): its nearest power of two (in log
+    scale: dividing by it is exact), or 1 within the window or for ``x = 0``."""
     if not x > 0.0:
         return 1.0
     u = math.ldexp(1.0, round(math.log2(x)))
     return 1.0 if 1.0 / UNIT_WINDOW <= u <= UNIT_WINDOW else u
-
-
-def _raise_out_of_range(snap: GraspSnapshot) -> None:
-    """Raise the SnapshotError of the first input outside :data:`LIMITS`, naming its field (the
-    readable statement of the limits that :func:`nondimensionalise` checks on its statistics)."""
-    n = snap.n_contacts
-    p = snap.positions
-    o = snap.reference_point
-    lim = LIMITS
-    for i in range(n):
-        if np.abs(p[i]).max() > lim["coordinate"]:
-            raise SnapshotError(
-                f"contacts[{i}].position", p[i].tolist(), f"must be within {lim['coordinate']:g} m of the origin"
-            )
-    if np.abs(o).max() > lim["coordinate"]:
-        raise SnapshotError("reference_point", o.tolist(), f"must be within {lim['coordinate']:g} m of the origin")
-    c = p.mean(axis=0) if n else o
-    size = float(np.sqrt(((p - c) ** 2).sum(axis=1)).max(initial=0.0))
-    coord = max(float(np.abs(p).max(initial=0.0)), float(np.abs(o).max()))
-    if n >= 2:
-        lo, hi = lim["grasp_size"]
-        if not lo <= size <= hi:
-            raise SnapshotError(
-                "contacts[*].position",
-                f"a grasp of size {size:.4g} m (largest distance of a contact from the contacts' centroid)",
-                f"the grasp size must be from {lo:g} to {hi:g} m",
-            )
-        if coord > lim["coordinate_per_size"] * size:
-            raise SnapshotError(
-                "contacts[*].position",
-                f"coordinates up to {coord:.4g} m for a grasp of size {size:.4g} m",
-                f"coordinates must be within {lim['coordinate_per_size']:g} grasp sizes of the origin "
-                "(move the origin near the grasp)",
-            )
-        dist = float(np.sqrt(((o - c) ** 2).sum()))
-        if dist > lim["reference_distance"] * size:
-            raise SnapshotError(
-                "reference_point",
-                f"{o.tolist()}, {dist:.4g} m from the contacts' centroid",
-                f"must be within {lim['reference_distance']:g} grasp sizes "
-                f"({lim['reference_distance'] * size:.4g} m) of it",
-            )
-    for i in range(n):
-        big = float(np.abs(snap.forces[i]).max())  # the norm without overflow
-        norm = big * float(np.sqrt(((snap.forces[i] / big) ** 2).sum())) if big > 0.0 else 0.0
-        if norm > lim["force"]:
-            raise SnapshotError(
-                f"contacts[{i}].force", f"|f| = {norm:.4g} N", f"must be at most {lim['force']:g} N in magnitude"
-            )
-    fmax = snap.max_force
-    for i in range(n if fmax is not None else 0):
-        if not lim["min_max_force"] <= fmax[i] <= lim["force"]:
-            raise SnapshotError(
-                f"contacts[{i}].max_force",
-                float(fmax[i]),
-                f"must be from {lim['min_max_force']:g} to {lim['force']:g} N",
-            )
-    for i in range(n):
-        if snap.friction[i] > lim["friction"]:
-            raise SnapshotError(
-                f"contacts[{i}].friction", float(snap.friction[i]), f"must be at most {lim['friction']:g}"
-            )
-    k = snap.stiffness
-    lo, hi = lim["stiffness"]
-    for i in range(n):
-        if not (lo <= k[i].min() and k[i].max() <= hi):
-            raise SnapshotError(
-                f"contacts[{i}].stiffness", k[i].tolist(), f"both [k_t, k_n] must be from {lo:g} to {hi:g} N/m"
-            )
-    if n and k.max() > lim["stiffness_ratio"] * k.min():
-        i = _argmax_row(k)
-        raise SnapshotError(
-            f"contacts[{i}].stiffness",
-            k[i].tolist(),
-            f"may be at most {lim['stiffness_ratio']:g} times the softest contact stiffness ({k.min():.4g} N/m)",
-        )
-    Rq = snap.joint_stiffness
-    if Rq is not None and Rq.size:
-        J = snap.hand_jacobian
-        jtop = float(np.abs(J).max(initial=0.0))
-        unit = (_unit(float(k.max())) if n else 1.0) * _unit(jtop) ** 2
-        ratio = lim["joint_stiffness_ratio"]
-        d = np.diag(Rq)
-        if not (d.max() <= ratio * unit and d.min() * ratio >= unit):
-            raise SnapshotError(
-                "joint_stiffness",
-                Rq.tolist() if Rq.size <= 9 else f"a {Rq.shape[0]}x{Rq.shape[0]} matrix",
-                f"its diagonal must be within a factor {ratio:g} of k0 J0^2 = {unit:.4g} N·m/rad (k0 the largest "
-                "contact stiffness, J0 the largest hand_jacobian entry); give null for rigid joints",
-            )
-    w = snap.wrench
-    if w is not None:
-        if float(np.abs(w[:3]).max()) > lim["force"]:
-            raise SnapshotError("wrench", w.tolist(), f"forces must be at most {lim['force']:g} N")
-        if float(np.abs(w[3:]).max()) > lim["moment"]:
-            raise SnapshotError("wrench", w.tolist(), f"moments must be at most {lim['moment']:g} N·m")
-    s = snap.wrench_scale
-    lo, hi = lim["wrench_scale"]
-    if float(s.min()) < lo or float(s.max()) > hi:
-        raise SnapshotError("wrench_scale", s.tolist(), f"every component must be from {lo:g} to {hi:g} (N, N·m)")
-    raise AssertionError("nondimensionalise: statistics out of range but no field is")  # pragma: no cover
-
-
-def _argmax_row(a: np.ndarray) -> int:
-    return int(np.unravel_index(np.argmax(a), a.shape)[0])
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
