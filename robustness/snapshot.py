@@ -61,19 +61,6 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 """Largest snapshot file :func:`load_snapshot` reads [bytes] (64 MiB: a 14-contact grasp takes
 a few kB; the cap keeps a wrong path, a device or a runaway file from filling the memory)."""
 
-_ARRAY_FIELDS = (
-    "positions",
-    "normals",
-    "forces",
-    "friction",
-    "max_force",
-    "stiffness",
-    "reference_point",
-    "hand_jacobian",
-    "joint_stiffness",
-    "wrench",
-    "wrench_scale",
-)
 _CONTACT_FIELDS = {"position", "normal", "force", "friction", "max_force", "stiffness"}
 _TOP_FIELDS = {
     "contacts",
@@ -141,34 +128,27 @@ class GraspSnapshot:
             raise SnapshotError("contacts[*].position", _shape(positions), "shape must be (n, 3)")
         set_(self, "positions", positions)
         set_(self, "normals", _normals(self.normals, n))
-        set_(self, "forces", _vectors(self.forces, n, "force"))
+        set_(self, "forces", _shaped(self.forces, "force", (n, 3), per_contact=True))
         set_(self, "friction", _positive_per_contact(self.friction, n, "friction"))
         if self.max_force is not None:
             set_(self, "max_force", _positive_per_contact(self.max_force, n, "max_force"))
         if self.stiffness is None:
             set_(self, "stiffness", np.ones((n, 2)))
         else:
-            k = _array(self.stiffness, "stiffness", per_contact=True)
-            if k.shape != (n, 2):
-                raise SnapshotError("contacts[*].stiffness", _shape(k), f"shape must be ({n}, 2)")
+            k = _shaped(self.stiffness, "stiffness", (n, 2), per_contact=True)
             for i in np.flatnonzero((k <= 0.0).any(axis=1)):
                 raise SnapshotError(f"contacts[{i}].stiffness", k[i].tolist(), "both [k_t, k_n] must be > 0 N/m")
             set_(self, "stiffness", k)
         if self.reference_point is None:
             ref = positions.mean(axis=0) if n > 0 else np.zeros(3)
         else:
-            ref = _array(self.reference_point, "reference_point")
-            if ref.shape != (3,):
-                raise SnapshotError("reference_point", _shape(ref), "shape must be (3,)")
+            ref = _shaped(self.reference_point, "reference_point", (3,))
         set_(self, "reference_point", ref)
         set_(self, "hand_jacobian", _jacobian(self.hand_jacobian, n))
         q = self.hand_jacobian.shape[1]
         set_(self, "joint_stiffness", _joint_stiffness(self.joint_stiffness, q))
         if self.wrench is not None:
-            w = _array(self.wrench, "wrench")
-            if w.shape != (6,):
-                raise SnapshotError("wrench", _shape(w), "shape must be (6,): [fx, fy, fz, mx, my, mz]")
-            set_(self, "wrench", w)
+            set_(self, "wrench", _shaped(self.wrench, "wrench", (6,), ": [fx, fy, fz, mx, my, mz]"))
         if self.wrench_scale is None:
             set_(self, "wrench_scale", np.ones(6))
         else:
@@ -188,9 +168,8 @@ class GraspSnapshot:
             if isinstance(length, bool) or not isinstance(length, (int, float, np.number)) or not 0 < length < np.inf:
                 raise SnapshotError("characteristic_length", length, "must be a finite number > 0 m, or absent")
             set_(self, "characteristic_length", float(length))
-        for name in _ARRAY_FIELDS:  # immutable after validation
-            a = getattr(self, name)
-            if a is not None:
+        for a in vars(self).values():  # immutable after validation
+            if isinstance(a, np.ndarray):
                 a.flags.writeable = False
 
     @classmethod
@@ -372,11 +351,10 @@ _FILE_KINDS = (
 )
 
 
-def _kind(mode: int) -> str:
-    for test, name in _FILE_KINDS:
-        if test(mode):
-            return name
-    return "not a regular file"
+def _check_regular(st: os.stat_result, path: Path) -> None:
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((name for test, name in _FILE_KINDS if test(st.st_mode)), "not a regular file")
+        raise SnapshotError("(file)", str(path), f"must be a regular file (it is {kind})")
 
 
 def _read_bounded(path: Path) -> str:
@@ -387,8 +365,7 @@ def _read_bounded(path: Path) -> str:
     except (OSError, ValueError) as exn:
         reason = exn.strerror if isinstance(exn, OSError) else str(exn)
         raise SnapshotError("(file)", str(path), f"must be a readable file ({reason})") from exn
-    if not stat.S_ISREG(st.st_mode):
-        raise SnapshotError("(file)", str(path), f"must be a regular file (it is {_kind(st.st_mode)})")
+    _check_regular(st, path)
     if st.st_size > MAX_FILE_BYTES:
         raise SnapshotError("(file)", str(path), f"must be at most {cap} (it has {st.st_size} bytes)")
     try:
@@ -396,9 +373,7 @@ def _read_bounded(path: Path) -> str:
     except OSError as exn:
         raise SnapshotError("(file)", str(path), f"must be a readable file ({exn.strerror})") from exn
     try:
-        st = os.fstat(fd)  # the path may have been replaced between stat and open
-        if not stat.S_ISREG(st.st_mode):
-            raise SnapshotError("(file)", str(path), f"must be a regular file (it is {_kind(st.st_mode)})")
+        _check_regular(os.fstat(fd), path)  # the path may have been replaced between stat and open
         chunks, size = [], 0
         while size <= MAX_FILE_BYTES:
             chunk = os.read(fd, min(1 << 20, MAX_FILE_BYTES + 1 - size))
@@ -548,26 +523,28 @@ def _array(value: Any, name: str, per_contact: bool = False) -> np.ndarray:
     return a
 
 
-def _vectors(value: Any, n: int, name: str) -> np.ndarray:
-    a = _array(value, name, per_contact=True)
-    if a.shape != (n, 3):
-        raise SnapshotError(f"contacts[*].{name}", _shape(a), f"shape must be ({n}, 3)")
+def _shaped(value: Any, name: str, shape: tuple, what: str = "", per_contact: bool = False) -> np.ndarray:
+    """``value`` as a float array of shape ``shape`` (``what``: the components, for the message)."""
+    a = _array(value, name, per_contact)
+    if a.shape != shape:
+        raise SnapshotError(f"contacts[*].{name}" if per_contact else name, _shape(a), f"shape must be {shape}{what}")
     return a
 
 
 def _normals(value: Any, n: int) -> np.ndarray:
-    a = _vectors(value, n, "normal")
+    a = _shaped(value, "normal", (n, 3), per_contact=True)
     # Divide by the largest component first: the squares of a normal given as 1e155 * u
     # would overflow (and of 1e-170 * u underflow) before the square root.
-    big = np.abs(a).max(axis=1) if n > 0 else np.zeros(0)
-    for i in np.flatnonzero(~(big > 0.0)):
+    big = np.abs(a).max(axis=1, initial=0.0)
+    u = a / np.maximum(big, _TINY)[:, None]  # a zero normal stays zero
+    length = np.sqrt((u * u).sum(axis=1))
+    for i in np.flatnonzero(length * big < NORMAL_MIN_NORM):
         raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
-    u = a / big[:, None]
-    norms = np.sqrt((u * u).sum(axis=1)) * big
-    for i in np.flatnonzero(norms < NORMAL_MIN_NORM):
-        raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
-    u /= np.sqrt((u * u).sum(axis=1))[:, None]
+    u /= length[:, None]
     return u
+
+
+_TINY = float(np.finfo(float).tiny)
 
 
 def _positive_per_contact(value: Any, n: int, name: str) -> np.ndarray:
@@ -598,21 +575,12 @@ def _joint_stiffness(value: Any, q: int) -> np.ndarray | None:
         return a.reshape(0, 0)
     if a.shape != (q, q):
         raise SnapshotError("joint_stiffness", _shape(a), f"must be a {q}x{q} matrix (q = hand_jacobian columns)")
-    if q == 0:
-        return a
-    if q == 1:  # one joint: a positive number (the usual case, checked without LAPACK)
-        if not a[0, 0] > 0.0:
-            raise SnapshotError(
-                "joint_stiffness", a.tolist(), f"must be positive definite (smallest eigenvalue {a[0, 0]:.3g})"
-            )
-        return a
-    scale = max(np.abs(a).max(), np.finfo(float).tiny)
-    if np.abs(a - a.T).max() > SYMMETRY_RTOL * scale:
+    if q > 1 and np.abs(a - a.T).max() > SYMMETRY_RTOL * max(np.abs(a).max(), _TINY):
         raise SnapshotError("joint_stiffness", a.tolist(), "must be symmetric")
-    eig = np.linalg.eigvalsh(a)
-    if eig[0] <= 0.0:
+    smallest = a[0, 0] if q == 1 else np.linalg.eigvalsh(a)[0]  # one joint (the usual case): no LAPACK
+    if not smallest > 0.0:
         raise SnapshotError(
-            "joint_stiffness", a.tolist(), f"must be positive definite (smallest eigenvalue {eig[0]:.3g})"
+            "joint_stiffness", a.tolist(), f"must be positive definite (smallest eigenvalue {smallest:.3g})"
         )
     return a
 
