@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,10 +25,13 @@ class Binding:
         return f"contact {self.contact} {self.constraint} ({self.distance:.4g} N)"
 
 
-def _arr(a: np.ndarray | None) -> Any:
-    if a is None:
-        return None
-    return np.where(np.isnan(a), None, a).tolist() if a.dtype.kind == "f" else a.tolist()
+def _plain(value: Any) -> Any:
+    """A result field as JSON: arrays as lists with NaN as null, a Binding as a dict, tuples as lists."""
+    if isinstance(value, np.ndarray):
+        return np.where(np.isnan(value), None, value).tolist() if value.dtype.kind == "f" else value.tolist()
+    if isinstance(value, Binding):
+        return vars(value).copy()
+    return list(value) if isinstance(value, tuple) else value
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,17 +61,8 @@ class CRResult:
     name = "CR"
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-ready dictionary."""
-        return {
-            "value": self.value,
-            "immobilised": self.immobilised,
-            "reason": self.reason,
-            "sigma_max": self.sigma_max,
-            "d_min": self.d_min,
-            "binding": None if self.binding is None else vars(self.binding).copy(),
-            "distances": _arr(self.distances),
-            "forces": _arr(self.forces),
-        }
+        """Plain JSON-ready dictionary of every attribute (also those of PCR and PGR)."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
     def __str__(self) -> str:
         if self.value is None:
@@ -96,13 +91,6 @@ class PCRResult(CRResult):
 
     name = "PCR"
 
-    def to_dict(self) -> dict[str, Any]:
-        out = super().to_dict()
-        out.update(
-            y_star=_arr(self.y_star), forces_star_world=_arr(self.forces_star_world), internal_dim=self.internal_dim
-        )
-        return out
-
 
 @dataclass(frozen=True, eq=False)
 class PGRResult(PCRResult):
@@ -127,18 +115,6 @@ class PGRResult(PCRResult):
     states_factored: int = 0
 
     name = "PGR"
-
-    def to_dict(self) -> dict[str, Any]:
-        out = super().to_dict()
-        out.update(
-            states=list(self.states),
-            states_total=self.states_total,
-            states_checked=self.states_checked,
-            states_feasible=self.states_feasible,
-            states_solved=self.states_solved,
-            states_factored=self.states_factored,
-        )
-        return out
 
 
 @dataclass(frozen=True, eq=False)
