@@ -157,32 +157,27 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         _raise_limit(snap, v)
     L, F, k0, J0 = v[5:9]
     recentre = v[9] > 0.0
-    lim = LIMITS
-    if not recentre and L == 1.0 and F == 1.0 and k0 == 1.0 and J0 == 1.0 and Rq is None:
-        if v[10] > lim["wrench_condition"]:
-            _raise_condition("wrench_scale", snap.wrench_scale.tolist(), v[10], F, L)
-        return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, snap.wrench_scale)
-    c = stats[2:5]
     o = snap.reference_point
     s = snap.wrench_scale
+    if not recentre and v[10] > LIMITS["wrench_condition"]:  # v[10]: computed by _stats for this case
+        _raise_condition("wrench_scale", s.tolist(), v[10], F, L)
+    if not recentre and L == F == k0 == J0 == 1.0 and Rq is None:
+        return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, s)
+    c = stats[2:5]
+    D = np.array([F, F, F, F * L, F * L, F * L])  # the force and moment units
     if recentre:
-        # H^-1 = D^-1 T^-1 diag(s): the user's scaled wrench -> the non-dimensional wrench about c.
-        arm = (c - o) / L  # moment about c = moment about o - (c - o) x f
-        Hinv = np.zeros((6, 6))
-        Hinv[:3, :3] = np.diag(s[:3]) / F
-        Hinv[3:, :3] = -_skew(arm) @ np.diag(s[:3]) / F
-        Hinv[3:, 3:] = np.diag(s[3:]) / (F * L)
+        # H^-1 = D^-1 T^-1 diag(s): the user's scaled wrench -> the non-dimensional wrench about c
+        # (moment about c = moment about o - (c - o) x f; the units are powers of two: exact).
+        Hinv = np.diag(s / D)
+        Hinv[3:, :3] = -_skew((c - o) / L) @ Hinv[:3, :3]
         basis, scale, _ = np.linalg.svd(Hinv)
         scale = _frozen(np.ascontiguousarray(scale))
-        field = "reference_point"
         cond = float(scale[0] / scale[-1])  # singular values, descending
+        if cond > LIMITS["wrench_condition"]:
+            _raise_condition("reference_point", o.tolist(), cond, F, L)
     else:
         basis = None
-        scale = s if F == 1.0 and L == 1.0 else _frozen(s / np.array([F, F, F, F * L, F * L, F * L]))
-        field = "wrench_scale"
-        cond = v[10]  # computed by _stats for this case
-    if cond > lim["wrench_condition"]:
-        _raise_condition(field, o.tolist() if recentre else s.tolist(), cond, F, L)
+        scale = s if F == 1.0 and L == 1.0 else _frozen(s / D)
     Rq = None if Rq is None else Rq / (k0 * J0 * J0)  # always a new, writeable array (see below)
     # The arrays the compiled kernels take are read-only, as the snapshot's own (one compiled
     # specialisation); R_q goes to the kernels of several joints as a writeable array (as the
@@ -193,7 +188,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         positions, reference = snap.positions, o
     wrench = w
     if w is not None and (recentre or F != 1.0 or L != 1.0):
-        wrench = w / np.array([F, F, F, F * L, F * L, F * L])
+        wrench = w / D
         if recentre:  # moment about c = moment about o - (c - o) x force
             wrench[3:] -= np.cross(c - o, w[:3]) / (F * L)
         _frozen(wrench)
