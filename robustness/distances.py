@@ -136,37 +136,25 @@ def constraint_rows(
 def _constraint_rows(mu_bytes: bytes, fmax_bytes: bytes | None, friction_model: str, pyramid_sides: int):
     mu = np.frombuffer(mu_bytes, dtype=float)
     max_force = None if fmax_bytes is None else np.frombuffer(fmax_bytes, dtype=float)
-    n = mu.shape[0]
-    contact, kind, a, b, c, norm = [], [], [], [], [], []
-
-    def add(i, k, ai, bi, ci, ni):
-        contact.append(i)
-        kind.append(k)
-        a.append(ai)
-        b.append(bi)
-        c.append(ci)
-        norm.append(ni)
-
+    rows = []  # (contact, kind, a, b, c, norm)
     if friction_model == "pyramidal":
         tangents, mu_scale = _pyramid_faces(pyramid_sides)
         if max_force is not None:
             directions, inscribed = _ball_facets(pyramid_sides)
-    for i in range(n):
-        add(i, 0, (0.0, 0.0, 1.0), 0.0, 0.0, NORM_NONE)
+    for i in range(mu.shape[0]):
+        rows.append((i, 0, (0.0, 0.0, 1.0), 0.0, 0.0, NORM_NONE))
         if friction_model == "elliptic":
             s = 1.0 / math.sqrt(1.0 + mu[i] ** 2)
-            add(i, 1, (0.0, 0.0, mu[i] * s), 0.0, s, NORM_TANGENT)
+            rows.append((i, 1, (0.0, 0.0, mu[i] * s), 0.0, s, NORM_TANGENT))
             if max_force is not None:
-                add(i, 2, (0.0, 0.0, 0.0), float(max_force[i]), 1.0, NORM_FULL)
+                rows.append((i, 2, (0.0, 0.0, 0.0), float(max_force[i]), 1.0, NORM_FULL))
         else:
             m_eff = mu[i] * mu_scale
             s = 1.0 / math.sqrt(1.0 + m_eff**2)
-            for u in tangents:
-                add(i, 1, (-u[0] * s, -u[1] * s, m_eff * s), 0.0, 0.0, NORM_NONE)
+            rows += [(i, 1, (-u[0] * s, -u[1] * s, m_eff * s), 0.0, 0.0, NORM_NONE) for u in tangents]
             if max_force is not None:
-                for u in directions:
-                    add(i, 2, -u, float(max_force[i]) * inscribed, 0.0, NORM_NONE)
-    return ConstraintRows(contact, kind, a, b, c, norm)
+                rows += [(i, 2, -u, float(max_force[i]) * inscribed, 0.0, NORM_NONE) for u in directions]
+    return ConstraintRows(*(zip(*rows, strict=True) if rows else [()] * 6))
 
 
 @functools.lru_cache(maxsize=32)
