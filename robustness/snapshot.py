@@ -4,15 +4,7 @@ A :class:`GraspSnapshot` is built from numpy arrays (the simulator does this eve
 the JSON file format (users' own grasps). It is validated on construction: a bad value raises
 :class:`~robustness.errors.SnapshotError` naming the field in the file format
 (``contacts[2].friction``), the value and what is allowed. Its arrays are read-only afterwards.
-
-Conventions (SI units, world frame):
-
-* ``normals`` point *into* the object; ``forces`` are the forces the hand applies *on* the object.
-* ``hand_jacobian`` rows ``3i..3i+2`` are the world velocity [m/s] of the hand's material point at
-  contact ``i`` per unit joint velocity [rad/s]; ``q`` columns, possibly zero.
-* ``joint_stiffness`` is the servo stiffness ``R_q`` [N·m/rad], ``None`` for rigid joints.
-* ``wrench`` is the external wrench on the object about ``reference_point`` (forces [N] first,
-  then moments [N·m]); ``None`` means "estimate it from the contact forces", ``w = -G t``.
+SI units and the world frame throughout (see :class:`GraspSnapshot`).
 """
 
 from __future__ import annotations
@@ -28,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import _REPR, SnapshotError
+from .errors import SnapshotError, _short
 
 __all__ = [
     "GraspSnapshot",
@@ -88,10 +80,13 @@ class GraspSnapshot:
             Shape (n,) [N].
         stiffness: Contact stiffness ``(k_t, k_n)`` per contact, both > 0. Shape (n, 2) [N/m].
         reference_point: Point ``o`` about which moments are taken. Shape (3,) [m].
-        hand_jacobian: World-frame hand Jacobian. Shape (3n, q) [m/rad].
+        hand_jacobian: World-frame hand Jacobian: rows ``3i..3i+2`` are the velocity [m/s] of
+            the hand's material point at contact ``i`` per unit joint velocity [rad/s]; ``q``
+            columns, possibly zero. Shape (3n, q) [m/rad].
         joint_stiffness: Servo stiffness ``R_q``, symmetric positive definite, or ``None`` for
             rigid joints. Shape (q, q) [N·m/rad].
-        wrench: External wrench on the object, or ``None`` for ``-G t``. Shape (6,) [N, N·m].
+        wrench: External wrench on the object about ``reference_point``, forces first, or
+            ``None`` to estimate it from the contact forces, ``-G t``. Shape (6,) [N, N·m].
         wrench_scale: Nominal disturbance magnitudes ``s``; disturbances are measured as
             ``diag(s)^-1 dw``. Shape (6,) [N, N·m].
         friction_model: ``"elliptic"`` or ``"pyramidal"``.
@@ -207,10 +202,7 @@ class GraspSnapshot:
         """
         if not isinstance(data, dict):
             raise SnapshotError("(top level)", type(data).__name__, "must be a JSON object")
-        _no_duplicates(data, "")
-        unknown = sorted(set(data) - _TOP_FIELDS)
-        if unknown:
-            raise SnapshotError(unknown[0], data[unknown[0]], f"unknown field; allowed: {sorted(_TOP_FIELDS)}")
+        _check_keys(data, _TOP_FIELDS, "")
         contacts = data.get("contacts")
         if not isinstance(contacts, list):
             raise SnapshotError("contacts", _describe(contacts), "must be a list of contact objects")
@@ -218,12 +210,7 @@ class GraspSnapshot:
         for i, c in enumerate(contacts):
             if not isinstance(c, dict):
                 raise SnapshotError(f"contacts[{i}]", _describe(c), "must be an object")
-            _no_duplicates(c, f"contacts[{i}].")
-            unknown = sorted(set(c) - _CONTACT_FIELDS)
-            if unknown:
-                raise SnapshotError(
-                    f"contacts[{i}].{unknown[0]}", c[unknown[0]], f"unknown field; allowed: {sorted(_CONTACT_FIELDS)}"
-                )
+            _check_keys(c, _CONTACT_FIELDS, f"contacts[{i}].")
             for key in ("position", "normal", "force", "friction"):
                 if key not in c:
                     raise SnapshotError(f"contacts[{i}].{key}", None, "required field is missing")
@@ -240,8 +227,6 @@ class GraspSnapshot:
         if any(have_fmax) and not all(have_fmax):
             i = have_fmax.index(False)
             raise SnapshotError(f"contacts[{i}].max_force", None, "give max_force for every contact or for none")
-        jac = data.get("hand_jacobian")
-        jac = np.zeros((3 * n, 0)) if jac is None or (isinstance(jac, list) and len(jac) == 0) else jac
         model = data.get("friction_model", "elliptic")
         if not isinstance(model, str):
             raise SnapshotError("friction_model", _describe(model), f"must be one of {FRICTION_MODELS}")
@@ -258,7 +243,7 @@ class GraspSnapshot:
             max_force=np.asarray(cols["max_force"], dtype=float).reshape(n) if n and all(have_fmax) else None,
             stiffness=np.reshape(np.asarray(cols["stiffness"], dtype=float), (n, 2)),
             reference_point=_json_array(data.get("reference_point"), "reference_point"),
-            hand_jacobian=_json_array(jac, "hand_jacobian"),
+            hand_jacobian=_json_array(data.get("hand_jacobian"), "hand_jacobian"),  # absent or []: no joint
             joint_stiffness=_json_array(data.get("joint_stiffness"), "joint_stiffness"),
             wrench=_json_array(data.get("wrench"), "wrench"),
             wrench_scale=_json_array(data.get("wrench_scale"), "wrench_scale"),
@@ -447,11 +432,15 @@ def _parse_constant(text: str) -> _Unrepresentable:
 _FLOAT_MAX = float(np.finfo(float).max)
 
 
-def _no_duplicates(obj: dict, prefix: str) -> None:
+def _check_keys(obj: dict, allowed: set, prefix: str) -> None:
+    """No key of a JSON object (at path ``prefix``) given twice (see :class:`_JsonObject`) or unknown."""
     for key, first, second in getattr(obj, "duplicates", ()):
         raise SnapshotError(
             f"{prefix}{key}", f"{_describe(first)} and then {_describe(second)}", "each key may appear only once"
         )
+    unknown = sorted(set(obj) - allowed)
+    if unknown:
+        raise SnapshotError(f"{prefix}{unknown[0]}", obj[unknown[0]], f"unknown field; allowed: {sorted(allowed)}")
 
 
 def _describe(value: Any) -> str:
@@ -464,12 +453,7 @@ def _describe(value: Any) -> str:
         return "null"
     if isinstance(value, dict):
         return "an object"
-    return repr(value) if not isinstance(value, list) else f"a list {_short_list(value)}"
-
-
-def _short_list(value: list) -> str:
-    text = _REPR.repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    return repr(value) if not isinstance(value, list) else f"a list {_short(value, 60)}"
 
 
 _MAX_DEPTH = 3
@@ -557,10 +541,8 @@ def _positive_per_contact(value: Any, n: int, name: str) -> np.ndarray:
 
 
 def _jacobian(value: Any, n: int) -> np.ndarray:
-    if value is None:
-        return np.zeros((3 * n, 0))
-    a = _array(value, "hand_jacobian")
-    if a.ndim == 1 and a.size == 0:
+    a = np.zeros((3 * n, 0)) if value is None else _array(value, "hand_jacobian")
+    if a.ndim == 1 and a.size == 0:  # []: no joint
         a = a.reshape(3 * n, 0)
     if a.ndim != 2 or a.shape[0] != 3 * n:
         raise SnapshotError("hand_jacobian", _shape(a), f"must have 3n = {3 * n} rows of q numbers each")
@@ -595,6 +577,4 @@ def _contact_value(value: Any, name: str, size: int) -> Any:
 
 
 def _json_array(value: Any, name: str) -> Any:
-    if value is None:
-        return None
-    return _array(_strict_numbers(value, name), name)
+    return None if value is None else _array(_strict_numbers(value, name), name)
