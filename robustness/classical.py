@@ -12,11 +12,7 @@ Pure numerics (numpy, scipy): the convex hull is qhull through :mod:`scipy.spati
   sum to at most 1 N. ε = 0 when the origin is not strictly inside the hull (the grasp is not
   in force closure), including when the hull is flat (the primitive wrenches do not span R^6).
 * **σ_min(G), isotropy σ_min/σ_max of G**, with G's moment rows divided by the same ``L``, so
-  that the two are independent of the unit of length.
-
-Default characteristic length: the largest distance of a contact from the reference point
-(:func:`default_characteristic_length`); a grasp snapshot may give its own
-(``characteristic_length``).
+  that the two are independent of the unit of length (``L``: :func:`classical_metrics`).
 """
 
 from __future__ import annotations
@@ -161,14 +157,9 @@ def scaled_grasp_matrix(
     positions: np.ndarray, normals: np.ndarray, reference_point: np.ndarray, length: float
 ) -> np.ndarray:
     """The grasp matrix with its moment rows divided by ``length``. Shape (6, 3n) [-]."""
-    G = grasp_matrix(
-        np.asarray(positions, dtype=float),
-        contact_frames(np.asarray(normals, dtype=float)),
-        np.asarray(reference_point, dtype=float),
-    )
-    G = G.copy()
-    G[3:] /= float(length)
-    return G
+    frames = contact_frames(np.asarray(normals, dtype=float))
+    G = grasp_matrix(np.asarray(positions, dtype=float), frames, np.asarray(reference_point, dtype=float))
+    return np.vstack([G[:3], G[3:] / float(length)])
 
 
 def classical_metrics(snapshot: GraspSnapshot, *, sides: int | None = None) -> ClassicalMetrics:

@@ -64,23 +64,19 @@ def constraint_distances(
     codes = state_codes(states, n)
     mu = np.asarray(friction, dtype=float)
     d = np.full((n, 3), np.nan)
+    d[:, 0] = p[:, 2]
     pt = p[:, :2]
     if friction_model == "elliptic":
-        df = (mu * p[:, 2] - np.linalg.norm(pt, axis=1)) / np.sqrt(1.0 + mu**2)
-        dmax = None if max_force is None else max_force - np.linalg.norm(p, axis=1)
+        d[:, 1] = (mu * p[:, 2] - np.linalg.norm(pt, axis=1)) / np.sqrt(1.0 + mu**2)
+        if max_force is not None:
+            d[:, 2] = max_force - np.linalg.norm(p, axis=1)
     else:
         tangents, mu_scale = _pyramid_faces(pyramid_sides)
         mu_eff = mu * mu_scale
-        df = (mu_eff * p[:, 2] - (pt @ tangents.T).max(axis=1)) / np.sqrt(1.0 + mu_eff**2)
-        if max_force is None:
-            dmax = None
-        else:
+        d[:, 1] = (mu_eff * p[:, 2] - (pt @ tangents.T).max(axis=1)) / np.sqrt(1.0 + mu_eff**2)
+        if max_force is not None:
             directions, inscribed = _ball_facets(pyramid_sides)
-            dmax = max_force * inscribed - (p @ directions.T).max(axis=1)
-    d[:, 0] = p[:, 2]
-    d[:, 1] = df
-    if dmax is not None:
-        d[:, 2] = dmax
+            d[:, 2] = max_force * inscribed - (p @ directions.T).max(axis=1)
     d[codes == SLIP, 1] = np.nan
     d[codes == DETACH] = np.nan
     return d
@@ -101,11 +97,10 @@ class ConstraintRows:
         self.b = np.asarray(b, dtype=float)
         self.c = np.asarray(c, dtype=float)
         self.norm = np.asarray(norm, dtype=np.int8)
-        self.normal_only = bool(np.all(self.a[:, :2] == 0.0))  # linear parts only see p_z
-        for arr in (self.contact, self.kind, self.a, self.b, self.c, self.norm):
-            arr.setflags(write=False)  # instances are shared through the cache
         self.kernel = (self.contact, self.kind, self.a, self.b, self.c, self.norm)
         """The rows as the compiled kernels take them (in the order of :class:`robustness.kernels.Rows`)."""
+        for arr in self.kernel:
+            arr.setflags(write=False)  # instances are shared through the cache
 
     def __len__(self) -> int:
         return self.b.shape[0]

@@ -31,14 +31,12 @@ value decomposition ``H^-1 = V diag(sv) U^T``, the engine's grasp matrix is ``V^
 of the well-conditioned ``G_c``) and its wrench scale ``sv``. Then ``G_K^R`` of the engine is
 ``G_c,K^R V`` and ``sigma_max(G_c,K^R V diag(sv)) = sigma_max(G_o,K^R diag(s))`` exactly (``U`` is
 orthogonal), ``t0 = -G_K^R w`` and ``F_a`` are unchanged, and the rank tests see ``G_c``.
-
-Inputs outside the documented range (:data:`LIMITS`, the README's "Input limits") are rejected
-with a :class:`~robustness.errors.SnapshotError` naming the field.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -71,6 +69,7 @@ LIMITS = {
 """The documented input range (see the README's "Input limits" and :func:`nondimensionalise`)."""
 
 
+@dataclass(slots=True, eq=False)
 class Scaling:
     """A snapshot in the engine's non-dimensional units, and the way back.
 
@@ -88,16 +87,13 @@ class Scaling:
         wrench_scale: The engine's wrench scale (6,) [-].
     """
 
-    __slots__ = ("snapshot", "length", "force", "stiffness", "jacobian", "basis", "wrench_scale")
-
-    def __init__(self, snapshot, length, force, stiffness, jacobian, basis, wrench_scale) -> None:
-        self.snapshot = snapshot
-        self.length = length
-        self.force = force
-        self.stiffness = stiffness
-        self.jacobian = jacobian
-        self.basis = basis
-        self.wrench_scale = wrench_scale
+    snapshot: GraspSnapshot
+    length: float
+    force: float
+    stiffness: float
+    jacobian: float
+    basis: np.ndarray | None
+    wrench_scale: np.ndarray
 
     def engine_wrench_space(self, G: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``G`` (6, 3n) and ``w`` (6,) of the non-dimensional snapshot in the engine's wrench
@@ -212,9 +208,8 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
 
 
 UNIT_WINDOW = 64.0
-"""A magnitude within this factor of 1 (in SI) keeps the unit 1: the tolerances are then
-relative within that factor, and the common grasps (centimetres, newtons) run on their own
-numbers, with no array to divide. Beyond it the unit is the magnitude's nearest power of two [-]."""
+"""A magnitude within this factor of 1 (in SI) keeps the unit 1 (see the module docstring);
+beyond it the unit is the magnitude's nearest power of two [-]."""
 
 _LIM = LIMITS
 _INF = math.inf
@@ -295,13 +290,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
-_EMPTY = np.zeros(0)
-_EMPTY2 = np.zeros((0, 0))
-_EMPTY.flags.writeable = _EMPTY2.flags.writeable = False
-_ONES6 = np.ones(6)
-_ONES6.flags.writeable = False
+_ZERO3, _EMPTY, _EMPTY2, _ONES6 = (_frozen(a) for a in (np.zeros(3), np.zeros(0), np.zeros((0, 0)), np.ones(6)))
 
 _jit = njit(cache=True, nogil=True)
 
