@@ -36,7 +36,6 @@ orthogonal), ``t0 = -G_K^R w`` and ``F_a`` are unchanged, and the rank tests see
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -69,7 +68,6 @@ LIMITS = {
 """The documented input range (see the README's "Input limits" and :func:`nondimensionalise`)."""
 
 
-@dataclass(slots=True, eq=False)
 class Scaling:
     """A snapshot in the engine's non-dimensional units, and the way back.
 
@@ -87,13 +85,16 @@ class Scaling:
         wrench_scale: The engine's wrench scale (6,) [-].
     """
 
-    snapshot: GraspSnapshot
-    length: float
-    force: float
-    stiffness: float
-    jacobian: float
-    basis: np.ndarray | None
-    wrench_scale: np.ndarray
+    __slots__ = ("snapshot", "length", "force", "stiffness", "jacobian", "basis", "wrench_scale")
+
+    def __init__(self, snapshot, length, force, stiffness, jacobian, basis, wrench_scale) -> None:
+        self.snapshot = snapshot
+        self.length = length
+        self.force = force
+        self.stiffness = stiffness
+        self.jacobian = jacobian
+        self.basis = basis
+        self.wrench_scale = wrench_scale
 
     def engine_wrench_space(self, G: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``G`` (6, 3n) and ``w`` (6,) of the non-dimensional snapshot in the engine's wrench
@@ -145,22 +146,22 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
             _EMPTY if w is None else w,
             snap.wrench_scale,
         ),
-        _LO,
-        _HI,
+        _RANGES,
     )
     v = stats.tolist()
     if v[0] >= 0.0:
         _raise_limit(snap, v)
     L, F, k0, J0 = v[5:9]
     recentre = v[9] > 0.0
+    if not recentre and v[10] > LIMITS["wrench_condition"]:  # v[10]: computed by _stats for this case
+        _raise_condition("wrench_scale", snap.wrench_scale.tolist(), v[10], F, L)
+    if not recentre and L == 1.0 and F == 1.0 and k0 == 1.0 and J0 == 1.0 and Rq is None:
+        return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, snap.wrench_scale)
     o = snap.reference_point
     s = snap.wrench_scale
-    if not recentre and v[10] > LIMITS["wrench_condition"]:  # v[10]: computed by _stats for this case
-        _raise_condition("wrench_scale", s.tolist(), v[10], F, L)
-    if not recentre and L == F == k0 == J0 == 1.0 and Rq is None:
-        return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, s)
     c = stats[2:5]
-    D = np.array([F, F, F, F * L, F * L, F * L])  # the force and moment units
+    units_change = recentre or F != 1.0 or L != 1.0
+    D = np.array([F, F, F, F * L, F * L, F * L]) if units_change else None  # the force and moment units
     if recentre:
         # H^-1 = D^-1 T^-1 diag(s): the user's scaled wrench -> the non-dimensional wrench about c
         # (moment about c = moment about o - (c - o) x f; the units are powers of two: exact).
@@ -173,7 +174,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
             _raise_condition("reference_point", o.tolist(), cond, F, L)
     else:
         basis = None
-        scale = s if F == 1.0 and L == 1.0 else _frozen(s / D)
+        scale = _frozen(s / D) if units_change else s
     Rq = None if Rq is None else Rq / (k0 * J0 * J0)  # always a new, writeable array (see below)
     # The arrays the compiled kernels take are read-only, as the snapshot's own (one compiled
     # specialisation); R_q goes to the kernels of several joints as a writeable array (as the
@@ -183,7 +184,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
     else:
         positions, reference = snap.positions, o
     wrench = w
-    if w is not None and (recentre or F != 1.0 or L != 1.0):
+    if w is not None and units_change:
         wrench = w / D
         if recentre:  # moment about c = moment about o - (c - o) x force
             wrench[3:] -= np.cross(c - o, w[:3]) / (F * L)
@@ -250,8 +251,7 @@ _CHECKS = (  # (lowest, highest, field, allowed), in the order checked, on the s
     (_LIM["wrench_scale"][0], _INF, "wrench_scale", _S_RANGE),
 )
 """The one statement of :data:`LIMITS` the engine checks (compiled, by :func:`_stats`)."""
-_LO = np.array([check[0] for check in _CHECKS])
-_HI = np.array([check[1] for check in _CHECKS])
+_RANGES = np.array([check[:2] for check in _CHECKS])  # as _stats takes them
 _SHOWN = {  # the value a check on the grasp's geometry shows; the others show the field's value
     2: "a grasp of size {x:.4g} m (largest distance of a contact from the contacts' centroid)",
     3: "coordinates up to {coord:.4g} m for a grasp of size {size:.4g} m",
@@ -296,22 +296,28 @@ _jit = njit(cache=True, nogil=True)
 
 
 @_jit
-def _stats(arrays, lo, hi):
-    """The statistics the limits :data:`_CHECKS` (``lo``, ``hi``) are stated on, in one pass, and
+def _stats(arrays, ranges):
+    """The statistics the limits :data:`_CHECKS` (``ranges``) are stated on, in one pass, and
     the units. ``arrays``: the snapshot's positions, reference point, forces, force limits,
     friction, stiffness, hand Jacobian, joint stiffness, wrench and wrench scale (empty where not
-    given). Returns, shape (11 + len(lo),): the index of the first check that fails (-1: none)
+    given). Returns, shape (11 + len(ranges),): the index of the first check that fails (-1: none)
     and the contact it names (-1: none), the centroid (3,), ``L, F, k0, J0``, whether to recentre
     (1.0) or not, the condition number of ``diag(s) / D`` (the weighting without recentring),
     then the statistics (NaN where a check does not apply)."""
     p, o, f, fmax, mu, k, J, Rq, w, s = arrays
     n = p.shape[0]
-    x = np.full(lo.shape[0], np.nan)
-    at = np.full(lo.shape[0], -1)  # the contact of a per-contact statistic
-    c = np.zeros(3)
+    out = np.full(11 + ranges.shape[0], np.nan)
+    x = out[11:]
+    at = np.full(ranges.shape[0], -1)  # the contact of a per-contact statistic
+    c = out[2:5]
+    c[:] = 0.0
     for i in range(n):
-        c += p[i]
-    c = c / n if n else o.copy()
+        for j in range(3):
+            c[j] += p[i, j]
+    if n:
+        c /= n
+    else:
+        c[:] = o
     size = 0.0
     for i in range(n):
         _most(x, at, 0, i, max(abs(p[i, 0]), abs(p[i, 1]), abs(p[i, 2])))
@@ -343,13 +349,11 @@ def _stats(arrays, lo, hi):
     if w.shape[0]:
         x[14], x[15] = max(abs(w[0]), abs(w[1]), abs(w[2])), max(abs(w[3]), abs(w[4]), abs(w[5]))
     x[16], x[17] = s.max(), s.min()
-    out = np.empty(11 + x.shape[0])
     out[0] = out[1] = -1.0
     for j in range(x.shape[0]):
-        if x[j] < lo[j] or x[j] > hi[j]:  # NaN passes
+        if x[j] < ranges[j, 0] or x[j] > ranges[j, 1]:  # NaN passes
             out[0], out[1] = j, at[j]
             break
-    out[2:5] = c
     L = _unit(size)
     F = _unit(x[6] if fmax.shape[0] else x[5])  # NaN (no contact): 1
     out[5], out[6], out[7], out[8] = L, F, k0, J0
@@ -359,7 +363,6 @@ def _stats(arrays, lo, hi):
         v = s[i] / (F if i < 3 else F * L)
         smax, smin = max(smax, v), min(smin, v)
     out[10] = smax / smin
-    out[11:] = x
     return out
 
 
