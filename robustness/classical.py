@@ -1,7 +1,5 @@
 """Classical grasp quality metrics beside the paper's: Ferrari–Canny ε (L1), σ_min(G), isotropy.
 
-Pure numerics (numpy, scipy): the convex hull is qhull through :mod:`scipy.spatial`.
-
 * **Ferrari–Canny ε, L1 version.** Each contact's friction cone is replaced by its inscribed
   ``k``-sided pyramid; the pyramid's edges with unit normal force, ``f_ij = n_i + μ_i (cos θ_j
   x_i + sin θ_j y_i)`` (θ_j = 2πj/k, ``x_i, y_i`` the contact frame's tangents), give the

@@ -1,8 +1,5 @@
-"""The one root error of the robustness engine and its specific subclasses.
-
-Every error keeps its data as attributes (``field``, ``value``, ``allowed``) as well as in its
-message, so a caller can react to it without parsing text.
-"""
+"""The one root error of the robustness engine and its specific subclasses, which keep their
+data as attributes as well as in their message (a caller need not parse text)."""
 
 from __future__ import annotations
 
