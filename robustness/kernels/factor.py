@@ -292,13 +292,9 @@ def factor(code, level, g, f):
 
     Into the :class:`Factor` f: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
     factor (L), ``G K_s J`` (GKJ, by columns), ``P = G K_s J N^-1`` (zero with rigid joints),
-    ``x1 = M^-1 w``, ``X = M^-1 G K_s J`` (q x 6), ``P^T x1`` and ``P^T X``, so that for every
-    direction a (``g_a`` the column of G, ``J_a`` the row of J)
-
-    * ``t0[a] = -wts[a] (g_a . x1 - J_a . P^T x1)``,
-    * column j of the ``F_a`` generator: ``wts[a] (J_aj - g_a . X_j + J_a . (P^T X)_j)``.
-
-    ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
+    ``x1 = M^-1 w``, ``X = M^-1 G K_s J`` (q x 6), ``P^T x1`` and ``P^T X``: what ``t0`` and the
+    generators of ``F_a`` need (:func:`generators`). ``K = K_s - K_s J N^-1 J^T K_s`` with
+    ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
     The sums of the contacts' tables are kept per contact in ``f.partial``: only those from
     contact ``level`` on are recomputed (the earlier contacts' states are those of the previous
     call; ``level = 0`` computes all).
@@ -364,16 +360,19 @@ def factor(code, level, g, f):
     for j in range(q):
         cho_solve(L, GKJ[j], X[j])
     for m in range(q):
-        s = 0.0
-        for r in range(6):
-            s += P[r, m] * x1[r]
-        px1[m] = s
+        px1[m] = _ptx(P, m, x1)
         for j in range(q):
-            s = 0.0
-            for r in range(6):
-                s += P[r, m] * X[j, r]
-            PX[m, j] = s
+            PX[m, j] = _ptx(P, m, X[j])
     return True
+
+
+@inline
+def _ptx(P, m, x):
+    """Component m of ``P^T x`` (P (6, q), x (6,))."""
+    s = 0.0
+    for r in range(6):
+        s += P[r, m] * x[r]
+    return s
 
 
 @inline
@@ -382,10 +381,7 @@ def generators(code, d, t0, F, normals):
     q, and for detached contacts), from the state's :class:`Directions` d: for direction a of
     stiffness ``w_a`` (``g_a`` the column of G, a row of ``Gt``; ``J_a`` the row of J)
     ``t0[a] = -w_a (g_a . x1 - J_a . P^T x1)`` and ``F[a, j] = w_a (J_aj - g_a . X_j + J_a . (P^T X)_j)``.
-    ``normals``: only the normal directions (3i + 2), which the certificates read.
-
-    One loop for every direction: a helper called per direction would cost more than its
-    arithmetic (each array it takes is reference-counted per call)."""
+    ``normals``: only the normal directions (3i + 2), which the certificates read."""
     q = d.J.shape[1]
     for a in range(2 if normals else 0, 3 * code.shape[0], 3 if normals else 1):
         if normals and code[a // 3] == 2:
@@ -396,16 +392,21 @@ def generators(code, d, t0, F, normals):
 
 
 @inline
-def t0_at(d, a):
-    """Direction ``a`` of ``t0`` (see :func:`generators`; ``d`` the state's Directions)."""
-    Gt, J, wts, x1, _, _, px1 = d
+def _kgt_at(Gt, J, wts, x, px, a):
+    """Direction ``a`` of ``K G^T x = W (G^T x - J P^T x)`` (``px = P^T x``; see :func:`generators`)."""
     gx = 0.0
     for r in range(6):
-        gx += Gt[a, r] * x1[r]
+        gx += Gt[a, r] * x[r]
     jp = 0.0
     for m in range(J.shape[1]):
-        jp += J[a, m] * px1[m]
-    return -wts[a] * (gx - jp)
+        jp += J[a, m] * px[m]
+    return wts[a] * (gx - jp)
+
+
+@inline
+def t0_at(d, a):
+    """Direction ``a`` of ``t0 = -K G^T x1`` (``d`` the state's Directions)."""
+    return -_kgt_at(d.Gt, d.J, d.wts, d.x1, d.px1, a)
 
 
 @inline
@@ -522,14 +523,13 @@ def sigma(g, f):
     """Eq. 12 and ``sigma_max(G_K^R diag(s))`` after :func:`factor`: NaN where eq. 12 fails
     (:func:`sigma_shortcut`), else the largest singular value of the columns of
     ``K G^T M^-1 diag(s)``."""
-    G, J, scale = g.G, g.J, g.scale
-    wts, M, L, P = f.wts, f.M, f.L, f.P
+    Gt, J, scale = g.Gt, g.J, g.scale
     q = g.J.shape[1]
     a6 = np.empty((6, 6))
-    done, value = sigma_shortcut(M, scale, g.uniform_k, a6)
+    done, value = sigma_shortcut(f.M, scale, g.uniform_k, a6)
     if done:
         return value
-    n3 = G.shape[1]
+    n3 = Gt.shape[0]
     cols = np.empty((6, n3))
     e = np.zeros(6)
     x = np.empty(6)
@@ -537,17 +537,9 @@ def sigma(g, f):
     for j in range(6):
         e[:] = 0.0
         e[j] = scale[j]
-        cho_solve(L, e, x)
+        cho_solve(f.L, e, x)
         for m in range(q):
-            s = 0.0
-            for r in range(6):
-                s += P[r, m] * x[r]
-            px[m] = s
-        for a in range(n3):  # K G^T x = W (G^T x - J P^T x)
-            s = 0.0
-            for r in range(6):
-                s += G[r, a] * x[r]
-            for m in range(q):
-                s -= J[a, m] * px[m]
-            cols[j, a] = wts[a] * s
+            px[m] = _ptx(f.P, m, x)
+        for a in range(n3):
+            cols[j, a] = _kgt_at(Gt, J, f.wts, x, px, a)
     return largest_singular(cols, a6)
