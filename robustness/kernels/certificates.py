@@ -2,7 +2,7 @@
 
 Every constraint row whose linear part has no tangential component is bounded above by the
 normal component of the contact force: ``d_c = p_z``, ``d_f <= mu' p_z`` (``||p_t|| >= 0``),
-``d_max <= f - p_z`` (``||p|| >= p_z``) (:func:`normal_rows`). Over the state's affine set
+``d_max <= f - p_z`` (``||p|| >= p_z``) (:func:`normal_cert`). Over the state's affine set
 ``t0 + span(F_a)`` these bounds are affine in the generators' coordinates, so ``max d_min <= tau``
 follows from a linear program without square roots, ``E`` or ``sigma``: an interval test for one
 joint (:func:`line_below`), for two or three a dual simplex warm-started from the last
@@ -18,8 +18,7 @@ import numpy as np
 
 from ..jit import inline, jit
 from ..tolerances import COND_MAX, LP_MAX_PIVOTS, LP_TOL
-from .factor import inverse
-from .planes import LP_OPT, entering, exchange, lp_max
+from .planes import LP_OPT, entering, exchange, invert_basis, lp_max
 
 __all__ = [
     "NormalCert",
@@ -59,48 +58,28 @@ def program_scratch(r):
 
 
 @jit
-def normal_rows(rows):
-    """Per constraint row, an upper bound of its distance by the normal component alone:
-    ``d <= slope p_z + off`` (``||p|| >= p_z``, ``||p_t|| >= 0``). Rows whose linear part has
-    tangential components get no bound (``usable`` False)."""
-    _, kind, ra, rb, rc, rnorm = rows
+def normal_cert(rows, n):
+    """The :class:`NormalCert` of a grasp of ``n`` contacts and constraint rows ``rows``: per row,
+    the bound ``d <= slope p_z + off`` by the normal component alone (``||p|| >= p_z``,
+    ``||p_t|| >= 0``), and per contact and state (stick, slip) the rows that have one and apply.
+    Rows whose linear part has tangential components get no bound."""
+    contact, kind, ra, rb, rc, rnorm = rows
     R = kind.shape[0]
     slope = np.zeros(R)
     off = np.zeros(R)
-    usable = np.zeros(R, dtype=np.bool_)
-    for r in range(R):
-        if ra[r, 0] != 0.0 or ra[r, 1] != 0.0:
-            continue
-        usable[r] = True
-        slope[r] = ra[r, 2] - (rc[r] if rnorm[r] == 2 else 0.0)
-        off[r] = rb[r]
-    return slope, off, usable
-
-
-@jit
-def contact_rows(contact, kind, usable, n):
-    """Per contact and state (stick, slip), the constraint rows that :func:`normal_rows` bounds
-    and that apply: indices (n, 2, r) and counts (n, 2)."""
-    R = contact.shape[0]
     crow = np.zeros((n, 2, R), dtype=np.int64)
     ccount = np.zeros((n, 2), dtype=np.int64)
     for r in range(R):
-        if not usable[r]:
+        if ra[r, 0] != 0.0 or ra[r, 1] != 0.0:
             continue
+        slope[r] = ra[r, 2] - (rc[r] if rnorm[r] == 2 else 0.0)
+        off[r] = rb[r]
         i = contact[r]
         for c in range(2):
             if c == 0 or kind[r] != 1:
                 crow[i, c, ccount[i, c]] = r
                 ccount[i, c] += 1
-    return crow, ccount
-
-
-@jit
-def normal_cert(rows, n):
-    """The :class:`NormalCert` of a grasp of ``n`` contacts and constraint rows ``rows``."""
-    slope, off, usable = normal_rows(rows)
-    crow, ccount = contact_rows(rows[0], rows[1], usable, n)
-    return NormalCert(crow, ccount, slope, off, rows[0])
+    return NormalCert(crow, ccount, slope, off, contact)
 
 
 @inline
@@ -109,7 +88,7 @@ def normal_program(code, t0, F, cert, prog):
     :class:`NormalProgram` (``rowid``: their constraint rows; ``pos``: the inverse map, -1 for
     rows that do not apply), from the normal directions of ``t0`` and of the generators F
     (:func:`robustness.kernels.factor.generators`) of every touching contact and the rows of
-    :func:`contact_rows`. Returns how many rows (``cert`` the grasp's :class:`NormalCert`)."""
+    :func:`normal_cert`. Returns how many rows (``cert`` the grasp's :class:`NormalCert`)."""
     crow, ccount, slope, off, _ = cert
     An, bn, rowid, pos = prog
     pos[:] = -1
@@ -131,24 +110,16 @@ def normal_program(code, t0, F, cert, prog):
     return nn
 
 
-@jit
-def _dual_below(prog, nn, m, basis, tau, x, act, lp):
-    """Dual simplex on the program ``max s, s <= An_j . y + bn_j`` from the constraint rows
-    ``basis`` (an optimal basis of an earlier state's program): +1 if a dual-feasible basis
-    proves ``max s <= tau``, 0 if an optimal vertex has ``s > tau``, -1 if the start is not
-    dual feasible (or a cap is hit): decide otherwise. ``act`` receives the final basis.
-
-    Every dual-feasible basis bounds the maximum above by its vertex's ``s`` (weak duality), and
-    the dual simplex lowers that bound at every pivot, so it stops as soon as it is below tau.
-    """
-    pos = prog.pos
-    D = m + 1
-    for k in range(D):
+@inline
+def _restart(basis, m, pos, act):
+    """The program rows of the constraint rows ``basis`` (m + 1) into ``act``; False if one of
+    them does not apply in this state."""
+    for k in range(m + 1):
         r = basis[k]
         if r < 0 or pos[r] < 0:
-            return -1
+            return False
         act[k] = pos[r]
-    return _dual_run(prog.An, prog.bn, nn, m, tau, x, act, lp)
+    return True
 
 
 @jit
@@ -177,19 +148,17 @@ def _dual_start(prog, nn, m, cert, act):
         return False
     act[0], act[1] = bp, bq
     # then, greedily, the row of another contact whose slope is farthest from the span of the
-    # slopes taken (Gram-Schmidt in R^m): a well-conditioned vertex
+    # slopes taken (Gram-Schmidt in R^m, their orthonormal basis in Q): a well-conditioned vertex
     Q = np.zeros((3, 3))
-    nq = 0
-    for c in range(m):
-        Q[0, c] = An[bp, c]
-    nrm = math.sqrt(Q[0, 0] ** 2 + Q[0, 1] ** 2 + Q[0, 2] ** 2)
-    if not nrm > 0.0:
-        return False
-    for c in range(m):
-        Q[0, c] /= nrm
-    nq = 1
-    used = 2
-    while used < m + 1:
+    jb = bp
+    for used in range(2, m + 2):
+        r0, r1, r2 = _residual(An, jb, m, Q, used - 2)
+        nrm = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        if not nrm > 0.0:
+            return False
+        Q[used - 2, 0], Q[used - 2, 1], Q[used - 2, 2] = r0 / nrm, r1 / nrm, r2 / nrm
+        if used > m:
+            break
         jb, far = -1, 0.0
         for j in range(nn):
             i = contact[rowid[j]]
@@ -199,19 +168,14 @@ def _dual_start(prog, nn, m, cert, act):
                     skip = True
             if skip:
                 continue
-            r0, r1, r2 = _residual(An, j, m, Q, nq)
+            r0, r1, r2 = _residual(An, j, m, Q, used - 1)
             v = r0 * r0 + r1 * r1 + r2 * r2
             if v > far:
                 jb, far = j, v
         if jb < 0:
             return False
-        r0, r1, r2 = _residual(An, jb, m, Q, nq)
-        nrm = math.sqrt(far)
-        Q[nq, 0], Q[nq, 1], Q[nq, 2] = r0 / nrm, r1 / nrm, r2 / nrm
-        nq += 1
         act[used] = jb
-        used += 1
-    return used >= m + 1
+    return True
 
 
 @inline
@@ -232,12 +196,9 @@ def _verified(An, bn, m, act, tau, lp):
     """Whether the rows ``act`` (m + 1) of the program certify ``max s <= tau`` [N]: their basis
     is inverted afresh, is well conditioned (:data:`COND_MAX`), has non-negative multipliers
     ``lam = B^-T e_s`` and ``lam . b <= tau`` (weak duality)."""
-    Ws, B, Bt = lp.W, lp.B, lp.Bt
+    B, Bt = lp.B, lp.Bt
     D = m + 1
-    for k in range(D):
-        for c in range(D):
-            B[k, c] = -An[act[k], c] if c < m else 1.0
-    if not inverse(B, D, Bt, Ws):
+    if not invert_basis(An, act, m, lp):
         return False
     nb = ni = 0.0
     for r in range(D):
@@ -259,13 +220,17 @@ def _verified(An, bn, m, act, tau, lp):
 
 @jit
 def _dual_run(An, bn, nn, m, tau, x, act, lp):
-    """The dual simplex of :func:`_dual_below` from the program rows ``act`` (m + 1)."""
-    Ws, B, Bt, lam, rhs = lp
+    """Dual simplex on the program ``max s, s <= An_j . y + bn_j`` from the program rows ``act``
+    (m + 1; receives the final basis): +1 if a dual-feasible basis proves ``max s <= tau``, 0 if
+    an optimal vertex has ``s > tau``, -1 if the start is not dual feasible (or a cap is hit):
+    decide otherwise.
+
+    Every dual-feasible basis bounds the maximum above by its vertex's ``s`` (weak duality), and
+    the dual simplex lowers that bound at every pivot, so it stops as soon as it is below tau.
+    """
+    Bt, lam = lp.Bt, lp.lam
     D = m + 1
-    for k in range(D):
-        for c in range(D):
-            B[k, c] = -An[act[k], c] if c < m else 1.0
-    if not inverse(B, D, Bt, Ws):
+    if not invert_basis(An, act, m, lp):
         return -1
     for k in range(D):
         if Bt[m, k] < -LP_TOL:
@@ -287,7 +252,7 @@ def _dual_run(An, bn, nn, m, tau, x, act, lp):
                 jb, worst = j, v
         if jb < 0:
             return 0
-        entering(An, jb, m, Bt, rhs, lam)
+        entering(An, jb, m, Bt, lam)
         leave, ratio = -1, np.inf
         for k in range(D):  # the dual ratio test keeps the multipliers non-negative
             if lam[k] > LP_TOL:
@@ -320,7 +285,8 @@ def program_below(prog, nn, q, bases, cert, tau, vx, lp):
     verdict = -1
     h = 0
     while h < nb and verdict < 0:
-        verdict = _dual_below(prog, nn, q, bases[h], tau, x, act, lp)
+        if _restart(bases[h], q, prog.pos, act):
+            verdict = _dual_run(An, bn, nn, q, tau, x, act, lp)
         h += 1
     if verdict < 0 and _dual_start(prog, nn, q, cert, act):
         verdict = _dual_run(An, bn, nn, q, tau, x, act, lp)

@@ -93,17 +93,28 @@ def plane_work(r, cuts):
 
 
 @inline
-def entering(A, jb, m, Bt, g, lam):
-    """The row ``g = (-A_jb, 1)`` of the constraint ``s <= A_jb . y + b_jb`` entering a basis
-    whose inverse is ``Bt``, and ``lam = g^T B^-1``."""
-    D = m + 1
-    for c in range(D):
-        g[c] = -A[jb, c] if c < m else 1.0
-    for c in range(D):
+def basis_row(A, j, m, B, k):
+    """Row k of B: ``g_j = (-A_j, 1)`` (m + 1,), the constraint ``s <= A_j . y + b_j`` as ``g_j . (y, s) <= b_j``."""
+    for c in range(m + 1):
+        B[k, c] = -A[j, c] if c < m else 1.0
+
+
+@inline
+def invert_basis(A, act, m, lp):
+    """``lp.Bt = B^-1`` of the basis of the rows ``act[:m + 1]`` (into ``lp.B``); False if it is singular."""
+    for k in range(m + 1):
+        basis_row(A, act[k], m, lp.B, k)
+    return inverse(lp.B, m + 1, lp.Bt, lp.W)
+
+
+@inline
+def entering(A, jb, m, Bt, lam):
+    """``lam = g_jb^T B^-1`` for the row ``g_jb`` (:func:`basis_row`) entering a basis whose inverse is ``Bt``."""
+    for c in range(m + 1):
         v = 0.0
-        for r in range(D):
-            v += g[r] * Bt[r, c]
-        lam[c] = v
+        for r in range(m):
+            v -= A[jb, r] * Bt[r, c]
+        lam[c] = v + Bt[m, c]
 
 
 @inline
@@ -122,9 +133,10 @@ def exchange(Bt, D, lam, leave):
 
 
 @inline
-def _ratio(A, b, nc, m, x, act, na, d):
-    """Ratio test along d (m + 1,) from x: the first row ``s <= A_j . y + b_j`` that stops the
-    move (smallest index on ties) and the step; ``(-1, inf)`` if none does."""
+def _move(A, b, nc, m, x, act, na, d):
+    """Ratio test along d (m + 1,) from x, the rows ``act[:na]`` left out: x moved to the first
+    row ``s <= A_j . y + b_j`` that stops the move (smallest index on ties), and that row; -1
+    (x unchanged) if none does."""
     best_t, best_j = np.inf, -1
     for j in range(nc):
         skip = False
@@ -142,7 +154,10 @@ def _ratio(A, b, nc, m, x, act, na, d):
             t = max(b[j] - gx, 0.0) / gd
             if t < best_t:
                 best_t, best_j = t, j
-    return best_j, best_t
+    if best_j >= 0:
+        for c in range(m + 1):
+            x[c] += best_t * d[c]
+    return best_j
 
 
 @jit
@@ -156,7 +171,7 @@ def lp_max(A, b, nc, m, vx, floor, lp):
     while no row bounds it; d (4,) holds it) or ``LP_STALL`` (pivot cap). ``lp``: an :class:`LPScratch`.
     """
     x, act, d = vx
-    Ws, B, Bt, lam, rhs = lp
+    _, B, Bt, lam, rhs = lp
     D = m + 1
     s = np.inf
     j0 = -1
@@ -178,9 +193,8 @@ def lp_max(A, b, nc, m, vx, floor, lp):
     # to a vertex: along the steepest ascent that keeps the active rows tight
     done = 0  # rows of B already orthonormal (the active rows only grow during this phase)
     while na < D:
-        for k in range(done, na):  # orthonormal rows of the active constraints (g_j = (-A_j, 1))
-            for c in range(D):
-                B[k, c] = -A[act[k], c] if c < m else 1.0
+        for k in range(done, na):  # orthonormal rows of the active constraints
+            basis_row(A, act[k], m, B, k)
             orthonormalise(B[:, :D], k)
         done = na
         two_sided = False
@@ -199,36 +213,28 @@ def lp_max(A, b, nc, m, vx, floor, lp):
             for c in range(D):
                 nrm += rhs[c] * rhs[c]
             nrm = math.sqrt(nrm)
-            if trial == 0 and nrm > math.sqrt(LP_TOL):
+            if nrm > (math.sqrt(LP_TOL) if trial == 0 else best_norm):
                 for c in range(D):
                     d[c] = rhs[c] / nrm
-                break
-            if trial > 0 and nrm > best_norm:
+                if trial == 0:
+                    break
                 best_norm = nrm
                 two_sided = True
-                for c in range(D):
-                    d[c] = rhs[c] / nrm
-        jb, t = _ratio(A, b, nc, m, x, act, na, d)
+        jb = _move(A, b, nc, m, x, act, na, d)
         if jb < 0 and two_sided:
             for c in range(D):
                 d[c] = -d[c]
-            jb, t = _ratio(A, b, nc, m, x, act, na, d)
+            jb = _move(A, b, nc, m, x, act, na, d)
         if jb < 0:
             return LP_RAY
-        for c in range(D):
-            x[c] += t * d[c]
         act[na] = jb
         na += 1
         if x[m] > floor:
             return LP_ABOVE
     # B^-1 of the vertex's rows (Gauss-Jordan), then pivots with rank-one updates of it:
     # lam = B^-T e_s is row m of B^-1, the edge leaving row k is -B^-1 e_k.
-    for k in range(D):
-        for c in range(D):
-            B[k, c] = -A[act[k], c] if c < m else 1.0
-    if not inverse(B, D, Bt, Ws):
+    if not invert_basis(A, act, m, lp):
         return LP_STALL
-    g = rhs
     for _ in range(LP_MAX_PIVOTS):
         leave = -1
         for k in range(D):
@@ -243,12 +249,10 @@ def lp_max(A, b, nc, m, vx, floor, lp):
         nrm = math.sqrt(nrm)
         for c in range(D):
             d[c] /= nrm
-        jb, t = _ratio(A, b, nc, m, x, act, D, d)
+        jb = _move(A, b, nc, m, x, act, D, d)
         if jb < 0:
             return LP_RAY
-        for c in range(D):
-            x[c] += t * d[c]
-        entering(A, jb, m, Bt, g, lam)
+        entering(A, jb, m, Bt, lam)
         exchange(Bt, D, lam, leave)
         act[leave] = jb
         if x[m] > floor:
@@ -308,8 +312,10 @@ def _row_value(rows, k, y, m, p):
 
 
 @inline
-def _cut(rows, k, u, m, A, b, nc):
-    """Row nc of the program: row k with its norm replaced by ``u . (T0 + TE y)`` (u unit)."""
+def _cut(rows, k, p, u, m, A, b, nc):
+    """Row nc of the program: row k with its norm replaced by ``u . (T0 + TE y)``, ``u = p / ||p||``
+    (:func:`_unit`, into u) for p (3,) a value of ``T0 + TE y``; returns nc + 1."""
+    _unit(p, u)
     al, be, cc, T0, TE = rows
     c = cc[k]
     v = al[k]
@@ -322,6 +328,7 @@ def _cut(rows, k, u, m, A, b, nc):
             for t in range(3):
                 s -= c * u[t] * TE[k, t, j]
         A[nc, j] = s
+    return nc + 1
 
 
 @jit
@@ -353,19 +360,16 @@ def plane_max(work, nr, m, floor, atol, y, pre):
     nc = 0
     for k in range(nr):  # linear rows as they are, normed ones tangent at y = 0
         _row_value(rows, k, yk, m, p)
-        _unit(p, u)
-        _cut(rows, k, u, m, A, b, nc)
-        nc += 1
+        nc = _cut(rows, k, p, u, m, A, b, nc)
         if not axes or cc[k] == 0.0 or nc + 4 > A.shape[0]:
             continue
         if T0[k, 2] != 0.0 or TE[k, 2, 0] != 0.0 or TE[k, 2, 1] != 0.0 or TE[k, 2, 2] != 0.0:
             continue  # a full norm (force limit): its tangent at y = 0 is kept alone
         for axis in range(2):
             for sign in (-1.0, 1.0):
-                u[0], u[1], u[2] = 0.0, 0.0, 0.0
-                u[axis] = sign
-                _cut(rows, k, u, m, A, b, nc)
-                nc += 1
+                p[0], p[1], p[2] = 0.0, 0.0, 0.0
+                p[axis] = sign
+                nc = _cut(rows, k, p, u, m, A, b, nc)
     lb, ub = -np.inf, np.inf
     for j in range(3):
         y[j] = 0.0
@@ -388,9 +392,7 @@ def plane_max(work, nr, m, floor, atol, y, pre):
                     p[c] = s
                     nrm += s * s
                 if nrm > LP_TOL * LP_TOL:
-                    _unit(p, u)
-                    _cut(rows, k, u, m, A, b, nc)
-                    nc += 1
+                    nc = _cut(rows, k, p, u, m, A, b, nc)
                     added += 1
             if added == 0:
                 return UNBOUNDED, lb, ub
@@ -415,9 +417,7 @@ def plane_max(work, nr, m, floor, atol, y, pre):
             if _row_value(rows, k, yk, m, p) < x[m] - 0.5 * atol:
                 if nc >= A.shape[0]:
                     return UNSETTLED, lb, ub
-                _unit(p, u)
-                _cut(rows, k, u, m, A, b, nc)
-                nc += 1
+                nc = _cut(rows, k, p, u, m, A, b, nc)
     return UNSETTLED, lb, ub
 
 
