@@ -18,6 +18,7 @@ import numpy as np
 
 from ..jit import inline, jit
 from ..tolerances import COND_MAX, LP_MAX_PIVOTS, LP_TOL
+from .factor import project_out
 from .planes import LP_OPT, entering, exchange, invert_basis, lp_max
 
 __all__ = [
@@ -152,11 +153,14 @@ def _dual_start(prog, nn, m, cert, act):
     Q = np.zeros((3, 3))
     jb = bp
     for used in range(2, m + 2):
-        r0, r1, r2 = _residual(An, jb, m, Q, used - 2)
-        nrm = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        nq = used - 2  # rows of Q done; row nq is the slope of act[0] (nq = 0) or of jb
+        for c in range(m):
+            Q[nq, c] = An[jb, c]
+        nrm = math.sqrt(project_out(Q, nq, m))
         if not nrm > 0.0:
             return False
-        Q[used - 2, 0], Q[used - 2, 1], Q[used - 2, 2] = r0 / nrm, r1 / nrm, r2 / nrm
+        for c in range(m):
+            Q[nq, c] /= nrm
         if used > m:
             break
         jb, far = -1, 0.0
@@ -168,27 +172,15 @@ def _dual_start(prog, nn, m, cert, act):
                     skip = True
             if skip:
                 continue
-            r0, r1, r2 = _residual(An, j, m, Q, used - 1)
-            v = r0 * r0 + r1 * r1 + r2 * r2
+            for c in range(m):
+                Q[nq + 1, c] = An[j, c]
+            v = project_out(Q, nq + 1, m)
             if v > far:
                 jb, far = j, v
         if jb < 0:
             return False
         act[used] = jb
     return True
-
-
-@inline
-def _residual(An, j, m, Q, nq):
-    """The slope of program row j (its first m components) minus its projection on the
-    orthonormal rows ``Q[:nq]``."""
-    r0, r1, r2 = An[j, 0], An[j, 1] if m > 1 else 0.0, An[j, 2] if m > 2 else 0.0
-    for k in range(nq):
-        dot = r0 * Q[k, 0] + r1 * Q[k, 1] + r2 * Q[k, 2]
-        r0 -= dot * Q[k, 0]
-        r1 -= dot * Q[k, 1]
-        r2 -= dot * Q[k, 2]
-    return r0, r1, r2
 
 
 @jit
@@ -292,16 +284,13 @@ def program_below(prog, nn, q, bases, cert, tau, vx, lp):
         verdict = _dual_run(An, bn, nn, q, tau, x, act, lp)
         h = nb
     if verdict < 0:
-        for j in range(4):
-            x[j] = 0.0
-        status = lp_max(An, bn, nn, q, vx, tau, lp)
-        if status != LP_OPT:
+        x[:] = 0.0
+        if lp_max(An, bn, nn, q, vx, tau, lp) != LP_OPT:
             return False
         verdict = 1 if x[q] <= tau and _verified(An, bn, q, act, tau, lp) else 0
         h = nb
     for g in range(h - 1, 0, -1):  # the basis that worked (or the new one) first
-        for k in range(4):
-            bases[g, k] = bases[g - 1, k]
+        bases[g] = bases[g - 1]
     for k in range(4):
         bases[0, k] = rowid[act[k]] if k <= q else -1
     return verdict == 1

@@ -33,6 +33,8 @@ __all__ = [
     "cholesky",
     "cho_solve",
     "inverse",
+    "orthonormalise",
+    "project_out",
 ]
 
 
@@ -128,20 +130,27 @@ def inverse(A, D, Ainv, W):
 
 
 @inline
+def project_out(V, k, D):
+    """Row k of V (its first D columns) minus its projection on the rows 0..k-1 (orthonormal
+    already): one pass of Gram-Schmidt. Returns its squared norm."""
+    for i in range(k):
+        dot = 0.0
+        for c in range(D):
+            dot += V[k, c] * V[i, c]
+        for c in range(D):
+            V[k, c] -= dot * V[i, c]
+    nrm = 0.0
+    for c in range(D):
+        nrm += V[k, c] * V[k, c]
+    return nrm
+
+
+@inline
 def orthonormalise(V, k):
     """Row k of V made orthogonal to rows 0..k-1 (orthonormal already) and of unit norm:
-    Gram-Schmidt, twice for accuracy."""
+    :func:`project_out` twice for accuracy."""
     for _twice in range(2):
-        for i in range(k):
-            dot = 0.0
-            for c in range(V.shape[1]):
-                dot += V[k, c] * V[i, c]
-            for c in range(V.shape[1]):
-                V[k, c] -= dot * V[i, c]
-        nrm = 0.0
-        for c in range(V.shape[1]):
-            nrm += V[k, c] * V[k, c]
-        nrm = math.sqrt(nrm)
+        nrm = math.sqrt(project_out(V, k, V.shape[1]))
         for c in range(V.shape[1]):
             V[k, c] /= nrm
 
@@ -149,9 +158,7 @@ def orthonormalise(V, k):
 @jit
 def eigvalsh6(A, a):
     """Eigenvalues of the symmetric 6x6 A, ascending (cyclic Jacobi; ``a`` is 6x6 scratch)."""
-    for i in range(6):
-        for j in range(6):
-            a[i, j] = A[i, j]
+    a[:, :] = A
     for sweep in range(JACOBI_SWEEPS):
         off = 0.0
         for p in range(5):
@@ -288,13 +295,10 @@ def factor_scratch(n, q):
 
 @inline
 def factor(code, level, g, f):
-    """Eq. 5 of one state up to the solves, with q = 0 to 3 joints.
+    """Eq. 5 of one state up to the solves, with q = 0 to 3 joints: the fields of the
+    :class:`Factor` f, what ``t0`` and the generators of ``F_a`` need (:func:`generators`).
+    ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
 
-    Into the :class:`Factor` f: the stiffness diagonal ``wts``, ``G K G^T`` (M) and its Cholesky
-    factor (L), ``G K_s J`` (GKJ, by columns), ``P = G K_s J N^-1`` (zero with rigid joints),
-    ``x1 = M^-1 w``, ``X = M^-1 G K_s J`` (q x 6), ``P^T x1`` and ``P^T X``: what ``t0`` and the
-    generators of ``F_a`` need (:func:`generators`). ``K = K_s - K_s J N^-1 J^T K_s`` with
-    ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
     The sums of the contacts' tables are kept per contact in ``f.partial``: only those from
     contact ``level`` on are recomputed (the earlier contacts' states are those of the previous
     call; ``level = 0`` computes all).

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..jit import inline, jit
 from ..tolerances import KELLEY_ROUNDS, LP_MAX_PIVOTS, LP_TOL, PRE_ROUNDS
-from .factor import inverse, orthonormalise
+from .factor import inverse, orthonormalise, project_out
 from .grasp import OK, PRUNED, UNBOUNDED, UNSETTLED, applies
 
 __all__ = ["LPScratch", "Vertex", "PlaneWork", "plane_work", "plane_rows", "plane_max", "lp_max"]
@@ -36,7 +36,6 @@ class LPScratch(NamedTuple):
     B: np.ndarray  # (4, 4) the basis rows
     Bt: np.ndarray  # (4, 4) their inverse
     lam: np.ndarray  # (4,)
-    rhs: np.ndarray  # (4,)
 
 
 class Vertex(NamedTuple):
@@ -72,7 +71,7 @@ class PlaneWork(NamedTuple):
 def plane_work(r, cuts):
     """A :class:`PlaneWork` for a grasp of ``r`` constraint rows, room for ``cuts`` planes: the
     float arrays are views of one zeroed buffer (two allocations instead of fifteen)."""
-    buf = np.zeros(17 * r + 4 * cuts + 68)
+    buf = np.zeros(17 * r + 4 * cuts + 64)
     rows = PlaneRows(
         buf[:r],
         buf[r : 4 * r].reshape((r, 3)),
@@ -87,8 +86,8 @@ def plane_work(r, cuts):
     W = buf[o : o + 20].reshape((4, 5))
     B = buf[o + 20 : o + 36].reshape((4, 4))
     Bt = buf[o + 36 : o + 52].reshape((4, 4))
-    lp = LPScratch(W, B, Bt, buf[o + 52 : o + 56], buf[o + 56 : o + 60])
-    vx = Vertex(buf[o + 60 : o + 64], np.zeros(4, dtype=np.int64), buf[o + 64 : o + 68])
+    lp = LPScratch(W, B, Bt, buf[o + 52 : o + 56])
+    vx = Vertex(buf[o + 56 : o + 60], np.zeros(4, dtype=np.int64), buf[o + 60 : o + 64])
     return PlaneWork(rows, A, b, lp, vx)
 
 
@@ -171,7 +170,7 @@ def lp_max(A, b, nc, m, vx, floor, lp):
     while no row bounds it; d (4,) holds it) or ``LP_STALL`` (pivot cap). ``lp``: an :class:`LPScratch`.
     """
     x, act, d = vx
-    _, B, Bt, lam, rhs = lp
+    _, B, Bt, lam = lp
     D = m + 1
     s = np.inf
     j0 = -1
@@ -199,23 +198,14 @@ def lp_max(A, b, nc, m, vx, floor, lp):
         done = na
         two_sided = False
         best_norm = -1.0
-        for trial in range(D + 1):  # the objective first, then the axes of y
+        for trial in range(D + 1):  # the objective first, then the axes of y, projected in row na
             for c in range(D):
-                rhs[c] = 0.0
-            rhs[m if trial == 0 else trial - 1] = 1.0
-            for k in range(na):
-                dot = 0.0
-                for c in range(D):
-                    dot += B[k, c] * rhs[c]
-                for c in range(D):
-                    rhs[c] -= dot * B[k, c]
-            nrm = 0.0
-            for c in range(D):
-                nrm += rhs[c] * rhs[c]
-            nrm = math.sqrt(nrm)
+                B[na, c] = 0.0
+            B[na, m if trial == 0 else trial - 1] = 1.0
+            nrm = math.sqrt(project_out(B, na, D))
             if nrm > (math.sqrt(LP_TOL) if trial == 0 else best_norm):
                 for c in range(D):
-                    d[c] = rhs[c] / nrm
+                    d[c] = B[na, c] / nrm
                 if trial == 0:
                     break
                 best_norm = nrm
@@ -351,7 +341,6 @@ def plane_max(work, nr, m, floor, atol, y, pre):
     """
     rows, A, b, lp, vx = work
     cc, T0, TE = rows.c, rows.T0, rows.TE
-    axes = pre
     rounds = PRE_ROUNDS if pre else KELLEY_ROUNDS
     x, d = vx.x, vx.d
     p = np.zeros(3)
@@ -361,7 +350,7 @@ def plane_max(work, nr, m, floor, atol, y, pre):
     for k in range(nr):  # linear rows as they are, normed ones tangent at y = 0
         _row_value(rows, k, yk, m, p)
         nc = _cut(rows, k, p, u, m, A, b, nc)
-        if not axes or cc[k] == 0.0 or nc + 4 > A.shape[0]:
+        if not pre or cc[k] == 0.0 or nc + 4 > A.shape[0]:
             continue
         if T0[k, 2] != 0.0 or TE[k, 2, 0] != 0.0 or TE[k, 2, 1] != 0.0 or TE[k, 2, 2] != 0.0:
             continue  # a full norm (force limit): its tangent at y = 0 is kept alone
