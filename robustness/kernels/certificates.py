@@ -60,10 +60,9 @@ def program_scratch(r):
 
 @jit
 def normal_cert(rows, n):
-    """The :class:`NormalCert` of a grasp of ``n`` contacts and constraint rows ``rows``: per row,
-    the bound ``d <= slope p_z + off`` by the normal component alone (``||p|| >= p_z``,
-    ``||p_t|| >= 0``), and per contact and state (stick, slip) the rows that have one and apply.
-    Rows whose linear part has tangential components get no bound."""
+    """The :class:`NormalCert` of a grasp of ``n`` contacts and constraint rows ``rows``: per row
+    the bound ``d <= slope p_z + off`` of the module (none where the row's linear part has
+    tangential components), per contact and state (stick, slip) the rows that have one and apply."""
     contact, kind, ra, rb, rc, rnorm = rows
     R = kind.shape[0]
     slope = np.zeros(R)

@@ -312,11 +312,10 @@ def _cut(rows, k, p, u, m, A, b, nc):
     for t in range(3):
         v -= c * u[t] * T0[k, t]
     b[nc] = v
-    for j in range(3):
-        s = be[k, j] if j < m else 0.0
-        if j < m:
-            for t in range(3):
-                s -= c * u[t] * TE[k, t, j]
+    for j in range(m):  # the program reads no slope beyond m
+        s = be[k, j]
+        for t in range(3):
+            s -= c * u[t] * TE[k, t, j]
         A[nc, j] = s
     return nc + 1
 
