@@ -18,8 +18,8 @@ import numpy as np
 
 from ..jit import inline, jit
 from ..tolerances import COND_MAX, LP_MAX_PIVOTS, LP_TOL
-from .factor import project_out
-from .planes import LP_OPT, entering, exchange, invert_basis, lp_max
+from .factor import inverse, project_out
+from .planes import LP_OPT, entering, exchange, lp_max
 
 __all__ = [
     "NormalCert",
@@ -187,9 +187,12 @@ def _verified(An, bn, m, act, tau, lp):
     """Whether the rows ``act`` (m + 1) of the program certify ``max s <= tau`` [N]: their basis
     is inverted afresh, is well conditioned (:data:`COND_MAX`), has non-negative multipliers
     ``lam = B^-T e_s`` and ``lam . b <= tau`` (weak duality)."""
-    B, Bt = lp.B, lp.Bt
+    Ws, B, Bt = lp.W, lp.B, lp.Bt
     D = m + 1
-    if not invert_basis(An, act, m, lp):
+    for k in range(D):
+        for c in range(D):
+            B[k, c] = -An[act[k], c] if c < m else 1.0
+    if not inverse(B, D, Bt, Ws):
         return False
     nb = ni = 0.0
     for r in range(D):
@@ -219,9 +222,12 @@ def _dual_run(An, bn, nn, m, tau, x, act, lp):
     Every dual-feasible basis bounds the maximum above by its vertex's ``s`` (weak duality), and
     the dual simplex lowers that bound at every pivot, so it stops as soon as it is below tau.
     """
-    Bt, lam = lp.Bt, lp.lam
+    Ws, B, Bt, lam, rhs = lp
     D = m + 1
-    if not invert_basis(An, act, m, lp):
+    for k in range(D):
+        for c in range(D):
+            B[k, c] = -An[act[k], c] if c < m else 1.0
+    if not inverse(B, D, Bt, Ws):
         return -1
     for k in range(D):
         if Bt[m, k] < -LP_TOL:
@@ -243,7 +249,7 @@ def _dual_run(An, bn, nn, m, tau, x, act, lp):
                 jb, worst = j, v
         if jb < 0:
             return 0
-        entering(An, jb, m, Bt, lam)
+        entering(An, jb, m, Bt, rhs, lam)
         leave, ratio = -1, np.inf
         for k in range(D):  # the dual ratio test keeps the multipliers non-negative
             if lam[k] > LP_TOL:

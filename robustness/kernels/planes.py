@@ -20,7 +20,7 @@ import numpy as np
 
 from ..jit import inline, jit
 from ..tolerances import KELLEY_ROUNDS, LP_MAX_PIVOTS, LP_TOL, PRE_ROUNDS
-from .factor import inverse, orthonormalise, project_out
+from .factor import inverse, orthonormalise
 from .grasp import OK, PRUNED, UNBOUNDED, UNSETTLED, applies
 
 __all__ = ["LPScratch", "Vertex", "PlaneWork", "plane_work", "plane_rows", "plane_max", "lp_max"]
@@ -36,6 +36,7 @@ class LPScratch(NamedTuple):
     B: np.ndarray  # (4, 4) the basis rows
     Bt: np.ndarray  # (4, 4) their inverse
     lam: np.ndarray  # (4,)
+    rhs: np.ndarray  # (4,)
 
 
 class Vertex(NamedTuple):
@@ -71,7 +72,7 @@ class PlaneWork(NamedTuple):
 def plane_work(r, cuts):
     """A :class:`PlaneWork` for a grasp of ``r`` constraint rows, room for ``cuts`` planes: the
     float arrays are views of one zeroed buffer (two allocations instead of fifteen)."""
-    buf = np.zeros(17 * r + 4 * cuts + 64)
+    buf = np.zeros(17 * r + 4 * cuts + 68)
     rows = PlaneRows(
         buf[:r],
         buf[r : 4 * r].reshape((r, 3)),
@@ -86,34 +87,23 @@ def plane_work(r, cuts):
     W = buf[o : o + 20].reshape((4, 5))
     B = buf[o + 20 : o + 36].reshape((4, 4))
     Bt = buf[o + 36 : o + 52].reshape((4, 4))
-    lp = LPScratch(W, B, Bt, buf[o + 52 : o + 56])
-    vx = Vertex(buf[o + 56 : o + 60], np.zeros(4, dtype=np.int64), buf[o + 60 : o + 64])
+    lp = LPScratch(W, B, Bt, buf[o + 52 : o + 56], buf[o + 56 : o + 60])
+    vx = Vertex(buf[o + 60 : o + 64], np.zeros(4, dtype=np.int64), buf[o + 64 : o + 68])
     return PlaneWork(rows, A, b, lp, vx)
 
 
 @inline
-def basis_row(A, j, m, B, k):
-    """Row k of B: ``g_j = (-A_j, 1)`` (m + 1,), the constraint ``s <= A_j . y + b_j`` as ``g_j . (y, s) <= b_j``."""
-    for c in range(m + 1):
-        B[k, c] = -A[j, c] if c < m else 1.0
-
-
-@inline
-def invert_basis(A, act, m, lp):
-    """``lp.Bt = B^-1`` of the basis of the rows ``act[:m + 1]`` (into ``lp.B``); False if it is singular."""
-    for k in range(m + 1):
-        basis_row(A, act[k], m, lp.B, k)
-    return inverse(lp.B, m + 1, lp.Bt, lp.W)
-
-
-@inline
-def entering(A, jb, m, Bt, lam):
-    """``lam = g_jb^T B^-1`` for the row ``g_jb`` (:func:`basis_row`) entering a basis whose inverse is ``Bt``."""
-    for c in range(m + 1):
+def entering(A, jb, m, Bt, g, lam):
+    """The row ``g = (-A_jb, 1)`` of the constraint ``s <= A_jb . y + b_jb`` entering a basis
+    whose inverse is ``Bt``, and ``lam = g^T B^-1``."""
+    D = m + 1
+    for c in range(D):
+        g[c] = -A[jb, c] if c < m else 1.0
+    for c in range(D):
         v = 0.0
-        for r in range(m):
-            v -= A[jb, r] * Bt[r, c]
-        lam[c] = v + Bt[m, c]
+        for r in range(D):
+            v += g[r] * Bt[r, c]
+        lam[c] = v
 
 
 @inline
@@ -132,10 +122,9 @@ def exchange(Bt, D, lam, leave):
 
 
 @inline
-def _move(A, b, nc, m, x, act, na, d):
-    """Ratio test along d (m + 1,) from x, the rows ``act[:na]`` left out: x moved to the first
-    row ``s <= A_j . y + b_j`` that stops the move (smallest index on ties), and that row; -1
-    (x unchanged) if none does."""
+def _ratio(A, b, nc, m, x, act, na, d):
+    """Ratio test along d (m + 1,) from x: the first row ``s <= A_j . y + b_j`` that stops the
+    move (smallest index on ties) and the step; ``(-1, inf)`` if none does."""
     best_t, best_j = np.inf, -1
     for j in range(nc):
         skip = False
@@ -153,10 +142,7 @@ def _move(A, b, nc, m, x, act, na, d):
             t = max(b[j] - gx, 0.0) / gd
             if t < best_t:
                 best_t, best_j = t, j
-    if best_j >= 0:
-        for c in range(m + 1):
-            x[c] += best_t * d[c]
-    return best_j
+    return best_j, best_t
 
 
 @jit
@@ -170,7 +156,7 @@ def lp_max(A, b, nc, m, vx, floor, lp):
     while no row bounds it; d (4,) holds it) or ``LP_STALL`` (pivot cap). ``lp``: an :class:`LPScratch`.
     """
     x, act, d = vx
-    _, B, Bt, lam = lp
+    Ws, B, Bt, lam, rhs = lp
     D = m + 1
     s = np.inf
     j0 = -1
@@ -192,39 +178,57 @@ def lp_max(A, b, nc, m, vx, floor, lp):
     # to a vertex: along the steepest ascent that keeps the active rows tight
     done = 0  # rows of B already orthonormal (the active rows only grow during this phase)
     while na < D:
-        for k in range(done, na):  # orthonormal rows of the active constraints
-            basis_row(A, act[k], m, B, k)
+        for k in range(done, na):  # orthonormal rows of the active constraints (g_j = (-A_j, 1))
+            for c in range(D):
+                B[k, c] = -A[act[k], c] if c < m else 1.0
             orthonormalise(B[:, :D], k)
         done = na
         two_sided = False
         best_norm = -1.0
-        for trial in range(D + 1):  # the objective first, then the axes of y, projected in row na
+        for trial in range(D + 1):  # the objective first, then the axes of y
             for c in range(D):
-                B[na, c] = 0.0
-            B[na, m if trial == 0 else trial - 1] = 1.0
-            nrm = math.sqrt(project_out(B, na, D))
-            if nrm > (math.sqrt(LP_TOL) if trial == 0 else best_norm):
+                rhs[c] = 0.0
+            rhs[m if trial == 0 else trial - 1] = 1.0
+            for k in range(na):
+                dot = 0.0
                 for c in range(D):
-                    d[c] = B[na, c] / nrm
-                if trial == 0:
-                    break
+                    dot += B[k, c] * rhs[c]
+                for c in range(D):
+                    rhs[c] -= dot * B[k, c]
+            nrm = 0.0
+            for c in range(D):
+                nrm += rhs[c] * rhs[c]
+            nrm = math.sqrt(nrm)
+            if trial == 0 and nrm > math.sqrt(LP_TOL):
+                for c in range(D):
+                    d[c] = rhs[c] / nrm
+                break
+            if trial > 0 and nrm > best_norm:
                 best_norm = nrm
                 two_sided = True
-        jb = _move(A, b, nc, m, x, act, na, d)
+                for c in range(D):
+                    d[c] = rhs[c] / nrm
+        jb, t = _ratio(A, b, nc, m, x, act, na, d)
         if jb < 0 and two_sided:
             for c in range(D):
                 d[c] = -d[c]
-            jb = _move(A, b, nc, m, x, act, na, d)
+            jb, t = _ratio(A, b, nc, m, x, act, na, d)
         if jb < 0:
             return LP_RAY
+        for c in range(D):
+            x[c] += t * d[c]
         act[na] = jb
         na += 1
         if x[m] > floor:
             return LP_ABOVE
     # B^-1 of the vertex's rows (Gauss-Jordan), then pivots with rank-one updates of it:
     # lam = B^-T e_s is row m of B^-1, the edge leaving row k is -B^-1 e_k.
-    if not invert_basis(A, act, m, lp):
+    for k in range(D):
+        for c in range(D):
+            B[k, c] = -A[act[k], c] if c < m else 1.0
+    if not inverse(B, D, Bt, Ws):
         return LP_STALL
+    g = rhs
     for _ in range(LP_MAX_PIVOTS):
         leave = -1
         for k in range(D):
@@ -239,10 +243,12 @@ def lp_max(A, b, nc, m, vx, floor, lp):
         nrm = math.sqrt(nrm)
         for c in range(D):
             d[c] /= nrm
-        jb = _move(A, b, nc, m, x, act, D, d)
+        jb, t = _ratio(A, b, nc, m, x, act, D, d)
         if jb < 0:
             return LP_RAY
-        entering(A, jb, m, Bt, lam)
+        for c in range(D):
+            x[c] += t * d[c]
+        entering(A, jb, m, Bt, g, lam)
         exchange(Bt, D, lam, leave)
         act[leave] = jb
         if x[m] > floor:
