@@ -308,20 +308,22 @@ def _row_value(rows, k, y, m, p):
 
 
 @inline
-def _cut(rows, k, u, m, A, b, nc):
-    """Row nc of the program: row k with its norm replaced by ``u . (T0 + TE y)`` (u unit)."""
+def _cut(rows, k, p, u, m, A, b, nc):
+    """Row nc of the program: row k with its norm replaced by ``u . (T0 + TE y)``, ``u = p / ||p||``
+    (:func:`_unit`, into u) for p (3,) a value of ``T0 + TE y``; returns nc + 1."""
+    _unit(p, u)
     al, be, cc, T0, TE = rows
     c = cc[k]
     v = al[k]
     for t in range(3):
         v -= c * u[t] * T0[k, t]
     b[nc] = v
-    for j in range(3):
-        s = be[k, j] if j < m else 0.0
-        if j < m:
-            for t in range(3):
-                s -= c * u[t] * TE[k, t, j]
+    for j in range(m):  # the program reads no slope beyond m
+        s = be[k, j]
+        for t in range(3):
+            s -= c * u[t] * TE[k, t, j]
         A[nc, j] = s
+    return nc + 1
 
 
 @jit
@@ -344,7 +346,6 @@ def plane_max(work, nr, m, floor, atol, y, pre):
     """
     rows, A, b, lp, vx = work
     cc, T0, TE = rows.c, rows.T0, rows.TE
-    axes = pre
     rounds = PRE_ROUNDS if pre else KELLEY_ROUNDS
     x, d = vx.x, vx.d
     p = np.zeros(3)
@@ -353,19 +354,16 @@ def plane_max(work, nr, m, floor, atol, y, pre):
     nc = 0
     for k in range(nr):  # linear rows as they are, normed ones tangent at y = 0
         _row_value(rows, k, yk, m, p)
-        _unit(p, u)
-        _cut(rows, k, u, m, A, b, nc)
-        nc += 1
-        if not axes or cc[k] == 0.0 or nc + 4 > A.shape[0]:
+        nc = _cut(rows, k, p, u, m, A, b, nc)
+        if not pre or cc[k] == 0.0 or nc + 4 > A.shape[0]:
             continue
         if T0[k, 2] != 0.0 or TE[k, 2, 0] != 0.0 or TE[k, 2, 1] != 0.0 or TE[k, 2, 2] != 0.0:
             continue  # a full norm (force limit): its tangent at y = 0 is kept alone
         for axis in range(2):
             for sign in (-1.0, 1.0):
-                u[0], u[1], u[2] = 0.0, 0.0, 0.0
-                u[axis] = sign
-                _cut(rows, k, u, m, A, b, nc)
-                nc += 1
+                p[0], p[1], p[2] = 0.0, 0.0, 0.0
+                p[axis] = sign
+                nc = _cut(rows, k, p, u, m, A, b, nc)
     lb, ub = -np.inf, np.inf
     for j in range(3):
         y[j] = 0.0
@@ -388,9 +386,7 @@ def plane_max(work, nr, m, floor, atol, y, pre):
                     p[c] = s
                     nrm += s * s
                 if nrm > LP_TOL * LP_TOL:
-                    _unit(p, u)
-                    _cut(rows, k, u, m, A, b, nc)
-                    nc += 1
+                    nc = _cut(rows, k, p, u, m, A, b, nc)
                     added += 1
             if added == 0:
                 return UNBOUNDED, lb, ub
@@ -415,9 +411,7 @@ def plane_max(work, nr, m, floor, atol, y, pre):
             if _row_value(rows, k, yk, m, p) < x[m] - 0.5 * atol:
                 if nc >= A.shape[0]:
                     return UNSETTLED, lb, ub
-                _unit(p, u)
-                _cut(rows, k, u, m, A, b, nc)
-                nc += 1
+                nc = _cut(rows, k, p, u, m, A, b, nc)
     return UNSETTLED, lb, ub
 
 
