@@ -14,6 +14,7 @@ import numpy as np
 
 from . import kernels
 from .distances import constraint_rows
+from .inner import _QUIET
 from .maps import (
     composite_stiffness,
     contact_stiffness,
@@ -117,6 +118,7 @@ class GraspModel:
         """:meth:`solve_state` of the all-stick state (compiled grasps), shared by CR and PCR."""
         return self.solve_state(np.zeros(self.n, dtype=np.int8))
 
+    @_QUIET
     def reference_state(self, codes: np.ndarray) -> tuple[float, np.ndarray, np.ndarray] | None:
         """One state (n,) by the reference maps of :mod:`robustness.maps`: ``(sigma, t0, E)``
         with ``t0 = -G_K^R w`` (3n,) and E (3n, m) an orthonormal basis of ``F_a``; ``None``

@@ -106,7 +106,6 @@ def _empty(model: GraspModel, cls, reason: str, **extra):
 
 
 # ------------------------------------------------------------------------------------ CR
-@_QUIET
 @_in_si
 def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     """Contact robustness (eq. 6) at the measured forces, all contacts sticking.
@@ -172,7 +171,6 @@ def _need_max_force(model: GraspModel, who: str) -> None:
 
 
 # ----------------------------------------------------------------------------------- PCR
-@_QUIET
 @_in_si
 def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto") -> PCRResult:
     """Potential contact robustness (eq. 10): CR at the best controllable internal forces.
@@ -204,7 +202,6 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
 
 
 # ----------------------------------------------------------------------------------- PGR
-@_QUIET
 @_in_si
 def potential_grasp_robustness(
     snapshot: GraspSnapshot | GraspModel,
@@ -363,6 +360,7 @@ class _Search:
             if self.best_val > floor:
                 return
 
+    @_QUIET
     def reference(self, codes: np.ndarray, dmin: np.ndarray | None = None) -> None:
         """States (S, n) one by one with the reference maps and the conic or LP solver (as
         :func:`_solve_one` picks it); a state whose caps bound ``dmin / sigma`` (dmin (S,) [N],
@@ -432,7 +430,6 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
 
 
 # ------------------------------------------------------------------------------- analyze
-@_QUIET
 def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None, solver: str = "auto") -> GraspAnalysis:
     """CR, PCR and PGR of one snapshot, sharing the preparation.
 

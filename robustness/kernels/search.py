@@ -47,7 +47,7 @@ def state_work(n, q, r):
     o = 6 * r + 11
     return StateWork(
         factor_scratch(n, q),
-        plane_work(r, MAX_CUTS if q >= 2 else 0),  # the 1-D problem of q <= 1 needs no planes
+        plane_work(r if q >= 2 else 0, MAX_CUTS if q >= 2 else 0),  # the 1-D problem of q <= 1 needs none
         buf[: 6 * r].reshape((r, 6)),
         buf[6 * r : o],
         buf[o : o + 3 * n],
@@ -59,31 +59,31 @@ def state_work(n, q, r):
 
 @inline
 def _bound(code, g, w, m, floor, atol):
-    """A first bound of the state's inner problem (after :func:`_basis_of`): ``PRUNED`` if its
-    maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else ``OK``. With at most one joint
-    the line's rows, bracket and coarse grid, which :func:`_solve` goes on from; with more, a
-    few rounds of planes (every friction row also along the tangent axes)."""
+    """A first bound of the state's inner problem (after :func:`_basis_of`): ``(status, nr)``,
+    ``status`` ``PRUNED`` if its maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else
+    ``OK``. With at most one joint the line's ``nr`` rows (in ``w.coef``), bracket and coarse
+    grid, which :func:`_solve` goes on from; with more, a few rounds of planes (every friction
+    row also along the tangent axes)."""
     if g.J.shape[1] <= 1:
         nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
         status = line_bound(w.coef, nr, w.st)
-        return status if status != OK or w.st[UB] > floor else PRUNED
+        return (status if status != OK or w.st[UB] > floor else PRUNED), nr
     if floor == -np.inf:
-        return OK
+        return OK, 0
     nr = plane_rows(code, g.rows, w.t0, w.E, m, w.planes.rows)
     status, _, _ = plane_max(w.planes, nr, m, floor, atol, w.y, True)
-    return PRUNED if status == PRUNED else OK
+    return (PRUNED if status == PRUNED else OK), nr
 
 
 @inline
-def _solve(code, g, w, m, floor, atol):
-    """The state's inner problem after :func:`_bound`, stopped if its maximum is at most
-    ``floor``: ``(status, value)``, the maximiser in ``w.y`` (``status`` UNSETTLED: ``value`` is
-    only a lower bound)."""
+def _solve(code, g, w, m, nr, floor, atol):
+    """The state's inner problem after :func:`_bound` (``nr`` what it returned), stopped if its
+    maximum is at most ``floor``: ``(status, value)``, the maximiser in ``w.y`` (``status``
+    UNSETTLED: ``value`` is only a lower bound)."""
     if g.J.shape[1] <= 1:
         st = w.st
         if not st[UB] > floor:
             return PRUNED, st[LB]
-        nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
         line_refine(w.coef, nr, st, atol)
         w.y[0] = st[Y]
         return OK, st[LB]
@@ -130,10 +130,10 @@ def solve_state(code, grasp, atol):
     s = sigma(g, w.f)
     if not math.isfinite(s):
         return SINGULAR, s, m, np.nan, w.y, w.t0, w.E
-    status = _bound(code, g, w, m, -np.inf, atol)
+    status, nr = _bound(code, g, w, m, -np.inf, atol)
     if status != OK:
         return status, s, m, np.nan, w.y, w.t0, w.E
-    status, value = _solve(code, g, w, m, -np.inf, atol)
+    status, value = _solve(code, g, w, m, nr, -np.inf, atol)
     return status, s, m, value, w.y, w.t0, w.E
 
 
@@ -231,7 +231,7 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
                 if program_below(prog, nn, q, bases, cert, tau, vx, lp):
                     continue
             m = _basis_of(code, g, w, d)
-            status = _bound(code, g, w, m, best * sig_lb if best >= 0.0 else -np.inf, atol)
+            status, nr = _bound(code, g, w, m, best * sig_lb if best >= 0.0 else -np.inf, atol)
             if status == UNBOUNDED:
                 return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
             if status == PRUNED:
@@ -243,7 +243,7 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
             feasible += 1
             if not ub[s] * sig_lb / sig > best:
                 continue  # the caps bound D(C) / sigma with the exact sigma
-            status, lb = _solve(code, g, w, m, best * sig if best > -np.inf else -np.inf, atol)
+            status, lb = _solve(code, g, w, m, nr, best * sig if best > -np.inf else -np.inf, atol)
             solved += 1
             if status == UNBOUNDED:
                 return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
