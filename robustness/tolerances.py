@@ -16,8 +16,9 @@ RANK_RTOL = 1e-9
 """Relative tolerance on singular values (ratio to the largest) below which a matrix is taken as
 rank deficient: used for H1 / eq. 12 and for dim F_a [-]."""
 
-JACOBI_SWEEPS = 50
-"""Safety cap on the sweeps of the Jacobi eigenvalue method (6x6 converges in about 6) [-]."""
+QL_ITERATIONS = 30
+"""Safety cap on the QL steps per eigenvalue of the 6x6 symmetric eigenvalue method (about two
+suffice) [-]."""
 
 INVERSE_ITERATIONS = 6
 """Inverse-iteration steps for the candidate directions of the Rayleigh bounds of sigma [-]. Any

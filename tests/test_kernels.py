@@ -167,3 +167,81 @@ def test_kernel_grasp_fields_are_what_they_name():
     for name in kernels.Rows._fields:
         assert getattr(k.rows, name) is getattr(gm.rows, name)
     assert k.T.shape == (gm.n, 3, kernels.table_width(1))
+
+
+EIG_RTOL = 50 * np.finfo(float).eps  # [-] eigenvalue error relative to ||A||_2 (backward stable)
+
+
+_KINDS = ("indefinite", "gram", "graded", "diagonal", "rank2", "repeated", "tridiagonal")
+
+
+def _symmetric(rng, kind):
+    """A symmetric 6x6 test matrix of one of the kinds the engine meets or that break solvers."""
+    Q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+    if kind == "indefinite":
+        X = rng.standard_normal((6, 6))
+        return X + X.T
+    if kind == "gram":  # like sigma's K G^T M^-1 S products
+        X = rng.standard_normal((6, 9))
+        return X @ X.T
+    if kind == "graded":  # eigenvalues over fifteen decades
+        return (Q * 10.0 ** rng.uniform(-12, 3, 6)) @ Q.T
+    if kind == "diagonal":
+        return np.diag(rng.standard_normal(6))
+    if kind == "rank2":
+        X = rng.standard_normal((6, 2))
+        return X @ X.T
+    if kind == "repeated":  # clustered and repeated eigenvalues
+        return (Q * np.array([1.0, 1.0, 1.0, 2.0, 2.0, 5.0]) * 10.0 ** rng.uniform(-5, 5)) @ Q.T
+    if kind == "tridiagonal":  # already reduced, two couplings zero (it splits)
+        off = rng.standard_normal(5) * [1.0, 0.0, 1.0, 1.0, 0.0]
+        return np.diag(rng.standard_normal(6)) + np.diag(off, 1) + np.diag(off, -1)
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize("kind", _KINDS)
+def test_eigvalsh6_matches_lapack(kind):
+    """The compiled 6x6 symmetric eigenvalues equal LAPACK's (numpy.linalg.eigvalsh) to a few
+    eps ||A|| on every kind of matrix, in ascending order; zero and identity are exact."""
+    from robustness.kernels.factor import eigvalsh6
+
+    rng = np.random.default_rng(_KINDS.index(kind))
+    scratch = np.empty((6, 6))
+    for _ in range(300):
+        A = _symmetric(rng, kind)
+        A = 0.5 * (A + A.T)  # exactly symmetric
+        ref = np.linalg.eigvalsh(A)
+        got = eigvalsh6(A, scratch)
+        assert np.all(np.diff(got) >= 0.0)
+        np.testing.assert_allclose(got, ref, rtol=0.0, atol=EIG_RTOL * np.abs(ref).max())
+    np.testing.assert_array_equal(eigvalsh6(np.zeros((6, 6)), scratch), np.zeros(6))
+    np.testing.assert_array_equal(eigvalsh6(3.0 * np.eye(6), scratch), np.full(6, 3.0))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_eq12_shortcut_agrees_with_the_eigenvalues(seed):
+    """sigma_shortcut's Cholesky test of eq. 12 gives the verdict of the eigenvalue test
+    (lambda_min > RANK_RTOL lambda_max) on matrices on both sides of the threshold and near it."""
+    from robustness.kernels.factor import eigvalsh6, sigma_shortcut
+    from robustness.tolerances import RANK_RTOL
+
+    rng = np.random.default_rng(seed)
+    scratch = np.empty((6, 6))
+    verdicts = set()
+    for _ in range(300):
+        Q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+        lam = 10.0 ** rng.uniform(-2, 2, 6)
+        lam[0] = lam.max() * RANK_RTOL * 10.0 ** rng.uniform(-2, 2)  # around the threshold
+        M = (Q * lam) @ Q.T
+        M = 0.5 * (M + M.T)
+        ev = np.linalg.eigvalsh(M)
+        if abs(ev[0] / (RANK_RTOL * ev[5]) - 1.0) < 1e-4:
+            continue  # at the threshold itself rounding decides either way
+        done, sigma = sigma_shortcut(M, np.ones(6), 0.0, scratch)
+        singular = done and np.isnan(sigma)
+        assert singular == (not ev[0] > RANK_RTOL * ev[5])
+        assert singular or not done  # non-uniform: sigma itself needs K G^T
+        verdicts.add(singular)
+        lam_c = eigvalsh6(M, scratch)
+        assert (lam_c[0] > RANK_RTOL * lam_c[5]) == (ev[0] > RANK_RTOL * ev[5])
+    assert verdicts == {True, False}

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..jit import inline, jit
-from ..tolerances import JACOBI_SWEEPS, RANK_RTOL
+from ..tolerances import QL_ITERATIONS, RANK_RTOL
 from .grasp import weights
 
 __all__ = [
@@ -157,53 +157,77 @@ def orthonormalise(V, k):
 
 @jit
 def eigvalsh6(A, a):
-    """Eigenvalues of the symmetric 6x6 A, ascending (cyclic Jacobi; ``a`` is 6x6 scratch)."""
+    """Eigenvalues of the symmetric 6x6 A, ascending (``a``: 6x6 scratch): Householder's
+    reduction to a tridiagonal matrix, then implicit QL steps with Wilkinson's shift until every
+    off-diagonal entry is negligible against its neighbours on the diagonal. Backward stable,
+    like the SVD of :func:`robustness.maps.is_immobilising`: errors of order ``eps ||A||``."""
     a[:, :] = A
-    for sweep in range(JACOBI_SWEEPS):
-        off = 0.0
-        for p in range(5):
-            for q in range(p + 1, 6):
-                off += abs(a[p, q])
-        if off == 0.0:
-            break
-        for p in range(5):
-            for q in range(p + 1, 6):
-                apq = a[p, q]
-                g = 100.0 * abs(apq)
-                if sweep > 3 and abs(a[p, p]) + g == abs(a[p, p]) and abs(a[q, q]) + g == abs(a[q, q]):
-                    a[p, q] = 0.0
-                    a[q, p] = 0.0
-                    continue
-                if apq == 0.0:
-                    continue
-                h = a[q, q] - a[p, p]
-                if abs(h) + g == abs(h):
-                    t = apq / h
-                else:
-                    theta = 0.5 * h / apq
-                    t = 1.0 / (abs(theta) + math.sqrt(1.0 + theta * theta))
-                    if theta < 0.0:
-                        t = -t
-                c = 1.0 / math.sqrt(1.0 + t * t)
-                s = t * c
-                tau = s / (1.0 + c)
-                a[p, p] -= t * apq
-                a[q, q] += t * apq
-                a[p, q] = 0.0
-                a[q, p] = 0.0
-                for r in range(6):
-                    if r == p or r == q:
-                        continue
-                    arp, arq = a[r, p], a[r, q]
-                    a[r, p] = arp - s * (arq + tau * arp)
-                    a[r, q] = arq + s * (arp - tau * arq)
-                    a[p, r] = a[r, p]
-                    a[q, r] = a[r, q]
-    lam = np.empty(6)
-    for i in range(6):
-        lam[i] = a[i, i]
-    lam.sort()
-    return lam
+    d = np.empty(6)
+    e = np.zeros(6)  # e[i] couples d[i] and d[i + 1]
+    v = np.empty(6)
+    p = np.empty(6)
+    for k in range(4):  # the reflection that zeroes column k below its subdiagonal
+        d[k] = a[k, k]
+        x0 = a[k + 1, k]
+        ss = 0.0
+        for i in range(k + 1, 6):
+            ss += a[i, k] * a[i, k]
+        if ss == x0 * x0:
+            e[k] = x0
+            continue
+        alpha = -math.copysign(math.sqrt(ss), x0)
+        e[k] = alpha
+        for i in range(k + 1, 6):
+            v[i] = a[i, k]
+        v[k + 1] -= alpha
+        beta = 1.0 / (ss - x0 * alpha)  # 2 / ||v||^2
+        vp = 0.0
+        for i in range(k + 1, 6):
+            t = 0.0
+            for j in range(k + 1, 6):
+                t += a[i, j] * v[j]
+            p[i] = beta * t
+            vp += v[i] * p[i]
+        for i in range(k + 1, 6):
+            p[i] -= 0.5 * beta * vp * v[i]
+        for i in range(k + 1, 6):
+            for j in range(k + 1, i + 1):
+                a[i, j] -= v[i] * p[j] + p[i] * v[j]
+                a[j, i] = a[i, j]
+    d[4], d[5], e[4] = a[4, 4], a[5, 5], a[5, 4]
+    for lo in range(6):
+        for _ in range(QL_ITERATIONS):
+            m = lo
+            while m < 5 and abs(e[m]) + (abs(d[m]) + abs(d[m + 1])) != abs(d[m]) + abs(d[m + 1]):
+                m += 1
+            if m == lo:
+                break
+            g = (d[lo + 1] - d[lo]) / (2.0 * e[lo])
+            g = d[m] - d[lo] + e[lo] / (g + math.copysign(math.sqrt(g * g + 1.0), g))
+            s = c = 1.0
+            shift = 0.0
+            i = m - 1
+            while i >= lo:  # the rotations chasing the bulge from m up to lo
+                f, b = s * e[i], c * e[i]
+                r = math.sqrt(f * f + g * g)
+                e[i + 1] = r
+                if r == 0.0:  # underflow: d splits here
+                    d[i + 1] -= shift
+                    e[m] = 0.0
+                    break
+                s, c = f / r, g / r
+                g = d[i + 1] - shift
+                r = (d[i] - g) * s + 2.0 * c * b
+                shift = s * r
+                d[i + 1] = g + shift
+                g = c * r - b
+                i -= 1
+            if i < lo:
+                d[lo] -= shift
+                e[lo] = g
+                e[m] = 0.0
+    d.sort()
+    return d
 
 
 @jit
@@ -211,7 +235,21 @@ def sigma_shortcut(M, scale, uniform_k, a):
     """The part of ``sigma_max(G_K^R diag(s))`` that needs only ``M = G K G^T``: eq. 12 (NaN
     where ``lambda_min <= RANK_RTOL lambda_max``) and, with ``uniform_k > 0`` (rigid joints, one
     stiffness for every direction), ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns
-    ``(done, sigma)``: ``done`` False when sigma needs ``K G^T`` (``a``: 6x6 scratch)."""
+    ``(done, sigma)``: ``done`` False when sigma needs ``K G^T`` (``a``: 6x6 scratch).
+
+    Eq. 12 holds surely when ``M - RANK_RTOL trace(M) I`` has a Cholesky factor
+    (``lambda_max <= trace``): one factorisation instead of the eigenvalues, which only the
+    states near the threshold and the uniform case need."""
+    if uniform_k <= 0.0:
+        tau = 0.0
+        for i in range(6):
+            tau += M[i, i]
+        tau *= RANK_RTOL
+        a[:, :] = M
+        for i in range(6):
+            a[i, i] -= tau
+        if cholesky(a, a):  # in place: column j reads only entries not yet overwritten
+            return False, 0.0
     lam = eigvalsh6(M, a)
     if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
         return True, np.nan
