@@ -1,8 +1,5 @@
 """CR, PCR and PGR (Prattichizzo, Salisbury & Bicchi, eq. 6, 10, 11-12).
 
-Public entry points: :func:`contact_robustness`, :func:`potential_contact_robustness`,
-:func:`potential_grasp_robustness` and :func:`analyze` (all three, sharing the work).
-
 PGR searches the ``3^n`` contact states without solving them all: every state gets a valid upper
 bound at once (:mod:`robustness.kernels.bounds`), states are visited best bound first, and a state
 is discarded as soon as its bound cannot beat the best value found.
@@ -87,17 +84,7 @@ def _distances(model: GraspModel, p: np.ndarray, codes: np.ndarray, max_kind: in
 
 def _result(cls, value, reason, sigma, d_min, binding, d, p, **extra):
     """A result object: ``reason`` None for an immobilised grasp, else why it is not."""
-    return cls(
-        value=value,
-        immobilised=reason is None,
-        reason=reason,
-        sigma_max=sigma,
-        d_min=d_min,
-        binding=binding,
-        distances=d,
-        forces=p,
-        **extra,
-    )
+    return cls(value, reason is None, reason, sigma, d_min, binding, d, p, **extra)  # CRResult's field order
 
 
 def _empty(model: GraspModel, cls, reason: str, **extra):
@@ -143,21 +130,9 @@ def _result_for_state(
     t = t0 + (E @ y if E.shape[1] else 0.0)
     p = t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, codes, max_kind=2)
-    world = (model.frames @ p[:, :, None])[:, :, 0]
-    return _result(
-        cls,
-        d_min / sigma,
-        None,
-        float(sigma),
-        d_min,
-        binding,
-        d,
-        p.copy(),
-        y_star=np.asarray(y, dtype=float),
-        forces_star_world=world,
-        internal_dim=int(E.shape[1]),
-        **extra,
-    )
+    extra.update(y_star=np.asarray(y, dtype=float), internal_dim=int(E.shape[1]))
+    extra["forces_star_world"] = (model.frames @ p[:, :, None])[:, :, 0]
+    return _result(cls, d_min / sigma, None, float(sigma), d_min, binding, d, p.copy(), **extra)
 
 
 def _check_bounded(status: int) -> None:
@@ -236,14 +211,10 @@ def potential_grasp_robustness(
     return _pgr_pruned(model, solver, warm_start)
 
 
-def _all_codes(n: int) -> np.ndarray:
-    return np.array(list(itertools.product(range(3), repeat=n)), dtype=np.int8).reshape(-1, n)
-
-
 def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     """Every state solved on its own with the single-state maps and Clarabel (the baseline)."""
     search = _Search(model, "socp")
-    search.reference(_all_codes(model.n))
+    search.reference(np.array(list(itertools.product(range(3), repeat=model.n)), dtype=np.int8))
     return search.result(3**model.n)
 
 

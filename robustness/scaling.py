@@ -41,6 +41,7 @@ import numpy as np
 from numba import njit
 
 from .errors import SnapshotError
+from .maps import _skew
 from .snapshot import GraspSnapshot
 
 __all__ = ["LIMITS", "RECENTRE_DISTANCE", "Scaling", "nondimensionalise"]
@@ -381,7 +382,3 @@ def _unit(x):
         return 1.0
     u = math.ldexp(1.0, round(math.log2(x)))
     return 1.0 if 1.0 / UNIT_WINDOW <= u <= UNIT_WINDOW else u
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
