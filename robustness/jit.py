@@ -3,10 +3,11 @@
 Numba's own cache judges each function by the file it is defined in, but a kernel's machine code
 also holds the code of the kernels it calls in other files and the constants it reads from
 :mod:`robustness.tolerances`. So every kernel here is cached under one stamp: a hash of every
-kernel file (a module of this package or of its subpackages that imports this one) and of every
-module of the package they import from. Edit any of them and every kernel is recompiled on its next use, with no
-manual step; the cache lives in ``robustness/__pycache__/kernels-<hash>`` (or under
-``NUMBA_CACHE_DIR`` if that is set), and the directories of other hashes are removed.
+kernel file (a module of this package or of its subpackages that imports this one), of this one
+and of every module of the package they import from, transitively. Edit any of them and every
+kernel is recompiled on its next use, with no manual step; the cache lives in
+``robustness/__pycache__/kernels-<hash>`` (or under ``NUMBA_CACHE_DIR`` if that is set), and the
+directories of other hashes are removed.
 """
 
 from __future__ import annotations
@@ -38,9 +39,7 @@ def _module_file(path: Path, dots: str, name: str) -> Path:
 
 
 def kernel_sources() -> tuple[Path, ...]:
-    """The files whose change must recompile the kernels, sorted: every module of the package
-    (subpackages included) that imports this one, this one, and every module of the package
-    they import from (transitively)."""
+    """The files whose change must recompile the kernels (see the module docstring), sorted."""
     texts = {p: p.read_text(encoding="utf-8") for p in _PACKAGE.rglob("*.py")}
     todo = [p for p, text in texts.items() if _IMPORTS_JIT.search(text)]
     todo.append(_PACKAGE / "jit.py")

@@ -23,17 +23,11 @@ __all__ = ["state_bounds", "rayleigh_tables"]
 
 @jit
 def state_bounds(D, T):
-    """Bounds of every state, C order (contact 0 slowest), as :func:`robustness.measures._bounds`.
-
-    Args:
-        D: Per contact and state, the cap on its own distances [N]. Shape (n, 3).
-        T: Per candidate direction v, contact and state, ``|v^T S^-1 G_i|^2`` of the directions
-            the contact resists. Shape (V, n, 3).
-
-    Returns:
-        ``(ub, dmin, rmin)``, each of shape (3^n,): ``D(C) sqrt(rmin)`` (``-inf`` where eq. 12
-        surely fails), ``D(C)`` and ``min_v`` of the Rayleigh sums. Partial sums over the first
-        contacts are kept per level of an odometer, so each state costs about ``1.5 V`` additions.
+    """Bounds of every state, C order (contact 0 slowest), as :func:`robustness.measures._bounds`,
+    from the caps ``D`` (n, 3) [N] of each contact and state and the tables ``T`` (V, n, 3) of
+    :func:`rayleigh_tables`: ``(ub, dmin, rmin)``, each (3^n,), ``D(C) sqrt(rmin)`` (``-inf`` where
+    eq. 12 surely fails), ``D(C)`` and ``min_v`` of the Rayleigh sums. Partial sums over the first
+    contacts are kept per level of an odometer, so each state costs about ``1.5 V`` additions.
     """
     V, n, _ = T.shape
     S = 3**n

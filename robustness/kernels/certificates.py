@@ -84,11 +84,9 @@ def normal_cert(rows, n):
 
 @inline
 def normal_program(code, t0, F, cert, prog):
-    """The rows ``s <= An_j . y + bn_j`` of the normal-component program into ``prog``, a
-    :class:`NormalProgram` (``rowid``: their constraint rows; ``pos``: the inverse map, -1 for
-    rows that do not apply), from the normal directions of ``t0`` and of the generators F
-    (:func:`robustness.kernels.factor.generators`) of every touching contact and the rows of
-    :func:`normal_cert`. Returns how many rows (``cert`` the grasp's :class:`NormalCert`)."""
+    """The rows of the normal-component program into the :class:`NormalProgram` ``prog``, from the
+    normal directions of ``t0`` and of the generators F (:func:`robustness.kernels.factor.generators`)
+    of every touching contact and the grasp's :class:`NormalCert` ``cert``. Returns how many rows."""
     crow, ccount, slope, off, _ = cert
     An, bn, rowid, pos = prog
     pos[:] = -1
@@ -216,12 +214,9 @@ def _verified(An, bn, m, act, tau, lp):
 def _dual_run(An, bn, nn, m, tau, x, act, lp):
     """Dual simplex on the program ``max s, s <= An_j . y + bn_j`` from the program rows ``act``
     (m + 1; receives the final basis): +1 if a dual-feasible basis proves ``max s <= tau``, 0 if
-    an optimal vertex has ``s > tau``, -1 if the start is not dual feasible (or a cap is hit):
-    decide otherwise.
-
-    Every dual-feasible basis bounds the maximum above by its vertex's ``s`` (weak duality), and
-    the dual simplex lowers that bound at every pivot, so it stops as soon as it is below tau.
-    """
+    an optimal vertex has ``s > tau``, -1 if the start is not dual feasible (or a cap is hit).
+    Every dual-feasible basis bounds the maximum by its vertex's ``s`` (weak duality), and each
+    pivot lowers that bound, so it stops as soon as it is below tau."""
     Ws, B, Bt, lam, rhs = lp
     D = m + 1
     for k in range(D):
@@ -271,10 +266,8 @@ def program_below(prog, nn, q, bases, cert, tau, vx, lp):
     (which need not be independent).
 
     The dual simplex starts from the rows ``bases`` (BASES, 4) of the last optimal bases, most
-    recent first (updated here); where none applies, the primal simplex
-    :func:`robustness.kernels.planes.lp_max` decides. ``vx`` (a Vertex) and ``lp`` (an
-    LPScratch) are scratch. With at most one generator, :func:`line_below` says the same
-    faster.
+    recent first (updated here); where none applies, the primal simplex :func:`.planes.lp_max`
+    decides (``vx``, ``lp``: its scratch). With one generator :func:`line_below` is faster.
     """
     An, bn, rowid = prog.An, prog.bn, prog.rowid
     x, act, _ = vx

@@ -1,8 +1,5 @@
-"""The grasp as every compiled kernel takes it, and what a kernel says of a state.
-
-:class:`Grasp` is one named structure per grasp (its constraint rows a :class:`Rows`); from
-Python it is passed as the plain tuple :func:`packed` and named again inside compiled code by
-:func:`unpacked`. :class:`Status` are the codes every kernel returns, with their messages.
+"""The grasp as every compiled kernel takes it (:class:`Grasp`, its constraint rows a :class:`Rows`),
+and what a kernel says of a state (:class:`Status`, the codes every kernel returns, with messages).
 """
 
 from __future__ import annotations
@@ -78,8 +75,8 @@ class Grasp(NamedTuple):
 
 
 def packed(*, T, G, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows) -> tuple:
-    """A :class:`Grasp` given by its fields (``rows`` a plain tuple in the order of :class:`Rows`)
-    as the kernels are called with it: a plain tuple in the order of Grasp's fields."""
+    """A :class:`Grasp` as the kernels are called with it: a plain tuple in the order of its fields
+    (``rows`` a plain tuple in the order of :class:`Rows`)."""
     return (T, G, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows)
 
 
@@ -103,17 +100,15 @@ def table_width(q):
 
 @inline
 def applies(code, contact, kind, r):
-    """Whether constraint row r (on ``contact[r]``, of ``kind[r]``, see :class:`Rows`) applies in
-    state ``code``: every row of a sticking contact, the rows but friction of a slipping one,
-    none of a detached one."""
+    """Whether constraint row r (see :class:`Rows`) applies in state ``code``: every row of a
+    sticking contact, the rows but friction of a slipping one, none of a detached one."""
     st = code[contact[r]]
     return st == 0 or (st == 1 and kind[r] != 1)
 
 
 @inline
 def weights(code, ks, wts):
-    """Diagonal of ``K_s(C)`` into ``wts`` (3n,): stick all three directions, slip the normal,
-    detach none."""
+    """Diagonal of ``K_s(C)`` into ``wts`` (3n,): stick all three directions, slip the normal only."""
     for i in range(code.shape[0]):
         c = code[i]
         for k in range(3):

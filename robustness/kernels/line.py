@@ -35,11 +35,8 @@ LO, HI, FLO, GLO, FHI, GHI, KLO, KHI, LB, Y, UB = range(11)
 
 @jit
 def line_rows(code, rows, t0, e, coef):
-    """The rows that apply in state ``code``, restricted to the line ``t0 + e y``.
-
-    Row k of ``coef`` (r, 6) receives ``(alpha, beta, c, A, B, C)`` with the row's distance
-    ``alpha + beta y - c sqrt(A y^2 + 2 B y + C)``. Returns how many rows apply.
-    """
+    """The rows that apply in state ``code`` on the line ``t0 + e y``: row k of ``coef`` (r, 6)
+    receives ``(alpha, beta, c, A, B, C)`` of the module's form; returns how many rows apply."""
     contact, kind, ra, rb, rc, rnorm = rows
     nr = 0
     for r in range(contact.shape[0]):
@@ -125,10 +122,8 @@ def _limits(coef, nr):
 
 @jit
 def _grid(coef, nr, lo, hi, points, st):
-    """Evaluate f on ``points`` points of [lo, hi]; the bracket of the maximiser and bounds.
-
-    ``st`` (11,) receives the search state (indices :data:`LO` ... :data:`UB`).
-    """
+    """Evaluate f on ``points`` points of [lo, hi]: the bracket of the maximiser and the bounds
+    into the search state ``st`` (11,)."""
     P = max(points, 2)
     j = P
     fl = gl = fh = gh = 0.0
@@ -260,8 +255,8 @@ def line_refine(coef, nr, st, atol):
 
 @jit
 def line_bound(coef, nr, st):
-    """The bracket and first bounds of the maximum of the ``nr`` rows of ``coef`` into ``st``
-    (11,): ``UNBOUNDED`` if no row bounds ``|y|``, else ``OK``."""
+    """The bracket and first bounds of the ``nr`` rows of ``coef`` into ``st``: ``UNBOUNDED`` if no
+    row bounds ``|y|``, else ``OK``."""
     lo, hi, ok = _limits(coef, nr)
     if not ok:
         return UNBOUNDED

@@ -259,9 +259,8 @@ def lp_max(A, b, nc, m, vx, floor, lp):
 # --------------------------------------------------------------- the inner problem in R^m
 @jit
 def plane_rows(code, constraints, t0, E, m, rows):
-    """The rows that apply in state ``code`` as functions of ``y`` (m,) into the
-    :class:`PlaneRows` ``rows``; ``constraints`` are the grasp's :class:`robustness.kernels.grasp.Rows`.
-    Returns how many rows apply."""
+    """The grasp's rows ``constraints`` that apply in state ``code``, as functions of ``y`` (m,), into
+    the :class:`PlaneRows` ``rows``; returns how many apply."""
     contact, kind, ra, rb, rc, rnorm = constraints
     al, be, cc, T0, TE = rows
     nr = 0
@@ -310,7 +309,7 @@ def _row_value(rows, k, y, m, p):
 @inline
 def _cut(rows, k, p, u, m, A, b, nc):
     """Row nc of the program: row k with its norm replaced by ``u . (T0 + TE y)``, ``u = p / ||p||``
-    (:func:`_unit`, into u) for p (3,) a value of ``T0 + TE y``; returns nc + 1."""
+    (into u) for p (3,) a value of ``T0 + TE y``; returns nc + 1."""
     _unit(p, u)
     al, be, cc, T0, TE = rows
     c = cc[k]
@@ -328,21 +327,16 @@ def _cut(rows, k, p, u, m, A, b, nc):
 
 @jit
 def plane_max(work, nr, m, floor, atol, y, pre):
-    """``max_y min_k d_k(y)`` over y in R^m by tangent planes (Kelley's method); see the module.
+    """``max_y min_k d_k(y)`` over y in R^m (m <= 3) by tangent planes (Kelley's method; see the
+    module) on the ``nr`` rows :func:`plane_rows` filled into the :class:`PlaneWork` ``work``,
+    stopped as soon as the upper bound is at most ``floor`` [N] (``-inf``: never); exact when the
+    bounds are within ``atol`` [N]. ``y`` (3,) receives the maximiser found. ``pre``: the search's
+    cheap certificate, which also starts with the planes of every friction row along the tangent
+    axes and stops after :data:`PRE_ROUNDS` rounds.
 
-    Args:
-        work: A :class:`PlaneWork` whose rows :func:`plane_rows` filled (``nr`` of them).
-        m: Dimension of y (0 to 3).
-        floor: Stop as soon as the upper bound is at most this [N] (``-inf``: never).
-        atol: Gap between the bounds at which the value is exact [N].
-        y: (3,) receives the maximiser found.
-        pre: The search's cheap certificate: also start with the planes of every friction row
-            along the tangent axes, and stop after :data:`PRE_ROUNDS` rounds.
-
-    Returns:
-        ``(status, lb, ub)``: ``OK`` (``ub - lb <= atol``), ``PRUNED`` (``ub <= floor``),
-        ``UNBOUNDED`` (no row bounds some direction of y) or ``UNSETTLED`` (a cap was reached);
-        ``lb`` is ``d_min`` at y and ``ub`` a bound on the maximum.
+    Returns ``(status, lb, ub)``: ``OK`` (``ub - lb <= atol``), ``PRUNED`` (``ub <= floor``),
+    ``UNBOUNDED`` (no row bounds some direction of y) or ``UNSETTLED`` (a cap was reached); ``lb``
+    is ``d_min`` at y and ``ub`` a bound on the maximum.
     """
     rows, A, b, lp, vx = work
     cc, T0, TE = rows.c, rows.T0, rows.TE

@@ -15,16 +15,11 @@ __all__ = ["prepare", "contact_tables", "distances"]
 
 @jit
 def prepare(normals, positions, reference_point, hand_jacobian, forces, stiffness, wrench):
-    """The arrays of a snapshot that every measure shares.
-
-    The same functions of the snapshot as :func:`robustness.maps.contact_frames`,
-    :func:`~robustness.maps.grasp_matrix`, :func:`~robustness.maps.contact_jacobian` and
-    :func:`~robustness.maps.to_contact_frame`. ``wrench`` of shape (0,) means ``w = -G t``.
-
-    Returns:
-        Frames (n, 3, 3), ``G`` (6, 3n), contact-frame ``J`` (3n, q), forces ``t`` (3n,), the stick
-        stiffness per direction ``(k_t, k_t, k_n)`` of each contact (3n,), ``w`` (6,), and the
-        common stiffness of every direction if there is one (else 0).
+    """The arrays of a snapshot that every measure shares, as :func:`robustness.maps.contact_frames`,
+    ``grasp_matrix``, ``contact_jacobian`` and ``to_contact_frame`` give them (``wrench`` of shape
+    (0,): ``w = -G t``): frames (n, 3, 3), ``G`` (6, 3n), contact-frame ``J`` (3n, q), forces ``t``
+    (3n,), the stick stiffness ``(k_t, k_t, k_n)`` per contact (3n,), ``w`` (6,), and the common
+    stiffness of every direction if there is one (else 0).
     """
     n = normals.shape[0]
     q = hand_jacobian.shape[1]
@@ -106,11 +101,9 @@ def contact_tables(G, ks, J):
 
 @jit
 def distances(p, code, rows, max_kind):
-    """Distances of contact-frame forces ``p`` (n, 3) to their constraints, from the rows.
-
-    Entry (i, k) of the result (n, 3) is the smallest row of kind ``k <= max_kind`` of contact
-    i that applies in state ``code`` (NaN if none), as
-    :func:`robustness.distances.constraint_distances` gives it. Also returns the smallest
+    """Distances (n, 3) of contact-frame forces ``p`` (n, 3) to their constraints, as
+    :func:`robustness.distances.constraint_distances`: entry (i, k) the smallest row of kind
+    ``k <= max_kind`` of contact i that applies in state ``code`` (NaN if none); also the smallest
     entry and its flat index ``3 i + k`` (the first one on ties; ``(inf, -1)`` if none).
     """
     contact, kind, ra, rb, rc, rnorm = rows

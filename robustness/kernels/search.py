@@ -41,8 +41,7 @@ class StateWork(NamedTuple):
 
 @inline
 def state_work(n, q, r):
-    """A :class:`StateWork` for n contacts, q joints and r constraint rows (its own arrays views
-    of one zeroed buffer)."""
+    """A :class:`StateWork` for n contacts, q joints and r rows (views of one zeroed buffer)."""
     buf = np.zeros(6 * r + 11 + 21 * n + 3)
     o = 6 * r + 11
     return StateWork(
@@ -77,9 +76,8 @@ def _bound(code, g, w, m, floor, atol):
 
 @inline
 def _solve(code, g, w, m, nr, floor, atol):
-    """The state's inner problem after :func:`_bound` (``nr`` what it returned), stopped if its
-    maximum is at most ``floor``: ``(status, value)``, the maximiser in ``w.y`` (``status``
-    UNSETTLED: ``value`` is only a lower bound)."""
+    """The state's inner problem after :func:`_bound` (``nr`` its rows), stopped if its maximum is at
+    most ``floor``: ``(status, value)``, the maximiser in ``w.y`` (UNSETTLED: a lower bound)."""
     if g.J.shape[1] <= 1:
         st = w.st
         if not st[UB] > floor:
@@ -94,16 +92,15 @@ def _solve(code, g, w, m, nr, floor, atol):
 
 @inline
 def _basis_of(code, g, w, d):
-    """``t0`` and the basis of ``F_a`` of a factored state (:func:`robustness.kernels.factor.factor`;
-    ``d`` its Directions); returns ``m = dim F_a``."""
+    """``t0`` and the basis of ``F_a`` of a factored state (``d``: its Directions); ``m = dim F_a``."""
     generators(code, d, w.t0, w.F, False)
     return basis(g, w.f, w.E, w.F)
 
 
 @inline
 def _decode(s, code):
-    """Overwrite ``code`` (n,) with the digits of state index ``s`` (base 3, last contact least
-    significant); returns the first contact whose state changed (n if none did)."""
+    """``code`` (n,) := the base-3 digits of state ``s`` (last contact least significant); returns
+    the first contact whose state changed (n if none did)."""
     n = code.shape[0]
     level = n
     for i in range(n - 1, -1, -1):
@@ -190,8 +187,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     Returns ``(status, best, code, checked, feasible, solved, unsettled, factored)``: the best
     state (n,) if one beats ``shared[0]`` as given (else an empty array) and its value; the
     counts of states whose eq. 12 was decided, that passed it, and whose inner problem was
-    solved; the codes (u, n) of the states whose inner problem the planes did not settle (the
-    caller must solve them otherwise); the states factored.
+    solved; the codes (u, n) of the states the planes did not settle (to be solved otherwise);
+    the states factored.
     """
     g = unpacked(grasp)
     n = g.G.shape[1] // 3
@@ -266,9 +263,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
 
 @jit
 def bucket_order(ub, best_in):
-    """The states whose bound ``ub`` beats ``best_in`` by :data:`BUCKETS` buckets of ``ub``
-    (best bucket first, index order within one): the states and the upper edge of each one's
-    bucket, which does not increase along the order."""
+    """The states whose bound ``ub`` beats ``best_in`` by :data:`BUCKETS` buckets of ``ub`` (best
+    first, index order within one), and the upper edge of each one's bucket (non-increasing)."""
     cand = np.flatnonzero(ub > best_in)
     S = cand.shape[0]
     order = np.empty(S, dtype=np.int64)
@@ -295,10 +291,9 @@ def bucket_order(ub, best_in):
 
 @inline
 def _line_exact(code, level, g, w, best, atol, counts):
-    """Eq. 12, sigma and (if the grid bound ``UB / sigma`` of its line beats ``best``) the
-    exact line of the state ``code`` (factored from contact ``level`` on): its value, or
-    ``-inf``. Adds 1 to ``counts[0]`` (eq. 12 decided), ``counts[1]`` (passed) and
-    ``counts[2]`` (inner problem solved)."""
+    """Eq. 12, sigma and (if the grid bound ``UB / sigma`` of its line beats ``best``) the exact
+    line of the state ``code`` (factored from contact ``level`` on): its value, or ``-inf``.
+    Counts into ``counts`` as :func:`line_search` does."""
     counts[0] += 1
     if not factor(code, level, g, w.f):
         return -np.inf
