@@ -90,19 +90,10 @@ def primitive_wrenches(
     length: float,
     sides: int,
 ) -> np.ndarray:
-    """The primitive wrenches of the contacts' ``sides``-sided friction pyramids.
-
-    Args:
-        positions: Contact points ``c_i`` [m]. Shape (n, 3).
-        normals: Unit inward normals. Shape (n, 3).
-        friction: Friction coefficients. Shape (n,).
-        reference_point: Moment reference ``o`` [m]. Shape (3,).
-        length: Characteristic length ``L`` dividing the moments [m], > 0.
-        sides: Sides ``k`` of each pyramid, >= 3.
-
-    Returns:
-        ``[f ; (c − o) × f / L]`` for each edge ``f`` of unit normal force. Shape (n k, 6) [N].
-    """
+    """The primitive wrenches (n k, 6) [N] of the contacts' ``sides``-sided friction pyramids (see
+    the module), from contact points (n, 3) [m], unit inward normals (n, 3), friction
+    coefficients (n,) and the moment reference ``o`` (3,) [m]; ``length`` (``L`` [m], > 0)
+    divides the moments, ``sides`` (``k``) is at least 3."""
     if not length > 0:
         raise ValueError(f"length: got {length!r}; must be > 0 m")
     if int(sides) != sides or sides < 3:
@@ -120,18 +111,10 @@ def primitive_wrenches(
 
 
 def ball_radius(points: np.ndarray) -> tuple[float, str | None]:
-    """Radius of the largest origin-centred ball inside the convex hull of ``points`` (qhull).
-
-    Works in any dimension ``d`` >= 2 (the L1 ε is the 6-D case; the tests also use 3-D
-    planar wrenches).
-
-    Args:
-        points: Shape (m, d).
-
-    Returns:
-        ``(radius, reason)``: the radius, or 0 with the reason the origin is not strictly inside
-        (a flat hull, or the origin outside or on the boundary).
-    """
+    """Radius of the largest origin-centred ball inside the convex hull of ``points`` (m, d), by
+    qhull, in any dimension ``d >= 2`` (the L1 ε is the 6-D case; the tests also use 3-D planar
+    wrenches): ``(radius, reason)``, the radius, or 0 with the reason the origin is not strictly
+    inside (a flat hull, or the origin outside or on the boundary)."""
     P = np.asarray(points, dtype=float)
     d = P.shape[1]
     if P.shape[0] <= d:

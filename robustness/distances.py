@@ -86,8 +86,8 @@ class ConstraintRows:
     """All constraints of a grasp in the common form ``a·p_i + b - c |P p_i|`` (arrays of rows).
 
     Attributes (one entry per row, shape (r,)): ``contact`` index, ``kind`` (0 unilateral,
-    1 friction, 2 max_force), ``state_mask`` (3 booleans: does the row apply in stick/slip/detach),
-    ``a`` (r, 3), ``b``, ``c`` and ``norm`` (which projection: none, tangent or full).
+    1 friction, 2 max_force), ``a`` (r, 3), ``b``, ``c`` and ``norm`` (which projection: none,
+    tangent or full); :meth:`applies` says which rows apply in a contact state.
     """
 
     def __init__(self, contact, kind, a, b, c, norm):
@@ -101,9 +101,6 @@ class ConstraintRows:
         """The rows as the compiled kernels take them (in the order of :class:`robustness.kernels.Rows`)."""
         for arr in self.kernel:
             arr.setflags(write=False)  # instances are shared through the cache
-
-    def __len__(self) -> int:
-        return self.b.shape[0]
 
     def applies(self, codes: np.ndarray) -> np.ndarray:
         """Which rows apply for contact states ``codes`` (..., n) -> (..., r) booleans."""

@@ -1,9 +1,5 @@
-"""The grasp prepared for evaluation.
-
-:class:`GraspModel` computes once per snapshot what every measure shares (contact frames, ``G``,
-the contact-frame Jacobian and forces, the wrench, the constraint rows, the compiled kernels'
-tables) and evaluates one contact state either in the compiled kernels (:meth:`GraspModel.solve_state`)
-or by the reference maps of :mod:`robustness.maps` (:meth:`GraspModel.reference_state`).
+"""The grasp prepared for evaluation: :class:`GraspModel` computes once per snapshot what every
+measure shares, and evaluates one contact state in the compiled kernels or by the reference maps.
 """
 
 from __future__ import annotations
@@ -34,7 +30,6 @@ class GraspModel:
     """A snapshot turned into the arrays every measure needs.
 
     Attributes:
-        source: The grasp as given.
         scaling: Its non-dimensional version and the units (:mod:`robustness.scaling`).
         snapshot: The non-dimensional grasp every array below is computed from.
         n, q: Numbers of contacts and controllable joints.
@@ -49,9 +44,7 @@ class GraspModel:
     """
 
     def __init__(self, snapshot: GraspSnapshot) -> None:
-        # The engine works on the non-dimensional grasp (robustness.scaling); results go back
-        # to SI through self.scaling.to_si.
-        self.source = snapshot
+        # The engine works on the non-dimensional grasp; results go back to SI through scaling.to_si.
         self.scaling = nondimensionalise(snapshot)
         snapshot = self.scaling.snapshot
         self.snapshot = snapshot
@@ -75,11 +68,9 @@ class GraspModel:
             if snapshot.max_force is not None
             else None
         )
-        self.uniform_stiffness = uniform if uniform > 0.0 else None
-        Rq = snapshot.joint_stiffness
         self.compiled = self.q <= kernels.QMAX
         """Whether PCR and PGR run in the compiled tier (:mod:`robustness.kernels`)."""
-        self._uniform_k = uniform if Rq is None else 0.0
+        self._uniform_k = uniform if snapshot.joint_stiffness is None else 0.0
 
     @functools.cached_property
     def kernel_data(self) -> tuple:
@@ -90,15 +81,14 @@ class GraspModel:
             rows = constraint_rows(snap.friction, None, snap.friction_model, snap.pyramid_sides)
         ks = self.ks.reshape(-1)
         Rq = snap.joint_stiffness
-        rigid = Rq is None
         return kernels.packed(
             T=kernels.contact_tables(self.G, ks, self.J),
             G=self.G,
             Gt=np.ascontiguousarray(self.G.T),
             ks=ks,
             J=self.J,
-            Rq=np.zeros((self.q, self.q)) if rigid else _f64(Rq),
-            rigid=rigid,
+            Rq=np.zeros((self.q, self.q)) if Rq is None else _f64(Rq),
+            rigid=Rq is None,
             w=self.w,
             scale=self.scale,
             uniform_k=self._uniform_k,

@@ -23,12 +23,9 @@ _QUIET = np.errstate(divide="ignore", invalid="ignore", over="ignore")
 """Divisions by zero and infinities are part of the vectorised algebra (masked afterwards)."""
 
 
-# ---------------------------------------------------------------------------------- conic
 def _conic_data(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray):
-    """Clarabel data for max s s.t. d_k(t0 + E y) >= s: ``A x + slack = b``, x = (y, s).
-
-    Returns the linear block (A_lin, b_lin) and a list of second-order cone blocks.
-    """
+    """Clarabel data for max s s.t. d_k(t0 + E y) >= s, ``A x + slack = b`` with x = (y, s): the
+    linear block (A_lin, b_lin) and a list of second-order cone blocks."""
     m = E.shape[1]
     T = t0.reshape(-1, 3)
     V = E.reshape(T.shape[0], 3, m)
@@ -53,25 +50,16 @@ def _conic_data(rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np
 def solve_conic(
     rows: ConstraintRows, applies: np.ndarray, t0: np.ndarray, E: np.ndarray, tol: float = CONIC_TOL
 ) -> tuple[float, np.ndarray]:
-    """Solve the inner problem as an SOCP with Clarabel (any ``m``, any friction model).
-
-    Args:
-        rows: Constraint rows of the grasp.
-        applies: Which rows apply in this state. Shape (r,).
-        t0: Forces at ``y = 0``, contact frames. Shape (3n,) [N].
-        E: Basis of controllable internal forces. Shape (3n, m).
-
-    Returns:
-        ``(value, y)``: the maximum of ``d_min`` [N] and a maximiser (m,).
-    """
+    """Solve the inner problem as an SOCP with Clarabel (any ``m``, any friction model), on the
+    grasp's ``rows`` that ``applies`` (r,) says apply, ``t0`` the contact-frame forces at ``y = 0``
+    (3n,) [N] and ``E`` (3n, m) the basis of ``F_a``: ``(value, y)``, the maximum of ``d_min`` [N]
+    and a maximiser (m,)."""
     import clarabel
 
     m = E.shape[1]
     lin_A, lin_b, soc = _conic_data(rows, applies, t0, E)
-    blocks_A = [lin_A] + [blk[0] for blk in soc]
-    blocks_b = [lin_b] + [blk[1] for blk in soc]
-    A = sp.csc_matrix(np.vstack(blocks_A))
-    b = np.concatenate(blocks_b)
+    A = sp.csc_matrix(np.vstack([lin_A] + [blk[0] for blk in soc]))
+    b = np.concatenate([lin_b] + [blk[1] for blk in soc])
     cones = []
     if lin_A.shape[0]:
         cones.append(clarabel.NonnegativeConeT(lin_A.shape[0]))
@@ -81,16 +69,14 @@ def solve_conic(
     q[-1] = -1.0
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = tol
-    settings.tol_feas = tol
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tol
     settings.tol_ktratio = CONIC_KTRATIO
     solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
     sol = solver.solve()
     status = str(sol.status)
     if status not in ("Solved", "AlmostSolved"):
         raise SolverError(f"solver: Clarabel did not solve the inner SOCP ({status})")
-    x = np.asarray(sol.x)
-    return polish(rows, applies, t0, E, x[:m])
+    return polish(rows, applies, t0, E, np.asarray(sol.x)[:m])
 
 
 def _rows_at(rows: ConstraintRows, idx: np.ndarray, t0: np.ndarray, E: np.ndarray, y: np.ndarray):
@@ -120,15 +106,13 @@ def polish(
     y: np.ndarray,
     active_tol: float = POLISH_ACTIVE_TOL,
 ) -> tuple[float, np.ndarray]:
-    """Refine an interior-point solution by Newton's method on its active constraints.
+    """Refine an interior-point solution by Newton's method on its active constraints: ``(d_min, y)``
+    at the better of the two points.
 
     At a vertex of the max-min, ``m + 1`` rows are equal to the optimum ``s``: Newton on
     ``d_k(y) = s`` for those rows converges quadratically from the solver's point. The polished
     point is kept only if its ``d_min`` is higher (every point's ``d_min`` is attained, so this
     can only move the value towards the true maximum).
-
-    Returns:
-        ``(d_min, y)`` at the better of the two points.
     """
     m = E.shape[1]
     idx = np.flatnonzero(applies)
@@ -179,5 +163,4 @@ def solve_lp(
     solution = qpsolvers.solve_problem(problem, solver="clarabel", tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol)
     if not solution.found:
         raise SolverError("solver: qpsolvers/clarabel did not solve the inner LP")
-    x = np.asarray(solution.x)
-    return polish(rows, applies, t0, E, x[:m])
+    return polish(rows, applies, t0, E, np.asarray(solution.x)[:m])

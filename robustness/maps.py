@@ -2,7 +2,6 @@
 
 Notation and conventions follow the paper (Prattichizzo, Salisbury & Bicchi), see the README:
 ``n`` contacts with hard-finger model (3 force components each), ``q`` controllable joints.
-Every function is small, pure and documented with shapes and units.
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ __all__ = [
     "STICK",
     "SLIP",
     "DETACH",
-    "RANK_RTOL",
     "contact_frames",
     "grasp_matrix",
     "contact_jacobian",

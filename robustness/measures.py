@@ -92,7 +92,6 @@ def _empty(model: GraspModel, cls, reason: str, **extra):
     return _result(cls, None, reason, None, None, None, np.full((n, 3), np.nan), model.t.reshape(n, 3).copy(), **extra)
 
 
-# ------------------------------------------------------------------------------------ CR
 @_in_si
 def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     """Contact robustness (eq. 6) at the measured forces, all contacts sticking.
@@ -145,7 +144,6 @@ def _need_max_force(model: GraspModel, who: str) -> None:
         raise MissingDataError("contacts[*].max_force", who)
 
 
-# ----------------------------------------------------------------------------------- PCR
 @_in_si
 def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto") -> PCRResult:
     """Potential contact robustness (eq. 10): CR at the best controllable internal forces.
@@ -400,7 +398,6 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     return search.result(total)
 
 
-# ------------------------------------------------------------------------------- analyze
 def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None, solver: str = "auto") -> GraspAnalysis:
     """CR, PCR and PGR of one snapshot, sharing the preparation.
 

@@ -47,9 +47,8 @@ from .snapshot import GraspSnapshot
 __all__ = ["LIMITS", "RECENTRE_DISTANCE", "Scaling", "nondimensionalise"]
 
 RECENTRE_DISTANCE = 1.0
-"""Reference points farther than this many grasp sizes ``max_i |c_i - c|`` from the contacts'
-centroid ``c`` are handled by the change of wrench coordinates above; nearer ones are used as
-they are (``T`` then costs at most a factor 7 in the condition number of ``G K G^T``) [-]."""
+"""Reference points farther than this many grasp sizes from the centroid get the change of wrench
+coordinates above; nearer ones cost at most a factor 7 in the condition number of ``G K G^T`` [-]."""
 
 LIMITS = {
     "grasp_size": (1e-6, 1e3),  # [m] largest distance of a contact from the contacts' centroid
@@ -106,8 +105,8 @@ class Scaling:
         return np.ascontiguousarray(Vt @ G), np.ascontiguousarray(Vt @ w)
 
     def to_si(self, result):
-        """A result of the engine (CR, PCR or PGR), fresh from it, with its forces, distances and
-        sigma in SI (changed in place: the result is not shared yet)."""
+        """A fresh result of the engine (CR, PCR, PGR) with forces, distances and sigma in SI, in place
+        (it is not shared yet)."""
         F = self.force
         if F == 1.0:
             return result
@@ -262,8 +261,7 @@ _ATTRIBUTES = {"position": "positions", "force": "forces"}  # the snapshot's nam
 
 
 def _raise_limit(snap: GraspSnapshot, stats: list) -> None:
-    """Raise the SnapshotError of the check ``stats[0]`` of :data:`_CHECKS` that failed, at the
-    contact ``stats[1]`` (``stats``: the output of :func:`_stats`, as a list)."""
+    """Raise the SnapshotError of the check of :data:`_CHECKS` that :func:`_stats` found failing."""
     j, i = int(stats[0]), int(stats[1])
     lo, hi, field, allowed = _CHECKS[j]
     name = field.rsplit(".", 1)[-1]
@@ -369,15 +367,15 @@ def _stats(arrays, ranges):
 
 @_jit
 def _most(x, at, j, i, v):
-    """``x[j] = v`` and ``at[j] = i`` when ``v`` is larger than ``x[j]`` or ``x[j]`` is NaN."""
+    """``x[j], at[j] = v, i`` when ``v`` is larger than ``x[j]`` or ``x[j]`` is NaN."""
     if not x[j] >= v:
         x[j], at[j] = v, i
 
 
 @_jit
 def _unit(x):
-    """The unit of a magnitude ``x`` (see :data:`UNIT_WINDOW`): its nearest power of two (in log
-    scale: dividing by it is exact), or 1 within the window or for ``x = 0``."""
+    """The unit of a magnitude ``x``: its nearest power of two in log scale, or 1 within
+    :data:`UNIT_WINDOW` or for ``x = 0``."""
     if not x > 0.0:
         return 1.0
     u = math.ldexp(1.0, round(math.log2(x)))

@@ -3,8 +3,7 @@
 A :class:`GraspSnapshot` is built from numpy arrays (the simulator does this every step) or from
 the JSON file format (users' own grasps). It is validated on construction: a bad value raises
 :class:`~robustness.errors.SnapshotError` naming the field in the file format
-(``contacts[2].friction``), the value and what is allowed. Its arrays are read-only afterwards.
-SI units and the world frame throughout (see :class:`GraspSnapshot`).
+(``contacts[2].friction``), the value and what is allowed. SI units and the world frame throughout.
 """
 
 from __future__ import annotations
@@ -461,9 +460,8 @@ _MAX_DEPTH = 3
 
 
 def _strict_numbers(value: Any, name: str, where: str = "") -> Any:
-    """``value`` (a JSON number or nested lists of them) as floats, or SnapshotError naming
-    ``name`` for anything that is not a finite JSON number: a string, a boolean, null, an object,
-    NaN/Infinity or a number beyond the float range."""
+    """``value`` (a JSON number or nested lists of them) as floats, or SnapshotError naming ``name``
+    for anything else: a string, a boolean, null, an object, NaN/Infinity, beyond the float range."""
     if isinstance(value, list):
         if where.count("[") >= _MAX_DEPTH:  # a matrix is two levels deep: no deep recursion
             raise SnapshotError(name, f"lists nested deeper than {_MAX_DEPTH} at {where}", "must be numbers")
