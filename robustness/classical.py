@@ -23,17 +23,6 @@ import scipy.spatial
 from .maps import contact_frames, grasp_matrix
 from .snapshot import GraspSnapshot
 
-__all__ = [
-    "ClassicalMetrics",
-    "DEFAULT_PYRAMID_SIDES_EPSILON",
-    "EPSILON_ATOL",
-    "ball_radius",
-    "classical_metrics",
-    "default_characteristic_length",
-    "primitive_wrenches",
-    "scaled_grasp_matrix",
-]
-
 DEFAULT_PYRAMID_SIDES_EPSILON = 8
 """Sides of the friction pyramid of ε when the snapshot's friction model is elliptic [-]."""
 

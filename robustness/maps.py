@@ -12,24 +12,6 @@ import numpy as np
 
 from .tolerances import RANK_RTOL
 
-__all__ = [
-    "STATES",
-    "STICK",
-    "SLIP",
-    "DETACH",
-    "contact_frames",
-    "grasp_matrix",
-    "contact_jacobian",
-    "to_contact_frame",
-    "contact_stiffness",
-    "composite_stiffness",
-    "is_immobilising",
-    "weighted_right_inverse",
-    "sigma_max",
-    "internal_force_basis",
-    "state_codes",
-]
-
 STATES = ("stick", "slip", "detach")
 """Contact states of the PGR search, in code order: 0 = stick, 1 = slip, 2 = detach."""
 STICK, SLIP, DETACH = 0, 1, 2

@@ -21,16 +21,6 @@ from ..tolerances import COND_MAX, LP_MAX_PIVOTS, LP_TOL
 from .factor import inverse, project_out
 from .planes import LP_OPT, entering, exchange, lp_max
 
-__all__ = [
-    "NormalCert",
-    "NormalProgram",
-    "normal_cert",
-    "normal_program",
-    "program_scratch",
-    "line_below",
-    "program_below",
-]
-
 
 class NormalCert(NamedTuple):
     """The rows of the normal-force certificate of a grasp (:func:`normal_cert`)."""
