@@ -115,10 +115,8 @@ def constraint_rows(
     friction_model: str = "elliptic",
     pyramid_sides: int = 4,
 ) -> ConstraintRows:
-    """Every distance of every contact as a row ``a·p + b - c |P p|`` (see module docstring).
-
-    Cached on the values: a simulation's friction and force limits rarely change between steps.
-    """
+    """Every distance of every contact as a row ``a·p + b - c |P p|``, cached on the values (a
+    simulation's friction and force limits rarely change between steps)."""
     mu = np.ascontiguousarray(friction, dtype=float)
     fmax = None if max_force is None else np.ascontiguousarray(max_force, dtype=float)
     return _constraint_rows(mu.tobytes(), None if fmax is None else fmax.tobytes(), friction_model, pyramid_sides)
@@ -151,23 +149,20 @@ def _constraint_rows(mu_bytes: bytes, fmax_bytes: bytes | None, friction_model: 
 
 @functools.lru_cache(maxsize=32)
 def _pyramid_faces(sides: int) -> tuple[np.ndarray, float]:
-    """In-plane outward face normals (k, 2) of the inscribed pyramid, and ``cos(pi/k)``.
-
-    Vertices lie on the cone at azimuths ``2 pi j / k`` (along ±t1, ±t2 for k = 4, as MuJoCo);
-    face j has outward in-plane normal at azimuth ``(2j + 1) pi / k`` and reaches ``mu cos(pi/k)``.
-    """
+    """In-plane outward face normals (k, 2) of the inscribed pyramid, at azimuths ``(2j + 1) pi / k``
+    (its vertices on the cone at ``2 pi j / k``: along ±t1, ±t2 for k = 4, as MuJoCo), and
+    ``cos(pi/k)``: face j reaches ``mu cos(pi/k)``."""
     theta = (2.0 * np.arange(sides) + 1.0) * np.pi / sides
     return np.stack([np.cos(theta), np.sin(theta)], axis=1), math.cos(math.pi / sides)
 
 
 @functools.lru_cache(maxsize=32)
 def _ball_facets(sides: int) -> tuple[np.ndarray, float]:
-    """Facet normals (F, 3) of the polytope inscribed in the unit ball, and its facet offset.
+    """Facet normals (F, 3) of the polytope inscribed in the unit ball, and its facet offset ``h``.
 
     Normals: both poles and ``ceil(k/4)`` - 1 latitude rings of ``k`` azimuths (for k = 4 the six
-    axis directions: a cube). The polytope ``{p: u·p <= h}`` with ``h`` = the smallest facet
-    offset of the convex hull of the normals has its farthest vertex on the unit sphere.
-    """
+    axis directions: a cube). ``{p: u·p <= h}``, ``h`` the smallest facet offset of the convex hull
+    of the normals, has its farthest vertex on the unit sphere."""
     from scipy.spatial import ConvexHull
 
     rings = max(2, math.ceil(sides / 4))

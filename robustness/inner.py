@@ -65,14 +65,12 @@ def solve_conic(
         cones.append(clarabel.NonnegativeConeT(lin_A.shape[0]))
     cones += [clarabel.SecondOrderConeT(blk[0].shape[0]) for blk in soc]
     P = sp.csc_matrix((m + 1, m + 1))
-    q = np.zeros(m + 1)
-    q[-1] = -1.0
+    q = np.concatenate([np.zeros(m), [-1.0]])
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tol
     settings.tol_ktratio = CONIC_KTRATIO
-    solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
-    sol = solver.solve()
+    sol = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
     status = str(sol.status)
     if status not in ("Solved", "AlmostSolved"):
         raise SolverError(f"solver: Clarabel did not solve the inner SOCP ({status})")

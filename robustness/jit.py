@@ -68,8 +68,7 @@ class _KernelCacheLocator(caching.InTreeCacheLocator):
 
     def __init__(self, py_func, py_file):
         super().__init__(py_func, py_file)
-        base = Path(config.CACHE_DIR) / "robustness" if config.CACHE_DIR else _PACKAGE / "__pycache__"
-        self._base = base
+        self._base = base = Path(config.CACHE_DIR) / "robustness" if config.CACHE_DIR else _PACKAGE / "__pycache__"
         self._cache_path = str(base / f"kernels-{source_stamp()[:16]}")
 
     def ensure_cache_path(self):

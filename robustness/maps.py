@@ -61,9 +61,7 @@ def grasp_matrix(positions: np.ndarray, frames: np.ndarray, reference_point: np.
     """
     n = frames.shape[0]
     r = np.asarray(positions, dtype=float) - np.asarray(reference_point, dtype=float)
-    top = frames  # (n, 3, 3)
-    bottom = _skew(r) @ frames  # (n, 3, 3)
-    blocks = np.concatenate([top, bottom], axis=1)  # (n, 6, 3)
+    blocks = np.concatenate([frames, _skew(r) @ frames], axis=1)  # (n, 6, 3)
     return blocks.transpose(1, 0, 2).reshape(6, 3 * n)  # (6, 3n)
 
 

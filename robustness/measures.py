@@ -139,11 +139,6 @@ def _check_bounded(status: int) -> None:
         raise SolverError(f"contacts[*].max_force: {kernels.Status.UNBOUNDED.message}")
 
 
-def _need_max_force(model: GraspModel, who: str) -> None:
-    if model.rows is None:
-        raise MissingDataError("contacts[*].max_force", who)
-
-
 @_in_si
 def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto") -> PCRResult:
     """Potential contact robustness (eq. 10): CR at the best controllable internal forces.
@@ -157,7 +152,8 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
             "socp" (Clarabel for every case) or "lp" (pyramidal friction model only).
     """
     model = _model(snapshot)
-    _need_max_force(model, "PCR")
+    if model.rows is None:
+        raise MissingDataError("contacts[*].max_force", "PCR")
     _check_solver(solver, model)
     if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels.UNSETTLED:
         status, sigma, _, _, y, t0, E = model.stick_solution  # without the batch around it
@@ -194,7 +190,8 @@ def potential_grasp_robustness(
             affects speed.
     """
     model = _model(snapshot)
-    _need_max_force(model, "PGR")
+    if model.rows is None:
+        raise MissingDataError("contacts[*].max_force", "PGR")
     _check_solver(solver, model)
     if method not in PGR_METHODS:
         raise RobustnessError(f"method: got {method!r}; allowed: {PGR_METHODS}")
@@ -313,18 +310,15 @@ class _Search:
         for floor in floors:
             status, best, code, checked, feasible, solved, unsettled, factored = _scan(self.model, ub, rmin, floor)
             _check_bounded(status)
-            self.checked += checked
-            self.feasible += feasible
-            self.solved += solved
-            self.factored += factored
+            u = unsettled.shape[0]  # what the cutting planes left: counted (and factored) again by reference()
+            self.checked += checked - u
+            self.feasible += feasible - u
+            self.solved += solved - u
+            self.factored += factored - u
             if code.size and best > self.best_val:
                 self.best_val = best
                 self.best = (code, None, None, None, None)
-            if unsettled.shape[0]:  # what the cutting planes left: Clarabel
-                self.checked -= unsettled.shape[0]
-                self.feasible -= unsettled.shape[0]
-                self.solved -= unsettled.shape[0]
-                self.factored -= unsettled.shape[0]  # factored again by reference()
+            if u:  # Clarabel
                 self.reference(unsettled)
             if self.best_val > floor:
                 return

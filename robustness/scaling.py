@@ -118,8 +118,7 @@ class Scaling:
         if result.value is not None:
             put(result, "sigma_max", result.sigma_max * F)
             put(result, "d_min", result.d_min * F)
-        if result.binding is not None:
-            b = result.binding
+        if (b := result.binding) is not None:
             put(result, "binding", type(b)(b.contact, b.constraint, b.distance * F))
         return result
 
@@ -130,9 +129,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
     Raises:
         SnapshotError: an input is outside the documented range (:data:`LIMITS`), naming it.
     """
-    fmax = snap.max_force
-    Rq = snap.joint_stiffness
-    w = snap.wrench
+    fmax, Rq, w = snap.max_force, snap.joint_stiffness, snap.wrench
     stats = _stats(
         (
             snap.positions,
@@ -157,9 +154,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         _raise_condition("wrench_scale", snap.wrench_scale.tolist(), v[10], F, L)
     if not recentre and L == 1.0 and F == 1.0 and k0 == 1.0 and J0 == 1.0 and Rq is None:
         return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, snap.wrench_scale)
-    o = snap.reference_point
-    s = snap.wrench_scale
-    c = stats[2:5]
+    o, s, c = snap.reference_point, snap.wrench_scale, stats[2:5]
     units_change = recentre or F != 1.0 or L != 1.0
     D = np.array([F, F, F, F * L, F * L, F * L]) if units_change else None  # the force and moment units
     if recentre:
@@ -209,8 +204,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
 
 
 UNIT_WINDOW = 64.0
-"""A magnitude within this factor of 1 (in SI) keeps the unit 1 (see the module docstring);
-beyond it the unit is the magnitude's nearest power of two [-]."""
+"""A magnitude within this factor of 1 (in SI) keeps the unit 1 (see the module docstring) [-]."""
 
 _LIM = LIMITS
 _INF = math.inf

@@ -168,8 +168,7 @@ class GraspSnapshot:
 
     @classmethod
     def _trusted(cls, **fields: Any) -> GraspSnapshot:
-        """A snapshot of already validated arrays, without validation (for the engine's own
-        derived grasps, :mod:`robustness.scaling`); every field must be given."""
+        """A snapshot of validated arrays, unchecked (the engine's derived grasps); give every field."""
         snap = object.__new__(cls)
         snap.__dict__.update(fields)
         return snap
@@ -395,8 +394,8 @@ class _JsonObject(dict):
 
 
 class _Unrepresentable:
-    """A JSON number (or NaN/Infinity constant) that is not a finite float: kept as its text so
-    that validation names the field it is in."""
+    """A JSON number (or NaN/Infinity) that is not a finite float, kept as text so that validation
+    names its field."""
 
     def __init__(self, text: str, why: str) -> None:
         self.text = text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
@@ -522,8 +521,7 @@ def _normals(value: Any, n: int) -> np.ndarray:
     length = np.sqrt((u * u).sum(axis=1))
     for i in np.flatnonzero(length * big < NORMAL_MIN_NORM):
         raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
-    u /= length[:, None]
-    return u
+    return u / length[:, None]
 
 
 _TINY = float(np.finfo(float).tiny)

@@ -1,9 +1,8 @@
 """Every tolerance and tuning constant of the engine, in one place, with its unit.
 
-Both tiers import them from here: the reference tier (:mod:`robustness.maps`, the conic and LP
-solvers of :mod:`robustness.inner`, the search of :mod:`robustness.measures`) and the compiled
-kernels. A tolerance changes results; a tuning constant changes only speed (the tests check
-that the answer does not depend on it). Numba freezes these values into the compiled kernels;
+Both tiers import them from here, the reference one (maps, inner solvers, search) and the compiled
+kernels. A tolerance changes results; a tuning constant changes only speed (the tests check that
+the answer does not depend on it). Numba freezes these values into the compiled kernels;
 the kernel cache notices a change of this file (see :mod:`robustness.jit`).
 """
 

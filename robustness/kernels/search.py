@@ -59,10 +59,9 @@ def state_work(n, q, r):
 @inline
 def _bound(code, g, w, m, floor, atol):
     """A first bound of the state's inner problem (after :func:`_basis_of`): ``(status, nr)``,
-    ``status`` ``PRUNED`` if its maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else
-    ``OK``. With at most one joint the line's ``nr`` rows (in ``w.coef``), bracket and coarse
-    grid, which :func:`_solve` goes on from; with more, a few rounds of planes (every friction
-    row also along the tangent axes)."""
+    ``PRUNED`` if its maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else ``OK``. With
+    one joint or none: the line's ``nr`` rows (in ``w.coef``), bracket and coarse grid, for
+    :func:`_solve`; with more, a few rounds of planes (friction rows also along the tangents)."""
     if g.J.shape[1] <= 1:
         nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
         status = line_bound(w.coef, nr, w.st)
