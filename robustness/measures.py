@@ -17,7 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from . import kernels
-from .distances import CONSTRAINT_NAMES
+from .distances import CONSTRAINT_NAMES, _ball_facets, _pyramid_faces
 from .engine import GraspModel
 from .errors import MissingDataError, RobustnessError, SolverError
 from .inner import _QUIET, solve_conic, solve_lp
@@ -226,8 +226,6 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     snap = model.snapshot
     mu, cap = snap.friction, snap.max_force
     if snap.friction_model == "pyramidal":
-        from .distances import _ball_facets, _pyramid_faces
-
         mu, cap = mu * _pyramid_faces(snap.pyramid_sides)[1], cap * _ball_facets(snap.pyramid_sides)[1]
     a = mu / np.sqrt(1.0 + mu**2)
     D = np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)  # (n, 3) [N]

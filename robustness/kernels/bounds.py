@@ -92,9 +92,7 @@ def rayleigh_tables(Gs):
     v = np.empty(6)
     x = np.empty(6)
     for g in range(A):
-        for r in range(6):
-            for s in range(6):
-                gram[r, s] = 0.0
+        gram[:] = 0.0
         for a in range(n3):
             if g == 1 and a % 3 != 2:
                 continue  # all slip: normals only

@@ -342,9 +342,7 @@ def plane_max(work, nr, m, floor, atol, y, pre):
     cc, T0, TE = rows.c, rows.T0, rows.TE
     rounds = PRE_ROUNDS if pre else KELLEY_ROUNDS
     x, d = vx.x, vx.d
-    p = np.zeros(3)
-    u = np.zeros(3)
-    yk = np.zeros(3)
+    p, u, yk = np.zeros(3), np.zeros(3), np.zeros(3)
     nc = 0
     for k in range(nr):  # linear rows as they are, normed ones tangent at y = 0
         _row_value(rows, k, yk, m, p)

@@ -152,17 +152,7 @@ def visiting_order(ub, best_in, n):
     lead = np.flatnonzero(touching <= LEAD_TOUCHING)
     key = touching[lead] * 4.0 - np.arctan(ub[cand[lead]]) * (2.0 / np.pi)  # touching, then -ub
     lead = lead[np.argsort(key)]
-    order = np.empty(S, dtype=np.int64)
-    k = 0
-    for j in lead:
-        order[k] = cand[j]
-        k += 1
-    nl = k
-    for j in range(S):
-        if touching[j] > LEAD_TOUCHING:
-            order[k] = cand[j]
-            k += 1
-    return order, nl
+    return np.concatenate((cand[lead], cand[touching > LEAD_TOUCHING])), lead.shape[0]
 
 
 @jit
