@@ -23,8 +23,6 @@ from .scaling import nondimensionalise
 from .snapshot import GraspSnapshot
 from .tolerances import INNER_ATOL
 
-__all__ = ["GraspModel"]
-
 
 class GraspModel:
     """A snapshot turned into the arrays every measure needs.

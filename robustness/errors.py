@@ -6,8 +6,6 @@ from __future__ import annotations
 import reprlib
 from typing import Any
 
-__all__ = ["FieldError", "RobustnessError", "SnapshotError", "MissingDataError", "SolverError"]
-
 
 class FieldError(Exception):
     """An error about one named input: its message reads ``field: got value; allowed``.

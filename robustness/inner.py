@@ -17,8 +17,6 @@ from .distances import NORM_NONE, NORM_TANGENT, ConstraintRows
 from .errors import SolverError
 from .tolerances import CONIC_KTRATIO, CONIC_TOL, POLISH_ACTIVE_TOL, POLISH_FTOL, POLISH_ITERATIONS
 
-__all__ = ["solve_conic", "solve_lp", "polish"]
-
 _QUIET = np.errstate(divide="ignore", invalid="ignore", over="ignore")
 """Divisions by zero and infinities are part of the vectorised algebra (masked afterwards)."""
 

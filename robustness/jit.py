@@ -22,8 +22,6 @@ from pathlib import Path
 from numba import njit
 from numba.core import caching, config
 
-__all__ = ["jit", "inline", "kernel_sources", "source_stamp"]
-
 _PACKAGE = Path(__file__).resolve().parent
 _RELATIVE_IMPORT = re.compile(r"^from (\.+)([\w.]*) import", re.MULTILINE)
 _IMPORTS_JIT = re.compile(r"^from \.+jit import", re.MULTILINE)

@@ -10,8 +10,6 @@ import numpy as np
 
 from .distances import CONSTRAINT_NAMES
 
-__all__ = ["Binding", "CRResult", "PCRResult", "PGRResult", "GraspAnalysis"]
-
 
 @dataclass(frozen=True)
 class Binding:

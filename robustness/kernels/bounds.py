@@ -18,8 +18,6 @@ from ..jit import jit
 from ..tolerances import GRAM_SHIFT, GRAM_SHIFT_FLOOR, INVERSE_ITERATIONS
 from .factor import cho_solve, cholesky
 
-__all__ = ["state_bounds", "rayleigh_tables"]
-
 
 @jit
 def state_bounds(D, T):

@@ -10,8 +10,6 @@ import numpy as np
 from ..jit import jit
 from .grasp import applies, table_width
 
-__all__ = ["prepare", "contact_tables", "distances"]
-
 
 @jit
 def prepare(normals, positions, reference_point, hand_jacobian, forces, stiffness, wrench):
