@@ -1,8 +1,5 @@
 """CR, PCR and PGR (Prattichizzo, Salisbury & Bicchi, eq. 6, 10, 11-12).
 
-Public entry points: :func:`contact_robustness`, :func:`potential_contact_robustness`,
-:func:`potential_grasp_robustness` and :func:`analyze` (all three, sharing the work).
-
 PGR searches the ``3^n`` contact states without solving them all: every state gets a valid upper
 bound at once (:mod:`robustness.kernels.bounds`), states are visited best bound first, and a state
 is discarded as soon as its bound cannot beat the best value found.
@@ -20,7 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from . import kernels
-from .distances import CONSTRAINT_NAMES
+from .distances import CONSTRAINT_NAMES, _ball_facets, _pyramid_faces
 from .engine import GraspModel
 from .errors import MissingDataError, RobustnessError, SolverError
 from .inner import _QUIET, solve_conic, solve_lp
@@ -87,17 +84,7 @@ def _distances(model: GraspModel, p: np.ndarray, codes: np.ndarray, max_kind: in
 
 def _result(cls, value, reason, sigma, d_min, binding, d, p, **extra):
     """A result object: ``reason`` None for an immobilised grasp, else why it is not."""
-    return cls(
-        value=value,
-        immobilised=reason is None,
-        reason=reason,
-        sigma_max=sigma,
-        d_min=d_min,
-        binding=binding,
-        distances=d,
-        forces=p,
-        **extra,
-    )
+    return cls(value, reason is None, reason, sigma, d_min, binding, d, p, **extra)  # CRResult's field order
 
 
 def _empty(model: GraspModel, cls, reason: str, **extra):
@@ -105,7 +92,6 @@ def _empty(model: GraspModel, cls, reason: str, **extra):
     return _result(cls, None, reason, None, None, None, np.full((n, 3), np.nan), model.t.reshape(n, 3).copy(), **extra)
 
 
-# ------------------------------------------------------------------------------------ CR
 @_in_si
 def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     """Contact robustness (eq. 6) at the measured forces, all contacts sticking.
@@ -143,21 +129,9 @@ def _result_for_state(
     t = t0 + (E @ y if E.shape[1] else 0.0)
     p = t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, codes, max_kind=2)
-    world = (model.frames @ p[:, :, None])[:, :, 0]
-    return _result(
-        cls,
-        d_min / sigma,
-        None,
-        float(sigma),
-        d_min,
-        binding,
-        d,
-        p.copy(),
-        y_star=np.asarray(y, dtype=float),
-        forces_star_world=world,
-        internal_dim=int(E.shape[1]),
-        **extra,
-    )
+    extra.update(y_star=np.asarray(y, dtype=float), internal_dim=int(E.shape[1]))
+    extra["forces_star_world"] = (model.frames @ p[:, :, None])[:, :, 0]
+    return _result(cls, d_min / sigma, None, float(sigma), d_min, binding, d, p.copy(), **extra)
 
 
 def _check_bounded(status: int) -> None:
@@ -165,12 +139,6 @@ def _check_bounded(status: int) -> None:
         raise SolverError(f"contacts[*].max_force: {kernels.Status.UNBOUNDED.message}")
 
 
-def _need_max_force(model: GraspModel, who: str) -> None:
-    if model.rows is None:
-        raise MissingDataError("contacts[*].max_force", who)
-
-
-# ----------------------------------------------------------------------------------- PCR
 @_in_si
 def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto") -> PCRResult:
     """Potential contact robustness (eq. 10): CR at the best controllable internal forces.
@@ -184,7 +152,8 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
             "socp" (Clarabel for every case) or "lp" (pyramidal friction model only).
     """
     model = _model(snapshot)
-    _need_max_force(model, "PCR")
+    if model.rows is None:
+        raise MissingDataError("contacts[*].max_force", "PCR")
     _check_solver(solver, model)
     if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels.UNSETTLED:
         status, sigma, _, _, y, t0, E = model.stick_solution  # without the batch around it
@@ -221,7 +190,8 @@ def potential_grasp_robustness(
             affects speed.
     """
     model = _model(snapshot)
-    _need_max_force(model, "PGR")
+    if model.rows is None:
+        raise MissingDataError("contacts[*].max_force", "PGR")
     _check_solver(solver, model)
     if method not in PGR_METHODS:
         raise RobustnessError(f"method: got {method!r}; allowed: {PGR_METHODS}")
@@ -236,14 +206,10 @@ def potential_grasp_robustness(
     return _pgr_pruned(model, solver, warm_start)
 
 
-def _all_codes(n: int) -> np.ndarray:
-    return np.array(list(itertools.product(range(3), repeat=n)), dtype=np.int8).reshape(-1, n)
-
-
 def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     """Every state solved on its own with the single-state maps and Clarabel (the baseline)."""
     search = _Search(model, "socp")
-    search.reference(_all_codes(model.n))
+    search.reference(np.array(list(itertools.product(range(3), repeat=model.n)), dtype=np.int8))
     return search.result(3**model.n)
 
 
@@ -260,8 +226,6 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     snap = model.snapshot
     mu, cap = snap.friction, snap.max_force
     if snap.friction_model == "pyramidal":
-        from .distances import _ball_facets, _pyramid_faces
-
         mu, cap = mu * _pyramid_faces(snap.pyramid_sides)[1], cap * _ball_facets(snap.pyramid_sides)[1]
     a = mu / np.sqrt(1.0 + mu**2)
     D = np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)  # (n, 3) [N]
@@ -344,18 +308,15 @@ class _Search:
         for floor in floors:
             status, best, code, checked, feasible, solved, unsettled, factored = _scan(self.model, ub, rmin, floor)
             _check_bounded(status)
-            self.checked += checked
-            self.feasible += feasible
-            self.solved += solved
-            self.factored += factored
+            u = unsettled.shape[0]  # what the cutting planes left: counted (and factored) again by reference()
+            self.checked += checked - u
+            self.feasible += feasible - u
+            self.solved += solved - u
+            self.factored += factored - u
             if code.size and best > self.best_val:
                 self.best_val = best
                 self.best = (code, None, None, None, None)
-            if unsettled.shape[0]:  # what the cutting planes left: Clarabel
-                self.checked -= unsettled.shape[0]
-                self.feasible -= unsettled.shape[0]
-                self.solved -= unsettled.shape[0]
-                self.factored -= unsettled.shape[0]  # factored again by reference()
+            if u:  # Clarabel
                 self.reference(unsettled)
             if self.best_val > floor:
                 return
@@ -429,7 +390,6 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     return search.result(total)
 
 
-# ------------------------------------------------------------------------------- analyze
 def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None, solver: str = "auto") -> GraspAnalysis:
     """CR, PCR and PGR of one snapshot, sharing the preparation.
 

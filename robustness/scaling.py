@@ -41,14 +41,14 @@ import numpy as np
 from numba import njit
 
 from .errors import SnapshotError
+from .maps import _skew
 from .snapshot import GraspSnapshot
 
 __all__ = ["LIMITS", "RECENTRE_DISTANCE", "Scaling", "nondimensionalise"]
 
 RECENTRE_DISTANCE = 1.0
-"""Reference points farther than this many grasp sizes ``max_i |c_i - c|`` from the contacts'
-centroid ``c`` are handled by the change of wrench coordinates above; nearer ones are used as
-they are (``T`` then costs at most a factor 7 in the condition number of ``G K G^T``) [-]."""
+"""Reference points farther than this many grasp sizes from the centroid get the change of wrench
+coordinates above; nearer ones cost at most a factor 7 in the condition number of ``G K G^T`` [-]."""
 
 LIMITS = {
     "grasp_size": (1e-6, 1e3),  # [m] largest distance of a contact from the contacts' centroid
@@ -105,8 +105,8 @@ class Scaling:
         return np.ascontiguousarray(Vt @ G), np.ascontiguousarray(Vt @ w)
 
     def to_si(self, result):
-        """A result of the engine (CR, PCR or PGR), fresh from it, with its forces, distances and
-        sigma in SI (changed in place: the result is not shared yet)."""
+        """A fresh result of the engine (CR, PCR, PGR) with forces, distances and sigma in SI, in place
+        (it is not shared yet)."""
         F = self.force
         if F == 1.0:
             return result
@@ -118,8 +118,7 @@ class Scaling:
         if result.value is not None:
             put(result, "sigma_max", result.sigma_max * F)
             put(result, "d_min", result.d_min * F)
-        if result.binding is not None:
-            b = result.binding
+        if (b := result.binding) is not None:
             put(result, "binding", type(b)(b.contact, b.constraint, b.distance * F))
         return result
 
@@ -130,9 +129,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
     Raises:
         SnapshotError: an input is outside the documented range (:data:`LIMITS`), naming it.
     """
-    fmax = snap.max_force
-    Rq = snap.joint_stiffness
-    w = snap.wrench
+    fmax, Rq, w = snap.max_force, snap.joint_stiffness, snap.wrench
     stats = _stats(
         (
             snap.positions,
@@ -157,9 +154,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         _raise_condition("wrench_scale", snap.wrench_scale.tolist(), v[10], F, L)
     if not recentre and L == 1.0 and F == 1.0 and k0 == 1.0 and J0 == 1.0 and Rq is None:
         return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, snap.wrench_scale)
-    o = snap.reference_point
-    s = snap.wrench_scale
-    c = stats[2:5]
+    o, s, c = snap.reference_point, snap.wrench_scale, stats[2:5]
     units_change = recentre or F != 1.0 or L != 1.0
     D = np.array([F, F, F, F * L, F * L, F * L]) if units_change else None  # the force and moment units
     if recentre:
@@ -209,8 +204,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
 
 
 UNIT_WINDOW = 64.0
-"""A magnitude within this factor of 1 (in SI) keeps the unit 1 (see the module docstring);
-beyond it the unit is the magnitude's nearest power of two [-]."""
+"""A magnitude within this factor of 1 (in SI) keeps the unit 1 (see the module docstring) [-]."""
 
 _LIM = LIMITS
 _INF = math.inf
@@ -261,8 +255,7 @@ _ATTRIBUTES = {"position": "positions", "force": "forces"}  # the snapshot's nam
 
 
 def _raise_limit(snap: GraspSnapshot, stats: list) -> None:
-    """Raise the SnapshotError of the check ``stats[0]`` of :data:`_CHECKS` that failed, at the
-    contact ``stats[1]`` (``stats``: the output of :func:`_stats`, as a list)."""
+    """Raise the SnapshotError of the check of :data:`_CHECKS` that :func:`_stats` found failing."""
     j, i = int(stats[0]), int(stats[1])
     lo, hi, field, allowed = _CHECKS[j]
     name = field.rsplit(".", 1)[-1]
@@ -368,20 +361,16 @@ def _stats(arrays, ranges):
 
 @_jit
 def _most(x, at, j, i, v):
-    """``x[j] = v`` and ``at[j] = i`` when ``v`` is larger than ``x[j]`` or ``x[j]`` is NaN."""
+    """``x[j], at[j] = v, i`` when ``v`` is larger than ``x[j]`` or ``x[j]`` is NaN."""
     if not x[j] >= v:
         x[j], at[j] = v, i
 
 
 @_jit
 def _unit(x):
-    """The unit of a magnitude ``x`` (see :data:`UNIT_WINDOW`): its nearest power of two (in log
-    scale: dividing by it is exact), or 1 within the window or for ``x = 0``."""
+    """The unit of a magnitude ``x``: its nearest power of two in log scale, or 1 within
+    :data:`UNIT_WINDOW` or for ``x = 0``."""
     if not x > 0.0:
         return 1.0
     u = math.ldexp(1.0, round(math.log2(x)))
     return 1.0 if 1.0 / UNIT_WINDOW <= u <= UNIT_WINDOW else u
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])

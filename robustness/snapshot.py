@@ -3,8 +3,7 @@
 A :class:`GraspSnapshot` is built from numpy arrays (the simulator does this every step) or from
 the JSON file format (users' own grasps). It is validated on construction: a bad value raises
 :class:`~robustness.errors.SnapshotError` naming the field in the file format
-(``contacts[2].friction``), the value and what is allowed. Its arrays are read-only afterwards.
-SI units and the world frame throughout (see :class:`GraspSnapshot`).
+(``contacts[2].friction``), the value and what is allowed. SI units and the world frame throughout.
 """
 
 from __future__ import annotations
@@ -169,8 +168,7 @@ class GraspSnapshot:
 
     @classmethod
     def _trusted(cls, **fields: Any) -> GraspSnapshot:
-        """A snapshot of already validated arrays, without validation (for the engine's own
-        derived grasps, :mod:`robustness.scaling`); every field must be given."""
+        """A snapshot of validated arrays, unchecked (the engine's derived grasps); give every field."""
         snap = object.__new__(cls)
         snap.__dict__.update(fields)
         return snap
@@ -396,8 +394,8 @@ class _JsonObject(dict):
 
 
 class _Unrepresentable:
-    """A JSON number (or NaN/Infinity constant) that is not a finite float: kept as its text so
-    that validation names the field it is in."""
+    """A JSON number (or NaN/Infinity) that is not a finite float, kept as text so that validation
+    names its field."""
 
     def __init__(self, text: str, why: str) -> None:
         self.text = text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
@@ -461,9 +459,8 @@ _MAX_DEPTH = 3
 
 
 def _strict_numbers(value: Any, name: str, where: str = "") -> Any:
-    """``value`` (a JSON number or nested lists of them) as floats, or SnapshotError naming
-    ``name`` for anything that is not a finite JSON number: a string, a boolean, null, an object,
-    NaN/Infinity or a number beyond the float range."""
+    """``value`` (a JSON number or nested lists of them) as floats, or SnapshotError naming ``name``
+    for anything else: a string, a boolean, null, an object, NaN/Infinity, beyond the float range."""
     if isinstance(value, list):
         if where.count("[") >= _MAX_DEPTH:  # a matrix is two levels deep: no deep recursion
             raise SnapshotError(name, f"lists nested deeper than {_MAX_DEPTH} at {where}", "must be numbers")
@@ -524,8 +521,7 @@ def _normals(value: Any, n: int) -> np.ndarray:
     length = np.sqrt((u * u).sum(axis=1))
     for i in np.flatnonzero(length * big < NORMAL_MIN_NORM):
         raise SnapshotError(f"contacts[{i}].normal", a[i].tolist(), "must be a non-zero vector")
-    u /= length[:, None]
-    return u
+    return u / length[:, None]
 
 
 _TINY = float(np.finfo(float).tiny)

@@ -18,22 +18,14 @@ from ..jit import jit
 from ..tolerances import GRAM_SHIFT, GRAM_SHIFT_FLOOR, INVERSE_ITERATIONS
 from .factor import cho_solve, cholesky
 
-__all__ = ["state_bounds", "rayleigh_tables"]
-
 
 @jit
 def state_bounds(D, T):
-    """Bounds of every state, C order (contact 0 slowest), as :func:`robustness.measures._bounds`.
-
-    Args:
-        D: Per contact and state, the cap on its own distances [N]. Shape (n, 3).
-        T: Per candidate direction v, contact and state, ``|v^T S^-1 G_i|^2`` of the directions
-            the contact resists. Shape (V, n, 3).
-
-    Returns:
-        ``(ub, dmin, rmin)``, each of shape (3^n,): ``D(C) sqrt(rmin)`` (``-inf`` where eq. 12
-        surely fails), ``D(C)`` and ``min_v`` of the Rayleigh sums. Partial sums over the first
-        contacts are kept per level of an odometer, so each state costs about ``1.5 V`` additions.
+    """Bounds of every state, C order (contact 0 slowest), as :func:`robustness.measures._bounds`,
+    from the caps ``D`` (n, 3) [N] of each contact and state and the tables ``T`` (V, n, 3) of
+    :func:`rayleigh_tables`: ``(ub, dmin, rmin)``, each (3^n,), ``D(C) sqrt(rmin)`` (``-inf`` where
+    eq. 12 surely fails), ``D(C)`` and ``min_v`` of the Rayleigh sums. Partial sums over the first
+    contacts are kept per level of an odometer, so each state costs about ``1.5 V`` additions.
     """
     V, n, _ = T.shape
     S = 3**n
@@ -98,9 +90,7 @@ def rayleigh_tables(Gs):
     v = np.empty(6)
     x = np.empty(6)
     for g in range(A):
-        for r in range(6):
-            for s in range(6):
-                gram[r, s] = 0.0
+        gram[:] = 0.0
         for a in range(n3):
             if g == 1 and a % 3 != 2:
                 continue  # all slip: normals only

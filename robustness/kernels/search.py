@@ -41,8 +41,7 @@ class StateWork(NamedTuple):
 
 @inline
 def state_work(n, q, r):
-    """A :class:`StateWork` for n contacts, q joints and r constraint rows (its own arrays views
-    of one zeroed buffer)."""
+    """A :class:`StateWork` for n contacts, q joints and r rows (views of one zeroed buffer)."""
     buf = np.zeros(6 * r + 11 + 21 * n + 3)
     o = 6 * r + 11
     return StateWork(
@@ -60,10 +59,9 @@ def state_work(n, q, r):
 @inline
 def _bound(code, g, w, m, floor, atol):
     """A first bound of the state's inner problem (after :func:`_basis_of`): ``(status, nr)``,
-    ``status`` ``PRUNED`` if its maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else
-    ``OK``. With at most one joint the line's ``nr`` rows (in ``w.coef``), bracket and coarse
-    grid, which :func:`_solve` goes on from; with more, a few rounds of planes (every friction
-    row also along the tangent axes)."""
+    ``PRUNED`` if its maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else ``OK``. With
+    one joint or none: the line's ``nr`` rows (in ``w.coef``), bracket and coarse grid, for
+    :func:`_solve`; with more, a few rounds of planes (friction rows also along the tangents)."""
     if g.J.shape[1] <= 1:
         nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
         status = line_bound(w.coef, nr, w.st)
@@ -77,9 +75,8 @@ def _bound(code, g, w, m, floor, atol):
 
 @inline
 def _solve(code, g, w, m, nr, floor, atol):
-    """The state's inner problem after :func:`_bound` (``nr`` what it returned), stopped if its
-    maximum is at most ``floor``: ``(status, value)``, the maximiser in ``w.y`` (``status``
-    UNSETTLED: ``value`` is only a lower bound)."""
+    """The state's inner problem after :func:`_bound` (``nr`` its rows), stopped if its maximum is at
+    most ``floor``: ``(status, value)``, the maximiser in ``w.y`` (UNSETTLED: a lower bound)."""
     if g.J.shape[1] <= 1:
         st = w.st
         if not st[UB] > floor:
@@ -94,16 +91,15 @@ def _solve(code, g, w, m, nr, floor, atol):
 
 @inline
 def _basis_of(code, g, w, d):
-    """``t0`` and the basis of ``F_a`` of a factored state (:func:`robustness.kernels.factor.factor`;
-    ``d`` its Directions); returns ``m = dim F_a``."""
+    """``t0`` and the basis of ``F_a`` of a factored state (``d``: its Directions); ``m = dim F_a``."""
     generators(code, d, w.t0, w.F, False)
     return basis(g, w.f, w.E, w.F)
 
 
 @inline
 def _decode(s, code):
-    """Overwrite ``code`` (n,) with the digits of state index ``s`` (base 3, last contact least
-    significant); returns the first contact whose state changed (n if none did)."""
+    """``code`` (n,) := the base-3 digits of state ``s`` (last contact least significant); returns
+    the first contact whose state changed (n if none did)."""
     n = code.shape[0]
     level = n
     for i in range(n - 1, -1, -1):
@@ -156,17 +152,7 @@ def visiting_order(ub, best_in, n):
     lead = np.flatnonzero(touching <= LEAD_TOUCHING)
     key = touching[lead] * 4.0 - np.arctan(ub[cand[lead]]) * (2.0 / np.pi)  # touching, then -ub
     lead = lead[np.argsort(key)]
-    order = np.empty(S, dtype=np.int64)
-    k = 0
-    for j in lead:
-        order[k] = cand[j]
-        k += 1
-    nl = k
-    for j in range(S):
-        if touching[j] > LEAD_TOUCHING:
-            order[k] = cand[j]
-            k += 1
-    return order, nl
+    return np.concatenate((cand[lead], cand[touching > LEAD_TOUCHING])), lead.shape[0]
 
 
 @jit
@@ -190,8 +176,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     Returns ``(status, best, code, checked, feasible, solved, unsettled, factored)``: the best
     state (n,) if one beats ``shared[0]`` as given (else an empty array) and its value; the
     counts of states whose eq. 12 was decided, that passed it, and whose inner problem was
-    solved; the codes (u, n) of the states whose inner problem the planes did not settle (the
-    caller must solve them otherwise); the states factored.
+    solved; the codes (u, n) of the states the planes did not settle (to be solved otherwise);
+    the states factored.
     """
     g = unpacked(grasp)
     n = g.G.shape[1] // 3
@@ -266,9 +252,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
 
 @jit
 def bucket_order(ub, best_in):
-    """The states whose bound ``ub`` beats ``best_in`` by :data:`BUCKETS` buckets of ``ub``
-    (best bucket first, index order within one): the states and the upper edge of each one's
-    bucket, which does not increase along the order."""
+    """The states whose bound ``ub`` beats ``best_in`` by :data:`BUCKETS` buckets of ``ub`` (best
+    first, index order within one), and the upper edge of each one's bucket (non-increasing)."""
     cand = np.flatnonzero(ub > best_in)
     S = cand.shape[0]
     order = np.empty(S, dtype=np.int64)
@@ -295,10 +280,9 @@ def bucket_order(ub, best_in):
 
 @inline
 def _line_exact(code, level, g, w, best, atol, counts):
-    """Eq. 12, sigma and (if the grid bound ``UB / sigma`` of its line beats ``best``) the
-    exact line of the state ``code`` (factored from contact ``level`` on): its value, or
-    ``-inf``. Adds 1 to ``counts[0]`` (eq. 12 decided), ``counts[1]`` (passed) and
-    ``counts[2]`` (inner problem solved)."""
+    """Eq. 12, sigma and (if the grid bound ``UB / sigma`` of its line beats ``best``) the exact
+    line of the state ``code`` (factored from contact ``level`` on): its value, or ``-inf``.
+    Counts into ``counts`` as :func:`line_search` does."""
     counts[0] += 1
     if not factor(code, level, g, w.f):
         return -np.inf
