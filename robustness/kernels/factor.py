@@ -19,24 +19,6 @@ from ..jit import inline, jit
 from ..tolerances import QL_ITERATIONS, RANK_RTOL
 from .grasp import weights
 
-__all__ = [
-    "Factor",
-    "Directions",
-    "factor_scratch",
-    "factor",
-    "directions",
-    "generators",
-    "t0_at",
-    "generator_at",
-    "basis",
-    "sigma",
-    "cholesky",
-    "cho_solve",
-    "inverse",
-    "orthonormalise",
-    "project_out",
-]
-
 
 class Factor(NamedTuple):
     """What :func:`factor` computes of one state, with q joints (scratch of the search)."""

@@ -189,8 +189,7 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     bases = np.full((BASES, 4), -1, dtype=np.int64)
     vx, lp = w.planes.vx, w.planes.lp
     d = directions(g, w.f)
-    code = np.zeros(n, dtype=np.int8)
-    stale = 0  # partial sums from this contact on are not those of ``code``
+    code = np.full(n, -1, dtype=np.int8)  # no state yet: the first is factored from contact 0
     best_code = np.zeros(n, dtype=np.int8)
     unsettled = np.zeros(S, dtype=np.bool_)
     no_code, no_codes = np.empty(0, dtype=np.int8), np.empty((0, n), dtype=np.int8)
@@ -203,10 +202,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
             s = order[k]
             if not ub[s] > best:
                 continue
-            level = min(_decode(s, code), stale)
-            stale = n
             factored += 1
-            if not factor(code, level, g, w.f):
+            if not factor(code, _decode(s, code), g, w.f):
                 checked += 1  # no Cholesky factor: eq. 12 fails
                 continue
             sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
@@ -326,8 +323,7 @@ def line_search(ub, rmin, tiny, best_in, grasp, atol):
     w = state_work(n, q, g.rows.contact.shape[0])
     cert = normal_cert(g.rows, n)
     d = directions(g, w.f)
-    code = np.zeros(n, dtype=np.int8)
-    stale = 0  # partial sums from this contact on are not those of ``code``
+    code = np.full(n, -1, dtype=np.int8)  # no state yet: the first is factored from contact 0
     best_code = np.zeros(n, dtype=np.int8)
     grade = np.full(S, -np.inf)
     done = np.zeros(S, dtype=np.bool_)
@@ -342,10 +338,8 @@ def line_search(ub, rmin, tiny, best_in, grasp, atol):
         s = order[k]
         if not ub[s] > best:
             continue
-        level = min(_decode(s, code), stale)
-        stale = n
         factored += 1
-        if not factor(code, level, g, w.f):
+        if not factor(code, _decode(s, code), g, w.f):
             counts[0] += 1  # no Cholesky factor: eq. 12 fails
             done[k] = True
             continue
@@ -377,8 +371,7 @@ def line_search(ub, rmin, tiny, best_in, grasp, atol):
         if done[j]:
             continue
         done[j] = True
-        value = _line_exact(code, min(_decode(order[j], code), stale), g, w, best, atol, counts)
-        stale = n
+        value = _line_exact(code, _decode(order[j], code), g, w, best, atol, counts)
         if value > best:
             best, found = value, True
             best_code[:] = code
