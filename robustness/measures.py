@@ -84,7 +84,17 @@ def _distances(model: GraspModel, p: np.ndarray, codes: np.ndarray, max_kind: in
 
 def _result(cls, value, reason, sigma, d_min, binding, d, p, **extra):
     """A result object: ``reason`` None for an immobilised grasp, else why it is not."""
-    return cls(value, reason is None, reason, sigma, d_min, binding, d, p, **extra)  # CRResult's field order
+    return cls(
+        value=value,
+        immobilised=reason is None,
+        reason=reason,
+        sigma_max=sigma,
+        d_min=d_min,
+        binding=binding,
+        distances=d,
+        forces=p,
+        **extra,
+    )
 
 
 def _empty(model: GraspModel, cls, reason: str, **extra):

@@ -219,10 +219,11 @@ def test_eigvalsh6_matches_lapack(kind):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_eq12_shortcut_agrees_with_the_eigenvalues(seed):
-    """sigma_shortcut's Cholesky test of eq. 12 gives the verdict of the eigenvalue test
-    (lambda_min > RANK_RTOL lambda_max) on matrices on both sides of the threshold and near it."""
-    from robustness.kernels.factor import eigvalsh6, sigma_shortcut
+def test_eq12_cholesky_verdict_equals_the_eigenvalue_verdict(seed):
+    """immobilising's Cholesky test of eq. 12 gives the verdict of the eigenvalue test
+    (lambda_min > RANK_RTOL lambda_max, by LAPACK) on matrices on both sides of the threshold and
+    near it, and so do the compiled eigenvalues."""
+    from robustness.kernels.factor import eigvalsh6, immobilising
     from robustness.tolerances import RANK_RTOL
 
     rng = np.random.default_rng(seed)
@@ -237,11 +238,9 @@ def test_eq12_shortcut_agrees_with_the_eigenvalues(seed):
         ev = np.linalg.eigvalsh(M)
         if abs(ev[0] / (RANK_RTOL * ev[5]) - 1.0) < 1e-4:
             continue  # at the threshold itself rounding decides either way
-        done, sigma = sigma_shortcut(M, np.ones(6), 0.0, scratch)
-        singular = done and np.isnan(sigma)
-        assert singular == (not ev[0] > RANK_RTOL * ev[5])
-        assert singular or not done  # non-uniform: sigma itself needs K G^T
-        verdicts.add(singular)
+        expected = bool(ev[0] > RANK_RTOL * ev[5])
+        assert immobilising(M, scratch) == expected
         lam_c = eigvalsh6(M, scratch)
-        assert (lam_c[0] > RANK_RTOL * lam_c[5]) == (ev[0] > RANK_RTOL * ev[5])
+        assert (lam_c[0] > RANK_RTOL * lam_c[5]) == expected
+        verdicts.add(expected)
     assert verdicts == {True, False}

@@ -213,56 +213,20 @@ def eigvalsh6(A, a):
 
 
 @jit
-def sigma_shortcut(M, scale, uniform_k, a):
-    """The part of ``sigma_max(G_K^R diag(s))`` that needs only ``M = G K G^T``: eq. 12 (NaN
-    where ``lambda_min <= RANK_RTOL lambda_max``) and, with ``uniform_k > 0`` (rigid joints, one
-    stiffness for every direction), ``sigma = sqrt(k / lambda_min(S^-1 M S^-1))``. Returns
-    ``(done, sigma)``: ``done`` False when sigma needs ``K G^T`` (``a``: 6x6 scratch).
-
-    Eq. 12 holds surely when ``M - RANK_RTOL trace(M) I`` has a Cholesky factor
-    (``lambda_max <= trace``): one factorisation instead of the eigenvalues, which only the
-    states near the threshold and the uniform case need."""
-    if uniform_k <= 0.0:
-        tau = 0.0
-        for i in range(6):
-            tau += M[i, i]
-        tau *= RANK_RTOL
-        a[:, :] = M
-        for i in range(6):
-            a[i, i] -= tau
-        if cholesky(a, a):  # in place: column j reads only entries not yet overwritten
-            return False, 0.0
-    lam = eigvalsh6(M, a)
-    if not (lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]):
-        return True, np.nan
-    if uniform_k > 0.0:
-        unit = True
-        for i in range(6):
-            if scale[i] != 1.0:
-                unit = False
-        if unit:
-            return True, math.sqrt(uniform_k / lam[0])
-        Ms = np.empty((6, 6))
-        for i in range(6):
-            for j in range(6):
-                Ms[i, j] = M[i, j] / (scale[i] * scale[j])
-        return True, math.sqrt(uniform_k / eigvalsh6(Ms, a)[0])
-    return False, 0.0
-
-
-@jit
-def largest_singular(cols, a):
-    """The largest singular value of ``cols`` (6, k), ``sqrt(lambda_max(cols cols^T))`` (``a``:
-    6x6 scratch): sigma from the columns of ``K G^T M^-1 S``."""
-    H = np.empty((6, 6))
+def immobilising(M, a):
+    """Eq. 12 for ``M = G K G^T``: ``lambda_min > RANK_RTOL lambda_max`` (``a``: 6x6 scratch).
+    Sure when ``M - RANK_RTOL trace(M) I`` has a Cholesky factor (``lambda_max <= trace``): one
+    factorisation, and the eigenvalues only for the states near the threshold."""
+    tau = 0.0
     for i in range(6):
-        for j in range(i, 6):
-            s = 0.0
-            for c in range(cols.shape[1]):
-                s += cols[i, c] * cols[j, c]
-            H[i, j] = s
-            H[j, i] = s
-    return math.sqrt(eigvalsh6(H, a)[5])
+        tau += M[i, i]
+    a[:, :] = M
+    for i in range(6):
+        a[i, i] -= RANK_RTOL * tau
+    if cholesky(a, a):  # in place: column j reads only entries not yet overwritten
+        return True
+    lam = eigvalsh6(M, a)
+    return lam[5] > 0.0 and lam[0] > RANK_RTOL * lam[5]
 
 
 class Directions(NamedTuple):
@@ -544,17 +508,19 @@ def basis(g, f, E, F):
 
 @inline
 def sigma(g, f):
-    """Eq. 12 and ``sigma_max(G_K^R diag(s))`` after :func:`factor`: NaN where eq. 12 fails
-    (:func:`sigma_shortcut`), else the largest singular value of the columns of
-    ``K G^T M^-1 diag(s)``."""
+    """Eq. 12 and ``sigma_max(G_K^R S)`` (``S = diag(scale)``) after :func:`factor`, NaN where
+    eq. 12 fails (:func:`immobilising`): the largest eigenvalue of ``H H^T`` for the columns
+    ``H = K G^T M^-1 S``, or with ``uniform_k = k > 0`` (rigid joints, one stiffness for every
+    direction, ``M = k G G^T``) ``sigma^2 = k lambda_max(S M^-1 S)``. Only largest eigenvalues,
+    which are accurate relative to themselves however graded ``S`` is (a far reference point)."""
     Gt, J, scale = g.Gt, g.J, g.scale
     q = g.J.shape[1]
     a6 = np.empty((6, 6))
-    done, value = sigma_shortcut(f.M, scale, g.uniform_k, a6)
-    if done:
-        return value
+    if not immobilising(f.M, a6):
+        return np.nan
     n3 = Gt.shape[0]
-    cols = np.empty((6, n3))
+    uniform = g.uniform_k > 0.0
+    cols = np.empty((6, 6 if uniform else n3))
     e = np.zeros(6)
     x = np.empty(6)
     px = np.empty(q)
@@ -562,8 +528,20 @@ def sigma(g, f):
         e[:] = 0.0
         e[j] = scale[j]
         cho_solve(f.L, e, x)
+        if uniform:  # column j of S M^-1 S
+            for i in range(6):
+                cols[j, i] = scale[i] * x[i]
+            continue
         for m in range(q):
             px[m] = _ptx(f.P, m, x)
-        for a in range(n3):
-            cols[j, a] = _kgt_at(Gt, J, f.wts, x, px, a)
-    return largest_singular(cols, a6)
+        for i in range(n3):
+            cols[j, i] = _kgt_at(Gt, J, f.wts, x, px, i)
+    if uniform:
+        return math.sqrt(g.uniform_k * eigvalsh6(cols, a6)[5])
+    for i in range(6):  # H H^T
+        for j in range(i, 6):
+            v = 0.0
+            for c in range(n3):
+                v += cols[i, c] * cols[j, c]
+            a6[i, j] = a6[j, i] = v
+    return math.sqrt(eigvalsh6(a6, a6)[5])
