@@ -81,7 +81,6 @@ class GraspModel:
         Rq = snap.joint_stiffness
         return kernels.packed(
             T=kernels.contact_tables(self.G, ks, self.J),
-            G=self.G,
             Gt=np.ascontiguousarray(self.G.T),
             ks=ks,
             J=self.J,

@@ -160,7 +160,7 @@ def test_kernel_grasp_fields_are_what_they_name():
     g = random_grasp(403, 5, q=1, rigid=False)
     gm = GraspModel(rb.GraspSnapshot(**g.kwargs()))
     k = kernels.named(gm.kernel_data)
-    assert k.G is gm.G and k.J is gm.J and k.w is gm.w and k.scale is gm.scale
+    assert k.J is gm.J and k.w is gm.w and k.scale is gm.scale
     assert not k.rigid and k.Rq[0, 0] == gm.snapshot.joint_stiffness[0, 0] and k.uniform_k == 0.0
     np.testing.assert_array_equal(k.Gt, gm.G.T)
     np.testing.assert_array_equal(k.ks, gm.ks.reshape(-1))

@@ -62,8 +62,7 @@ class Grasp(NamedTuple):
     """
 
     T: np.ndarray  # (n, 3, table_width(q)): per contact and state, its share of G K_s G^T, G K_s J, J^T K_s J
-    G: np.ndarray  # (6, 3n)
-    Gt: np.ndarray  # (3n, 6) its transpose, contiguous (the column of a direction)
+    Gt: np.ndarray  # (3n, 6) the grasp matrix transposed, contiguous (the column of a direction)
     ks: np.ndarray  # (3n,) stick stiffness per direction [N/m]
     J: np.ndarray  # (3n, q) contact-frame hand Jacobian [m/rad]
     Rq: np.ndarray  # (q, q) joint stiffness [N m/rad] (zeros when rigid)
@@ -74,10 +73,10 @@ class Grasp(NamedTuple):
     rows: Rows
 
 
-def packed(*, T, G, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows) -> tuple:
+def packed(*, T, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows) -> tuple:
     """A :class:`Grasp` as the kernels are called with it: a plain tuple in the order of its fields
     (``rows`` a plain tuple in the order of :class:`Rows`)."""
-    return (T, G, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows)
+    return (T, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows)
 
 
 def named(data: tuple) -> Grasp:
@@ -88,7 +87,7 @@ def named(data: tuple) -> Grasp:
 @jit
 def unpacked(flat):
     """:func:`packed` named again, inside compiled code."""
-    return Grasp(*flat[:10], Rows(*flat[10]))
+    return Grasp(*flat[:9], Rows(*flat[9]))
 
 
 @inline

@@ -180,7 +180,7 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     the states factored.
     """
     g = unpacked(grasp)
-    n = g.G.shape[1] // 3
+    n = g.Gt.shape[0] // 3
     q = g.J.shape[1]
     S = order.shape[0]
     w = state_work(n, q, g.rows.contact.shape[0])
@@ -316,7 +316,7 @@ def line_search(ub, rmin, tiny, best_in, grasp, atol):
     Returns what :func:`scan` returns (no state is ever unsettled: the line search is exact).
     """
     g = unpacked(grasp)
-    n = g.G.shape[1] // 3
+    n = g.Gt.shape[0] // 3
     q = g.J.shape[1]
     order, edge = bucket_order(ub, best_in)
     S = order.shape[0]
