@@ -1,9 +1,5 @@
-"""The grasp prepared for evaluation.
-
-:class:`GraspModel` computes once per snapshot what every measure shares (contact frames, ``G``,
-the contact-frame Jacobian and forces, the wrench, the constraint rows, the compiled kernels'
-tables) and evaluates one contact state either in the compiled kernels (:meth:`GraspModel.solve_state`)
-or by the reference maps of :mod:`robustness.maps` (:meth:`GraspModel.reference_state`).
+"""The grasp prepared for evaluation: :class:`GraspModel` computes once per snapshot what every
+measure shares, and evaluates one contact state in the compiled kernels or by the reference maps.
 """
 
 from __future__ import annotations
@@ -12,8 +8,9 @@ import functools
 
 import numpy as np
 
-from . import kernels, kernels_nd
+from . import kernels
 from .distances import constraint_rows
+from .inner import _QUIET
 from .maps import (
     composite_stiffness,
     contact_stiffness,
@@ -26,14 +23,11 @@ from .scaling import nondimensionalise
 from .snapshot import GraspSnapshot
 from .tolerances import INNER_ATOL
 
-__all__ = ["GraspModel"]
-
 
 class GraspModel:
     """A snapshot turned into the arrays every measure needs.
 
     Attributes:
-        source: The grasp as given.
         scaling: Its non-dimensional version and the units (:mod:`robustness.scaling`).
         snapshot: The non-dimensional grasp every array below is computed from.
         n, q: Numbers of contacts and controllable joints.
@@ -48,9 +42,7 @@ class GraspModel:
     """
 
     def __init__(self, snapshot: GraspSnapshot) -> None:
-        # The engine works on the non-dimensional grasp (robustness.scaling); results go back
-        # to SI through self.scaling.to_si.
-        self.source = snapshot
+        # The engine works on the non-dimensional grasp; results go back to SI through scaling.to_si.
         self.scaling = nondimensionalise(snapshot)
         snapshot = self.scaling.snapshot
         self.snapshot = snapshot
@@ -74,65 +66,46 @@ class GraspModel:
             if snapshot.max_force is not None
             else None
         )
-        self.uniform_stiffness = uniform if uniform > 0.0 else None
-        Rq = snapshot.joint_stiffness
-        self.compiled = self.q <= kernels_nd.QMAX
-        """Whether PCR and PGR run in compiled kernels: :mod:`robustness.kernels` for ``q <= 1``
-        (every inner problem one-dimensional), :mod:`robustness.kernels_nd` for 2 or 3 joints."""
-        self._rq = float(Rq[0, 0]) if Rq is not None and self.q == 1 else 0.0
-        self._uniform_k = uniform if Rq is None else 0.0
-
-    @functools.cached_property
-    def Gs(self) -> np.ndarray:
-        """``diag(s)^-1 G``, the grasp matrix of the scaled wrench space. Shape (6, 3n)."""
-        return self.G / self.scale[:, None]
+        self.compiled = self.q <= kernels.QMAX
+        """Whether PCR and PGR run in the compiled tier (:mod:`robustness.kernels`)."""
+        self._uniform_k = uniform if snapshot.joint_stiffness is None else 0.0
 
     @functools.cached_property
     def kernel_data(self) -> tuple:
-        """The grasp as the compiled kernels are called with it (:func:`robustness.kernels.packed`)."""
+        """The grasp as the compiled kernels are called with it (:func:`robustness.kernels.grasp.packed`)."""
         snap = self.snapshot
         rows = self.rows
         if rows is None:  # no force limits: the rows without them, for eq. 12 and sigma
             rows = constraint_rows(snap.friction, None, snap.friction_model, snap.pyramid_sides)
         ks = self.ks.reshape(-1)
         Rq = snap.joint_stiffness
-        rigid = Rq is None
         return kernels.packed(
             T=kernels.contact_tables(self.G, ks, self.J),
-            TQ=kernels_nd.joint_tables(self.G, ks, self.J) if self.q >= 2 else _NO_JOINT_TABLES,
-            G=self.G,
+            Gt=np.ascontiguousarray(self.G.T),
             ks=ks,
             J=self.J,
-            Rq=np.zeros((self.q, self.q)) if rigid else _f64(Rq),
-            rigid=rigid,
-            rq=self._rq,
+            Rq=np.zeros((self.q, self.q)) if Rq is None else _f64(Rq),
+            rigid=Rq is None,
             w=self.w,
             scale=self.scale,
             uniform_k=self._uniform_k,
             rows=rows.kernel,
         )
 
-    @functools.cached_property
-    def kernel_grasp(self) -> kernels.Grasp:
-        """:attr:`kernel_data` with its names (:class:`robustness.kernels.Grasp`)."""
-        return kernels.named(self.kernel_data)
-
     def solve_state(self, codes: np.ndarray) -> tuple:
         """One state (n,) in compiled code (``compiled`` grasps only): ``(status, sigma, m, value,
-        y, t0, E)`` with y (m,) and E (3n, m), from :func:`robustness.kernels.pcr_state` or
-        :func:`robustness.kernels_nd.state_nd` (``status`` one of their codes)."""
+        y, t0, E)`` with y (m,) and E (3n, m), from :func:`robustness.kernels.search.solve_state`
+        (``status`` one of its codes)."""
         code = np.ascontiguousarray(codes, dtype=np.int8)
-        if self.q >= 2:
-            status, sigma, m, value, y, t0, E = kernels_nd.state_nd(code, self.kernel_data, INNER_ATOL)
-            return status, sigma, m, value, y[:m].copy(), t0, np.ascontiguousarray(E[:, :m])
-        status, sigma, m, value, y1, t0, e = kernels.pcr_state(code, self.kernel_data, INNER_ATOL)
-        return status, sigma, m, value, np.full(m, y1), t0, e.reshape(-1, 1)[:, :m]
+        status, sigma, m, value, y, t0, E = kernels.solve_state(code, self.kernel_data, INNER_ATOL)
+        return status, sigma, m, value, y[:m].copy(), t0, np.ascontiguousarray(E[:, :m])
 
     @functools.cached_property
     def stick_solution(self) -> tuple:
         """:meth:`solve_state` of the all-stick state (compiled grasps), shared by CR and PCR."""
         return self.solve_state(np.zeros(self.n, dtype=np.int8))
 
+    @_QUIET
     def reference_state(self, codes: np.ndarray) -> tuple[float, np.ndarray, np.ndarray] | None:
         """One state (n,) by the reference maps of :mod:`robustness.maps`: ``(sigma, t0, E)``
         with ``t0 = -G_K^R w`` (3n,) and E (3n, m) an orthonormal basis of ``F_a``; ``None``
@@ -151,9 +124,6 @@ def _f64(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-_NO_JOINT_TABLES = np.zeros((0, 3, 0))
-"""The joints' tables of a grasp of at most one joint (only :mod:`robustness.kernels_nd` reads them)."""
-
 _NO_WRENCH = np.zeros(0)
 _NO_WRENCH.flags.writeable = False  # read-only, as every snapshot array the kernels take
-"""What :func:`robustness.kernels.prepare` takes for "no wrench given: ``w = -G t``"."""
+"""What :func:`robustness.kernels.prepare.prepare` takes for "no wrench given: ``w = -G t``"."""

@@ -2,7 +2,6 @@
 
 Notation and conventions follow the paper (Prattichizzo, Salisbury & Bicchi), see the README:
 ``n`` contacts with hard-finger model (3 force components each), ``q`` controllable joints.
-Every function is small, pure and documented with shapes and units.
 """
 
 from __future__ import annotations
@@ -12,25 +11,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from .tolerances import RANK_RTOL
-
-__all__ = [
-    "STATES",
-    "STICK",
-    "SLIP",
-    "DETACH",
-    "RANK_RTOL",
-    "contact_frames",
-    "grasp_matrix",
-    "contact_jacobian",
-    "to_contact_frame",
-    "contact_stiffness",
-    "composite_stiffness",
-    "is_immobilising",
-    "weighted_right_inverse",
-    "sigma_max",
-    "internal_force_basis",
-    "state_codes",
-]
 
 STATES = ("stick", "slip", "detach")
 """Contact states of the PGR search, in code order: 0 = stick, 1 = slip, 2 = detach."""
@@ -81,9 +61,7 @@ def grasp_matrix(positions: np.ndarray, frames: np.ndarray, reference_point: np.
     """
     n = frames.shape[0]
     r = np.asarray(positions, dtype=float) - np.asarray(reference_point, dtype=float)
-    top = frames  # (n, 3, 3)
-    bottom = _skew(r) @ frames  # (n, 3, 3)
-    blocks = np.concatenate([top, bottom], axis=1)  # (n, 6, 3)
+    blocks = np.concatenate([frames, _skew(r) @ frames], axis=1)  # (n, 6, 3)
     return blocks.transpose(1, 0, 2).reshape(6, 3 * n)  # (6, 3n)
 
 

@@ -1,20 +1,8 @@
 """CR, PCR and PGR (Prattichizzo, Salisbury & Bicchi, eq. 6, 10, 11-12).
 
-Public entry points: :func:`contact_robustness`, :func:`potential_contact_robustness`,
-:func:`potential_grasp_robustness` and :func:`analyze` (all three, sharing the work).
-
-PGR searches the ``3^n`` contact states without solving them all: a valid upper bound on every
-state's value is computed for all states at once (outer sums over contacts, no per-state linear
-algebra), states are visited best bound first, and a state is discarded as soon as its bound is
-below the best value found. The bound of state C is ``D(C) / sigma_lb(C)`` with
-
-* ``D(C) = min_i beta_i(C_i) f_i`` over non-detached contacts, since each contact's own
-  constraints cannot all exceed ``beta f`` (``beta = a/(1+a)`` with ``a`` the friction slope for a
-  sticking contact, ``1/2`` for a slipping one);
-* ``sigma_lb(C) = 1 / sigma_min(diag(s)^-1 G_C) >= 1/sqrt(v^T G_C G_C^T v)`` for any unit ``v``,
-  because ``G_K(C)^R`` restricted to the active directions is a right inverse of ``G_C``.
-
-Surviving states get their exact ``sigma_max`` (a tighter bound), then their inner problem.
+PGR searches the ``3^n`` contact states without solving them all: every state gets a valid upper
+bound at once (:mod:`robustness.kernels.bounds`), states are visited best bound first, and a state
+is discarded as soon as its bound cannot beat the best value found.
 """
 
 from __future__ import annotations
@@ -23,13 +11,13 @@ import functools
 import itertools
 import math
 import os
-import threading
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from . import kernels, kernels_nd
-from .distances import CONSTRAINT_NAMES
+from . import kernels
+from .distances import CONSTRAINT_NAMES, _ball_facets, _pyramid_faces
 from .engine import GraspModel
 from .errors import MissingDataError, RobustnessError, SolverError
 from .inner import _QUIET, solve_conic, solve_lp
@@ -114,8 +102,6 @@ def _empty(model: GraspModel, cls, reason: str, **extra):
     return _result(cls, None, reason, None, None, None, np.full((n, 3), np.nan), model.t.reshape(n, 3).copy(), **extra)
 
 
-# ------------------------------------------------------------------------------------ CR
-@_QUIET
 @_in_si
 def contact_robustness(snapshot: GraspSnapshot | GraspModel) -> CRResult:
     """Contact robustness (eq. 6) at the measured forces, all contacts sticking.
@@ -153,21 +139,9 @@ def _result_for_state(
     t = t0 + (E @ y if E.shape[1] else 0.0)
     p = t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, codes, max_kind=2)
-    world = (model.frames @ p[:, :, None])[:, :, 0]
-    return _result(
-        cls,
-        d_min / sigma,
-        None,
-        float(sigma),
-        d_min,
-        binding,
-        d,
-        p.copy(),
-        y_star=np.asarray(y, dtype=float),
-        forces_star_world=world,
-        internal_dim=int(E.shape[1]),
-        **extra,
-    )
+    extra.update(y_star=np.asarray(y, dtype=float), internal_dim=int(E.shape[1]))
+    extra["forces_star_world"] = (model.frames @ p[:, :, None])[:, :, 0]
+    return _result(cls, d_min / sigma, None, float(sigma), d_min, binding, d, p.copy(), **extra)
 
 
 def _check_bounded(status: int) -> None:
@@ -175,13 +149,6 @@ def _check_bounded(status: int) -> None:
         raise SolverError(f"contacts[*].max_force: {kernels.Status.UNBOUNDED.message}")
 
 
-def _need_max_force(model: GraspModel, who: str) -> None:
-    if model.rows is None:
-        raise MissingDataError("contacts[*].max_force", who)
-
-
-# ----------------------------------------------------------------------------------- PCR
-@_QUIET
 @_in_si
 def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto") -> PCRResult:
     """Potential contact robustness (eq. 10): CR at the best controllable internal forces.
@@ -195,9 +162,10 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
             "socp" (Clarabel for every case) or "lp" (pyramidal friction model only).
     """
     model = _model(snapshot)
-    _need_max_force(model, "PCR")
+    if model.rows is None:
+        raise MissingDataError("contacts[*].max_force", "PCR")
     _check_solver(solver, model)
-    if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels_nd.UNSETTLED:
+    if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels.UNSETTLED:
         status, sigma, _, _, y, t0, E = model.stick_solution  # without the batch around it
         if status == kernels.SINGULAR:
             return _empty(model, PCRResult, NOT_IMMOBILISED)
@@ -213,7 +181,6 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
 
 
 # ----------------------------------------------------------------------------------- PGR
-@_QUIET
 @_in_si
 def potential_grasp_robustness(
     snapshot: GraspSnapshot | GraspModel,
@@ -233,7 +200,8 @@ def potential_grasp_robustness(
             affects speed.
     """
     model = _model(snapshot)
-    _need_max_force(model, "PGR")
+    if model.rows is None:
+        raise MissingDataError("contacts[*].max_force", "PGR")
     _check_solver(solver, model)
     if method not in PGR_METHODS:
         raise RobustnessError(f"method: got {method!r}; allowed: {PGR_METHODS}")
@@ -248,69 +216,31 @@ def potential_grasp_robustness(
     return _pgr_pruned(model, solver, warm_start)
 
 
-def _all_codes(n: int) -> np.ndarray:
-    return np.array(list(itertools.product(range(3), repeat=n)), dtype=np.int8).reshape(-1, n)
-
-
 def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     """Every state solved on its own with the single-state maps and Clarabel (the baseline)."""
-    best = None
-    feasible = solved = 0
-    codes_all = _all_codes(model.n)
-    for codes in codes_all:
-        ref = model.reference_state(codes)
-        if ref is None:
-            continue
-        feasible += 1
-        sig, t0, E = ref
-        applies = model.rows.applies(codes[None])[0]
-        v, y = solve_conic(model.rows, applies, t0, E)
-        solved += 1
-        if best is None or v / sig > best[0]:
-            best = (v / sig, codes, sig, t0, E, y)
-    counts = dict(
-        states_total=3**model.n,
-        states_checked=len(codes_all),
-        states_feasible=feasible,
-        states_solved=solved,
-        states_factored=len(codes_all),
-    )
-    if best is None:
-        return _empty(model, PGRResult, NOT_IMMOBILISED, **counts)
-    _, codes, sig, t0, E, y = best
-    return _result_for_state(model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts)
-
-
-def _contact_caps(model: GraspModel) -> np.ndarray:
-    """Per contact and state, a bound [N] on the smallest of its own distances, shape (n, 3).
-
-    A sticking contact cannot have ``d_f`` and ``d_max`` both above ``cap a / (1 + a)`` (``a`` the
-    friction slope, ``cap`` the force limit), a slipping one ``d_c`` and ``d_max`` above
-    ``cap / 2``; a detached contact has no constraint (``inf``).
-    """
-    snap = model.snapshot
-    mu = snap.friction
-    if snap.friction_model == "pyramidal":
-        from .distances import _ball_facets, _pyramid_faces
-
-        mu_eff = mu * _pyramid_faces(snap.pyramid_sides)[1]
-        cap = snap.max_force * _ball_facets(snap.pyramid_sides)[1]
-    else:
-        mu_eff = mu
-        cap = snap.max_force
-    a = mu_eff / np.sqrt(1.0 + mu_eff**2)
-    return np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)
+    search = _Search(model, "socp")
+    search.reference(np.array(list(itertools.product(range(3), repeat=model.n)), dtype=np.int8))
+    return search.result(3**model.n)
 
 
 def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Bounds for every state, C order (contact 0 slowest), shapes (3^n,).
+    """Bounds for every state, C order (contact 0 slowest), shapes (3^n,): ``(ub, dmin, rmin)``,
+    an upper bound on the state's PGR value (``-inf`` where eq. 12 surely fails), the caps
+    ``D(C)`` [N] and ``rmin`` with ``sigma(C) >= 1 / sqrt(rmin)`` (:mod:`robustness.kernels.bounds`).
 
-    Returns ``(ub, dmin, rmin)``: an upper bound on the state's PGR value (``-inf`` where eq. 12
-    surely fails), the per-contact cap ``D(C)`` [N], and ``rmin >= lambda_min(S^-1 G_C G_C^T
-    S^-1)`` so that ``sigma(C) >= 1 / sqrt(rmin)``.
+    The caps per contact and state bound its own smallest distance [N]: a sticking contact cannot
+    have ``d_f`` and ``d_max`` both above ``cap a / (1 + a)`` (``a`` the friction slope, ``cap``
+    the force limit), a slipping one ``d_c`` and ``d_max`` above ``cap / 2``; a detached contact
+    has no constraint (``inf``).
     """
-    D = _contact_caps(model)  # (n, 3) [N]
-    return kernels.state_bounds(np.ascontiguousarray(D), kernels.rayleigh_tables(np.ascontiguousarray(model.Gs)))
+    snap = model.snapshot
+    mu, cap = snap.friction, snap.max_force
+    if snap.friction_model == "pyramidal":
+        mu, cap = mu * _pyramid_faces(snap.pyramid_sides)[1], cap * _ball_facets(snap.pyramid_sides)[1]
+    a = mu / np.sqrt(1.0 + mu**2)
+    D = np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)  # (n, 3) [N]
+    Gs = np.ascontiguousarray(model.G / model.scale[:, None])  # diag(s)^-1 G: the scaled wrench space
+    return kernels.state_bounds(D, kernels.rayleigh_tables(Gs))
 
 
 def _cores() -> int:
@@ -320,38 +250,28 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _scan_nd(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> tuple:
-    """:func:`robustness.kernels_nd.scan` over every state whose bound beats ``floor``: the
-    leading states (best bounds) first, then the rest, split over the cores when there are
-    more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
-    order, lead = kernels_nd.visiting_order(ub, floor, model.n)
+def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> tuple:
+    """The compiled search over every state whose bound beats ``floor``: with at most one joint
+    :func:`robustness.kernels.search.line_search`; with more, :func:`robustness.kernels.search.scan`
+    over the leading states (best bounds) first, then the rest, split over the cores when there
+    are more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
+    if model.q <= 1:  # lines: graded first, then solved (one call, no threads)
+        return kernels.line_search(ub, rmin, TINY, floor, model.kernel_data, INNER_ATOL)
+    order, lead = kernels.visiting_order(ub, floor, model.n)
     S = order.shape[0]
     shared = np.array([floor])
     args = (ub, rmin, TINY, model.kernel_data, INNER_ATOL)
-    parts = [kernels_nd.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
-    starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
-    ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1) if starts.size else None
-    workers = min(_cores(), starts.size) if S - lead > PARALLEL_STATES else 1
-    if ranges is not None and workers <= 1:
-        parts.append(kernels_nd.scan(order, ranges, shared, *args))
-    elif ranges is not None:
-        results: list = [None] * workers
-
-        def work(k: int) -> None:
-            try:
-                results[k] = kernels_nd.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args)
-            except BaseException as exn:  # re-raised in the calling thread
-                results[k] = exn
-
-        threads = [threading.Thread(target=work, args=(k,), daemon=True) for k in range(workers)]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-        for r in results:
-            if isinstance(r, BaseException):
-                raise r
-        parts.extend(results)
+    workers = min(_cores(), -(-(S - lead) // SCAN_BLOCK)) if S - lead > PARALLEL_STATES else 1
+    if workers <= 1:  # one call: the leading states, then the rest
+        parts = [kernels.scan(order, np.array([[0, lead], [lead, S]], dtype=np.int64), shared, *args)]
+    else:
+        parts = [kernels.scan(order, np.array([[0, lead]], dtype=np.int64), shared, *args)]
+        starts = np.arange(lead, S, SCAN_BLOCK, dtype=np.int64)
+        ranges = np.stack([starts, np.minimum(starts + SCAN_BLOCK, S)], axis=1)
+        with ThreadPoolExecutor(workers) as pool:  # the kernel releases the GIL
+            parts += pool.map(
+                lambda k: kernels.scan(order, np.ascontiguousarray(ranges[k::workers]), shared, *args), range(workers)
+            )
     status = max(p[0] for p in parts)  # OK = 0 < UNBOUNDED
     found = [p for p in parts if p[2].size]
     best, code = (max(((p[1], p[2]) for p in found), key=lambda bc: bc[0])) if found else (floor, np.empty(0, np.int8))
@@ -374,7 +294,7 @@ class _Search:
         """Evaluate one state fully in compiled code (``model.compiled``)."""
         status, sigma, m, value, y, t0, e = self.model.solve_state(code)
         self.factored += 1
-        if status == kernels_nd.UNSETTLED:
+        if status == kernels.UNSETTLED:
             self.reference(code[None])
             return
         self.checked += 1
@@ -388,42 +308,30 @@ class _Search:
             self.best = (code, sigma, None, None, None)
 
     def compiled_search(self, ub: np.ndarray, rmin: np.ndarray) -> None:
-        """Every state whose bound ``ub`` beats the incumbent, through
-        :func:`robustness.kernels.pgr_search` (``model.compiled``).
+        """Every state whose bound ``ub`` beats the incumbent, through :func:`_scan` (``model.compiled``).
 
         Without a positive incumbent the search first looks for a state of positive value only:
-        the cheap certificate :func:`robustness.kernels.normals_below` needs a non-negative floor,
-        and a grasp worth measuring has one. Only if no state beats zero is the search repeated
-        from the actual incumbent.
+        the cheap certificates need a non-negative floor, and a grasp worth measuring has one.
+        Only if no state beats zero is the search repeated from the actual incumbent.
         """
         floors = [self.best_val] if self.best_val >= 0.0 else [0.0, self.best_val]
         for floor in floors:
-            unsettled = None
-            if self.model.q >= 2:
-                status, best, code, checked, feasible, solved, unsettled, factored = _scan_nd(
-                    self.model, ub, rmin, floor
-                )
-            else:
-                status, best, code, checked, feasible, solved, factored = kernels.pgr_search(
-                    ub, rmin, floor, TINY, self.model.kernel_data, INNER_ATOL
-                )
+            status, best, code, checked, feasible, solved, unsettled, factored = _scan(self.model, ub, rmin, floor)
             _check_bounded(status)
-            self.checked += checked
-            self.feasible += feasible
-            self.solved += solved
-            self.factored += factored
+            u = unsettled.shape[0]  # what the cutting planes left: counted (and factored) again by reference()
+            self.checked += checked - u
+            self.feasible += feasible - u
+            self.solved += solved - u
+            self.factored += factored - u
             if code.size and best > self.best_val:
                 self.best_val = best
                 self.best = (code, None, None, None, None)
-            if unsettled is not None and unsettled.shape[0]:  # what the cutting planes left: Clarabel
-                self.checked -= unsettled.shape[0]
-                self.feasible -= unsettled.shape[0]
-                self.solved -= unsettled.shape[0]
-                self.factored -= unsettled.shape[0]  # factored again by reference()
+            if u:  # Clarabel
                 self.reference(unsettled)
             if self.best_val > floor:
                 return
 
+    @_QUIET
     def reference(self, codes: np.ndarray, dmin: np.ndarray | None = None) -> None:
         """States (S, n) one by one with the reference maps and the conic or LP solver (as
         :func:`_solve_one` picks it); a state whose caps bound ``dmin / sigma`` (dmin (S,) [N],
@@ -492,8 +400,6 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     return search.result(total)
 
 
-# ------------------------------------------------------------------------------- analyze
-@_QUIET
 def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None, solver: str = "auto") -> GraspAnalysis:
     """CR, PCR and PGR of one snapshot, sharing the preparation.
 

@@ -1,46 +1,91 @@
-"""The one-joint compiled kernels (robustness.kernels): the normal-component certificate that
-discards PGR states is sound (checked against each state's exact value) and not vacuous."""
+"""The compiled tier's infrastructure (robustness.kernels, robustness.jit): the normal-component
+certificate that discards PGR states is sound (checked against each state's exact value) and not
+vacuous for every number of joints, the kernel cache follows every kernel file, and the grasp
+structure holds what its fields name."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from grasps import random_grasp
+from numba import njit
 
 import robustness as rb
 from robustness import kernels
 from robustness.engine import GraspModel
+from robustness.kernels import certificates, search
+from robustness.kernels.factor import directions, factor, generators
+from robustness.kernels.grasp import unpacked
+from robustness.tolerances import BASES
 
 CERT_ATOL = 1e-9  # [N] soundness margin of the certificate
 
 
 @pytest.mark.parametrize(
-    ("seed", "rigid", "model"), [(400, True, "elliptic"), (401, False, "elliptic"), (402, True, "pyramidal")]
+    ("seed", "n", "q", "rigid", "model"),
+    [
+        (400, 6, 1, True, "elliptic"),
+        (401, 6, 1, False, "elliptic"),
+        (402, 6, 1, True, "pyramidal"),
+        (300, 5, 2, True, "elliptic"),
+        (301, 5, 2, False, "elliptic"),
+        (302, 6, 3, True, "elliptic"),
+        (303, 6, 3, False, "elliptic"),
+    ],
 )
-def test_normals_below_is_sound(seed, rigid, model):
-    """Whenever normals_below says no point of a state's line reaches tau on every distance, the
-    state's exact max_y d_min is at most tau; and it does discard states."""
-    g = random_grasp(seed, 6, q=1, rigid=rigid, shape="box" if seed % 2 else "sphere")
+def test_normal_certificate_is_sound(seed, n, q, rigid, model):
+    """Whenever the normal-component certificate says no force of a state's affine set reaches
+    tau on every distance, the state's exact max_y d_min is at most tau; and it discards states
+    and keeps others (it is neither vacuous nor always true). The optimal bases are carried from
+    state to state, as in the search."""
+    g = random_grasp(seed, n, q=q, rigid=rigid, shape="box" if seed % 2 else "sphere")
     gm = GraspModel(rb.GraspSnapshot(**g.kwargs(), friction_model=model))
-    g = gm.kernel_grasp
-    cert = kernels.normal_cert(g.rows, gm.n)
-    M, L = np.empty((6, 6)), np.empty((6, 6))
-    work = np.empty((4, max(3 * gm.n, kernels.PACKED)))
+    data, g = gm.kernel_data, kernels.named(gm.kernel_data)
+    R = g.rows.contact.shape[0]
+    cert = certificates.normal_cert(data[-1], n)
+    prog = certificates.program_scratch(R)
+    work = search.state_work(n, q, R)
+    bases = np.full((BASES, 4), -1, dtype=np.int64)
     rng = np.random.default_rng(seed)
     pruned = kept = 0
     for _ in range(80):
-        code = rng.integers(0, 3, size=gm.n).astype(np.int8)
+        code = rng.integers(0, 3, size=n).astype(np.int8)
         status, _, _, value, *_ = gm.solve_state(code)
         if status != kernels.OK:
             continue
-        assert kernels._factor(code, g, M, L, work)
+        assert factor_state(code, data, work.f)
+        nn = normal_program_of(code, data, work.f, cert, prog)
         for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
-            if kernels.normals_below(code, g.G, work, tau, cert):
+            if q <= 1:  # the interval test, and the same program by the simplex: the same verdict
+                below = line_below_of(code, data, work.f, cert, tau)
+                assert below == certificates.program_below(
+                    prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp
+                )
+            else:
+                below = certificates.program_below(prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp)
+            if below:
                 assert value <= tau + CERT_ATOL
                 pruned += 1
             else:
                 kept += 1
     assert pruned > 0 and kept > 0
+
+
+@njit
+def factor_state(code, data, f):
+    return factor(code, 0, unpacked(data), f)
+
+
+@njit
+def normal_program_of(code, data, f, cert, prog):
+    t0, F = np.zeros(3 * code.shape[0]), np.zeros((3 * code.shape[0], 3))
+    generators(code, directions(unpacked(data), f), t0, F, True)
+    return certificates.normal_program(code, t0, F, cert, prog)
+
+
+@njit
+def line_below_of(code, data, f, cert, tau):
+    return certificates.line_below(code, directions(unpacked(data), f), cert, tau)
 
 
 KERNEL_MODULE = """
@@ -89,15 +134,24 @@ def test_kernel_sources_cover_every_kernel_module():
     """Every module of the package that defines a compiled kernel is hashed into the cache stamp,
     with the modules they import from (the constants of robustness.tolerances)."""
     import inspect
+    import pkgutil
+    from importlib import import_module
+    from pathlib import Path
 
-    from robustness import jit, kernels, kernels_nd
+    from robustness import jit
 
-    names = {p.name for p in jit.kernel_sources()}
-    assert {"kernels.py", "kernels_nd.py", "tolerances.py", "jit.py"} <= names
-    for module in (kernels, kernels_nd):
+    sources = set(jit.kernel_sources())
+    pkg = Path(kernels.__file__).parent
+    modules = [import_module(f"robustness.kernels.{m.name}") for m in pkgutil.iter_modules([str(pkg)])]
+    assert {Path(m.__file__) for m in modules} <= sources  # every kernel file
+    assert {"tolerances.py", "jit.py"} <= {p.name for p in sources}
+    compiled = 0
+    for module in modules:
         for _, obj in inspect.getmembers(module):
             if hasattr(obj, "py_func") and inspect.getmodule(obj.py_func) is module:
                 assert obj._cache._impl.locator.get_source_stamp() == jit.source_stamp(), obj
+                compiled += 1
+    assert compiled >= 8
 
 
 def test_kernel_grasp_fields_are_what_they_name():
@@ -105,10 +159,88 @@ def test_kernel_grasp_fields_are_what_they_name():
     holds the model's arrays in the right fields (a field order mistake would fail here)."""
     g = random_grasp(403, 5, q=1, rigid=False)
     gm = GraspModel(rb.GraspSnapshot(**g.kwargs()))
-    k = gm.kernel_grasp
-    assert k.G is gm.G and k.J is gm.J and k.w is gm.w and k.scale is gm.scale
-    assert not k.rigid and k.rq == gm.snapshot.joint_stiffness[0, 0] and k.uniform_k == 0.0
+    k = kernels.named(gm.kernel_data)
+    assert k.J is gm.J and k.w is gm.w and k.scale is gm.scale
+    assert not k.rigid and k.Rq[0, 0] == gm.snapshot.joint_stiffness[0, 0] and k.uniform_k == 0.0
+    np.testing.assert_array_equal(k.Gt, gm.G.T)
     np.testing.assert_array_equal(k.ks, gm.ks.reshape(-1))
     for name in kernels.Rows._fields:
         assert getattr(k.rows, name) is getattr(gm.rows, name)
-    assert k.T.shape == (gm.n, 3, kernels.PACKED) and k.TQ.shape[0] == 0
+    assert k.T.shape == (gm.n, 3, kernels.table_width(1))
+
+
+EIG_RTOL = 50 * np.finfo(float).eps  # [-] eigenvalue error relative to ||A||_2 (backward stable)
+
+
+_KINDS = ("indefinite", "gram", "graded", "diagonal", "rank2", "repeated", "tridiagonal")
+
+
+def _symmetric(rng, kind):
+    """A symmetric 6x6 test matrix of one of the kinds the engine meets or that break solvers."""
+    Q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+    if kind == "indefinite":
+        X = rng.standard_normal((6, 6))
+        return X + X.T
+    if kind == "gram":  # like sigma's K G^T M^-1 S products
+        X = rng.standard_normal((6, 9))
+        return X @ X.T
+    if kind == "graded":  # eigenvalues over fifteen decades
+        return (Q * 10.0 ** rng.uniform(-12, 3, 6)) @ Q.T
+    if kind == "diagonal":
+        return np.diag(rng.standard_normal(6))
+    if kind == "rank2":
+        X = rng.standard_normal((6, 2))
+        return X @ X.T
+    if kind == "repeated":  # clustered and repeated eigenvalues
+        return (Q * np.array([1.0, 1.0, 1.0, 2.0, 2.0, 5.0]) * 10.0 ** rng.uniform(-5, 5)) @ Q.T
+    if kind == "tridiagonal":  # already reduced, two couplings zero (it splits)
+        off = rng.standard_normal(5) * [1.0, 0.0, 1.0, 1.0, 0.0]
+        return np.diag(rng.standard_normal(6)) + np.diag(off, 1) + np.diag(off, -1)
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize("kind", _KINDS)
+def test_eigvalsh6_matches_lapack(kind):
+    """The compiled 6x6 symmetric eigenvalues equal LAPACK's (numpy.linalg.eigvalsh) to a few
+    eps ||A|| on every kind of matrix, in ascending order; zero and identity are exact."""
+    from robustness.kernels.factor import eigvalsh6
+
+    rng = np.random.default_rng(_KINDS.index(kind))
+    scratch = np.empty((6, 6))
+    for _ in range(300):
+        A = _symmetric(rng, kind)
+        A = 0.5 * (A + A.T)  # exactly symmetric
+        ref = np.linalg.eigvalsh(A)
+        got = eigvalsh6(A, scratch)
+        assert np.all(np.diff(got) >= 0.0)
+        np.testing.assert_allclose(got, ref, rtol=0.0, atol=EIG_RTOL * np.abs(ref).max())
+    np.testing.assert_array_equal(eigvalsh6(np.zeros((6, 6)), scratch), np.zeros(6))
+    np.testing.assert_array_equal(eigvalsh6(3.0 * np.eye(6), scratch), np.full(6, 3.0))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_eq12_cholesky_verdict_equals_the_eigenvalue_verdict(seed):
+    """immobilising's Cholesky test of eq. 12 gives the verdict of the eigenvalue test
+    (lambda_min > RANK_RTOL lambda_max, by LAPACK) on matrices on both sides of the threshold and
+    near it, and so do the compiled eigenvalues."""
+    from robustness.kernels.factor import eigvalsh6, immobilising
+    from robustness.tolerances import RANK_RTOL
+
+    rng = np.random.default_rng(seed)
+    scratch = np.empty((6, 6))
+    verdicts = set()
+    for _ in range(300):
+        Q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+        lam = 10.0 ** rng.uniform(-2, 2, 6)
+        lam[0] = lam.max() * RANK_RTOL * 10.0 ** rng.uniform(-2, 2)  # around the threshold
+        M = (Q * lam) @ Q.T
+        M = 0.5 * (M + M.T)
+        ev = np.linalg.eigvalsh(M)
+        if abs(ev[0] / (RANK_RTOL * ev[5]) - 1.0) < 1e-4:
+            continue  # at the threshold itself rounding decides either way
+        expected = bool(ev[0] > RANK_RTOL * ev[5])
+        assert immobilising(M, scratch) == expected
+        lam_c = eigvalsh6(M, scratch)
+        assert (lam_c[0] > RANK_RTOL * lam_c[5]) == expected
+        verdicts.add(expected)
+    assert verdicts == {True, False}

@@ -1,0 +1,31 @@
+"""The compiled tier (numba): the measures' per-state algebra and the PGR search for hands of at
+most :data:`QMAX` joints, one concept per module (the README's table lists them; caching:
+:mod:`robustness.jit`).
+"""
+
+from .bounds import rayleigh_tables, state_bounds
+from .grasp import OK, SINGULAR, UNBOUNDED, UNSETTLED, Rows, Status, named, packed, table_width
+from .prepare import contact_tables, distances, prepare
+from .search import QMAX, line_search, scan, solve_state, visiting_order
+
+__all__ = [
+    "OK",
+    "QMAX",
+    "SINGULAR",
+    "UNBOUNDED",
+    "UNSETTLED",
+    "Rows",
+    "Status",
+    "contact_tables",
+    "distances",
+    "line_search",
+    "named",
+    "packed",
+    "prepare",
+    "rayleigh_tables",
+    "scan",
+    "solve_state",
+    "state_bounds",
+    "table_width",
+    "visiting_order",
+]
