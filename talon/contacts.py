@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numba
@@ -161,28 +162,41 @@ class PadContactArrays:
         )
 
 
+class MujocoPoints(NamedTuple):
+    """MuJoCo's arrays of one step that :func:`_aggregate` reads: ``data.contact``'s (one row per
+    contact point), the constraint rows' (one per row), and the points' contact-frame forces.
+
+    Passed from Python as a plain tuple in this order (numba takes a named tuple of arrays from
+    Python through a slow path) and named again inside the compiled code.
+    """
+
+    geom: np.ndarray  # (ncon, 2) int: the point's two geoms
+    efc_address: np.ndarray  # (ncon,) int: the point's first constraint row, < 0 when excluded
+    dim: np.ndarray  # (ncon,) int: the point's friction dimension (1 frictionless, 3, 4 or 6)
+    frame: np.ndarray  # (ncon, 9): normal, t1, t2 in world coordinates, normal from geom[0] to geom[1] [-]
+    pos: np.ndarray  # (ncon, 3): the point [m]
+    dist: np.ndarray  # (ncon,): signed distance, negative when overlapping [m]
+    friction: np.ndarray  # (ncon, 5): friction coefficients, the sliding one first [-]
+    efc_force: np.ndarray  # (nefc,): force of each constraint row [N]
+    efc_KBIP: np.ndarray  # (nefc, 4): per row stiffness K [1/s^2], damping B [1/s], impedance I [-], its derivative
+    efc_R: np.ndarray  # (nefc,): regulariser of each row [1/kg]
+    local: np.ndarray  # (ncon, 3): the points' forces [normal, t1, t2] from mj_contactForce, or (0, 3) [N]
+
+
+class PadSettings(NamedTuple):
+    """What :func:`_aggregate` needs of its reader (fixed for a model), passed as a plain tuple."""
+
+    role: np.ndarray  # (ngeom,) int32: 0 neither pad nor object, 1 + p pad p, n_pads + 1 the object
+    n_pads: int  # pads of the hand [-]
+    min_normal_force: float  # a pad whose summed normal force is at most this is inactive [N]
+
+
 @numba.njit(cache=True, nogil=True)
-def _aggregate(
-    geom: np.ndarray,
-    efc_address: np.ndarray,
-    dim: np.ndarray,
-    frame: np.ndarray,
-    pos: np.ndarray,
-    dist: np.ndarray,
-    friction: np.ndarray,
-    efc_force: np.ndarray,
-    efc_kbip: np.ndarray,
-    efc_r: np.ndarray,
-    role: np.ndarray,
-    n_pads: int,
-    local: np.ndarray,
-    min_normal_force: float,
-) -> tuple:
+def _aggregate(mj: tuple, settings: tuple) -> tuple:
     """Aggregate MuJoCo's contact points into one row per active pad (see the module docstring).
 
-    ``role[g]`` is 0 for a geom that is neither a pad nor the object, ``1 + p`` for pad ``p``,
-    ``n_pads + 1`` for the object. ``local`` holds the contact-frame forces [normal, t1, t2] of
-    every point (from ``mj_contactForce``), or has no rows: then each point's are its first
+    ``mj`` is a :class:`MujocoPoints` and ``settings`` a :class:`PadSettings`, each as a plain
+    tuple. When ``mj.local`` has no rows, each point's contact-frame forces are its first
     ``efc_force`` rows (elliptic cones; a frictionless point has its normal row only).
 
     Returns:
@@ -190,17 +204,19 @@ def _aggregate(
         position, normal, force, friction, stiffness, points, penetration), then whether every
         value is finite and every friction and stiffness > 0.
     """
+    c, s = MujocoPoints(*mj), PadSettings(*settings)
+    n_pads, min_normal_force = s.n_pads, s.min_normal_force
     acc = np.zeros((n_pads, 12))  # force (3), fn * position (3), fn * dist, fn * normal (3), fn, K I / R
     count = np.zeros(n_pads, dtype=np.int64)
     mu = np.zeros(n_pads)
-    given = local.shape[0] > 0
+    given = c.local.shape[0] > 0
     obj = n_pads + 1
-    for i in range(geom.shape[0]):
-        adr = efc_address[i]
+    for i in range(c.geom.shape[0]):
+        adr = c.efc_address[i]
         if adr < 0:
             continue
-        r0 = role[geom[i, 0]]
-        r1 = role[geom[i, 1]]
+        r0 = s.role[c.geom[i, 0]]
+        r1 = s.role[c.geom[i, 1]]
         if 1 <= r0 <= n_pads and r1 == obj:
             p = r0 - 1
             side = 1.0  # MuJoCo's normal points from geom[0] (the pad) into geom[1] (the object)
@@ -210,23 +226,23 @@ def _aggregate(
         else:
             continue
         if given:
-            f0, f1, f2 = local[i, 0], local[i, 1], local[i, 2]
-        elif dim[i] >= 3:
-            f0, f1, f2 = efc_force[adr], efc_force[adr + 1], efc_force[adr + 2]
+            f0, f1, f2 = c.local[i, 0], c.local[i, 1], c.local[i, 2]
+        elif c.dim[i] >= 3:
+            f0, f1, f2 = c.efc_force[adr], c.efc_force[adr + 1], c.efc_force[adr + 2]
         else:
-            f0, f1, f2 = efc_force[adr], 0.0, 0.0
+            f0, f1, f2 = c.efc_force[adr], 0.0, 0.0
         fn = max(f0, 0.0)
         a = acc[p]
         for j in range(3):
             # frame rows: normal, t1, t2 (world); turned so that the normal points into the object
-            a[j] += side * (f0 * frame[i, j] + f1 * frame[i, 3 + j] + f2 * frame[i, 6 + j])
-            a[3 + j] += fn * pos[i, j]
-            a[7 + j] += fn * side * frame[i, j]
-        a[6] += fn * dist[i]
+            a[j] += side * (f0 * c.frame[i, j] + f1 * c.frame[i, 3 + j] + f2 * c.frame[i, 6 + j])
+            a[3 + j] += fn * c.pos[i, j]
+            a[7 + j] += fn * side * c.frame[i, j]
+        a[6] += fn * c.dist[i]
         a[10] += fn
-        a[11] += efc_kbip[adr, 0] * efc_kbip[adr, 2] / efc_r[adr]  # see normal_stiffness
+        a[11] += c.efc_KBIP[adr, 0] * c.efc_KBIP[adr, 2] / c.efc_R[adr]  # see normal_stiffness
         count[p] += 1
-        mu[p] = friction[i, 0]
+        mu[p] = c.friction[i, 0]
     k = 0
     for p in range(n_pads):
         if count[p] > 0 and acc[p, 10] > min_normal_force:
@@ -346,22 +362,11 @@ class PadContactReader:
             return self._empty
         con = data.contact
         local = self._no_local if self._elliptic else self._contact_forces(data)
-        *fields, checked = _aggregate(
-            con.geom,
-            con.efc_address,
-            con.dim,
-            con.frame,
-            con.pos,
-            con.dist,
-            con.friction,
-            data.efc_force,
-            data.efc_KBIP,
-            data.efc_R,
-            self._role,
-            self.n_pads,
-            local,
-            self.min_normal_force,
-        )
+        # A MujocoPoints and a PadSettings, as plain tuples.
+        mj = (con.geom, con.efc_address, con.dim, con.frame, con.pos, con.dist, con.friction,
+              data.efc_force, data.efc_KBIP, data.efc_R, local)  # fmt: skip
+        settings = (self._role, self.n_pads, self.min_normal_force)
+        *fields, checked = _aggregate(mj, settings)
         if fields[0].shape[0] == 0:
             return self._empty
         for a in fields:
