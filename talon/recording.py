@@ -31,7 +31,7 @@ import os
 import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numba
 import numpy as np
@@ -283,92 +283,140 @@ _A_HEADER = _A_SAMPLE_FIELD + len(_SAMPLE_FIELDS)
 _A_S_STEP, _A_S_T, _A_S_MEAS, _A_S_FN, _A_S_D, _A_S_STATE, _A_S_STAR = range(_A_SAMPLE_FIELD, _A_HEADER)
 
 
+class StepData(NamedTuple):
+    """One control step as the compiled writers take it: what the recorder buffers of a
+    :class:`~talon.step_record.StepRecord`.
+
+    Passed from Python as a plain tuple in this order (numba takes a named tuple of arrays from
+    Python through a slow path) and named again inside the compiled code; so are
+    :class:`SampleData` and :class:`Buffers`.
+    """
+
+    step: int  # control step [-]
+    t: float  # simulated time [s]
+    setpoint: float  # grip set-point commanded for the step [rad]
+    disp: float  # block's distance from its held pose [m]
+    gpos: np.ndarray  # (g, 3): world position of each drawn geom [m]
+    gquat: np.ndarray  # (g, 4): world orientation of each drawn geom (w, x, y, z) [-]
+    block: np.ndarray  # (3,): block's centre of mass [m]
+    wrench: np.ndarray  # (6,): disturbance at the block's centre of mass [N, N m]
+    joints: np.ndarray  # (3,): thumb, finger A, finger B [rad]
+    pads: np.ndarray  # (k,) int64: pad index of each sensed contact, increasing
+    cpos: np.ndarray  # (k, 3): sensed contact points [m]
+    cforce: np.ndarray  # (k, 3): sensed force of each pad on the block [N]
+
+
+class SampleData(NamedTuple):
+    """One analysed step as the compiled writers take it: what the recorder buffers of a
+    :class:`~talon.monitor.MonitorSample` (P pads, in the monitor's order)."""
+
+    step: int  # control step [-]
+    t: float  # simulated time [s]
+    cr: float  # CR, NaN when the grasp is not immobilised [scaled wrench units]
+    pcr: float  # PCR, likewise
+    pgr: float  # PGR, likewise
+    fn: np.ndarray  # (P,): sensed normal force of each pad, NaN when not in contact [N]
+    dist: np.ndarray  # (P,): distance to the nearest violated constraint, NaN when not in contact [N]
+    state: np.ndarray  # (P,) int8: code of each pad (STATE_*)
+    star: np.ndarray  # (P, 3): PGR's optimised force of each pad, NaN where none [N]
+
+
+class Buffers(NamedTuple):
+    """A recorder's buffers (the compiled writers fill them, :meth:`Recorder.flush` sends them)."""
+
+    buf: np.ndarray  # flat float64: a block per field of the buffered steps, then of the analysed steps (_Blocks)
+    aux: np.ndarray  # (_A_HEADER + nb + 2 P,) int64: counts, constants, offsets of the blocks, pad codes (_A_*)
+
+
 @numba.njit(cache=True, nogil=True)
-def _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux):
-    """Write one control step into the next step row of ``buf``; returns the steps buffered (see
-    :meth:`Recorder.write`).
+def _put_step(step, buffers):
+    """Write one control step (a :class:`StepData`) into the next step row of the
+    :class:`Buffers`; returns the steps buffered (see :meth:`Recorder.write`).
 
     The pads that touch get their code when touching (their state at the last analysed step, "in
     contact, no PGR state" if they had none), the others their last code; the contact fields of
     pads not in contact keep old values that the in-contact flags mask.
     """
+    s, into = StepData(*step), Buffers(*buffers)
+    buf, aux = into.buf, into.aux
     i = aux[_A_N]
     if i >= aux[_A_ROWS]:
         raise IndexError("Recorder: the buffer is full (its flush failed)")
     nb, P = aux[_A_BODIES], aux[_A_PADS]
     ref, last, touching = _A_HEADER, _A_HEADER + nb, _A_HEADER + nb + P
-    buf[aux[_A_STEP] + i] = step
-    buf[aux[_A_T] + i] = t
-    buf[aux[_A_FRAME] + i] = 1.0 if step % aux[_A_FRAME_EVERY] == 0 else 0.0
-    buf[aux[_A_SETPOINT] + i] = setpoint
-    buf[aux[_A_DISP] + i] = disp
+    buf[aux[_A_STEP] + i] = s.step
+    buf[aux[_A_T] + i] = s.t
+    buf[aux[_A_FRAME] + i] = 1.0 if s.step % aux[_A_FRAME_EVERY] == 0 else 0.0
+    buf[aux[_A_SETPOINT] + i] = s.setpoint
+    buf[aux[_A_DISP] + i] = s.disp
     o, q = aux[_A_BODY_POS] + 3 * nb * i, aux[_A_BODY_QUAT] + 4 * nb * i
     for b in range(nb):
         g = aux[ref + b]
         for j in range(3):
-            buf[o + 3 * b + j] = gpos[g, j]
+            buf[o + 3 * b + j] = s.gpos[g, j]
         for j in range(4):
-            buf[q + 4 * b + j] = gquat[g, j]
+            buf[q + 4 * b + j] = s.gquat[g, j]
     o, q, w = aux[_A_BLOCK] + 3 * i, aux[_A_JOINTS] + 3 * i, aux[_A_WRENCH] + 6 * i
     for j in range(3):
-        buf[o + j] = block[j]
-        buf[q + j] = joints[j]
+        buf[o + j] = s.block[j]
+        buf[q + j] = s.joints[j]
     for j in range(6):
-        buf[w + j] = wrench[j]
+        buf[w + j] = s.wrench[j]
     inc, st = aux[_A_IN_CONTACT] + P * i, aux[_A_STATE] + P * i
     cp, cf = aux[_A_CPOS] + 3 * P * i, aux[_A_CFORCE] + 3 * P * i
     for p in range(P):
         buf[inc + p] = 0.0
         buf[st + p] = aux[last + p]
-    for r in range(pads.shape[0]):
-        p = pads[r]
+    for r in range(s.pads.shape[0]):
+        p = s.pads[r]
         buf[inc + p] = 1.0
         buf[st + p] = aux[touching + p]
         for j in range(3):
-            buf[cp + 3 * p + j] = cpos[r, j]
-            buf[cf + 3 * p + j] = cforce[r, j]
+            buf[cp + 3 * p + j] = s.cpos[r, j]
+            buf[cf + 3 * p + j] = s.cforce[r, j]
     aux[_A_N] = i + 1
     return i + 1
 
 
 @numba.njit(cache=True, nogil=True)
-def _put_sample(step, t, cr, pcr, pgr, fn, dist, state, star, buf, aux):
-    """Write one analysed step into the next sample row of ``buf``; the pads' last codes become
-    its states, and their codes when touching too (``unknown`` for a pad not in contact now)."""
+def _put_sample(sample, buffers):
+    """Write one analysed step (a :class:`SampleData`) into the next sample row of the
+    :class:`Buffers`; the pads' last codes become its states, and their codes when touching too
+    (``unknown`` for a pad not in contact now)."""
+    s, into = SampleData(*sample), Buffers(*buffers)
+    buf, aux = into.buf, into.aux
     nb, P = aux[_A_BODIES], aux[_A_PADS]
     none, unknown = aux[_A_NONE], aux[_A_UNKNOWN]
     last, touching = _A_HEADER + nb, _A_HEADER + nb + P
     j = aux[_A_M]
     aux[_A_M] = j + 1
-    buf[aux[_A_S_STEP] + j] = step
-    buf[aux[_A_S_T] + j] = t
+    buf[aux[_A_S_STEP] + j] = s.step
+    buf[aux[_A_S_T] + j] = s.t
     o = aux[_A_S_MEAS] + 3 * j
-    buf[o] = cr
-    buf[o + 1] = pcr
-    buf[o + 2] = pgr
+    buf[o] = s.cr
+    buf[o + 1] = s.pcr
+    buf[o + 2] = s.pgr
     fo, do, so, xo = aux[_A_S_FN] + P * j, aux[_A_S_D] + P * j, aux[_A_S_STATE] + P * j, aux[_A_S_STAR] + 3 * P * j
     for p in range(P):
-        code = state[p]
-        buf[fo + p] = fn[p]
-        buf[do + p] = dist[p]
+        code = s.state[p]
+        buf[fo + p] = s.fn[p]
+        buf[do + p] = s.dist[p]
         buf[so + p] = np.nan if code == none else code
         aux[last + p] = code
         aux[touching + p] = unknown if code == none else code
         for c in range(3):
-            buf[xo + 3 * p + c] = star[p, c]
+            buf[xo + 3 * p + c] = s.star[p, c]
 
 
 @numba.njit(cache=True, nogil=True)
-def _put_analysed_step(
-    step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux,
-    s_step, s_t, cr, pcr, pgr, fn, dist, state, star,
-):  # fmt: skip
+def _put_analysed_step(step, sample, buffers):
     """:func:`_put_sample` then :func:`_put_step` (the step's pads take this analysis's states),
     in one call; returns the steps buffered."""
+    aux = Buffers(*buffers).aux
     if aux[_A_N] >= aux[_A_ROWS]:  # (as many analysed steps as steps at most)
         raise IndexError("Recorder: the buffer is full (its flush failed)")
-    _put_sample(s_step, s_t, cr, pcr, pgr, fn, dist, state, star, buf, aux)
-    return _put_step(step, t, setpoint, disp, gpos, gquat, block, wrench, joints, pads, cpos, cforce, buf, aux)
+    _put_sample(sample, buffers)
+    return _put_step(step, buffers)
 
 
 class Recorder:
@@ -504,6 +552,7 @@ class Recorder:
         # Filled now rather than lazily zeroed by the system (np.zeros): a first write to each page
         # would otherwise fault inside the timed loop (~0.3 us per step here).
         self._buf = np.full(self._samples.end, 0.0)
+        self._buffers = (self._buf, self._aux)  # a Buffers
         self._aux[[_A_N, _A_M]] = 0
         # grip controller updates (a subset of the analysed steps): y_now, y* and the commanded set-point
         self._g = 0
@@ -527,11 +576,13 @@ class Recorder:
         cpos = readonly(np.zeros((P, 3)))
         state = readonly(np.full(P, STATE_UNKNOWN, dtype=np.int8))
         last = self._last_state.copy()
-        step = (0, 0.0, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), np.zeros(3), np.zeros(6), np.zeros(3))
-        contacts = (pads, cpos, cpos, self._buf, self._aux)
-        _put_step(*step, *contacts)
+        # A StepData and a SampleData, as plain tuples.
+        step = (0, 0.0, 0.0, 0.0, np.zeros((g, 3)), np.zeros((g, 4)), np.zeros(3), np.zeros(6), np.zeros(3),
+                pads, cpos, cpos)  # fmt: skip
+        sample = (0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)))
+        _put_step(step, self._buffers)
         self._aux[[_A_N, _A_M]] = 0
-        _put_analysed_step(*step, *contacts, 0, 0.0, 0.0, 0.0, 0.0, np.zeros(P), np.zeros(P), state, np.zeros((P, 3)))
+        _put_analysed_step(step, sample, self._buffers)
         self._aux[[_A_N, _A_M]] = 0
         self._set_last_state(last)
 
@@ -619,19 +670,15 @@ class Recorder:
         if self._first_poses is None:  # the geoms' poses in their bodies, logged with the first batch
             self._first_poses = (np.array(r.geom_positions, dtype=float), np.array(r.geom_quats_wxyz, dtype=float))
         s = r.sample
+        # A StepData (and a SampleData), as plain tuples.
+        step = (r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz, r.block_position,
+                r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces)  # fmt: skip
         if s is None:
-            n = _put_step(
-                r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
-                r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
-                self._buf, self._aux,
-            )  # fmt: skip
+            n = _put_step(step, self._buffers)
         else:  # the step's pads take the states of this analysis (which they keep until the next)
-            n = _put_analysed_step(
-                r.step, r.t, r.grip_setpoint, r.displacement, r.geom_positions, r.geom_quats_wxyz,
-                r.block_position, r.disturbance, r.joint_angles, r.contact_pads, r.contact_positions, r.contact_forces,
-                self._buf, self._aux, s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance,
-                s.pad_state, s.pad_force_star,
-            )  # fmt: skip
+            sample = (s.step, s.t, s.cr, s.pcr, s.pgr, s.pad_normal_force, s.pad_distance, s.pad_state,
+                      s.pad_force_star)  # fmt: skip
+            n = _put_analysed_step(step, sample, self._buffers)
             if r.grip is not None:
                 self._add_grip(r)
         if n == self.batch:
