@@ -139,14 +139,19 @@ def _result_for_state(
     t = t0 + (E @ y if E.shape[1] else 0.0)
     p = t.reshape(model.n, 3)
     d, d_min, binding = _distances(model, p, codes, max_kind=2)
-    extra.update(y_star=np.asarray(y, dtype=float), internal_dim=int(E.shape[1]))
-    extra["forces_star_world"] = (model.frames @ p[:, :, None])[:, :, 0]
+    world = (model.frames @ p[:, :, None])[:, :, 0]
+    extra.update(y_star=np.asarray(y, dtype=float), forces_star_world=world, internal_dim=int(E.shape[1]))
     return _result(cls, d_min / sigma, None, float(sigma), d_min, binding, d, p.copy(), **extra)
 
 
 def _check_bounded(status: int) -> None:
     if status == kernels.UNBOUNDED:
         raise SolverError(f"contacts[*].max_force: {kernels.Status.UNBOUNDED.message}")
+
+
+def _need_max_force(model: GraspModel, who: str) -> None:
+    if model.rows is None:
+        raise MissingDataError("contacts[*].max_force", who)
 
 
 @_in_si
@@ -162,8 +167,7 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
             "socp" (Clarabel for every case) or "lp" (pyramidal friction model only).
     """
     model = _model(snapshot)
-    if model.rows is None:
-        raise MissingDataError("contacts[*].max_force", "PCR")
+    _need_max_force(model, "PCR")
     _check_solver(solver, model)
     if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels.UNSETTLED:
         status, sigma, _, _, y, t0, E = model.stick_solution  # without the batch around it
@@ -200,8 +204,7 @@ def potential_grasp_robustness(
             affects speed.
     """
     model = _model(snapshot)
-    if model.rows is None:
-        raise MissingDataError("contacts[*].max_force", "PGR")
+    _need_max_force(model, "PGR")
     _check_solver(solver, model)
     if method not in PGR_METHODS:
         raise RobustnessError(f"method: got {method!r}; allowed: {PGR_METHODS}")
