@@ -216,7 +216,7 @@ def eigvalsh6(A, a):
 def immobilising(M, a):
     """Eq. 12 for ``M = G K G^T``: ``lambda_min > RANK_RTOL lambda_max`` (``a``: 6x6 scratch).
     Sure when ``M - RANK_RTOL trace(M) I`` has a Cholesky factor (``lambda_max <= trace``): one
-    factorisation, and the eigenvalues only for the states near the threshold."""
+    factorisation; the eigenvalues only where it fails (singular states, those near the threshold)."""
     tau = 0.0
     for i in range(6):
         tau += M[i, i]
