@@ -24,7 +24,7 @@ from .inner import _QUIET, solve_conic, solve_lp
 from .maps import STATES, state_codes
 from .results import Binding, CRResult, GraspAnalysis, PCRResult, PGRResult
 from .snapshot import GraspSnapshot
-from .tolerances import INNER_ATOL, PARALLEL_STATES, SCAN_BLOCK, TINY
+from .tolerances import INNER_ATOL, PARALLEL_STATES, SCAN_BLOCK
 
 __all__ = [
     "contact_robustness",
@@ -253,17 +253,17 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, floor: float) -> tuple:
+def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, dmin: np.ndarray, floor: float) -> tuple:
     """The compiled search over every state whose bound beats ``floor``: with at most one joint
     :func:`robustness.kernels.search.line_search`; with more, :func:`robustness.kernels.search.scan`
     over the leading states (best bounds) first, then the rest, split over the cores when there
     are more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
     if model.q <= 1:  # lines: graded first, then solved (one call, no threads)
-        return kernels.line_search(ub, rmin, TINY, floor, model.kernel_data, INNER_ATOL)
+        return kernels.line_search(ub, rmin, floor, model.kernel_data, INNER_ATOL)
     order, lead = kernels.visiting_order(ub, floor, model.n)
     S = order.shape[0]
     shared = np.array([floor])
-    args = (ub, rmin, TINY, model.kernel_data, INNER_ATOL)
+    args = (ub, rmin, dmin, model.kernel_data, INNER_ATOL)
     workers = min(_cores(), -(-(S - lead) // SCAN_BLOCK)) if S - lead > PARALLEL_STATES else 1
     if workers <= 1:  # one call: the leading states, then the rest
         parts = [kernels.scan(order, np.array([[0, lead], [lead, S]], dtype=np.int64), shared, *args)]
@@ -310,7 +310,7 @@ class _Search:
             self.best_val = value / sigma
             self.best = (code, sigma, None, None, None)
 
-    def compiled_search(self, ub: np.ndarray, rmin: np.ndarray) -> None:
+    def compiled_search(self, ub: np.ndarray, rmin: np.ndarray, dmin: np.ndarray) -> None:
         """Every state whose bound ``ub`` beats the incumbent, through :func:`_scan` (``model.compiled``).
 
         Without a positive incumbent the search first looks for a state of positive value only:
@@ -319,7 +319,9 @@ class _Search:
         """
         floors = [self.best_val] if self.best_val >= 0.0 else [0.0, self.best_val]
         for floor in floors:
-            status, best, code, checked, feasible, solved, unsettled, factored = _scan(self.model, ub, rmin, floor)
+            status, best, code, checked, feasible, solved, unsettled, factored = _scan(
+                self.model, ub, rmin, dmin, floor
+            )
             _check_bounded(status)
             u = unsettled.shape[0]  # what the cutting planes left: counted (and factored) again by reference()
             self.checked += checked - u
@@ -392,7 +394,7 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
                 search.reference(code)
             ub[warm] = -math.inf
     if solver == "auto" and model.compiled:
-        search.compiled_search(ub, rmin)
+        search.compiled_search(ub, rmin, dmin)
         return search.result(total)
     candidates = np.flatnonzero(ub > search.best_val)
     for s in candidates[np.argsort(-ub[candidates], kind="stable")]:  # best bound first

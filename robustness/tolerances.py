@@ -27,6 +27,11 @@ GRAM_SHIFT, GRAM_SHIFT_FLOOR = 1e-12, 1e-300
 """Shift of the Gram matrices before their Cholesky factor (singular ones exist): relative to
 the trace [-], and at least the floor [same unit as the Gram matrix]."""
 
+GRAM_TEST_RTOL = 1e-12
+"""Margin of the Gram test of :func:`robustness.kernels.bounds.gram_below`, relative to the trace
+of the Gram matrix: a failed Cholesky factor of ``Gram - (tau - GRAM_TEST_RTOL trace) I`` proves
+``lambda_min <= tau`` despite its rounding (about ``36 eps trace``) [-]."""
+
 TINY = float(np.finfo(float).tiny)
 """Floor of the Rayleigh sums before ``sigma_lb = 1 / sqrt(rmin)`` [unit of G G^T]."""
 

@@ -7,16 +7,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from grasps import random_grasp
+from grasps import STATES, random_grasp, ref_frames, ref_grasp_matrix, ref_sigma, ref_state_quantities, unit_normals
 from numba import njit
 
 import robustness as rb
 from robustness import kernels
 from robustness.engine import GraspModel
 from robustness.kernels import certificates, search
+from robustness.kernels.bounds import gram_below, gram_test
 from robustness.kernels.factor import directions, factor, generators
 from robustness.kernels.grasp import unpacked
-from robustness.tolerances import BASES
+from robustness.tolerances import BASES, GRAM_TEST_RTOL
 
 CERT_ATOL = 1e-9  # [N] soundness margin of the certificate
 
@@ -244,3 +245,51 @@ def test_eq12_cholesky_verdict_equals_the_eigenvalue_verdict(seed):
         assert (lam_c[0] > RANK_RTOL * lam_c[5]) == expected
         verdicts.add(expected)
     assert verdicts == {True, False}
+
+
+@njit
+def _gram_verdicts(Gt, scale, codes, taus):
+    """gram_below of each state (row of codes) at each tau, visiting the states in order."""
+    gt = gram_test(Gt, scale)
+    n = codes.shape[1]
+    out = np.zeros((codes.shape[0], taus.shape[1]), dtype=np.bool_)
+    for k in range(codes.shape[0]):
+        s = 0
+        for i in range(n):
+            s = 3 * s + codes[k, i]
+        level = search._decode(s, gt.code)
+        for j in range(taus.shape[1]):
+            out[k, j] = gram_below(gt, level, taus[k, j])
+            level = n  # the sums stay those of this state
+    return out
+
+
+@pytest.mark.parametrize(("seed", "n", "q", "rigid", "scaled"), [(600, 4, 1, False, False), (601, 4, 2, True, True)])
+def test_gram_bound_of_sigma_holds_in_every_state(seed, n, q, rigid, scaled):
+    """The search's test before factoring a state C rests on ``sigma(C) >= 1 / sqrt(lambda_min)``
+    of the scaled Gram matrix ``diag(s)^-1 G_C G_C^T diag(s)^-1`` of the directions C resists
+    (``G_K^R`` is a right inverse of ``G_C``). Checked against the reference maps (SVD of
+    ``G_K^R diag(s)``) in every state of two grasps; and the compiled test's verdict equals that
+    of LAPACK's eigenvalues on both sides of ``lambda_min``, the states visited in C order (the
+    contacts' sums carried from state to state)."""
+    g = random_grasp(seed, n, q=q, rigid=rigid, wrench_scale=scaled)
+    s = np.ones(6) if g.wrench_scale is None else np.asarray(g.wrench_scale)
+    G = ref_grasp_matrix(g.positions, ref_frames(unit_normals(g)), g.reference_point)
+    codes = np.array(list(np.ndindex(*(3,) * n)), dtype=np.int8)
+    lam, trace = np.empty(len(codes)), np.empty(len(codes))
+    checked = 0
+    for k, code in enumerate(codes):
+        cols = [3 * i + a for i, c in enumerate(code) for a in ((0, 1, 2) if c == 0 else (2,) if c == 1 else ())]
+        Gc = G[:, cols] / s[:, None]
+        lam[k], trace[k] = np.linalg.eigvalsh(Gc @ Gc.T)[0], np.trace(Gc @ Gc.T)
+        _, _, _, GKR, _ = ref_state_quantities(g, [STATES[c] for c in code])
+        if GKR is not None:
+            assert ref_sigma(GKR, s) * np.sqrt(max(lam[k], 0.0)) >= 1.0 - 1e-9
+            checked += 1
+    assert checked > 3**n // 4
+    resolved = lam > 1e-9 * lam.max()  # rounding decides the verdict at lambda_min = 0
+    # the test proves lambda_min <= tau - GRAM_TEST_RTOL trace, which makes it safe from rounding
+    above = np.maximum(lam, 0.0) * (1.0 + 1e-6) + 2.0 * GRAM_TEST_RTOL * trace + 1e-9 * lam.max()
+    got = _gram_verdicts(np.ascontiguousarray(G.T), s, codes, np.stack([lam * (1.0 - 1e-6), above], axis=1))
+    assert not got[resolved, 0].any()  # tau just below lambda_min: never proved
+    assert got[:, 1].all()  # just above the margin: proved

@@ -6,17 +6,24 @@ touching contacts (no contact's own constraints can all exceed it, see
 S^-1 v)`` over a few unit directions v, since ``G_K(C)^R`` restricted to the active directions
 is a right inverse of ``G_C``. The tables of :func:`rayleigh_tables` make both outer sums over
 contacts, so :func:`state_bounds` costs no linear algebra per state.
+
+The scan of two and three joints then tightens the bound of each state it is about to factor
+(its states cost most after their factorisation): with the exact ``lambda_min`` of the scaled
+``G_C G_C^T`` in place of the few directions v, ``D(C) sqrt(lambda_min)`` still bounds the value,
+and whether it beats the incumbent takes one 6x6 Cholesky factor of the Gram matrix, summed per
+contact like ``G K G^T`` (:func:`gram_below`) but with no solve after it.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-from ..jit import jit
-from ..tolerances import GRAM_SHIFT, GRAM_SHIFT_FLOOR, INVERSE_ITERATIONS
-from .factor import cho_solve, cholesky
+from ..jit import inline, jit
+from ..tolerances import GRAM_SHIFT, GRAM_SHIFT_FLOOR, GRAM_TEST_RTOL, INVERSE_ITERATIONS
+from .factor import accumulate, cho_solve, cholesky
 
 
 @jit
@@ -135,3 +142,55 @@ def rayleigh_tables(Gs):
             if a % 3 == 2:
                 T[k, a // 3, 1] += p
     return T
+
+
+class GramTest(NamedTuple):
+    """The state of :func:`gram_below` along a search: per contact and state its scaled Gram
+    matrix (upper triangle), their sums over the first contacts for the state last tested,
+    that state and a 6x6 scratch."""
+
+    Q: np.ndarray  # (n, 3, 21): the scaled G_i G_i^T of the directions contact i resists in state c
+    partial: np.ndarray  # (n + 1, 21)
+    code: np.ndarray  # (n,) int8, -1 before the first state
+    M: np.ndarray  # (6, 6)
+
+
+@inline
+def gram_test(Gt, scale):
+    """A :class:`GramTest` of the grasp ``Gt`` (3n, 6) with wrench scale ``scale`` (6,), from the
+    columns of ``diag(s)^-1 G`` each contact resists: three when sticking, the normal when
+    slipping (as :func:`rayleigh_tables`), none when detached."""
+    n3 = Gt.shape[0]
+    n = n3 // 3
+    Q = np.zeros((n, 3, 21))
+    for a in range(n3):
+        p = 0
+        for r in range(6):
+            for c in range(r, 6):
+                v = (Gt[a, r] / scale[r]) * (Gt[a, c] / scale[c])
+                Q[a // 3, 0, p] += v
+                if a % 3 == 2:
+                    Q[a // 3, 1, p] += v
+                p += 1
+    return GramTest(Q, np.zeros((n + 1, 21)), np.full(n, -1, dtype=np.int8), np.empty((6, 6)))
+
+
+@inline
+def gram_below(gt, level, tau):
+    """Whether ``lambda_min`` of the scaled ``G_C G_C^T`` of the state ``gt.code`` is surely at
+    most ``tau`` (>= 0): the Cholesky factor of ``Gram - (tau - GRAM_TEST_RTOL trace) I`` fails.
+    ``level``: the first contact whose state changed since the last call (:func:`accumulate`)."""
+    Q, partial, code, M = gt
+    accumulate(code, level, Q, partial)
+    acc = partial[code.shape[0]]
+    p = 0
+    trace = 0.0
+    for r in range(6):
+        for c in range(r, 6):
+            M[c, r] = acc[p]  # the lower triangle, all that cholesky reads
+            p += 1
+        trace += M[r, r]
+    shift = tau - GRAM_TEST_RTOL * trace
+    for r in range(6):
+        M[r, r] -= shift
+    return not cholesky(M, M)  # in place: column j reads only entries not yet overwritten

@@ -278,14 +278,29 @@ def factor_scratch(n, q):
 
 
 @inline
+def accumulate(code, level, T, partial):
+    """``partial[i + 1] = partial[i] + T[i, code[i]]`` (nothing for a detached contact) for the
+    contacts i from ``level`` on: the sums of per-contact tables T (n, 3, width) over the first
+    contacts, those before ``level`` kept from the previous state (``level = 0`` computes all)."""
+    for i in range(level, code.shape[0]):
+        c = code[i]
+        if c == 2:
+            for p in range(T.shape[2]):
+                partial[i + 1, p] = partial[i, p]
+        else:
+            for p in range(T.shape[2]):
+                partial[i + 1, p] = partial[i, p] + T[i, c, p]
+
+
+@inline
 def factor(code, level, g, f):
     """Eq. 5 of one state up to the solves, with q = 0 to 3 joints: the fields of the
     :class:`Factor` f, what ``t0`` and the generators of ``F_a`` need (:func:`generators`).
     ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
 
     The sums of the contacts' tables are kept per contact in ``f.partial``: only those from
-    contact ``level`` on are recomputed (the earlier contacts' states are those of the previous
-    call; ``level = 0`` computes all).
+    contact ``level`` on are recomputed (:func:`accumulate`; the earlier contacts' states are
+    those of the previous call).
 
     Returns False when ``G K G^T`` has no Cholesky factor (eq. 12 then surely fails). Inlined
     into the search, like every helper of its per-state path: a compiled call taking the grasp
@@ -296,16 +311,8 @@ def factor(code, level, g, f):
     X, PX, px1, Nm, Ninv, Wsm, partial, TT = f.X, f.PX, f.px1, f.N, f.Ninv, f.W, f.partial, g.T
     n = code.shape[0]
     q = GKJ.shape[0]
-    PT = TT.shape[2]
     weights(code, ks, wts)
-    for i in range(level, n):
-        c = code[i]
-        if c == 2:
-            for p in range(PT):
-                partial[i + 1, p] = partial[i, p]
-        else:
-            for p in range(PT):
-                partial[i + 1, p] = partial[i, p] + TT[i, c, p]
+    accumulate(code, level, TT, partial)
     acc = partial[n]
     p = 0
     for r in range(6):

@@ -13,7 +13,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ..jit import inline, jit
-from ..tolerances import BASES, BUCKETS, LEAD_TOUCHING, MAX_CUTS, PROBE_BLOCK
+from ..tolerances import BASES, BUCKETS, LEAD_TOUCHING, MAX_CUTS, PROBE_BLOCK, TINY
+from .bounds import gram_below, gram_test
 from .certificates import line_below, normal_cert, normal_program, program_below, program_scratch
 from .factor import Factor, basis, directions, factor, factor_scratch, generators, sigma
 from .grasp import OK, PRUNED, SINGULAR, UNBOUNDED, UNSETTLED, unpacked
@@ -156,11 +157,12 @@ def visiting_order(ub, best_in, n):
 
 
 @jit
-def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
+def scan(order, ranges, shared, ub, rmin, dmin, grasp, atol):
     """The PGR branch-and-bound of a hand of two or three joints (:func:`line_search` takes
     fewer) after :func:`robustness.kernels.bounds.state_bounds`, over the states ``order[lo:hi]``
     for each row ``(lo, hi)`` of ``ranges`` (``order`` from :func:`visiting_order`; ``grasp``:
-    :func:`robustness.kernels.grasp.packed`), with ``sigma >= 1 / sqrt(max(rmin, tiny))``.
+    :func:`robustness.kernels.grasp.packed`), with ``sigma >= 1 / sqrt(max(rmin, TINY))`` and the
+    caps ``dmin`` of ``state_bounds``.
 
     ``shared[0]`` is the incumbent: read at the start of every range and raised whenever this
     scan beats it, so that scans of other ranges running at the same time (the kernel releases
@@ -168,7 +170,8 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     stale read only prunes less.
 
     A state whose bound beats the incumbent meets, in order of cost, the reasons it cannot beat
-    it: (with a non-negative incumbent) the normal-force certificate (:mod:`.certificates`) and
+    it: (with a non-negative incumbent) the Gram test (:func:`robustness.kernels.bounds.gram_below`,
+    before the state is factored), the normal-force certificate (:mod:`.certificates`) and
     :func:`_bound` with ``sigma_lb``; the caps bound with the exact ``sigma``; and its inner
     problem (:func:`_solve`), stopped at the incumbent. Factorisations keep the sums of the
     contacts whose state did not change since the previous state.
@@ -184,6 +187,7 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
     q = g.J.shape[1]
     S = order.shape[0]
     w = state_work(n, q, g.rows.contact.shape[0])
+    gt = gram_test(g.Gt, g.scale)
     cert = normal_cert(g.rows, n)
     prog = program_scratch(g.rows.contact.shape[0])
     bases = np.full((BASES, 4), -1, dtype=np.int64)
@@ -202,11 +206,13 @@ def scan(order, ranges, shared, ub, rmin, tiny, grasp, atol):
             s = order[k]
             if not ub[s] > best:
                 continue
+            if best >= 0.0 and gram_below(gt, _decode(s, gt.code), (best / dmin[s]) ** 2):
+                continue  # D(C) sqrt(lambda_min) <= best
             factored += 1
             if not factor(code, _decode(s, code), g, w.f):
                 checked += 1  # no Cholesky factor: eq. 12 fails
                 continue
-            sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
+            sig_lb = 1.0 / math.sqrt(max(rmin[s], TINY))
             if best >= 0.0:  # can its value beat the incumbent (d_min > best sigma_lb)?
                 generators(code, d, w.t0, w.F, True)
                 nn = normal_program(code, w.t0, w.F, cert, prog)
@@ -298,10 +304,10 @@ def _line_exact(code, level, g, w, best, atol, counts):
 
 
 @jit
-def line_search(ub, rmin, tiny, best_in, grasp, atol):
+def line_search(ub, rmin, best_in, grasp, atol):
     """The PGR branch-and-bound of a hand of at most one joint, whose inner problems are lines
     (:mod:`.line`), after :func:`robustness.kernels.bounds.state_bounds`, with
-    ``sigma >= sig_lb = 1 / sqrt(max(rmin, tiny))``.
+    ``sigma >= sig_lb = 1 / sqrt(max(rmin, TINY))``.
 
     A line's grid bound costs little beside sigma, so the states are graded first and solved
     after, best grade first. Grading, in :func:`bucket_order` while a bucket's edge beats the
@@ -343,7 +349,7 @@ def line_search(ub, rmin, tiny, best_in, grasp, atol):
             counts[0] += 1  # no Cholesky factor: eq. 12 fails
             done[k] = True
             continue
-        sig_lb = 1.0 / math.sqrt(max(rmin[s], tiny))
+        sig_lb = 1.0 / math.sqrt(max(rmin[s], TINY))
         if best >= 0.0 and line_below(code, d, cert, best * sig_lb):  # value <= best sigma_lb
             done[k] = True
             continue
