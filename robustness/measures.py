@@ -308,7 +308,7 @@ class _Search:
         self.solved += 1
         if value / sigma > self.best_val:
             self.best_val = value / sigma
-            self.best = (code, sigma, None, None, None)
+            self.best = (code, sigma, t0, e, y)  # its maps: result() need not solve it again
 
     def compiled_search(self, ub: np.ndarray, rmin: np.ndarray, dmin: np.ndarray) -> None:
         """Every state whose bound ``ub`` beats the incumbent, through :func:`_scan` (``model.compiled``).

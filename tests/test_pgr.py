@@ -197,6 +197,11 @@ def test_warm_start_does_not_change_the_answer():
     assert rel_close(warm.value, cold.value, METHOD_RTOL)
     assert rel_close(poor.value, cold.value, METHOD_RTOL)
     assert warm.states_solved <= cold.states_solved
+    # the hint is the arg-max: its maximiser, forces and sigma are those of the cold search
+    assert warm.states == cold.states
+    np.testing.assert_allclose(warm.forces_star_world, cold.forces_star_world, rtol=METHOD_RTOL, atol=1e-12)
+    np.testing.assert_allclose(warm.y_star, cold.y_star, rtol=METHOD_RTOL, atol=1e-12)
+    assert rel_close(warm.sigma_max, cold.sigma_max, METHOD_RTOL)
 
 
 @pytest.mark.parametrize(("seed", "q", "rigid"), [(250, 0, True), (251, 1, False), (252, 2, True), (253, 3, False)])
