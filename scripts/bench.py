@@ -1,11 +1,16 @@
 #!/usr/bin/env python3
 """Benchmark of the robustness engine and of the online talon run, in physics steps (issues 5, 11).
 
-Every cost is also reported in **physics steps**: divided by ``mj_step_us``, the median wall time
-of one ``mujoco.mj_step`` of the settled talon scene with MuJoCo's soft contacts
-(:data:`MJSTEP_SCENE`), measured in the same run. Ratios measured in one process travel between
-machines better than microseconds; the targets are checked on the ``*_steps`` keys (and on the
-speed-up, the factored fraction and the memory growth), the microseconds stay as information.
+Every cost is also reported in **physics steps**: over the wall time of one ``mujoco.mj_step`` of
+the settled talon scene with MuJoCo's soft contacts (:data:`MJSTEP_SCENE`), timed beside it. Ratios
+measured in one process travel between machines better than microseconds; the targets are checked
+on the ``*_steps`` keys (and on the speed-up, the factored fraction and the memory growth), the
+microseconds stay as information. "Beside" matters: on a shared 2-core machine the speed of both
+drifts twofold within seconds (``mj_step`` 12.5 µs in one process, 23-27 µs in the next, the same
+in every MjData of a process), so each timed sample of a figure is paired with one sample of the
+unit timed just before it and the figure in steps is the median of those ratios (``steps_paired``
+lists them; the scenario's and the random grasps' subprocesses time the unit themselves).
+``mj_step_us``, the run's median of the unit, divides the figures that are not paired.
 
 Measures in one run, with warm-up and medians over many repetitions:
 
@@ -179,6 +184,7 @@ REQUIRED_KEYS = (
     "rss_growth_mb_per_sim_min",
     "rss",
     "steps_of_minima",
+    "steps_paired",
     "cr_talon_us",
     "pcr_talon_us",
     "pgr_talon_us",
@@ -252,21 +258,38 @@ class Config:
 # ------------------------------------------------------------------------------ timing
 @dataclass(frozen=True)
 class Timing:
-    """Per-call wall times of a function [µs]: median, min and max over ``repeat`` samples."""
+    """Per-call wall times of a function [µs]: median, min and max over ``repeat`` samples; with
+    a clock, each sample's ratio to the ``mj_step`` sample timed just before it, in physics steps."""
 
     median_us: float
     min_us: float
     max_us: float
     repeat: int
     number: int  # calls per sample
+    steps: float | None = None  # median of the per-sample ratios [physics steps]
+    unit_us: float | None = None  # median of the paired mj_step samples [µs]
+    samples_us: tuple[float, ...] = ()
+    unit_samples_us: tuple[float, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
-def timeit(fn: Callable[[], Any], *, repeat: int, warmup: int = 1, min_sample_ns: int = MIN_SAMPLE_NS) -> Timing:
+def timeit(
+    fn: Callable[[], Any],
+    *,
+    repeat: int,
+    warmup: int = 1,
+    min_sample_ns: int = MIN_SAMPLE_NS,
+    clock: MjStepClock | None = None,
+) -> Timing:
     """Time ``fn()`` like :mod:`timeit`: ``warmup`` calls, then ``repeat`` samples, each of
-    ``number`` calls (chosen so that a sample lasts ``min_sample_ns``); per-call statistics."""
+    ``number`` calls (chosen so that a sample lasts ``min_sample_ns``); per-call statistics.
+
+    With a ``clock``, one sample of the unit is timed just before each sample of ``fn``, and the
+    figure in physics steps is the median of the per-sample ratios: the speed of this machine
+    drifts (twofold within seconds, see the module docstring), so a unit timed minutes apart
+    from the figure would divide it by a speed it did not run at."""
     if repeat < 1:
         raise ValueError(f"repeat must be >= 1, got {repeat}")
     for _ in range(warmup):
@@ -275,13 +298,26 @@ def timeit(fn: Callable[[], Any], *, repeat: int, warmup: int = 1, min_sample_ns
     fn()
     once = max(time.perf_counter_ns() - t0, 1)
     number = max(1, min(MAX_NUMBER, math.ceil(min_sample_ns / once))) if once < min_sample_ns else 1
-    samples = []
+    samples, units = [], []
     for _ in range(repeat):
+        if clock is not None:
+            units += clock.sample(1)
         t0 = time.perf_counter_ns()
         for _ in range(number):
             fn()
         samples.append((time.perf_counter_ns() - t0) / number / 1e3)
-    return Timing(statistics.median(samples), min(samples), max(samples), repeat, number)
+    paired = clock is not None
+    return Timing(
+        statistics.median(samples),
+        min(samples),
+        max(samples),
+        repeat,
+        number,
+        statistics.median(t / u for t, u in zip(samples, units, strict=True)) if paired else None,
+        statistics.median(units) if paired else None,
+        tuple(samples),
+        tuple(units),
+    )
 
 
 def rel_diff(a: float | None, b: float | None) -> float | None:
@@ -507,19 +543,20 @@ def _grasp_info(snap: Any, source: str, note: str | None) -> dict[str, Any]:
     }
 
 
-def time_measures(snap: Any, cfg: Config, label: str) -> dict[str, Timing]:
-    """Median per-call time of CR, PCR, PGR and analyze on one snapshot (preparation included)."""
+def time_measures(snap: Any, cfg: Config, label: str, clock: MjStepClock | None = None) -> dict[str, Timing]:
+    """Median per-call time of CR, PCR, PGR and analyze on one snapshot (preparation included),
+    each sample paired with one of ``mj_step`` when a clock is given (see :func:`timeit`)."""
     import robustness as rb
 
     out = {}
     for short, name in MEASURE_FUNCS.items():
         fn = getattr(rb, name)
         progress(f"{short}_{label}: {cfg.repeat} samples")
-        out[short] = timeit(lambda fn=fn: fn(snap), repeat=cfg.repeat, warmup=cfg.warmup)
+        out[short] = timeit(lambda fn=fn: fn(snap), repeat=cfg.repeat, warmup=cfg.warmup, clock=clock)
     return out
 
 
-def time_naive(snap: Any, cfg: Config) -> tuple[Timing, float | None, float | None]:
+def time_naive(snap: Any, cfg: Config, clock: MjStepClock | None = None) -> tuple[Timing, float | None, float | None]:
     """The exhaustive (GraspIt!-style) PGR: its time and value, and the pruned PGR's value."""
     import robustness as rb
 
@@ -531,6 +568,7 @@ def time_naive(snap: Any, cfg: Config) -> tuple[Timing, float | None, float | No
         repeat=cfg.naive_repeat,
         warmup=0,
         min_sample_ns=0,
+        clock=clock,
     )
     return t, naive, ours
 
@@ -546,8 +584,9 @@ EXHAUSTIVE_TIMEOUT_S = 60.0
 """Longest the exhaustive check of one small random grasp may take [s]."""
 
 
-def _scaling_child(conn, snap: Any, repeat: int, budget_s: float, exact: bool) -> None:
-    """Runs in a forked process: time PGR on ``snap``; send ("first", ...), ("timed", ...), ("exact", ...)."""
+def _scaling_child(conn, snap: Any, repeat: int, budget_s: float, exact: bool, clock: MjStepClock | None) -> None:
+    """Runs in a forked process: time PGR on ``snap`` (each call paired with a sample of the
+    clock's ``mj_step`` when there is one); send ("first", ...), ("timed", ...), ("exact", ...)."""
     import robustness as rb
 
     try:
@@ -571,10 +610,13 @@ def _scaling_child(conn, snap: Any, repeat: int, budget_s: float, exact: bool) -
         )
         k = min(repeat, int(budget_s * 1e6 // max(first_us, 1.0)))
         if k >= 1:
-            t = timeit(lambda: rb.potential_grasp_robustness(snap), repeat=k, warmup=0, min_sample_ns=0)
-            conn.send(("timed", {"median_ms": t.median_us / 1e3, "min_ms": t.min_us / 1e3, "repeat": k, "warm": True}))
+            t = timeit(lambda: rb.potential_grasp_robustness(snap), repeat=k, warmup=0, min_sample_ns=0, clock=clock)
+            timed = {"median_ms": t.median_us / 1e3, "min_ms": t.min_us / 1e3, "repeat": k, "warm": True}
+            conn.send(("timed", timed | {"steps": t.steps, "unit_us": t.unit_us}))
         else:  # one call is over the budget: the warm-up call is the only sample
-            conn.send(("timed", {"median_ms": first_us / 1e3, "min_ms": first_us / 1e3, "repeat": 1, "warm": False}))
+            unit = None if clock is None else statistics.median(clock.sample(3))
+            timed = {"median_ms": first_us / 1e3, "min_ms": first_us / 1e3, "repeat": 1, "warm": False}
+            conn.send(("timed", timed | {"steps": None if unit is None else first_us / unit, "unit_us": unit}))
         if exact:
             t0 = time.perf_counter_ns()
             ex = rb.potential_grasp_robustness(snap, method="exhaustive")
@@ -592,7 +634,9 @@ def _mp_context():
     return mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
 
 
-def measure_random_grasp(snap: Any, repeat: int, quick: bool, exact: bool) -> dict[str, Any]:
+def measure_random_grasp(
+    snap: Any, repeat: int, quick: bool, exact: bool, clock: MjStepClock | None = None
+) -> dict[str, Any]:
     """Time PGR on a random grasp in a child process that is stopped if a call overruns.
 
     Returns a row: ``value``, ``states_*``, ``median_ms`` (``None`` on a timeout or error, with
@@ -600,7 +644,9 @@ def measure_random_grasp(snap: Any, repeat: int, quick: bool, exact: bool) -> di
     """
     ctx = _mp_context()
     parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_scaling_child, args=(child, snap, repeat, GRASP_BUDGET_S[quick], exact), daemon=True)
+    clock = clock if ctx.get_start_method() == "fork" else None  # a forked child inherits MuJoCo's model and data
+    args = (child, snap, repeat, GRASP_BUDGET_S[quick], exact, clock)
+    proc = ctx.Process(target=_scaling_child, args=args, daemon=True)
     call_timeout = CALL_TIMEOUT_S[quick]
     proc.start()
     child.close()
@@ -650,7 +696,7 @@ def warm_kernels() -> None:
         rb.potential_grasp_robustness(random_grasp(4, q, seed=1)[0])
 
 
-def bench_scaling(cfg: Config) -> dict[str, Any]:
+def bench_scaling(cfg: Config, clock: MjStepClock | None = None) -> dict[str, Any]:
     """PGR time and states on seeded random grasps for every (n, q); per-(n, q) medians and worst.
 
     A grasp whose PGR call overruns the cap is stopped; the other seeds of that (n, q) are then
@@ -681,7 +727,7 @@ def bench_scaling(cfg: Config) -> dict[str, Any]:
                 progress(
                     f"pgr_scaling n={n} q={q} seed {used} ({joints} joints){' + exhaustive check' if exact else ''}"
                 )
-                g.update(measure_random_grasp(snap, cfg.scaling_repeat.get(n, 3), cfg.quick, exact))
+                g.update(measure_random_grasp(snap, cfg.scaling_repeat.get(n, 3), cfg.quick, exact, clock))
                 if g.get("timed_out") and g.get("median_ms") is None:
                     skip_rest = f"not measured: seed {used} of this (n, q) overran the {cap:g} s cap"
                     overran.setdefault(q, n)
@@ -692,6 +738,7 @@ def bench_scaling(cfg: Config) -> dict[str, Any]:
 
 def _scaling_row(n: int, q: int, grasps: list[dict[str, Any]]) -> dict[str, Any]:
     times = [g["median_ms"] for g in grasps if g.get("median_ms") is not None]
+    steps = [g["steps"] for g in grasps if g.get("steps") is not None]
     bounds = [g["lower_bound_ms"] for g in grasps if g.get("lower_bound_ms") is not None]
     solved = [g["states_solved"] for g in grasps if g.get("states_solved") is not None]
     checked = [g["states_checked"] for g in grasps if g.get("states_checked") is not None]
@@ -705,6 +752,7 @@ def _scaling_row(n: int, q: int, grasps: list[dict[str, Any]]) -> dict[str, Any]
         "median_ms": statistics.median(times) if times else None,
         "worst_ms": max(bounds) if lower else worst,
         "worst_is_lower_bound": lower,
+        "worst_steps": max(steps) if steps and len(steps) == len(times) and not lower else None,
         "states_checked_median": statistics.median(checked) if checked else None,
         "states_solved_median": statistics.median(solved) if solved else None,
         "states_solved_max": max(solved) if solved else None,
@@ -794,11 +842,16 @@ def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_pr
                     closing[0] += time.perf_counter() - t
 
             recorder_cls.close = timed_close
+    unit_clock = MjStepClock()  # the unit, timed in this process just before and after the run
     rss_before = _max_rss_mb()
+    unit_before = unit_clock.sample(REALTIME_UNIT_SAMPLES)
     t0 = time.perf_counter()
     s = run_scenario(get_scenario(SCENARIO), rrd_path=rrd_path, duration=duration, progress=show_progress)
     call_wall = time.perf_counter() - t0
+    unit_after = unit_clock.sample(REALTIME_UNIT_SAMPLES)
     out = {
+        "mj_step_us": statistics.median(unit_before + unit_after),
+        "mj_step_samples_us": unit_before + unit_after,
         "scenario": s.scenario,
         "sim_duration_s": s.sim_duration,
         "steps": s.steps,
@@ -942,6 +995,9 @@ def _max_rss_mb() -> float:
 
 REALTIME_TIMEOUT_S = 3600.0
 """The real-time subprocess is stopped after this long (something is badly wrong) [s]."""
+
+REALTIME_UNIT_SAMPLES = 15
+"""Samples of the unit the real-time subprocess times just before and just after its run [-]."""
 
 
 def bench_realtime(cfg: Config) -> dict[str, Any]:
@@ -1232,8 +1288,16 @@ def build_report(
     r["mj_step_us"] = unit
     if unit is None:
         notes.setdefault("mj_step_us", "not measured: no figure in physics steps")
+    paired = _paired_steps(timings, rt, scaling, r)
     for key, us in STEP_FIGURES.items():
-        r[key] = None if unit is None or r.get(us) is None else r[us] / unit
+        r[key] = paired[key] if key in paired else (None if unit is None or r.get(us) is None else r[us] / unit)
+    r["steps_paired"] = sorted(paired)
+    notes.setdefault(
+        "steps_paired",
+        "these figures are in steps of mj_step timed beside them (in-process: one unit sample before each sample "
+        "of the figure, the median of the ratios; the subprocesses: over the unit timed in the same subprocess just "
+        "before and after); the others are their µs over mj_step_us",
+    )
     # The same ratios of the fastest samples: on a loaded machine the medians of the unit and of
     # the measures are inflated by different amounts, the minima much less.
     unit_min = None if mj_step is None else mj_step.get("min_us")
@@ -1274,6 +1338,23 @@ def build_report(
     return _clean(r)
 
 
+def _paired_steps(timings: dict[str, Any], rt: dict[str, Any], scaling: dict[str, Any] | None, r: dict[str, Any]):
+    """The figures in physics steps whose unit was timed beside them (see :func:`timeit`):
+    the timed calls of this process, the scenario's step over the unit of its own subprocess,
+    and the worst 12-contact grasp's calls over the unit timed before each, in their child."""
+    timed = {key: (timings.get(us) or {}).get("steps") for key, us in STEP_FIGURES.items()}
+    out = {key: steps for key, steps in timed.items() if steps is not None}
+    if rt.get("mj_step_us"):
+        for key in ("monitor_step_steps", "recorder_step_steps", "recorder_close_step_steps"):
+            us = r.get(STEP_FIGURES[key])
+            if us is not None:
+                out[key] = us / rt["mj_step_us"]
+    n12 = [row["worst_steps"] for row in (scaling or {}).get("rows", []) if row["n"] == 12 and row["measured"]]
+    if n12 and all(x is not None for x in n12):
+        out["pgr_n12_steps"] = max(n12)
+    return out
+
+
 def write_json(report: dict[str, Any], path: str) -> None:
     """Write the report to ``path`` (``-``: stdout)."""
     text = json.dumps(_clean(report), indent=1, allow_nan=False)
@@ -1305,6 +1386,9 @@ def format_table(r: dict[str, Any]) -> str:
         f"{mj.get('steps_per_sample', MJSTEP_PER_SAMPLE)} mj_step calls, {mj.get('scene', MJSTEP_SCENE.name)}; "
         f"start {_num(mj.get('median_start_us'), '.2f')}, end {_num(mj.get('median_end_us'), '.2f')} µs)"
     )
+    if r.get("steps_paired"):
+        lines.append("steps: over the unit timed beside each figure (paired samples), not over mj_step_us:")
+        lines.append("  " + ", ".join(r["steps_paired"]))
     lines.append("")
 
     def mark_of(key: str) -> tuple[str, str]:
@@ -1524,12 +1608,12 @@ def run(cfg: Config) -> dict[str, Any]:
         notes["talon_grasp"] = note
     progress(f"talon grasp: {source}, {snap.n_contacts} contacts")
     talon_grasp = _grasp_info(snap, source, note)
-    talon = time_measures(snap, cfg, "talon")
+    talon = time_measures(snap, cfg, "talon", clock)
     paper_snap = rb.load_snapshot(rb.paper_grasp_path())
     paper_grasp = _grasp_info(paper_snap, "paper reconstruction", None)
-    paper = time_measures(paper_snap, cfg, "paper")
-    naive = time_naive(snap, cfg)
-    scaling = bench_scaling(cfg)
+    paper = time_measures(paper_snap, cfg, "paper", clock)
+    naive = time_naive(snap, cfg, clock)
+    scaling = bench_scaling(cfg, clock)
     realtime = bench_realtime(cfg)
     mj_end = [] if clock is None else clock.sample(cfg.mj_step_samples)
     rss = bench_rss(cfg)

@@ -145,6 +145,22 @@ def test_method_clock_counts_outermost_calls_only(bench):
     assert clock.seconds > 0
 
 
+def test_paired_timing_is_the_median_of_the_per_sample_ratios(bench):
+    """With a clock, timeit pairs each sample with one of mj_step timed just before it: the
+    figure in steps is the median of the ratios of the recorded samples (not the ratio of the
+    medians), and the same function timed without a clock has no steps."""
+    clock = bench.MjStepClock()
+    t = bench.timeit(lambda: sum(range(2000)), repeat=7, warmup=1, min_sample_ns=200_000, clock=clock)
+    assert len(t.samples_us) == len(t.unit_samples_us) == 7
+    assert list(t.unit_samples_us) == clock.samples[-7:]  # the unit samples are the clock's own
+    ratios = [a / b for a, b in zip(t.samples_us, t.unit_samples_us, strict=True)]
+    assert t.steps == pytest.approx(statistics.median(ratios))
+    assert t.unit_us == pytest.approx(statistics.median(t.unit_samples_us))
+    assert t.median_us == pytest.approx(statistics.median(t.samples_us))
+    plain = bench.timeit(lambda: sum(range(2000)), repeat=3)
+    assert plain.steps is None and plain.unit_us is None and plain.unit_samples_us == ()
+
+
 def test_mj_step_clock_times_the_soft_scene(bench):
     """The unit's scene is today's soft-contact talon scene, settled with the block in the claw."""
     assert bench.MJSTEP_SCENE == bench.REPO / "models" / "talon_scene.xml"
@@ -227,7 +243,8 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
         assert isinstance(t["met"], bool) and {"value", "limit", "comparison"} <= set(t)
         if t["measured"]:  # met is the comparison of the value with the limit
             assert t["met"] == (t["value"] <= t["limit"] if t["comparison"] == "<=" else t["value"] >= t["limit"])
-    # The unit, and each figure in steps, recomputed from the raw samples and timings.
+    # The unit, and each figure in steps, recomputed from the raw samples and timings: these
+    # timings were taken without a clock, so their figures are over the run's unit ...
     unit = statistics.median(clock.samples)
     assert data["mj_step_us"] == pytest.approx(unit, rel=RATIO_RTOL)
     raw_us = {
@@ -235,11 +252,18 @@ def test_report_has_every_key_and_targets(bench, tmp_path):
         "pcr_talon_steps": data["timings"]["pcr_talon_us"]["median_us"],
         "pgr_talon_steps": data["timings"]["pgr_talon_us"]["median_us"],
         "naive_pgr_talon_steps": data["timings"]["naive_pgr_talon_us"]["median_us"],
-        "monitor_step_steps": 1e6 * realtime["loop_wall_s"] / realtime["steps"],
-        "recorder_step_steps": 1e6 * realtime["recorder_wall_s"] / realtime["steps"],
     }
     for key, us in raw_us.items():
         assert data[key] == pytest.approx(us / unit, rel=1e-9), key
+    # ... and the scenario's over the unit its own subprocess timed before and after its run.
+    assert realtime["mj_step_us"] == pytest.approx(statistics.median(realtime["mj_step_samples_us"]), rel=1e-12)
+    per_step = {
+        "monitor_step_steps": 1e6 * realtime["loop_wall_s"] / realtime["steps"],
+        "recorder_step_steps": 1e6 * realtime["recorder_wall_s"] / realtime["steps"],
+    }
+    for key, us in per_step.items():
+        assert data[key] == pytest.approx(us / realtime["mj_step_us"], rel=1e-9), key
+    assert data["steps_paired"] == ["monitor_step_steps", "recorder_close_step_steps", "recorder_step_steps"]
     unit_min = min(clock.samples)
     assert set(data["steps_of_minima"]) == {
         "cr_talon_steps",
