@@ -819,6 +819,47 @@ class MethodClock:
                 self.methods.append(name)
 
 
+class LoopUnit:
+    """The unit timed inside a loop: installed on a class's per-step method, after every
+    ``every``-th call it times one sample of ``calls`` mj_step calls on its own clock, and pairs
+    it with the wall time per call of the chunk of calls since the previous sample (which does
+    not count the samples themselves, kept apart in ``injected_s``)."""
+
+    def __init__(self, clock: MjStepClock, every: int, calls: int) -> None:
+        self.clock, self.every, self.calls = clock, every, calls
+        self.chunks: list[tuple[float, float]] = []  # (wall per call of the chunk, unit) [µs]
+        self.injected_s = 0.0
+        self._count = 0
+        self._since: float | None = None
+
+    def install(self, cls: type, name: str) -> None:
+        fn = getattr(cls, name)
+
+        def counted(*args, _fn=fn, **kwargs):
+            out = _fn(*args, **kwargs)
+            self.tick()
+            return out
+
+        setattr(cls, name, counted)
+
+    def tick(self) -> None:
+        self._count += 1
+        if self._count % self.every:
+            return
+        now = time.perf_counter()
+        unit = self.clock.sample(1, per_sample=self.calls)[0]
+        after = time.perf_counter()
+        self.injected_s += after - now
+        if self._since is not None:
+            self.chunks.append((1e6 * (now - self._since) / self.every, unit))
+        self._since = after
+
+    @property
+    def steps(self) -> float | None:
+        """Median over the chunks of their wall time per call over their unit [physics steps]."""
+        return statistics.median(w / u for w, u in self.chunks) if len(self.chunks) >= REALTIME_MIN_CHUNKS else None
+
+
 def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_progress: bool) -> None:
     """Runs in a subprocess of its own: the scenario, its wall time, the recorder's share and
     the process's peak RSS."""
@@ -842,25 +883,33 @@ def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_pr
                     closing[0] += time.perf_counter() - t
 
             recorder_cls.close = timed_close
-    unit_clock = MjStepClock()  # the unit, timed in this process just before and after the run
+    import talon.runner
+
+    unit_clock = MjStepClock()  # the unit, timed in this process before, during and after the run
+    in_loop = LoopUnit(unit_clock, REALTIME_UNIT_EVERY, REALTIME_UNIT_CALLS)
+    in_loop.install(talon.runner._Loop, "step")
     rss_before = _max_rss_mb()
     unit_before = unit_clock.sample(REALTIME_UNIT_SAMPLES)
     t0 = time.perf_counter()
     s = run_scenario(get_scenario(SCENARIO), rrd_path=rrd_path, duration=duration, progress=show_progress)
-    call_wall = time.perf_counter() - t0
+    call_wall = time.perf_counter() - t0 - in_loop.injected_s
     unit_after = unit_clock.sample(REALTIME_UNIT_SAMPLES)
+    loop_wall = s.wall_time - in_loop.injected_s  # without the unit's samples inside the loop
     out = {
         "mj_step_us": statistics.median(unit_before + unit_after),
         "mj_step_samples_us": unit_before + unit_after,
+        "in_loop_chunks": in_loop.chunks,
+        "in_loop_unit_s": in_loop.injected_s,
+        "monitor_step_steps": in_loop.steps,
         "scenario": s.scenario,
         "sim_duration_s": s.sim_duration,
         "steps": s.steps,
         "analysed_steps": s.analysed,
-        "loop_wall_s": s.wall_time,
-        "realtime_factor": s.real_time_factor,
+        "loop_wall_s": loop_wall,
+        "realtime_factor": s.sim_duration / loop_wall if loop_wall > 0 else None,
         "call_wall_s": call_wall,
         "realtime_factor_incl_setup": s.sim_duration / call_wall,
-        "step_cost_us": 1e6 * s.step_cost,
+        "step_cost_us": 1e6 * loop_wall / s.steps if s.steps else None,
         "analysis_cost_us": 1e6 * s.analysis_cost,
         "recorder_wall_s": clock.seconds if recorder_cls is not None else None,
         "recorder_calls": clock.calls,
@@ -998,6 +1047,14 @@ REALTIME_TIMEOUT_S = 3600.0
 
 REALTIME_UNIT_SAMPLES = 15
 """Samples of the unit the real-time subprocess times just before and just after its run [-]."""
+
+REALTIME_UNIT_EVERY, REALTIME_UNIT_CALLS = 100, 50
+"""Inside the scenario's loop, one sample of the unit (this many mj_step calls) after every this
+many steps, paired with those steps: about 1 % of the loop's time, taken out of its figures [-]."""
+
+REALTIME_MIN_CHUNKS = 5
+"""Fewest paired chunks for ``monitor_step_steps`` from inside the loop; a shorter run divides by
+the unit timed before and after it [-]."""
 
 
 def bench_realtime(cfg: Config) -> dict[str, Any]:
@@ -1188,7 +1245,16 @@ def build_report(
         timings["naive_pgr_talon_us"] = t.to_dict()
         r["naive_pgr_talon_us"] = t.median_us
         pgr = r.get("pgr_talon_us")
-        r["pgr_speedup_vs_naive"] = t.median_us / pgr if pgr else None
+        r["pgr_speedup_vs_naive_us"] = t.median_us / pgr if pgr else None
+        pgr_steps = (timings.get("pgr_talon_us") or {}).get("steps")
+        paired = t.steps is not None and pgr_steps  # both over the unit timed beside them
+        r["pgr_speedup_vs_naive"] = t.steps / pgr_steps if paired else r["pgr_speedup_vs_naive_us"]
+        if paired:
+            notes.setdefault(
+                "pgr_speedup_vs_naive",
+                "naive_pgr_talon_steps / pgr_talon_steps, each over the unit timed beside it (the two are timed "
+                "minutes apart); pgr_speedup_vs_naive_us is the ratio of their microseconds",
+            )
         fastest = timings.get("pgr_talon_us", {}).get("min_us")
         r["pgr_speedup_vs_naive_of_minima"] = t.min_us / fastest if fastest else None
         d = rel_diff(v_naive, v_ours)
@@ -1344,11 +1410,13 @@ def _paired_steps(timings: dict[str, Any], rt: dict[str, Any], scaling: dict[str
     and the worst 12-contact grasp's calls over the unit timed before each, in their child."""
     timed = {key: (timings.get(us) or {}).get("steps") for key, us in STEP_FIGURES.items()}
     out = {key: steps for key, steps in timed.items() if steps is not None}
-    if rt.get("mj_step_us"):
+    if rt.get("mj_step_us"):  # the unit of the subprocess, and inside its loop where there is one
         for key in ("monitor_step_steps", "recorder_step_steps", "recorder_close_step_steps"):
             us = r.get(STEP_FIGURES[key])
             if us is not None:
                 out[key] = us / rt["mj_step_us"]
+        if rt.get("monitor_step_steps") is not None:
+            out["monitor_step_steps"] = rt["monitor_step_steps"]
     n12 = [row["worst_steps"] for row in (scaling or {}).get("rows", []) if row["n"] == 12 and row["measured"]]
     if n12 and all(x is not None for x in n12):
         out["pgr_n12_steps"] = max(n12)

@@ -9,6 +9,7 @@ import json
 import statistics
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -159,6 +160,34 @@ def test_paired_timing_is_the_median_of_the_per_sample_ratios(bench):
     assert t.median_us == pytest.approx(statistics.median(t.samples_us))
     plain = bench.timeit(lambda: sum(range(2000)), repeat=3)
     assert plain.steps is None and plain.unit_us is None and plain.unit_samples_us == ()
+
+
+def test_loop_unit_pairs_each_chunk_of_steps_with_the_unit_after_it(bench):
+    """LoopUnit, installed on a per-step method, times one unit sample after every ``every``-th
+    call and pairs it with the chunk's wall time per call, leaving its own samples out of it."""
+
+    class Loop:
+        def step(self):
+            t = time.perf_counter()
+            while time.perf_counter() - t < 2e-4:  # 0.2 ms of work per step
+                pass
+
+    clock = bench.MjStepClock()
+    unit = bench.LoopUnit(clock, every=4, calls=20)
+    unit.install(Loop, "step")
+    loop = Loop()
+    t0 = time.perf_counter()
+    for _ in range(4 * 7):
+        loop.step()
+    wall = time.perf_counter() - t0
+    assert len(unit.chunks) == 6 and len(clock.samples) == 7  # the first sample opens the first chunk
+    assert [u for _, u in unit.chunks] == clock.samples[1:]
+    # each chunk is its 4 steps' work (200 us each); counting the unit's 20 mj_step calls would
+    # add 5 units per call
+    per_call = [w for w, _ in unit.chunks]
+    assert min(per_call) >= 200.0 and statistics.median(per_call) < 200.0 + 2.5 * min(clock.samples)
+    assert 0.0 < unit.injected_s < wall
+    assert unit.steps == pytest.approx(statistics.median(w / u for w, u in unit.chunks))
 
 
 def test_mj_step_clock_times_the_soft_scene(bench):
