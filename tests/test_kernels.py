@@ -247,6 +247,17 @@ def test_eq12_cholesky_verdict_equals_the_eigenvalue_verdict(seed):
     assert verdicts == {True, False}
 
 
+SIGMA_BOUND_RTOL = 1e-9
+"""Rounding allowed on ``sigma sqrt(lambda_min) >= 1`` (SVD and eigenvalues of the reference) [-]."""
+
+GRAM_VERDICT_RTOL = 1e-6
+"""The Gram test is asked at ``lambda_min (1 -/+ GRAM_VERDICT_RTOL)``: clear of its rounding [-]."""
+
+GRAM_SINGULAR_RTOL = 1e-9
+"""States with ``lambda_min`` below this times the grasp's largest are singular: rounding decides
+the verdict there, so they are asked only above their margin [-]."""
+
+
 @njit
 def _gram_verdicts(Gt, scale, codes, taus):
     """gram_below of each state (row of codes) at each tau, visiting the states in order."""
@@ -284,12 +295,15 @@ def test_gram_bound_of_sigma_holds_in_every_state(seed, n, q, rigid, scaled):
         lam[k], trace[k] = np.linalg.eigvalsh(Gc @ Gc.T)[0], np.trace(Gc @ Gc.T)
         _, _, _, GKR, _ = ref_state_quantities(g, [STATES[c] for c in code])
         if GKR is not None:
-            assert ref_sigma(GKR, s) * np.sqrt(max(lam[k], 0.0)) >= 1.0 - 1e-9
+            assert ref_sigma(GKR, s) * np.sqrt(max(lam[k], 0.0)) >= 1.0 - SIGMA_BOUND_RTOL
             checked += 1
     assert checked > 3**n // 4
-    resolved = lam > 1e-9 * lam.max()  # rounding decides the verdict at lambda_min = 0
-    # the test proves lambda_min <= tau - GRAM_TEST_RTOL trace, which makes it safe from rounding
-    above = np.maximum(lam, 0.0) * (1.0 + 1e-6) + 2.0 * GRAM_TEST_RTOL * trace + 1e-9 * lam.max()
-    got = _gram_verdicts(np.ascontiguousarray(G.T), s, codes, np.stack([lam * (1.0 - 1e-6), above], axis=1))
+    resolved = lam > GRAM_SINGULAR_RTOL * lam.max()
+    # A failed factor proves lambda_min <= tau; it surely fails only once tau is GRAM_TEST_RTOL
+    # trace above lambda_min (the margin that keeps the proof safe from rounding).
+    above = np.maximum(lam, 0.0) * (1.0 + GRAM_VERDICT_RTOL) + 2.0 * GRAM_TEST_RTOL * trace
+    above += GRAM_SINGULAR_RTOL * lam.max()
+    below = lam * (1.0 - GRAM_VERDICT_RTOL)
+    got = _gram_verdicts(np.ascontiguousarray(G.T), s, codes, np.stack([below, above], axis=1))
     assert not got[resolved, 0].any()  # tau just below lambda_min: never proved
     assert got[:, 1].all()  # just above the margin: proved
