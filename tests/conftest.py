@@ -2,19 +2,35 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
+_WARM_SCAN = (
+    "import robustness as rb\n"
+    "from grasps import random_grasp\n"
+    "for q in (2, 3):\n"
+    "    rb.potential_grasp_robustness(rb.GraspSnapshot(**random_grasp(7, 4, q=q).kwargs()))\n"
+)
+"""The search of two and three joints (kernels.scan), compiled by a process of its own."""
+
 
 def pytest_sessionstart(session) -> None:
     """Compile (or load from numba's cache) the engine's kernels once, before any test runs:
     in the process of a plain ``pytest`` run, or in the controller of a ``pytest -n`` run before
     it starts its workers, which then load them from the cache instead of each compiling its own.
     Tests that start ``talon`` in a subprocess also load the cached kernels instead of compiling
-    them inside their own time-outs (a first compile takes minutes on a loaded machine)."""
+    them inside their own time-outs (a first compile takes minutes on a loaded machine).
+
+    The two halves compile at the same time, on two cores: CR, PCR and the one-joint search here
+    (about 3 minutes from an empty cache), the search of two and three joints in a subprocess
+    (about 2). Numba writes each kernel's cache file whole, so the two never read half of one."""
     if hasattr(session.config, "workerinput"):  # a worker of pytest-xdist: its controller did it
         return
-    from grasps import random_grasp
+    scan = subprocess.Popen([sys.executable, "-c", _WARM_SCAN], cwd=Path(__file__).parent)
+    try:
+        import robustness as rb
 
-    import robustness as rb
-
-    rb.analyze(rb.load_snapshot(rb.paper_grasp_path()))  # CR, PCR and the one-joint search
-    for q in (2, 3):  # the search of two and three joints
-        rb.potential_grasp_robustness(rb.GraspSnapshot(**random_grasp(7, 4, q=q).kwargs()))
+        rb.analyze(rb.load_snapshot(rb.paper_grasp_path()))
+    finally:
+        scan.wait()  # a failure there shows again in the tests of that search
