@@ -1360,9 +1360,10 @@ def build_report(
     r["steps_paired"] = sorted(paired)
     notes.setdefault(
         "steps_paired",
-        "these figures are in steps of mj_step timed beside them (in-process: one unit sample before each sample "
-        "of the figure, the median of the ratios; the subprocesses: over the unit timed in the same subprocess just "
-        "before and after); the others are their µs over mj_step_us",
+        "these figures are in steps of mj_step timed beside them (in-process and in the 12-contact grasps' "
+        "children: one unit sample before each sample of the figure, the median of the ratios; the scenario's "
+        "step: paired inside its loop (LoopUnit); the recorder's shares: over the unit its subprocess timed just "
+        "before and after the run); the others are their µs over mj_step_us",
     )
     # The same ratios of the fastest samples: on a loaded machine the medians of the unit and of
     # the measures are inflated by different amounts, the minima much less.

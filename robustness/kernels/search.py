@@ -206,6 +206,7 @@ def scan(order, ranges, shared, ub, rmin, dmin, grasp, atol):
             s = order[k]
             if not ub[s] > best:
                 continue
+            # The Gram test keeps its own code and sums: the factor's follow only the states factored.
             if best >= 0.0 and gram_below(gt, _decode(s, gt.code), (best / dmin[s]) ** 2):
                 continue  # D(C) sqrt(lambda_min) <= best
             factored += 1
