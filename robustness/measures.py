@@ -18,7 +18,7 @@ import numpy as np
 
 from . import kernels
 from .distances import CONSTRAINT_NAMES, _ball_facets, _pyramid_faces
-from .engine import GraspModel
+from .engine import GraspModel, _f64
 from .errors import MissingDataError, RobustnessError, SolverError
 from .inner import _QUIET, solve_conic, solve_lp
 from .maps import STATES, state_codes
@@ -76,10 +76,16 @@ def _distances(model: GraspModel, p: np.ndarray, codes: np.ndarray, max_kind: in
     their minimum and the binding constraint (:func:`robustness.kernels.distances`)."""
     rows = model.kernel_data[-1]
     d, d_min, flat = kernels.distances(np.ascontiguousarray(p), np.asarray(codes, dtype=np.int8), rows, max_kind)
+    return d, *_binding(d_min, flat)
+
+
+def _binding(d_min: float, flat: int) -> tuple[float, Binding | None]:
+    """``(d_min, binding)`` from the smallest distance and its flat index ``3 i + k`` of the
+    kernels (``-1``: no constraint applies, ``d_min = inf``)."""
     if flat < 0:
-        return d, math.inf, None
+        return math.inf, None
     i, k = divmod(flat, 3)
-    return d, d_min, Binding(i, CONSTRAINT_NAMES[k], d_min)
+    return d_min, Binding(i, CONSTRAINT_NAMES[k], d_min)
 
 
 def _result(cls, value, reason, sigma, d_min, binding, d, p, **extra):
@@ -136,12 +142,13 @@ def _solve_one(model: GraspModel, applies: np.ndarray, t0: np.ndarray, E: np.nda
 def _result_for_state(
     model: GraspModel, codes: np.ndarray, sigma: float, t0: np.ndarray, E: np.ndarray, y: np.ndarray, cls, **extra
 ):
-    t = t0 + (E @ y if E.shape[1] else 0.0)
-    p = t.reshape(model.n, 3)
-    d, d_min, binding = _distances(model, p, codes, max_kind=2)
-    world = (model.frames @ p[:, :, None])[:, :, 0]
-    extra.update(y_star=np.asarray(y, dtype=float), forces_star_world=world, internal_dim=int(E.shape[1]))
-    return _result(cls, d_min / sigma, None, float(sigma), d_min, binding, d, p.copy(), **extra)
+    y = np.ascontiguousarray(y, dtype=np.float64)
+    p, world, d, d_min, flat = kernels.state_forces(
+        _f64(t0), _f64(E), y, model.frames, np.ascontiguousarray(codes, dtype=np.int8), model.kernel_data[-1], 2
+    )
+    d_min, binding = _binding(d_min, flat)
+    extra.update(y_star=y, forces_star_world=world, internal_dim=int(E.shape[1]))
+    return _result(cls, d_min / sigma, None, float(sigma), d_min, binding, d, p, **extra)
 
 
 def _check_bounded(status: int) -> None:
@@ -240,10 +247,7 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     mu, cap = snap.friction, snap.max_force
     if snap.friction_model == "pyramidal":
         mu, cap = mu * _pyramid_faces(snap.pyramid_sides)[1], cap * _ball_facets(snap.pyramid_sides)[1]
-    a = mu / np.sqrt(1.0 + mu**2)
-    D = np.stack([cap * a / (1.0 + a), 0.5 * cap, np.full(model.n, np.inf)], axis=1)  # (n, 3) [N]
-    Gs = np.ascontiguousarray(model.G / model.scale[:, None])  # diag(s)^-1 G: the scaled wrench space
-    return kernels.state_bounds(D, kernels.rayleigh_tables(Gs))
+    return kernels.grasp_bounds(model.G, model.scale, _f64(mu), _f64(cap))  # in diag(s)^-1 G's wrench space
 
 
 def _cores() -> int:
@@ -383,15 +387,15 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     search = _Search(model, solver)
     if warm_start is not None:  # its exact value is the first incumbent
         try:
-            warm = int(state_codes(warm_start, n) @ (3 ** np.arange(n - 1, -1, -1)))
+            code = state_codes(warm_start, n)
         except ValueError as exn:
             raise RobustnessError(f"warm_start: {exn}") from None
+        warm = int(code.astype(np.int64) @ (3 ** np.arange(n - 1, -1, -1)))
         if ub[warm] > -math.inf:
-            code = np.stack(np.unravel_index([warm], (3,) * n), axis=1).astype(np.int8)
             if model.compiled and solver == "auto":
-                search.compiled_state(code[0])
+                search.compiled_state(code)
             else:
-                search.reference(code)
+                search.reference(code[None])
             ub[warm] = -math.inf
     if solver == "auto" and model.compiled:
         search.compiled_search(ub, rmin, dmin)

@@ -3,9 +3,9 @@ most :data:`QMAX` joints, one concept per module (the README's table lists them;
 :mod:`robustness.jit`).
 """
 
-from .bounds import rayleigh_tables, state_bounds
+from .bounds import grasp_bounds, rayleigh_tables, state_bounds
 from .grasp import OK, SINGULAR, UNBOUNDED, UNSETTLED, Rows, Status, named, packed, table_width
-from .prepare import contact_tables, distances, prepare
+from .prepare import contact_tables, distances, prepare, state_forces
 from .search import QMAX, line_search, scan, solve_state, visiting_order
 
 __all__ = [
@@ -18,6 +18,7 @@ __all__ = [
     "Status",
     "contact_tables",
     "distances",
+    "grasp_bounds",
     "line_search",
     "named",
     "packed",
@@ -26,6 +27,7 @@ __all__ = [
     "scan",
     "solve_state",
     "state_bounds",
+    "state_forces",
     "table_width",
     "visiting_order",
 ]

@@ -74,6 +74,27 @@ def state_bounds(D, T):
 
 
 @jit
+def grasp_bounds(G, scale, mu, cap):
+    """:func:`state_bounds` of the grasp ``G`` (6, 3n) in wrench coordinates scaled by ``scale``
+    (6,), from the friction coefficients ``mu`` (n,) and force limits ``cap`` (n,) [N] of its
+    contacts: the caps of :func:`robustness.measures._bounds` (stick ``cap a / (1 + a)`` with
+    ``a = mu / sqrt(1 + mu^2)``, slip ``cap / 2``, detach ``inf``) and the tables of
+    :func:`rayleigh_tables` of ``diag(scale)^-1 G``, in one call."""
+    n = G.shape[1] // 3
+    D = np.empty((n, 3))
+    for i in range(n):
+        a = mu[i] / math.sqrt(1.0 + mu[i] * mu[i])
+        D[i, 0] = cap[i] * a / (1.0 + a)
+        D[i, 1] = 0.5 * cap[i]
+        D[i, 2] = np.inf
+    Gs = np.empty((6, G.shape[1]))
+    for r in range(6):
+        for a in range(G.shape[1]):
+            Gs[r, a] = G[r, a] / scale[r]
+    return state_bounds(D, rayleigh_tables(Gs))
+
+
+@jit
 def rayleigh_tables(Gs):
     """Per candidate direction v, contact i and state c, ``|v^T S^-1 G_i|^2`` summed over the
     directions contact i resists in state c (3 when sticking, the normal when slipping, none

@@ -128,3 +128,26 @@ def distances(p, code, rows, max_kind):
             if d[i, k] < best:
                 best, flat = d[i, k], 3 * i + k
     return d, best, flat
+
+
+@jit
+def state_forces(t0, E, y, frames, code, rows, max_kind):
+    """The forces ``t = t0 + E y`` of a state (``t0`` (3n,), ``E`` (3n, m), ``y`` (m,)) in contact
+    frames (n, 3) and in world coordinates (n, 3, ``R_i p_i`` with the frames (n, 3, 3)), and their
+    :func:`distances` in state ``code`` to the constraints of kinds up to ``max_kind``:
+    ``(p, world, d, d_min, flat)``. One call for what a result reports of its forces."""
+    n = frames.shape[0]
+    m = y.shape[0]
+    p = np.empty((n, 3))
+    world = np.empty((n, 3))
+    for i in range(n):
+        for k in range(3):
+            a = 3 * i + k
+            s = t0[a]
+            for j in range(m):
+                s += E[a, j] * y[j]
+            p[i, k] = s
+        for r in range(3):
+            world[i, r] = frames[i, r, 0] * p[i, 0] + frames[i, r, 1] * p[i, 1] + frames[i, r, 2] * p[i, 2]
+    d, best, flat = distances(p, code, rows, max_kind)
+    return p, world, d, best, flat
