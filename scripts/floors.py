@@ -1,0 +1,268 @@
+#!/usr/bin/env python3
+"""Where the unmet performance targets of issue 11 have their floor, measured (not timed in tests).
+
+Two questions, each answered by measurement on the same grasps as ``scripts/bench.py``:
+
+1. **How tight could the PGR search's bounds be?** Every state of a grasp is solved by brute force
+   (:meth:`robustness.engine.GraspModel.solve_state`), and its value compared with bounds of the
+   search's kind ``numerator / sigma_lb``:
+
+   * ``rayleigh``: today's ``D(C) sqrt(rmin)`` (:func:`robustness.kernels.state_bounds`);
+   * ``lambda``: the same caps ``D(C)`` with the exact ``sqrt(lambda_min)`` of the scaled
+     ``G_C G_C^T`` (LAPACK), the tightest ``sigma`` bound of that kind (the Gram test of the
+     two- and three-joint search decides it);
+   * ``caps_exact_sigma``: the caps over the state's exact ``sigma``;
+   * ``numerator_xK``: ``K`` times the state's exact numerator ``max_y d_min`` with the exact
+     ``sqrt(lambda_min)``: what a numerator bound within a factor ``K`` of the truth would leave.
+
+   The fraction of the ``3^n`` states whose bound beats the grasp's PGR is the fraction any
+   search with that bound must factor; the caps' looseness is the median of ``D(C) / numerator``.
+2. **What does the compiled core of one PCR cost?** The all-stick state's maps and inner problem
+   (``solve_state``) called in a compiled loop, without Python around it, in physics steps (the
+   unit of ``scripts/bench.py``, timed beside it). The cost of the factorisations the talon's line
+   search needs, knowing the answer, per state factored, in the same unit.
+
+Usage::
+
+    .venv/bin/python scripts/floors.py                 # the talon (seconds)
+    .venv/bin/python scripts/floors.py --n12 --json floors.json   # also 12 contacts, 1-3 joints (minutes)
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+
+NUMERATOR_FACTORS = (1.0, 1.5, 2.0, 3.0)
+"""Factors ``K`` of the ``numerator_xK`` rows: a numerator bound within ``K`` of the truth [-]."""
+
+EIG_CHUNK = 59049
+"""States whose Gram matrices are stacked in one LAPACK call (3^10) [-]."""
+
+CORE_CALLS = 2000
+"""Calls of the compiled all-stick solve per timing sample [-]."""
+
+SAMPLES = 15
+"""Timing samples of each figure, each paired with one sample of the unit [-]."""
+
+
+def _bench():
+    """``scripts/bench.py`` as a module (its unit, its talon snapshot and random grasps)."""
+    spec = importlib.util.spec_from_file_location("bench_script", REPO / "scripts" / "bench.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["bench_script"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def state_table(snap: Any, progress: bool = False) -> dict[str, np.ndarray | float]:
+    """Per state (C order, contact 0 slowest) of ``snap``: the caps ``D(C)``, the Rayleigh bound,
+    the exact ``lambda_min`` of the scaled ``G_C G_C^T``, the exact numerator and ``sigma`` (NaN
+    where eq. 12 fails), in the engine's units; and the PGR in the same units."""
+    import robustness as rb
+    from robustness import kernels
+    from robustness.engine import GraspModel
+    from robustness.measures import _bounds
+
+    model = GraspModel(snap)
+    n = model.n
+    S = 3**n
+    ub, dmin, _ = _bounds(model)
+    pgr = rb.potential_grasp_robustness(snap)
+    best = pgr.value / model.scaling.force
+    Gs = model.G / model.scale[:, None]
+    codes = np.stack(np.unravel_index(np.arange(S), (3,) * n), axis=1).astype(np.int8)
+    per = np.zeros((n, 3, 6, 6))  # the scaled G_i G_i^T each contact resists in each state
+    for i in range(n):
+        cols = Gs[:, 3 * i : 3 * i + 3]
+        per[i, 0] = cols @ cols.T
+        per[i, 1] = np.outer(cols[:, 2], cols[:, 2])
+    lam = np.empty(S)
+    for s0 in range(0, S, EIG_CHUNK):
+        idx = slice(s0, min(S, s0 + EIG_CHUNK))
+        gram = np.zeros((idx.stop - s0, 6, 6))
+        for i in range(n):
+            gram += per[i, codes[idx, i]]
+        lam[idx] = np.linalg.eigvalsh(gram)[:, 0]
+    lam = np.maximum(lam, 0.0)
+    num = np.full(S, np.nan)
+    sig = np.full(S, np.nan)
+    candidates = np.flatnonzero(np.isfinite(ub))  # the others surely fail eq. 12
+    bar = _bar(len(candidates), f"{n} contacts, {model.q} joint(s): solving states") if progress else None
+    for k, s in enumerate(candidates):
+        status, sigma, _, value, *_ = model.solve_state(codes[s])
+        if status == kernels.OK:
+            num[s], sig[s] = value, sigma
+        if bar is not None and k % 1000 == 999:
+            bar.update(1000)
+    if bar is not None:
+        bar.update(len(candidates) - bar.n)
+        bar.close()
+    return {"D": dmin, "rayleigh": ub, "lambda_min": lam, "numerator": num, "sigma": sig, "pgr": best}
+
+
+def _bar(total: int, desc: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="state", unit_scale=True, file=sys.stderr, leave=False)
+
+
+def bound_fractions(table: dict[str, Any]) -> dict[str, Any]:
+    """The fraction of states whose bound of each kind (module docstring) beats the PGR, and the
+    looseness of the caps (median and 10th percentile of ``D(C) / numerator`` over the states of
+    positive numerator)."""
+    D, lam, num, sig, best = table["D"], table["lambda_min"], table["numerator"], table["sigma"], table["pgr"]
+    S = D.shape[0]
+    ok = np.isfinite(num)
+    fin = np.isfinite(table["rayleigh"])
+    root = np.sqrt(lam)
+    with np.errstate(invalid="ignore"):  # D = inf with lambda_min = 0: the all-detached state
+        caps_lambda = np.where(fin, D * root, -np.inf)
+    bounds = {
+        "rayleigh": np.where(fin, table["rayleigh"], -np.inf),
+        "lambda": caps_lambda,
+        "caps_exact_sigma": np.where(ok, D / np.where(ok, sig, 1.0), -np.inf),
+    }
+    for K in NUMERATOR_FACTORS:
+        bounds[f"numerator_x{K:g}"] = np.where(ok, K * np.where(ok, num, 0.0) * root, -np.inf)
+    counts = {k: int(np.count_nonzero(b > best)) for k, b in bounds.items()}  # a search factors these
+    pos = ok & (num > 0.0)
+    ratio = D[pos] / num[pos]
+    return {
+        "states": S,
+        "pgr": best,
+        "states_eq12": int(ok.sum()),
+        "beats_pgr": counts,
+        "fraction": {k: c / S for k, c in counts.items()},
+        "caps_over_numerator_median": float(np.median(ratio)) if ratio.size else None,
+        "caps_over_numerator_p10": float(np.percentile(ratio, 10)) if ratio.size else None,
+    }
+
+
+def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
+    """In physics steps, paired with the unit: the compiled all-stick solve in a compiled loop
+    (PCR's core without Python around it), and the talon's line search started at its own PGR
+    (the states its bounds leave, factored and certified) per state factored."""
+    from numba import njit
+
+    from robustness import kernels
+    from robustness.engine import GraspModel
+    from robustness.measures import _bounds
+    from robustness.tolerances import INNER_ATOL
+
+    model = GraspModel(snap)
+    grasp = model.kernel_data
+    solve = kernels.solve_state
+    search = kernels.line_search
+
+    @njit
+    def loop(code, grasp, calls, atol):
+        acc = 0.0
+        for _ in range(calls):
+            acc += solve(code, grasp, atol)[1]
+        return acc
+
+    code = np.zeros(model.n, dtype=np.int8)
+    loop(code, grasp, 1, INNER_ATOL)  # compiles
+    ub, _, rmin = _bounds(model)
+    start = np.nextafter(search(ub, rmin, -np.inf, grasp, INNER_ATOL)[1], -np.inf)  # just below the PGR
+    factored = search(ub, rmin, start, grasp, INNER_ATOL)[7]
+    core, line = [], []
+    for _ in range(SAMPLES):
+        unit = clock.sample(1)[0]
+        t0 = time.perf_counter_ns()
+        loop(code, grasp, CORE_CALLS, INNER_ATOL)
+        core.append((time.perf_counter_ns() - t0) / CORE_CALLS / 1e3 / unit)
+        unit = clock.sample(1)[0]
+        t0 = time.perf_counter_ns()
+        search(ub, rmin, start, grasp, INNER_ATOL)
+        line.append((time.perf_counter_ns() - t0) / 1e3 / unit)
+    return {
+        "pcr_core_steps": statistics.median(core),
+        "line_search_at_pgr_steps": statistics.median(line),
+        "line_search_at_pgr_factored": int(factored),
+        "steps_per_factored_state": statistics.median(line) / max(int(factored), 1),
+    }
+
+
+def format_report(report: dict[str, Any]) -> str:
+    rows = report["grasps"]
+    names = list(rows)
+    kinds = list(next(iter(rows.values()))["fraction"])
+    out = ["Fraction of the 3^n states whose bound beats the PGR (what a search with that bound factors):", ""]
+    out.append("| bound | " + " | ".join(names) + " |")
+    out.append("|---|" + "---|" * len(names))
+    for k in kinds:
+        cells = [f"{rows[g]['fraction'][k]:.4f} ({rows[g]['beats_pgr'][k]})" for g in names]
+        out.append(f"| {k} | " + " | ".join(cells) + " |")
+    cells = [f"{rows[g]['caps_over_numerator_median']:.3g}" for g in names]
+    out.append("| median D(C) / numerator | " + " | ".join(cells) + " |")
+    core = report.get("core")
+    if core:
+        per = core["steps_per_factored_state"]
+        out += [
+            "",
+            f"Talon, in physics steps (unit median {report['unit_us']:.1f} µs, each sample paired):",
+            f"  PCR's compiled core (all-stick solve in a compiled loop): {core['pcr_core_steps']:.3f} steps",
+            f"  line search started at its own PGR: {core['line_search_at_pgr_steps']:.2f} steps, "
+            f"{core['line_search_at_pgr_factored']} states factored, "
+            f"{core['steps_per_factored_state']:.4f} steps per state",
+            "  that search's cost with each bound (states it leaves x steps per state): "
+            + ", ".join(f"{k} {c * per:.2f}" for k, c in rows[names[0]]["beats_pgr"].items()),
+        ]
+    return "\n".join(out)
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="floors.py",
+        description="Measure where the unmet targets of the benchmark have their floor: how tight the PGR "
+        "search's bounds could be (every state solved by brute force) and what PCR's compiled core costs.",
+    )
+    p.add_argument("--n12", action="store_true", help="also the first 12-contact grasp of 1, 2, 3 joints (minutes)")
+    p.add_argument("--json", metavar="PATH", help="write the report as JSON to PATH ('-' for stdout)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    from robustness.runtime import single_threaded_blas
+
+    single_threaded_blas()
+    bench = _bench()
+    snap, source, note = bench.talon_snapshot()
+    clock = bench.MjStepClock()
+    clock.sample(5)  # warm
+    grasps = {f"talon ({source})": snap}
+    if args.n12:
+        for q in (1, 2, 3):
+            s, _ = bench.random_grasp(12, q, bench.scaling_seed(12, q, 0), bench.scaling_joints(0, q))
+            grasps[f"12 contacts, {q} joint(s)"] = s
+    report: dict[str, Any] = {"grasps": {}, "note": note}
+    for name, s in grasps.items():
+        report["grasps"][name] = bound_fractions(state_table(s, progress=not args.no_progress))
+    report["core"] = core_timings(snap, clock)
+    report["unit_us"] = statistics.median(clock.samples)
+    print(format_report(report))
+    if args.json:
+        text = json.dumps(report, indent=2)
+        if args.json == "-":
+            print(text)
+        else:
+            Path(args.json).write_text(text + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
