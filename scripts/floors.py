@@ -17,10 +17,13 @@ Two questions, each answered by measurement on the same grasps as ``scripts/benc
 
    The fraction of the ``3^n`` states whose bound beats the grasp's PGR is the fraction any
    search with that bound must factor; the caps' looseness is the median of ``D(C) / numerator``.
-2. **What does the compiled core of one PCR cost?** The all-stick state's maps and inner problem
-   (``solve_state``) called in a compiled loop, without Python around it, in physics steps (the
-   unit of ``scripts/bench.py``, timed beside it). The cost of the factorisations the talon's line
-   search needs, knowing the answer, per state factored, in the same unit.
+2. **What must a PCR call cost at least?** In physics steps (the unit of ``scripts/bench.py``,
+   timed beside each sample): the all-stick state's maps and inner problem (``solve_state``) in a
+   compiled loop, without Python around it; and the API's own floor, one compiled call that takes
+   the snapshot's arrays and returns arrays of the result's shapes without computing anything,
+   with the :class:`robustness.PCRResult` built from them (what any Python function returning a
+   result pays). Also the talon's line search started at its own PGR (the states its bounds
+   leave, factored and certified), per state factored.
 
 Usage::
 
@@ -155,9 +158,11 @@ def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
     (the states its bounds leave, factored and certified) per state factored."""
     from numba import njit
 
-    from robustness import kernels
+    from robustness import PCRResult, kernels
+    from robustness.distances import CONSTRAINT_NAMES
     from robustness.engine import GraspModel
     from robustness.measures import _bounds
+    from robustness.results import Binding
     from robustness.tolerances import INNER_ATOL
 
     model = GraspModel(snap)
@@ -172,13 +177,34 @@ def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
             acc += solve(code, grasp, atol)[1]
         return acc
 
+    @njit
+    def nothing(normals, positions, reference, jacobian, forces, stiffness, wrench, friction, max_force):
+        n = normals.shape[0]
+        return 0, 1.0, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(1), 0.5, 3
+
+    def api(s):
+        """A PCR call that computes nothing: one compiled call with the snapshot's arrays, the result."""
+        _, value, p, world, d, y, d_min, flat = nothing(
+            s.normals, s.positions, s.reference_point, s.hand_jacobian, s.forces, s.stiffness, s.wrench,
+            s.friction, s.max_force,
+        )  # fmt: skip
+        i, k = divmod(flat, 3)
+        b = Binding(i, CONSTRAINT_NAMES[k], d_min)
+        return PCRResult(value, True, None, 1.0, d_min, b, d, p, y_star=y, forces_star_world=world, internal_dim=1)
+
     code = np.zeros(model.n, dtype=np.int8)
     loop(code, grasp, 1, INNER_ATOL)  # compiles
+    api(snap)
     ub, _, rmin = _bounds(model)
     start = np.nextafter(search(ub, rmin, -np.inf, grasp, INNER_ATOL)[1], -np.inf)  # just below the PGR
     factored = search(ub, rmin, start, grasp, INNER_ATOL)[7]
-    core, line = [], []
+    core, line, floor = [], [], []
     for _ in range(SAMPLES):
+        unit = clock.sample(1)[0]
+        t0 = time.perf_counter_ns()
+        for _ in range(CORE_CALLS):
+            api(snap)
+        floor.append((time.perf_counter_ns() - t0) / CORE_CALLS / 1e3 / unit)
         unit = clock.sample(1)[0]
         t0 = time.perf_counter_ns()
         loop(code, grasp, CORE_CALLS, INNER_ATOL)
@@ -188,6 +214,7 @@ def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
         search(ub, rmin, start, grasp, INNER_ATOL)
         line.append((time.perf_counter_ns() - t0) / 1e3 / unit)
     return {
+        "pcr_api_floor_steps": statistics.median(floor),
         "pcr_core_steps": statistics.median(core),
         "line_search_at_pgr_steps": statistics.median(line),
         "line_search_at_pgr_factored": int(factored),
@@ -213,6 +240,8 @@ def format_report(report: dict[str, Any]) -> str:
         out += [
             "",
             f"Talon, in physics steps (unit median {report['unit_us']:.1f} µs, each sample paired):",
+            f"  a PCR call that computes nothing (one compiled call with the snapshot's arrays, the result "
+            f"object): {core['pcr_api_floor_steps']:.3f} steps",
             f"  PCR's compiled core (all-stick solve in a compiled loop): {core['pcr_core_steps']:.3f} steps",
             f"  line search started at its own PGR: {core['line_search_at_pgr_steps']:.2f} steps, "
             f"{core['line_search_at_pgr_factored']} states factored, "
