@@ -256,12 +256,16 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
         prog="floors.py",
         description="Measure where the unmet targets of the benchmark have their floor: how tight the PGR "
-        "search's bounds could be (every state solved by brute force) and what PCR's compiled core costs.",
+        "search's bounds could be (every state solved by brute force), what a PCR call costs at least (the API's "
+        "own call and the compiled core) and the talon's line search knowing the answer, in physics steps.",
     )
     p.add_argument("--n12", action="store_true", help="also the first 12-contact grasp of 1, 2, 3 joints (minutes)")
     p.add_argument("--json", metavar="PATH", help="write the report as JSON to PATH ('-' for stdout)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
+        p.error(f"--json: the directory of {args.json!r} does not exist")  # before minutes of work, not after
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -294,4 +298,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("floors.py: interrupted (nothing written)", file=sys.stderr)
+        sys.exit(130)

@@ -88,7 +88,18 @@ def test_tighter_bounds_leave_fewer_states(floors, grasps):
 
 
 def test_cli_help_and_bad_arguments():
+    """--help exits 0 and names the options; a bad option, or a --json path in no directory, exits 2
+    with one line (the latter before any work)."""
     ok = subprocess.run([sys.executable, str(SCRIPTS / "floors.py"), "--help"], capture_output=True, text=True)
     assert ok.returncode == 0 and "--n12" in ok.stdout and "--json" in ok.stdout
     bad = subprocess.run([sys.executable, str(SCRIPTS / "floors.py"), "--n13"], capture_output=True, text=True)
     assert bad.returncode == 2 and "unrecognized arguments: --n13" in bad.stderr
+    nowhere = subprocess.run(
+        [sys.executable, str(SCRIPTS / "floors.py"), "--json", "/nonexistent-dir/floors.json"],
+        capture_output=True,
+        text=True,
+    )
+    assert nowhere.returncode == 2 and "--json: the directory of '/nonexistent-dir/floors.json' does not exist" in (
+        nowhere.stderr
+    )
+    assert "Traceback" not in nowhere.stderr
