@@ -91,6 +91,8 @@ def state_codes(states: Sequence[str] | np.ndarray | None, n: int) -> np.ndarray
             raise ValueError(f"unknown contact state {exn.args[0]!r}; allowed: {STATES}") from None
     if arr.shape != (n,):
         raise ValueError(f"states: need one per contact ({n}), got shape {arr.shape}")
+    if arr.dtype.kind not in "iuf" or not ((arr == 0) | (arr == 1) | (arr == 2)).all():
+        raise ValueError(f"states: codes must be 0 (stick), 1 (slip) or 2 (detach), got {arr.tolist()}")
     return arr.astype(np.int8)
 
 

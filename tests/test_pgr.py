@@ -380,3 +380,15 @@ def test_every_solver_path_matches_the_exhaustive_baseline(q, rigid, model, solv
     assert rel_close(pcr.value, conic.value, METHOD_RTOL, BRUTE_ATOL), (pcr.value, conic.value)
     assert pcr.internal_dim == conic.internal_dim <= q
     assert pgr.value >= pcr.value - ORDER_ATOL * max(1.0, abs(pcr.value))
+
+
+@pytest.mark.parametrize(
+    "hint", [[2, 0, 2, 0, 1, 3], [2, 0, 2, 1, -1, 0], [2, 0, 2, 0, 2, -3], [3, 0, 0, 0, 0, 0], [0.5] * 6, [True] * 6]
+)
+def test_warm_start_codes_out_of_range_are_an_error(hint):
+    """A code outside 0-2 is refused in one line naming warm_start (it used to alias another state:
+    [2, 0, 2, 0, 1, 3] has the flat index of the paper grasp's arg-max [2, 0, 2, 0, 2, 0], which was
+    then marked done without being solved, and the PGR came out 4 % low)."""
+    snap = rb.load_snapshot(rb.paper_grasp_path())
+    with pytest.raises(rb.RobustnessError, match=r"^warm_start: states: codes must be 0 \(stick\), 1 \(slip\) or 2"):
+        rb.potential_grasp_robustness(snap, warm_start=np.array(hint))
