@@ -15,15 +15,18 @@ Two questions, each answered by measurement on the same grasps as ``scripts/benc
    * ``numerator_xK``: ``K`` times the state's exact numerator ``max_y d_min`` with the exact
      ``sqrt(lambda_min)``: what a numerator bound within a factor ``K`` of the truth would leave.
 
-   The fraction of the ``3^n`` states whose bound beats the grasp's PGR is the fraction any
-   search with that bound must factor; the caps' looseness is the median of ``D(C) / numerator``.
+   The states whose bound beats the grasp's PGR are those a search that prunes by that bound
+   alone, even knowing the PGR, must examine further (today's search factors each of them); the
+   caps' looseness is the median of ``D(C) / numerator``.
 2. **What must a PCR call cost at least?** In physics steps (the unit of ``scripts/bench.py``,
    timed beside each sample): the all-stick state's maps and inner problem (``solve_state``) in a
-   compiled loop, without Python around it; and the API's own floor, one compiled call that takes
-   the snapshot's arrays and returns arrays of the result's shapes without computing anything,
-   with the :class:`robustness.PCRResult` built from them (what any Python function returning a
-   result pays). Also the talon's line search started at its own PGR (the states its bounds
-   leave, factored and certified), per state factored.
+   compiled loop, without Python around it; one compiled call that takes the snapshot's arrays
+   and returns arrays of the result's shapes without computing anything (the least a Python
+   call into compiled code pays); and the same with today's :class:`robustness.PCRResult` (a
+   frozen dataclass) built from them. Also the talon's line search started at its own PGR (the
+   states its bounds leave, factored and certified), and from it the cost per state factored:
+   multiplied by the states another bound would leave, an estimate (the search's fixed costs are
+   spread over its states), not a measurement.
 
 Usage::
 
@@ -152,16 +155,30 @@ def bound_fractions(table: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def search_at_pgr(model: Any) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """The line search's bounds ``(ub, rmin)`` of ``model`` (a :class:`robustness.engine.GraspModel`
+    of at most one joint), a start just below its PGR (engine units) and how many states the
+    search factors from there: the search knowing the answer."""
+    from robustness import kernels
+    from robustness.measures import _bounds
+    from robustness.tolerances import INNER_ATOL
+
+    ub, _, rmin = _bounds(model)
+    grasp = model.kernel_data
+    start = float(np.nextafter(kernels.line_search(ub, rmin, -np.inf, grasp, INNER_ATOL)[1], -np.inf))
+    return ub, rmin, start, int(kernels.line_search(ub, rmin, start, grasp, INNER_ATOL)[7])
+
+
 def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
-    """In physics steps, paired with the unit: the compiled all-stick solve in a compiled loop
-    (PCR's core without Python around it), and the talon's line search started at its own PGR
-    (the states its bounds leave, factored and certified) per state factored."""
+    """In physics steps, each sample paired with one of the unit: a compiled call with the
+    snapshot's arrays that computes nothing, the same with today's result object, the compiled
+    all-stick solve in a compiled loop (PCR's core without Python around it), and the talon's
+    line search started at its own PGR (:func:`search_at_pgr`), also per state factored."""
     from numba import njit
 
     from robustness import PCRResult, kernels
     from robustness.distances import CONSTRAINT_NAMES
     from robustness.engine import GraspModel
-    from robustness.measures import _bounds
     from robustness.results import Binding
     from robustness.tolerances import INNER_ATOL
 
@@ -182,12 +199,16 @@ def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
         n = normals.shape[0]
         return 0, 1.0, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(1), 0.5, 3
 
-    def api(s):
-        """A PCR call that computes nothing: one compiled call with the snapshot's arrays, the result."""
-        _, value, p, world, d, y, d_min, flat = nothing(
+    def call(s):
+        """One compiled call with the snapshot's arrays, returning arrays of the result's shapes."""
+        return nothing(
             s.normals, s.positions, s.reference_point, s.hand_jacobian, s.forces, s.stiffness, s.wrench,
             s.friction, s.max_force,
         )  # fmt: skip
+
+    def api(s):
+        """A PCR call that computes nothing: :func:`call`, then today's result object."""
+        _, value, p, world, d, y, d_min, flat = call(s)
         i, k = divmod(flat, 3)
         b = Binding(i, CONSTRAINT_NAMES[k], d_min)
         return PCRResult(value, True, None, 1.0, d_min, b, d, p, y_star=y, forces_star_world=world, internal_dim=1)
@@ -195,11 +216,14 @@ def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
     code = np.zeros(model.n, dtype=np.int8)
     loop(code, grasp, 1, INNER_ATOL)  # compiles
     api(snap)
-    ub, _, rmin = _bounds(model)
-    start = np.nextafter(search(ub, rmin, -np.inf, grasp, INNER_ATOL)[1], -np.inf)  # just below the PGR
-    factored = search(ub, rmin, start, grasp, INNER_ATOL)[7]
-    core, line, floor = [], [], []
+    ub, rmin, start, factored = search_at_pgr(model)
+    core, line, floor, bare = [], [], [], []
     for _ in range(SAMPLES):
+        unit = clock.sample(1)[0]
+        t0 = time.perf_counter_ns()
+        for _ in range(CORE_CALLS):
+            call(snap)
+        bare.append((time.perf_counter_ns() - t0) / CORE_CALLS / 1e3 / unit)
         unit = clock.sample(1)[0]
         t0 = time.perf_counter_ns()
         for _ in range(CORE_CALLS):
@@ -214,6 +238,7 @@ def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
         search(ub, rmin, start, grasp, INNER_ATOL)
         line.append((time.perf_counter_ns() - t0) / 1e3 / unit)
     return {
+        "pcr_call_steps": statistics.median(bare),
         "pcr_api_floor_steps": statistics.median(floor),
         "pcr_core_steps": statistics.median(core),
         "line_search_at_pgr_steps": statistics.median(line),
@@ -226,7 +251,7 @@ def format_report(report: dict[str, Any]) -> str:
     rows = report["grasps"]
     names = list(rows)
     kinds = list(next(iter(rows.values()))["fraction"])
-    out = ["Fraction of the 3^n states whose bound beats the PGR (what a search with that bound factors):", ""]
+    out = ["Fraction of the 3^n states whose bound beats the PGR (what a search pruning by it must examine):", ""]
     out.append("| bound | " + " | ".join(names) + " |")
     out.append("|---|" + "---|" * len(names))
     for k in kinds:
@@ -240,13 +265,13 @@ def format_report(report: dict[str, Any]) -> str:
         out += [
             "",
             f"Talon, in physics steps (unit median {report['unit_us']:.1f} µs, each sample paired):",
-            f"  a PCR call that computes nothing (one compiled call with the snapshot's arrays, the result "
-            f"object): {core['pcr_api_floor_steps']:.3f} steps",
+            f"  one compiled call with the snapshot's arrays, computing nothing: {core['pcr_call_steps']:.3f} steps",
+            f"  the same and today's PCRResult built from what it returns: {core['pcr_api_floor_steps']:.3f} steps",
             f"  PCR's compiled core (all-stick solve in a compiled loop): {core['pcr_core_steps']:.3f} steps",
             f"  line search started at its own PGR: {core['line_search_at_pgr_steps']:.2f} steps, "
             f"{core['line_search_at_pgr_factored']} states factored, "
             f"{core['steps_per_factored_state']:.4f} steps per state",
-            "  that search's cost with each bound (states it leaves x steps per state): "
+            "  estimated cost of that search with each bound (states it leaves x steps per state): "
             + ", ".join(f"{k} {c * per:.2f}" for k, c in rows[names[0]]["beats_pgr"].items()),
         ]
     return "\n".join(out)

@@ -6,18 +6,27 @@ from __future__ import annotations
 import importlib.util
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import robustness as rb
+from robustness.engine import GraspModel
 
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
 BOUND_RTOL = 1e-9
 """A bound may fall below the value it bounds by this relative amount (the bounds and the values
 come from different factorisations) [-]."""
+
+METHOD_RTOL = 1e-8
+"""The brute force over the compiled maps and the exhaustive baseline (reference maps, Clarabel)
+agree to this relative difference [-]."""
+
+MIN_IMMOBILISING_STATES = 100
+"""The paper's grasp has more states that pass eq. 12 than this (550 of its 729) [-]."""
 
 SIGMA_LAMBDA_RTOL = 1e-6
 """``sigma sqrt(lambda_min)`` may differ from 1 by this much in near-singular states, where the two
@@ -59,7 +68,10 @@ def test_every_bound_of_the_table_bounds_its_state_and_the_pgr_is_their_maximum(
         assert np.all(table["rayleigh"][ok] >= value - slack)
         assert np.all(D[ok] * np.sqrt(lam[ok]) >= value - slack)  # sigma >= 1 / sqrt(lambda_min)
         assert np.all(D[ok] >= num[ok] - slack)  # the caps bound the numerator
-        assert np.max(value) == pytest.approx(table["pgr"], rel=1e-9)
+        # the best state by brute force is the PGR of the independent baseline (reference maps, Clarabel)
+        baseline = rb.potential_grasp_robustness(snap, method="exhaustive").value / GraspModel(snap).scaling.force
+        assert np.max(value) == pytest.approx(baseline, rel=METHOD_RTOL)
+        assert table["pgr"] == pytest.approx(baseline, rel=METHOD_RTOL)
 
 
 def test_lambda_min_is_the_exact_sigma_bound_where_theory_says_so(floors):
@@ -70,21 +82,65 @@ def test_lambda_min_is_the_exact_sigma_bound_where_theory_says_so(floors):
     assert snap.joint_stiffness is None and np.all(snap.stiffness == snap.stiffness[0, 0])
     table = floors.state_table(snap)
     ok = np.isfinite(table["numerator"])
-    assert ok.sum() > 100
+    assert ok.sum() > MIN_IMMOBILISING_STATES
     np.testing.assert_allclose(table["sigma"][ok] * np.sqrt(table["lambda_min"][ok]), 1.0, rtol=SIGMA_LAMBDA_RTOL)
 
 
+def test_the_fractions_of_a_hand_made_table(floors):
+    """``bound_fractions`` on four states whose counts follow by hand (PGR 1): state 0 (caps 2,
+    Rayleigh 1.5, lambda_min 0.25, numerator 1, sigma 2: value 0.5) beats the PGR only by the
+    Rayleigh bound and by 3 x its numerator (1.5); state 1 (caps 4, lambda_min 1, numerator 1, sigma
+    1: the arg-max) by every bound but the exact numerator (1, not above 1); state 2 fails eq. 12
+    (NaN numerator); state 3 is the all-detached state (infinite caps, no bound, no warning)."""
+    nan, inf = np.nan, np.inf
+    table = {
+        "D": np.array([2.0, 4.0, 1.0, inf]),
+        "rayleigh": np.array([1.5, 3.0, 0.5, -inf]),
+        "lambda_min": np.array([0.25, 1.0, 0.0, 0.0]),
+        "numerator": np.array([1.0, 1.0, nan, nan]),
+        "sigma": np.array([2.0, 1.0, nan, nan]),
+        "pgr": 1.0,
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        f = floors.bound_fractions(table)
+    expected = {
+        "rayleigh": 2,
+        "lambda": 1,
+        "caps_exact_sigma": 1,
+        "numerator_x1": 0,
+        "numerator_x1.5": 1,
+        "numerator_x2": 1,
+        "numerator_x3": 2,
+    }
+    assert f["beats_pgr"] == expected
+    assert f["fraction"] == {k: v / 4 for k, v in expected.items()}
+    assert f["states"] == 4 and f["states_eq12"] == 2
+    assert f["caps_over_numerator_median"] == 3.0  # D / numerator: 2 and 4
+
+
 def test_tighter_bounds_leave_fewer_states(floors, grasps):
-    """The fractions follow the order of the bounds: Rayleigh >= exact lambda >= K x numerator,
-    decreasing with K; the arg-max state's own Rayleigh bound beats (or equals) the PGR."""
+    """Where one bound is below another in every state, it leaves no more states: the Rayleigh
+    quotients are at least lambda_min, ``1 / sigma <= sqrt(lambda_min)``, the caps bound the
+    numerator, and K x the numerator grows with K."""
     for snap in grasps:
-        f = floors.bound_fractions(floors.state_table(snap))
-        c = f["beats_pgr"]
-        assert c["rayleigh"] >= c["lambda"] >= c["numerator_x3"] >= c["numerator_x2"]
-        assert c["numerator_x2"] >= c["numerator_x1.5"] >= c["numerator_x1"]
-        assert c["lambda"] >= c["caps_exact_sigma"]  # 1 / sigma <= sqrt(lambda_min)
-        assert f["fraction"]["rayleigh"] == c["rayleigh"] / f["states"]
-        assert f["caps_over_numerator_median"] >= 1.0  # the caps bound every numerator
+        c = floors.bound_fractions(floors.state_table(snap))["beats_pgr"]
+        assert c["rayleigh"] >= c["lambda"] >= c["caps_exact_sigma"]
+        assert c["lambda"] >= c["numerator_x1"]
+        assert c["numerator_x3"] >= c["numerator_x2"] >= c["numerator_x1.5"] >= c["numerator_x1"]
+
+
+def test_the_search_knowing_the_answer_factors_what_its_bound_leaves(floors, grasps):
+    """Started just below its own PGR, the compiled line search factors every state whose Rayleigh
+    bound beats the PGR (brute force counts them) and at most those whose bound beats its start."""
+    for snap in grasps:
+        model = GraspModel(snap)
+        if model.q > 1:
+            continue  # the line search is the search of at most one joint
+        count = floors.bound_fractions(floors.state_table(snap))["beats_pgr"]["rayleigh"]
+        ub, _, start, factored = floors.search_at_pgr(model)
+        assert count <= factored <= int(np.count_nonzero(ub > start))
+        assert factored > 0
 
 
 def test_cli_help_and_bad_arguments():
