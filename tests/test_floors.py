@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import subprocess
 import sys
 import warnings
@@ -27,6 +28,9 @@ agree to this relative difference [-]."""
 
 MIN_IMMOBILISING_STATES = 100
 """The paper's grasp has more states that pass eq. 12 than this (550 of its 729) [-]."""
+
+CLI_TIMEOUT_S = 300.0
+"""Longest the talon-only run of the script may take in a test (it takes about 10 s) [s]."""
 
 SIGMA_LAMBDA_RTOL = 1e-6
 """``sigma sqrt(lambda_min)`` may differ from 1 by this much in near-singular states, where the two
@@ -159,3 +163,26 @@ def test_cli_help_and_bad_arguments():
         nowhere.stderr
     )
     assert "Traceback" not in nowhere.stderr
+
+
+def test_the_cli_writes_the_report_it_prints(tmp_path):
+    """A run on the talon (seconds) writes JSON whose counts and timings are consistent: every
+    fraction is a count over 3^6, the search knowing the answer factors at least what its bound
+    leaves, and every timing is a number of steps (no timing is compared with anything)."""
+    out = tmp_path / "floors.json"
+    run = subprocess.run(
+        [sys.executable, str(SCRIPTS / "floors.py"), "--no-progress", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=CLI_TIMEOUT_S,
+    )
+    assert run.returncode == 0, run.stderr
+    report = json.loads(out.read_text(encoding="utf-8"))
+    (talon,) = report["grasps"].values()
+    assert talon["states"] == 3**6
+    assert talon["fraction"] == {k: c / 3**6 for k, c in talon["beats_pgr"].items()}
+    core = report["core"]
+    assert core["line_search_at_pgr_factored"] >= talon["beats_pgr"]["rayleigh"]
+    for key in ("pcr_call_steps", "pcr_api_floor_steps", "pcr_core_steps", "line_search_at_pgr_steps"):
+        assert core[key] > 0.0
+    assert "| rayleigh |" in run.stdout

@@ -89,8 +89,8 @@ def grasp_bounds(G, scale, mu, cap):
         D[i, 2] = np.inf
     Gs = np.empty((6, G.shape[1]))
     for r in range(6):
-        for a in range(G.shape[1]):
-            Gs[r, a] = G[r, a] / scale[r]
+        for col in range(G.shape[1]):
+            Gs[r, col] = G[r, col] / scale[r]
     return state_bounds(D, rayleigh_tables(Gs))
 
 
