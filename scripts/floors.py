@@ -41,7 +41,6 @@ import importlib.util
 import json
 import statistics
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -56,10 +55,11 @@ EIG_CHUNK = 59049
 """States whose Gram matrices are stacked in one LAPACK call (3^10) [-]."""
 
 CORE_CALLS = 2000
-"""Calls of the compiled all-stick solve per timing sample [-]."""
+"""Calls of the compiled all-stick solve per call of its compiled loop [-]."""
 
 SAMPLES = 15
-"""Timing samples of each figure, each paired with one sample of the unit [-]."""
+"""Timing samples of each figure, each paired with one sample of the unit (each sample lasts at
+least ``bench.MIN_SAMPLE_NS``) [-]."""
 
 
 def _bench():
@@ -141,7 +141,7 @@ def bound_fractions(table: dict[str, Any]) -> dict[str, Any]:
     }
     for K in NUMERATOR_FACTORS:
         bounds[f"numerator_x{K:g}"] = np.where(ok, K * np.where(ok, num, 0.0) * root, -np.inf)
-    counts = {k: int(np.count_nonzero(b > best)) for k, b in bounds.items()}  # a search factors these
+    counts = {k: int(np.count_nonzero(b > best)) for k, b in bounds.items()}  # a search must examine these
     pos = ok & (num > 0.0)
     ratio = D[pos] / num[pos]
     return {
@@ -169,8 +169,9 @@ def search_at_pgr(model: Any) -> tuple[np.ndarray, np.ndarray, float, int]:
     return ub, rmin, start, int(kernels.line_search(ub, rmin, start, grasp, INNER_ATOL)[7])
 
 
-def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
-    """In physics steps, each sample paired with one of the unit: a compiled call with the
+def core_timings(snap: Any, clock: Any, bench: Any) -> dict[str, Any]:
+    """In physics steps, each sample paired with one of the unit (``bench``: ``scripts/bench.py``,
+    whose ``timeit`` does the pairing): a compiled call with the
     snapshot's arrays that computes nothing, the same with today's result object, the compiled
     all-stick solve in a compiled loop (PCR's core without Python around it), and the talon's
     line search started at its own PGR (:func:`search_at_pgr`), also per state factored."""
@@ -214,36 +215,20 @@ def core_timings(snap: Any, clock: Any) -> dict[str, Any]:
         return PCRResult(value, True, None, 1.0, d_min, b, d, p, y_star=y, forces_star_world=world, internal_dim=1)
 
     code = np.zeros(model.n, dtype=np.int8)
-    loop(code, grasp, 1, INNER_ATOL)  # compiles
-    api(snap)
     ub, rmin, start, factored = search_at_pgr(model)
-    core, line, floor, bare = [], [], [], []
-    for _ in range(SAMPLES):
-        unit = clock.sample(1)[0]
-        t0 = time.perf_counter_ns()
-        for _ in range(CORE_CALLS):
-            call(snap)
-        bare.append((time.perf_counter_ns() - t0) / CORE_CALLS / 1e3 / unit)
-        unit = clock.sample(1)[0]
-        t0 = time.perf_counter_ns()
-        for _ in range(CORE_CALLS):
-            api(snap)
-        floor.append((time.perf_counter_ns() - t0) / CORE_CALLS / 1e3 / unit)
-        unit = clock.sample(1)[0]
-        t0 = time.perf_counter_ns()
-        loop(code, grasp, CORE_CALLS, INNER_ATOL)
-        core.append((time.perf_counter_ns() - t0) / CORE_CALLS / 1e3 / unit)
-        unit = clock.sample(1)[0]
-        t0 = time.perf_counter_ns()
-        search(ub, rmin, start, grasp, INNER_ATOL)
-        line.append((time.perf_counter_ns() - t0) / 1e3 / unit)
+
+    def steps(fn, per_call: int = 1, **kw) -> float:
+        """``fn``'s paired figure in physics steps (:func:`bench.timeit`), per one of its ``per_call``."""
+        return bench.timeit(fn, repeat=SAMPLES, clock=clock, **kw).steps / per_call
+
+    line = steps(lambda: search(ub, rmin, start, grasp, INNER_ATOL), min_sample_ns=0)  # one search a sample, as cold
     return {
-        "pcr_call_steps": statistics.median(bare),
-        "pcr_api_floor_steps": statistics.median(floor),
-        "pcr_core_steps": statistics.median(core),
-        "line_search_at_pgr_steps": statistics.median(line),
-        "line_search_at_pgr_factored": int(factored),
-        "steps_per_factored_state": statistics.median(line) / max(int(factored), 1),
+        "pcr_call_steps": steps(lambda: call(snap)),
+        "pcr_api_floor_steps": steps(lambda: api(snap)),
+        "pcr_core_steps": steps(lambda: loop(code, grasp, CORE_CALLS, INNER_ATOL), CORE_CALLS),
+        "line_search_at_pgr_steps": line,
+        "line_search_at_pgr_factored": factored,
+        "steps_per_factored_state": line / max(factored, 1),
     }
 
 
@@ -310,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
     report: dict[str, Any] = {"grasps": {}, "note": note}
     for name, s in grasps.items():
         report["grasps"][name] = bound_fractions(state_table(s, progress=not args.no_progress))
-    report["core"] = core_timings(snap, clock)
+    report["core"] = core_timings(snap, clock, bench)
     report["unit_us"] = statistics.median(clock.samples)
     print(format_report(report))
     if args.json:

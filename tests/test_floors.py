@@ -51,8 +51,8 @@ def floors():
 
 
 @pytest.fixture(scope="module")
-def grasps():
-    bench = _load("bench_script", SCRIPTS / "bench.py")
+def grasps(floors):
+    bench = floors._bench()
     return [bench.random_grasp(n, q, seed=s)[0] for n, q, s in ((4, 1, 1), (5, 2, 3))] + [
         rb.load_snapshot(rb.paper_grasp_path())
     ]
