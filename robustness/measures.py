@@ -207,8 +207,9 @@ def potential_grasp_robustness(
         method: "pruned" (bounds and a branch-and-bound search; exact) or "exhaustive" (every state
             solved independently with the general conic path, as GraspIt! does — a baseline).
         solver: Inner solver, as for :func:`potential_contact_robustness`.
-        warm_start: Contact states to try first (e.g. the previous step's arg-max); only
-            affects speed.
+        warm_start: Contact states to try first (e.g. the previous step's arg-max): one per
+            contact, as names ("stick", "slip", "detach") or codes 0, 1, 2 (anything else is a
+            ``RobustnessError`` naming ``warm_start``); only affects speed.
     """
     model = _model(snapshot)
     _need_max_force(model, "PGR")
