@@ -9,7 +9,8 @@ call. It composes small parts:
 3. the outputs (:class:`~talon.recording.Sinks`: the Rerun recorder, the JSON lines, any extra
    sink), checked before anything starts (:mod:`talon.outputs`), opened together and closed
    together whatever happens;
-4. the loop (:class:`_Loop`), one :class:`~talon.step_record.StepRecord` per control step for
+4. the run loop (:class:`talon.loop.Loop`) configured by the scenario's hooks
+   (:mod:`talon.scenario_run`), one :class:`~talon.step_record.StepRecord` per control step for
    every sink, under :func:`talon.interrupts.deferred`: Ctrl-C, SIGTERM or SIGHUP finish the step
    in progress and close the files with all that was buffered;
 5. the :class:`~talon.summary.RunSummary`, handed to ``report`` on every exit path.
@@ -20,13 +21,14 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .scenario_run import ScenarioGrip, ScenarioHooks
 from .step_record import StepRecord
 from .summary import (
     BLOCK_MOVED_DISTANCE,
@@ -40,6 +42,13 @@ from .summary import (
     format_summary,
 )
 
+if TYPE_CHECKING:
+    from scenarios.base import Scenario
+
+    from .monitor import Monitor
+    from .recording import Sinks
+    from .simulator import Simulator
+
 __all__ = [
     "BLOCK_MOVED_DISTANCE",
     "MEASURES",
@@ -48,6 +57,7 @@ __all__ = [
     "GripStats",
     "MeasureStats",
     "RunInterrupted",
+    "RunOptions",
     "RunPlan",
     "RunSummary",
     "StepRecord",
@@ -57,9 +67,6 @@ __all__ = [
     "run_scenario",
     "with_overrides",
 ]
-
-PROGRESS_EVERY = 50
-"""Steps between two progress-bar updates [-]."""
 
 RRD_FLUSH_PERIOD = 10.0
 """Simulated time between two sends of the buffered series to the recording [s] (see
@@ -83,8 +90,8 @@ def default_rrd_path(scenario_name: str) -> Path:
 
 
 def with_overrides(
-    scenario: Any, *, duration: float | None = None, seed: int | None = None, analysis_period: float | None = None
-) -> Any:
+    scenario: Scenario, *, duration: float | None = None, seed: int | None = None, analysis_period: float | None = None
+) -> Scenario:
     """The scenario with the options that are not ``None`` changed (and validated again).
 
     Raises:
@@ -109,7 +116,7 @@ class RunPlan:
         force, moment: Its force and moment magnitudes. Shape (n,) [N], [N·m].
     """
 
-    scenario: Any
+    scenario: Scenario
     dt: float
     times: np.ndarray
     grip: np.ndarray
@@ -118,7 +125,7 @@ class RunPlan:
     moment: np.ndarray
 
     @classmethod
-    def tabulate(cls, scenario: Any, dt: float) -> RunPlan:
+    def tabulate(cls, scenario: Scenario, dt: float) -> RunPlan:
         """Evaluate the scenario's profiles once for every control step of length ``dt`` [s]."""
         n_steps = max(1, int(round(scenario.duration / dt)))
         times = (np.arange(n_steps) + 1) * dt
@@ -144,47 +151,55 @@ class RunPlan:
         return float(self.scenario.grip_at(np.zeros(1))[0])
 
 
-def run_scenario(
-    scenario: Any,
-    rrd_path: str | Path | None = None,
-    jsonl_path: str | Path | None = None,
-    duration: float | None = None,
-    seed: int | None = None,
-    progress: bool = True,
-    *,
-    spawn: bool = False,
-    analysis_period: float | None = None,
-    batch: int | None = None,
-    sim_factory: Callable[..., Any] | None = None,
-    measures: tuple[Callable, Callable, Callable] | None = None,
-    sinks: Iterable[Any] = (),
-    report: Callable[[RunSummary], None] | None = None,
-    frame_period: float | None = None,
-    grip_policy: str = "fixed",
-    grip_config: Any = None,
-) -> RunSummary:
-    """Simulate a scenario with the monitor and the recorder.
+@dataclass(frozen=True)
+class RunOptions:
+    """How :func:`run_scenario` runs a scenario: its outputs, its overrides, its parts.
 
-    Args:
-        scenario: A :class:`scenarios.base.Scenario` (look a name up with ``scenarios.get_scenario``).
+    Attributes:
         rrd_path: Rerun file to write (``runs/<name>.rrd`` when ``None``).
         jsonl_path: JSON lines file (one object per analysed step), or ``None`` for none.
         duration: Override of the scenario's duration [s].
         seed: Override of the scenario's seed.
+        analysis_period: Override of the time between analyses [s] (default: every step).
         progress: Show a tqdm progress bar.
         spawn: Also stream to a Rerun viewer it opens.
-        analysis_period: Override of the time between analyses [s] (default: every step).
         batch: Steps buffered between two Rerun flushes (default: 10 s simulated, 1 s with ``spawn``).
-        sim_factory: ``f(sensor=..., seed=...) -> TalonSim``-like object (tests, other models).
-        measures: ``(cr, pcr, pgr)`` functions instead of the engine's (see :class:`Monitor`).
-        sinks: More outputs, each with ``write(record)`` and ``close()``, closed with the files.
-        report: Called with the summary once the outputs are closed, on every exit path (an
-            error, a stop signal, the end), before the exception if any propagates.
         frame_period: Time between two 3D frames of the recording (body poses, contacts, force
             arrows) [s]; the time series keep every step (default: every step).
         grip_policy: ``fixed`` (the scenario's set-point profile), ``optimal`` (track PCR's y*)
             or ``optimal:pgr`` (track the y* of PGR's arg-max state): see :mod:`talon.grip`.
         grip_config: A :class:`talon.grip.GripConfig` (the controller's tuning), or ``None``.
+        sim_factory: ``f(sensor=..., seed=...) -> Simulator`` (default :class:`~talon.sim.TalonSim`).
+        measures: ``(cr, pcr, pgr)`` functions instead of the engine's (see :class:`~talon.monitor.Monitor`).
+        sinks: More outputs, each with ``write(record)`` and ``close()``, closed with the files.
+        report: Called with the summary once the outputs are closed, on every exit path (an
+            error, a stop signal, the end), before the exception if any propagates.
+    """
+
+    rrd_path: str | Path | None = None
+    jsonl_path: str | Path | None = None
+    duration: float | None = None
+    seed: int | None = None
+    analysis_period: float | None = None
+    progress: bool = True
+    spawn: bool = False
+    batch: int | None = None
+    frame_period: float | None = None
+    grip_policy: str = "fixed"
+    grip_config: Any = None
+    sim_factory: Callable[..., Simulator] | None = None
+    measures: tuple[Callable, Callable, Callable] | None = None
+    sinks: tuple[Any, ...] = ()
+    report: Callable[[RunSummary], None] | None = None
+
+
+def run_scenario(scenario: Scenario, options: RunOptions | None = None, /, **changes: Any) -> RunSummary:
+    """Simulate a scenario with the monitor and the recorder.
+
+    Args:
+        scenario: A :class:`scenarios.base.Scenario` (look a name up with ``scenarios.get_scenario``).
+        options: The :class:`RunOptions` (default: every default).
+        **changes: Fields of :class:`RunOptions` to change, e.g. ``rrd_path=..., progress=False``.
 
     Returns:
         The :class:`RunSummary`.
@@ -194,6 +209,7 @@ def run_scenario(
         talon.errors.ConfigError: an output cannot be written (checked before the run starts).
         talon.errors.OutputError: an output could not be written during the run (e.g. a full disk).
         scenarios.base.ScenarioError: an override is out of range.
+        TypeError: a keyword that is not a field of :class:`RunOptions`.
     """
     from robustness.runtime import single_threaded_blas
 
@@ -202,42 +218,41 @@ def run_scenario(
     from .monitor import Monitor, period_steps
     from .outputs import output_problems
 
+    opts = replace(options or RunOptions(), **changes)
     single_threaded_blas()
     if isinstance(scenario, str):
         raise ConfigError("scenario", scenario, "must be a Scenario object (look names up with scenarios.get_scenario)")
-    if grip_policy not in GRIP_POLICIES:
-        raise ConfigError("grip_policy", grip_policy, f"must be one of {', '.join(GRIP_POLICIES)}")
-    sc = with_overrides(scenario, duration=duration, seed=seed, analysis_period=analysis_period)
-    rrd = Path(rrd_path) if rrd_path is not None else default_rrd_path(sc.name)
-    for problem in output_problems({"--rrd": rrd, "--jsonl": jsonl_path}):
+    if opts.grip_policy not in GRIP_POLICIES:
+        raise ConfigError("grip_policy", opts.grip_policy, f"must be one of {', '.join(GRIP_POLICIES)}")
+    sc = with_overrides(scenario, duration=opts.duration, seed=opts.seed, analysis_period=opts.analysis_period)
+    rrd = Path(opts.rrd_path) if opts.rrd_path is not None else default_rrd_path(sc.name)
+    for problem in output_problems({"--rrd": rrd, "--jsonl": opts.jsonl_path}):
         raise ConfigError(*problem)
-
-    sim = make_sim(sc, sim_factory)
-    plan = RunPlan.tabulate(sc, sim.dt)
-    held = settle(sim, plan)
-    monitor = Monitor(sim.pad_names, analysis_every=period_steps(sc.analysis_period, plan.dt), measures=measures)
-    if measures is None:
-        _compile_kernels(progress)
-    warm_up = getattr(sim, "warm_up", None)  # the simulator's own compiled readouts
-    if warm_up is not None:
-        warm_up()
-    if batch is None:
-        batch = max(1, int(round((SPAWN_FLUSH_PERIOD if spawn else RRD_FLUSH_PERIOD) / plan.dt)))
+    frame_period = opts.frame_period
     if frame_period is not None and not (math.isfinite(frame_period) and frame_period > 0):
         raise ConfigError("--frame-period", frame_period, "must be a number of seconds > 0")
-    recording = {"spawn": spawn, "batch": batch, "frame_every": period_steps(frame_period, plan.dt)}
+
+    sim = make_sim(sc, opts.sim_factory)
+    plan = RunPlan.tabulate(sc, sim.dt)
+    held = settle(sim, plan)
+    monitor = Monitor(sim.pad_names, analysis_every=period_steps(sc.analysis_period, plan.dt), measures=opts.measures)
+    if opts.measures is None:
+        _compile_kernels(opts.progress)
+    sim.warm_up()  # the simulator's own compiled readouts
+    batch = opts.batch
+    if batch is None:
+        batch = max(1, int(round((SPAWN_FLUSH_PERIOD if opts.spawn else RRD_FLUSH_PERIOD) / plan.dt)))
+    recording = {"spawn": opts.spawn, "batch": batch, "frame_every": period_steps(frame_period, plan.dt)}
     # The grip controller starts from the settled set-point; with the fixed policy it only
     # observes y_now and y* (on the steps written to the JSON lines and on the last one).
     controller = GripController(
-        grip_policy, plan.initial_grip, setpoint_range=getattr(sim, "_ctrl_range", None), config=grip_config
+        opts.grip_policy, plan.initial_grip, setpoint_range=sim.setpoint_range, config=opts.grip_config
     )
-    observe = controller.active or jsonl_path is not None
-    return _run(
-        plan, sim, monitor, held, rrd, jsonl_path, recording, list(sinks), progress, report, (controller, observe)
-    )
+    parts = _Parts(plan, sim, monitor, held, rrd, ScenarioGrip(controller), recording)
+    return _run(parts, opts, observe_grip=controller.active or opts.jsonl_path is not None)
 
 
-def make_sim(sc: Any, sim_factory: Callable[..., Any] | None = None) -> Any:
+def make_sim(sc: Scenario, sim_factory: Callable[..., Simulator] | None = None) -> Simulator:
     """The simulator of a scenario: its sensing options and its seed."""
     sensor = None if sc.sensing.ground_truth else sc.sensing
     if sim_factory is None:
@@ -247,76 +262,90 @@ def make_sim(sc: Any, sim_factory: Callable[..., Any] | None = None) -> Any:
     return sim_factory(sensor=sensor, seed=sc.seed)
 
 
-def settle(sim: Any, plan: RunPlan) -> np.ndarray:
+def settle(sim: Simulator, plan: RunPlan) -> np.ndarray:
     """Reset, hold the initial grip for the scenario's settling time; the block's held position. Shape (3,) [m]."""
+    from . import loop
+
     sim.reset()
     sim.set_disturbance(np.zeros(6))
     sim.set_grip(plan.initial_grip)
     if plan.scenario.settle > 0:
-        sim.settle(plan.scenario.settle)
+        loop.settle(sim, plan.scenario.settle)
     return np.array(sim.block_pose()[0], dtype=float)
 
 
-def _run(
-    plan: RunPlan,
-    sim: Any,
-    monitor: Any,
-    held: np.ndarray,
-    rrd: Path,
-    jsonl_path: str | Path | None,
-    recording: dict[str, Any],
-    extra: list[Any],
-    progress: bool,
-    report: Callable[[RunSummary], None] | None,
-    grip: tuple[Any, bool],
-) -> RunSummary:
+@dataclass(frozen=True)
+class _Parts:
+    """What :func:`run_scenario` built for one run, before the outputs are opened."""
+
+    plan: RunPlan
+    sim: Simulator
+    monitor: Monitor
+    held: np.ndarray
+    rrd: Path
+    grip: ScenarioGrip
+    recording: dict[str, Any]
+
+
+def _run(parts: _Parts, opts: RunOptions, *, observe_grip: bool) -> RunSummary:
     """Open the outputs, run the loop, close the outputs, summarise: whatever happens, in this order."""
     from . import interrupts
+    from .loop import Loop
 
+    plan, sim, monitor = parts.plan, parts.sim, parts.monitor
     sc = plan.scenario
-    controller, observe = grip
-    stats = RunStats(controller.policy)
+    stats = RunStats(parts.grip.controller.policy)
     stats.start_grip(plan.initial_grip)
-    loop = None
+    hooks: ScenarioHooks | None = None
+    wall = [time.perf_counter(), None]
+    finished = False
     with interrupts.deferred() as stop:
         try:
-            sinks = _open_sinks(plan, sim, rrd, jsonl_path, recording, extra, controller.policy)
+            sinks = _open_sinks(plan, sim, parts.rrd, opts, parts.grip.controller.policy, parts.recording)
             try:
-                loop = _Loop(plan, sim, monitor, held, sinks, stats, stop, progress, controller, observe)
-                loop.run()
+                hooks = ScenarioHooks(plan, sim, monitor, stats, parts.grip, observe_grip, stop, opts.progress)
+                loop = Loop(sim, (hooks,), monitor=monitor, controller=parts.grip, sinks=sinks, held=parts.held,
+                            guard=stop)  # fmt: skip
+                wall[0] = time.perf_counter()
+                try:
+                    loop.run(plan.n_steps)
+                finally:
+                    wall[1] = time.perf_counter()
+                finished = not stop.requested
             except BaseException as exn:
                 stop.protected = True  # closing completes, whatever the signals
                 # The third stop signal abandons the step in progress (from inside compiled code
                 # it surfaces as a SystemError); anything else is not ours to swallow, and is the
                 # error to report even if closing fails too.
                 aborted = isinstance(exn, KeyboardInterrupt | SystemError) and stop.count >= interrupts.ABORT_AT_SIGNAL
-                _close_outputs(sinks, loop, quiet=not aborted)
+                _close_outputs(sinks, hooks, quiet=not aborted)
                 if not aborted:
                     raise
             else:
                 stop.protected = True
-                _close_outputs(sinks, loop, quiet=False)
+                _close_outputs(sinks, hooks, quiet=False)
         finally:
+            ran = hooks is not None
             summary = stats.summary(
                 sc.name,
                 dt=plan.dt,
-                wall=0.0 if loop is None else loop.wall_time,
+                wall=0.0 if not ran else (wall[1] or time.perf_counter()) - wall[0],
                 analysis_time=monitor.analysis_time,
                 n_analysed=monitor.n_analysed,
                 warm_starts=monitor.n_warm,
-                stopped=loop is not None and loop.stopped_early,
-                interrupted=stop.requested or loop is None or not loop.finished,
-                rrd_path=str(rrd),
-                jsonl_path=None if jsonl_path is None else str(jsonl_path),
+                stopped=ran and hooks.stopped_early,
+                interrupted=stop.requested or not finished,
+                rrd_path=str(parts.rrd),
+                jsonl_path=None if opts.jsonl_path is None else str(opts.jsonl_path),
             )
-            if report is not None and (loop is not None or stats.steps):
-                report(summary)
+            if opts.report is not None and (ran or stats.steps):
+                opts.report(summary)
     if summary.interrupted and stop.requested:
         raise RunInterrupted(summary)
     return summary
 
 
-def _close_outputs(sinks: Any, loop: _Loop | None, *, quiet: bool) -> None:
+def _close_outputs(sinks: Sinks, hooks: ScenarioHooks | None, *, quiet: bool) -> None:
     """Close the sinks and the progress bar; with ``quiet``, a failure to close is a warning (an
     error already on its way out is the one to report)."""
     try:
@@ -326,19 +355,13 @@ def _close_outputs(sinks: Any, loop: _Loop | None, *, quiet: bool) -> None:
             raise
         print(f"warning: closing the outputs: {exn}", file=sys.stderr)
     finally:
-        if loop is not None:
-            loop.close_progress()
+        if hooks is not None:
+            hooks.close_progress()
 
 
 def _open_sinks(
-    plan: RunPlan,
-    sim: Any,
-    rrd: Path,
-    jsonl_path: str | Path | None,
-    recording: dict[str, Any],
-    extra: list[Any],
-    grip_policy: str = "fixed",
-) -> Any:
+    plan: RunPlan, sim: Simulator, rrd: Path, opts: RunOptions, grip_policy: str, recording: dict[str, Any]
+) -> Sinks:
     """The Rerun recorder, the JSON lines writer and the extra sinks, opened together: if one cannot
     be opened, those already open are closed again."""
     from .errors import ConfigError
@@ -363,20 +386,20 @@ def _open_sinks(
                         "description": sc.description,
                         "grip policy": grip_policy,
                     },
-                    gravity=_gravity(sim),
+                    gravity=sim.gravity,
                     **recording,
                 )
             )
         except OSError as exn:
             raise ConfigError("--rrd", str(rrd), f"must be a writable file path ({exn.strerror or exn})") from exn
-        if jsonl_path is not None:
+        if opts.jsonl_path is not None:
             try:
-                sinks.add(JsonlWriter(jsonl_path, pad_names=tuple(sim.pad_names)))
+                sinks.add(JsonlWriter(opts.jsonl_path, pad_names=tuple(sim.pad_names)))
             except OSError as exn:
                 raise ConfigError(
-                    "--jsonl", str(jsonl_path), f"must be a writable file path ({exn.strerror or exn})"
+                    "--jsonl", str(opts.jsonl_path), f"must be a writable file path ({exn.strerror or exn})"
                 ) from exn
-        for sink in extra:
+        for sink in opts.sinks:
             sinks.add(sink)
     except BaseException:
         try:
@@ -385,164 +408,6 @@ def _open_sinks(
             print(f"warning: closing the outputs: {exn}", file=sys.stderr)
         raise
     return sinks
-
-
-class _Loop:
-    """The control loop: one simulation step, the measures when due, one record for the sinks."""
-
-    def __init__(
-        self,
-        plan: RunPlan,
-        sim: Any,
-        monitor: Any,
-        held: np.ndarray,
-        sinks: Any,
-        stats: RunStats,
-        stop: Any,
-        progress: bool,
-        controller: Any = None,
-        observe_grip: bool = False,
-    ) -> None:
-        self.plan, self.sim, self.monitor, self.held = plan, sim, monitor, held
-        self.controller, self.observe_grip = controller, observe_grip
-        self.active = controller is not None and controller.active
-        self.sinks, self.stats, self.stop = sinks, stats, stop
-        self.contacts_now = _contact_arrays_source(sim)
-        position = getattr(sim, "block_position", None)  # a TalonSim's; another simulator's block_pose
-        self.block_position = position if position is not None else lambda: np.asarray(sim.block_pose()[0], float)
-        self.stopped_early = False
-        self.finished = False
-        self._max_force_seen: Any = None
-        self._wall0 = time.perf_counter()
-        self._wall1: float | None = None
-        # The profiles as Python floats (the same values, cheaper per step than numpy scalars).
-        self.grip, self.times, self.force, self.moment = (
-            a.tolist() for a in (plan.grip, plan.times, plan.force, plan.moment)
-        )
-        self.bar = None
-        if progress:
-            from tqdm import tqdm
-
-            self.bar = tqdm(
-                total=plan.n_steps,
-                desc=plan.scenario.name,
-                unit="step",
-                unit_scale=True,
-                leave=True,
-                dynamic_ncols=True,
-            )
-
-    def run(self) -> None:
-        """Every step of the plan, until the end, the block is lost or a stop is requested.
-
-        The last step run is always analysed, so that the final values describe the final state
-        and pending events reach the JSON lines.
-        """
-        last = self.plan.n_steps - 1
-        stop_disp = self.plan.scenario.stop_displacement
-        self._wall0 = time.perf_counter()
-        try:
-            self._steps(last, stop_disp)
-        finally:
-            self._wall1 = time.perf_counter()
-        self.finished = not self.stop.requested
-
-    @property
-    def wall_time(self) -> float:
-        """Wall time of the loop so far (simulation, measures, recording; not the closing) [s]."""
-        return (self._wall1 if self._wall1 is not None else time.perf_counter()) - self._wall0
-
-    def _steps(self, last: int, stop_disp: float | None) -> None:
-        for k in range(self.plan.n_steps):
-            final = k == last or self.stop.requested
-            record = self.step(k, final, stop_disp)
-            self.stop.protected = True  # the outputs are written in full, or not at all
-            try:
-                self.sinks.write(record)
-            finally:
-                self.stats.written(k, record.analysed)
-            self.stop.protected = False
-            self.update_progress(k, record)
-            if stop_disp is not None and record.displacement > stop_disp:
-                self.stopped_early = k < last
-                self.stats.lost_force = self.force[k]
-                break
-            if final:
-                break
-
-    def step(self, k: int, final: bool, stop_disp: float | None) -> StepRecord:
-        """Simulate step ``k`` and evaluate what is due; the step's record."""
-        sim, stats = self.sim, self.stats
-        w = self.plan.wrench[k]
-        # The grip set-point of this step: the scenario's, or the one the grip controller
-        # commanded at the last analysed step.
-        setpoint = self.controller.setpoint if self.active else self.grip[k]
-        if stats.grip is not None:
-            stats.grip.applied(setpoint)
-        sim.set_grip(setpoint)
-        sim.set_disturbance(w)
-        sim.step()
-        t, force, moment = self.times[k], self.force[k], self.moment[k]
-        # The contacts as sensed (ground truth with ideal sensing): the forces the measures see,
-        # and the same contacts the snapshot is built from (cached by the simulator per step).
-        pads, positions, normals, forces = self.contacts_now()
-        block = self.block_position()
-        d = block - self.held
-        disp = math.sqrt(d @ d)
-        stats.step(k, t, force, moment, disp)
-        stats.pad_forces(forces)
-        sample, events, grip = None, (), None
-        lost = stop_disp is not None and disp > stop_disp
-        if self.monitor.due(k) or final or lost:
-            snap = sim.snapshot() if pads.shape[0] else None
-            sample = self.monitor.analyse(snap, _snapshot_pads(snap, pads), step=k, t=t)
-            events = stats.sample(sample, force, moment, disp)
-            if snap is not None and snap.max_force is not None and snap.max_force is not self._max_force_seen:
-                stats.max_force = float(np.max(snap.max_force))
-                self._max_force_seen = snap.max_force  # the simulator's constant array: once per run
-            # The one place the grip set-point is decided: it applies from the next step on.
-            if self.controller is not None and (self.active or self.observe_grip or final or lost):
-                c = self.controller
-                c.update(snap, sample.pcr_result, sample.pgr_result, t, model=sample.model, observe=not self.active)
-                grip = c.last
-                if stats.grip is not None:
-                    stats.grip.update(grip)
-                more = [stats.grip_event(ev, k, force, moment, disp) for ev in c.pop_events()]
-                if more:
-                    events = (*events, *more)
-        gpos, gquat = sim.geom_poses()
-        return StepRecord(
-            step=k,
-            t=t,
-            grip_setpoint=setpoint,
-            disturbance=w,
-            block_position=block,
-            displacement=disp,
-            joint_angles=np.asarray(sim.joint_angles(), dtype=float),
-            geom_positions=gpos,
-            geom_quats_wxyz=gquat,
-            contact_pads=pads,
-            contact_positions=positions,
-            contact_normals=normals,
-            contact_forces=forces,
-            sample=sample,
-            events=events,
-            y_now=None if grip is None or not grip.y_now.size else grip.y_now,
-            y_star=None if grip is None or not grip.y_star.size else grip.y_star,
-            grip=grip,
-        )
-
-    def update_progress(self, k: int, record: StepRecord) -> None:
-        if self.bar is not None and (k + 1) % PROGRESS_EVERY == 0:
-            pgr = self.stats.final["pgr"]
-            self.bar.set_postfix_str(f"PGR {'—' if pgr is None else format(pgr, '.4f')}", refresh=False)
-            self.bar.update(PROGRESS_EVERY)
-
-    def close_progress(self) -> None:
-        if self.bar is not None:
-            self.bar.update(self.stats.steps - self.bar.n)
-            self.bar.close()
-            self.bar = None
 
 
 COMPILE_NOTICE_S = 1.0
@@ -564,48 +429,3 @@ def _compile_kernels(progress: bool) -> None:
             f"compiled the robustness kernels in {took:.0f} s (first run after installation; cached now)",
             file=sys.stderr,
         )
-
-
-def _contact_arrays_source(sim: Any) -> Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-    """``f() -> (pads (k,), positions (k, 3) [m], normals (k, 3), forces (k, 3) [N])`` of the sensed contacts now.
-
-    A :class:`~talon.sim.TalonSim` gives them as arrays; another simulator's list of
-    :class:`~talon.contacts.PadContact` (``sensed_contacts`` or ``pad_contacts``) is stacked.
-    """
-    arrays = getattr(sim, "sensed_contact_arrays", None)
-    if arrays is not None:
-
-        def from_arrays() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-            a = arrays()
-            return a.index, a.position, a.normal, a.force
-
-        return from_arrays
-    contacts_now = getattr(sim, "sensed_contacts", sim.pad_contacts)
-
-    def from_list() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        contacts = contacts_now()
-        kc = len(contacts)
-        pads = np.fromiter((c.index for c in contacts), dtype=np.int64, count=kc)
-        rows = [np.array([getattr(c, f) for c in contacts], dtype=float).reshape(kc, 3) for f in ("position", "normal")]
-        force = np.array([c.force for c in contacts], dtype=float).reshape(kc, 3)
-        return pads, rows[0], rows[1], force
-
-    return from_list
-
-
-def _gravity(sim: Any) -> np.ndarray | None:
-    """The simulator's gravity vector, if it has a MuJoCo model."""
-    model = getattr(sim, "model", None)
-    opt = getattr(model, "opt", None)
-    return None if opt is None else np.array(opt.gravity, dtype=float)
-
-
-def _snapshot_pads(snap: Any, c_pads: np.ndarray) -> np.ndarray:
-    """Pad index of each snapshot contact: the snapshot is built from the same sensed contacts."""
-    if snap is None:
-        return np.zeros(0, dtype=np.int64)
-    if snap.n_contacts != c_pads.shape[0]:
-        raise RuntimeError(
-            f"snapshot has {snap.n_contacts} contacts but the simulator reports {c_pads.shape[0]} pad contacts"
-        )
-    return c_pads

@@ -348,6 +348,16 @@ class TalonSim:
         self.data.xfrc_applied[self.ids.block_body] = w
 
     @property
+    def setpoint_range(self) -> tuple[float, float] | None:
+        """The grip set-point's range ``(lo, hi)`` [rad], ``None`` when unlimited."""
+        return self._ctrl_range
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """The model's gravity. Shape (3,) [m/s²]."""
+        return np.array(self.model.opt.gravity, dtype=float)
+
+    @property
     def disturbance(self) -> np.ndarray:
         """The applied disturbance wrench, world frame, at the block's COM. Shape (6,)."""
         return self.data.xfrc_applied[self.ids.block_body].copy()
