@@ -20,6 +20,6 @@ SCENARIO = Scenario(
 )
 
 if __name__ == "__main__":
-    from talon.commands.run import script_main
+    from talon.cli import scenario_main
 
-    raise SystemExit(script_main(SCENARIO.name))
+    raise SystemExit(scenario_main(SCENARIO.name))

@@ -75,6 +75,21 @@ def project_errors() -> tuple[type[BaseException], ...]:
     return tuple(errors)
 
 
+def scenario_main(name: str, argv: list[str] | None = None) -> int:
+    """Entry point of ``python scenarios/NAME.py``: ``talon run NAME`` with the same options.
+
+    Args:
+        name: The scenario's registered name (``scenarios.scenario_names()``).
+        argv: The options (default: the script's command line).
+
+    Returns:
+        The exit status (0 done, 2 bad input, 130 interrupted; see ``talon run --help``).
+    """
+    from .commands.run import script_main
+
+    return script_main(name, argv)
+
+
 def main(argv: list[str] | None = None) -> int:
     # First of all: a Ctrl-C (or SIGTERM, SIGHUP) while the modules load exits at once with status
     # 130 and one line, never a traceback. `talon run` keeps this until its files are open.

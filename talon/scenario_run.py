@@ -109,8 +109,8 @@ class ScenarioHooks(Hook):
         # The last step run is always analysed, so that the final values describe the final
         # state and pending events reach the JSON lines.
         step.analyse = self.monitor.due(k) or self._final or self._lost
-        step.control = step.analyse and self.grip is not None and (
-            self.active or self.observe_grip or self._final or self._lost
+        step.control = (
+            step.analyse and self.grip is not None and (self.active or self.observe_grip or self._final or self._lost)
         )
 
     def observe(self, step: Step) -> None:

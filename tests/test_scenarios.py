@@ -92,8 +92,7 @@ def test_registry_names_and_files():
     for name in scenarios.scenario_names():
         sc = scenarios.get_scenario(name)
         assert sc.name == name and sc.summary and "\n" not in sc.summary
-        source = (ROOT / "scenarios" / f"{name.replace('-', '_')}.py").read_text()
-        assert '__name__ == "__main__"' in source
+        assert (ROOT / "scenarios" / f"{name.replace('-', '_')}.py").is_file()
     with pytest.raises(scenarios.UnknownScenarioError, match="available: hold"):
         scenarios.get_scenario("nope")
 
@@ -322,13 +321,46 @@ def test_sensing_options_reach_the_sensor(tmp_path):
     assert np.abs(forces[:, :2]).max() > 0.1
 
 
+def _imported_modules(path: Path) -> set[str]:
+    """Every module a source file imports, anywhere in it (``__main__`` blocks and functions too)."""
+    import ast
+
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+    return names
+
+
+def test_scenarios_import_nothing_from_the_commands():
+    """Scenarios are declarative: no file of scenarios/ imports talon.commands (the CLI finds them
+    through the registry, and a script reaches the CLI through talon.cli.scenario_main)."""
+    files = sorted((ROOT / "scenarios").glob("*.py"))
+    assert len(files) >= 5
+    for path in files:
+        bad = sorted(m for m in _imported_modules(path) if m == "talon.commands" or m.startswith("talon.commands."))
+        assert not bad, f"{path.name} imports {bad}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["hold", "paper-disturbances", "squeeze", "pull-out"])
+def test_every_scenario_runs_as_a_script(name):
+    """`python scenarios/NAME.py --help` works from the checkout: the script's own usage, exit 0."""
+    script = ROOT / "scenarios" / f"{name.replace('-', '_')}.py"
+    proc = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"usage: scenarios/{script.name}") and f"'{name}'" in proc.stdout
+
+
 @pytest.mark.parametrize("argv", [["--bogus"], ["--rrd"], ["--duration"]])
 def test_script_usage_errors_are_one_line(argv, capsys):
     """`python scenarios/NAME.py` with an unknown or incomplete option: one line, exit status 2."""
-    from talon.commands.run import script_main
+    from talon.cli import scenario_main
 
     with pytest.raises(SystemExit) as exc:
-        script_main("hold", argv)
+        scenario_main("hold", argv)
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("scenarios/hold.py: error:")
