@@ -19,16 +19,16 @@ import pytest
 
 from talon.cli import main
 from talon.commands.run import _sim_factory
-from talon.contact_check import (
+from talon.errors import ConfigError, ModelError
+from talon.model import MODELS_DIR, PAD_NAMES, contact_model_path
+from talon.sim import TalonSim
+from talon.studies.contact_check import (
     ERROR_TOL,
     RESIDUAL_TOL,
     axis_disturbances,
     check_contacts,
     predicted_force_change,
 )
-from talon.errors import ConfigError, ModelError
-from talon.model import MODELS_DIR, PAD_NAMES, contact_model_path
-from talon.sim import TalonSim
 
 SETTLE_SECONDS = 1.0  # [s]
 PAD_SPRING = 2e4  # [N/m] the slide springs of models/talon_lumped.xml
@@ -284,7 +284,7 @@ def test_run_contact_model_option_reaches_the_simulation(capsys):
 
 def test_check_contacts_help_quotes_the_check_defaults(capsys):
     """The defaults the help text quotes are the check's (the command imports nothing heavy to say them)."""
-    from talon import contact_check as cc
+    from talon.studies import contact_check as cc
 
     assert _status(["check-contacts", "--help"]) == 0
     out = " ".join(capsys.readouterr().out.split())

@@ -1,8 +1,8 @@
 """``talon check-contacts``: does a contact model obey the paper's stiffness model (δt = -G_K^R δw)?
 
-The check itself is :func:`talon.contact_check.check_contacts`; this module only parses the
+The check itself is :func:`talon.studies.contact_check.check_contacts`; this module only parses the
 options (imported lazily, so that ``talon --help`` stays instant: the defaults quoted in the help
-are those of :mod:`talon.contact_check`).
+are those of :mod:`talon.studies.contact_check`).
 """
 
 from __future__ import annotations
@@ -44,8 +44,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the check and print its table; a ``TalonError`` propagates to the CLI (one line, status 2)."""
-    from talon import contact_check as cc
     from talon.model import DEFAULT_CONTACT_MODEL
+    from talon.studies import contact_check as cc
 
     def progress(label: str) -> None:
         print(f"  {label} ...", file=sys.stderr, flush=True)

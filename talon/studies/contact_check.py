@@ -32,8 +32,8 @@ import numpy as np
 
 from robustness import maps
 
-from .errors import ConfigError
-from .model import DEFAULT_CONTACT_MODEL, PAD_NAMES
+from ..errors import ConfigError
+from ..model import DEFAULT_CONTACT_MODEL, PAD_NAMES
 
 __all__ = [
     "DEFAULT_FORCE",
@@ -291,7 +291,7 @@ def check_contacts(
         ConfigError: an unknown model name or an invalid duration, magnitude or settle time.
         GraspLostError: the block fell out of the hand.
     """
-    from .model import CONTACT_MODELS
+    from ..model import CONTACT_MODELS
 
     if sim_factory is None and contact_model not in CONTACT_MODELS:
         raise ConfigError("contact_model", contact_model, f"must be one of: {', '.join(CONTACT_MODELS)}")
@@ -300,7 +300,7 @@ def check_contacts(
             raise ConfigError(name, value, f"must be a finite number > 0 {unit}")
     durations = _durations(durations)
     if sim_factory is None:
-        from .sim import TalonSim
+        from ..sim import TalonSim
 
         def sim_factory() -> Any:
             return TalonSim(contact_model=contact_model)
