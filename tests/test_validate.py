@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from talon.contacts import PadContactReader
-from talon.validate import (
+from talon.studies.validation import (
     CONE_RTOL,
     LOSS_DISTANCE,
     GraspVariant,
@@ -169,7 +169,7 @@ def test_robustness_imports_no_simulator_plotting_or_cluster():
 
 
 def test_directions_are_unit_and_seeded():
-    from talon.validate import directions
+    from talon.studies.validation import directions
 
     a, b = directions(5, 1), directions(8, 1)
     np.testing.assert_allclose(np.linalg.norm(a, axis=1), 1.0, rtol=1e-12)
@@ -180,7 +180,7 @@ def test_directions_are_unit_and_seeded():
 def test_from_table_recomputes_the_summary_and_draws_the_figures(tmp_path):
     import json
 
-    from talon.validate import TABLE_COLUMNS, resummarise
+    from talon.studies.validation import TABLE_COLUMNS, resummarise
 
     rows = [
         _row("a", 0, cr=1.0, pgr=2.0, s_slip=0.5, s_loss=4.0),
@@ -203,8 +203,9 @@ def test_from_table_recomputes_the_summary_and_draws_the_figures(tmp_path):
 @pytest.mark.parametrize("model", ["lumped", "soft"])
 def test_contact_model_option_reaches_the_simulator(model, monkeypatch):
     """``--contact-model`` is in every grasp of the study, and ``make_sim`` builds that scene."""
-    import talon.validate as tv
+    import talon.studies.validation as tv
     from talon.cli import main
+    from talon.studies.validation import ramp
 
     seen = {}
 
@@ -224,9 +225,9 @@ def test_contact_model_option_reaches_the_simulator(model, monkeypatch):
         built.append(kwargs)
         return TalonSim(**kwargs)
 
-    sim = tv.make_sim(variants[0], factory)
+    sim = ramp.make_sim(variants[0], factory)
     assert built == [{"contact_model": model}] and sim.contact_model == model
-    assert tv.study_contact_model(sim, variants[0]) == model
+    assert ramp.study_contact_model(sim, variants[0]) == model
 
 
 @pytest.mark.parametrize("model", ["lumped", "soft"])
@@ -250,7 +251,7 @@ def test_study_friction_and_grip_reach_the_contacts_of_either_scene(model):
 def test_worst_ramp_recording_holds_every_step_of_the_ramp(tmp_path):
     """``record_ramp`` writes the ramp it re-runs, one recorded step per simulated step."""
     from talon.recording import read_rrd
-    from talon.validate import record_ramp
+    from talon.studies.validation import record_ramp
 
     task = Task(GraspVariant(2.5, 0.78), 0, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0), cap=0.2, force_check=False)
     row = record_ramp(task, tmp_path / "worst.rrd")
@@ -290,7 +291,7 @@ def test_optimal_grip_study_records_its_policy_and_does_not_depend_on_workers(tm
     import json
 
     from talon.grip import DEFAULT_MAX_RATE
-    from talon.validate import format_report, run_study
+    from talon.studies.validation import format_report, run_study
 
     base = StudyConfig(variants=(GraspVariant(2.5, 0.78),), n_directions=2, seed=3, cap=3.0, quasi_static=0)
     optimal = replace_policy(base, "optimal")

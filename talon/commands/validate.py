@@ -1,4 +1,7 @@
-"""``talon validate``: do the measures predict the physics? Ramps on MuJoCo, on Dask."""
+"""``talon validate``: do the measures predict the physics? Ramps on MuJoCo, on Dask.
+
+The study is :mod:`talon.studies.validation`.
+"""
 
 from __future__ import annotations
 
@@ -58,7 +61,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from talon.errors import ConfigError
     from talon.model import CONTACT_MODELS, DEFAULT_CONTACT_MODEL
-    from talon.validate import StudyConfig, format_report, resummarise, run_study
+    from talon.studies import validation as study
 
     if args.from_table:
         from pathlib import Path
@@ -69,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(
                 "--grip-policy", args.grip_policy, "cannot be given with --from-table (the table records its own)"
             )
-        print(format_report(resummarise(args.out, record=not args.no_recording)))
+        print(study.format_report(study.resummarise(args.out, record=not args.no_recording)))
         return 0
 
     model = DEFAULT_CONTACT_MODEL if args.contact_model is None else args.contact_model
@@ -95,8 +98,9 @@ def run(args: argparse.Namespace) -> int:
         changes["n_directions"] = args.directions
     if args.quasi_static is not None:
         changes["quasi_static"] = args.quasi_static
-    config = (StudyConfig.quick(**changes) if args.quick else StudyConfig(**changes)).on_contact_model(model)
-    summary = run_study(
+    make = study.StudyConfig.quick if args.quick else study.StudyConfig
+    config = make(**changes).on_contact_model(model)
+    summary = study.run_study(
         config,
         args.out,
         workers=args.workers,
@@ -104,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         record=not args.no_recording,
     )
-    print(format_report(summary))
+    print(study.format_report(summary))
     print(
         f"\nwrote {args.out}/results.csv, summary.json, predicted_vs_actual.png, rank_correlation.png"
         + ("" if args.no_recording else ", worst.rrd")
