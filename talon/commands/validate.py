@@ -1,6 +1,6 @@
 """``talon validate``: do the measures predict the physics? Ramps on MuJoCo, on Dask.
 
-The study is :mod:`talon.studies.validation`.
+The study is :mod:`talon.studies.validation`; it needs the ``study`` extra (Dask, matplotlib).
 """
 
 from __future__ import annotations
@@ -59,6 +59,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the study (or recompute its summary); a ``TalonError`` propagates to the CLI (one line,
+    status 2), the first being a missing ``study`` extra (:mod:`talon.studies.extra`)."""
+    from talon.studies.extra import require_study_libraries
+
+    require_study_libraries()
     from talon.errors import ConfigError
     from talon.model import CONTACT_MODELS, DEFAULT_CONTACT_MODEL
     from talon.studies import validation as study
