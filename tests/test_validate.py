@@ -13,6 +13,7 @@ from talon.contacts import PadContactReader
 from talon.studies.validation import (
     CONE_RTOL,
     LOSS_DISTANCE,
+    TABLE_COLUMNS,
     GraspVariant,
     StudyConfig,
     Task,
@@ -24,6 +25,7 @@ from talon.studies.validation import (
     summarise,
     write_table,
 )
+from talon.studies.validation.table import COLUMN_TYPES
 
 GRAVITY = 9.81
 """[m/s^2]"""
@@ -121,6 +123,17 @@ def test_dask_with_two_workers_gives_the_same_table_as_one(tmp_path):
     back = read_table(tmp_path / "a.csv")
     assert [r["s_loss"] for r in back] == [r["s_loss"] for r in one]
     assert all(r["s_end"] <= 3.0 for r in back)
+    # The row of a task is the table's schema (and its wall time); each cell reads back as its type.
+    assert all(set(r) == set(TABLE_COLUMNS) | {"wall_time"} for r in one)
+    assert _strip(back) == _strip(one)
+    assert all(isinstance(r[c], COLUMN_TYPES[c]) for r in back for c in TABLE_COLUMNS if r[c] is not None)
+    # A row gives its task back (what --from-table re-runs for the recording).
+    for r, t in zip(back, tasks, strict=True):
+        again = Task.of_row(r)
+        assert (again.direction_index, again.direction, again.rate, again.cap, again.analysis_period) == (
+            t.direction_index, t.direction, t.rate, t.cap, t.analysis_period
+        )  # fmt: skip
+        assert (again.variant.squeeze, again.variant.friction, again.grip_policy) == (2.5, 0.78, "fixed")
 
 
 def _row(grasp, direction, cr, pgr, s_slip, s_loss, s_end=30.0):
@@ -180,7 +193,7 @@ def test_directions_are_unit_and_seeded():
 def test_from_table_recomputes_the_summary_and_draws_the_figures(tmp_path):
     import json
 
-    from talon.studies.validation import TABLE_COLUMNS, resummarise
+    from talon.studies.validation import resummarise
 
     rows = [
         _row("a", 0, cr=1.0, pgr=2.0, s_slip=0.5, s_loss=4.0),
