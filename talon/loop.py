@@ -132,7 +132,7 @@ class Loop:
         sinks: Record every step (``write(record)``); ``None`` records nothing.
         sense: Read the sensed contacts and the object's position every step (settling does not).
         held: The position displacements are measured from (default: where the object is
-            when the loop is made). Shape (3,) [m].
+            when the loop is made; unused when the loop does not sense). Shape (3,) [m].
         position: ``f() -> (3,)`` the object's tracked point (default ``sim.block_position``).
         snapshot: ``f() -> GraspSnapshot`` of the step (default ``sim.snapshot``), e.g. with a
             study's own ``wrench_scale``.
@@ -158,7 +158,7 @@ class Loop:
         self.monitor, self.controller, self.sinks = monitor, controller, sinks
         self.sense = sense
         self.position = position if position is not None else sim.block_position
-        self.held = np.array(self.position() if held is None else held, dtype=float)
+        self.held = None if not sense else np.array(self.position() if held is None else held, dtype=float)
         self.snapshot = snapshot if snapshot is not None else sim.snapshot
         self.guard = guard
         self.dt = sim.dt
@@ -275,10 +275,10 @@ def settle(sim: Simulator, seconds: float, hooks: Sequence[Hook] = ()) -> None:
     """
     from .errors import ConfigError
 
-    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds >= 0):
+    if not (np.isfinite(seconds) and seconds >= 0):
         raise ConfigError("seconds", seconds, "must be a finite duration >= 0 s")
     total = int(round(seconds / sim.dt))
     if total == 0:
         return
     every = max(1, int(round(GRASP_CHECK_INTERVAL / sim.dt)))
-    Loop(sim, (*hooks, _CheckGrasp(sim, every, total - 1)), sense=False, held=np.zeros(3)).run(total)
+    Loop(sim, (*hooks, _CheckGrasp(sim, every, total - 1)), sense=False).run(total)

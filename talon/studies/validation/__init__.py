@@ -6,7 +6,8 @@ slip, sliding, detachment and loss are compared with what the measures predict (
 their definitions: :mod:`.ramp`). The package, one concept per module:
 
 * :mod:`.design`: the grasps, the directions, the tasks and the study's named constants;
-* :mod:`.ramp`: the simulation of one task (settle, force-distribution check, ramp, events);
+* :mod:`.ramp`: one ramp on the run loop and the events it detects;
+* :mod:`.task`: one task (settle, the measures at s = 0, force-distribution check, ramp): one row;
 * :mod:`.schedule`: where the tasks run (this process, or Dask);
 * :mod:`.table`: the results table, whose schema is one typed row (:class:`ResultRow`);
 * :mod:`.analysis`: the statistics (per-grasp findings, rank correlations, quasi-static check);
@@ -38,11 +39,12 @@ from .design import (
     grasp_variants,
 )
 from .figures import write_figures
-from .ramp import RampEvents, force_distribution_check, make_sim, ramp_events, run_task, settle
+from .ramp import RampEvents, ramp_events
 from .report import format_report
 from .schedule import execute
 from .study import record_ramp, resummarise, run_study
 from .table import TABLE_COLUMNS, ResultRow, read_table, write_table
+from .task import force_distribution_check, make_sim, run_task, settle
 
 __all__ = [
     "ANALYSIS_PERIOD",

@@ -3,7 +3,7 @@
 A study (:class:`StudyConfig`) is a set of grasp variants (:class:`GraspVariant`: a grip
 set-point and a friction coefficient) and ``n`` seeded unit directions (:func:`directions`) of
 the scaled wrench space; each (grasp, direction) pair is one :class:`Task`, a ramp run by
-:func:`talon.studies.validation.ramp.run_task`. The constants below are the study's thresholds
+:func:`talon.studies.validation.task.run_task`. The constants below are the study's thresholds
 and timings (the event definitions are in :mod:`talon.studies.validation`).
 """
 
@@ -132,7 +132,7 @@ class Task:
     picklable). ``grip_policy`` is one of :data:`talon.grip.GRIP_POLICIES`: ``fixed`` holds the
     variant's set-point; ``optimal`` and ``optimal:pgr`` run :class:`talon.grip.GripController`
     from the settled set-point during the force-distribution check and the ramp (see
-    :func:`talon.studies.validation.ramp.run_task`)."""
+    :func:`talon.studies.validation.task.run_task`)."""
 
     variant: GraspVariant
     direction_index: int
@@ -174,7 +174,7 @@ class StudyConfig:
         rate, cap, analysis_period: Of every ramp (see :class:`Task`).
         quasi_static: Number of (grasp, direction) ramps re-run at half the rate.
         sim_factory: Simulator factory (default ``TalonSim``), see
-            :func:`talon.studies.validation.ramp.make_sim`.
+            :func:`talon.studies.validation.task.make_sim`.
         grip_policy: The grip controller of every ramp (see :class:`Task`).
     """
 

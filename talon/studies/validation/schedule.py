@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from .design import Task
-from .ramp import run_task
+from .task import run_task
 
 __all__ = ["execute"]
 

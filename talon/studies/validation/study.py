@@ -15,9 +15,9 @@ import numpy as np
 from .analysis import summarise, worst_row
 from .design import StudyConfig, Task
 from .figures import write_figures
-from .ramp import run_task
 from .schedule import execute
 from .table import read_table, write_table
+from .task import run_task
 
 __all__ = ["WORST_FIELDS", "record_ramp", "resummarise", "run_study"]
 

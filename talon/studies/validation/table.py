@@ -3,7 +3,7 @@
 The CSV's columns are the fields of :class:`ResultRow`, in order, and each column is read back
 as its field's type: :data:`TABLE_COLUMNS` and :data:`COLUMN_TYPES` are derived from the
 dataclass, nowhere stated again. A row in memory is a mapping from column to value (what
-:func:`talon.studies.validation.ramp.run_task` returns, plus its ``wall_time``, which is not a
+:func:`talon.studies.validation.task.run_task` returns, plus its ``wall_time``, which is not a
 result and is left out of the table). A censored event or an undefined value (``None``) is an
 empty cell; a float is written as its ``repr``, which reads back to the same number.
 """

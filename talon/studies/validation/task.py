@@ -1,0 +1,308 @@
+"""One task of the validation study: settle the grasp, take the measures, check the force
+distribution, ramp the disturbance (:func:`run_task`, one row of the results table).
+
+``wrench_scale`` of the study is ``(1, 1, 1, L, L, L)`` with ``L`` the grasp's characteristic
+length (the largest contact distance from the block's centre, as for ε): a unit of ``s`` is 1 N
+of force or ``L`` N·m of moment, the same scaling the classical ε uses.
+
+At ``s = 0`` the grasp's CR, PCR, PGR, ε (L1) and σ_min(G) are taken, and the force-distribution
+check (:func:`force_distribution_check`) compares the change of the pad forces under a small
+``δw`` with the stiffness model's prediction ``δt = −G_K^R δw``. Every simulation here runs on
+the project's one loop (:mod:`talon.loop`); the ramp and its events are :mod:`.ramp`'s.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ... import loop
+from ...loop import Hook, Loop, Step
+from ..contact_check import predicted_force_change
+from .design import FD_HOLD, FD_MAGNITUDE, FD_RISE, SETTLE_TIME, GraspVariant, Task
+from .ramp import ramp_events
+
+if TYPE_CHECKING:
+    from robustness.snapshot import GraspSnapshot
+
+    from ...grip import GripStep
+    from ...simulator import Simulator
+
+__all__ = [
+    "RampGrip",
+    "force_distribution_check",
+    "make_sim",
+    "run_task",
+    "settle",
+    "study_contact_model",
+    "study_wrench_scale",
+]
+
+
+def make_sim(variant: GraspVariant, sim_factory: Callable[..., Simulator] | None = None) -> Simulator:
+    """A simulator of the variant's grasp with its friction, reset (not yet settled).
+
+    The one place the simulator is built: ``sim_factory(**kwargs)`` (default ``TalonSim``)
+    receives ``contact_model`` only when the variant names one.
+    """
+    if sim_factory is None:
+        from ...sim import TalonSim
+
+        sim_factory = TalonSim
+    kwargs: dict[str, Any] = {}
+    if variant.contact_model is not None:
+        kwargs["contact_model"] = variant.contact_model
+    sim = sim_factory(**kwargs)
+    sim.set_friction(variant.friction)
+    sim.reset()
+    sim.set_grip(variant.grip)
+    return sim
+
+
+def study_contact_model(sim: Simulator, variant: GraspVariant) -> str:
+    """The contact model a ramp ran on: the simulator's name for it, else the variant's, else
+    ``"default"`` (a model file of the caller's)."""
+    name = sim.contact_model or variant.contact_model
+    return str(name) if name else "default"
+
+
+def study_wrench_scale(snapshot: GraspSnapshot) -> np.ndarray:
+    """``(1, 1, 1, L, L, L)`` with ``L`` the largest contact distance from the reference [N, N·m]."""
+    from robustness.classical import default_characteristic_length
+
+    L = default_characteristic_length(snapshot.positions, snapshot.reference_point)
+    return np.array([1.0, 1.0, 1.0, L, L, L])
+
+
+def settle(task: Task) -> tuple[Simulator, GraspSnapshot, np.ndarray, np.ndarray]:
+    """The task's simulator, settled: ``(sim, snapshot, pads, wrench_scale)``."""
+    sim = make_sim(task.variant, task.sim_factory)
+    sim.set_disturbance(np.zeros(6))
+    loop.settle(sim, SETTLE_TIME)
+    pads = np.array([c.index for c in sim.pad_contacts()], dtype=np.int64)
+    snap = sim.snapshot()
+    ws = study_wrench_scale(snap)
+    return sim, snap.replace(wrench_scale=ws), pads, ws
+
+
+class _SmoothRise(Hook):
+    """Before physics step ``k``: ``scale · (1 − cos(π a)) / 2 · dw`` with ``a = min(1, (k + 1) / n_rise)``."""
+
+    def __init__(self, sim: Simulator, dw: np.ndarray, scale: float, n_rise: int) -> None:
+        self.sim, self.dw, self.scale, self.n_rise = sim, dw, scale, n_rise
+
+    def before_step(self, k: int) -> None:
+        a = min(1.0, (k + 1) / self.n_rise)
+        self.sim.set_disturbance(self.scale * (0.5 - 0.5 * math.cos(math.pi * a)) * self.dw)
+
+
+def _pad_forces(sim: Simulator) -> dict[int, np.ndarray]:
+    return {int(p.index): np.array(p.force) for p in sim.pad_contacts()}
+
+
+def force_distribution_check(
+    sim: Simulator,
+    snapshot: GraspSnapshot,
+    pads: Sequence[int],
+    dw: np.ndarray,
+    control: Callable[[], Hook] | None = None,
+) -> float:
+    """Relative error of the stiffness model's force distribution under a small disturbance.
+
+    From the simulator's present state (restored afterwards), ``dw`` is applied with a smooth
+    rise over :data:`~.design.FD_RISE` and held for :data:`~.design.FD_HOLD`; the measured change
+    of the pad forces is their difference from an undisturbed run of the same length (which
+    removes the grasp's own drift). The prediction is ``δt = −G_K^R δw`` of ``snapshot`` (all
+    contacts sticking, ``K`` composite with the servo stiffness, eq. 5:
+    :func:`talon.studies.contact_check.predicted_force_change`), turned into world forces.
+
+    With ``control`` (a factory called at the start of each of the two runs, returning the hook
+    that drives a grip controller, e.g. :meth:`RampGrip.hook`), the controller acts in both runs
+    the same way, from the same state: the error then also holds what the controller's response
+    to the disturbance adds to the stiffness model's (the model holds the set-point fixed).
+
+    Args:
+        sim: A settled simulator.
+        snapshot: Its grasp snapshot now; ``pads``: the pad of each snapshot contact.
+        dw: The disturbance wrench at the block's centre of mass. Shape (6,) [N, N·m].
+        control: See above (default: the set-point held).
+
+    Returns:
+        ``‖Δf_measured − Δf_predicted‖ / ‖Δf_predicted‖`` over the stacked pad forces [-];
+        NaN when a pad came or went during the check.
+    """
+    n_rise = int(round(FD_RISE / sim.dt))
+    n_hold = int(round(FD_HOLD / sim.dt))
+    state = sim.get_state()
+    runs = []
+    for scale in (0.0, 1.0):
+        sim.set_state(state)  # the set-point (MuJoCo's ctrl) included
+        hooks = (_SmoothRise(sim, dw, scale, n_rise),) + (() if control is None else (control(),))
+        Loop(sim, hooks, sense=False).run(n_rise + n_hold)
+        runs.append(_pad_forces(sim))
+    sim.set_state(state)
+    sim.set_disturbance(np.zeros(6))
+    pads = [int(p) for p in pads]
+    if any(sorted(r) != sorted(pads) for r in runs):
+        return float("nan")
+    measured = np.array([runs[1][p] - runs[0][p] for p in pads])  # (n, 3) world [N]
+    dt, _, frames = predicted_force_change(snapshot, dw)  # (3n,) contact frames
+    predicted = np.einsum("nij,nj->ni", frames, dt.reshape(-1, 3))
+    return float(np.linalg.norm(measured - predicted) / np.linalg.norm(predicted))
+
+
+class RampGrip:
+    """The grip controller of one study run (``optimal`` or ``optimal:pgr``) on its simulator.
+
+    A fresh :class:`talon.grip.GripController` starts from the simulator's present set-point
+    (the variant's, settled). Each :meth:`update` takes the sensed snapshot (with the study's
+    ``wrench_scale``), the measures' y* (of a monitor sample of this step when given, else of
+    its own monitor) and commands the new set-point, which applies from the next step on, as
+    in ``talon run``. It reads the sensed grasp only. As the loop's controller, :meth:`update`
+    takes the loop's :class:`~talon.loop.Step`.
+    """
+
+    def __init__(self, policy: str, sim: Simulator, wrench_scale: np.ndarray) -> None:
+        from ...grip import GripController
+        from ...monitor import Monitor
+
+        self.sim, self.ws = sim, wrench_scale
+        self.controller = GripController(policy, sim.grip_setpoint, setpoint_range=sim.setpoint_range)
+        self.monitor = Monitor(sim.pad_names)
+        self.lowest = self.highest = sim.grip_setpoint
+        self.updates = 0
+        self.limited: dict[str, int] = {}
+        self.holds = 0
+
+    def update(self, step: Step | None = None) -> GripStep:
+        """One update, with the snapshot and the monitor sample of the loop's ``step`` if it was
+        analysed; else the controller's own analysis of the simulator now."""
+        sim = self.sim
+        snapshot = None if step is None else step.snapshot
+        sample = None if step is None else step.sample
+        if sample is None:
+            c = sim.sensed_contact_arrays()
+            snapshot = sim.snapshot().replace(wrench_scale=self.ws) if len(c) else None
+            if snapshot is not None:
+                sample = self.monitor.analyse(snapshot, c.index, step=sim.steps, t=sim.time)
+        pcr = None if sample is None else sample.pcr_result
+        pgr = None if sample is None else sample.pgr_result
+        model = None if sample is None else sample.model
+        q = self.controller.update(snapshot, pcr, pgr, sim.time, model=model)
+        self.controller.pop_events()
+        last = self.controller.last
+        self.updates += 1
+        if last.status == "hold":
+            self.holds += 1
+        if last.limit is not None:
+            self.limited[last.limit] = self.limited.get(last.limit, 0) + 1
+        self.lowest, self.highest = min(self.lowest, q), max(self.highest, q)
+        sim.set_grip(q)
+        return last
+
+    def hook(self, every: int) -> Hook:
+        """A loop hook that updates after every ``every``-th physics step (the force-distribution check's)."""
+        return _UpdateEvery(self, every)
+
+
+class _UpdateEvery(Hook):
+    def __init__(self, grip: RampGrip, every: int) -> None:
+        self.grip, self.every = grip, every
+
+    def after_step(self, step: Step) -> None:
+        if (step.k + 1) % self.every == 0:
+            self.grip.update()
+
+
+def run_task(task: Task, *, recorder_factory: Callable[[Simulator], Any] | None = None) -> dict[str, Any]:
+    """Settle the grasp, take the measures at ``s = 0``, check the force distribution, ramp.
+
+    Args:
+        task: What to run.
+        recorder_factory: ``f(sim) -> talon.recording.Recorder`` to record the ramp (closed here).
+
+    Returns:
+        One row of the results table (plain numbers; ``None`` for a censored event).
+    """
+    import robustness as rb
+    from robustness.classical import classical_metrics
+    from robustness.runtime import single_threaded_blas
+
+    from ...grip import GRIP_POLICIES
+    from ...monitor import Monitor, period_steps
+
+    single_threaded_blas()
+    if task.grip_policy not in GRIP_POLICIES:
+        raise ValueError(f"grip_policy: got {task.grip_policy!r}; must be one of {', '.join(GRIP_POLICIES)}")
+    t_wall = time.perf_counter()
+    sim, snap, pads, ws = settle(task)
+    u = np.asarray(task.direction, dtype=float)
+    wrench_per_s = ws * u
+    analysis = rb.analyze(snap)
+    classical = classical_metrics(snap)
+    row: dict[str, Any] = {
+        "grasp": task.variant.name,
+        "squeeze_deg": task.variant.squeeze,
+        "friction": task.variant.friction,
+        "contact_model": study_contact_model(sim, task.variant),
+        "direction": task.direction_index,
+        **{f"u{i}": float(u[i]) for i in range(6)},
+        "rate": task.rate,
+        "cap": task.cap,
+        "analysis_period": task.analysis_period,
+        "length": float(ws[3]),
+        "contacts": int(len(pads)),
+        "cr": _num(analysis.cr.value),
+        "pcr": _num(None if analysis.pcr is None else analysis.pcr.value),
+        "pgr": _num(None if analysis.pgr is None else analysis.pgr.value),
+        "epsilon_l1": classical.epsilon_l1,
+        "sigma_min_g": classical.sigma_min_g,
+        "isotropy_g": classical.isotropy_g,
+    }
+    row["grip_policy"] = task.grip_policy
+    every = period_steps(task.analysis_period, sim.dt)
+    active = task.grip_policy != "fixed"
+    fd_control = None
+    if active:
+
+        def fd_control() -> Hook:
+            return RampGrip(task.grip_policy, sim, ws).hook(every)
+
+    row["fd_rel_error"] = (
+        force_distribution_check(sim, snap, pads, FD_MAGNITUDE * wrench_per_s, fd_control) if task.force_check else None
+    )
+    grip = RampGrip(task.grip_policy, sim, ws) if active else None
+    recorder = None if recorder_factory is None else recorder_factory(sim)
+    try:
+        ev = ramp_events(
+            sim,
+            wrench_per_s,
+            rate=task.rate,
+            cap=task.cap,
+            monitor=Monitor(sim.pad_names, analysis_every=every),
+            snapshot=lambda: sim.snapshot().replace(wrench_scale=ws),
+            analysis_every=every,
+            controller=grip,
+            sinks=recorder,
+        )
+    finally:
+        if recorder is not None:
+            recorder.close()
+    row.update(asdict(ev))
+    q0 = float(task.variant.grip)
+    row["setpoint_min"] = q0 if grip is None else grip.lowest
+    row["setpoint_max"] = q0 if grip is None else grip.highest
+    row["grip_updates"] = None if grip is None else grip.updates
+    row["grip_f_max_limited"] = None if grip is None else grip.limited.get("f_max", 0)
+    row["grip_holds"] = None if grip is None else grip.holds
+    row["wall_time"] = time.perf_counter() - t_wall  # informative only; not compared between runs
+    return row
+
+
+def _num(v: Any) -> float | None:
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
