@@ -159,7 +159,7 @@ class Loop:
         self.sense = sense
         self.position = position if position is not None else sim.block_position
         self.held = None if not sense else np.array(self.position() if held is None else held, dtype=float)
-        self.snapshot = snapshot if snapshot is not None else sim.snapshot
+        self.snapshot = snapshot
         self.guard = guard
         self.dt = sim.dt
         self.steps_run = 0
@@ -206,7 +206,7 @@ class Loop:
             f(step)
         if step.analyse and self.monitor is not None:
             c = step.contacts if step.contacts is not None else self.sim.sensed_contact_arrays()
-            step.snapshot = self.snapshot() if len(c.index) else None
+            step.snapshot = (self.snapshot or self.sim.snapshot)() if len(c.index) else None
             step.sample = self.monitor.analyse(step.snapshot, c.index, step=step.k, t=step.t)
         if step.control and self.controller is not None:
             step.grip = self.controller.update(step)

@@ -51,25 +51,56 @@ SLAB_XML = """
 """
 
 
-def _slab(mu: float, mass: float):
-    """A block pressed by its weight on one frictional contact (a plane), settled."""
-    m = mujoco.MjModel.from_xml_string(SLAB_XML.format(g=GRAVITY, mu=mu, mass=mass))
-    d = mujoco.MjData(m)
-    for _ in range(500):
-        mujoco.mj_step(m, d)
-    G = mujoco.mjtObj.mjOBJ_GEOM
-    reader = PadContactReader(m, [mujoco.mj_name2id(m, G, "pad")], [mujoco.mj_name2id(m, G, "block")])
-    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "block")
-    return m, d, reader, body
+class SlabSim:
+    """A block on one frictional plane: the members of the simulator contract a ramp uses, and
+    no more (the test double shows the ramp needs nothing else of a simulator)."""
+
+    def __init__(self, mu: float, mass: float) -> None:
+        m = self.model = mujoco.MjModel.from_xml_string(SLAB_XML.format(g=GRAVITY, mu=mu, mass=mass))
+        d = self.data = mujoco.MjData(m)
+        for _ in range(500):
+            mujoco.mj_step(m, d)
+        G = mujoco.mjtObj.mjOBJ_GEOM
+        self.reader = PadContactReader(m, [mujoco.mj_name2id(m, G, "pad")], [mujoco.mj_name2id(m, G, "block")])
+        self.body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "block")
+        self.dt = float(m.opt.timestep)
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            mujoco.mj_step(self.model, self.data)
+
+    def sensed_contact_arrays(self):
+        return self.reader.read_arrays(self.data)
+
+    def set_disturbance(self, w) -> None:
+        self.data.xfrc_applied[self.body] = w
+
+    def block_position(self) -> np.ndarray:
+        return self.data.xpos[self.body].copy()
+
+    block_com = block_position
+
+    def object_pose_in_palm(self):
+        """The block's pose in the world (the plane is the "palm")."""
+        return self.data.xipos[self.body].copy(), self.data.xquat[self.body].copy()
+
+    def sliding_speeds(self, c) -> np.ndarray:
+        """The block's tangential speed at each contact point (the plane does not move), from
+        ``mj_objectVelocity`` (an independent route from the simulator's ``cvel``)."""
+        v = np.empty(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self.body, v, 0)
+        point = v[3:] + np.cross(v[:3], c.position - self.data.xipos[self.body])
+        tangential = point - (point * c.normal).sum(axis=1)[:, None] * c.normal
+        return np.linalg.norm(tangential, axis=1)
 
 
 @pytest.mark.parametrize(("mu", "mass"), [(0.5, 1.0), (1.0, 0.4)])
 def test_block_pulled_sideways_slips_at_mu_fn(mu, mass):
-    m, d, reader, body = _slab(mu, mass)
-    fn = float(reader.read_arrays(d).force[0] @ [0, 0, 1])
+    sim = SlabSim(mu, mass)
+    fn = float(sim.sensed_contact_arrays().force[0] @ [0, 0, 1])
     assert fn == pytest.approx(mass * GRAVITY, rel=1e-6)  # settled: the normal force is the weight
     pull = np.array([1.0, 0, 0, 0, 0, 0])  # 1 N per unit s, along x, at the centre of mass
-    ev = ramp_events(m, d, reader, body=body, reference_body=0, pad_bodies=[0], wrench_per_s=pull, rate=2.0, cap=10)
+    ev = ramp_events(sim, pull, rate=2.0, cap=10)
     limit = mu * fn
     # The cone is reached within its tolerance just below μ f_n ...
     assert ev.s_slip == pytest.approx((1 - CONE_RTOL) * limit, rel=SLIP_RTOL)
@@ -85,12 +116,9 @@ def test_block_pulled_sideways_slips_at_mu_fn(mu, mass):
 
 
 def test_a_ramp_below_the_friction_limit_is_censored():
-    m, d, reader, body = _slab(0.5, 1.0)
     limit = 0.5 * 1.0 * GRAVITY
     pull = np.array([1.0, 0, 0, 0, 0, 0])
-    ev = ramp_events(
-        m, d, reader, body=body, reference_body=0, pad_bodies=[0], wrench_per_s=pull, rate=4.0, cap=0.8 * limit
-    )
+    ev = ramp_events(SlabSim(0.5, 1.0), pull, rate=4.0, cap=0.8 * limit)
     assert ev.s_slip is None and ev.s_slide is None and ev.s_loss is None and ev.s_detach is None
     assert ev.s_end == pytest.approx(0.8 * limit)
 
