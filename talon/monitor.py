@@ -20,6 +20,7 @@ import numpy as np
 __all__ = [
     "STATE_CODES",
     "STATE_DETACH",
+    "STATE_DTYPE",
     "STATE_NONE",
     "STATE_SLIP",
     "STATE_STICK",
@@ -28,6 +29,12 @@ __all__ = [
     "MonitorSample",
     "period_steps",
 ]
+
+STATE_DTYPE = np.int8
+"""The one form of a pad's PGR state from the monitor to the recording's force arrows: a code
+``STATE_*`` of this dtype (:attr:`MonitorSample.pad_state`, the recorder's buffers and the
+arrows' colour lookup all hold it so). The engine's names (``"stick"``, ...) become codes once,
+here (:data:`STATE_CODES`)."""
 
 STATE_NONE = -1
 """Pad code: the pad is not in contact with the block."""
@@ -78,7 +85,7 @@ class MonitorSample:
         pad_index: Pad index of each snapshot contact. Shape (k,).
         pgr_states: PGR arg-max state of each snapshot contact ("stick"/"slip"/"detach"),
             empty when PGR has no value.
-        pad_state: Code of each pad (``STATE_*``), read-only. Shape (n_pads,).
+        pad_state: Code of each pad (``STATE_*``, :data:`STATE_DTYPE`), read-only. Shape (n_pads,).
         pad_normal_force: Sensed normal force of each pad, NaN when not in contact. Shape
             (n_pads,) [N].
         pad_distance: Distance to the nearest violated constraint (min of d_c, d_f) at the sensed
@@ -155,12 +162,12 @@ class Monitor:
         self.n_warm = 0
         self.analysis_time = 0.0
         n = len(self.pad_names)
-        self._none_state = np.full(n, STATE_NONE, dtype=np.int8)
+        self._none_state = np.full(n, STATE_NONE, dtype=STATE_DTYPE)
         self._none_state.flags.writeable = False  # the pad codes of a sample are read-only, whatever the case
         self._nan_pad = np.full(n, np.nan)
         self._nan_pad3 = np.full((n, 3), np.nan)
         self._all_pads = tuple(range(n))  # the common case: every pad touches, in pad order
-        self._unknown_state = np.full(n, STATE_UNKNOWN, dtype=np.int8)
+        self._unknown_state = np.full(n, STATE_UNKNOWN, dtype=STATE_DTYPE)
         self._unknown_state.flags.writeable = False
         self._state_codes: dict[tuple[str, ...], np.ndarray] = {}  # arg-max states -> pad codes
 
@@ -279,12 +286,12 @@ class Monitor:
         )
 
     def _codes(self, states: tuple[str, ...]) -> np.ndarray:
-        """Pad codes (``STATE_*``) of an arg-max state, int8; cached (a grasp has few arg-max states)."""
+        """Pad codes (``STATE_*``, :data:`STATE_DTYPE`) of an arg-max state; cached (a grasp has few arg-max states)."""
         code = self._state_codes.get(states)
         if code is None:
             if len(self._state_codes) >= STATE_CACHE_SIZE:
                 self._state_codes.clear()
-            code = np.array([STATE_CODES[s] for s in states], dtype=np.int8)
+            code = np.array([STATE_CODES[s] for s in states], dtype=STATE_DTYPE)
             code.flags.writeable = False
             self._state_codes[states] = code
         return code
