@@ -773,7 +773,7 @@ def exact_summary(scaling: dict[str, Any]) -> tuple[bool | None, float | None, i
 
 # ------------------------------------------------------------------------------ real time
 RECORDER_CLASS = "Recorder"
-"""Class of :mod:`talon.recording` whose methods make up the recording's share of a step."""
+"""Class of :mod:`talon.outputs.recorder` whose methods make up the recording's share of a step."""
 
 RECORDER_NOT_PER_STEP = ("__init__", "close", "__exit__")
 """Its methods that run before or after the loop (not part of a step's wall time)."""
@@ -863,7 +863,7 @@ class LoopUnit:
 def realtime_child(out_path: str, rrd_path: str, duration: float | None, show_progress: bool) -> None:
     """Runs in a subprocess of its own: the scenario, its wall time, the recorder's share and
     the process's peak RSS."""
-    import talon.recording as recording
+    import talon.outputs.recorder as recording
     from scenarios import get_scenario
     from talon.runner import run_scenario
 
@@ -1330,11 +1330,11 @@ def build_report(
     )
     notes.setdefault(
         "recorder_step_us",
-        f"time in talon.recording.{RECORDER_CLASS}'s methods during the loop (not {', '.join(RECORDER_NOT_PER_STEP)}) "
-        "per step of that run",
+        f"time in talon.outputs.recorder.{RECORDER_CLASS}'s methods during the loop "
+        f"(not {', '.join(RECORDER_NOT_PER_STEP)}) per step of that run",
     )
     if realtime is not None and "error" not in realtime and r["recorder_step_us"] is None:
-        notes["recorder_step_us"] = f"not measured: talon.recording has no {RECORDER_CLASS}"
+        notes["recorder_step_us"] = f"not measured: talon.outputs.recorder has no {RECORDER_CLASS}"
     r["rss"] = rss
     r["rss_growth_mb_per_sim_min"] = None if rss is None else rss.get("growth_mb_per_sim_min")
     if rss is None:

@@ -6,7 +6,7 @@ call. It composes small parts:
 1. :func:`with_overrides` and :class:`RunPlan`: the scenario with the caller's options, and its
    profiles (grip set-point, disturbance) tabulated once for every control step;
 2. the simulator, settled on the initial grip (:func:`make_sim`, :func:`settle`);
-3. the outputs (:class:`~talon.recording.Sinks`: the Rerun recorder, the JSON lines, any extra
+3. the outputs (:class:`~talon.outputs.Sinks`: the Rerun recorder, the JSON lines, any extra
    sink), checked before anything starts (:mod:`talon.outputs`), opened together and closed
    together whatever happens;
 4. the loop (:class:`_Loop`), one :class:`~talon.step_record.StepRecord` per control step for
@@ -63,7 +63,7 @@ PROGRESS_EVERY = 50
 
 RRD_FLUSH_PERIOD = 10.0
 """Simulated time between two sends of the buffered series to the recording [s] (see
-:data:`talon.recording.DEFAULT_BATCH`: fewer, larger chunks keep a long run's memory flat)."""
+:data:`talon.outputs.DEFAULT_BATCH`: fewer, larger chunks keep a long run's memory flat)."""
 
 SPAWN_FLUSH_PERIOD = 1.0
 """The same while a viewer watches live (``spawn``): the viewer lags by at most this much [s]."""
@@ -342,7 +342,7 @@ def _open_sinks(
     """The Rerun recorder, the JSON lines writer and the extra sinks, opened together: if one cannot
     be opened, those already open are closed again."""
     from .errors import ConfigError
-    from .recording import JsonlWriter, Recorder, Sinks
+    from .outputs import JsonlWriter, Recorder, Sinks
 
     sc = plan.scenario
     sinks = Sinks()

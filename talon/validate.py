@@ -538,7 +538,7 @@ def run_task(task: Task, *, recorder_factory: Callable[[Any], Any] | None = None
 
     Args:
         task: What to run.
-        recorder_factory: ``f(sim) -> talon.recording.Recorder`` to record the ramp (closed here).
+        recorder_factory: ``f(sim) -> talon.outputs.Recorder`` to record the ramp (closed here).
 
     Returns:
         One row of the results table (plain numbers; ``None`` for a censored event).
@@ -1121,7 +1121,7 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
 
 def record_ramp(task: Task, path: str | Path) -> dict[str, Any]:
     """Run one ramp again in this process with a Rerun recording of it (``path``)."""
-    from .recording import Recorder
+    from .outputs import Recorder
 
     def factory(sim: Any) -> Any:
         return Recorder(

@@ -242,7 +242,7 @@ def test_controller_never_pushes_a_pad_past_f_max(tmp_path):
     # the JSON lines and the recording carry y_now, y* and the commanded set-point
     import json
 
-    from talon.recording import read_rrd
+    from talon.outputs import read_rrd
 
     lines = [json.loads(x) for x in (tmp_path / "h.jsonl").read_text().splitlines()]
     assert len(lines) == s.analysed

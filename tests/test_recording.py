@@ -1,4 +1,4 @@
-"""Tests of talon.recording and the runner's files: what is in the .rrd and the JSON lines.
+"""Tests of talon.outputs and the runner's files: what is in the .rrd and the JSON lines.
 
 The recordings are read back with Rerun's own reader and compared with the values the monitor
 produced (captured independently, by wrapping the engine's functions), and with the inputs.
@@ -21,7 +21,7 @@ import pytest
 import robustness as rb
 from scenarios import get_scenario
 from talon.monitor import STATE_NONE, STATE_STICK, MonitorSample
-from talon.recording import (
+from talon.outputs import (
     FORCE_ARROW_SCALE,
     MEASURE_ENTITIES,
     JsonlWriter,

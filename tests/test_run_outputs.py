@@ -19,8 +19,7 @@ import pytest
 from scenarios import get_scenario
 from talon.cli import main
 from talon.monitor import STATE_STICK, MonitorSample
-from talon.outputs import output_problems
-from talon.recording import JSONL_FLUSH_PERIOD, JsonlWriter, Sinks
+from talon.outputs import JSONL_FLUSH_PERIOD, JsonlWriter, Sinks, output_problems
 from talon.step_record import StepRecord
 
 PADS = ("p0", "p1")
@@ -207,7 +206,7 @@ class _Failing:
 def test_a_failing_sink_stops_the_run_and_the_others_close_complete(tmp_path):
     """An output failing at step 40: the error propagates, the JSON lines hold every analysed step
     up to it, the recording reads back, and the summary is reported with those steps."""
-    from talon.recording import read_rrd
+    from talon.outputs import read_rrd
     from talon.runner import run_scenario
 
     reports = []
@@ -259,8 +258,14 @@ def test_runner_takes_a_scenario_not_a_name(tmp_path):
 
 
 def test_outputs_check_is_light():
-    """talon.outputs needs only the standard library (the CLI checks before its slow imports)."""
-    source = Path(__file__).resolve().parents[1] / "talon" / "outputs.py"
-    lines = source.read_text().splitlines()
-    modules = {line.split()[1].split(".")[0] for line in lines if line.startswith(("import ", "from "))}
-    assert modules <= {"__future__", "contextlib", "os", "stat", "tempfile", "collections", "pathlib"}, modules
+    """talon.outputs.paths, and the package on its way, need only the standard library (the CLI
+    checks before its slow imports)."""
+    package = Path(__file__).resolve().parents[1] / "talon" / "outputs"
+    for name, allowed in (
+        ("paths.py", {"__future__", "contextlib", "os", "stat", "tempfile", "collections", "pathlib"}),
+        ("__init__.py", {"__future__", "importlib", "typing", ".paths"}),
+    ):
+        lines = (package / name).read_text().splitlines()
+        modules = {line.split()[1] for line in lines if line.startswith(("import ", "from "))}
+        modules = {m if m.startswith(".") else m.split(".")[0] for m in modules}
+        assert modules <= allowed, (name, modules)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from talon.recording import MEASURE_ENTITIES, read_rrd
+from talon.outputs import MEASURE_ENTITIES, read_rrd
 
 SUBPROCESS_TIMEOUT = 180.0
 """Longest a child run may take before the test gives up [s]."""

@@ -20,7 +20,7 @@ import scenarios
 from scenarios import paper_disturbances as paper
 from scenarios.base import Constant, Disturbance, Keyframes, Ramp, Scenario, ScenarioError, SmoothPulse
 from talon.cli import main
-from talon.recording import MEASURE_ENTITIES, read_rrd
+from talon.outputs import MEASURE_ENTITIES, read_rrd
 from talon.runner import BLOCK_MOVED_DISTANCE, format_summary, run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

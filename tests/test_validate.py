@@ -249,7 +249,7 @@ def test_study_friction_and_grip_reach_the_contacts_of_either_scene(model):
 
 def test_worst_ramp_recording_holds_every_step_of_the_ramp(tmp_path):
     """``record_ramp`` writes the ramp it re-runs, one recorded step per simulated step."""
-    from talon.recording import read_rrd
+    from talon.outputs import read_rrd
     from talon.validate import record_ramp
 
     task = Task(GraspVariant(2.5, 0.78), 0, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0), cap=0.2, force_check=False)

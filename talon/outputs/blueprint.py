@@ -1,0 +1,186 @@
+"""What a recording logs once (static): its default layout, the shapes and the entities' styles.
+
+The per-step data are sent by :mod:`talon.outputs.columns`; everything here is logged with
+``static=True`` (or, for the blueprint, given to the file sink) when the recording opens, except
+the geoms' poses in their bodies, which are known at the first step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .layout import (
+    ARROW_RADIUS,
+    CONTACT_COLOR,
+    CONTACT_POINT_RADIUS,
+    DISTURBANCE_COLOR,
+    JOINT_NAMES,
+    MEASURE_COLORS,
+    MEASURE_ENTITIES,
+    MOMENT_COLOR,
+    SETPOINT_COLOR,
+    STAR_COLOR,
+)
+
+__all__ = ["build_blueprint", "log_geom_poses", "log_run_properties", "log_shapes", "log_styles"]
+
+
+def build_blueprint() -> Any:
+    """The default layout: the 3D view beside the time series (measures on top)."""
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="/world", name="Talon and block"),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="/measures", name="CR, PCR, PGR"),
+                rrb.TimeSeriesView(origin="/contacts/normal_force", name="Normal force per pad [N]"),
+                rrb.TimeSeriesView(origin="/contacts/distance", name="Distance to violation per pad [N]"),
+                rrb.Tabs(
+                    rrb.TimeSeriesView(origin="/disturbance", name="Disturbance [N, N·m]"),
+                    rrb.TimeSeriesView(
+                        origin="/contacts/pgr_state", name="PGR state (0 stick, 1 slip, 2 detach, 3 no PGR state)"
+                    ),
+                    rrb.TimeSeriesView(origin="/joints", name="Joint angles [rad]"),
+                    rrb.TimeSeriesView(origin="/block", name="Block displacement [mm]"),
+                    rrb.TimeSeriesView(origin="/grip/internal_force", name="Grip: y_now vs y* [N]"),
+                    rrb.TimeSeriesView(origin="/grip/setpoint", name="Grip set-point commanded [rad]"),
+                ),
+                row_shares=[3, 2, 2, 2],
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def _view_coordinates(rr: Any, gravity: Sequence[float] | None) -> Any:
+    """Right-handed view coordinates whose "down" is the world axis closest to gravity."""
+    if gravity is None or not np.any(np.asarray(gravity, dtype=float)):
+        return rr.ViewCoordinates.RIGHT_HAND_Z_UP
+    g = np.asarray(gravity, dtype=float)
+    axis = int(np.argmax(np.abs(g)))
+    name = "XYZ"[axis]
+    return getattr(rr.ViewCoordinates, f"RIGHT_HAND_{name}_{'DOWN' if g[axis] > 0 else 'UP'}")
+
+
+def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
+    """The static shape of one MuJoCo geom in its own frame, or ``None`` if not drawable."""
+    kind = str(geom.get("type", "")).lower()
+    size = np.asarray(geom.get("size", (0, 0, 0)), dtype=float)
+    rgba = np.asarray(geom.get("rgba", (0.7, 0.7, 0.7, 1.0)), dtype=float)
+    color = np.clip(np.round(rgba * 255.0), 0, 255).astype(np.uint8)
+    if kind == "box":
+        return rr.Boxes3D(half_sizes=[size[:3]], colors=[color], fill_mode="solid")
+    if kind == "capsule":
+        r, h = size[0], size[1]
+        return rr.Capsules3D(lengths=[2 * h], radii=[r], translations=[[0, 0, -h]], colors=[color])
+    if kind == "cylinder":
+        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color], fill_mode="solid")
+    if kind == "sphere":
+        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
+    if kind == "ellipsoid":
+        return rr.Ellipsoids3D(half_sizes=[size[:3]], colors=[color], fill_mode="solid")
+    return None
+
+
+def log_shapes(
+    rr: Any, rec: Any, geometry: Sequence[dict[str, Any]], geom_paths: Sequence[str], gravity: Sequence[float] | None
+) -> None:
+    """The world's view coordinates ("up" opposite ``gravity``) and each drawable geom's shape."""
+    rec.log("/world", _view_coordinates(rr, gravity), static=True)
+    for geom, path in zip(geometry, geom_paths, strict=True):
+        arch = _geom_archetype(rr, geom)
+        if arch is not None:
+            rec.log(path, arch, static=True)
+
+
+def log_styles(rr: Any, rec: Any, pad_names: Sequence[str]) -> None:
+    """The radii, colours and series names of the per-step entities (see :mod:`talon.outputs.layout`)."""
+    rec.log("/world/forces", rr.Arrows3D.from_fields(radii=ARROW_RADIUS, show_labels=False), static=True)
+    rec.log("/world/forces_star", rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 0.6, colors=[STAR_COLOR]), static=True)
+    rec.log("/world/contacts", rr.Points3D.from_fields(radii=CONTACT_POINT_RADIUS, colors=[CONTACT_COLOR]), static=True)
+    rec.log(
+        "/world/disturbance/force",
+        rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 2, colors=[DISTURBANCE_COLOR]),
+        static=True,
+    )
+    rec.log(
+        "/world/disturbance/moment", rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 2, colors=[MOMENT_COLOR]), static=True
+    )
+    for name, path in MEASURE_ENTITIES.items():
+        rec.log(path, rr.SeriesLines(names=name.upper(), colors=[MEASURE_COLORS[name]], widths=2), static=True)
+    pads = list(pad_names)
+    rec.log("/contacts/normal_force", rr.SeriesLines(names=pads), static=True)
+    rec.log("/contacts/distance", rr.SeriesLines(names=pads), static=True)
+    rec.log("/contacts/pgr_state", rr.SeriesPoints(names=pads, marker_sizes=[2.0] * len(pads)), static=True)
+    rec.log("/disturbance/force", rr.SeriesLines(names="|force| [N]", colors=[DISTURBANCE_COLOR]), static=True)
+    rec.log("/disturbance/moment", rr.SeriesLines(names="|moment| [N·m]", colors=[MOMENT_COLOR]), static=True)
+    rec.log("/joints/angles", rr.SeriesLines(names=list(JOINT_NAMES)), static=True)
+    rec.log("/joints/setpoint", rr.SeriesLines(names="grip set-point", colors=[SETPOINT_COLOR]), static=True)
+    rec.log("/block/displacement", rr.SeriesLines(names="displacement [mm]"), static=True)
+
+
+def log_run_properties(rr: Any, rec: Any, properties: dict[str, Any]) -> None:
+    """The run's properties (scenario description, options) as a Markdown list under ``/run``."""
+    if properties:
+        text = "\n".join(f"- **{k}**: {v}" for k, v in properties.items())
+        rec.log("/run", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+
+
+def _quat_conj(q: np.ndarray) -> np.ndarray:
+    """Conjugate of a unit quaternion (w, x, y, z)."""
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a b`` of quaternions (w, x, y, z)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z). Shape (3, 3)."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def log_geom_poses(
+    rr: Any,
+    rec: Any,
+    geom_paths: Sequence[str],
+    reference: np.ndarray,
+    positions: np.ndarray,
+    quats_wxyz: np.ndarray,
+) -> None:
+    """Each geom's pose in its body's frame (constant for a rigid body), static.
+
+    Args:
+        geom_paths: Entity path of each geom (under its body's).
+        reference: The geom whose pose is its body's, for each geom. Shape (g,).
+        positions: World position of each geom at one step. Shape (g, 3) [m].
+        quats_wxyz: World orientation of each geom at that step (w, x, y, z). Shape (g, 4).
+    """
+    for i, path in enumerate(geom_paths):
+        ref = int(reference[i])
+        R_ref = _quat_matrix(quats_wxyz[ref])
+        offset = R_ref.T @ (positions[i] - positions[ref])  # (3,) in the reference frame
+        q = _quat_mul(_quat_conj(quats_wxyz[ref]), quats_wxyz[i])  # wxyz
+        rec.log(path, rr.Transform3D(translation=offset, quaternion=[q[1], q[2], q[3], q[0]]), static=True)
