@@ -148,6 +148,31 @@ def test_synthetic_recording_reads_back(tmp_path):
     assert set(temporal["/measures/pgr"]) >= {"sim_time", "step"}
 
 
+def test_force_arrows_show_the_state_of_the_last_analysis(tmp_path):
+    """Each touching pad's arrow is labelled with its state at the last analysed step; a pad that
+    touches but was not in contact then is "?" (in contact, no PGR state); the per-pad state
+    series is the code itself, NaN for a pad not in contact."""
+    path = tmp_path / "states.rrd"
+    samples = _synthetic(path, 40, every=3, batch=7)  # analysed: pads 0, 1, 2 stick; touching: 0, 2, 5 on odd steps
+    temporal, _ = read_rrd(path)
+    labels = temporal["/world/forces"]["Arrows3D:labels"]
+    assert all(labels[k] == (["stick", "stick", "?"] if k % 2 else []) for k in range(40))
+    states = temporal["/contacts/pgr_state"]["Scalars:scalars"]
+    assert len(states) == len(samples)
+    assert all(row[:3] == [STATE_STICK] * 3 and all(math.isnan(v) for v in row[3:]) for row in states)
+
+
+def test_package_names_are_the_modules_names():
+    """talon.outputs re-exports its modules' public names (imported on first use), and no others."""
+    import talon.outputs as outputs
+    from talon.outputs import recorder, sinks
+
+    assert outputs.Recorder is recorder.Recorder and outputs.Sinks is sinks.Sinks
+    assert all(hasattr(outputs, name) for name in outputs.__all__)
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        outputs.nothing  # noqa: B018
+
+
 def _rotation(q_xyzw) -> np.ndarray:
     x, y, z, w = np.asarray(q_xyzw, dtype=float) / np.linalg.norm(q_xyzw)
     return np.array(
