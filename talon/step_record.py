@@ -8,9 +8,13 @@ the two files cannot disagree about what happened at a step.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .grip import GripStep
+    from .monitor import MonitorSample
 
 __all__ = ["StepRecord"]
 
@@ -33,7 +37,8 @@ class StepRecord:
         contact_positions: Sensed contact points. Shape (k, 3) [m].
         contact_normals: Contact normals into the block. Shape (k, 3) [-].
         contact_forces: Sensed force of each pad on the block. Shape (k, 3) [N].
-        sample: The monitor's :class:`~talon.monitor.MonitorSample` on an analysed step, else ``None``.
+        sample: The monitor's :class:`~talon.monitor.MonitorSample` on an analysed step, else ``None``
+            (its pads' PGR states as ``talon.monitor.STATE_*`` codes, the form the recording keeps).
         events: Events reported with this step (plain dicts, see :class:`talon.summary.Event`);
             only analysed steps carry them.
         y_now: Internal force the hand applies now, in the coordinates of the controllable
@@ -57,11 +62,11 @@ class StepRecord:
     contact_positions: np.ndarray
     contact_normals: np.ndarray
     contact_forces: np.ndarray
-    sample: Any = None
+    sample: MonitorSample | None = None
     events: tuple[dict[str, Any], ...] = ()
     y_now: np.ndarray | None = None
     y_star: np.ndarray | None = None
-    grip: Any = None
+    grip: GripStep | None = None
 
     @property
     def analysed(self) -> bool:
