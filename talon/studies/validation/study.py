@@ -30,7 +30,7 @@ TIMING_FIELDS = ("compute_time_s", "wall_time_s", "directions_seed")
 
 def record_ramp(task: Task, path: str | Path) -> dict[str, Any]:
     """Run one ramp again in this process with a Rerun recording of it (``path``)."""
-    from ...recording import Recorder
+    from ...outputs import Recorder
 
     def factory(sim: Any) -> Any:
         return Recorder(

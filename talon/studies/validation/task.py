@@ -224,7 +224,7 @@ def run_task(task: Task, *, recorder_factory: Callable[[Simulator], Any] | None 
 
     Args:
         task: What to run.
-        recorder_factory: ``f(sim) -> talon.recording.Recorder`` to record the ramp (closed here).
+        recorder_factory: ``f(sim) -> talon.outputs.Recorder`` to record the ramp (closed here).
 
     Returns:
         One row of the results table (plain numbers; ``None`` for a censored event).
