@@ -170,10 +170,12 @@ class Loop:
         self._recorded = [h.recorded for h in self.hooks if _overrides(h, "recorded")]
 
     def observe_start(self) -> Step:
-        """Sense, detect, analyse, control and observe the state the loop starts from, without a
-        physics step (``k = -1``, ``t = 0``; nothing is recorded): e.g. a ramp's events at zero load."""
+        """Sense, detect, analyse, control, observe and record the state the loop starts from,
+        without a physics step (``k = -1``, ``t = 0``): e.g. a ramp's events at zero load."""
         step = self._sensed(-1, 0.0)
         self._phases(step)
+        if self.sinks is not None:
+            self._record(step)
         return step
 
     def run(self, n_steps: int) -> Step | None:

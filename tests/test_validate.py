@@ -246,7 +246,7 @@ def test_contact_model_option_reaches_the_simulator(model, monkeypatch):
     """``--contact-model`` is in every grasp of the study, and ``make_sim`` builds that scene."""
     import talon.studies.validation as tv
     from talon.cli import main
-    from talon.studies.validation import ramp
+    from talon.studies.validation import task
 
     seen = {}
 
@@ -266,9 +266,9 @@ def test_contact_model_option_reaches_the_simulator(model, monkeypatch):
         built.append(kwargs)
         return TalonSim(**kwargs)
 
-    sim = ramp.make_sim(variants[0], factory)
+    sim = task.make_sim(variants[0], factory)
     assert built == [{"contact_model": model}] and sim.contact_model == model
-    assert ramp.study_contact_model(sim, variants[0]) == model
+    assert task.study_contact_model(sim, variants[0]) == model
 
 
 @pytest.mark.parametrize("model", ["lumped", "soft"])
