@@ -29,7 +29,8 @@ from .measures import (
 )
 from .results import Binding, CRResult, GraspAnalysis, PCRResult, PGRResult
 from .runtime import single_threaded_blas
-from .snapshot import FRICTION_MODELS, GraspSnapshot, load_snapshot, paper_grasp_path
+from .snapshot import FRICTION_MODELS, GraspSnapshot
+from .snapshot_file import load_snapshot, paper_grasp_path
 
 __all__ = [
     "Binding",

@@ -22,7 +22,7 @@ class FieldError(Exception):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field}: got {_short(value)}; {allowed}")
+        super().__init__(f"{field}: got {short_repr(value)}; {allowed}")
 
 
 class RobustnessError(Exception):
@@ -53,6 +53,8 @@ _REPR.maxdict = 8
 _REPR.maxstring = _REPR.maxother = 100
 
 
-def _short(value: Any, limit: int = 100) -> str:
+def short_repr(value: Any, limit: int = 100) -> str:
+    """``value`` as an error message shows it: a string as it is, anything else through a bounded
+    ``repr`` (at most 12 list items, 4 levels deep), cut to ``limit`` characters with ``...``."""
     text = value if isinstance(value, str) else _REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."

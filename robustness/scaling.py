@@ -184,7 +184,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         if recentre:  # moment about c = moment about o - (c - o) x force
             wrench[3:] -= np.cross(c - o, w[:3]) / (F * L)
         _frozen(wrench)
-    inner = GraspSnapshot._trusted(
+    inner = GraspSnapshot.build(
         positions=positions,
         normals=snap.normals,
         forces=snap.forces if F == 1.0 else _frozen(snap.forces / F),
@@ -199,6 +199,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         friction_model=snap.friction_model,
         pyramid_sides=snap.pyramid_sides,
         characteristic_length=None if snap.characteristic_length is None else snap.characteristic_length / L,
+        skip_checks=True,  # the validated snapshot's arrays, scaled: still valid
     )
     return Scaling(inner, L, F, k0, J0, basis, scale)
 

@@ -4,30 +4,33 @@ A :class:`GraspSnapshot` is built from numpy arrays (the simulator does this eve
 the JSON file format (users' own grasps). It is validated on construction: a bad value raises
 :class:`~robustness.errors.SnapshotError` naming the field in the file format
 (``contacts[2].friction``), the value and what is allowed. SI units and the world frame throughout.
+:meth:`GraspSnapshot.build` with ``skip_checks=True`` is the documented fast path for producers
+that have checked their arrays already.
+
+The JSON text is parsed by :mod:`robustness.strict_json`; files are read by
+:mod:`robustness.snapshot_file` (:func:`~robustness.snapshot_file.load_snapshot`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import math
-import os
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import SnapshotError, _short
+from .errors import SnapshotError
+from .strict_json import check_keys, describe, strict_numbers
 
 __all__ = [
     "GraspSnapshot",
-    "load_snapshot",
+    "DEFAULT_PYRAMID_SIDES",
     "FRICTION_MODELS",
-    "MAX_FILE_BYTES",
+    "NORMAL_MIN_NORM",
     "PYRAMID_SIDES_RANGE",
-    "paper_grasp_path",
+    "SYMMETRY_RTOL",
 ]
 
 FRICTION_MODELS = ("elliptic", "pyramidal")
@@ -47,10 +50,6 @@ PYRAMID_SIDES_RANGE = (3, 256)
 cone; at 256 the inscribed pyramid is within 0.008 % of the elliptic cone (cos(pi/256)) and the
 force-limit polytope already has about k^2/4 = 16,384 facets per contact, so more sides only
 cost memory and time (10^7 sides would need gigabytes)."""
-
-MAX_FILE_BYTES = 64 * 1024 * 1024
-"""Largest snapshot file :func:`load_snapshot` reads [bytes] (64 MiB: a 14-contact grasp takes
-a few kB; the cap keeps a wrong path, a device or a runaway file from filling the memory)."""
 
 _CONTACT_FIELDS = {"position", "normal", "force", "friction", "max_force", "stiffness"}
 _TOP_FIELDS = {
@@ -167,10 +166,85 @@ class GraspSnapshot:
                 a.flags.writeable = False
 
     @classmethod
-    def _trusted(cls, **fields: Any) -> GraspSnapshot:
-        """A snapshot of validated arrays, unchecked (the engine's derived grasps); give every field."""
+    def build(
+        cls,
+        *,
+        positions: np.ndarray,
+        normals: np.ndarray,
+        forces: np.ndarray,
+        friction: np.ndarray,
+        max_force: np.ndarray | None,
+        stiffness: np.ndarray,
+        reference_point: np.ndarray,
+        hand_jacobian: np.ndarray,
+        joint_stiffness: np.ndarray | None,
+        wrench: np.ndarray | None,
+        wrench_scale: np.ndarray,
+        friction_model: str,
+        pyramid_sides: int,
+        characteristic_length: float | None,
+        skip_checks: bool = False,
+    ) -> GraspSnapshot:
+        """A snapshot of every field given explicitly, validated unless ``skip_checks``.
+
+        For producers of whole grasps at a high rate (a simulator at every step, the engine's
+        scaled copy of a grasp) that have checked their arrays already, as ``mujoco.rollout``'s
+        ``skip_checks``. With ``skip_checks=False`` it is the constructor (every field checked,
+        every array copied and made read-only).
+
+        With ``skip_checks=True`` nothing is checked or copied: the fields are the snapshot's as
+        given, and the caller promises that they are what validation would have made of them:
+
+        * every array float64 of the documented shape (``n`` contacts, ``q`` joints): positions,
+          normals, forces (n, 3), friction (n,), max_force (n,) or ``None``, stiffness (n, 2),
+          reference_point (3,), hand_jacobian (3n, q), joint_stiffness (q, q) or ``None``,
+          wrench (6,) or ``None``, wrench_scale (6,);
+        * every value finite; normals of unit length; friction, max_force, stiffness and
+          wrench_scale > 0; joint_stiffness symmetric positive definite;
+        * friction_model one of :data:`FRICTION_MODELS`, pyramid_sides an ``int`` within
+          :data:`PYRAMID_SIDES_RANGE`, characteristic_length a finite ``float`` > 0 or ``None``;
+        * the arrays are not changed afterwards (make them read-only, as a validated
+          snapshot's are: the snapshot shares them).
+
+        A broken promise is not detected here; the measures then compute from wrong data.
+
+        Raises:
+            SnapshotError: ``skip_checks=False`` and a field is invalid.
+        """
+        if not skip_checks:
+            return cls(
+                positions=positions,
+                normals=normals,
+                forces=forces,
+                friction=friction,
+                max_force=max_force,
+                stiffness=stiffness,
+                reference_point=reference_point,
+                hand_jacobian=hand_jacobian,
+                joint_stiffness=joint_stiffness,
+                wrench=wrench,
+                wrench_scale=wrench_scale,
+                friction_model=friction_model,
+                pyramid_sides=pyramid_sides,
+                characteristic_length=characteristic_length,
+            )
         snap = object.__new__(cls)
-        snap.__dict__.update(fields)
+        snap.__dict__.update(
+            positions=positions,
+            normals=normals,
+            forces=forces,
+            friction=friction,
+            max_force=max_force,
+            stiffness=stiffness,
+            reference_point=reference_point,
+            hand_jacobian=hand_jacobian,
+            joint_stiffness=joint_stiffness,
+            wrench=wrench,
+            wrench_scale=wrench_scale,
+            friction_model=friction_model,
+            pyramid_sides=pyramid_sides,
+            characteristic_length=characteristic_length,
+        )
         return snap
 
     # ------------------------------------------------------------------ sizes
@@ -196,19 +270,19 @@ class GraspSnapshot:
 
         Numbers must be JSON numbers (a string such as ``"0.78"`` or a boolean is an error, not
         a number), finite and within the float range; a key given twice in one object is an error
-        (see :func:`load_snapshot`, whose parser records them).
+        (see :func:`robustness.snapshot_file.load_snapshot`, whose parser records them).
         """
         if not isinstance(data, dict):
             raise SnapshotError("(top level)", type(data).__name__, "must be a JSON object")
-        _check_keys(data, _TOP_FIELDS, "")
+        check_keys(data, _TOP_FIELDS, "")
         contacts = data.get("contacts")
         if not isinstance(contacts, list):
-            raise SnapshotError("contacts", _describe(contacts), "must be a list of contact objects")
+            raise SnapshotError("contacts", describe(contacts), "must be a list of contact objects")
         cols: dict[str, list] = {k: [] for k in _CONTACT_FIELDS}
         for i, c in enumerate(contacts):
             if not isinstance(c, dict):
-                raise SnapshotError(f"contacts[{i}]", _describe(c), "must be an object")
-            _check_keys(c, _CONTACT_FIELDS, f"contacts[{i}].")
+                raise SnapshotError(f"contacts[{i}]", describe(c), "must be an object")
+            check_keys(c, _CONTACT_FIELDS, f"contacts[{i}].")
             for key in ("position", "normal", "force", "friction"):
                 if key not in c:
                     raise SnapshotError(f"contacts[{i}].{key}", None, "required field is missing")
@@ -227,11 +301,11 @@ class GraspSnapshot:
             raise SnapshotError(f"contacts[{i}].max_force", None, "give max_force for every contact or for none")
         model = data.get("friction_model", "elliptic")
         if not isinstance(model, str):
-            raise SnapshotError("friction_model", _describe(model), f"must be one of {FRICTION_MODELS}")
+            raise SnapshotError("friction_model", describe(model), f"must be one of {FRICTION_MODELS}")
         sides = data.get("pyramid_sides", DEFAULT_PYRAMID_SIDES)
         if not isinstance(sides, int) or isinstance(sides, bool):
             raise SnapshotError(
-                "pyramid_sides", _describe(sides), "must be an integer from {} to {}".format(*PYRAMID_SIDES_RANGE)
+                "pyramid_sides", describe(sides), "must be an integer from {} to {}".format(*PYRAMID_SIDES_RANGE)
             )
         return cls(
             positions=np.reshape(np.asarray(cols["position"], dtype=float), (n, 3)),
@@ -291,196 +365,6 @@ class GraspSnapshot:
         fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
         fields.update(changes)
         return GraspSnapshot(**fields)
-
-
-def load_snapshot(path: str | Path) -> GraspSnapshot:
-    """Read a grasp snapshot JSON file.
-
-    Only a regular file of at most :data:`MAX_FILE_BYTES` is read: the path is checked with
-    ``stat`` before it is opened (a FIFO or a device is never opened, so ``/dev/zero`` or a pipe
-    with no writer cannot block or fill the memory), opened non-blocking and checked again on
-    the open descriptor. The JSON parser rejects ``NaN``/``Infinity``, numbers beyond the float
-    range (``1e400``, a 400-digit integer) and keys given twice in one object, naming the field.
-
-    Raises:
-        SnapshotError: the file is missing, is not a regular file, is too large, is not JSON, or
-            a field is invalid.
-    """
-    return GraspSnapshot.from_dict(parse_snapshot_text(_read_bounded(Path(path)), str(path)))
-
-
-def parse_snapshot_text(text: str, name: str = "(text)") -> Any:
-    """Parse snapshot JSON text strictly (see :func:`load_snapshot`) into plain Python values."""
-    try:
-        return json.loads(
-            text,
-            object_pairs_hook=_JsonObject.from_pairs,
-            parse_int=_parse_int,
-            parse_constant=_parse_constant,
-            parse_float=_parse_float,
-        )
-    except json.JSONDecodeError as exn:
-        raise SnapshotError("(file)", name, f"must be valid JSON (line {exn.lineno}: {exn.msg})") from exn
-    except RecursionError as exn:
-        raise SnapshotError("(file)", name, "must be JSON nested less deeply") from exn
-
-
-_FILE_KINDS = (
-    (stat.S_ISDIR, "a directory"),
-    (stat.S_ISFIFO, "a FIFO, a named pipe"),
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-    (stat.S_ISSOCK, "a socket"),
-)
-
-
-def _check_regular(st: os.stat_result, path: Path) -> None:
-    if not stat.S_ISREG(st.st_mode):
-        kind = next((name for test, name in _FILE_KINDS if test(st.st_mode)), "not a regular file")
-        raise SnapshotError("(file)", str(path), f"must be a regular file (it is {kind})")
-
-
-def _read_bounded(path: Path) -> str:
-    """The text of a regular file of at most MAX_FILE_BYTES, never opening anything else."""
-    cap = f"{MAX_FILE_BYTES // (1024 * 1024)} MB"
-    try:
-        st = os.stat(path)
-    except (OSError, ValueError) as exn:
-        reason = exn.strerror if isinstance(exn, OSError) else str(exn)
-        raise SnapshotError("(file)", str(path), f"must be a readable file ({reason})") from exn
-    _check_regular(st, path)
-    if st.st_size > MAX_FILE_BYTES:
-        raise SnapshotError("(file)", str(path), f"must be at most {cap} (it has {st.st_size} bytes)")
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
-    except OSError as exn:
-        raise SnapshotError("(file)", str(path), f"must be a readable file ({exn.strerror})") from exn
-    try:
-        _check_regular(os.fstat(fd), path)  # the path may have been replaced between stat and open
-        chunks, size = [], 0
-        while size <= MAX_FILE_BYTES:
-            chunk = os.read(fd, min(1 << 20, MAX_FILE_BYTES + 1 - size))
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-    except OSError as exn:
-        raise SnapshotError("(file)", str(path), f"must be a readable file ({exn.strerror})") from exn
-    finally:
-        os.close(fd)
-    if size > MAX_FILE_BYTES:
-        raise SnapshotError("(file)", str(path), f"must be at most {cap} (it grew while being read)")
-    data = b"".join(chunks)
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exn:
-        raise SnapshotError("(file)", str(path), f"must be UTF-8 JSON text (byte {exn.start} is not)") from exn
-
-
-class _JsonObject(dict):
-    """A parsed JSON object that remembers the keys given more than once (``duplicates``)."""
-
-    duplicates: list
-
-    @classmethod
-    def from_pairs(cls, pairs: list) -> _JsonObject:
-        obj = cls()
-        obj.duplicates = []
-        for key, value in pairs:
-            if key in obj:
-                obj.duplicates.append((key, obj[key], value))
-            obj[key] = value
-        return obj
-
-
-class _Unrepresentable:
-    """A JSON number (or NaN/Infinity) that is not a finite float, kept as text so that validation
-    names its field."""
-
-    def __init__(self, text: str, why: str) -> None:
-        self.text = text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
-        self.why = why
-
-    def __repr__(self) -> str:
-        return f"{self.text} ({self.why})"
-
-
-_INT_DIGITS = 400
-"""Longest integer literal converted exactly; longer ones exceed the float range anyway."""
-
-
-def _parse_int(text: str) -> int | _Unrepresentable:
-    digits = len(text) - (text[0] == "-")
-    if digits > _INT_DIGITS or abs(value := int(text)) > _FLOAT_MAX:
-        return _Unrepresentable(text, "beyond the float range")
-    return value
-
-
-def _parse_float(text: str) -> float | _Unrepresentable:
-    value = float(text)
-    if not math.isfinite(value):
-        return _Unrepresentable(text, "beyond the float range")
-    return value
-
-
-def _parse_constant(text: str) -> _Unrepresentable:
-    return _Unrepresentable(text, "not a finite number")
-
-
-_FLOAT_MAX = float(np.finfo(float).max)
-
-
-def _check_keys(obj: dict, allowed: set, prefix: str) -> None:
-    """No key of a JSON object (at path ``prefix``) given twice (see :class:`_JsonObject`) or unknown."""
-    for key, first, second in getattr(obj, "duplicates", ()):
-        raise SnapshotError(
-            f"{prefix}{key}", f"{_describe(first)} and then {_describe(second)}", "each key may appear only once"
-        )
-    unknown = sorted(set(obj) - allowed)
-    if unknown:
-        raise SnapshotError(f"{prefix}{unknown[0]}", obj[unknown[0]], f"unknown field; allowed: {sorted(allowed)}")
-
-
-def _describe(value: Any) -> str:
-    """A JSON value as the message shows it: its kind for the values that are not numbers."""
-    if isinstance(value, bool):
-        return f"a boolean ({str(value).lower()})"
-    if isinstance(value, str):
-        return f"a string ({json.dumps(value)[:60]})"
-    if value is None:
-        return "null"
-    if isinstance(value, dict):
-        return "an object"
-    return repr(value) if not isinstance(value, list) else f"a list {_short(value, 60)}"
-
-
-_MAX_DEPTH = 3
-"""Deepest nesting of lists accepted in a numeric field (a matrix has two levels) [-]."""
-
-
-def _strict_numbers(value: Any, name: str, where: str = "") -> Any:
-    """``value`` (a JSON number or nested lists of them) as floats, or SnapshotError naming ``name``
-    for anything else: a string, a boolean, null, an object, NaN/Infinity, beyond the float range."""
-    if isinstance(value, list):
-        if where.count("[") >= _MAX_DEPTH:  # a matrix is two levels deep: no deep recursion
-            raise SnapshotError(name, f"lists nested deeper than {_MAX_DEPTH} at {where}", "must be numbers")
-        return [_strict_numbers(v, name, f"{where}[{i}]") for i, v in enumerate(value)]
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        at = f" at {where}" if where else ""
-        if isinstance(value, np.ndarray):
-            return _strict_numbers(value.tolist(), name, where)
-        if isinstance(value, _Unrepresentable):
-            raise SnapshotError(name, f"{value!r}{at}", "must be a finite number")
-        raise SnapshotError(name, f"{_describe(value)}{at}", "must be a number (a JSON number, not in quotes)")
-    x = float(value)
-    if not math.isfinite(x):
-        raise SnapshotError(name, f"{x!r}{f' at {where}' if where else ''}", "must be finite (no NaN or inf)")
-    return x
-
-
-def paper_grasp_path() -> Path:
-    """Path of the paper's reconstructed Instrumented Talon grasp shipped with the package."""
-    return Path(__file__).parent / "data" / "paper_talon_grasp.json"
 
 
 # ---------------------------------------------------------------------- helpers
@@ -565,7 +449,7 @@ def _joint_stiffness(value: Any, q: int) -> np.ndarray | None:
 
 def _contact_value(value: Any, name: str, size: int) -> Any:
     """Check one per-contact JSON value has the right size and is numeric, finite."""
-    a = _array(_strict_numbers(value, name), name)
+    a = _array(strict_numbers(value, name), name)
     if a.size != size or a.ndim != (0 if size == 1 else 1):
         want = "a number" if size == 1 else f"a list of {size} numbers"
         raise SnapshotError(name, value, f"must be {want}")
@@ -573,4 +457,4 @@ def _contact_value(value: Any, name: str, size: int) -> Any:
 
 
 def _json_array(value: Any, name: str) -> Any:
-    return None if value is None else _array(_strict_numbers(value, name), name)
+    return None if value is None else _array(strict_numbers(value, name), name)

@@ -700,8 +700,11 @@ class TalonSim:
             return GraspSnapshot(**fields)
         for name in ("stiffness", "reference_point", "hand_jacobian", "wrench"):
             fields[name].flags.writeable = False
-        return GraspSnapshot._trusted(  # the arrays above are checked: no second validation
-            **fields, wrench_scale=self._constant("wrench_scale", lambda: np.ones(6)), characteristic_length=None
+        return GraspSnapshot.build(  # the arrays above are checked: no second validation
+            **fields,
+            wrench_scale=self._constant("wrench_scale", lambda: np.ones(6)),
+            characteristic_length=None,
+            skip_checks=True,
         )
 
     def _joint_stiffness(self, value: float) -> np.ndarray:

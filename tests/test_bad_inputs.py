@@ -361,7 +361,7 @@ def test_not_a_readable_regular_file(what, shows, tmp_path, capsys):
         path.mkdir()
     elif what == "too-large":
         with open(path, "wb") as f:
-            f.truncate(rb.snapshot.MAX_FILE_BYTES + 1)
+            f.truncate(rb.snapshot_file.MAX_FILE_BYTES + 1)
     elif what == "symlink-to-device":
         path.symlink_to("/dev/zero")
     rc, out, err = analyze_in_process(path, capsys)

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from robustness.errors import SnapshotError
-from robustness.snapshot import GraspSnapshot, load_snapshot
+from robustness.snapshot import GraspSnapshot
+from robustness.snapshot_file import load_snapshot
 from talon.errors import ConfigError, GraspLostError, ModelError, TalonError
 from talon.model import CONTACT_MODELS, MODELS_DIR, PAD_NAMES, SOFT_MODEL
 from talon.sensing import Sensor, SensorModel

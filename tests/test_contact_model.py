@@ -263,7 +263,7 @@ def _status(argv: list[str]) -> int:
 
 def test_snapshot_command_selects_the_contact_model(tmp_path, capsys):
     """`talon snapshot --contact-model soft` reports MuJoCo's contact stiffness; the default the springs."""
-    from robustness.snapshot import load_snapshot
+    from robustness.snapshot_file import load_snapshot
 
     assert main(["snapshot", "--settle", "0.3", "--contact-model", "soft", "-o", str(tmp_path / "s.json")]) == 0
     assert main(["snapshot", "--settle", "0.3", "-o", str(tmp_path / "l.json")]) == 0

@@ -390,3 +390,39 @@ def test_empty_contact_list_is_handled():
         return
     a = rb.analyze(snap)
     assert a.cr.value is None and a.cr.reason
+
+
+def _all_fields(snap: rb.GraspSnapshot) -> dict:
+    """Every field of ``snap`` by name (what ``GraspSnapshot.build`` takes)."""
+    import dataclasses
+
+    return {f.name: getattr(snap, f.name) for f in dataclasses.fields(snap)}
+
+
+def test_build_without_skip_checks_is_the_constructor():
+    """build(..., skip_checks=False) validates and copies, as GraspSnapshot(...) does."""
+    snap = rb.GraspSnapshot(**two_pinches().kwargs())
+    fields = _all_fields(snap)
+    built = rb.GraspSnapshot.build(**fields)
+    for name, value in fields.items():
+        if isinstance(value, np.ndarray):
+            assert getattr(built, name) is not value, name  # copied
+            np.testing.assert_array_equal(getattr(built, name), value, err_msg=name)
+        else:
+            assert getattr(built, name) == value, name
+    bad = dict(fields, friction=np.array([0.5, -1.0, 0.5, 0.5]))
+    with pytest.raises(rb.SnapshotError, match=r"contacts\[1\]\.friction"):
+        rb.GraspSnapshot.build(**bad)
+
+
+def test_build_with_skip_checks_takes_the_fields_as_given():
+    """skip_checks=True neither checks nor copies: the snapshot shares the caller's arrays."""
+    snap = rb.GraspSnapshot(**two_pinches().kwargs())
+    fields = _all_fields(snap)
+    trusted = rb.GraspSnapshot.build(**fields, skip_checks=True)
+    for name, value in fields.items():
+        assert getattr(trusted, name) is value, name
+    assert trusted.n_contacts == snap.n_contacts and trusted.n_joints == snap.n_joints
+    assert rb.analyze(trusted).cr.value == rb.analyze(snap).cr.value
+    with pytest.raises(TypeError):  # every field is required: a trusted caller gives them all
+        rb.GraspSnapshot.build(positions=snap.positions, skip_checks=True)

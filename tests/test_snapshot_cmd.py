@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from robustness.snapshot import load_snapshot
+from robustness.snapshot_file import load_snapshot
 from talon.cli import main
 
 SETTLE = "0.3"  # [s] short settle: the grasp is at rest well before
