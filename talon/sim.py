@@ -1,30 +1,20 @@
-"""The simulated Instrumented Talon: stepping, control, disturbances and grasp snapshots.
+"""The simulated Instrumented Talon: state, stepping, control, load and contacts.
 
 :class:`TalonSim` owns one ``MjModel``/``MjData`` pair of a talon scene (by default the paper's
 under the ``lumped`` contact model, ``models/talon_lumped_scene.xml``; ``contact_model="soft"``
-gives MuJoCo's soft contacts, ``models/talon_scene.xml``) and turns any simulation step into a
-:class:`robustness.GraspSnapshot`:
+gives MuJoCo's soft contacts, ``models/talon_scene.xml``) and implements the simulator contract,
+:class:`talon.simulator.Simulator`:
 
 * contacts: one hard-finger contact per touching pad (:mod:`talon.contacts`), seen through the
   sensor model (:mod:`talon.sensing`);
-* ``hand_jacobian`` (3n, 1): the world velocity of each pad's material point at the contact per
-  unit velocity of the one coupled degree of freedom, ``J_q C`` with ``C`` the coupling column
-  of the joint equality constraints (thumb 1, fingers -1 in the paper's scene);
-* ``stiffness``: ``[k_t, k_n]`` per pad. When the pads sit on spring-loaded slide joints (the
-  ``lumped`` model), they are the model's own springs: ``k_n = n^T S n`` and
-  ``k_t = (trace S - k_n) / 2`` with ``S = sum_j k_j a_j a_j^T`` over the pad's slides (stiffness
-  ``k_j``, world axis ``a_j``) and ``n`` the contact normal (2e4 N/m each in the paper's lumped
-  scene). Otherwise (the ``soft`` model) ``k_n`` is the normal stiffness MuJoCo's soft contact
-  actually has at this step (``K I / R`` summed over the pad's points, about 1.27e6 N/m per pad)
-  and ``k_t = k_n``: MuJoCo's friction has no tangential spring (a stuck contact creeps
-  instead), so the bridge takes the paper's homogeneous ``K = k I``. ``pad_stiffness`` sets both
-  to one value instead;
-* ``joint_stiffness`` (1, 1): the servo stiffness of the coupled DOF, from the position
-  actuator's gain (``kp``, 50 N m/rad in the paper's scene) plus any joint springs, or ``None``
-  when configured rigid (the paper's "very high" position-controller stiffness);
-* ``wrench``: the external wrench on the block about its centre of mass, either known (gravity
-  plus the applied disturbance, the default) or estimated from the sensed contact forces,
-  ``w = -G t`` (as the paper's instrument does).
+* the grasp snapshot of any step (:meth:`TalonSim.snapshot`): the bridge of :mod:`talon.bridge`
+  (coupled Jacobian, pad springs, servo stiffness, wrench), with the wrench either known
+  (gravity plus the applied disturbance, the default) or estimated from the sensed contact
+  forces, ``w = -G t`` (as the paper's instrument does);
+* the visual geometry (:mod:`talon.geometry`);
+* what the studies need: the integration state (:meth:`TalonSim.get_state`,
+  :meth:`TalonSim.set_state`), the friction, the block's pose in the palm and the pads'
+  sliding speeds.
 
 Frames: the paper's scene is built in the paper's hand frame (finger plane xy, gravity along
 +x), so world coordinates are hand coordinates; :meth:`TalonSim.to_hand_frame` maps world
@@ -38,13 +28,14 @@ from pathlib import Path
 from typing import Any, Literal
 
 import mujoco
-import numba
 import numpy as np
 
 from robustness.snapshot import GraspSnapshot
 
+from .bridge import DEFAULT_MAX_FORCE, GraspBridge
 from .contacts import PadContact, PadContactArrays, PadContactReader
-from .errors import ConfigError, GraspLostError, ModelError, SimulationError
+from .errors import ConfigError, GraspLostError, SimulationError
+from .geometry import VisualGeometry
 from .model import (
     CONTACT_MODELS,
     DEFAULT_CONTACT_MODEL,
@@ -56,6 +47,7 @@ from .model import (
     load_model,
 )
 from .sensing import Sensor, SensorModel
+from .simulator import Pose, SetpointRange
 
 __all__ = [
     "CONTACT_MODELS",
@@ -69,9 +61,6 @@ __all__ = [
     "SensorModel",
 ]
 
-DEFAULT_MAX_FORCE = 20.0
-"""Force limit of every pad, as in the paper's experiment [N]."""
-
 GRASP_LOST_DISTANCE = 0.01
 """The block counts as dropped when its centre moves this far from the grasp pose [m]."""
 
@@ -80,78 +69,9 @@ GRASP_CHECK_INTERVAL = 0.01
 
 WrenchSource = Literal["known", "estimated"]
 _WRENCH_SOURCES = ("known", "estimated")
-_GEOM_TYPES = {
-    int(mujoco.mjtGeom.mjGEOM_PLANE): "plane",
-    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
-    int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
-    int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
-    int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
-    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
-    int(mujoco.mjtGeom.mjGEOM_MESH): "mesh",
-}
-
-
-@numba.njit(cache=True, nogil=True)
-def _coupled_jacobian(
-    pads: np.ndarray,
-    positions: np.ndarray,
-    C: np.ndarray,
-    chain: np.ndarray,
-    dof_joint: np.ndarray,
-    dof_hinge: np.ndarray,
-    xaxis: np.ndarray,
-    xanchor: np.ndarray,
-) -> tuple[np.ndarray, bool]:
-    """``J_q C`` of each contact, from the joints' world axes and anchors (what ``mj_jac`` computes).
-
-    ``chain[p]`` lists the dofs that move pad ``p``'s body and may have ``C != 0`` (padded with
-    -1), each a hinge (``dof_hinge``: velocity ``axis x (point - anchor)``) or a slide (``axis``).
-
-    Returns:
-        ``(J, finite)``: shape (3k, 1) [m/rad], and whether every entry is finite.
-    """
-    k = pads.shape[0]
-    out = np.zeros((3 * k, 1))
-    finite = True
-    for i in range(k):
-        p = pads[i]
-        for c in range(chain.shape[1]):
-            d = chain[p, c]
-            if d < 0:
-                break
-            cd = C[d]
-            if cd == 0.0:
-                continue
-            j = dof_joint[d]
-            ax, ay, az = xaxis[j, 0], xaxis[j, 1], xaxis[j, 2]
-            if dof_hinge[d]:
-                rx = positions[i, 0] - xanchor[j, 0]
-                ry = positions[i, 1] - xanchor[j, 1]
-                rz = positions[i, 2] - xanchor[j, 2]
-                out[3 * i, 0] += cd * (ay * rz - az * ry)
-                out[3 * i + 1, 0] += cd * (az * rx - ax * rz)
-                out[3 * i + 2, 0] += cd * (ax * ry - ay * rx)
-            else:
-                out[3 * i, 0] += cd * ax
-                out[3 * i + 1, 0] += cd * ay
-                out[3 * i + 2, 0] += cd * az
-        for r in range(3):
-            finite = finite and np.isfinite(out[3 * i + r, 0])
-    return out, finite
-
-
-@numba.njit(cache=True, nogil=True)
-def _geom_quats(xquat: np.ndarray, bodies: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """World orientation ``xquat[bodies[i]] * local[i]`` of each geom (Hamilton product, wxyz). Shape (k, 4)."""
-    out = np.empty((bodies.shape[0], 4))
-    for i in range(bodies.shape[0]):
-        a = xquat[bodies[i]]
-        b = local[i]
-        out[i, 0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
-        out[i, 1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
-        out[i, 2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
-        out[i, 3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
-    return out
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+"""What :meth:`TalonSim.get_state` holds: everything the integrator reads (time, qpos, qvel,
+act, warm start, ctrl, applied forces, mocap, user data, equality activations)."""
 
 
 class TalonSim:
@@ -165,7 +85,7 @@ class TalonSim:
         sensor: Sensor model (default: ground truth).
         pad_stiffness: Contact stiffness ``k_t = k_n`` of every pad [N/m]; ``None`` reads the
             pads' slide springs, or measures MuJoCo's normal stiffness each step when the pads
-            have none (see the module docstring).
+            have none (see :mod:`talon.bridge`).
         seed: Seed of the sensor noise when ``sensor.seed`` is ``None``.
         rigid_joints: Report ``joint_stiffness = None`` (``R_q -> inf``) instead of the servo's.
         max_force: Force limit ``f_max`` of every pad [N].
@@ -203,27 +123,73 @@ class TalonSim:
         if model_path is None:
             contact_model = DEFAULT_CONTACT_MODEL if contact_model is None else contact_model
             model_path = contact_model_path(contact_model)
-        self.contact_model: str | None = contact_model
-        """Name of the contact model (a key of ``CONTACT_MODELS``), ``None`` for another file."""
+        self._contact_model: str | None = contact_model
         self.model_path = Path(model_path)
         self.model: mujoco.MjModel = load_model(self.model_path)
         self.ids: TalonIds = find_ids(self.model)
         self.data: mujoco.MjData = mujoco.MjData(self.model)
-        self.pad_names: tuple[str, ...] = PAD_NAMES
         self.sensor_model = sensor if sensor is not None else SensorModel()
-        self.pad_stiffness = None if pad_stiffness is None else float(pad_stiffness)
-        self.rigid_joints = bool(rigid_joints)
-        self.max_force = float(max_force)
         self.wrench_source: WrenchSource = wrench_source
         self._sensor = Sensor(self.sensor_model, seed=seed)
         self._reader = PadContactReader(self.model, self.ids.pads, self.ids.block_geoms, PAD_NAMES)
-        self._vis_geoms = np.flatnonzero(self.model.geom_rgba[:, 3] > 0.0)
-        self._cache_model_constants()
-        self._vis_bodies = np.asarray(self.model.geom_bodyid[self._vis_geoms], dtype=np.int64)
-        self._vis_quats = np.array(self.model.geom_quat[self._vis_geoms], dtype=float)  # in the body, wxyz
+        self.bridge = GraspBridge(
+            self.model,
+            self.data,
+            self.ids,
+            pad_stiffness=None if pad_stiffness is None else float(pad_stiffness),
+            rigid_joints=bool(rigid_joints),
+            max_force=float(max_force),
+        )
+        """The snapshot's bridge (:mod:`talon.bridge`): Jacobian, stiffness, wrench, constants."""
+        self.visual_geometry = VisualGeometry(self.model, self.ids)
+        """The visible geoms (:mod:`talon.geometry`)."""
+        self._joint_qpos = np.array(self.ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
+        self._pad_bodies = np.asarray(self.ids.pad_bodies, dtype=np.int64)  # (pads,) body id of each pad
+        self._friction_geoms = list(self.ids.pads) + list(self.ids.block_geoms)
         lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
-        self._ctrl_range = (float(lo), float(hi)) if self.model.actuator_ctrllimited[self.ids.actuator] else None
+        limited = self.model.actuator_ctrllimited[self.ids.actuator]
+        self._setpoint_range = SetpointRange(float(lo), float(hi)) if limited else None
+        # Until talon/runner.py and talon/validate.py read setpoint_range: their getattr of it.
+        self._ctrl_range = self._setpoint_range
         self.reset()
+
+    # ------------------------------------------------------------------ options
+    @property
+    def contact_model(self) -> str | None:
+        """Name of the contact model (a key of ``CONTACT_MODELS``), ``None`` for another file."""
+        return self._contact_model
+
+    @property
+    def pad_names(self) -> tuple[str, ...]:
+        """Name of each pad, in pad-index order (:data:`talon.model.PAD_NAMES`)."""
+        return PAD_NAMES
+
+    @property
+    def pad_stiffness(self) -> float | None:
+        """``k_t = k_n`` of every pad [N/m], or ``None`` (the pads' springs, or MuJoCo's)."""
+        return self.bridge.pad_stiffness
+
+    @property
+    def rigid_joints(self) -> bool:
+        """Whether the snapshot reports rigid joints (``joint_stiffness = None``)."""
+        return self.bridge.rigid_joints
+
+    @property
+    def max_force(self) -> float:
+        """Force limit ``f_max`` of every pad [N]."""
+        return self.bridge.max_force
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """The model's gravitational acceleration, world frame, a read-only copy. Shape (3,) [m/s^2]."""
+        g = np.array(self.model.opt.gravity, dtype=float)
+        g.flags.writeable = False
+        return g
+
+    @property
+    def contact_reader(self) -> PadContactReader:
+        """The reader that aggregates MuJoCo's contact points into per-pad contacts."""
+        return self._reader
 
     # ------------------------------------------------------------------ time and state
     @property
@@ -284,7 +250,7 @@ class TalonSim:
     def warm_up(self) -> None:
         """Load the compiled readouts (contacts, snapshot, geom poses) from numba's cache now, by
         using them once on the current state (which they leave unchanged): the first call in a
-        process takes 0.1-0.5 s, which a timed loop should not pay at its first step."""
+        process loads them, which a timed loop should not pay for at its first step."""
         self.snapshot()
         self.geom_poses()
 
@@ -321,20 +287,63 @@ class TalonSim:
         """Distance of the block's centre of mass from its pose at :meth:`reset` [m]."""
         return float(np.linalg.norm(self.data.xipos[self.ids.block_body] - self._reference_position))
 
+    def get_state(self) -> np.ndarray:
+        """The integration state now, a copy (MuJoCo's ``mjSTATE_INTEGRATION``: time, qpos,
+        qvel, act, warm start, ctrl (the set-point), applied wrenches, ...). Shape (s,)."""
+        state = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
+        mujoco.mj_getState(self.model, self.data, state, _STATE_SPEC)
+        return state
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Restore a state of :meth:`get_state`, then ``mj_forward`` (contacts and forces of the
+        restored state), so that stepping from it repeats the same trajectory.
+
+        :attr:`steps` counts on; the next sensor reading is the restored state's (a sensor's
+        averaging window keeps its samples).
+
+        Raises:
+            ConfigError: ``state`` is not a finite vector of :meth:`get_state`'s size.
+        """
+        size = mujoco.mj_stateSize(self.model, _STATE_SPEC)
+        a = np.asarray(state, dtype=float)
+        if a.shape != (size,) or not np.isfinite(a).all():
+            raise ConfigError("state", f"shape {a.shape}", f"must be {size} finite numbers from get_state()")
+        mujoco.mj_setState(self.model, self.data, a, _STATE_SPEC)
+        mujoco.mj_forward(self.model, self.data)
+        self._reading_step = -1  # a reading taken at this step count was of another state
+
     # ------------------------------------------------------------------ control and load
     @property
     def grip_setpoint(self) -> float:
         """Thumb joint set-point of the position actuator [rad]."""
         return float(self.data.ctrl[self.ids.actuator])
 
+    @property
+    def setpoint_range(self) -> SetpointRange | None:
+        """The actuator's control range ``(low, high)`` [rad], or ``None`` when it is not limited."""
+        return self._setpoint_range
+
     def set_grip(self, q: float) -> None:
         """Set the thumb joint set-point [rad]; the fingers follow through the coupling."""
         if not math.isfinite(q):
             raise ConfigError("grip", q, "must be a finite angle [rad]")
-        if self._ctrl_range is not None and not (self._ctrl_range[0] <= q <= self._ctrl_range[1]):
-            lo, hi = self._ctrl_range
-            raise ConfigError("grip", q, f"must be within the actuator's range [{lo}, {hi}] rad")
+        limits = self._setpoint_range
+        if limits is not None and not (limits.low <= q <= limits.high):
+            raise ConfigError("grip", q, f"must be within the actuator's range [{limits.low}, {limits.high}] rad")
         self.data.ctrl[self.ids.actuator] = q
+
+    def set_friction(self, mu: float) -> None:
+        """Set the sliding friction coefficient of every pad and of the block's geoms [-].
+
+        MuJoCo takes a contact's friction from its geoms when it detects the contact: the new
+        value applies from the next step (or :meth:`reset`) on.
+
+        Raises:
+            ConfigError: ``mu`` is not a finite number > 0.
+        """
+        if isinstance(mu, bool) or not isinstance(mu, (int, float, np.number)) or not (math.isfinite(mu) and mu > 0):
+            raise ConfigError("friction", mu, "must be a finite number > 0")
+        self.model.geom_friction[self._friction_geoms, 0] = mu
 
     def set_disturbance(self, wrench: Any) -> None:
         """Apply a world-frame wrench on the block at its centre of mass until changed.
@@ -357,10 +366,10 @@ class TalonSim:
         """Thumb, finger A, finger B joint angles. Shape (3,) [rad]."""
         return self.data.qpos[self._joint_qpos]  # indexing with an array copies
 
-    def block_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """Block body position (3,) [m] and orientation quaternion wxyz (4,)."""
+    def block_pose(self) -> Pose:
+        """Block body position (3,) [m] and orientation quaternion wxyz (4,), world frame."""
         b = self.ids.block_body
-        return self.data.xpos[b].copy(), self.data.xquat[b].copy()
+        return Pose(self.data.xpos[b].copy(), self.data.xquat[b].copy())
 
     def block_position(self) -> np.ndarray:
         """Block body position, the first of :meth:`block_pose`. Shape (3,) [m]."""
@@ -370,172 +379,81 @@ class TalonSim:
         """Block centre of mass, the snapshot's reference point. Shape (3,) [m]."""
         return self.data.xipos[self.ids.block_body].copy()
 
-    def _cache_model_constants(self) -> None:
-        """Look up once what :meth:`snapshot` needs of the model (its constants, not the state)."""
-        m, ids = self.model, self.ids
-        thumb = ids.joints[0]
-        # Joint equalities that tie a finger (joint1) to the thumb (joint2), in MuJoCo's order:
-        # (equality id, the finger's dof, polynomial coefficients c0..c4). Which are active is
-        # state (``data.eq_active``), read at each call.
-        self._thumb_couplings = [
-            (e, int(m.jnt_dofadr[m.eq_obj1id[e]]), m.eq_data[e, :5].copy())
-            for e in range(m.neq)
-            if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and m.eq_obj2id[e] == thumb
-        ]
-        a = ids.actuator
-        self._actuator_stiffness = -float(m.actuator_biasprm[a, 1]) * float(m.actuator_gear[a, 0]) ** 2
-        self._joint_springs = [(float(m.jnt_stiffness[j]), dof) for j, dof in zip(ids.joints, ids.dofs, strict=True)]
-        self._block_weight = float(m.body_subtreemass[ids.block_body]) * m.opt.gravity  # (3,) [N]
-        self._friction_model = "elliptic" if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
-        self._pad_springs = self._find_pad_springs()
-        self._isotropic_springs = None  # (pads, 2) [k, k] when every pad's S is k I, else None
-        if self._pad_springs is not None:
-            k = np.trace(self._pad_springs, axis1=1, axis2=2) / 3.0
-            if np.allclose(self._pad_springs, k[:, None, None] * np.eye(3), rtol=0.0, atol=1e-12 * k.max()):
-                self._isotropic_springs = np.stack([k, k], axis=1)
-        self._jacp = np.zeros((len(ids.pads), 3, m.nv))  # mj_jac's output, one (3, nv) block per pad
-        self._jacobian_chain = self._find_jacobian_chain()
-        self._linear_couplings = all(not np.any(c[2:]) for _, _, c in self._thumb_couplings)
-        self._coupling_cache: tuple[bytes, np.ndarray, float] | None = None
-        self._isotropic_springs_readonly = None if self._isotropic_springs is None else self._isotropic_springs.copy()
-        if self._isotropic_springs_readonly is not None:
-            self._isotropic_springs_readonly.flags.writeable = False
-        self._readonly: dict[Any, np.ndarray] = {}  # constant read-only arrays of the snapshot, by key
-        self._joint_qpos = np.array(ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
+    def object_pose_in_palm(self) -> Pose:
+        """The block relative to the palm: its centre of mass in the palm's frame (3,) [m] and
+        its body's orientation relative to the palm's, quaternion wxyz (4,)."""
+        d, body, palm = self.data, self.ids.block_body, self.ids.palm_body
+        R = d.xmat[palm].reshape(3, 3)
+        p = R.T @ (d.xipos[body] - d.xpos[palm])
+        palm_inv = np.empty(4)
+        mujoco.mju_negQuat(palm_inv, d.xquat[palm])
+        q = np.empty(4)
+        mujoco.mju_mulQuat(q, palm_inv, d.xquat[body])
+        return Pose(p, q)
 
-    def _find_jacobian_chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """What :func:`_coupled_jacobian` needs: per pad, the dofs that move its body and may be
-        coupled (the thumb's and those of the joints tied to it), and of each dof its joint and
-        whether it is a hinge; ``None`` when one of them is neither a hinge nor a slide (then
-        ``mj_jac`` computes the Jacobian)."""
-        m = self.model
-        coupled = {int(self.ids.dofs[0])} | {dof for _, dof, _ in self._thumb_couplings}
-        hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
-        chains = []
-        for body in self.ids.pad_bodies:
-            b, dofs = int(body), []
-            while b > 0 and m.body_dofnum[b] == 0:
-                b = int(m.body_parentid[b])
-            d = int(m.body_dofadr[b] + m.body_dofnum[b] - 1) if b > 0 else -1
-            while d >= 0:  # the dofs of the body and of its ancestors, as mj_jac walks them
-                if d in coupled:
-                    dofs.append(d)
-                d = int(m.dof_parentid[d])
-            chains.append(dofs)
-        if any(int(m.jnt_type[m.dof_jntid[d]]) not in (hinge, slide) for dofs in chains for d in dofs):
-            return None
-        table = np.full((len(chains), max(1, max(len(c) for c in chains))), -1, dtype=np.int64)
-        for p, dofs in enumerate(chains):
-            table[p, : len(dofs)] = dofs
-        dof_joint = np.asarray(m.dof_jntid, dtype=np.int64)
-        return table, dof_joint, np.asarray(m.jnt_type[dof_joint] == hinge)
+    def sliding_speeds(self, contacts: PadContactArrays) -> np.ndarray:
+        """Tangential speed of the block against each pad at its contact point [m/s]. Shape (k,).
 
-    def _find_pad_springs(self) -> np.ndarray | None:
-        """Each pad's spring matrix in its body frame, from the slide joints of the pad's body.
-
-        ``S = sum_j k_j a_j a_j^T`` (``k_j`` the joint stiffness [N/m], ``a_j`` its unit axis in the
-        body frame). Shape (pads, 3, 3), or ``None`` when no pad body has a slide joint (the pads
-        are rigid parts of the claws: MuJoCo's contact is the only compliance).
-
-        Raises:
-            ModelError: some pads have slides and others not, or a pad's springs do not span
-                three directions with positive stiffness.
+        For the rows of ``contacts`` (their pads, points and normals), from MuJoCo's ``cvel``
+        (each body's angular and linear velocity, world orientation, the linear one at its
+        tree's centre of mass ``subtree_com[body_rootid]``), so the speeds belong to the same
+        forward pass as the step's contact forces.
         """
-        m = self.model
-        slide = mujoco.mjtJoint.mjJNT_SLIDE
-        springs = []
-        for name, body in zip(PAD_NAMES, self.ids.pad_bodies, strict=True):
-            first, count = int(m.body_jntadr[body]), int(m.body_jntnum[body])
-            joints = [j for j in range(first, first + count) if m.jnt_type[j] == slide] if count > 0 else []
-            S = np.zeros((3, 3))
-            for j in joints:
-                a = m.jnt_axis[j] / np.linalg.norm(m.jnt_axis[j])
-                S += float(m.jnt_stiffness[j]) * np.outer(a, a)
-            springs.append((name, len(joints), S))
-        with_slides = [name for name, count, _ in springs if count]
-        if not with_slides:
-            return None
-        if len(with_slides) != len(springs):
-            raise ModelError(
-                "pad springs", f"slide joints on {with_slides} only", "every pad or none must sit on slide joints"
-            )
-        for name, _, S in springs:
-            smallest = float(np.linalg.eigvalsh(S)[0])
-            if not smallest > 0:
-                raise ModelError(
-                    f"pad springs of '{name}'",
-                    f"smallest stiffness {smallest:.3g} N/m",
-                    "the pad's slide springs must resist motion in all three directions (stiffness > 0)",
-                )
-        return np.array([S for _, _, S in springs])
+        m, d = self.model, self.data
+        points, normals = contacts.position, contacts.normal
 
+        def point_velocity(bodies: np.ndarray) -> np.ndarray:
+            v = d.cvel[bodies]  # (k, 6): rot, lin
+            com = d.subtree_com[m.body_rootid[bodies]]
+            return v[:, 3:] + np.cross(v[:, :3], points - com)
+
+        rel = point_velocity(np.full(points.shape[0], self.ids.block_body)) - point_velocity(
+            self._pad_bodies[contacts.index]
+        )
+        rel -= (rel * normals).sum(axis=1)[:, None] * normals
+        return np.sqrt((rel * rel).sum(axis=1))
+
+    def to_hand_frame(self, points: np.ndarray) -> np.ndarray:
+        """World points (..., 3) in the palm's frame (the paper's hand frame) [m]."""
+        p = self.ids.palm_body
+        R = self.data.xmat[p].reshape(3, 3)
+        return (np.asarray(points, dtype=float) - self.data.xpos[p]) @ R
+
+    def vectors_to_hand_frame(self, vectors: np.ndarray) -> np.ndarray:
+        """World directions or forces (..., 3) in the palm's frame."""
+        R = self.data.xmat[self.ids.palm_body].reshape(3, 3)
+        return np.asarray(vectors, dtype=float) @ R
+
+    # ------------------------------------------------------------------ the bridge's quantities
     @property
     def pads_on_springs(self) -> bool:
         """Whether the pads sit on slide springs (then the snapshot's ``K_s`` is theirs)."""
-        return self._pad_springs is not None
+        return self.bridge.pads_on_springs
 
     def pad_spring_stiffness(self, pads: Any = None, normals: Any = None) -> np.ndarray:
-        """``[k_t, k_n]`` of the pads' slide springs along the contact normals [N/m].
-
-        ``k_n = n^T S n`` and ``k_t = (trace S - k_n) / 2`` with ``S`` the pad's spring matrix in
-        world coordinates (see :meth:`_find_pad_springs`); for springs of equal stiffness ``k``
-        along any three orthogonal axes both are ``k``, whatever the normal.
+        """``[k_t, k_n]`` of the pads' slide springs along the contact normals [N/m]. Shape (k, 2).
 
         Args:
             pads: Pad indices (default: the true active contacts').
             normals: Unit contact normals, shape (k, 3) (default: those of the active contacts).
 
-        Returns:
-            Shape (k, 2).
-
         Raises:
             ConfigError: the pads have no slide springs (the ``soft`` model).
+
+        See :meth:`talon.bridge.GraspBridge.pad_spring_stiffness`.
         """
-        if self._pad_springs is None:
-            raise ConfigError("pad springs", "none", "this model's pads have no slide springs (see pads_on_springs)")
-        if pads is None or normals is None:
+        if self.bridge.pads_on_springs and (pads is None or normals is None):
             contacts = self.pad_contacts()
             pads = [c.index for c in contacts] if pads is None else pads
             normals = np.array([c.normal for c in contacts]) if normals is None else normals
-        pads = np.asarray(pads, dtype=np.int64).reshape(-1)
-        if self._isotropic_springs is not None:  # S = k I: k_t = k_n = k along any normal
-            return self._isotropic_springs[pads]
-        normals = np.asarray(normals, dtype=float).reshape(pads.size, 3)
-        bodies = np.asarray(self.ids.pad_bodies)[pads]
-        R = self.data.xmat[bodies].reshape(-1, 3, 3)  # body -> world
-        S = R @ self._pad_springs[pads] @ R.transpose(0, 2, 1)  # (k, 3, 3) world
-        k_n = np.einsum("ki,kij,kj->k", normals, S, normals)
-        k_t = 0.5 * (np.trace(S, axis1=1, axis2=2) - k_n)
-        return np.stack([k_t, k_n], axis=1)
-
-    def _coupling(self) -> tuple[np.ndarray, float]:
-        """:meth:`coupling_column` (read-only) and :meth:`servo_stiffness`; kept while the couplings
-        are linear (``C`` does not depend on the angle) and the same equalities are active."""
-        if not self._linear_couplings:
-            C = self.coupling_column()
-            return C, self._servo_stiffness(C)
-        key = self.data.eq_active.tobytes()
-        if self._coupling_cache is None or self._coupling_cache[0] != key:
-            C = self.coupling_column()
-            C.flags.writeable = False
-            self._coupling_cache = (key, C, self._servo_stiffness(C))
-        return self._coupling_cache[1], self._coupling_cache[2]
+        return self.bridge.pad_spring_stiffness(pads, normals)
 
     def coupling_column(self) -> np.ndarray:
         """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
 
-        Read from the active joint equality constraints ``q1 = c0 + c1 q2 + ...`` that tie a
-        finger (``joint1``) to the thumb (``joint2``): ``dq1/dq2 = c1 + 2 c2 q2 + ...``.
+        See :meth:`talon.bridge.GraspBridge.coupling_column`.
         """
-        m, d = self.model, self.data
-        C = np.zeros(m.nv)
-        C[self.ids.dofs[0]] = 1.0
-        # MuJoCo's joint equality: q1 - q1_0 = poly(q2 - q2_0), offsets from the reference qpos0.
-        q2 = d.qpos[self.ids.qpos[0]] - m.qpos0[self.ids.qpos[0]]
-        for e, dof, c in self._thumb_couplings:
-            if d.eq_active[e]:
-                C[dof] = c[1] + 2 * c[2] * q2 + 3 * c[3] * q2**2 + 4 * c[4] * q2**3
-        return C
+        return self.bridge.coupling_column()
 
     def hand_jacobian(self, contacts: list[PadContact] | None = None) -> np.ndarray:
         """World velocity of each pad's material point at its contact per unit coupled velocity.
@@ -549,56 +467,14 @@ class TalonSim:
         contacts = self.pad_contacts() if contacts is None else contacts
         pads = [c.index for c in contacts]
         positions = np.array([c.position for c in contacts], dtype=float).reshape(len(contacts), 3)
-        return self._hand_jacobian(pads, positions, self.coupling_column())[0]
-
-    def _hand_jacobian(self, pads: Any, positions: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
-        """:meth:`hand_jacobian` of pads ``pads`` at points ``positions`` (k, 3) [m], coupling ``C``,
-        and whether it is finite."""
-        chain = self._jacobian_chain
-        if chain is None:
-            J = self._hand_jacobian_mj_jac(pads, positions, C)
-            return J, bool(np.isfinite(J).all())
-        d = self.data
-        return _coupled_jacobian(
-            np.asarray(pads, dtype=np.int64), np.asarray(positions, dtype=float), C, *chain, d.xaxis, d.xanchor
-        )
-
-    def _hand_jacobian_mj_jac(self, pads: Any, positions: np.ndarray, C: np.ndarray) -> np.ndarray:
-        """:meth:`_hand_jacobian` through ``mj_jac``, one call per contact (any joint type)."""
-        k = len(pads)
-        if k > self._jacp.shape[0]:  # more contacts than pads: only through hand_jacobian(contacts)
-            self._jacp = np.zeros((k, 3, self.model.nv))
-        jacp = self._jacp[:k]
-        bodies = self.ids.pad_bodies
-        for i, (pad, point) in enumerate(zip(pads, positions, strict=True)):
-            mujoco.mj_jac(self.model, self.data, jacp[i], None, point, bodies[pad])
-        return (jacp @ C).reshape(3 * k, 1)
+        return self.bridge.hand_jacobian(pads, positions, self.coupling_column())[0]
 
     def servo_stiffness(self) -> float:
         """Stiffness of the coupled DOF from the position actuator and joint springs [N m/rad].
 
-        A position actuator's force is ``kp (ctrl - length)`` with ``length = gear q``, so it
-        adds ``kp gear^2`` about the thumb; a joint spring ``k_j`` adds ``k_j C_j^2``.
+        See :meth:`talon.bridge.GraspBridge.servo_stiffness`.
         """
-        return self._servo_stiffness(self.coupling_column())
-
-    def _servo_stiffness(self, C: np.ndarray) -> float:
-        """:meth:`servo_stiffness` with the coupling column ``C`` given."""
-        k = self._actuator_stiffness
-        for k_joint, dof in self._joint_springs:
-            k += k_joint * C[dof] ** 2
-        return k
-
-    def to_hand_frame(self, points: np.ndarray) -> np.ndarray:
-        """World points (..., 3) in the palm's frame (the paper's hand frame) [m]."""
-        p = self.ids.palm_body
-        R = self.data.xmat[p].reshape(3, 3)
-        return (np.asarray(points, dtype=float) - self.data.xpos[p]) @ R
-
-    def vectors_to_hand_frame(self, vectors: np.ndarray) -> np.ndarray:
-        """World directions or forces (..., 3) in the palm's frame."""
-        R = self.data.xmat[self.ids.palm_body].reshape(3, 3)
-        return np.asarray(vectors, dtype=float) @ R
+        return self.bridge.servo_stiffness()
 
     # ------------------------------------------------------------------ contacts and wrench
     def pad_contacts(self) -> list[PadContact]:
@@ -635,19 +511,11 @@ class TalonSim:
 
     def known_wrench(self) -> np.ndarray:
         """Gravity plus the applied disturbance on the block, about its COM. Shape (6,) [N, N m]."""
-        w = self.data.xfrc_applied[self.ids.block_body].copy()
-        w[:3] += self._block_weight
-        return w
+        return self.bridge.known_wrench()
 
     def estimated_wrench(self, contacts: list[PadContact] | None = None) -> np.ndarray:
         """``w = -G t`` from the (sensed) contact forces, about the block's COM. Shape (6,)."""
-        contacts = self.sensed_contacts() if contacts is None else contacts
-        o = self.block_com()
-        w = np.zeros(6)
-        for c in contacts:
-            w[:3] -= c.force
-            w[3:] -= np.cross(c.position - o, c.force)
-        return w
+        return self.bridge.estimated_wrench(self.sensed_contacts() if contacts is None else contacts)
 
     def contact_wrench(self, contacts: list[PadContact] | None = None) -> np.ndarray:
         """Total wrench of the hand on the block about its COM (``G t``). Shape (6,)."""
@@ -656,103 +524,30 @@ class TalonSim:
     def snapshot(self) -> GraspSnapshot:
         """The grasp at this step, through the sensor model, as a :class:`GraspSnapshot`.
 
-        When the contact reader checked its arrays (ground-truth sensing: finite, friction and
-        stiffness > 0) and the Jacobian is finite, the snapshot is made of them as they are,
-        read-only, without the engine validating them again: every other field comes from the
-        model's constants or the validated disturbance. Otherwise the engine validates it (and
-        names a bad value).
+        The wrench is :meth:`known_wrench` or :meth:`estimated_wrench` (``wrench_source``); the
+        rest is the bridge's (:meth:`talon.bridge.GraspBridge.snapshot`: trusted when every
+        array is known valid, validated otherwise).
         """
         contacts = self.sensed_contact_arrays()
-        n = len(contacts)
-        if self.pad_stiffness is None and self._isotropic_springs is not None and n == len(self.ids.pads):
-            k = self._isotropic_springs_readonly  # every pad touches (increasing, unique: in pad order)
-        elif self.pad_stiffness is None and self._pad_springs is not None:
-            k = self.pad_spring_stiffness(contacts.index, contacts.normal)  # (n, 2): the pads' springs
-        elif self.pad_stiffness is None:
-            k = np.repeat(contacts.stiffness[:, None], 2, axis=1)  # (n, 2): k_t = k_n
-        else:
-            k = np.full((n, 2), self.pad_stiffness)
         if self.wrench_source == "known":
             wrench = self.known_wrench()  # finite: set_disturbance checks the disturbance
-            wrench_finite = True
+            wrench_checked = True
         else:
             wrench = self.estimated_wrench(self.sensed_contacts())
-            wrench_finite = bool(np.isfinite(wrench).all())
-        C, servo = self._coupling()
-        jac, jac_finite = self._hand_jacobian(contacts.index, contacts.position, C)
-        fields = {
-            "positions": contacts.position,
-            "normals": contacts.normal,
-            "forces": contacts.force,
-            "friction": contacts.friction,
-            "max_force": self._constant(("max_force", n), lambda: np.full(n, self.max_force)),
-            "stiffness": k,
-            "reference_point": self.data.xipos[self.ids.block_body].copy(),
-            "hand_jacobian": jac,
-            "joint_stiffness": None if self.rigid_joints else self._joint_stiffness(servo),
-            "wrench": wrench,
-            "friction_model": self._friction_model,
-            # MuJoCo's pyramid for condim 3 has 4 sides.
-            "pyramid_sides": 4,
-        }
-        Rq = fields["joint_stiffness"]
-        if not (contacts.checked and jac_finite and wrench_finite) or (Rq is not None and not Rq[0, 0] > 0.0):
-            return GraspSnapshot(**fields)
-        for name in ("stiffness", "reference_point", "hand_jacobian", "wrench"):
-            fields[name].flags.writeable = False
-        return GraspSnapshot.build(  # the arrays above are checked: no second validation
-            **fields,
-            wrench_scale=self._constant("wrench_scale", lambda: np.ones(6)),
-            characteristic_length=None,
-            skip_checks=True,
-        )
-
-    def _joint_stiffness(self, value: float) -> np.ndarray:
-        """``[[value]]``, read-only (the servo stiffness of one coupled DOF) [N m/rad]."""
-        return self._constant(("joint_stiffness", value), lambda: np.array([[value]]))
-
-    def _constant(self, key: Any, make: Any) -> np.ndarray:
-        """A read-only array made once per key (the snapshot's constants: they cannot be changed)."""
-        a = self._readonly.get(key)
-        if a is None:
-            if len(self._readonly) > 64:  # e.g. a servo stiffness that changes with the joint angle
-                self._readonly.clear()
-            a = self._readonly[key] = make()
-            a.flags.writeable = False
-        return a
+            wrench_checked = bool(np.isfinite(wrench).all())
+        return self.bridge.snapshot(contacts, wrench, wrench_checked)
 
     # ------------------------------------------------------------------ visualisation
     def geometry(self) -> list[dict[str, Any]]:
         """Static description of every visible geom, in :meth:`geom_poses` order.
 
-        Each dict: ``body`` and ``name`` (MuJoCo names), ``type`` (``"box"``, ``"capsule"``,
-        ``"cylinder"``, ...), ``size`` (MuJoCo's size: box half-extents; capsule/cylinder
-        radius and half-length along the geom's z axis) [m], ``rgba``, ``geom_id`` and ``pad``
-        (the pad index 0..5 or ``None``).
+        See :meth:`talon.geometry.VisualGeometry.describe`.
         """
-        m = self.model
-        pads = {g: i for i, g in enumerate(self.ids.pads)}
-        out = []
-        for g in self._vis_geoms:
-            g = int(g)
-            out.append(
-                {
-                    "body": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])),
-                    "name": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}",
-                    "type": _GEOM_TYPES.get(int(m.geom_type[g]), str(int(m.geom_type[g]))),
-                    "size": m.geom_size[g].copy(),
-                    "rgba": m.geom_rgba[g].copy(),
-                    "geom_id": g,
-                    "pad": pads.get(g),
-                }
-            )
-        return out
+        return self.visual_geometry.describe()
 
     def geom_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """World poses of the :meth:`geometry` geoms now: positions (k, 3) [m], quats wxyz (k, 4).
 
-        A geom's orientation is its body's (``xquat``) times its constant one in the body
-        (``geom_quat``), the product MuJoCo turns into ``geom_xmat``; one compiled call.
+        See :meth:`talon.geometry.VisualGeometry.poses`.
         """
-        d = self.data
-        return d.geom_xpos[self._vis_geoms], _geom_quats(d.xquat, self._vis_bodies, self._vis_quats)
+        return self.visual_geometry.poses(self.data)

@@ -207,7 +207,7 @@ def test_reader_matches_a_loop_over_mujocos_points(contact_model, cone, tmp_path
     sim.settle(0.3)
     sim.set_disturbance([1.0, 2.0, 0.5, 0.01, 0.0, 0.01])
     sim.step(30)
-    arrays = sim._reader.read_arrays(sim.data)
+    arrays = sim.contact_reader.read_arrays(sim.data)
     ref = _pads_by_point_loop(sim)
     assert arrays.index.tolist() == sorted(ref)
     assert arrays.checked
@@ -457,9 +457,9 @@ def test_compiled_jacobian_is_mj_jacs(settled):
     """J C from the joints' axes and anchors equals mj_jac's Jacobian times C at every pad."""
     contacts = settled.sensed_contact_arrays()
     C = settled.coupling_column()
-    J, finite = settled._hand_jacobian(contacts.index, contacts.position, C)
+    J, finite = settled.bridge.hand_jacobian(contacts.index, contacts.position, C)
     assert finite
-    np.testing.assert_allclose(J, settled._hand_jacobian_mj_jac(contacts.index, contacts.position, C), atol=1e-15)
+    np.testing.assert_allclose(J, settled.bridge.hand_jacobian_mj_jac(contacts.index, contacts.position, C), atol=1e-15)
 
 
 def test_snapshot_of_a_diverged_state_is_a_clear_error():
