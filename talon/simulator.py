@@ -143,7 +143,8 @@ class Simulator(Protocol):
 
     # ------------------------------------------------------------------ the object
     def block_position(self) -> np.ndarray:
-        """The object's centre of mass now, world frame. Shape (3,) [m]."""
+        """The object's body position now (its frame's origin; the paper's block has its centre of
+        mass there, see :meth:`block_com`), world frame. Shape (3,) [m]."""
         ...
 
     def block_pose(self) -> Pose:
