@@ -357,60 +357,6 @@ class TalonSim:
         self.data.xfrc_applied[self.ids.block_body] = w
 
     @property
-    def setpoint_range(self) -> tuple[float, float] | None:
-        """The grip set-point's range ``(lo, hi)`` [rad], ``None`` when unlimited."""
-        return self._ctrl_range
-
-    def set_friction(self, mu: float) -> None:
-        """TEMP."""
-        geoms = list(self.ids.pads) + list(self.ids.block_geoms)
-        self.model.geom_friction[geoms, 0] = mu
-
-    def get_state(self) -> np.ndarray:
-        """TEMP."""
-        spec = mujoco.mjtState.mjSTATE_INTEGRATION
-        state = np.empty(mujoco.mj_stateSize(self.model, spec))
-        mujoco.mj_getState(self.model, self.data, state, spec)
-        return state
-
-    def set_state(self, state: np.ndarray) -> None:
-        """TEMP."""
-        mujoco.mj_setState(self.model, self.data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
-        mujoco.mj_forward(self.model, self.data)
-
-    def object_pose_in_palm(self):
-        """TEMP."""
-        d = self.data
-        ref, body = self.ids.palm_body, self.ids.block_body
-        R = d.xmat[ref].reshape(3, 3)
-        p = R.T @ (d.xipos[body] - d.xpos[ref])
-        qref_inv = np.empty(4)
-        mujoco.mju_negQuat(qref_inv, d.xquat[ref])
-        q = np.empty(4)
-        mujoco.mju_mulQuat(q, qref_inv, d.xquat[body])
-        return p, q
-
-    def sliding_speeds(self, c):
-        """TEMP."""
-        model, data, body = self.model, self.data, self.ids.block_body
-        pad_bodies = np.asarray(self.ids.pad_bodies, dtype=np.int64)[c.index]
-        points, normals = c.position, c.normal
-
-        def point_velocity(bodies):
-            v = data.cvel[bodies]
-            com = data.subtree_com[model.body_rootid[bodies]]
-            return v[:, 3:] + np.cross(v[:, :3], points - com)
-
-        rel = point_velocity(np.full(points.shape[0], body)) - point_velocity(pad_bodies)
-        rel -= (rel * normals).sum(axis=1)[:, None] * normals
-        return np.sqrt((rel * rel).sum(axis=1))
-
-    @property
-    def gravity(self) -> np.ndarray:
-        """The model's gravity. Shape (3,) [m/s²]."""
-        return np.array(self.model.opt.gravity, dtype=float)
-
-    @property
     def disturbance(self) -> np.ndarray:
         """The applied disturbance wrench, world frame, at the block's COM. Shape (6,)."""
         return self.data.xfrc_applied[self.ids.block_body].copy()
