@@ -36,6 +36,7 @@ from .bridge import DEFAULT_MAX_FORCE, GraspBridge
 from .contacts import PadContact, PadContactArrays, PadContactReader
 from .errors import ConfigError, GraspLostError, SimulationError
 from .geometry import VisualGeometry
+from .loop import GRASP_CHECK_INTERVAL
 from .model import (
     CONTACT_MODELS,
     DEFAULT_CONTACT_MODEL,
@@ -63,9 +64,6 @@ __all__ = [
 
 GRASP_LOST_DISTANCE = 0.01
 """The block counts as dropped when its centre moves this far from the grasp pose [m]."""
-
-GRASP_CHECK_INTERVAL = 0.01
-"""How often :meth:`TalonSim.settle` checks that the block is still held [s]."""
 
 WrenchSource = Literal["known", "estimated"]
 _WRENCH_SOURCES = ("known", "estimated")
@@ -149,8 +147,6 @@ class TalonSim:
         lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
         limited = self.model.actuator_ctrllimited[self.ids.actuator]
         self._setpoint_range = SetpointRange(float(lo), float(hi)) if limited else None
-        # Until talon/runner.py and talon/validate.py read setpoint_range: their getattr of it.
-        self._ctrl_range = self._setpoint_range
         self.reset()
 
     # ------------------------------------------------------------------ options
@@ -255,22 +251,17 @@ class TalonSim:
         self.geom_poses()
 
     def settle(self, seconds: float = 1.0) -> None:
-        """Hold the grip set-point for ``seconds`` so that the grasp comes to rest.
+        """Hold the grip set-point and the load for ``seconds`` so that the grasp comes to rest
+        (on the run loop: :func:`talon.loop.settle`).
 
         Raises:
+            ConfigError: ``seconds`` is not a finite duration >= 0.
             GraspLostError: the block moved more than ``GRASP_LOST_DISTANCE`` from the grasp
                 pose (it fell out of the hand).
         """
-        if not (np.isfinite(seconds) and seconds >= 0):
-            raise ConfigError("seconds", seconds, "must be a finite duration >= 0 s")
-        total = int(round(seconds / self.dt))
-        chunk = max(1, int(round(GRASP_CHECK_INTERVAL / self.dt)))
-        done = 0
-        while done < total:
-            k = min(chunk, total - done)
-            self.step(k)
-            done += k
-            self.check_grasp()
+        from .loop import settle
+
+        settle(self, seconds)
 
     def check_grasp(self) -> None:
         """Raise :class:`GraspLostError` when the block is no longer held."""

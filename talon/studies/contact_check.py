@@ -32,6 +32,7 @@ import numpy as np
 
 from robustness import maps
 
+from .. import loop
 from ..errors import ConfigError
 from ..model import DEFAULT_CONTACT_MODEL, PAD_NAMES
 
@@ -228,7 +229,7 @@ def check_disturbance(
     w = np.asarray(wrench, dtype=float)
     if w.shape != (6,) or not np.isfinite(w).all() or not np.any(w):
         raise ConfigError("wrench", wrench, "must be 6 finite numbers, not all zero [fx, fy, fz, mx, my, mz]")
-    sim.settle(settle)
+    loop.settle(sim, settle)
     snap = sim.snapshot()
     predicted, G, frames = predicted_force_change(snap, w)
     reference = {c.index: c.force for c in sim.pad_contacts()}
@@ -238,7 +239,7 @@ def check_disturbance(
     start = sim.time
     rows = []
     for duration in durations:
-        sim.settle(max(0.0, start + duration - sim.time))
+        loop.settle(sim, max(0.0, start + duration - sim.time))
         now = {c.index: c.force for c in sim.pad_contacts()}
         f = np.array([now.get(i, np.zeros(3)) for i in pads]).reshape(len(pads), 3)
         measured = maps.to_contact_frame(f - f0, frames).reshape(-1)
