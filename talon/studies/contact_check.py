@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,6 +35,11 @@ from robustness import maps
 from .. import loop
 from ..errors import ConfigError
 from ..model import DEFAULT_CONTACT_MODEL, PAD_NAMES
+
+if TYPE_CHECKING:
+    from robustness.snapshot import GraspSnapshot
+
+    from ..simulator import Simulator
 
 __all__ = [
     "DEFAULT_FORCE",
@@ -91,7 +96,7 @@ def axis_disturbances(force: float = DEFAULT_FORCE, moment: float = DEFAULT_MOME
     return out
 
 
-def predicted_force_change(snapshot: Any, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def predicted_force_change(snapshot: GraspSnapshot, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``-G_K^R δw`` of a snapshot (the paper's eq. 5 with its own G, J, K_s and R_q), all sticking.
 
     Args:
@@ -203,7 +208,7 @@ def _durations(durations: Sequence[float]) -> tuple[float, ...]:
 
 
 def check_disturbance(
-    sim: Any,
+    sim: Simulator,
     label: str,
     wrench: np.ndarray,
     durations: Sequence[float] = DEFAULT_DURATIONS,
@@ -266,7 +271,7 @@ def check_contacts(
     moment: float = DEFAULT_MOMENT,
     settle: float = DEFAULT_SETTLE,
     disturbances: Sequence[tuple[str, np.ndarray]] | None = None,
-    sim_factory: Callable[[], Any] | None = None,
+    sim_factory: Callable[[], Simulator] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> ContactCheck:
     """The force-distribution check of a contact model (see the module docstring).
@@ -303,7 +308,7 @@ def check_contacts(
     if sim_factory is None:
         from ..sim import TalonSim
 
-        def sim_factory() -> Any:
+        def sim_factory() -> Simulator:
             return TalonSim(contact_model=contact_model)
 
     items = list(disturbances) if disturbances is not None else axis_disturbances(force, moment)

@@ -8,9 +8,7 @@ import json
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from .analysis import summarise, worst_row
 from .design import StudyConfig, Task
@@ -18,6 +16,9 @@ from .figures import write_figures
 from .schedule import execute
 from .table import read_table, write_table
 from .task import run_task
+
+if TYPE_CHECKING:
+    from ...simulator import Simulator
 
 __all__ = ["WORST_FIELDS", "record_ramp", "resummarise", "run_study"]
 
@@ -32,7 +33,7 @@ def record_ramp(task: Task, path: str | Path) -> dict[str, Any]:
     """Run one ramp again in this process with a Rerun recording of it (``path``)."""
     from ...outputs import Recorder
 
-    def factory(sim: Any) -> Any:
+    def factory(sim: Simulator) -> Recorder:
         return Recorder(
             path,
             pad_names=sim.pad_names,
@@ -44,7 +45,7 @@ def record_ramp(task: Task, path: str | Path) -> dict[str, Any]:
                 "rate": task.rate,
                 "grip policy": task.grip_policy,
             },
-            gravity=np.array(sim.model.opt.gravity, dtype=float),
+            gravity=sim.gravity,
         )
 
     return run_task(task, recorder_factory=factory)
