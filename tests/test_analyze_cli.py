@@ -71,6 +71,7 @@ def assert_one_line_error(proc: subprocess.CompletedProcess, *fragments: str) ->
         assert frag in lines[0], (frag, lines[0])
 
 
+@pytest.mark.slow
 def test_table_output(tmp_path):
     """Without --json: exit 0, a readable table naming CR, PCR and PGR, nothing on stderr."""
     path = write(tmp_path, "pinch.json", json.dumps(PINCH_FILE))
@@ -82,6 +83,7 @@ def test_table_output(tmp_path):
     assert "stick" in proc.stdout
 
 
+@pytest.mark.slow
 def test_json_output_matches_hand_derivation(tmp_path):
     """--json on the hand-written two-pinch file: CR, PCR, sigma_max from closed forms,
     dim F_a = 1, PGR states all stick, PGR = PCR."""
@@ -101,6 +103,7 @@ def test_json_output_matches_hand_derivation(tmp_path):
     assert any(math.isclose(out["d_min"], d, rel_tol=CLI_RTOL) for d in (h["d_cr"], h["d_pcr"]))
 
 
+@pytest.mark.slow
 def test_json_paper_grasp():
     """--json on the shipped paper grasp: sigma_max 26.19, CR 7.64e-5, dim F_a = 1."""
     proc = run_cli(str(rb.paper_grasp_path()), "--json")
@@ -114,12 +117,14 @@ def test_json_paper_grasp():
     assert out["pgr_states"] == ["detach", "stick"] * 3  # inner pads detached
 
 
+@pytest.mark.slow
 def test_not_json(tmp_path):
     """A file that is not JSON: exit 2, one line on stderr naming the file, no traceback."""
     path = write(tmp_path, "broken.json", '{"contacts": [ {"position": [0, 0')
     assert_one_line_error(run_cli(str(path)), "broken.json")
 
 
+@pytest.mark.slow
 def test_unknown_field(tmp_path):
     """An unknown per-contact field: exit 2, one line naming contacts[1].colour."""
     d = json.loads(json.dumps(PINCH_FILE))
@@ -128,6 +133,7 @@ def test_unknown_field(tmp_path):
     assert_one_line_error(run_cli(str(path), "--json"), "contacts[1].colour")
 
 
+@pytest.mark.slow
 def test_unknown_top_level_field(tmp_path):
     """An unknown top-level field: exit 2, one line naming it."""
     d = dict(PINCH_FILE, gravity=[0, 0, -9.81])
@@ -135,6 +141,7 @@ def test_unknown_top_level_field(tmp_path):
     assert_one_line_error(run_cli(str(path)), "gravity")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("nan_text", ['"NaN"', "NaN"])
 def test_nan_friction(tmp_path, nan_text):
     """Friction given as the string "NaN" or the bare NaN token: exit 2, one line naming
@@ -145,11 +152,13 @@ def test_nan_friction(tmp_path, nan_text):
     assert_one_line_error(run_cli(str(path)), "contacts[2].friction")
 
 
+@pytest.mark.slow
 def test_missing_file(tmp_path):
     """A missing file: exit 2, one line naming it, no traceback."""
     assert_one_line_error(run_cli(str(tmp_path / "absent.json")), "absent.json")
 
 
+@pytest.mark.slow
 def test_binary_and_deeply_nested_files(tmp_path):
     """A file that is not UTF-8 text, and JSON nested too deeply to parse: exit 2, one line."""
     binary = tmp_path / "binary.json"
@@ -159,6 +168,7 @@ def test_binary_and_deeply_nested_files(tmp_path):
     assert_one_line_error(run_cli(str(deep)), "deep.json", "nested")
 
 
+@pytest.mark.slow
 def test_usage_error_is_one_line():
     """A missing FILE argument: argparse's message on one line, exit 2."""
     assert_one_line_error(run_cli(), "FILE")
@@ -171,6 +181,7 @@ def two_contact_file() -> dict:
     return d
 
 
+@pytest.mark.slow
 def test_not_immobilised_table(tmp_path):
     """Two contacts (rank G = 5): non-zero exit, a clear message, no traceback."""
     path = write(tmp_path, "two.json", json.dumps(two_contact_file()))
@@ -181,6 +192,7 @@ def test_not_immobilised_table(tmp_path):
     assert "immobilis" in text or "rank" in text
 
 
+@pytest.mark.slow
 def test_not_immobilised_json(tmp_path):
     """Two contacts with --json: null measures with a reason, non-zero exit, no traceback."""
     path = write(tmp_path, "two.json", json.dumps(two_contact_file()))
@@ -192,6 +204,7 @@ def test_not_immobilised_json(tmp_path):
     assert isinstance(out.get("reason"), str) and out["reason"]
 
 
+@pytest.mark.slow
 def test_empty_contact_list(tmp_path):
     """A file with no contacts: non-zero exit, no traceback, a one-line message."""
     path = write(tmp_path, "empty.json", '{"contacts": []}')

@@ -379,6 +379,7 @@ def run_cli(args: list[str], stdout=subprocess.PIPE) -> subprocess.CompletedProc
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "/dev/null"])
 def test_devices_are_refused_at_once(device):
     """A character device is never opened: one line, exit 2 (an unbounded read would time out)."""
@@ -388,6 +389,7 @@ def test_devices_are_refused_at_once(device):
     assert_one_line_error(proc.returncode, proc.stdout, proc.stderr, "(file)", "device")
 
 
+@pytest.mark.slow
 def test_fifo_without_writer_is_refused_at_once(tmp_path):
     """A FIFO nobody writes to: open() would block forever; it is refused from its stat."""
     fifo = tmp_path / "grasp.json"
@@ -396,6 +398,7 @@ def test_fifo_without_writer_is_refused_at_once(tmp_path):
     assert_one_line_error(proc.returncode, proc.stdout, proc.stderr, "(file)", "FIFO")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["int5000", "string", "1e400"])
 def test_bad_numbers_in_a_subprocess(name, tmp_path):
     """A few corpus cases through the installed entry point in a process of their own."""
@@ -407,6 +410,7 @@ def test_bad_numbers_in_a_subprocess(name, tmp_path):
     assert_one_line_error(proc.returncode, proc.stdout, proc.stderr, "contacts[1].friction", WRONG_NUMBERS[name][1])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("flag", [[], ["--json"]])
 def test_full_stdout_is_one_line_error(flag):
     """``talon analyze FILE > /dev/full``: the result cannot be written; one line, exit 2."""

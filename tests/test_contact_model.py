@@ -228,6 +228,7 @@ def test_check_bad_input_is_a_config_error():
 
 
 # ---------------------------------------------------------------------- command line
+@pytest.mark.slow
 def test_check_contacts_command_prints_the_table(capsys):
     """`talon check-contacts`: one row per axis disturbance, the durations as columns."""
     assert main(["check-contacts", "--durations", "0.2", "--settle", "0.5"]) == 0
@@ -273,6 +274,7 @@ def test_snapshot_command_selects_the_contact_model(tmp_path, capsys):
     assert "contact_model: got stiff" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_run_contact_model_option_reaches_the_simulation(capsys):
     """`talon run --contact-model`: the runner's simulation is that model's; a bad name is one line."""
     assert _sim_factory(None) is None

@@ -221,6 +221,7 @@ def _inflated_pcr(factor):
     return pcr
 
 
+@pytest.mark.slow
 def test_controller_never_pushes_a_pad_past_f_max(tmp_path):
     from scenarios import get_scenario
     from talon.runner import run_scenario
@@ -326,6 +327,7 @@ def test_bad_grip_policy_is_a_one_line_error(argv, capsys):
     assert "invalid choice" in err and "optimal:pgr" in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_compare_grip_bad_contact_model_is_a_one_line_error(capsys):
     from talon.cli import main
     from talon.model import CONTACT_MODELS

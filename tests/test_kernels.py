@@ -109,6 +109,7 @@ def _kernel_value(pkg) -> int:
     return int(out.stdout.strip())
 
 
+@pytest.mark.slow
 def test_kernel_cache_follows_the_files_a_kernel_imports(tmp_path):
     """A cached kernel is recompiled when a module it imports from changes, not only its own file
     (numba's own cache would return the stale constant): a package holding robustness.jit, a

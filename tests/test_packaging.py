@@ -53,6 +53,7 @@ def _source_files(folder: Path, suffixes: tuple[str, ...]) -> set[str]:
     }
 
 
+@pytest.mark.slow
 def test_wheel_carries_the_models(wheel):
     """Every model file of models/ (MJCF, README) is in the wheel under talon/models/."""
     names = set(zipfile.ZipFile(wheel).namelist())
@@ -62,6 +63,7 @@ def test_wheel_carries_the_models(wheel):
     assert not missing, f"model files missing from the wheel: {missing}"
 
 
+@pytest.mark.slow
 def test_wheel_carries_every_source_file(wheel):
     """Every .py file of the packages (a subpackage not listed in pyproject.toml would be missing)
     and the engine's data files are in the wheel."""
@@ -73,6 +75,7 @@ def test_wheel_carries_every_source_file(wheel):
     assert "robustness/data/paper_talon_grasp.json" in names
 
 
+@pytest.mark.slow
 def test_installed_layout_finds_its_own_models(wheel, tmp_path):
     """Unpacked (as pip installs it), talon.model resolves the models inside the package, and
     MuJoCo compiles the default scene from there."""

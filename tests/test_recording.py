@@ -283,6 +283,7 @@ class _Capture:
         )
 
 
+@pytest.mark.slow
 def test_hold_run_records_every_step(tmp_path):
     """A short hold analysed every 1 ms step: the .rrd measures equal the engine's returned values."""
     from talon.runner import run_scenario
@@ -318,6 +319,7 @@ class _InjectedError(RuntimeError):
     pass
 
 
+@pytest.mark.slow
 def test_error_mid_run_leaves_readable_files(tmp_path):
     """An exception at step 150 propagates, and the .rrd and JSON lines hold the 150 steps before it."""
     from talon.runner import run_scenario
@@ -345,6 +347,7 @@ def test_error_mid_run_leaves_readable_files(tmp_path):
     assert len(jsonl.read_text().splitlines()) == 15
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_ctrl_c_leaves_readable_files(tmp_path, sig):
     """SIGINT (Ctrl-C) or SIGTERM to `python scenarios/hold.py` exits 130 with a readable .rrd
@@ -381,6 +384,7 @@ def test_ctrl_c_leaves_readable_files(tmp_path, sig):
     assert [json.loads(x)["step"] for x in lines] == temporal["/measures/pgr"]["step"]
 
 
+@pytest.mark.slow
 def test_cli_run_writes_default_paths(tmp_path):
     """`talon run hold` writes runs/hold.rrd by default and prints the summary table."""
     from talon.cli import main

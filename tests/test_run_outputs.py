@@ -65,6 +65,7 @@ def test_system_folders_are_unwritable(path):
     assert message is not None and message.startswith(f"--rrd: got {path!r}; must be a writable file")
 
 
+@pytest.mark.slow
 def test_immutable_file(tmp_path):
     """A file the kernel will not open for writing (chattr +i, even for root) is refused."""
     target = tmp_path / "frozen.rrd"
@@ -104,6 +105,7 @@ def test_the_same_file_twice(tmp_path):
     assert output_problems({"--rrd": f, "--jsonl": tmp_path / "other.jsonl"}) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "argv, needle",
     [
@@ -203,6 +205,7 @@ class _Failing:
         self.closed = True
 
 
+@pytest.mark.slow
 def test_a_failing_sink_stops_the_run_and_the_others_close_complete(tmp_path):
     """An output failing at step 40: the error propagates, the JSON lines hold every analysed step
     up to it, the recording reads back, and the summary is reported with those steps."""
@@ -231,6 +234,7 @@ def test_a_failing_sink_stops_the_run_and_the_others_close_complete(tmp_path):
     assert temporal["/world/forces"]["step"] == list(range(41))
 
 
+@pytest.mark.slow
 def test_report_gets_the_summary_of_a_normal_run(tmp_path):
     """`report` is called once, with the summary the function returns."""
     from talon.runner import run_scenario
@@ -248,6 +252,7 @@ def test_report_gets_the_summary_of_a_normal_run(tmp_path):
     assert math.isfinite(s.measures["pgr"].final)
 
 
+@pytest.mark.slow
 def test_runner_takes_a_scenario_not_a_name(tmp_path):
     """A name is the command line's business: the runner says so in one line."""
     from talon.errors import ConfigError

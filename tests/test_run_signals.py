@@ -125,6 +125,7 @@ def assert_closed_and_complete(rrd: Path, jsonl: Path, out: str) -> None:
     assert "/run" in static
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(SIGNALS))
 def test_signal_during_start_up_exits_130_with_one_line(tmp_path, name):
     """While the modules load: status 130 at once, one line on stderr, no traceback, no file left."""
@@ -150,6 +151,7 @@ def test_signal_during_start_up_exits_130_with_one_line(tmp_path, name):
     assert not rrd.exists() and not jsonl.exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(SIGNALS))
 def test_signal_as_the_run_starts_leaves_a_complete_recording(tmp_path, name):
     """Signalled as soon as the outputs are open: the step in progress completes, the files close
@@ -164,6 +166,7 @@ def test_signal_as_the_run_starts_leaves_a_complete_recording(tmp_path, name):
     assert_closed_and_complete(rrd, jsonl, out)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(SIGNALS))
 def test_signal_mid_run_leaves_a_complete_recording(tmp_path, name):
     """Signalled in the middle of the run: closed, complete files and the summary, status 130."""
@@ -178,6 +181,7 @@ def test_signal_mid_run_leaves_a_complete_recording(tmp_path, name):
     assert _summary_steps(out)[1] >= MID_RUN_LINES
 
 
+@pytest.mark.slow
 def test_three_signals_abandon_the_step_and_still_close(tmp_path):
     """A third signal stops at once rather than after the step; the files still close complete."""
     proc, rrd, jsonl = _child(tmp_path)
@@ -207,6 +211,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow
 def test_full_disk_under_the_recording(tmp_path):
     """The recording's file cannot grow (as on a full disk): the run stops with one line naming
     --rrd and status 1, prints its summary, and the JSON lines hold every analysed step, closed."""

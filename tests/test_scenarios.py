@@ -97,6 +97,7 @@ def test_registry_names_and_files():
         scenarios.get_scenario("nope")
 
 
+@pytest.mark.slow
 def test_list_shows_one_line_each(capsys):
     """`talon run --list` prints one line per scenario with its summary."""
     assert main(["run", "--list"]) == 0
@@ -124,6 +125,7 @@ def test_bad_input_is_one_line_and_status_2(argv, needle, capsys):
     assert len(err.splitlines()) == 1 and needle in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_unknown_option_is_one_line(capsys):
     """An unknown option: argparse's complaint on one line, exit status 2."""
     with pytest.raises(SystemExit) as exit_info:
@@ -147,6 +149,7 @@ def test_unwritable_output_is_one_line(option, tmp_path, capsys):
     assert not (tmp_path / "ok.rrd").exists()
 
 
+@pytest.mark.slow
 def test_script_bad_input_in_a_subprocess():
     """`python scenarios/pull_out.py --seed x`: one line, status 2, no traceback."""
     proc = subprocess.run(
@@ -189,6 +192,7 @@ def assert_rrd_matches_jsonl(rrd: Path, rows: list[dict]) -> None:
             assert np.all(np.isfinite(forces))
 
 
+@pytest.mark.slow
 def test_hold_is_still_and_pgr_above_pcr(tmp_path):
     """Holding without disturbance: the block stays put, all six pads touch, PGR >= PCR > 0."""
     s = run_scenario(
@@ -221,6 +225,7 @@ def paper_run(tmp_path_factory):
     return summary, _rows(out / "p.jsonl"), out / "p.rrd"
 
 
+@pytest.mark.slow
 def test_paper_figure4_pgr_dips_under_each_disturbance_and_recovers(paper_run):
     """Figure 4: PGR falls below its undisturbed value while each disturbance acts, then returns."""
     _, rows, _ = paper_run
@@ -239,6 +244,7 @@ def test_paper_figure4_pgr_dips_under_each_disturbance_and_recovers(paper_run):
         assert np.median(pgr[after]) == pytest.approx(baseline, rel=RECOVERY_RTOL), d.label
 
 
+@pytest.mark.slow
 def test_paper_pgr_never_below_pcr_and_rrd_matches(paper_run):
     """PGR >= PCR at every analysed step; the .rrd measure series equal the JSON lines."""
     summary, rows, rrd = paper_run
@@ -252,6 +258,7 @@ def test_paper_pgr_never_below_pcr_and_rrd_matches(paper_run):
     assert summary.max_displacement < BLOCK_MOVED_DISTANCE
 
 
+@pytest.mark.slow
 def test_squeeze_raises_cr(tmp_path):
     """Squeezing harder pushes the contacts into their cones: CR at the squeeze exceeds CR at hold."""
     from scenarios import squeeze
@@ -276,6 +283,7 @@ def test_squeeze_raises_cr(tmp_path):
     assert_rrd_matches_jsonl(tmp_path / "s.rrd", rows)
 
 
+@pytest.mark.slow
 def test_pull_out_reports_zero_crossings_and_when_the_block_moved(tmp_path):
     """Pull-out: events for CR, PCR, PGR reaching zero and the block moving 2 mm, in the summary
     and the JSON lines; CR (a sufficient condition) reaches zero before the block moves."""
@@ -306,6 +314,7 @@ def test_pull_out_reports_zero_crossings_and_when_the_block_moved(tmp_path):
         assert name in table
 
 
+@pytest.mark.slow
 def test_sensing_options_reach_the_sensor(tmp_path):
     """A scenario sensing in-plane forces only: every recorded contact force lies in the finger plane."""
     from scenarios import get_scenario
@@ -354,6 +363,7 @@ def test_every_scenario_runs_as_a_script(name):
     assert proc.stdout.startswith(f"usage: scenarios/{script.name}") and f"'{name}'" in proc.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv", [["--bogus"], ["--rrd"], ["--duration"]])
 def test_script_usage_errors_are_one_line(argv, capsys):
     """`python scenarios/NAME.py` with an unknown or incomplete option: one line, exit status 2."""

@@ -79,6 +79,7 @@ def test_bad_input_is_one_line_and_status_2(args, message, capsys):
     assert "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_command_line_entry_point_has_no_traceback():
     """Run as a program, a missing model gives exit status 2 and no traceback."""
     proc = subprocess.run(

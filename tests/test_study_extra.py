@@ -45,6 +45,7 @@ def _talon(args: list[str], env: dict[str, str], cwd: Path) -> subprocess.Comple
     )
 
 
+@pytest.mark.slow
 def test_the_stubs_hide_the_extra(tmp_path):
     """The test's own premise: with the stubs, the study's libraries do not import."""
     code = "from talon.studies.extra import missing_study_libraries as m; print(','.join(m()))"
@@ -53,6 +54,7 @@ def test_the_stubs_hide_the_extra(tmp_path):
     assert proc.stdout.split() == [",".join(name for name, _ in STUDY_LIBRARIES)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "argv", [["validate", "--quick"], ["validate", "--from-table"], ["validate", "--directions", "0"]]
 )
@@ -68,6 +70,7 @@ def test_validate_without_the_extra_is_one_line_naming_it(argv, tmp_path):
     assert proc.stdout == "" and not out.exists()
 
 
+@pytest.mark.slow
 def test_run_without_the_extra_works(tmp_path):
     """``talon run`` (the core install's first command) needs neither Dask nor matplotlib."""
     rrd = tmp_path / "hold.rrd"
@@ -78,6 +81,7 @@ def test_run_without_the_extra_works(tmp_path):
     assert rrd.is_file() and rrd.stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_no_module_but_the_study_imports_the_extra_when_imported():
     """Importing every module of the project (the validation study's included: they import Dask
     and matplotlib where they use them) loads neither."""

@@ -191,6 +191,7 @@ def test_summary_counts_violations_and_keeps_censored_ramps_out_of_the_numbers()
     assert s["spearman"]["cr"]["min_s_loss_capped"]["rho"] == pytest.approx(1.0)
 
 
+@pytest.mark.slow
 def test_validate_bad_option_is_one_line(capsys):
     from talon.cli import main
 
@@ -199,6 +200,7 @@ def test_validate_bad_option_is_one_line(capsys):
     assert len(err) == 1 and "--directions" in err[0]
 
 
+@pytest.mark.slow
 def test_robustness_imports_no_simulator_plotting_or_cluster():
     code = (
         "import sys, robustness, robustness.classical; "
@@ -218,6 +220,7 @@ def test_directions_are_unit_and_seeded():
     assert not np.allclose(directions(5, 2), a)
 
 
+@pytest.mark.slow
 def test_from_table_recomputes_the_summary_and_draws_the_figures(tmp_path):
     import json
 
@@ -241,6 +244,7 @@ def test_from_table_recomputes_the_summary_and_draws_the_figures(tmp_path):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["lumped", "soft"])
 def test_contact_model_option_reaches_the_simulator(model, monkeypatch):
     """``--contact-model`` is in every grasp of the study, and ``make_sim`` builds that scene."""
@@ -289,6 +293,7 @@ def test_study_friction_and_grip_reach_the_contacts_of_either_scene(model):
     assert sim.grip_setpoint == pytest.approx(np.radians(36.0), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_worst_ramp_recording_holds_every_step_of_the_ramp(tmp_path):
     """``record_ramp`` writes the ramp it re-runs, one recorded step per simulated step."""
     from talon.outputs import read_rrd
@@ -325,6 +330,7 @@ MAX_RATE_SLACK = 1e-12
 """Rounding allowed on the controller's set-point travel against its rate limit [rad]."""
 
 
+@pytest.mark.slow
 def test_optimal_grip_study_records_its_policy_and_does_not_depend_on_workers(tmp_path):
     """A tiny study with the optimal grip: every row, the summary and the report name the policy;
     the grasp at s = 0 is the fixed study's (same predictions), the controller moved the set-point
