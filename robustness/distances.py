@@ -71,11 +71,11 @@ def constraint_distances(
         if max_force is not None:
             d[:, 2] = max_force - np.linalg.norm(p, axis=1)
     else:
-        tangents, mu_scale = _pyramid_faces(pyramid_sides)
+        tangents, mu_scale = pyramid_faces(pyramid_sides)
         mu_eff = mu * mu_scale
         d[:, 1] = (mu_eff * p[:, 2] - (pt @ tangents.T).max(axis=1)) / np.sqrt(1.0 + mu_eff**2)
         if max_force is not None:
-            directions, inscribed = _ball_facets(pyramid_sides)
+            directions, inscribed = ball_facets(pyramid_sides)
             d[:, 2] = max_force * inscribed - (p @ directions.T).max(axis=1)
     d[codes == SLIP, 1] = np.nan
     d[codes == DETACH] = np.nan
@@ -128,9 +128,9 @@ def _constraint_rows(mu_bytes: bytes, fmax_bytes: bytes | None, friction_model: 
     max_force = None if fmax_bytes is None else np.frombuffer(fmax_bytes, dtype=float)
     rows = []  # (contact, kind, a, b, c, norm)
     if friction_model == "pyramidal":
-        tangents, mu_scale = _pyramid_faces(pyramid_sides)
+        tangents, mu_scale = pyramid_faces(pyramid_sides)
         if max_force is not None:
-            directions, inscribed = _ball_facets(pyramid_sides)
+            directions, inscribed = ball_facets(pyramid_sides)
     for i in range(mu.shape[0]):
         rows.append((i, 0, (0.0, 0.0, 1.0), 0.0, 0.0, NORM_NONE))
         if friction_model == "elliptic":
@@ -148,7 +148,7 @@ def _constraint_rows(mu_bytes: bytes, fmax_bytes: bytes | None, friction_model: 
 
 
 @functools.lru_cache(maxsize=32)
-def _pyramid_faces(sides: int) -> tuple[np.ndarray, float]:
+def pyramid_faces(sides: int) -> tuple[np.ndarray, float]:
     """In-plane outward face normals (k, 2) of the inscribed pyramid, at azimuths ``(2j + 1) pi / k``
     (its vertices on the cone at ``2 pi j / k``: along ±t1, ±t2 for k = 4, as MuJoCo), and
     ``cos(pi/k)``: face j reaches ``mu cos(pi/k)``."""
@@ -157,7 +157,7 @@ def _pyramid_faces(sides: int) -> tuple[np.ndarray, float]:
 
 
 @functools.lru_cache(maxsize=32)
-def _ball_facets(sides: int) -> tuple[np.ndarray, float]:
+def ball_facets(sides: int) -> tuple[np.ndarray, float]:
     """Facet normals (F, 3) of the polytope inscribed in the unit ball, and its facet offset ``h``.
 
     Normals: both poles and ``ceil(k/4)`` - 1 latitude rings of ``k`` azimuths (for k = 4 the six

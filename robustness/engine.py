@@ -10,7 +10,7 @@ import numpy as np
 
 from . import kernels
 from .distances import constraint_rows
-from .inner import _QUIET
+from .inner import QUIET
 from .maps import (
     composite_stiffness,
     contact_stiffness,
@@ -50,13 +50,13 @@ class GraspModel:
         self.q = snapshot.n_joints
         # contact_frames, grasp_matrix, contact_jacobian and to_contact_frame in one compiled call
         self.frames, self.G, self.J, self.t, ks, self.w, uniform = kernels.prepare(
-            _f64(snapshot.normals),
-            _f64(snapshot.positions),
-            _f64(snapshot.reference_point),
-            _f64(snapshot.hand_jacobian),
-            _f64(snapshot.forces),
-            _f64(snapshot.stiffness),
-            _NO_WRENCH if snapshot.wrench is None else _f64(snapshot.wrench),
+            as_f64(snapshot.normals),
+            as_f64(snapshot.positions),
+            as_f64(snapshot.reference_point),
+            as_f64(snapshot.hand_jacobian),
+            as_f64(snapshot.forces),
+            as_f64(snapshot.stiffness),
+            _NO_WRENCH if snapshot.wrench is None else as_f64(snapshot.wrench),
         )
         self.G, self.w = self.scaling.engine_wrench_space(self.G, self.w)
         self.scale = self.scaling.wrench_scale  # (6,)
@@ -84,7 +84,7 @@ class GraspModel:
             Gt=np.ascontiguousarray(self.G.T),
             ks=ks,
             J=self.J,
-            Rq=np.zeros((self.q, self.q)) if Rq is None else _f64(Rq),
+            Rq=np.zeros((self.q, self.q)) if Rq is None else as_f64(Rq),
             rigid=Rq is None,
             w=self.w,
             scale=self.scale,
@@ -105,7 +105,7 @@ class GraspModel:
         """:meth:`solve_state` of the all-stick state (compiled grasps), shared by CR and PCR."""
         return self.solve_state(np.zeros(self.n, dtype=np.int8))
 
-    @_QUIET
+    @QUIET
     def reference_state(self, codes: np.ndarray) -> tuple[float, np.ndarray, np.ndarray] | None:
         """One state (n,) by the reference maps of :mod:`robustness.maps`: ``(sigma, t0, E)``
         with ``t0 = -G_K^R w`` (3n,) and E (3n, m) an orthonormal basis of ``F_a``; ``None``
@@ -119,7 +119,7 @@ class GraspModel:
         return sigma_max(GKR, self.scale), -GKR @ self.w, internal_force_basis(self.G, K, self.J, GKR)
 
 
-def _f64(a: np.ndarray) -> np.ndarray:
+def as_f64(a: np.ndarray) -> np.ndarray:
     """A C-contiguous float64 array (what the kernels are compiled for), copied only if needed."""
     return np.ascontiguousarray(a, dtype=np.float64)
 

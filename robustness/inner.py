@@ -17,7 +17,7 @@ from .distances import NORM_NONE, NORM_TANGENT, ConstraintRows
 from .errors import SolverError
 from .tolerances import CONIC_KTRATIO, CONIC_TOL, POLISH_ACTIVE_TOL, POLISH_FTOL, POLISH_ITERATIONS
 
-_QUIET = np.errstate(divide="ignore", invalid="ignore", over="ignore")
+QUIET = np.errstate(divide="ignore", invalid="ignore", over="ignore")
 """Divisions by zero and infinities are part of the vectorised algebra (masked afterwards)."""
 
 
@@ -93,7 +93,7 @@ def _rows_at(rows: ConstraintRows, idx: np.ndarray, t0: np.ndarray, E: np.ndarra
     return val, grad
 
 
-@_QUIET
+@QUIET
 def polish(
     rows: ConstraintRows,
     applies: np.ndarray,

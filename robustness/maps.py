@@ -40,7 +40,7 @@ def contact_frames(normals: np.ndarray) -> np.ndarray:
     return np.stack([x, y, normals], axis=2)
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
+def skew(v: np.ndarray) -> np.ndarray:
     """Cross-product matrices ``[v]x``. Shape (n, 3) -> (n, 3, 3)."""
     S = np.zeros(v.shape[:-1] + (3, 3))
     S[..., 0, 1], S[..., 0, 2] = -v[..., 2], v[..., 1]
@@ -61,7 +61,7 @@ def grasp_matrix(positions: np.ndarray, frames: np.ndarray, reference_point: np.
     """
     n = frames.shape[0]
     r = np.asarray(positions, dtype=float) - np.asarray(reference_point, dtype=float)
-    blocks = np.concatenate([frames, _skew(r) @ frames], axis=1)  # (n, 6, 3)
+    blocks = np.concatenate([frames, skew(r) @ frames], axis=1)  # (n, 6, 3)
     return blocks.transpose(1, 0, 2).reshape(6, 3 * n)  # (6, 3n)
 
 

@@ -17,10 +17,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from . import kernels
-from .distances import CONSTRAINT_NAMES, _ball_facets, _pyramid_faces
-from .engine import GraspModel, _f64
+from .distances import CONSTRAINT_NAMES, ball_facets, pyramid_faces
+from .engine import GraspModel, as_f64
 from .errors import MissingDataError, RobustnessError, SolverError
-from .inner import _QUIET, solve_conic, solve_lp
+from .inner import QUIET, solve_conic, solve_lp
 from .maps import STATES, state_codes
 from .results import Binding, CRResult, GraspAnalysis, PCRResult, PGRResult
 from .snapshot import GraspSnapshot
@@ -144,7 +144,7 @@ def _result_for_state(
 ):
     y = np.ascontiguousarray(y, dtype=np.float64)
     p, world, d, d_min, flat = kernels.state_forces(
-        _f64(t0), _f64(E), y, model.frames, np.ascontiguousarray(codes, dtype=np.int8), model.kernel_data[-1], 2
+        as_f64(t0), as_f64(E), y, model.frames, np.ascontiguousarray(codes, dtype=np.int8), model.kernel_data[-1], 2
     )
     d_min, binding = _binding(d_min, flat)
     extra.update(y_star=y, forces_star_world=world, internal_dim=int(E.shape[1]))
@@ -234,7 +234,7 @@ def _pgr_exhaustive(model: GraspModel) -> PGRResult:
     return search.result(3**model.n)
 
 
-def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pgr_bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Bounds for every state, C order (contact 0 slowest), shapes (3^n,): ``(ub, dmin, rmin)``,
     an upper bound on the state's PGR value (``-inf`` where eq. 12 surely fails), the caps
     ``D(C)`` [N] and ``rmin`` with ``sigma(C) >= 1 / sqrt(rmin)`` (:mod:`robustness.kernels.bounds`).
@@ -247,8 +247,8 @@ def _bounds(model: GraspModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     snap = model.snapshot
     mu, cap = snap.friction, snap.max_force
     if snap.friction_model == "pyramidal":
-        mu, cap = mu * _pyramid_faces(snap.pyramid_sides)[1], cap * _ball_facets(snap.pyramid_sides)[1]
-    return kernels.grasp_bounds(model.G, model.scale, _f64(mu), _f64(cap))  # in diag(s)^-1 G's wrench space
+        mu, cap = mu * pyramid_faces(snap.pyramid_sides)[1], cap * ball_facets(snap.pyramid_sides)[1]
+    return kernels.grasp_bounds(model.G, model.scale, as_f64(mu), as_f64(cap))  # in diag(s)^-1 G's wrench space
 
 
 def _cores() -> int:
@@ -341,11 +341,11 @@ class _Search:
             if self.best_val > floor:
                 return
 
-    @_QUIET
+    @QUIET
     def reference(self, codes: np.ndarray, dmin: np.ndarray | None = None) -> None:
         """States (S, n) one by one with the reference maps and the conic or LP solver (as
         :func:`_solve_one` picks it); a state whose caps bound ``dmin / sigma`` (dmin (S,) [N],
-        see :func:`_bounds`) cannot beat the incumbent is not solved."""
+        see :func:`pgr_bounds`) cannot beat the incumbent is not solved."""
         model = self.model
         for k, code in enumerate(codes):
             ref = model.reference_state(code)
@@ -384,7 +384,7 @@ class _Search:
 def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     n = model.n
     total = 3**n
-    ub, dmin, rmin = _bounds(model)
+    ub, dmin, rmin = pgr_bounds(model)
     search = _Search(model, solver)
     if warm_start is not None:  # its exact value is the first incumbent
         try:

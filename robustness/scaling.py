@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit
 
 from .errors import SnapshotError
-from .maps import _skew
+from .maps import skew
 from .snapshot import GraspSnapshot
 
 __all__ = ["LIMITS", "RECENTRE_DISTANCE", "Scaling", "nondimensionalise"]
@@ -161,7 +161,7 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         # H^-1 = D^-1 T^-1 diag(s): the user's scaled wrench -> the non-dimensional wrench about c
         # (moment about c = moment about o - (c - o) x f; the units are powers of two: exact).
         Hinv = np.diag(s / D)
-        Hinv[3:, :3] = -_skew((c - o) / L) @ Hinv[:3, :3]
+        Hinv[3:, :3] = -skew((c - o) / L) @ Hinv[:3, :3]
         basis, scale, _ = np.linalg.svd(Hinv)
         scale = _frozen(np.ascontiguousarray(scale))
         cond = float(scale[0] / scale[-1])  # singular values, descending

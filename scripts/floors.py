@@ -78,12 +78,12 @@ def state_table(snap: Any, progress: bool = False) -> dict[str, np.ndarray | flo
     import robustness as rb
     from robustness import kernels
     from robustness.engine import GraspModel
-    from robustness.measures import _bounds
+    from robustness.measures import pgr_bounds
 
     model = GraspModel(snap)
     n = model.n
     S = 3**n
-    ub, dmin, _ = _bounds(model)
+    ub, dmin, _ = pgr_bounds(model)
     pgr = rb.potential_grasp_robustness(snap)
     best = pgr.value / model.scaling.force
     Gs = model.G / model.scale[:, None]
@@ -160,10 +160,10 @@ def search_at_pgr(model: Any) -> tuple[np.ndarray, np.ndarray, float, int]:
     of at most one joint), a start just below its PGR (engine units) and how many states the
     search factors from there: the search knowing the answer."""
     from robustness import kernels
-    from robustness.measures import _bounds
+    from robustness.measures import pgr_bounds
     from robustness.tolerances import INNER_ATOL
 
-    ub, _, rmin = _bounds(model)
+    ub, _, rmin = pgr_bounds(model)
     grasp = model.kernel_data
     start = float(np.nextafter(kernels.line_search(ub, rmin, -np.inf, grasp, INNER_ATOL)[1], -np.inf))
     return ub, rmin, start, int(kernels.line_search(ub, rmin, start, grasp, INNER_ATOL)[7])

@@ -2,7 +2,7 @@
 
 The bound of state C is ``D(C) / sigma_lb(C)``: ``D(C)`` the smallest per-contact cap over the
 touching contacts (no contact's own constraints can all exceed it, see
-:func:`robustness.measures._bounds`), and ``sigma_lb(C) = 1 / sqrt(min_v v^T S^-1 G_C G_C^T
+:func:`robustness.measures.pgr_bounds`), and ``sigma_lb(C) = 1 / sqrt(min_v v^T S^-1 G_C G_C^T
 S^-1 v)`` over a few unit directions v, since ``G_K(C)^R`` restricted to the active directions
 is a right inverse of ``G_C``. The tables of :func:`rayleigh_tables` make both outer sums over
 contacts, so :func:`state_bounds` costs no linear algebra per state.
@@ -28,7 +28,7 @@ from .factor import accumulate, cho_solve, cholesky
 
 @jit
 def state_bounds(D, T):
-    """Bounds of every state, C order (contact 0 slowest), as :func:`robustness.measures._bounds`,
+    """Bounds of every state, C order (contact 0 slowest), as :func:`robustness.measures.pgr_bounds`,
     from the caps ``D`` (n, 3) [N] of each contact and state and the tables ``T`` (V, n, 3) of
     :func:`rayleigh_tables`: ``(ub, dmin, rmin)``, each (3^n,), ``D(C) sqrt(rmin)`` (``-inf`` where
     eq. 12 surely fails), ``D(C)`` and ``min_v`` of the Rayleigh sums. Partial sums over the first
@@ -77,7 +77,7 @@ def state_bounds(D, T):
 def grasp_bounds(G, scale, mu, cap):
     """:func:`state_bounds` of the grasp ``G`` (6, 3n) in wrench coordinates scaled by ``scale``
     (6,), from the friction coefficients ``mu`` (n,) and force limits ``cap`` (n,) [N] of its
-    contacts: the caps of :func:`robustness.measures._bounds` (stick ``cap a / (1 + a)`` with
+    contacts: the caps of :func:`robustness.measures.pgr_bounds` (stick ``cap a / (1 + a)`` with
     ``a = mu / sqrt(1 + mu^2)``, slip ``cap / 2``, detach ``inf``) and the tables of
     :func:`rayleigh_tables` of ``diag(scale)^-1 G``, in one call."""
     n = G.shape[1] // 3
