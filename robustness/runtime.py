@@ -2,10 +2,11 @@
 
 The engine's linear algebra is made of many small matrix products. OpenBLAS spreads even those
 over threads, and on a small machine whose other core is busy (a simulator, a recorder, a test
-runner) a 90x18 by 18x729 product then takes 1.4 ms instead of 70 us, and PGR on the talon four
-times longer. The engine leaves the process's threads alone (a library should); the project's
-applications (the ``talon`` command, scenario runs, the benchmark) call
-:func:`single_threaded_blas` once, and a user calling the measures in a loop can do the same.
+runner) a 90x18 by 18x729 product then waits for the busy core and takes many times longer than
+on one thread, and so does PGR on the talon. The engine leaves the process's threads alone (a
+library should); the project's applications (the ``talon`` command, scenario runs, the
+benchmark) call :func:`single_threaded_blas` once, and a user calling the measures in a loop can
+do the same.
 """
 
 from __future__ import annotations

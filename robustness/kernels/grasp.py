@@ -56,9 +56,8 @@ class Grasp(NamedTuple):
     """One grasp as every kernel takes it.
 
     From Python it is passed as :func:`packed` (a plain tuple): numba types a named tuple of
-    arrays through a slow path (about 20 us a call on the talon, against 7 us for a plain
-    tuple), and building the named tuples costs as much again; the kernel names it again with
-    :func:`unpacked`, at no cost.
+    arrays through a slower path than a plain tuple's on every call, and building the named
+    tuples costs as much again; the kernel names it again with :func:`unpacked`, at no cost.
     """
 
     T: np.ndarray  # (n, 3, table_width(q)): per contact and state, its share of G K_s G^T, G K_s J, J^T K_s J
