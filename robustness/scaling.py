@@ -36,6 +36,7 @@ orthogonal), ``t0 = -G_K^R w`` and ``F_a`` are unchanged, and the rank tests see
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -145,16 +146,15 @@ def nondimensionalise(snap: GraspSnapshot) -> Scaling:
         ),
         _RANGES,
     )
-    v = stats.tolist()
-    if v[0] >= 0.0:
-        _raise_limit(snap, v)
-    L, F, k0, J0 = v[5:9]
-    recentre = v[9] > 0.0
-    if not recentre and v[10] > LIMITS["wrench_condition"]:  # v[10]: computed by _stats for this case
-        _raise_condition("wrench_scale", snap.wrench_scale.tolist(), v[10], F, L)
+    if stats.failed_check >= 0:
+        _raise_limit(snap, stats)
+    L, F, k0, J0 = stats.length, stats.force, stats.stiffness, stats.jacobian
+    recentre = stats.recentre
+    if not recentre and stats.weighting_condition > LIMITS["wrench_condition"]:
+        _raise_condition("wrench_scale", snap.wrench_scale.tolist(), stats.weighting_condition, F, L)
     if not recentre and L == 1.0 and F == 1.0 and k0 == 1.0 and J0 == 1.0 and Rq is None:
         return Scaling(snap, 1.0, 1.0, 1.0, 1.0, None, snap.wrench_scale)
-    o, s, c = snap.reference_point, snap.wrench_scale, stats[2:5]
+    o, s, c = snap.reference_point, snap.wrench_scale, stats.centroid
     units_change = recentre or F != 1.0 or L != 1.0
     D = np.array([F, F, F, F * L, F * L, F * L]) if units_change else None  # the force and moment units
     if recentre:
@@ -246,25 +246,67 @@ _CHECKS = (  # (lowest, highest, field, allowed), in the order checked, on the s
 )
 """The one statement of :data:`LIMITS` the engine checks (compiled, by :func:`_stats`)."""
 _RANGES = np.array([check[:2] for check in _CHECKS])  # as _stats takes them
+
+# The statistic each check of _CHECKS is stated on: its index in LimitStats.checked (the order of
+# _CHECKS). Module-level integers, so the compiled _stats reads them as constants.
+_X_COORDINATE = 0  # largest |coordinate| of a contact [m]
+_X_REFERENCE = 1  # largest |coordinate| of the reference point [m]
+_X_SIZE = 2  # grasp size: largest distance of a contact from the centroid [m]
+_X_COORDINATE_PER_SIZE = 3  # largest |coordinate| (contacts, reference point) / grasp size [-]
+_X_REFERENCE_DISTANCE = 4  # |reference point - centroid| / grasp size [-]
+_X_FORCE = 5  # largest measured force [N]
+_X_MAX_FORCE = 6  # largest force limit [N]
+_X_MIN_MAX_FORCE = 7  # smallest force limit [N]
+_X_FRICTION = 8  # largest friction coefficient [-]
+_X_STIFFNESS = 9  # largest contact stiffness [N/m]
+_X_MIN_STIFFNESS = 10  # smallest contact stiffness [N/m]
+_X_STIFFNESS_RATIO = 11  # largest / smallest contact stiffness [-]
+_X_JOINT_HIGH = 12  # largest R_q,ii / (k0 J0^2) [-]
+_X_JOINT_LOW = 13  # k0 J0^2 / smallest R_q,ii [-]
+_X_WRENCH_FORCE = 14  # largest |wrench force component| [N]
+_X_WRENCH_MOMENT = 15  # largest |wrench moment component| [N·m]
+_X_SCALE_MAX = 16  # largest wrench_scale component
+_X_SCALE_MIN = 17  # smallest wrench_scale component
+assert _X_SCALE_MIN == len(_CHECKS) - 1
+
 _SHOWN = {  # the value a check on the grasp's geometry shows; the others show the field's value
-    2: "a grasp of size {x:.4g} m (largest distance of a contact from the contacts' centroid)",
-    3: "coordinates up to {coord:.4g} m for a grasp of size {size:.4g} m",
-    4: "{value}, {dist:.4g} m from the contacts' centroid",
+    _X_SIZE: "a grasp of size {x:.4g} m (largest distance of a contact from the contacts' centroid)",
+    _X_COORDINATE_PER_SIZE: "coordinates up to {coord:.4g} m for a grasp of size {size:.4g} m",
+    _X_REFERENCE_DISTANCE: "{value}, {dist:.4g} m from the contacts' centroid",
 }
+
+
+class LimitStats(NamedTuple):
+    """What :func:`_stats` finds in one pass over a snapshot: the first failing check, the units
+    and the statistics the checks of :data:`_CHECKS` are stated on."""
+
+    failed_check: int  # index in _CHECKS of the first check that fails; -1: none
+    failed_contact: int  # the contact that check names; -1: none (or not a per-contact check)
+    centroid: np.ndarray  # (3,) the contacts' centroid (the reference point without contacts) [m]
+    length: float  # L [m]
+    force: float  # F [N]
+    stiffness: float  # k0 [N/m]
+    jacobian: float  # J0 [m/rad]
+    recentre: bool  # whether the engine takes moments about the centroid
+    weighting_condition: float  # condition number of diag(s) / D, the weighting without recentring [-]
+    checked: np.ndarray  # (len(_CHECKS),) the statistic of each check (indices _X_*); NaN: not applicable
+
+
 _ATTRIBUTES = {"position": "positions", "force": "forces"}  # the snapshot's name of a file field
 
 
-def _raise_limit(snap: GraspSnapshot, stats: list) -> None:
+def _raise_limit(snap: GraspSnapshot, stats: LimitStats) -> None:
     """Raise the SnapshotError of the check of :data:`_CHECKS` that :func:`_stats` found failing."""
-    j, i = int(stats[0]), int(stats[1])
+    j, i = stats.failed_check, stats.failed_contact
     lo, hi, field, allowed = _CHECKS[j]
     name = field.rsplit(".", 1)[-1]
     value = getattr(snap, _ATTRIBUTES.get(name, name))
     value = (value if i < 0 else value[i]).tolist()
-    x = stats[11:]
-    size = x[2]
-    ctx = dict(lim=LIMITS, lo=lo, hi=hi, x=x[j], value=value, size=size, coord=max(x[0], x[1]), klo=x[10])
-    ctx.update(dist=x[4] * size, far=hi * size, unit=stats[7] * stats[8] ** 2)
+    x = stats.checked.tolist()
+    size = x[_X_SIZE]
+    coord = max(x[_X_COORDINATE], x[_X_REFERENCE])
+    ctx = dict(lim=LIMITS, lo=lo, hi=hi, x=x[j], value=value, size=size, coord=coord, klo=x[_X_MIN_STIFFNESS])
+    ctx.update(dist=x[_X_REFERENCE_DISTANCE] * size, far=hi * size, unit=stats.stiffness * stats.jacobian**2)
     shown = _SHOWN[j].format(**ctx) if j in _SHOWN else value
     raise SnapshotError(field.format(i=i), shown, allowed.format(**ctx))
 
@@ -293,17 +335,12 @@ def _stats(arrays, ranges):
     """The statistics the limits :data:`_CHECKS` (``ranges``) are stated on, in one pass, and
     the units. ``arrays``: the snapshot's positions, reference point, forces, force limits,
     friction, stiffness, hand Jacobian, joint stiffness, wrench and wrench scale (empty where not
-    given). Returns, shape (11 + len(ranges),): the index of the first check that fails (-1: none)
-    and the contact it names (-1: none), the centroid (3,), ``L, F, k0, J0``, whether to recentre
-    (1.0) or not, the condition number of ``diag(s) / D`` (the weighting without recentring),
-    then the statistics (NaN where a check does not apply)."""
+    given). Returns a :class:`LimitStats`."""
     p, o, f, fmax, mu, k, J, Rq, w, s = arrays
     n = p.shape[0]
-    out = np.full(11 + ranges.shape[0], np.nan)
-    x = out[11:]
+    x = np.full(ranges.shape[0], np.nan)
     at = np.full(ranges.shape[0], -1)  # the contact of a per-contact statistic
-    c = out[2:5]
-    c[:] = 0.0
+    c = np.zeros(3)
     for i in range(n):
         for j in range(3):
             c[j] += p[i, j]
@@ -313,50 +350,49 @@ def _stats(arrays, ranges):
         c[:] = o
     size = 0.0
     for i in range(n):
-        _most(x, at, 0, i, max(abs(p[i, 0]), abs(p[i, 1]), abs(p[i, 2])))
+        _most(x, at, _X_COORDINATE, i, max(abs(p[i, 0]), abs(p[i, 1]), abs(p[i, 2])))
         size = max(size, math.sqrt((p[i, 0] - c[0]) ** 2 + (p[i, 1] - c[1]) ** 2 + (p[i, 2] - c[2]) ** 2))
-        _most(x, at, 5, i, math.sqrt(f[i, 0] ** 2 + f[i, 1] ** 2 + f[i, 2] ** 2))
+        _most(x, at, _X_FORCE, i, math.sqrt(f[i, 0] ** 2 + f[i, 1] ** 2 + f[i, 2] ** 2))
         if fmax.shape[0]:
-            _most(x, at, 6, i, fmax[i])
-            _most(x, at, 7, i, -fmax[i])
-        _most(x, at, 8, i, mu[i])
-        _most(x, at, 9, i, max(k[i, 0], k[i, 1]))
-        _most(x, at, 10, i, -min(k[i, 0], k[i, 1]))
-    x[7], x[10] = -x[7], -x[10]  # the smallest force limit and contact stiffness
-    x[1] = max(abs(o[0]), abs(o[1]), abs(o[2]))
+            _most(x, at, _X_MAX_FORCE, i, fmax[i])
+            _most(x, at, _X_MIN_MAX_FORCE, i, -fmax[i])
+        _most(x, at, _X_FRICTION, i, mu[i])
+        _most(x, at, _X_STIFFNESS, i, max(k[i, 0], k[i, 1]))
+        _most(x, at, _X_MIN_STIFFNESS, i, -min(k[i, 0], k[i, 1]))
+    x[_X_MIN_MAX_FORCE], x[_X_MIN_STIFFNESS] = -x[_X_MIN_MAX_FORCE], -x[_X_MIN_STIFFNESS]  # the smallest
+    x[_X_REFERENCE] = max(abs(o[0]), abs(o[1]), abs(o[2]))
     dist = math.sqrt((o[0] - c[0]) ** 2 + (o[1] - c[1]) ** 2 + (o[2] - c[2]) ** 2)
     if n >= 2:
-        x[2] = size
-    if n >= 2 and size > 0.0:  # (a grasp of size 0 fails the check of x[2])
-        x[3], x[4] = max(x[0], x[1]) / size, dist / size
-    x[11], at[11] = x[9] / x[10], at[9]
+        x[_X_SIZE] = size
+    if n >= 2 and size > 0.0:  # (a grasp of size 0 fails the check of x[_X_SIZE])
+        x[_X_COORDINATE_PER_SIZE] = max(x[_X_COORDINATE], x[_X_REFERENCE]) / size
+        x[_X_REFERENCE_DISTANCE] = dist / size
+    x[_X_STIFFNESS_RATIO], at[_X_STIFFNESS_RATIO] = x[_X_STIFFNESS] / x[_X_MIN_STIFFNESS], at[_X_STIFFNESS]
     jtop = 0.0
     for i in range(J.shape[0]):
         for j in range(J.shape[1]):
             jtop = max(jtop, abs(J[i, j]))
-    k0 = _unit(x[9])
+    k0 = _unit(x[_X_STIFFNESS])
     J0 = _unit(jtop)
     for i in range(Rq.shape[0]):
-        _most(x, at, 12, -1, Rq[i, i] / (k0 * J0 * J0))
-        _most(x, at, 13, -1, k0 * J0 * J0 / Rq[i, i])
+        _most(x, at, _X_JOINT_HIGH, -1, Rq[i, i] / (k0 * J0 * J0))
+        _most(x, at, _X_JOINT_LOW, -1, k0 * J0 * J0 / Rq[i, i])
     if w.shape[0]:
-        x[14], x[15] = max(abs(w[0]), abs(w[1]), abs(w[2])), max(abs(w[3]), abs(w[4]), abs(w[5]))
-    x[16], x[17] = s.max(), s.min()
-    out[0] = out[1] = -1.0
+        x[_X_WRENCH_FORCE] = max(abs(w[0]), abs(w[1]), abs(w[2]))
+        x[_X_WRENCH_MOMENT] = max(abs(w[3]), abs(w[4]), abs(w[5]))
+    x[_X_SCALE_MAX], x[_X_SCALE_MIN] = s.max(), s.min()
+    failed_check, failed_contact = -1, -1
     for j in range(x.shape[0]):
         if x[j] < ranges[j, 0] or x[j] > ranges[j, 1]:  # NaN passes
-            out[0], out[1] = j, at[j]
+            failed_check, failed_contact = j, at[j]
             break
     L = _unit(size)
-    F = _unit(x[6] if fmax.shape[0] else x[5])  # NaN (no contact): 1
-    out[5], out[6], out[7], out[8] = L, F, k0, J0
-    out[9] = 1.0 if dist > RECENTRE_DISTANCE * size else 0.0
+    F = _unit(x[_X_MAX_FORCE] if fmax.shape[0] else x[_X_FORCE])  # NaN (no contact): 1
     smax, smin = 0.0, np.inf
     for i in range(6):
         v = s[i] / (F if i < 3 else F * L)
         smax, smin = max(smax, v), min(smin, v)
-    out[10] = smax / smin
-    return out
+    return LimitStats(failed_check, failed_contact, c, L, F, k0, J0, dist > RECENTRE_DISTANCE * size, smax / smin, x)
 
 
 @_jit
