@@ -1,9 +1,8 @@
-"""Tests for scripts/floors.py: its brute-force table of every state against the search's bounds
+"""Tests for talon.bench.floors (scripts/floors.py): its brute-force table of every state against the search's bounds
 (no timing asserts)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -15,6 +14,8 @@ import pytest
 
 import robustness as rb
 from robustness.engine import GraspModel
+from talon.bench import floors
+from talon.bench.grasps import random_grasp
 
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
@@ -37,28 +38,14 @@ SIGMA_LAMBDA_RTOL = 1e-6
 are computed from different factorisations of ``G_C G_C^T`` [-]."""
 
 
-def _load(name: str, path: Path):
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture(scope="module")
-def floors():
-    return _load("floors_script", SCRIPTS / "floors.py")
-
-
-@pytest.fixture(scope="module")
-def grasps(floors):
-    bench = floors._bench()
-    return [bench.random_grasp(n, q, seed=s)[0] for n, q, s in ((4, 1, 1), (5, 2, 3))] + [
+def grasps():
+    return [random_grasp(n, q, seed=s)[0] for n, q, s in ((4, 1, 1), (5, 2, 3))] + [
         rb.load_snapshot(rb.paper_grasp_path())
     ]
 
 
-def test_every_bound_of_the_table_bounds_its_state_and_the_pgr_is_their_maximum(floors, grasps):
+def test_every_bound_of_the_table_bounds_its_state_and_the_pgr_is_their_maximum(grasps):
     """Per state, solved by brute force: each kind of bound is at least the state's value
     ``numerator / sigma``, and the best value is the search's PGR (an exhaustive check of the
     table the floors are read from)."""
@@ -78,7 +65,7 @@ def test_every_bound_of_the_table_bounds_its_state_and_the_pgr_is_their_maximum(
         assert table["pgr"] == pytest.approx(baseline, rel=METHOD_RTOL)
 
 
-def test_lambda_min_is_the_exact_sigma_bound_where_theory_says_so(floors):
+def test_lambda_min_is_the_exact_sigma_bound_where_theory_says_so():
     """With one stiffness for every direction and rigid joints (the paper's grasp), ``K = k I`` on
     the active directions, so ``sigma^2 = lambda_max((G_C G_C^T)^-1) = 1 / lambda_min``: the
     table's ``lambda_min`` (LAPACK) and ``sigma`` (the compiled maps) must meet in every state."""
@@ -90,7 +77,7 @@ def test_lambda_min_is_the_exact_sigma_bound_where_theory_says_so(floors):
     np.testing.assert_allclose(table["sigma"][ok] * np.sqrt(table["lambda_min"][ok]), 1.0, rtol=SIGMA_LAMBDA_RTOL)
 
 
-def test_the_fractions_of_a_hand_made_table(floors):
+def test_the_fractions_of_a_hand_made_table():
     """``bound_fractions`` on four states whose counts follow by hand (PGR 1): state 0 (caps 2,
     Rayleigh 1.5, lambda_min 0.25, numerator 1, sigma 2: value 0.5) beats the PGR only by the
     Rayleigh bound and by 3 x its numerator (1.5); state 1 (caps 4, lambda_min 1, numerator 1, sigma
@@ -123,7 +110,7 @@ def test_the_fractions_of_a_hand_made_table(floors):
     assert f["caps_over_numerator_median"] == 3.0  # D / numerator: 2 and 4
 
 
-def test_tighter_bounds_leave_fewer_states(floors, grasps):
+def test_tighter_bounds_leave_fewer_states(grasps):
     """Where one bound is below another in every state, it leaves no more states: the Rayleigh
     quotients are at least lambda_min, ``1 / sigma <= sqrt(lambda_min)``, the caps bound the
     numerator, and K x the numerator grows with K."""
@@ -134,7 +121,7 @@ def test_tighter_bounds_leave_fewer_states(floors, grasps):
         assert c["numerator_x3"] >= c["numerator_x2"] >= c["numerator_x1.5"] >= c["numerator_x1"]
 
 
-def test_the_search_knowing_the_answer_factors_what_its_bound_leaves(floors, grasps):
+def test_the_search_knowing_the_answer_factors_what_its_bound_leaves(grasps):
     """Started just below its own PGR, the compiled line search factors every state whose Rayleigh
     bound beats the PGR (brute force counts them) and at most those whose bound beats its start."""
     for snap in grasps:

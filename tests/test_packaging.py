@@ -64,13 +64,14 @@ def test_wheel_carries_the_models(wheel):
 
 def test_wheel_carries_every_source_file(wheel):
     """Every .py file of the packages (a subpackage not listed in pyproject.toml would be missing)
-    and the engine's data files are in the wheel."""
+    and the data files (the engine's grasp, the benchmark's targets) are in the wheel."""
     names = set(zipfile.ZipFile(wheel).namelist())
     for package in PACKAGES:
-        files = _source_files(ROOT / package, (".py", ".json"))
+        files = _source_files(ROOT / package, (".py", ".json", ".toml"))
         missing = sorted(f for f in files if f"{package}/{f}" not in names)
         assert not missing, f"{package}: missing from the wheel: {missing}"
     assert "robustness/data/paper_talon_grasp.json" in names
+    assert "talon/bench/targets.toml" in names
 
 
 def test_installed_layout_finds_its_own_models(wheel, tmp_path):
