@@ -248,7 +248,7 @@ def test_report_has_every_key_and_targets(tmp_path):
     start = clock.sample(cfg.mj_step_samples, per_sample=20)
     timings = time_measures(snap, cfg, "paper")
     scaling = bench_scaling(cfg)
-    small, _ = random_grasp(4, 1, seed=1)  # the real baseline on the talon takes ~0.5 s
+    small, _ = random_grasp(4, 1, seed=1)  # the real baseline on the talon is much slower
     naive = time_naive(small, cfg)  # exhaustive vs pruned PGR on a 4-contact grasp
     realtime = bench_realtime(cfg)
     assert "error" not in realtime, realtime

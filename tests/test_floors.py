@@ -31,7 +31,7 @@ MIN_IMMOBILISING_STATES = 100
 """The paper's grasp has more states that pass eq. 12 than this (550 of its 729) [-]."""
 
 CLI_TIMEOUT_S = 300.0
-"""Longest the talon-only run of the script may take in a test (it takes about 10 s) [s]."""
+"""Longest the talon-only run of the script may take in a test (a generous cap: it takes seconds) [s]."""
 
 SIGMA_LAMBDA_RTOL = 1e-6
 """``sigma sqrt(lambda_min)`` may differ from 1 by this much in near-singular states, where the two
