@@ -493,3 +493,16 @@ def test_compare_tree_with_itself_runs_interleaved(tmp_path):
 
 COMPARE_TIMEOUT_S = 1800.0
 """Longest the self-comparison may take (the first one compiles the copy's kernels) [s]."""
+
+
+def test_targets_are_read_from_the_data_file():
+    """The targets are the data file's, in its order; a bad entry is refused with one line naming it."""
+    from talon.bench.targets import load_targets
+
+    assert load_targets() == TARGETS and TARGETS[0].key == "pcr_talon_steps" and TARGETS[0].at_most
+    assert all(t.measures for t in TARGETS)
+    bad = '[[target]]\nkey = "x_steps"\ncomparison = "<"\nlimit = 1.0\nunit = "steps"\n'
+    with pytest.raises(ValueError, match="target 'x_steps': comparison must be '<=' or '>='"):
+        load_targets(bad)
+    with pytest.raises(ValueError, match="target 0 lacks limit"):
+        load_targets('[[target]]\nkey = "x"\ncomparison = "<="\nunit = "-"\n')

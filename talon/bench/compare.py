@@ -194,7 +194,7 @@ def compare_trees(
 def summarise(runs: dict[str, list[dict[str, float]]], *, other: Path, this: Path, duration: float | None):
     """The comparison's report from the runs of A and B (in the order they ran)."""
     ratios = [b["steps"] / a["steps"] for a, b in zip(runs["A"], runs["B"], strict=True)]
-    q = statistics.quantiles(ratios, n=4) if len(ratios) >= 2 else [ratios[0]] * 3
+    q = statistics.quantiles(ratios, n=4, method="inclusive") if len(ratios) >= 2 else [ratios[0]] * 3
     trees = {}
     for key, label, path in (("a", "A", other), ("b", "B", this)):
         steps = statistics.median(r["steps"] for r in runs[label])
