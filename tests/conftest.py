@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 _WARM_SCAN = (
     "import robustness as rb\n"
     "from grasps import random_grasp\n"
@@ -34,3 +36,46 @@ def pytest_sessionstart(session) -> None:
         rb.analyze(rb.load_snapshot(rb.paper_grasp_path()))
     finally:
         scan.wait()  # a failure there shows again in the tests of that search
+
+
+# ---------------------------------------------------------------------- shared fixtures
+SETTLE_TIME = 1.0
+"""Settling of the shared settled scenes, from the grasp keyframe [s]."""
+
+CONTACT_MODEL_NAMES = ("lumped", "soft")
+"""The paper's scenes (``talon.model.CONTACT_MODELS``; spelled out so that collecting the tests
+does not import MuJoCo; ``test_model`` checks the two agree)."""
+
+
+def _settled_sim(contact_model: str):
+    from talon.sim import TalonSim
+
+    sim = TalonSim(contact_model=contact_model)
+    sim.settle(SETTLE_TIME)
+    return sim
+
+
+@pytest.fixture(scope="module", params=CONTACT_MODEL_NAMES)
+def settled(request):
+    """The paper's scene settled under each contact model (one per test module: tests may step it)."""
+    return _settled_sim(request.param)
+
+
+@pytest.fixture(scope="module")
+def settled_lumped():
+    """The paper's scene under the lumped contact model (the default), settled."""
+    return _settled_sim("lumped")
+
+
+@pytest.fixture(scope="module")
+def settled_soft():
+    """The paper's scene under MuJoCo's soft contacts, settled."""
+    return _settled_sim("soft")
+
+
+@pytest.fixture(scope="session")
+def paper_snapshot():
+    """The paper's grasp, reconstructed (``robustness/data/paper_talon_grasp.json``; immutable)."""
+    import robustness as rb
+
+    return rb.load_snapshot(rb.paper_grasp_path())

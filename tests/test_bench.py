@@ -213,6 +213,7 @@ def _git(repo, *args):
     subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True)
 
 
+@pytest.mark.slow
 def test_git_info_lists_only_benchmarked_changes(tmp_path):
     """Changed and new files under robustness/, talon/, scenarios/ are listed, others are not;
     _changed_paths sees what a commit between two snapshots changed."""
@@ -362,6 +363,7 @@ def test_report_marks_unmeasured_figures():
     format_table(data)
 
 
+@pytest.mark.slow
 def test_cli_help_and_bad_arguments():
     """--help exits 0 and names the options; a bad option or a missing --json directory exits 2."""
     ok = subprocess.run([sys.executable, str(SCRIPT), "--help"], capture_output=True, text=True, check=False)
@@ -453,6 +455,7 @@ def test_renamed_copy_imports_beside_the_original(tmp_path, monkeypatch):
             del sys.modules[name]
 
 
+@pytest.mark.slow
 def test_compare_tree_refuses_a_folder_that_is_not_a_source_tree(tmp_path):
     """--compare-tree names the folders it lacks, exit status 2, before any work."""
     run = subprocess.run(

@@ -32,22 +32,6 @@ PAPER_SERVO_KP = 50.0  # [N m/rad] the grip actuator's kp in models/talon.xml an
 POINTS_PER_PAD = {"soft": 2, "lumped": 1}  # box pad on a block edge: its two ends; pad on a sphere: one
 
 
-@pytest.fixture(scope="module", params=list(CONTACT_MODELS))
-def settled(request) -> TalonSim:
-    """The paper's scene settled, under each contact model."""
-    sim = TalonSim(contact_model=request.param)
-    sim.settle(SETTLE_SECONDS)
-    return sim
-
-
-@pytest.fixture(scope="module")
-def settled_soft() -> TalonSim:
-    """The soft-contact scene settled (the tests of MuJoCo's own contact stiffness)."""
-    sim = TalonSim(contact_model="soft")
-    sim.settle(SETTLE_SECONDS)
-    return sim
-
-
 # ---------------------------------------------------------------------- loading
 def test_missing_model_file_is_a_clear_error(tmp_path):
     """A model path that does not exist raises ModelError naming the field and the path."""

@@ -40,13 +40,6 @@ SOFT_CREEP_ERROR = 0.5  # [-] the soft contacts after 2 s of a moment about y: h
 # in issue 13's table; anything above 50 % shows that the check can fail
 
 
-@pytest.fixture(scope="module")
-def settled() -> TalonSim:
-    sim = TalonSim(contact_model="lumped")
-    sim.settle(SETTLE_SECONDS)
-    return sim
-
-
 def _slides(model: mujoco.MjModel, pad: str) -> dict[str, int]:
     """The slide joints of a pad by suffix (t1, n, t2), looked up by name."""
     out = {}
@@ -68,9 +61,9 @@ def test_default_model_is_lumped_and_soft_is_selectable():
         soft.pad_spring_stiffness()
 
 
-def test_one_mujoco_contact_per_pad(settled):
+def test_one_mujoco_contact_per_pad(settled_lumped):
     """The settled lumped grasp: six MuJoCo contact points, one per pad, each with the block."""
-    d, ids = settled.data, settled.ids
+    d, ids = settled_lumped.data, settled_lumped.ids
     block = set(ids.block_geoms)
     pads = []
     for i in range(d.ncon):
@@ -79,17 +72,17 @@ def test_one_mujoco_contact_per_pad(settled):
         assert {g1, g2} & block
         pads.append(ids.pads.index(pad))
     assert sorted(pads) == list(range(6))
-    assert [c.points for c in settled.pad_contacts()] == [1] * 6
+    assert [c.points for c in settled_lumped.pad_contacts()] == [1] * 6
 
 
-def test_snapshot_stiffness_is_the_pad_springs_and_servo(settled):
+def test_snapshot_stiffness_is_the_pad_springs_and_servo(settled_lumped):
     """K_s of the snapshot is the slide joints' stiffness (read by name), R_q the servo's kp."""
-    m = settled.model
+    m = settled_lumped.model
     for pad in PAD_NAMES:
         for j in _slides(m, pad).values():
             assert m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
             assert m.jnt_stiffness[j] == PAD_SPRING
-    snap = settled.snapshot()
+    snap = settled_lumped.snapshot()
     np.testing.assert_allclose(snap.stiffness, PAD_SPRING, rtol=1e-12)
     np.testing.assert_allclose(snap.joint_stiffness, [[SERVO_KP]])
 
@@ -197,9 +190,9 @@ def test_soft_contacts_creep_away_from_the_stiffness_model():
     assert not result.passed()
 
 
-def test_prediction_is_a_force_distribution_that_balances_the_disturbance(settled):
+def test_prediction_is_a_force_distribution_that_balances_the_disturbance(settled_lumped):
     """-G_K^R δw of the snapshot balances δw exactly (G (-G_K^R δw) + δw = 0) for every axis."""
-    snap = settled.snapshot()
+    snap = settled_lumped.snapshot()
     for _, w in axis_disturbances():
         dt, G, frames = predicted_force_change(snap, w)
         assert dt.shape == (18,) and frames.shape == (6, 3, 3)

@@ -134,6 +134,7 @@ def test_the_search_knowing_the_answer_factors_what_its_bound_leaves(grasps):
         assert factored > 0
 
 
+@pytest.mark.slow
 def test_cli_help_and_bad_arguments():
     """--help exits 0 and names the options; a bad option, or a --json path in no directory, exits 2
     with one line (the latter before any work)."""
@@ -152,6 +153,7 @@ def test_cli_help_and_bad_arguments():
     assert "Traceback" not in nowhere.stderr
 
 
+@pytest.mark.slow
 def test_the_cli_writes_the_report_it_prints(tmp_path):
     """A run on the talon (seconds) writes JSON whose counts and timings are consistent: every
     fraction is a count over 3^6, the search knowing the answer factors at least what its bound

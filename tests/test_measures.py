@@ -191,8 +191,8 @@ def test_pcr_requires_max_force():
 
 # =============================================================================== the paper
 @pytest.fixture(scope="module")
-def paper():
-    snap = rb.load_snapshot(rb.paper_grasp_path())
+def paper(paper_snapshot):
+    snap = paper_snapshot
     return snap, rb.contact_robustness(snap), rb.potential_contact_robustness(snap)
 
 

@@ -25,13 +25,6 @@ SETTLE_SECONDS = 1.0  # [s]
 NOSLIP_ITERATIONS = {"soft": 0, "lumped": 20}  # models/talon_scene.xml, talon_lumped_scene.xml
 
 
-@pytest.fixture(scope="module", params=list(CONTACT_MODELS))
-def settled(request) -> TalonSim:
-    sim = TalonSim(contact_model=request.param)
-    sim.settle(SETTLE_SECONDS)
-    return sim
-
-
 @pytest.mark.parametrize("contact_model", list(CONTACT_MODELS))
 def test_model_compiles_with_the_documented_options(contact_model):
     """The scene compiles with 1 ms steps, implicitfast, elliptic cones and impratio 10 (and the
@@ -140,3 +133,10 @@ def test_quasi_static_balance(settled):
 
 def _v(v, digits: int = 2) -> str:
     return "(" + ", ".join(f"{x:+.{digits}f}" for x in v) + ")"
+
+
+def test_the_shared_fixtures_cover_every_contact_model():
+    """conftest's ``settled`` fixture runs over exactly the scenes ``CONTACT_MODELS`` names."""
+    from conftest import CONTACT_MODEL_NAMES
+
+    assert set(CONTACT_MODEL_NAMES) == set(CONTACT_MODELS)

@@ -26,11 +26,6 @@ PGR_PCR_SLACK = 1e-9
 """PGR >= PCR - slack (the all-stick state is among PGR's states) [-]."""
 
 
-@pytest.fixture(scope="module")
-def paper_snapshot() -> rb.GraspSnapshot:
-    return rb.load_snapshot(rb.paper_grasp_path())
-
-
 class _Result:
     def __init__(self, value, n, states=(), star=None):
         self.value = value

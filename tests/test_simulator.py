@@ -12,7 +12,6 @@ import pytest
 
 from talon.contacts import PadContactReader
 from talon.errors import ConfigError
-from talon.model import CONTACT_MODELS
 from talon.sim import TalonSim
 from talon.simulator import Pose, SetpointRange, Simulator
 
@@ -78,14 +77,6 @@ def _typed(sim: TalonSim) -> Simulator:
 def protocol_members() -> dict[str, object]:
     """The Simulator protocol's own public members, by name."""
     return {name: value for name, value in vars(Simulator).items() if not name.startswith("_")}
-
-
-@pytest.fixture(scope="module", params=list(CONTACT_MODELS))
-def settled(request) -> TalonSim:
-    """The paper's scene settled, under each contact model."""
-    sim = TalonSim(contact_model=request.param)
-    sim.settle(SETTLE_TIME)
-    return sim
 
 
 def test_the_protocol_lists_the_members_the_loop_needs():
