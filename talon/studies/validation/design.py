@@ -12,9 +12,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ...simulator import Simulator
 
 __all__ = [
     "ANALYSIS_PERIOD",
@@ -141,7 +144,7 @@ class Task:
     cap: float = RAMP_CAP
     analysis_period: float = ANALYSIS_PERIOD
     force_check: bool = True
-    sim_factory: Callable[..., Any] | None = None
+    sim_factory: Callable[..., Simulator] | None = None
     grip_policy: str = "fixed"
 
     @classmethod
@@ -185,7 +188,7 @@ class StudyConfig:
     cap: float = RAMP_CAP
     analysis_period: float = ANALYSIS_PERIOD
     quasi_static: int = 6
-    sim_factory: Callable[..., Any] | None = None
+    sim_factory: Callable[..., Simulator] | None = None
     grip_policy: str = "fixed"
 
     @classmethod
