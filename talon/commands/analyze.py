@@ -85,42 +85,13 @@ def format_classical(m) -> str:
 
 
 def format_table(analysis, snapshot) -> str:
-    """A readable report: measures, binding constraints, per-contact states and distances."""
-    cr, pcr, pgr = analysis.cr, analysis.pcr, analysis.pgr
-    lines = [
+    """A readable report: a line about the grasp, then the table ``print(analysis)`` shows
+    (:func:`robustness.results.format_analysis`: measures, binding constraints, per-contact
+    states and distances)."""
+    from robustness.results import format_analysis
+
+    grasp = (
         f"Grasp: {snapshot.n_contacts} contacts, {snapshot.n_joints} controllable joint(s), "
         f"{'rigid' if snapshot.rigid_joints else 'compliant'} joints, {snapshot.friction_model} friction"
-    ]
-    if not cr.immobilised:
-        lines.append(f"Result: {cr.reason}")
-        return "\n".join(lines)
-    lines.append("")
-    lines.append(f"{'measure':<8}{'value':>14}{'d_min [N]':>12}{'sigma_max':>12}  binding constraint")
-    for res in (cr, pcr, pgr):
-        if res is None:
-            continue
-        b = "—" if res.binding is None else f"contact {res.binding.contact} {res.binding.constraint}"
-        lines.append(
-            f"{res.name:<8}{_fmt(res.value):>14}{_fmt(res.d_min, '.4g'):>12}{_fmt(res.sigma_max, '.4g'):>12}  {b}"
-        )
-    if analysis.note:
-        lines.append(analysis.note)
-    if pcr is not None:
-        lines.append("")
-        lines.append(
-            f"Controllable internal forces: dim F_a = {pcr.internal_dim}; "
-            f"PCR maximiser y* = {[round(float(v), 6) for v in pcr.y_star]}"
-        )
-    if pgr is not None:
-        lines.append(
-            f"PGR search: {pgr.states_total} states, {pgr.states_checked} checked (eq. 12), "
-            f"{pgr.states_feasible} feasible, {pgr.states_solved} inner problems solved"
-        )
-        lines.append("")
-        lines.append(f"{'contact':<8}{'PGR state':>10}{'d_c':>10}{'d_f':>10}{'|p| [N]':>10}   (measured forces)")
-        p = cr.forces
-        for i in range(snapshot.n_contacts):
-            d = cr.distances[i]
-            norm = float((p[i] ** 2).sum() ** 0.5)
-            lines.append(f"{i:<8}{pgr.states[i]:>10}{_fmt(d[0], '.4g'):>10}{_fmt(d[1], '.4g'):>10}{norm:>10.4g}")
-    return "\n".join(lines)
+    )
+    return f"{grasp}\n\n{format_analysis(analysis)}"
