@@ -328,6 +328,21 @@ def _fmt(v: float | None, spec: str = ".4g") -> str:
     return "—" if v is None or not np.isfinite(v) else format(v, spec)
 
 
+def _fmt_measure(v: float | None) -> str:
+    """A measure's value; one within :data:`MEASURE_ZERO` of zero (a solver's ~1e-17 for an
+    exact zero) prints as 0."""
+    return "0" if v is not None and abs(v) <= MEASURE_ZERO else _fmt(v)
+
+
+def _forces(y: list[float]) -> str:
+    """An internal force [N] to the millinewton, without a sign on a rounded zero."""
+    return ", ".join(f"{round(v, 3) + 0.0:.3f}" for v in y)
+
+
+_TRACKED = {"optimal": "PCR's y*", "optimal:pgr": "PGR's y*"}
+"""The y* each grip policy that tracks one tracks (:data:`talon.grip.GRIP_POLICIES`)."""
+
+
 def _grip_lines(s: RunSummary) -> list[str]:
     """The summary's grip lines: policy, set-point, y_now against y*, peak pad force."""
     g = s.grip
@@ -342,11 +357,12 @@ def _grip_lines(s: RunSummary) -> list[str]:
         f"(range {g.setpoint_min:.4f}..{g.setpoint_max:.4f})"
     )
     if g.y_star is not None and g.y_now is not None:
-        y_now = ", ".join(f"{v:.3f}" for v in g.y_now)
-        y_star = ", ".join(f"{v:.3f}" for v in g.y_star)
-        lines.append(
-            f"internal force        y_now [{y_now}] N, y* [{y_star}] N (error {_fmt(g.tracking_error, '.1%')})"
-        )
+        y = f"internal force        y_now [{_forces(g.y_now)}] N, "
+        tracked = _TRACKED.get(s.grip_policy)
+        if tracked is None:  # the fixed grip: y* is what PCR would command, nothing tracks it
+            lines.append(y + f"PCR's y* [{_forces(g.y_star)}] N (not tracked: {s.grip_policy} grip)")
+        else:
+            lines.append(y + f"{tracked} [{_forces(g.y_star)}] N (tracking error {_fmt(g.tracking_error, '.1%')})")
     if s.grip_policy != "fixed":
         limited = ", ".join(f"{k} {v}" for k, v in sorted(g.limited.items())) or "none"
         lines.append(f"controller updates    {g.updates} ({g.held} held; limited: {limited})")
@@ -367,7 +383,7 @@ def format_summary(s: RunSummary) -> str:
     ]
     for m in MEASURES:
         ms = s.measures[m]
-        lines.append(f"{m.upper():<8}{_fmt(ms.minimum):>12}{_fmt(ms.final):>12}{ms.valued_steps:>14}")
+        lines.append(f"{m.upper():<8}{_fmt_measure(ms.minimum):>12}{_fmt_measure(ms.final):>12}{ms.valued_steps:>14}")
     lines += [
         "",
         f"peak disturbance      {s.peak_force:.3f} N, {s.peak_moment:.4f} N·m",
