@@ -21,6 +21,7 @@ SUBCOMMANDS = {
     "check-contacts": "talon.commands.check_contacts",
     "compare-grip": "talon.commands.compare_grip",
     "validate": "talon.commands.validate",
+    "schema": "talon.commands.schema",
 }
 
 EXIT_OK = 0
