@@ -271,7 +271,7 @@ def settle(sim: Simulator, plan: RunPlan) -> np.ndarray:
     sim.set_grip(plan.initial_grip)
     if plan.scenario.settle > 0:
         loop.settle(sim, plan.scenario.settle)
-    return np.array(sim.block_pose()[0], dtype=float)
+    return np.array(sim.block_pose().position, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -297,7 +297,8 @@ def _run(parts: _Parts, opts: RunOptions, *, observe_grip: bool) -> RunSummary:
     stats = RunStats(parts.grip.controller.policy)
     stats.start_grip(plan.initial_grip)
     hooks: ScenarioHooks | None = None
-    wall = [time.perf_counter(), None]
+    loop_start = time.perf_counter()
+    loop_end: float | None = None
     finished = False
     with interrupts.deferred() as stop:
         try:
@@ -306,11 +307,11 @@ def _run(parts: _Parts, opts: RunOptions, *, observe_grip: bool) -> RunSummary:
                 hooks = ScenarioHooks(plan, sim, monitor, stats, parts.grip, observe_grip, stop, opts.progress)
                 loop = Loop(sim, (hooks,), monitor=monitor, controller=parts.grip, sinks=sinks, held=parts.held,
                             guard=stop)  # fmt: skip
-                wall[0] = time.perf_counter()
+                loop_start = time.perf_counter()
                 try:
                     loop.run(plan.n_steps)
                 finally:
-                    wall[1] = time.perf_counter()
+                    loop_end = time.perf_counter()
                 finished = not stop.requested
             except BaseException as exn:
                 stop.protected = True  # closing completes, whatever the signals
@@ -329,7 +330,7 @@ def _run(parts: _Parts, opts: RunOptions, *, observe_grip: bool) -> RunSummary:
             summary = stats.summary(
                 sc.name,
                 dt=plan.dt,
-                wall=0.0 if not ran else (wall[1] or time.perf_counter()) - wall[0],
+                wall=0.0 if not ran else (loop_end or time.perf_counter()) - loop_start,
                 analysis_time=monitor.analysis_time,
                 n_analysed=monitor.n_analysed,
                 warm_starts=monitor.n_warm,
