@@ -3,12 +3,42 @@ data as attributes as well as in their message (a caller need not parse text).""
 
 from __future__ import annotations
 
+import difflib
 import reprlib
+from collections.abc import Iterable
 from typing import Any
+
+__all__ = [
+    "MISSING",
+    "FieldError",
+    "MissingDataError",
+    "RobustnessError",
+    "SnapshotError",
+    "SolverError",
+    "did_you_mean",
+    "short_repr",
+]
+
+SUGGESTION_CUTOFF = 0.6
+"""Smallest :class:`difflib.SequenceMatcher` ratio of a near miss [-] (``difflib``'s default:
+``paper-disturbance`` -> ``paper-disturbances``, ``frction`` -> ``friction``)."""
+
+
+class _Missing:
+    """The value of a :class:`FieldError` about a field that was not given at all."""
+
+    def __repr__(self) -> str:
+        return "MISSING"
+
+
+MISSING: Any = _Missing()
+"""``value`` of a :class:`FieldError` for a required field that is absent (the message then
+reads ``field: allowed``, without a ``got`` that would show Python's ``None``)."""
 
 
 class FieldError(Exception):
-    """An error about one named input: its message reads ``field: got value; allowed``.
+    """An error about one named input: its message reads ``field: got value; allowed``
+    (``field: allowed`` when ``value`` is :data:`MISSING`).
 
     The project's input errors (here, in :mod:`talon` and :mod:`scenarios`) derive from it.
 
@@ -22,7 +52,7 @@ class FieldError(Exception):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field}: got {short_repr(value)}; {allowed}")
+        super().__init__(f"{field}: {allowed}" if value is MISSING else f"{field}: got {short_repr(value)}; {allowed}")
 
 
 class RobustnessError(Exception):
@@ -58,3 +88,20 @@ def short_repr(value: Any, limit: int = 100) -> str:
     ``repr`` (at most 12 list items, 4 levels deep), cut to ``limit`` characters with ``...``."""
     text = value if isinstance(value, str) else _REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def did_you_mean(word: Any, choices: Iterable[str]) -> str:
+    """``"did you mean 'x'?"`` for the choice closest to ``word``, or ``""`` when none is near.
+
+    Args:
+        word: What the user wrote (anything that is not a string has no suggestion).
+        choices: The accepted spellings.
+
+    Returns:
+        The suggestion (the closest choice by :func:`difflib.get_close_matches`, ratio at least
+        :data:`SUGGESTION_CUTOFF`), or an empty string.
+    """
+    if not isinstance(word, str):
+        return ""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=SUGGESTION_CUTOFF)
+    return f"did you mean {close[0]!r}?" if close else ""

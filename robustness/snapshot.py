@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SnapshotError
+from .errors import MISSING, SnapshotError, did_you_mean
 from .strict_json import check_keys, describe, strict_numbers
 
 __all__ = [
@@ -150,7 +150,7 @@ class GraspSnapshot:
                 raise SnapshotError("wrench_scale", s.tolist(), "must be 6 numbers > 0")
             set_(self, "wrench_scale", s)
         if not isinstance(self.friction_model, str) or self.friction_model not in FRICTION_MODELS:
-            raise SnapshotError("friction_model", self.friction_model, f"must be one of {FRICTION_MODELS}")
+            raise SnapshotError("friction_model", describe(self.friction_model), _one_of(self.friction_model))
         sides = self.pyramid_sides
         lo, hi = PYRAMID_SIDES_RANGE
         if isinstance(sides, bool) or not isinstance(sides, (int, np.integer)) or not lo <= sides <= hi:
@@ -158,8 +158,10 @@ class GraspSnapshot:
         set_(self, "pyramid_sides", int(sides))
         length = self.characteristic_length
         if length is not None:
-            if isinstance(length, bool) or not isinstance(length, (int, float, np.number)) or not 0 < length < np.inf:
-                raise SnapshotError("characteristic_length", length, "must be a finite number > 0 m, or absent")
+            number = isinstance(length, (int, float, np.number)) and not isinstance(length, bool)
+            if not number or not 0 < length < np.inf:
+                shown = str(length) if number else describe(length)
+                raise SnapshotError("characteristic_length", shown, "must be a finite number > 0 m, or left out")
             set_(self, "characteristic_length", float(length))
         for a in vars(self).values():  # immutable after validation
             if isinstance(a, np.ndarray):
@@ -273,7 +275,7 @@ class GraspSnapshot:
         (see :func:`robustness.snapshot_file.load_snapshot`, whose parser records them).
         """
         if not isinstance(data, dict):
-            raise SnapshotError("(top level)", type(data).__name__, "must be a JSON object")
+            raise SnapshotError("(top level)", describe(data), "must be a JSON object")
         check_keys(data, _TOP_FIELDS, "")
         contacts = data.get("contacts")
         if not isinstance(contacts, list):
@@ -285,11 +287,13 @@ class GraspSnapshot:
             check_keys(c, _CONTACT_FIELDS, f"contacts[{i}].")
             for key in ("position", "normal", "force", "friction"):
                 if key not in c:
-                    raise SnapshotError(f"contacts[{i}].{key}", None, "required field is missing")
+                    raise SnapshotError(
+                        f"contacts[{i}].{key}", MISSING, f"required field is missing ({_REQUIRED[key]})"
+                    )
                 cols[key].append(_contact_value(c[key], f"contacts[{i}].{key}", 1 if key == "friction" else 3))
             stiff = c.get("stiffness", [1.0, 1.0])
             if stiff is None:
-                raise SnapshotError(f"contacts[{i}].stiffness", None, "must be [k_t, k_n] in N/m, or left out")
+                raise SnapshotError(f"contacts[{i}].stiffness", "null", "must be [k_t, k_n] in N/m, or left out")
             cols["stiffness"].append(_contact_value(stiff, f"contacts[{i}].stiffness", 2))
             cols["max_force"].append(
                 None if c.get("max_force") is None else _contact_value(c["max_force"], f"contacts[{i}].max_force", 1)
@@ -298,10 +302,13 @@ class GraspSnapshot:
         have_fmax = [m is not None for m in cols["max_force"]]
         if any(have_fmax) and not all(have_fmax):
             i = have_fmax.index(False)
-            raise SnapshotError(f"contacts[{i}].max_force", None, "give max_force for every contact or for none")
+            every = "give max_force for every contact or for none"
+            if "max_force" in contacts[i]:
+                raise SnapshotError(f"contacts[{i}].max_force", "null", every)
+            raise SnapshotError(f"contacts[{i}].max_force", MISSING, f"missing; {every}")
         model = data.get("friction_model", "elliptic")
         if not isinstance(model, str):
-            raise SnapshotError("friction_model", describe(model), f"must be one of {FRICTION_MODELS}")
+            raise SnapshotError("friction_model", describe(model), _one_of(model))
         sides = data.get("pyramid_sides", DEFAULT_PYRAMID_SIDES)
         if not isinstance(sides, int) or isinstance(sides, bool):
             raise SnapshotError(
@@ -368,6 +375,21 @@ class GraspSnapshot:
 
 
 # ---------------------------------------------------------------------- helpers
+_REQUIRED = {
+    "position": "[x, y, z] in m",
+    "normal": "[nx, ny, nz], pointing into the object",
+    "force": "[fx, fy, fz] in N",
+    "friction": "a number > 0",
+}
+"""What each required per-contact key holds, for the message when it is missing."""
+
+
+def _one_of(model: Any) -> str:
+    """What ``friction_model`` accepts, with the nearest model when ``model`` is a near miss."""
+    hint = did_you_mean(model, FRICTION_MODELS)
+    return f"must be one of: {', '.join(FRICTION_MODELS)}" + (f" ({hint})" if hint else "")
+
+
 def _shape(a: np.ndarray) -> str:
     return f"shape {a.shape}"
 

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SnapshotError, short_repr
+from .errors import SnapshotError, did_you_mean, short_repr
 
 __all__ = [
     "MAX_DEPTH",
@@ -127,7 +127,9 @@ def check_keys(obj: dict, allowed: set, prefix: str) -> None:
     :class:`JsonObject`) or outside ``allowed``.
 
     Raises:
-        SnapshotError: naming the first repeated or unknown key.
+        SnapshotError: naming the first repeated or unknown key; for an unknown key, its value
+            (as :func:`describe` shows it), the nearest allowed key when one is close
+            (``did you mean 'friction'?``) and every allowed key.
     """
     for key, first, second in getattr(obj, "duplicates", ()):
         raise SnapshotError(
@@ -135,11 +137,18 @@ def check_keys(obj: dict, allowed: set, prefix: str) -> None:
         )
     unknown = sorted(set(obj) - allowed)
     if unknown:
-        raise SnapshotError(f"{prefix}{unknown[0]}", obj[unknown[0]], f"unknown field; allowed: {sorted(allowed)}")
+        key = unknown[0]
+        hint = did_you_mean(key, sorted(allowed))
+        raise SnapshotError(
+            f"{prefix}{key}",
+            describe(obj[key]),
+            f"unknown field{f' ({hint})' if hint else ''}; allowed: {', '.join(sorted(allowed))}",
+        )
 
 
 def describe(value: Any) -> str:
-    """A JSON value as the message shows it: its kind for the values that are not numbers."""
+    """A JSON value as the message shows it: its kind for the values that are not numbers, in
+    JSON's spelling (``null``, ``true``; never Python's ``None``, ``True``)."""
     if isinstance(value, bool):
         return f"a boolean ({str(value).lower()})"
     if isinstance(value, str):
@@ -148,7 +157,26 @@ def describe(value: Any) -> str:
         return "null"
     if isinstance(value, dict):
         return "an object"
-    return repr(value) if not isinstance(value, list) else f"a list {short_repr(value, 60)}"
+    return repr(value) if not isinstance(value, list) else f"a list {short_repr(_as_json(value), 60)}"
+
+
+_SHOWN_ITEMS = 12
+"""Items of a list a message shows before ``...`` [-]."""
+
+
+def _as_json(value: Any, depth: int = 0) -> str:
+    """A parsed JSON value written back as JSON text, bounded: at most :data:`_SHOWN_ITEMS` items
+    per list and :data:`MAX_DEPTH` + 1 levels (a value nested 900 lists deep must not recurse)."""
+    if isinstance(value, list):
+        if depth > MAX_DEPTH:
+            return "[...]"
+        items = [_as_json(v, depth + 1) for v in value[:_SHOWN_ITEMS]]
+        return "[" + ", ".join(items + (["..."] if len(value) > _SHOWN_ITEMS else [])) + "]"
+    if isinstance(value, dict):
+        return "{...}"
+    if value is None or isinstance(value, (bool, str)):
+        return json.dumps(value)[:60]
+    return repr(value)
 
 
 def strict_numbers(value: Any, name: str, where: str = "") -> Any:
