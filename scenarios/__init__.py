@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import importlib
 
+from robustness.errors import did_you_mean
+
 from .base import (
     Constant,
     Disturbance,
@@ -46,10 +48,15 @@ SCENARIO_MODULES = {
 
 
 class UnknownScenarioError(ScenarioError):
-    """No scenario has this name; the message lists the available ones."""
+    """No scenario has this name; the message names the nearest one when the name is a near miss
+    (``paper-disturbance``: ``did you mean 'paper-disturbances'?``) and lists the available ones."""
 
     def __init__(self, name: str) -> None:
-        super().__init__("scenario", name, f"available: {', '.join(SCENARIO_MODULES)}")
+        hint = did_you_mean(name, SCENARIO_MODULES)
+        available = f"available: {', '.join(SCENARIO_MODULES)}"
+        super().__init__(
+            "scenario", name, f"no such scenario; {hint} ({available})" if hint else f"no such scenario; {available}"
+        )
         self.name = name
 
 
