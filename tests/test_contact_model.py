@@ -235,9 +235,9 @@ def test_check_contacts_command_prints_the_table(capsys):
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["check-contacts", "--contact-model", "stiff"], "contact_model: got stiff; must be one of: lumped, soft"),
-        (["check-contacts", "--durations", "-1"], "durations"),
-        (["check-contacts", "--moment", "0"], "moment"),
+        (["check-contacts", "--contact-model", "stiff"], "--contact-model: got stiff; must be one of: lumped, soft"),
+        (["check-contacts", "--durations", "-1"], "--durations: got [-1.0]"),
+        (["check-contacts", "--moment", "0"], "--moment: got 0.0"),
     ],
 )
 def test_check_contacts_bad_input_is_one_line(argv, needle, capsys):
@@ -264,7 +264,7 @@ def test_snapshot_command_selects_the_contact_model(tmp_path, capsys):
     assert np.all(load_snapshot(tmp_path / "s.json").stiffness > 1e5)
     np.testing.assert_allclose(load_snapshot(tmp_path / "l.json").stiffness, PAD_SPRING)
     assert main(["snapshot", "--contact-model", "stiff"]) == 2
-    assert "contact_model: got stiff" in capsys.readouterr().err
+    assert "--contact-model: got stiff" in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -65,10 +65,10 @@ def test_sensor_options_reach_the_snapshot(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--model", "/no/such/model.xml"], "model_path"),
-        (["--settle", "-1"], "seconds"),
+        (["--model", "/no/such/model.xml"], "--model: got /no/such/model.xml"),
+        (["--settle", "-1"], "--settle: got -1.0"),
         (["--grip", "0.2"], "block displacement"),
-        (["--moving-average", "0"], "moving_average"),
+        (["--moving-average", "0"], "--moving-average: got 0"),
     ],
 )
 def test_bad_input_is_one_line_and_status_2(args, message, capsys):
@@ -90,4 +90,4 @@ def test_command_line_entry_point_has_no_traceback():
     )
     assert proc.returncode == EXIT_ERROR
     assert "Traceback" not in proc.stderr
-    assert proc.stderr.strip().startswith("talon snapshot: error: model_path")
+    assert proc.stderr.strip().startswith("talon snapshot: error: --model: got /no/such.xml")

@@ -7,13 +7,23 @@ import json
 import os
 import sys
 
-HELP = "Analyse a grasp snapshot JSON file: CR, PCR, PGR, binding constraint and arg-max states."
+HELP = "analyse a grasp snapshot JSON file: CR, PCR, PGR, binding constraint and arg-max states"
+
+EXAMPLES = (
+    "talon analyze robustness/data/paper_talon_grasp.json",
+    "talon analyze my_grasp.json --json --solver socp",
+)
+"""Shown at the end of ``talon analyze --help``."""
 
 EXIT_NOT_IMMOBILISED = 1
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="grasp snapshot JSON file (see README, 'Grasp snapshot file')")
+    parser.add_argument(
+        "file",
+        metavar="FILE",
+        help="grasp snapshot JSON file (its format: below)",
+    )
     parser.add_argument("--json", action="store_true", help="print the analysis as one JSON object instead of a table")
     parser.add_argument(
         "--solver",
@@ -22,6 +32,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="inner solver: fastest exact path (auto), Clarabel SOCP for every case, or LP (pyramidal model only)",
     )
     parser.epilog = (
+        "The grasp file's format: docs/grasp-file.md; an example: robustness/data/paper_talon_grasp.json "
+        "(robustness.paper_grasp_path() in Python).\n"
         "Exit status: 0 analysed, 1 the grasp is not immobilised (measures are null), 2 the file is missing or invalid "
         "(or the result could not be written)."
     )

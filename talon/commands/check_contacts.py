@@ -12,6 +12,22 @@ import sys
 
 HELP = "check a contact model against the paper's force distribution dt = -G_K^R dw (twelve axis disturbances)"
 
+EXAMPLES = (
+    "talon check-contacts",
+    "talon check-contacts --contact-model soft --durations 0.5 2 5",
+)
+"""Shown at the end of ``talon check-contacts --help``."""
+
+FIELD_OPTIONS = {
+    "contact_model": "--contact-model",
+    "durations": "--durations",
+    "force": "--force",
+    "moment": "--moment",
+    "settle": "--settle",
+    "seconds": "--settle",
+}
+"""The check's parameter names -> this command's options (:func:`talon.cli.error_message`)."""
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the command's options to ``parser`` (values are checked by the check, as one-line errors)."""
@@ -44,8 +60,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the check and print its table; a ``TalonError`` propagates to the CLI (one line, status 2)."""
+    from talon.errors import ConfigError
     from talon.model import DEFAULT_CONTACT_MODEL
     from talon.studies import contact_check as cc
+
+    from .run import contact_model_allowed
+
+    allowed = contact_model_allowed(args.contact_model)
+    if allowed is not None:
+        raise ConfigError("--contact-model", args.contact_model, allowed)
 
     def progress(label: str) -> None:
         print(f"  {label} ...", file=sys.stderr, flush=True)

@@ -9,9 +9,15 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, one_line_errors
+from ..cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, error_message, one_line_errors
 
-HELP = "Run a scenario with the fixed and the optimal grip (same seed) and compare them side by side."
+HELP = "run a scenario with the fixed and the optimal grip (same seed) and compare them side by side"
+
+EXAMPLES = (
+    "talon compare-grip paper-disturbances",
+    "talon compare-grip squeeze --optimal optimal:pgr --duration 2 --json runs/squeeze.json",
+)
+"""Shown at the end of ``talon compare-grip --help``."""
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -130,7 +136,7 @@ def _finite(x: Any) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Run the scenario with both policies and print the comparison; 0 on success, 2 on bad input."""
     from ..outputs import output_problems
-    from .run import UsageError, _positive_float, _seed, _sim_factory
+    from .run import FIELD_OPTIONS, UsageError, _positive_float, _seed, _sim_factory
 
     prog = "talon compare-grip"
     try:
@@ -153,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = scenario.with_options(**overrides) if overrides else scenario
         sim_factory = _sim_factory(args.contact_model)
     except (UsageError, ValueError) as exn:
-        print(f"{prog}: error: {exn}", file=sys.stderr)
+        print(f"{prog}: error: {error_message(exn, FIELD_OPTIONS)}", file=sys.stderr)
         return EXIT_USAGE
 
     from ..cli import project_errors
@@ -175,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
             )
             return EXIT_INTERRUPTED
         except project_errors() as exn:
-            print(f"{prog}: error: {exn}", file=sys.stderr)
+            print(f"{prog}: error: {error_message(exn, FIELD_OPTIONS)}", file=sys.stderr)
             return EXIT_USAGE
     print(format_comparison(scenario.name, summaries))
     if json_path is not None:

@@ -4,15 +4,39 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
-from ..cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, one_line_errors
+from ..cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, error_message, near_miss, one_line_errors
 
 EXIT_FAILURE = 1
 """Exit status of a run whose outputs could not be written (e.g. a full disk)."""
 
-HELP = "Run a scenario (simulate, evaluate CR/PCR/PGR every step, record to Rerun)."
+WHAT = "simulate, evaluate CR/PCR/PGR every step, record to Rerun"
+"""What a run does (the help line of ``talon run`` and of ``python scenarios/NAME.py``)."""
+
+HELP = f"run a scenario: {WHAT}"
+
+EXAMPLES = (
+    "talon run --list",
+    "talon run hold --duration 0.5",
+    "talon run paper-disturbances --grip-policy optimal --jsonl runs/paper.jsonl",
+)
+"""Shown at the end of ``talon run --help``."""
+
+FIELD_OPTIONS = {
+    "duration": "--duration",
+    "seed": "--seed",
+    "analysis_period": "--analysis-period",
+    "contact_model": "--contact-model",
+    "grip_policy": "--grip-policy",
+}
+"""The scenario's and the runner's parameter names -> the options of ``talon run`` (and of
+``talon compare-grip``), for the one-line errors (:func:`talon.cli.error_message`)."""
+
+DISPLAY_VARIABLES = ("DISPLAY", "WAYLAND_DISPLAY")
+"""Environment variables of which one must be set for ``--spawn`` to open a viewer on Linux."""
 
 
 class UsageError(Exception):
@@ -26,7 +50,7 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         parser.add_argument("name", nargs="?", metavar="NAME", help="scenario to run (see --list)")
         parser.add_argument("--list", action="store_true", help="list the scenarios and exit")
     parser.add_argument(
-        "--rrd", metavar="PATH", default=None, help="Rerun recording to write (default: runs/<scenario>.rrd)"
+        "--rrd", metavar="PATH", default=None, help="the Rerun recording to write (default: runs/<scenario>.rrd)"
     )
     parser.add_argument("--spawn", action="store_true", help="also open the Rerun viewer and stream to it")
     parser.add_argument(
@@ -120,15 +144,45 @@ def _sim_factory(contact_model: str | None):
     """``TalonSim`` of the named contact model for the runner, or ``None`` for the default scene."""
     if contact_model is None:
         return None
-    from ..model import CONTACT_MODELS
-
-    if contact_model not in CONTACT_MODELS:
-        raise UsageError(f"--contact-model: got {contact_model!r}; must be one of: {', '.join(CONTACT_MODELS)}")
+    allowed = contact_model_allowed(contact_model)
+    if allowed is not None:
+        raise UsageError(f"--contact-model: got {contact_model!r}; {allowed}")
     import functools
 
     from ..sim import TalonSim
 
     return functools.partial(TalonSim, contact_model=contact_model)
+
+
+def spawn_problem(rrd: str, environ: dict | None = None, platform: str | None = None) -> str | None:
+    """Why ``--spawn`` cannot open a viewer here, or ``None``: on Linux, neither ``DISPLAY`` nor
+    ``WAYLAND_DISPLAY`` is set (the viewer would fail to start, after seconds of its errors).
+
+    Args:
+        rrd: The recording the run writes (named in the message: it can be opened elsewhere).
+        environ: The environment (default ``os.environ``).
+        platform: ``sys.platform`` (default: this one's).
+    """
+    environ = os.environ if environ is None else environ
+    platform = sys.platform if platform is None else platform
+    if not platform.startswith("linux") or any(environ.get(v) for v in DISPLAY_VARIABLES):
+        return None
+    return (
+        f"--spawn: no display to open the Rerun viewer on ({' and '.join(DISPLAY_VARIABLES)} are unset); "
+        f"leave out --spawn and open the recording later with `rerun {rrd}`"
+    )
+
+
+def contact_model_allowed(name: str | None) -> str | None:
+    """What ``--contact-model`` accepts when ``name`` is not a contact model (with the nearest
+    one when it is a near miss: ``sof`` -> ``did you mean 'soft'?``), or ``None`` when it is one
+    (or not given)."""
+    from ..model import CONTACT_MODELS
+
+    if name is None or name in CONTACT_MODELS:
+        return None
+    hint = near_miss(name, list(CONTACT_MODELS))
+    return f"must be one of: {', '.join(CONTACT_MODELS)}" + (f" ({hint})" if hint else "")
 
 
 def list_text() -> str:
@@ -162,11 +216,14 @@ def run(args: argparse.Namespace) -> int:
         scenario = get_scenario(name)  # unknown name: lists the available ones
         sim_factory = _sim_factory(getattr(args, "contact_model", None))
 
-        from ..runner import with_overrides
+        from ..runner import default_rrd_path, with_overrides
 
         scenario = with_overrides(scenario, duration=duration, seed=seed, analysis_period=period)
+        problem = spawn_problem(args.rrd or str(default_rrd_path(scenario.name))) if args.spawn else None
+        if problem:
+            raise UsageError(problem)
     except (UsageError, ValueError) as exn:  # ScenarioError is a ValueError
-        print(f"{prog}: error: {exn}", file=sys.stderr)
+        print(f"{prog}: error: {error_message(exn, FIELD_OPTIONS)}", file=sys.stderr)
         return EXIT_USAGE
 
     from ..cli import project_errors
@@ -195,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{prog}: error: {exn}; what could be written is closed", file=sys.stderr)
         return EXIT_FAILURE
     except (ScenarioError, *project_errors()) as exn:
-        print(f"{prog}: error: {exn}", file=sys.stderr)
+        print(f"{prog}: error: {error_message(exn, FIELD_OPTIONS)}", file=sys.stderr)
         return EXIT_USAGE
     return EXIT_OK
 
@@ -205,7 +262,10 @@ def script_main(name: str, argv: list[str] | None = None) -> int:
     from ..interrupts import install_startup_guard, restore
 
     parser = argparse.ArgumentParser(
-        prog=f"scenarios/{name.replace('-', '_')}.py", description=f"Run the '{name}' scenario. {HELP}"
+        prog=f"scenarios/{name.replace('-', '_')}.py",
+        description=f"Run the '{name}' scenario: {WHAT}.",
+        epilog=f"example:\n  python scenarios/{name.replace('-', '_')}.py --duration 0.5",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     previous = install_startup_guard(parser.prog)
     try:

@@ -7,6 +7,27 @@ import sys
 
 HELP = "settle the talon holding the 1 kg block and write its grasp snapshot (JSON)"
 
+EXAMPLES = (
+    "talon snapshot -o grasp.json",
+    "talon snapshot --settle 2 --rigid-joints --in-plane-only -o grasp.json",
+    "talon snapshot --contact-model soft -o soft.json && talon analyze soft.json",
+)
+"""Shown at the end of ``talon snapshot --help``."""
+
+FIELD_OPTIONS = {
+    "model_path": "--model",
+    "contact_model": "--contact-model",
+    "seconds": "--settle",
+    "grip": "--grip",
+    "pad_stiffness": ("--pad-stiffness", "must be a finite number > 0 N/m"),
+    "max_force": "--max-force",
+    "sensor.force_noise": "--force-noise",
+    "sensor.position_noise": "--position-noise",
+    "sensor.moving_average": "--moving-average",
+}
+"""The bridge's parameter names -> this command's options, for the one-line errors
+(:func:`talon.cli.error_message`)."""
+
 DEFAULT_SETTLE = 1.0
 """Default settling time [s]."""
 
@@ -31,7 +52,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--model",
         metavar="PATH",
         default=None,
-        help="MJCF scene (default: the paper's scene of --contact-model)",
+        help="the MJCF scene (default: the paper's scene of --contact-model)",
     )
     parser.add_argument(
         "--contact-model",
@@ -106,6 +127,15 @@ def run(args: argparse.Namespace) -> int:
     from talon.sensing import SensorModel
     from talon.sim import DEFAULT_MAX_FORCE, TalonSim
 
+    from .run import contact_model_allowed
+
+    allowed = contact_model_allowed(args.contact_model)
+    if allowed is not None:
+        raise ConfigError("--contact-model", args.contact_model, allowed)
+    if args.model is not None and args.contact_model is not None:
+        raise ConfigError("--contact-model", args.contact_model, "cannot be given with --model (pick one)")
+    if args.seed is not None and args.seed < 0:
+        raise ConfigError("--seed", args.seed, "must be an integer >= 0")
     sensor = SensorModel(
         in_plane_only=args.in_plane_only,
         force_noise=args.force_noise,

@@ -9,6 +9,13 @@ import argparse
 
 HELP = "validation study: ramp disturbances on MuJoCo until slip and loss; compare with CR, PCR, PGR and epsilon"
 
+EXAMPLES = (
+    "talon validate --quick --out runs/validate-quick",
+    "talon validate --contact-model soft --workers 2",
+    "talon validate --from-table --out runs/validate",
+)
+"""Shown at the end of ``talon validate --help`` (the study needs ``pip install -e ".[study]"``)."""
+
 DEFAULT_OUT = "runs/validate"
 """Default output directory."""
 
@@ -65,8 +72,11 @@ def run(args: argparse.Namespace) -> int:
 
     require_study_libraries()
     from talon.errors import ConfigError
-    from talon.model import CONTACT_MODELS, DEFAULT_CONTACT_MODEL
+    from talon.model import DEFAULT_CONTACT_MODEL
     from talon.studies import validation as study
+
+    from ..cli import near_miss
+    from .run import contact_model_allowed
 
     if args.from_table:
         from pathlib import Path
@@ -81,13 +91,17 @@ def run(args: argparse.Namespace) -> int:
         return 0
 
     model = DEFAULT_CONTACT_MODEL if args.contact_model is None else args.contact_model
-    if model not in CONTACT_MODELS:
-        raise ConfigError("--contact-model", model, f"must be one of: {', '.join(CONTACT_MODELS)}")
+    allowed = contact_model_allowed(model)
+    if allowed is not None:
+        raise ConfigError("--contact-model", model, allowed)
     from talon.grip import GRIP_POLICIES
 
     policy = "fixed" if args.grip_policy is None else args.grip_policy
     if policy not in GRIP_POLICIES:
-        raise ConfigError("--grip-policy", policy, f"must be one of: {', '.join(GRIP_POLICIES)}")
+        hint = near_miss(policy, list(GRIP_POLICIES))
+        raise ConfigError(
+            "--grip-policy", policy, f"must be one of: {', '.join(GRIP_POLICIES)}" + (f" ({hint})" if hint else "")
+        )
     if args.directions is not None and args.directions < 1:
         raise ConfigError("--directions", args.directions, "must be an integer >= 1")
     if args.seed < 0:
