@@ -330,6 +330,7 @@ def assert_one_line_error(rc: int, out: str, err: str, field: str, shows: str = 
     assert lines[0].startswith("talon analyze: error: "), lines[0]
     assert field in lines[0], (field, lines[0])
     assert shows in lines[0], (shows, lines[0])
+    assert "None" not in lines[0], lines[0]  # JSON's null is written null, never Python's None
 
 
 @pytest.mark.parametrize(("name", "text", "field", "shows"), CASES, ids=[c[0] for c in CASES])
