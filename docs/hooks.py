@@ -151,11 +151,29 @@ def _summary(docs_dir: Path, name: str) -> dict[str, Any] | None:
     return json.loads(path.read_text())
 
 
+CR_ZERO = 1e-6
+"""CR at or below this is zero to rounding (the study's ``prop1_atol``, when its summary has none)
+[scaled wrench units]: such a grasp has no meaningful ``s_slip / CR``."""
+
+
+def _cr_zero(s: dict[str, Any]) -> float:
+    return (s.get("constants") or {}).get("prop1_atol", CR_ZERO)
+
+
+def _slip_over_cr(s: dict[str, Any], g: dict[str, Any]) -> str:
+    """``min_u s_slip / CR`` of a grasp; a dash where CR is zero to rounding."""
+    if g["cr"] is None or g["cr"] <= _cr_zero(s):
+        return "— (CR ≈ 0)"
+    return _g(g["min_slip_over_cr"])
+
+
 def _study_name(s: dict[str, Any], name: str) -> str:
+    # A summary without ``contact_models`` predates that field: those runs were on `soft`, then
+    # the scene's default (docs/validate/soft/).
     models = ", ".join(s.get("contact_models") or ["soft"])
     policy = ", ".join(s.get("grip_policies") or ["fixed"])
     directions = s["per_grasp"][0]["directions"] if s["per_grasp"] else 0
-    return f"{models}, {policy} grip, {s['grasps']} × {directions} (`{name}`)"
+    return f"`{name}`: {models}, {policy} grip, {s['grasps']} × {directions}"
 
 
 def validate_run(docs_dir: Path, name: str) -> str:
@@ -165,7 +183,7 @@ def validate_run(docs_dir: Path, name: str) -> str:
         return f"{NOT_MEASURED} (no `docs/validate/{name}/summary.json`)."
     qs = s.get("quasi_static") or {}
     return (
-        f"This run ({_study_name(s, name)}): {s['ramps']} ramps plus {len(qs.get('ramps', []))} at half the rate, "
+        f"This run ({_study_name(s, name)}) has {s['ramps']} ramps plus {len(qs.get('ramps', []))} at half the rate, "
         f"directions seed {s.get('directions_seed')}, {s['compute_time_s'] / 60:.1f} min of compute "
         f"({s['wall_time_s'] / 60:.1f} min wall time); the ramp that strains the claims most (`worst.rrd`) is "
         f"direction {s['worst']['direction']} of `{s['worst']['grasp']}`."
@@ -187,9 +205,9 @@ def validate_overview(docs_dir: Path, *names: str) -> str:
         return f"{'**holds**' if p['holds'] else '**fails**'}: {p['violations']} violations in {p['directions']}"
 
     def tightest(s: dict[str, Any]) -> str:
-        return _g(
-            min((g["min_slip_over_cr"] for g in s["per_grasp"] if g["min_slip_over_cr"] is not None), default=None)
-        )
+        zero = _cr_zero(s)
+        ratios = [g["min_slip_over_cr"] for g in s["per_grasp"] if g["cr"] is not None and g["cr"] > zero]
+        return _g(min((r for r in ratios if r is not None), default=None)) + " (grasps with CR > 0)"
 
     def pgr_safe(s: dict[str, Any]) -> str:
         p = s["pgr_safe"]
@@ -263,7 +281,7 @@ def validate_grasps(docs_dir: Path, name: str) -> str:
             _g(g["epsilon_l1"]),
             _g(g["sigma_min_g"]),
             str(g["prop1_violations"]),
-            _g(g["min_slip_over_cr"]),
+            _slip_over_cr(s, g),
             _g(g["min_s_loss"]),
             _g(g["min_loss_over_pgr"]),
             f"{g['loss_censored']}/{g['directions']}",
@@ -304,7 +322,7 @@ def _bench(docs_dir: Path) -> dict[str, Any] | None:
 
 def _target_texts(docs_dir: Path) -> dict[str, str]:
     """What each target figure measures, from the benchmark's own target file."""
-    path = docs_dir.parent / "talon" / "bench" / "targets.toml"
+    path = docs_dir.resolve().parent / "talon" / "bench" / "targets.toml"
     if not path.is_file():
         return {}
     return {t["key"]: t["measures"] for t in tomllib.loads(path.read_text()).get("target", [])}
@@ -323,15 +341,28 @@ def bench_run(docs_dir: Path) -> str:
     if r is None:
         return _no_bench()
     m, gi = r.get("machine") or {}, r.get("git") or {}
+    versions = m.get("versions") or {}
     load = m.get("load_average_start")
     load_text = "" if not load else f", load average {load[0]:.1f} at the start"
     wall = r.get("bench_wall_s")
     commit = (gi.get("commit") or "?")[:10] + (" with uncommitted changes" if gi.get("dirty") else "")
     return (
         f"The figures below are the committed `docs/data/bench.json`: a {r['mode']} run at commit {commit}, "
-        f"Python {m.get('python')}, numpy {m.get('numpy')}, MuJoCo {m.get('mujoco')}, {m.get('cpu_count')} CPUs "
+        f"Python {m.get('python')}, numpy {m.get('numpy')}, MuJoCo {versions.get('mujoco')}, "
+        f"Rerun {versions.get('rerun-sdk')}, {m.get('cpu_count')} CPUs "
         f"({m.get('cpu_model')}){load_text}; the whole run took {_g(wall)} s.\n"
     )
+
+
+INFORMATION = (
+    (
+        "realtime_factor",
+        "×",
+        "simulated time over wall time of that run of paper-disturbances (> 1: faster than real time)",
+    ),
+    ("peak_rss_mb", "MiB", "the peak resident set size of that run's process"),
+)
+"""Figures of the report shown without a target: key, unit, what it is."""
 
 
 def bench_figures(docs_dir: Path) -> str:
@@ -344,7 +375,9 @@ def bench_figures(docs_dir: Path) -> str:
     minima = r.get("steps_of_minima") or {}
     timings = r.get("timings") or {}
     paired = set(r.get("steps_paired") or [])
-    rows = [["`mj_step_us` (the unit)", "1", "", _g(r.get("mj_step_us")), "", "", "one `mj_step` of the soft scene"]]
+    rows = [
+        ["`mj_step_us` (the unit)", "1 step", "", _g(r.get("mj_step_us")), "", "", "one `mj_step` of the soft scene"]
+    ]
     step_keys = [k for k, v in r.items() if k.endswith("_steps") and (v is None or isinstance(v, (int, float)))]
     keys = list(dict.fromkeys([*step_keys, *targets]))
     for key in keys:
@@ -353,12 +386,17 @@ def bench_figures(docs_dir: Path) -> str:
         us = None if us_key is None else r.get(us_key)
         t_min = None if us_key is None else (timings.get(us_key) or {}).get("min_us")
         us_text = "" if us is None else _g(us) + ("" if t_min is None else f"; min {_g(t_min)}")
-        target = "" if t is None else f"{'≤' if t['comparison'] == '<=' else '≥'} {_g(t['limit'])} {t['unit']}"
+        unit = "steps" if key.endswith("_steps") else ("" if t is None or t["unit"] == "-" else t["unit"])
+        target = "" if t is None else f"{'≤' if t['comparison'] == '<=' else '≥'} {_g(t['limit'])} {unit}".rstrip()
         met = "" if t is None else ("✓" if t["met"] else ("✗" if t["measured"] else "not measured"))
-        value = _g(r.get(key))
+        value = _g(r.get(key)) if r.get(key) is None else f"{_g(r.get(key))} {unit}".rstrip()
         if key in paired:
             value += " (paired)"
         rows.append([f"`{key}`", value, _g(minima.get(key)), us_text, target, met, texts.get(key, "")])
+    for key, unit, what in INFORMATION:
+        rows.append(
+            [f"`{key}`", _g(r.get(key)) if r.get(key) is None else f"{_g(r.get(key))} {unit}", "", "", "", "", what]
+        )
     head = ["figure", "value", "steps of minima", "µs (median; min)", "target", "met", "what it measures"]
     out = _table(head, rows)
     missed = r.get("targets_missed") or []

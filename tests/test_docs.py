@@ -51,11 +51,13 @@ def _text(page: Path) -> str:
 
 
 def _first_line_of_docstring(path: Path, name: str) -> str:
-    """The first line of the docstring of a top-level function or class of a source file."""
+    """The first line of the docstring of a top-level function or class of a source file, as the
+    rendered page reads it (Sphinx roles and backticks dropped)."""
     tree = ast.parse(path.read_text())
     for node in tree.body:
         if isinstance(node, ast.FunctionDef | ast.ClassDef) and node.name == name:
-            return ast.get_docstring(node).splitlines()[0]
+            line = ast.get_docstring(node).splitlines()[0]
+            return re.sub(r"(:[a-z]+:)?`+~?([^`]*)`+", r"\2", line)  # as it reads rendered: no roles, no backticks
     raise AssertionError(f"{name} not defined in {path}")
 
 
