@@ -10,7 +10,10 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
 
-HELP = "Print the JSON Schema (draft 2020-12) of the grasp snapshot file that 'talon analyze' reads."
+HELP = "print the JSON Schema (draft 2020-12) of the grasp snapshot file that 'talon analyze' reads"
+
+EXAMPLES = ("talon schema > grasp_snapshot.schema.json", "talon schema --path")
+"""Shown at the end of ``talon schema --help``."""
 
 SCHEMA_RESOURCE = ("robustness", "data/grasp_snapshot.schema.json")
 """The package and the path inside it of the schema shipped with the package."""
@@ -21,8 +24,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--path", action="store_true", help="print where the installed schema file is instead of its text"
     )
     parser.epilog = (
-        "Example: talon schema > grasp_snapshot.schema.json, then validate a grasp file with any JSON Schema "
-        "validator (talon analyze FILE checks the same rules and a few a schema cannot express)."
+        "Validate a grasp file with any JSON Schema validator; talon analyze FILE checks the same rules and "
+        "a few that a schema cannot express."
     )
 
 
