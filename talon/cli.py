@@ -166,7 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
         one_line_errors(p)
         module.configure(p)
         p.epilog = help_epilog(p.epilog, getattr(module, "EXAMPLES", ()), name)
-        p.set_defaults(_run=module.run, _parser=p, _fields=getattr(module, "FIELD_OPTIONS", {}))
+        p.set_defaults(command_run=module.run, command_parser=p, command_fields=getattr(module, "FIELD_OPTIONS", {}))
     return parser
 
 
@@ -240,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
         _check_leading_options(parser, argv)
         args, extras = parser.parse_known_args(argv)
         if extras:  # reported by the subcommand's parser, which knows its own options
-            args._parser.error(f"unrecognized arguments: {' '.join(extras)}")
+            args.command_parser.error(f"unrecognized arguments: {' '.join(extras)}")
         if args.command != "run":  # the other commands keep Python's KeyboardInterrupt, caught below
             restore(previous)
         return _main(args)
@@ -263,9 +263,9 @@ def _main(args: argparse.Namespace) -> int:
         from robustness.runtime import single_threaded_blas
 
         single_threaded_blas()
-        return int(args._run(args) or 0)
+        return int(args.command_run(args) or 0)
     except project_errors() as exn:
-        print(f"talon {args.command}: error: {error_message(exn, args._fields)}", file=sys.stderr)
+        print(f"talon {args.command}: error: {error_message(exn, args.command_fields)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"talon {args.command}: interrupted", file=sys.stderr)

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from talon.cli import main
-from talon.commands.run import _sim_factory
+from talon.commands.run import contact_model_factory
 from talon.errors import ConfigError, ModelError
 from talon.model import MODELS_DIR, PAD_NAMES, contact_model_path
 from talon.sim import TalonSim
@@ -270,8 +270,8 @@ def test_snapshot_command_selects_the_contact_model(tmp_path, capsys):
 @pytest.mark.slow
 def test_run_contact_model_option_reaches_the_simulation(capsys):
     """`talon run --contact-model`: the runner's simulation is that model's; a bad name is one line."""
-    assert _sim_factory(None) is None
-    assert _sim_factory("soft")().contact_model == "soft"
+    assert contact_model_factory(None) is None
+    assert contact_model_factory("soft")().contact_model == "soft"
     assert main(["run", "hold", "--contact-model", "stiff"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--contact-model" in err and "lumped, soft" in err

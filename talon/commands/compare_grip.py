@@ -136,16 +136,16 @@ def _finite(x: Any) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Run the scenario with both policies and print the comparison; 0 on success, 2 on bad input."""
     from ..outputs import output_problems
-    from .run import FIELD_OPTIONS, UsageError, _positive_float, _seed, _sim_factory
+    from .run import FIELD_OPTIONS, UsageError, contact_model_factory, positive_seconds, seed_option
 
     prog = "talon compare-grip"
     try:
         from scenarios import get_scenario
 
         scenario = get_scenario(args.name)
-        duration = _positive_float(args.duration, "--duration")
-        period = _positive_float(args.analysis_period, "--analysis-period")
-        seed = _seed(args.seed)
+        duration = positive_seconds(args.duration, "--duration")
+        period = positive_seconds(args.analysis_period, "--analysis-period")
+        seed = seed_option(args.seed)
         problems = output_problems({"--json": args.json})
         if problems:
             raise UsageError(problems[0].message)
@@ -157,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
             k: v for k, v in (("duration", duration), ("seed", seed), ("analysis_period", period)) if v is not None
         }
         scenario = scenario.with_options(**overrides) if overrides else scenario
-        sim_factory = _sim_factory(args.contact_model)
+        sim_factory = contact_model_factory(args.contact_model)
     except (UsageError, ValueError) as exn:
         print(f"{prog}: error: {error_message(exn, FIELD_OPTIONS)}", file=sys.stderr)
         return EXIT_USAGE

@@ -70,7 +70,8 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
 def add_scenario_options(parser: argparse.ArgumentParser, *, analysis: str) -> None:
     """The options every command that runs a scenario takes: ``--duration``, ``--seed``,
     ``--analysis-period`` (what is evaluated then: ``analysis``), ``--no-progress`` and
-    ``--contact-model`` (values checked by :func:`_positive_float`, :func:`_seed`, :func:`_sim_factory`)."""
+    ``--contact-model`` (values checked by :func:`positive_seconds`, :func:`seed_option`,
+    :func:`contact_model_factory`)."""
     parser.add_argument(
         "--duration", metavar="SECONDS", default=None, help="simulated duration (default: the scenario's)"
     )
@@ -107,7 +108,12 @@ def add_grip_policy(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _positive_float(text: str | None, option: str) -> float | None:
+def positive_seconds(text: str | None, option: str) -> float | None:
+    """The value of a duration option (``None`` when not given) [s].
+
+    Raises:
+        UsageError: not a finite number > 0 (the message names ``option`` and the text).
+    """
     if text is None:
         return None
     try:
@@ -119,7 +125,12 @@ def _positive_float(text: str | None, option: str) -> float | None:
     return value
 
 
-def _seed(text: str | None) -> int | None:
+def seed_option(text: str | None) -> int | None:
+    """The value of ``--seed`` (``None`` when not given).
+
+    Raises:
+        UsageError: not an integer >= 0.
+    """
     if text is None:
         return None
     try:
@@ -140,7 +151,7 @@ def _check_outputs(rrd: str | None, jsonl: str | None) -> None:
         raise UsageError(problems[0].message)
 
 
-def _sim_factory(contact_model: str | None):
+def contact_model_factory(contact_model: str | None):
     """``TalonSim`` of the named contact model for the runner, or ``None`` for the default scene."""
     if contact_model is None:
         return None
@@ -203,10 +214,10 @@ def run(args: argparse.Namespace) -> int:
         if getattr(args, "list", False):
             print(list_text())
             return EXIT_OK
-        duration = _positive_float(args.duration, "--duration")
-        period = _positive_float(args.analysis_period, "--analysis-period")
-        frame_period = _positive_float(args.frame_period, "--frame-period")
-        seed = _seed(args.seed)
+        duration = positive_seconds(args.duration, "--duration")
+        period = positive_seconds(args.analysis_period, "--analysis-period")
+        frame_period = positive_seconds(args.frame_period, "--frame-period")
+        seed = seed_option(args.seed)
         _check_outputs(args.rrd, args.jsonl)
         from scenarios import ScenarioError, get_scenario, scenario_names
 
@@ -214,7 +225,7 @@ def run(args: argparse.Namespace) -> int:
         if name is None:
             raise UsageError(f"give a scenario NAME (available: {', '.join(scenario_names())}) or --list")
         scenario = get_scenario(name)  # unknown name: lists the available ones
-        sim_factory = _sim_factory(getattr(args, "contact_model", None))
+        sim_factory = contact_model_factory(getattr(args, "contact_model", None))
 
         from ..runner import default_rrd_path, with_overrides
 
