@@ -213,40 +213,26 @@ class GraspSnapshot:
         Raises:
             SnapshotError: ``skip_checks=False`` and a field is invalid.
         """
+        fields = {
+            "positions": positions,
+            "normals": normals,
+            "forces": forces,
+            "friction": friction,
+            "max_force": max_force,
+            "stiffness": stiffness,
+            "reference_point": reference_point,
+            "hand_jacobian": hand_jacobian,
+            "joint_stiffness": joint_stiffness,
+            "wrench": wrench,
+            "wrench_scale": wrench_scale,
+            "friction_model": friction_model,
+            "pyramid_sides": pyramid_sides,
+            "characteristic_length": characteristic_length,
+        }
         if not skip_checks:
-            return cls(
-                positions=positions,
-                normals=normals,
-                forces=forces,
-                friction=friction,
-                max_force=max_force,
-                stiffness=stiffness,
-                reference_point=reference_point,
-                hand_jacobian=hand_jacobian,
-                joint_stiffness=joint_stiffness,
-                wrench=wrench,
-                wrench_scale=wrench_scale,
-                friction_model=friction_model,
-                pyramid_sides=pyramid_sides,
-                characteristic_length=characteristic_length,
-            )
+            return cls(**fields)
         snap = object.__new__(cls)
-        snap.__dict__.update(
-            positions=positions,
-            normals=normals,
-            forces=forces,
-            friction=friction,
-            max_force=max_force,
-            stiffness=stiffness,
-            reference_point=reference_point,
-            hand_jacobian=hand_jacobian,
-            joint_stiffness=joint_stiffness,
-            wrench=wrench,
-            wrench_scale=wrench_scale,
-            friction_model=friction_model,
-            pyramid_sides=pyramid_sides,
-            characteristic_length=characteristic_length,
-        )
+        snap.__dict__.update(fields)
         return snap
 
     # ------------------------------------------------------------------ sizes
