@@ -1,4 +1,5 @@
-"""Classical metrics: Ferrari–Canny ε (L1) against a closed form and an independent LP; σ(G)."""
+"""Classical metrics: Ferrari–Canny ε (L1) against a closed form, an independent LP, rigid motions and
+the circular cone; σ(G)."""
 
 from __future__ import annotations
 
@@ -9,14 +10,30 @@ import numpy as np
 import pytest
 import scipy.optimize
 import scipy.spatial
+from grasps import random_grasp, rotation
+from scipy.spatial.transform import Rotation
 
 import robustness as rb
-from robustness.classical import ball_radius, classical_metrics, primitive_wrenches, scaled_grasp_matrix
+from robustness.classical import (
+    ball_radius,
+    classical_metrics,
+    primitive_wrenches,
+    pyramid_frames,
+    scaled_grasp_matrix,
+)
 
 EPS_RTOL = 1e-9
 """Relative agreement of ε with the closed form [-]."""
 LP_ATOL = 1e-7
 """Agreement of an LP ray length with ε [N] (HiGHS' feasibility tolerance is 1e-7)."""
+RIGID_RTOL = 1e-9
+"""Relative agreement of ε of a grasp and of the same grasp rotated and translated [-] (rounding
+of the moved coordinates, about 1e-16, and of qhull's facets)."""
+FRAME_ATOL = 1e-12
+"""Agreement of a pyramid frame's axes with the hand-derived ones [-]."""
+CONE_RTOL = 1e-3
+"""Relative agreement of ε with 256 sides and the circular cone's [-]: the 256-sided pyramid lies
+between the cones of μ cos(π/256) = (1 − 7.5e-5) μ and μ."""
 
 
 def _planar_three_finger(mu: float) -> np.ndarray:
@@ -117,11 +134,11 @@ def test_epsilon_is_invariant_to_rotation_and_scales_with_length():
         [[1, 0, 0], [0, math.cos(0.3), -math.sin(0.3)], [0, math.sin(0.3), math.cos(0.3)]]
     )
     turned = snap.replace(positions=snap.positions @ R.T, normals=snap.normals @ R.T, forces=snap.forces @ R.T)
-    # The pyramid's edges follow the engine's tangent axes, which do not turn with the grasp;
-    # with many sides the pyramid approaches the cone and the two agree closely.
+    # The pyramids are oriented by the grasp (robustness.classical.pyramid_frames) and turn with it.
+    assert classical_metrics(turned, sides=6).epsilon_l1 == pytest.approx(base, rel=RIGID_RTOL)
     e1 = classical_metrics(snap, sides=60).epsilon_l1
     e2 = classical_metrics(turned, sides=60).epsilon_l1
-    assert e2 == pytest.approx(e1, rel=2e-3)
+    assert e2 == pytest.approx(e1, rel=RIGID_RTOL)
     # The 60-sided pyramid holds the 6-sided one's edges (same first edge): a larger hull.
     assert base <= e1 + 1e-12
     # Doubling the size of the grasp and the characteristic length leaves ε unchanged.
@@ -215,3 +232,155 @@ def test_talon_analyze_reports_the_classical_metrics(capsys):
     assert out["isotropy_g"] == pytest.approx(m.isotropy_g)
     assert main(["analyze", path]) == 0
     assert "epsilon_l1" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------------- the pyramid's orientation
+def _moved(snap: rb.GraspSnapshot, R: np.ndarray, p: np.ndarray) -> rb.GraspSnapshot:
+    """The whole grasp turned by ``R`` (3, 3) and moved by ``p`` (3,) [m]: points, normals,
+    forces, the reference point, the hand Jacobian's rows and the wrench."""
+    n, q = snap.n_contacts, snap.hand_jacobian.shape[1]
+    J = (R @ snap.hand_jacobian.reshape(n, 3, q)).reshape(3 * n, q)
+    w = None if snap.wrench is None else np.concatenate([R @ snap.wrench[:3], R @ snap.wrench[3:]])
+    return snap.replace(
+        positions=snap.positions @ R.T + p,
+        normals=snap.normals @ R.T,
+        forces=snap.forces @ R.T,
+        reference_point=R @ snap.reference_point + p,
+        hand_jacobian=J,
+        wrench=w,
+    )
+
+
+def _grasps() -> dict[str, rb.GraspSnapshot]:
+    out = {"paper": rb.load_snapshot(rb.paper_grasp_path()), "three_finger": _three_finger_3d()}
+    for seed, n, shape in ((1, 4, "sphere"), (2, 5, "sphere"), (3, 6, "box"), (4, 4, "box")):
+        out[f"{shape}{n}_seed{seed}"] = rb.GraspSnapshot(**random_grasp(seed, n, q=2, shape=shape).kwargs())
+    return out
+
+
+GRASPS = _grasps()
+
+
+def _rotations(seed: int) -> list[np.ndarray]:
+    """Random rotations, rotations about z (the world axis the old rule read) and about x."""
+    rng = np.random.default_rng(seed)
+    Rs = [Rotation.random(random_state=rng).as_matrix() for _ in range(4)]
+    Rs += [rotation([0, 0, 1], a) for a in (0.3, 1.1, 2.5, -2.0)]
+    Rs.append(rotation([1, 0, 0], 0.9))
+    return Rs
+
+
+@pytest.mark.parametrize("name", sorted(GRASPS))
+@pytest.mark.parametrize("sides", [3, 4, 8])
+def test_epsilon_is_invariant_to_rigid_motions(name, sides):
+    snap = GRASPS[name]
+    base = classical_metrics(snap, sides=sides)
+    assert base.force_closure, base.reason  # every grasp here has a positive ε to compare
+    rng = np.random.default_rng(sides)
+    for R in _rotations(sides):
+        p = rng.normal(scale=0.1, size=3)
+        moved = classical_metrics(_moved(snap, R, p), sides=sides)
+        assert moved.epsilon_l1 == pytest.approx(base.epsilon_l1, rel=RIGID_RTOL), (name, R.tolist())
+        assert moved.sigma_min_g == pytest.approx(base.sigma_min_g, rel=RIGID_RTOL)
+        assert moved.isotropy_g == pytest.approx(base.isotropy_g, rel=RIGID_RTOL)
+
+
+def test_epsilon_does_not_jump_where_a_normal_crosses_the_old_axis_switch():
+    # The old pyramids took their first edge from the world x axis, or y once |n_x| >= 0.9: a
+    # turn of the paper's (planar) grasp about z that brings a normal across |n_x| = 0.9 made ε
+    # jump. Turn it to just before and just after each crossing.
+    snap = GRASPS["paper"]
+    assert np.abs(snap.normals[:, 2]).max() == 0.0  # normals in the xy plane: n_x = cos(angle)
+    base = classical_metrics(snap, sides=4).epsilon_l1
+    angles = np.arctan2(snap.normals[:, 1], snap.normals[:, 0])
+    crossings = [np.arccos(0.9) - a for a in angles] + [np.pi - np.arccos(0.9) - a for a in angles]
+    for theta in crossings:
+        for side in (-1e-7, 1e-7):
+            R = rotation([0, 0, 1], theta + side)
+            turned = _moved(snap, R, np.array([0.3, -0.2, 0.1]))
+            nx = np.abs(turned.normals[:, 0])
+            assert np.isclose(nx, 0.9, atol=1e-6).any()  # a normal is at the switch
+            assert classical_metrics(turned, sides=4).epsilon_l1 == pytest.approx(base, rel=RIGID_RTOL)
+
+
+def test_pyramid_frames_by_hand():
+    # Three fingers at 120° on a cylinder: each normal points at o, so the first tangent is taken
+    # towards the next contact, whose component in the tangent plane is the counter-clockwise
+    # tangent (-sin φ_i, cos φ_i, 0) (that of c_{i+1} - c_i along it is r sin 120° > 0).
+    snap = _three_finger_3d()
+    F = pyramid_frames(snap.positions, snap.normals, snap.reference_point)
+    for i, phi in enumerate((0.0, 2 * math.pi / 3, 4 * math.pi / 3)):
+        x = np.array([-math.sin(phi), math.cos(phi), 0.0])
+        np.testing.assert_allclose(F[i, :, 0], x, atol=FRAME_ATOL)
+        np.testing.assert_allclose(F[i, :, 1], np.cross(snap.normals[i], x), atol=FRAME_ATOL)
+        np.testing.assert_allclose(F[i, :, 2], snap.normals[i], atol=FRAME_ATOL)
+        np.testing.assert_allclose(F[i].T @ F[i], np.eye(3), atol=FRAME_ATOL)
+        assert np.linalg.det(F[i]) == pytest.approx(1.0, abs=FRAME_ATOL)
+    # A reference point off the normal's line: the tangent points towards it.
+    F = pyramid_frames([[0.05, 0, 0]], [[-1.0, 0, 0]], [0.0, 0.0, -0.01])
+    np.testing.assert_allclose(F[0, :, 0], [0, 0, -1], atol=FRAME_ATOL)
+    # Every point, o and normal on one line: the fixed last resort (ε is 0 whatever it is).
+    pts, nrm = [[0.05, 0, 0], [-0.05, 0, 0]], [[-1.0, 0, 0], [1.0, 0, 0]]
+    F = pyramid_frames(pts, nrm, [0.0, 0, 0])
+    np.testing.assert_allclose(F, rb.contact_frames(np.array(nrm)), atol=FRAME_ATOL)
+    # ... unless another contact's normal is not along the line: then it orients the pyramid.
+    F = pyramid_frames([[0.05, 0, 0], [-0.05, 0, 0]], [[-1.0, 0, 0], [0.6, 0.8, 0]], [0.0, 0, 0])
+    np.testing.assert_allclose(F[0, :, 0], [0, 1, 0], atol=FRAME_ATOL)
+
+
+def _disc_support(snap: rb.GraspSnapshot, length: float, u: np.ndarray) -> float:
+    """Support function of the circular cones' primitive wrenches in the unit direction u (6,),
+    derived independently of the pyramids: contact i's wrenches of unit normal force are
+    [f; r_i × f / L] over the disc f = n_i + μ_i t (t ⊥ n_i, |t| <= 1); u · w = a_i · f with
+    a_i = u_f + (u_m × r_i) / L, largest at a_i · n_i + μ_i |a_i − (a_i · n_i) n_i|."""
+    r = snap.positions - snap.reference_point
+    a = u[None, :3] + np.cross(u[None, 3:], r) / length
+    an = (a * snap.normals).sum(axis=1)
+    tangential = np.linalg.norm(a - an[:, None] * snap.normals, axis=1)
+    return float((an + snap.friction * tangential).max())
+
+
+@pytest.mark.parametrize("name", ["three_finger", "sphere5_seed2", "paper"])
+def test_more_sides_bring_epsilon_to_the_circular_cones(name):
+    snap = GRASPS[name]
+    length = classical_metrics(snap).characteristic_length
+    sides = [4, 8, 16, 32, 64, 128, 256]
+    eps = [classical_metrics(snap, sides=k).epsilon_l1 for k in sides]
+    # Doubling the sides keeps the edges (same first tangent) and adds more: ε never decreases.
+    assert all(a <= b * (1 + 1e-12) for a, b in zip(eps, eps[1:], strict=False)), eps
+    # ε of the cone is the least of its support function over unit directions: every direction
+    # bounds every pyramid's ε from above ...
+    W = primitive_wrenches(snap.positions, snap.normals, snap.friction, snap.reference_point, length, 256)
+    hull = scipy.spatial.ConvexHull(W)
+    start = hull.equations[int(np.argmin(-hull.equations[:, -1])), :6]
+    rng = np.random.default_rng(0)
+    for u in [start, *rng.normal(size=(200, 6))]:
+        assert eps[-1] <= _disc_support(snap, length, u / np.linalg.norm(u)) * (1 + 1e-12)
+    # ... and the least one, found by a local search from the 256-sided hull's nearest facet,
+    # is ε with 256 sides within CONE_RTOL.
+    res = scipy.optimize.minimize(
+        lambda v: _disc_support(snap, length, v / np.linalg.norm(v)),
+        start,
+        method="Nelder-Mead",
+        options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 20000, "maxfev": 20000},
+    )
+    cone = float(res.fun)
+    assert eps[-1] <= cone * (1 + 1e-12)
+    assert eps[-1] == pytest.approx(cone, rel=CONE_RTOL)
+    # The gap to the cone shrinks as the sides grow (1 - cos(π/k) per doubling: about 4x).
+    gaps = [cone - e for e in eps]
+    assert gaps[0] > gaps[2] > gaps[4] > gaps[6] >= 0.0, gaps
+
+
+def test_sides_are_settable_whatever_the_friction_model():
+    elliptic = GRASPS["sphere5_seed2"]
+    pyramidal = elliptic.replace(friction_model="pyramidal", pyramid_sides=4)
+    assert classical_metrics(elliptic).pyramid_sides == 8  # DEFAULT_PYRAMID_SIDES_EPSILON
+    assert classical_metrics(pyramidal).pyramid_sides == 4  # the snapshot's
+    for k in (3, 5, 12):
+        a, b = classical_metrics(elliptic, sides=k), classical_metrics(pyramidal, sides=k)
+        assert a.pyramid_sides == b.pyramid_sides == k
+        assert a.epsilon_l1 == b.epsilon_l1
+    for bad in (2, 0, 4.5, True, "8"):
+        with pytest.raises(ValueError, match="sides"):
+            classical_metrics(elliptic, sides=bad)
