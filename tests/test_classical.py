@@ -31,9 +31,10 @@ RIGID_RTOL = 1e-9
 of the moved coordinates, about 1e-16, and of qhull's facets)."""
 FRAME_ATOL = 1e-12
 """Agreement of a pyramid frame's axes with the hand-derived ones [-]."""
-CONE_RTOL = 1e-3
-"""Relative agreement of ε with 256 sides and the circular cone's [-]: the 256-sided pyramid lies
-between the cones of μ cos(π/256) = (1 − 7.5e-5) μ and μ."""
+CONE_RTOL = 2.5e-3
+"""Relative agreement of ε with 64 sides and the circular cone's [-]: the 64-sided pyramid lies
+between the cones of μ cos(π/64) = (1 − 1.2e-3) μ and μ (qhull's time grows steeply with the
+sides: about 5 s for 64 sides of six contacts, ten times that for 128)."""
 
 
 def _planar_three_finger(mu: float) -> np.ndarray:
@@ -252,8 +253,16 @@ def _moved(snap: rb.GraspSnapshot, R: np.ndarray, p: np.ndarray) -> rb.GraspSnap
 
 
 def _grasps() -> dict[str, rb.GraspSnapshot]:
+    """The paper's grasp, the three fingers and random grasps in force closure with 3 to 8 sides."""
     out = {"paper": rb.load_snapshot(rb.paper_grasp_path()), "three_finger": _three_finger_3d()}
-    for seed, n, shape in ((1, 4, "sphere"), (2, 5, "sphere"), (3, 6, "box"), (4, 4, "box")):
+    for seed, n, shape in (
+        (1, 5, "sphere"),
+        (2, 5, "sphere"),
+        (5, 4, "sphere"),
+        (2, 5, "box"),
+        (4, 6, "box"),
+        (7, 4, "box"),
+    ):
         out[f"{shape}{n}_seed{seed}"] = rb.GraspSnapshot(**random_grasp(seed, n, q=2, shape=shape).kwargs())
     return out
 
@@ -344,20 +353,20 @@ def _disc_support(snap: rb.GraspSnapshot, length: float, u: np.ndarray) -> float
 def test_more_sides_bring_epsilon_to_the_circular_cones(name):
     snap = GRASPS[name]
     length = classical_metrics(snap).characteristic_length
-    sides = [4, 8, 16, 32, 64, 128, 256]
+    sides = [4, 8, 16, 32, 64]
     eps = [classical_metrics(snap, sides=k).epsilon_l1 for k in sides]
     # Doubling the sides keeps the edges (same first tangent) and adds more: ε never decreases.
     assert all(a <= b * (1 + 1e-12) for a, b in zip(eps, eps[1:], strict=False)), eps
     # ε of the cone is the least of its support function over unit directions: every direction
     # bounds every pyramid's ε from above ...
-    W = primitive_wrenches(snap.positions, snap.normals, snap.friction, snap.reference_point, length, 256)
+    W = primitive_wrenches(snap.positions, snap.normals, snap.friction, snap.reference_point, length, 32)
     hull = scipy.spatial.ConvexHull(W)
     start = hull.equations[int(np.argmin(-hull.equations[:, -1])), :6]
     rng = np.random.default_rng(0)
     for u in [start, *rng.normal(size=(200, 6))]:
         assert eps[-1] <= _disc_support(snap, length, u / np.linalg.norm(u)) * (1 + 1e-12)
-    # ... and the least one, found by a local search from the 256-sided hull's nearest facet,
-    # is ε with 256 sides within CONE_RTOL.
+    # ... and the least one, found by a local search from the 32-sided hull's nearest facet, is
+    # ε with 64 sides within CONE_RTOL.
     res = scipy.optimize.minimize(
         lambda v: _disc_support(snap, length, v / np.linalg.norm(v)),
         start,
@@ -367,9 +376,9 @@ def test_more_sides_bring_epsilon_to_the_circular_cones(name):
     cone = float(res.fun)
     assert eps[-1] <= cone * (1 + 1e-12)
     assert eps[-1] == pytest.approx(cone, rel=CONE_RTOL)
-    # The gap to the cone shrinks as the sides grow (1 - cos(π/k) per doubling: about 4x).
+    # The gap to the cone shrinks as the sides grow (1 - cos(π/k): about 4x per doubling).
     gaps = [cone - e for e in eps]
-    assert gaps[0] > gaps[2] > gaps[4] > gaps[6] >= 0.0, gaps
+    assert gaps[0] > gaps[2] > gaps[4] >= 0.0, gaps
 
 
 def test_sides_are_settable_whatever_the_friction_model():
