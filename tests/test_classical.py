@@ -294,21 +294,25 @@ def test_epsilon_is_invariant_to_rigid_motions(name, sides):
         assert moved.isotropy_g == pytest.approx(base.isotropy_g, rel=RIGID_RTOL)
 
 
-def test_epsilon_does_not_jump_where_a_normal_crosses_the_old_axis_switch():
+@pytest.mark.parametrize("name", ["paper", "sphere5_seed1", "sphere5_seed2", "sphere4_seed5"])
+def test_epsilon_does_not_jump_where_a_normal_crosses_the_old_axis_switch(name):
     # The old pyramids took their first edge from the world x axis, or y once |n_x| >= 0.9: a
-    # turn of the paper's (planar) grasp about z that brings a normal across |n_x| = 0.9 made ε
-    # jump. Turn it to just before and just after each crossing.
-    snap = GRASPS["paper"]
-    assert np.abs(snap.normals[:, 2]).max() == 0.0  # normals in the xy plane: n_x = cos(angle)
+    # turn about z that brought a normal across |n_x| = 0.9 made ε jump (sphere5_seed1, k = 4:
+    # 0.07039 -> 0.06074). Turn each grasp to just before and just after every such crossing: a
+    # normal (ρ cos α, ρ sin α, n_z) turned by θ about z has n_x = ρ cos(α + θ).
+    snap = GRASPS[name]
     base = classical_metrics(snap, sides=4).epsilon_l1
-    angles = np.arctan2(snap.normals[:, 1], snap.normals[:, 0])
-    crossings = [np.arccos(0.9) - a for a in angles] + [np.pi - np.arccos(0.9) - a for a in angles]
+    crossings = []
+    for n in snap.normals:
+        rho, alpha = math.hypot(n[0], n[1]), math.atan2(n[1], n[0])
+        if rho >= 0.9:
+            c = math.acos(0.9 / rho)
+            crossings += [phi - alpha for phi in (c, -c, math.pi - c, math.pi + c)]
+    assert crossings
     for theta in crossings:
         for side in (-1e-7, 1e-7):
-            R = rotation([0, 0, 1], theta + side)
-            turned = _moved(snap, R, np.array([0.3, -0.2, 0.1]))
-            nx = np.abs(turned.normals[:, 0])
-            assert np.isclose(nx, 0.9, atol=1e-6).any()  # a normal is at the switch
+            turned = _moved(snap, rotation([0, 0, 1], theta + side), np.array([0.3, -0.2, 0.1]))
+            assert np.isclose(np.abs(turned.normals[:, 0]), 0.9, atol=1e-6).any()  # a normal at the switch
             assert classical_metrics(turned, sides=4).epsilon_l1 == pytest.approx(base, rel=RIGID_RTOL)
 
 
