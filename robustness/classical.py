@@ -18,7 +18,7 @@
   lies between the circular cones of ``μ cos(π/k)`` and ``μ``, so ε lies between those cones' ε
   and tends to the circular cone's as ``k`` grows. The paper's measures CR, PCR and PGR use
   :func:`~robustness.maps.contact_frames`; with the elliptic cone they do not depend on its
-  tangent axes.
+  tangent axes (with the pyramidal model they do: its faces follow those axes).
 * **σ_min(G), isotropy σ_min/σ_max of G**, with G's moment rows divided by the same ``L``, so
   that the two are independent of the unit of length (``L``: :func:`classical_metrics`); the
   singular values of G do not depend on the contacts' tangent axes.
