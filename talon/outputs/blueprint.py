@@ -1,4 +1,4 @@
-"""What a recording logs once (static): its default layout, the shapes and the entities' styles.
+"""What a recording logs once (static): its default layout, its guide, the shapes and the entities' styles.
 
 The per-step data are sent by :mod:`talon.outputs.columns`; everything here is logged with
 ``static=True`` (or, for the blueprint, given to the file sink) when the recording opens, except
@@ -12,49 +12,158 @@ from typing import Any
 
 import numpy as np
 
+from ..monitor import STATE_DETACH, STATE_SLIP, STATE_STICK, STATE_UNKNOWN
 from .layout import (
     ARROW_RADIUS,
     CONTACT_COLOR,
     CONTACT_POINT_RADIUS,
+    DISPLACEMENT_COLOR,
     DISTURBANCE_COLOR,
+    GUIDE_ENTITY,
+    JOINT_COLORS,
     JOINT_NAMES,
     MEASURE_COLORS,
     MEASURE_ENTITIES,
     MOMENT_COLOR,
+    PAD_COLOR,
+    RUN_ENTITY,
     SETPOINT_COLOR,
     STAR_COLOR,
+    STAR_RADIUS,
+    STATE_COLORS,
+    TIMELINE_TIME,
+    entity_table_markdown,
+    hex_color,
+    pad_series_colors,
 )
 
-__all__ = ["build_blueprint", "log_geom_poses", "log_run_properties", "log_shapes", "log_styles"]
+__all__ = [
+    "GUIDE_TEXT",
+    "build_blueprint",
+    "log_geom_poses",
+    "log_guide",
+    "log_run_properties",
+    "log_shapes",
+    "log_styles",
+]
+
+STAR_ENTITY = "/world/forces_star"
+"""PGR's optimised forces: hidden in the default layout (shown from the blueprint panel)."""
+
+
+def _swatch(name: str, rgb: tuple[int, ...]) -> str:
+    return f"**{name}** (`{hex_color(rgb)}`)"
+
+
+GUIDE_TEXT = f"""# Reading this recording
+
+**3D view.** The talon (grey links, ivory pads) holds the block. Each touching pad's force on the
+block is an arrow ending at its contact point (yellow dot), 4 mm per newton, coloured by the state
+PGR's best assignment gives that pad: {_swatch("green", STATE_COLORS[STATE_STICK])} stick,
+{_swatch("orange", STATE_COLORS[STATE_SLIP])} slip, {_swatch("grey", STATE_COLORS[STATE_DETACH])} detach,
+{_swatch("blue", STATE_COLORS[STATE_UNKNOWN])} in contact with no PGR state (not analysed yet, or the block not
+immobilised). The {_swatch("magenta", DISTURBANCE_COLOR)} arrow is the disturbance force at the
+block's centre, the {_swatch("violet", MOMENT_COLOR)} one its moment. PGR's optimised forces
+t(y*) (`{STAR_ENTITY}`, thin translucent white arrows) are hidden: open the blueprint panel
+(top-left button) and click the eye beside the entity to show them.
+
+**The measures** (right, top), in newtons of disturbance (moments divided by the grasp's size);
+a gap means the block is not immobilised:
+
+- **CR**, contact robustness: every disturbance smaller than CR leaves every contact inside its
+  friction cone, with the contact forces as they are.
+- **PCR**, potential contact robustness: CR at the best squeeze y* the hand's motors could add
+  (the force limits included).
+- **PGR**, potential grasp robustness: the best over every way the contacts may stick, slip or let
+  go while the block stays held, so PGR ≥ PCR; below zero the grasp may be lost. The force
+  arrows' colours are this best assignment.
+
+**The plots** run against `sim_time` over the whole run: each pad's normal force and distance to
+violation (one colour per pad, the same in every per-pad plot), each pad's PGR state, the
+disturbance, the joint angles, the block's displacement and, with an optimal grip policy, the
+grip controller. Drag the time cursor to see the 3D view at another moment.
+
+## Every entity
+
+{entity_table_markdown()}"""
+"""The Markdown of the guide panel (``/guide``): what the colours, arrows and measures are."""
+
+
+def _measure_view(name: str) -> Any:
+    import rerun.blueprint as rrb
+
+    path = MEASURE_ENTITIES[name]
+    return rrb.TimeSeriesView(origin=path, name=f"{name.upper()} [N]", **_whole_run(), plot_legend=_no_legend())
+
+
+def _whole_run() -> dict[str, Any]:
+    """Time-series view options: the x axis over the whole run (not following the cursor)."""
+    import rerun.blueprint as rrb
+
+    whole = rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite())
+    return {"axis_x": rrb.TimeAxis(view_range=whole), "time_ranges": rrb.VisibleTimeRange(TIMELINE_TIME, whole)}
+
+
+def _no_legend() -> Any:
+    import rerun.blueprint as rrb
+
+    return rrb.PlotLegend(visible=False)
+
+
+def _series_view(origin: str, name: str) -> Any:
+    import rerun.blueprint as rrb
+
+    return rrb.TimeSeriesView(origin=origin, name=name, **_whole_run(), plot_legend=rrb.PlotLegend(corner="RightTop"))
 
 
 def build_blueprint() -> Any:
-    """The default layout: the 3D view beside the time series (measures on top)."""
+    """The default layout: the 3D view over the guide (left), the measures and plots (right), on
+    the ``sim_time`` timeline; PGR's optimised forces hidden."""
     import rerun.blueprint as rrb
 
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="/world", name="Talon and block"),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="/measures", name="CR, PCR, PGR"),
-                rrb.TimeSeriesView(origin="/contacts/normal_force", name="Normal force per pad [N]"),
-                rrb.TimeSeriesView(origin="/contacts/distance", name="Distance to violation per pad [N]"),
-                rrb.Tabs(
-                    rrb.TimeSeriesView(origin="/disturbance", name="Disturbance [N, N·m]"),
-                    rrb.TimeSeriesView(
-                        origin="/contacts/pgr_state", name="PGR state (0 stick, 1 slip, 2 detach, 3 no PGR state)"
-                    ),
-                    rrb.TimeSeriesView(origin="/joints", name="Joint angles [rad]"),
-                    rrb.TimeSeriesView(origin="/block", name="Block displacement [mm]"),
-                    rrb.TimeSeriesView(origin="/grip/internal_force", name="Grip: y_now vs y* [N]"),
-                    rrb.TimeSeriesView(origin="/grip/setpoint", name="Grip set-point commanded [rad]"),
+                rrb.Spatial3DView(
+                    origin="/world",
+                    name="Talon and block",
+                    overrides={STAR_ENTITY: rrb.EntityBehavior(visible=False)},
                 ),
-                row_shares=[3, 2, 2, 2],
+                rrb.Tabs(
+                    rrb.TextDocumentView(origin=GUIDE_ENTITY, name="Guide"),
+                    rrb.TextDocumentView(origin=RUN_ENTITY, name="Run"),
+                ),
+                row_shares=[3, 2],
             ),
-            column_shares=[3, 2],
+            rrb.Vertical(
+                _measure_view("cr"),
+                _measure_view("pcr"),
+                _measure_view("pgr"),
+                rrb.Tabs(
+                    _series_view("/contacts/normal_force", "Normal force per pad [N]"),
+                    _series_view("/contacts/distance", "Distance to violation per pad [N]"),
+                    _series_view("/contacts/pgr_state", "PGR state (0 stick, 1 slip, 2 detach, 3 none)"),
+                ),
+                rrb.Tabs(
+                    _series_view("/disturbance", "Disturbance [N, N·m]"),
+                    _series_view("/joints", "Joint angles [rad]"),
+                    _series_view("/block", "Block displacement [mm]"),
+                    _series_view("/grip/internal_force", "Grip: y_now vs y* [N]"),
+                    _series_view("/grip/setpoint", "Grip set-point commanded [rad]"),
+                ),
+                row_shares=[1, 1, 1, 2, 2],
+            ),
+            column_shares=[1, 1],
         ),
-        collapse_panels=True,
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed", timeline=TIMELINE_TIME),
     )
+
+
+def log_guide(rr: Any, rec: Any) -> None:
+    """The guide (:data:`GUIDE_TEXT`) under ``/guide``, static Markdown."""
+    rec.log(GUIDE_ENTITY, rr.TextDocument(GUIDE_TEXT, media_type=rr.MediaType.MARKDOWN), static=True)
 
 
 def _view_coordinates(rr: Any, gravity: Sequence[float] | None) -> Any:
@@ -68,11 +177,15 @@ def _view_coordinates(rr: Any, gravity: Sequence[float] | None) -> Any:
 
 
 def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
-    """The static shape of one MuJoCo geom in its own frame, or ``None`` if not drawable."""
+    """The static shape of one MuJoCo geom in its own frame, or ``None`` if not drawable. A pad
+    (``geom["pad"]`` not ``None``) is drawn in :data:`PAD_COLOR`, whatever the model's colour."""
     kind = str(geom.get("type", "")).lower()
     size = np.asarray(geom.get("size", (0, 0, 0)), dtype=float)
-    rgba = np.asarray(geom.get("rgba", (0.7, 0.7, 0.7, 1.0)), dtype=float)
-    color = np.clip(np.round(rgba * 255.0), 0, 255).astype(np.uint8)
+    if geom.get("pad") is not None:
+        color = np.asarray(PAD_COLOR, dtype=np.uint8)
+    else:
+        rgba = np.asarray(geom.get("rgba", (0.7, 0.7, 0.7, 1.0)), dtype=float)
+        color = np.clip(np.round(rgba * 255.0), 0, 255).astype(np.uint8)
     if kind == "box":
         return rr.Boxes3D(half_sizes=[size[:3]], colors=[color], fill_mode="solid")
     if kind == "capsule":
@@ -101,7 +214,7 @@ def log_shapes(
 def log_styles(rr: Any, rec: Any, pad_names: Sequence[str]) -> None:
     """The radii, colours and series names of the per-step entities (see :mod:`talon.outputs.layout`)."""
     rec.log("/world/forces", rr.Arrows3D.from_fields(radii=ARROW_RADIUS, show_labels=False), static=True)
-    rec.log("/world/forces_star", rr.Arrows3D.from_fields(radii=ARROW_RADIUS * 0.6, colors=[STAR_COLOR]), static=True)
+    rec.log(STAR_ENTITY, rr.Arrows3D.from_fields(radii=STAR_RADIUS, colors=[STAR_COLOR]), static=True)
     rec.log("/world/contacts", rr.Points3D.from_fields(radii=CONTACT_POINT_RADIUS, colors=[CONTACT_COLOR]), static=True)
     rec.log(
         "/world/disturbance/force",
@@ -114,14 +227,17 @@ def log_styles(rr: Any, rec: Any, pad_names: Sequence[str]) -> None:
     for name, path in MEASURE_ENTITIES.items():
         rec.log(path, rr.SeriesLines(names=name.upper(), colors=[MEASURE_COLORS[name]], widths=2), static=True)
     pads = list(pad_names)
-    rec.log("/contacts/normal_force", rr.SeriesLines(names=pads), static=True)
-    rec.log("/contacts/distance", rr.SeriesLines(names=pads), static=True)
-    rec.log("/contacts/pgr_state", rr.SeriesPoints(names=pads, marker_sizes=[2.0] * len(pads)), static=True)
+    colors = pad_series_colors(len(pads))
+    rec.log("/contacts/normal_force", rr.SeriesLines(names=pads, colors=colors), static=True)
+    rec.log("/contacts/distance", rr.SeriesLines(names=pads, colors=colors), static=True)
+    rec.log(
+        "/contacts/pgr_state", rr.SeriesPoints(names=pads, colors=colors, marker_sizes=[2.0] * len(pads)), static=True
+    )
     rec.log("/disturbance/force", rr.SeriesLines(names="|force| [N]", colors=[DISTURBANCE_COLOR]), static=True)
     rec.log("/disturbance/moment", rr.SeriesLines(names="|moment| [N·m]", colors=[MOMENT_COLOR]), static=True)
-    rec.log("/joints/angles", rr.SeriesLines(names=list(JOINT_NAMES)), static=True)
+    rec.log("/joints/angles", rr.SeriesLines(names=list(JOINT_NAMES), colors=list(JOINT_COLORS)), static=True)
     rec.log("/joints/setpoint", rr.SeriesLines(names="grip set-point", colors=[SETPOINT_COLOR]), static=True)
-    rec.log("/block/displacement", rr.SeriesLines(names="displacement [mm]"), static=True)
+    rec.log("/block/displacement", rr.SeriesLines(names="displacement [mm]", colors=[DISPLACEMENT_COLOR]), static=True)
 
 
 def log_run_properties(rr: Any, rec: Any, properties: dict[str, Any]) -> None:

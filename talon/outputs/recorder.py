@@ -22,7 +22,7 @@ from ..errors import OutputError
 from ..monitor import STATE_DTYPE, STATE_UNKNOWN
 from ..step_record import StepRecord
 from . import send
-from .blueprint import build_blueprint, log_geom_poses, log_run_properties, log_shapes, log_styles
+from .blueprint import build_blueprint, log_geom_poses, log_guide, log_run_properties, log_shapes, log_styles
 from .columns import GripColumns, SampleColumns, StepColumns, put_body_poses, put_contacts, shown_pad_states
 from .layout import entity_name
 
@@ -158,6 +158,7 @@ class Recorder:
         log_shapes(rr, self.rec, self.geometry, self.geom_paths, gravity)
         log_styles(rr, self.rec, self.pad_names)
         log_run_properties(rr, self.rec, properties or {})
+        log_guide(rr, self.rec)
 
     @property
     def steps_recorded(self) -> int:
