@@ -64,7 +64,7 @@ def _rgba(packed: int) -> tuple[int, int, int, int]:
 # ------------------------------------------------------------------------------- blueprint
 def test_blueprint_opens_on_sim_time_with_the_guide_beside_the_3d_view():
     """The time panel's timeline is sim_time; a text view shows the guide; the 3D view hides
-    PGR's optimised forces; the measures have a view each; every plot spans the whole run."""
+    PGR's optimised forces; the measures share a view; every plot spans the whole run."""
     import rerun.blueprint as rrb
 
     bp = build_blueprint()
@@ -76,7 +76,8 @@ def test_blueprint_opens_on_sim_time_with_the_guide_beside_the_3d_view():
     hidden = space.visualizer_overrides[STAR_ENTITY]
     assert isinstance(hidden, rrb.EntityBehavior) and "False" in repr(hidden)
     plots = [v for v in views if isinstance(v, rrb.TimeSeriesView)]
-    assert {str(v.origin) for v in plots} >= set(MEASURE_ENTITIES.values())  # one view per measure
+    (measures,) = [v for v in plots if str(v.origin) == "/measures"]  # CR, PCR, PGR together
+    assert all(path.startswith(f"{measures.origin}/") for path in MEASURE_ENTITIES.values())
     for v in plots:
         ranges = repr(v.properties["VisibleTimeRanges"])
         assert TIMELINE_TIME in ranges and "'start': None" in ranges and "'end': None" in ranges, v.name
@@ -88,13 +89,14 @@ def _blueprint_columns(path: Path) -> dict[str, dict[str, list]]:
     from rerun.chunk import RrdReader
 
     reader = RrdReader(str(path))
-    (store,) = reader.blueprints
+    (store,) = reader.blueprints()
     out: dict[str, dict[str, list]] = {}
-    for chunk in reader.stream(store).to_chunks():
+    for chunk in reader.stream(store=store).to_chunks():
         rb = chunk.to_record_batch()
         cols = out.setdefault(chunk.entity_path, {})
         for name in rb.schema.names:
-            cols.setdefault(name, []).extend(rb.column(name).to_pylist())
+            if ":" in name:  # components (not the row ids and the log_time / blueprint indexes)
+                cols.setdefault(name.split(":")[-1], []).extend(rb.column(name).to_pylist())
     return out
 
 
@@ -108,18 +110,17 @@ def test_blueprint_is_written_into_the_recording(tmp_path):
     with Recorder(path, pad_names=("p0", "p1"), geometry=geometry):
         pass
     blueprint = _blueprint_columns(path)
-    panel = next(cols for entity, cols in blueprint.items() if entity.endswith("time_panel"))
-    timeline = next(values for name, values in panel.items() if name.endswith(":timeline"))
-    assert timeline == [TIMELINE_TIME]
-    views = [cols for entity, cols in blueprint.items() if re.fullmatch(r"/?view/[0-9a-f-]+", entity)]
-    kinds = {
-        (
-            str(next(v for n, v in cols.items() if n.endswith(":class_identifier"))[0]),
-            str(next(v for n, v in cols.items() if n.endswith(":space_origin"))[0]),
-        )
-        for cols in views
+    assert blueprint["/time_panel"]["timeline"] == [[TIMELINE_TIME]]
+    views = {
+        (cols["class_identifier"][0][0], cols["space_origin"][0][0])
+        for cols in blueprint.values()
+        if "space_origin" in cols
     }
-    assert ("TextDocument", GUIDE_ENTITY) in kinds, kinds
+    assert ("TextDocument", GUIDE_ENTITY) in views and ("3D", "/world") in views, views
+    hidden = [
+        p for p, cols in blueprint.items() if "visible" in cols and p.endswith(f"overrides{STAR_ENTITY}/visualizers")
+    ]
+    assert [blueprint[p]["visible"] for p in hidden] == [[[False]]]
     _, static = read_rrd(path)
     assert static[GUIDE_ENTITY]["TextDocument:text"] == [[GUIDE_TEXT]]
 
@@ -133,7 +134,7 @@ def test_pad_series_colours_are_six_distinct_and_no_state_colour():
         assert _distance(a, b) >= COLOR_SEPARATION, (a, b)
     for pad, code in itertools.product((*PAD_SERIES_COLORS, PAD_COLOR), SHOWN_STATES):
         assert _distance(pad, STATE_COLORS[code]) >= COLOR_SEPARATION, (pad, code)
-    assert _distance(STAR_COLOR, STATE_COLORS[STATE_UNKNOWN]) >= COLOR_SEPARATION  # not the old lavander-blue
+    assert _distance(STAR_COLOR, STATE_COLORS[STATE_UNKNOWN]) >= COLOR_SEPARATION  # not the old pale lavender
 
 
 # ---------------------------------------------------------------------------------- guide

@@ -19,6 +19,8 @@ from .layout import (
     CONTACT_POINT_RADIUS,
     DISPLACEMENT_COLOR,
     DISTURBANCE_COLOR,
+    EYE_POSITION,
+    EYE_TARGET,
     GUIDE_ENTITY,
     JOINT_COLORS,
     JOINT_NAMES,
@@ -64,11 +66,13 @@ PGR's best assignment gives that pad: {_swatch("green", STATE_COLORS[STATE_STICK
 {_swatch("blue", STATE_COLORS[STATE_UNKNOWN])} in contact with no PGR state (not analysed yet, or the block not
 immobilised). The {_swatch("magenta", DISTURBANCE_COLOR)} arrow is the disturbance force at the
 block's centre, the {_swatch("violet", MOMENT_COLOR)} one its moment. PGR's optimised forces
-t(y*) (`{STAR_ENTITY}`, thin translucent white arrows) are hidden: open the blueprint panel
-(top-left button) and click the eye beside the entity to show them.
+t(y*) (`{STAR_ENTITY}`, thin translucent white arrows) are hidden: to show them, open the
+blueprint panel (the first of the panel buttons at the top right), unfold *Talon and block*
+and click the eye beside `forces_star`.
 
-**The measures** (right, top), in newtons of disturbance (moments divided by the grasp's size);
-a gap means the block is not immobilised:
+**The measures** (right, top) are sizes of a disturbance wrench on the block, in newtons (the
+norm of force and moment together, 1 N·m counting as 1 N); a gap means the block is not
+immobilised:
 
 - **CR**, contact robustness: every disturbance smaller than CR leaves every contact inside its
   friction cone, with the contact forces as they are.
@@ -89,13 +93,6 @@ grip controller. Drag the time cursor to see the 3D view at another moment.
 """The Markdown of the guide panel (``/guide``): what the colours, arrows and measures are."""
 
 
-def _measure_view(name: str) -> Any:
-    import rerun.blueprint as rrb
-
-    path = MEASURE_ENTITIES[name]
-    return rrb.TimeSeriesView(origin=path, name=f"{name.upper()} [N]", **_whole_run(), plot_legend=_no_legend())
-
-
 def _whole_run() -> dict[str, Any]:
     """Time-series view options: the x axis over the whole run (not following the cursor)."""
     import rerun.blueprint as rrb
@@ -104,29 +101,33 @@ def _whole_run() -> dict[str, Any]:
     return {"axis_x": rrb.TimeAxis(view_range=whole), "time_ranges": rrb.VisibleTimeRange(TIMELINE_TIME, whole)}
 
 
-def _no_legend() -> Any:
+def _series_view(origin: str, name: str, legend: str = "RightTop") -> Any:
+    """A time-series view of ``origin``'s series over the whole run, its legend in the corner ``legend``."""
     import rerun.blueprint as rrb
 
-    return rrb.PlotLegend(visible=False)
+    return rrb.TimeSeriesView(origin=origin, name=name, **_whole_run(), plot_legend=rrb.PlotLegend(corner=legend))
 
 
-def _series_view(origin: str, name: str) -> Any:
-    import rerun.blueprint as rrb
-
-    return rrb.TimeSeriesView(origin=origin, name=name, **_whole_run(), plot_legend=rrb.PlotLegend(corner="RightTop"))
-
-
-def build_blueprint() -> Any:
+def build_blueprint(gravity: Sequence[float] | None = None) -> Any:
     """The default layout: the 3D view over the guide (left), the measures and plots (right), on
-    the ``sim_time`` timeline; PGR's optimised forces hidden."""
+    the ``sim_time`` timeline, every plot over the whole run; PGR's optimised forces hidden.
+
+    Args:
+        gravity: The world's gravity vector (3,) [m/s²]: the camera's "up" is opposite it (+z if
+            ``None`` or zero); it starts at :data:`EYE_POSITION` looking at :data:`EYE_TARGET`.
+    """
     import rerun.blueprint as rrb
 
+    g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float)
+    up = -g / np.linalg.norm(g) if np.any(g) else np.array([0.0, 0.0, 1.0])
+    eye = rrb.EyeControls3D(position=EYE_POSITION, look_target=EYE_TARGET, eye_up=up)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
                 rrb.Spatial3DView(
                     origin="/world",
                     name="Talon and block",
+                    eye_controls=eye,
                     overrides={STAR_ENTITY: rrb.EntityBehavior(visible=False)},
                 ),
                 rrb.Tabs(
@@ -136,9 +137,7 @@ def build_blueprint() -> Any:
                 row_shares=[3, 2],
             ),
             rrb.Vertical(
-                _measure_view("cr"),
-                _measure_view("pcr"),
-                _measure_view("pgr"),
+                _series_view("/measures", "CR, PCR, PGR [N]", legend="LeftBottom"),
                 rrb.Tabs(
                     _series_view("/contacts/normal_force", "Normal force per pad [N]"),
                     _series_view("/contacts/distance", "Distance to violation per pad [N]"),
@@ -151,7 +150,7 @@ def build_blueprint() -> Any:
                     _series_view("/grip/internal_force", "Grip: y_now vs y* [N]"),
                     _series_view("/grip/setpoint", "Grip set-point commanded [rad]"),
                 ),
-                row_shares=[1, 1, 1, 2, 2],
+                row_shares=[3, 3, 2],
             ),
             column_shares=[1, 1],
         ),

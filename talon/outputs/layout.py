@@ -22,6 +22,8 @@ __all__ = [
     "CONTACT_POINT_RADIUS",
     "DISPLACEMENT_SCALE",
     "ENTITIES",
+    "EYE_POSITION",
+    "EYE_TARGET",
     "FORCE_ARROW_SCALE",
     "GUIDE_ENTITY",
     "MEASURE_ENTITIES",
@@ -55,6 +57,11 @@ ARROW_RADIUS = 0.0012
 """Radius of the force arrows [m]."""
 STAR_RADIUS = ARROW_RADIUS * 0.5
 """Radius of PGR's optimised-force arrows, thinner than the measured ones [m]."""
+EYE_POSITION = (0.0, 0.16, 0.20)
+"""Where the 3D view's camera starts, in the hand frame of the talon's models [m]: beside the
+finger plane (+z) and out of the claw (+y), the claws, pads and force arrows in sight."""
+EYE_TARGET = (0.0, 0.065, 0.0)
+"""The point the 3D view's camera looks at: between the palm and the pads [m]."""
 DISPLACEMENT_SCALE = 1e3
 """``/block/displacement`` is in millimetres: metres times this [mm/m]."""
 
@@ -171,14 +178,15 @@ ENTITIES = (
     EntityDoc("/world", 'The 3D scene; its "up" is opposite gravity.', "-", "m"),
     EntityDoc(
         "/world/bodies/<body>",
-        "The pose of one rigid body (palm, thumb, finger_a, finger_b, block) at each 3D frame.",
+        "The pose of one rigid body at each 3D frame: palm, thumb, finger_a, finger_b, block (and, in the "
+        "lumped model, each pad, a body on its springs).",
         "-",
         "m",
     ),
     EntityDoc(
         "/world/bodies/<body>/<geom>",
-        "The shape of one geom and its constant pose in its body: the palm, links and knuckles (grey), "
-        "the pads (ivory) and the block (blue).",
+        "The shape of one geom and its constant pose in its body: the palm, links, claws and knuckles (grey), "
+        "the pads (ivory), the block and its contact patches (blue).",
         f"model's colours; pads `{hex_color(PAD_COLOR)}`",
         "m",
     ),
@@ -219,20 +227,20 @@ ENTITIES = (
         "CR, contact robustness: the largest disturbance the grasp takes with its measured forces before a "
         "contact slips or lets go. NaN (a gap) where the grasp is not immobilised.",
         f"red `{hex_color(MEASURE_COLORS['cr'])}`",
-        "N (scaled wrench)",
+        "N (wrench norm)",
     ),
     EntityDoc(
         "/measures/pcr",
         "PCR, potential contact robustness: the same with the best squeeze y* the hand's motors could apply.",
         f"blue `{hex_color(MEASURE_COLORS['pcr'])}`",
-        "N (scaled wrench)",
+        "N (wrench norm)",
     ),
     EntityDoc(
         "/measures/pgr",
         "PGR, potential grasp robustness: the same when contacts may also slip or let go as long as the block "
         "stays held (always ≥ PCR); below zero the grasp may be lost.",
         f"green `{hex_color(MEASURE_COLORS['pgr'])}`",
-        "N (scaled wrench)",
+        "N (wrench norm)",
     ),
     EntityDoc("/contacts/normal_force", "Each pad's sensed normal force (a gap: not touching).", _pad_colours(), "N"),
     EntityDoc(
@@ -273,19 +281,20 @@ ENTITIES = (
     ),
     EntityDoc(
         "/grip/internal_force/y_now[_c]",
-        "The internal force the grip applies now (only with `--grip-policy optimal` or `optimal:pgr`).",
+        "The internal force the grip applies, at each grip-controller update (with `--grip-policy optimal` "
+        "or `optimal:pgr`; under the fixed grip, once, at the start).",
         "viewer's default",
         "N",
     ),
     EntityDoc(
         "/grip/internal_force/y_star[_c]",
-        "The internal force y* the grip controller tracks (only with an optimal grip policy).",
+        "The internal force y* an optimal grip tracks (PCR's, or PGR's with `optimal:pgr`), at the same updates.",
         "viewer's default",
         "N",
     ),
     EntityDoc(
         "/grip/setpoint",
-        "The grip set-point the controller commands at each update (only with an optimal grip policy).",
+        "The grip set-point at each grip-controller update (what an optimal grip commands next).",
         "viewer's default",
         "rad",
     ),

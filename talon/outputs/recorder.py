@@ -126,7 +126,7 @@ class Recorder:
         self.rec = rr.RecordingStream(application_id)
         if recording_name:
             self.rec.send_recording_name(recording_name)
-        blueprint = build_blueprint()
+        blueprint = build_blueprint(gravity)
         self.spawned = False
         if spawn:
             try:
