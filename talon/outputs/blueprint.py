@@ -34,7 +34,7 @@ from .layout import (
     STAR_RADIUS,
     STATE_COLORS,
     TIMELINE_TIME,
-    entity_table_markdown,
+    entity_list_markdown,
     hex_color,
     pad_series_colors,
 )
@@ -89,7 +89,7 @@ grip controller. Drag the time cursor to see the 3D view at another moment.
 
 ## Every entity
 
-{entity_table_markdown()}"""
+{entity_list_markdown()}"""
 """The Markdown of the guide panel (``/guide``): what the colours, arrows and measures are."""
 
 

@@ -35,6 +35,7 @@ __all__ = [
     "TIMELINE_STEP",
     "TIMELINE_TIME",
     "EntityDoc",
+    "entity_list_markdown",
     "entity_name",
     "entity_table_markdown",
     "hex_color",
@@ -166,7 +167,7 @@ class EntityDoc:
 
 def _state_colours() -> str:
     names = {STATE_STICK: "green", STATE_SLIP: "orange", STATE_DETACH: "grey", STATE_UNKNOWN: "blue"}
-    return ", ".join(f"{names[c]} `{hex_color(STATE_COLORS[c])}` {STATE_LABELS[c]}" for c in names)
+    return ", ".join(f'{names[c]} `{hex_color(STATE_COLORS[c])}` "{STATE_LABELS[c]}"' for c in names)
 
 
 def _pad_colours() -> str:
@@ -309,3 +310,12 @@ def entity_table_markdown() -> str:
     rows = ["| entity | what it shows | colour | units |", "|---|---|---|---|"]
     rows += [f"| `{e.path}` | {e.shows} | {e.colour} | {e.units} |" for e in ENTITIES]
     return "\n".join(rows) + "\n"
+
+
+def entity_list_markdown() -> str:
+    """:data:`ENTITIES` as a Markdown list, one item per entity (narrow enough for a side panel)."""
+    lines = []
+    for e in ENTITIES:
+        extra = [f"{name}: {value}." for name, value in (("Colour", e.colour), ("Units", e.units)) if value != "-"]
+        lines.append(" ".join([f"- `{e.path}`: {e.shows}", *extra]) + "\n")
+    return "".join(lines)
