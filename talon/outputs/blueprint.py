@@ -61,7 +61,8 @@ def _swatch(name: str, rgb: tuple[int, ...]) -> str:
 GUIDE_TEXT = f"""# Reading this recording
 
 **3D view.** The talon (grey links, ivory pads) holds the block. Each touching pad's force on the
-block is an arrow ending at its contact point (yellow dot), {FORCE_ARROW_SCALE * 1e3:g} mm per newton, coloured by the state
+block is an arrow ending at its contact point (yellow dot), {FORCE_ARROW_SCALE * 1e3:g} mm per newton,
+coloured by the state
 PGR's best assignment gives that pad: {_swatch("green", STATE_COLORS[STATE_STICK])} stick,
 {_swatch("orange", STATE_COLORS[STATE_SLIP])} slip, {_swatch("grey", STATE_COLORS[STATE_DETACH])} detach,
 {_swatch("blue", STATE_COLORS[STATE_UNKNOWN])} in contact with no PGR state (not analysed yet, or the block not
