@@ -25,8 +25,10 @@ def contact_frames(normals: np.ndarray) -> np.ndarray:
 
     Returns:
         Frames ``R``, shape (n, 3, 3): ``R[i]`` has columns x, y (tangents) and z = normal,
-        in world coordinates. The tangents are a fixed function of the normal; every measure is
-        invariant to that choice.
+        in world coordinates. The tangents are a fixed function of the normal (from the world
+        axes): the elliptic-cone measures and ``σ(G)`` do not depend on that choice; the
+        pyramidal model's distances do (its pyramid's edges follow these tangents); ε orients
+        its pyramids by the grasp instead (:func:`robustness.classical.pyramid_frames`).
     """
     normals = np.asarray(normals, dtype=float)
     n = normals.shape[0]
