@@ -3,7 +3,8 @@
 Numba's own cache judges each function by the file it is defined in, but a kernel's machine code
 also holds the code of the kernels it calls in other files and the constants it reads from
 :mod:`robustness.tolerances`. So every kernel here is cached under one stamp: a hash of every
-kernel file (a module of this package or of its subpackages that imports this one), of this one
+kernel file (a module of this package or of its subpackages that imports this one, or numba's
+``njit``), of this one
 and of every module of the package they import from, transitively. Edit any of them and every
 kernel is recompiled on its next use, with no manual step; the cache lives in
 ``robustness/__pycache__/kernels-<hash>`` (or under ``NUMBA_CACHE_DIR`` if that is set), and the
@@ -24,7 +25,8 @@ from numba.core import caching, config
 
 _PACKAGE = Path(__file__).resolve().parent
 _RELATIVE_IMPORT = re.compile(r"^from (\.+)([\w.]*) import", re.MULTILINE)
-_IMPORTS_JIT = re.compile(r"^from \.+jit import", re.MULTILINE)
+_IMPORTS_JIT = re.compile(r"^(from \.+jit import|from numba import [\w, ]*\bnjit\b)", re.MULTILINE)
+"""A kernel file: it imports this module's decorators, or numba's own (:mod:`robustness.scaling`)."""
 
 
 def _module_file(path: Path, dots: str, name: str) -> Path:

@@ -6,7 +6,16 @@ most :data:`QMAX` joints, one concept per module (the README's table lists them;
 from .bounds import grasp_bounds, rayleigh_tables, state_bounds
 from .grasp import OK, SINGULAR, UNBOUNDED, UNSETTLED, Rows, Status, named, packed, table_width
 from .prepare import contact_tables, distances, prepare, state_forces
-from .search import QMAX, line_search, scan, solve_state, visiting_order
+from .search import (
+    QMAX,
+    line_search,
+    scan,
+    solve_line_state,
+    solve_plane_state,
+    solve_state,
+    state_solver,
+    visiting_order,
+)
 
 __all__ = [
     "OK",
@@ -25,9 +34,12 @@ __all__ = [
     "prepare",
     "rayleigh_tables",
     "scan",
+    "solve_line_state",
+    "solve_plane_state",
     "solve_state",
     "state_bounds",
     "state_forces",
+    "state_solver",
     "table_width",
     "visiting_order",
 ]

@@ -438,6 +438,15 @@ def _unit_column(F, E, wts, J, c):
 
 
 @inline
+def line_basis(g, f, E, F):
+    """:func:`basis` of a hand of at most one joint, without the code of the general case: the
+    same values (with no joint, ``F_a = {0}`` and nothing is written)."""
+    if g.J.shape[1] == 1:
+        return _unit_column(F, E, f.wts, g.J, 1.0 if g.rigid else abs(f.Ninv[0, 0] * g.Rq[0, 0]))
+    return 0
+
+
+@inline
 def basis(g, f, E, F):
     """An orthonormal basis E (3n, q) of ``F_a`` from the generators F of :func:`generators`
     (overwritten); returns ``m = dim F_a``.

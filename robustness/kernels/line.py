@@ -123,7 +123,8 @@ def _limits(coef, nr):
 @jit
 def _grid(coef, nr, lo, hi, points, st):
     """Evaluate f on ``points`` points of [lo, hi]: the bracket of the maximiser and the bounds
-    into the search state ``st`` (11,)."""
+    into the search state ``st`` (11,). (Its callers pass ``np.int64(points)``: numba compiles a
+    function anew for each literal constant it is called with.)"""
     P = max(points, 2)
     j = P
     fl = gl = fh = gh = 0.0
@@ -219,7 +220,7 @@ def line_refine(coef, nr, st, atol):
         return
     if st[HI] > st[LO]:
         lb, yb, ub = st[LB], st[Y], st[UB]
-        _grid(coef, nr, st[LO], st[HI], LINE_ZOOM_POINTS, st)
+        _grid(coef, nr, st[LO], st[HI], np.int64(LINE_ZOOM_POINTS), st)
         if lb > st[LB]:
             st[LB], st[Y] = lb, yb
         st[UB] = max(min(st[UB], ub), st[LB])
@@ -260,5 +261,5 @@ def line_bound(coef, nr, st):
     lo, hi, ok = _limits(coef, nr)
     if not ok:
         return UNBOUNDED
-    _grid(coef, nr, lo, hi, LINE_BOUND_POINTS, st)
+    _grid(coef, nr, lo, hi, np.int64(LINE_BOUND_POINTS), st)
     return OK

@@ -3,6 +3,11 @@
 A state goes through the same steps in both: its factorisation (:mod:`.factor`), ``t0`` and the
 basis of ``F_a``, ``sigma``, and its inner problem: the exact line of :mod:`.line` for at most
 one joint (``dim F_a <= 1``), the cutting planes of :mod:`.planes` for two or three.
+
+Each number of joints has kernels of its own (:func:`solve_line_state` and :func:`line_search`
+for at most one, :func:`solve_plane_state` and :func:`scan` for two or three), so that numba
+compiles the cutting planes only for a hand that uses them: a compiled function holds the code
+of both sides of every branch, whatever the shapes it is called with.
 """
 
 from __future__ import annotations
@@ -16,12 +21,22 @@ from ..jit import inline, jit
 from ..tolerances import BASES, BUCKETS, LEAD_TOUCHING, MAX_CUTS, PROBE_BLOCK, TINY
 from .bounds import gram_below, gram_test
 from .certificates import line_below, normal_cert, normal_program, program_below, program_scratch
-from .factor import Factor, basis, directions, factor, factor_scratch, generators, sigma
+from .factor import Factor, basis, directions, factor, factor_scratch, generators, line_basis, sigma
 from .grasp import OK, PRUNED, SINGULAR, UNBOUNDED, UNSETTLED, unpacked
 from .line import LB, UB, Y, line_bound, line_refine, line_rows
 from .planes import PlaneWork, plane_max, plane_rows, plane_work
 
-__all__ = ["QMAX", "solve_state", "visiting_order", "scan", "bucket_order", "line_search"]
+__all__ = [
+    "QMAX",
+    "solve_state",
+    "state_solver",
+    "solve_line_state",
+    "solve_plane_state",
+    "visiting_order",
+    "scan",
+    "bucket_order",
+    "line_search",
+]
 
 QMAX = 3
 """Most controllable joints the compiled tier takes (its linear programs have ``q + 1 <= 4`` unknowns) [-]."""
@@ -58,15 +73,31 @@ def state_work(n, q, r):
 
 
 @inline
-def _bound(code, g, w, m, floor, atol):
-    """A first bound of the state's inner problem (after :func:`_basis_of`): ``(status, nr)``,
-    ``PRUNED`` if its maximum is surely at most ``floor`` [N], ``UNBOUNDED``, else ``OK``. With
-    one joint or none: the line's ``nr`` rows (in ``w.coef``), bracket and coarse grid, for
-    :func:`_solve`; with more, a few rounds of planes (friction rows also along the tangents)."""
-    if g.J.shape[1] <= 1:
-        nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
-        status = line_bound(w.coef, nr, w.st)
-        return (status if status != OK or w.st[UB] > floor else PRUNED), nr
+def _line_bound_of(code, g, w, floor):
+    """A first bound of a line state's inner problem (at most one joint; after :func:`_basis_of`):
+    ``(status, nr)``, ``PRUNED`` if its maximum is surely at most ``floor`` [N], ``UNBOUNDED``,
+    else ``OK``; the line's ``nr`` rows (in ``w.coef``), bracket and coarse grid, for :func:`_line_solve`."""
+    nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
+    status = line_bound(w.coef, nr, w.st)
+    return (status if status != OK or w.st[UB] > floor else PRUNED), nr
+
+
+@inline
+def _line_solve(w, nr, floor, atol):
+    """The line's inner problem after :func:`_line_bound_of` (``nr`` its rows), stopped if its
+    maximum is at most ``floor``: ``(status, value)``, the maximiser in ``w.y``."""
+    st = w.st
+    if not st[UB] > floor:
+        return PRUNED, st[LB]
+    line_refine(w.coef, nr, st, atol)
+    w.y[0] = st[Y]
+    return OK, st[LB]
+
+
+@inline
+def _plane_bound_of(code, g, w, m, floor, atol):
+    """A first bound of the inner problem of a state of two or three joints, as
+    :func:`_line_bound_of`: a few rounds of planes (friction rows also along the tangents)."""
     if floor == -np.inf:
         return OK, 0
     nr = plane_rows(code, g.rows, w.t0, w.E, m, w.planes.rows)
@@ -75,16 +106,9 @@ def _bound(code, g, w, m, floor, atol):
 
 
 @inline
-def _solve(code, g, w, m, nr, floor, atol):
-    """The state's inner problem after :func:`_bound` (``nr`` its rows), stopped if its maximum is at
-    most ``floor``: ``(status, value)``, the maximiser in ``w.y`` (UNSETTLED: a lower bound)."""
-    if g.J.shape[1] <= 1:
-        st = w.st
-        if not st[UB] > floor:
-            return PRUNED, st[LB]
-        line_refine(w.coef, nr, st, atol)
-        w.y[0] = st[Y]
-        return OK, st[LB]
+def _plane_solve(code, g, w, m, floor, atol):
+    """The inner problem of a state of two or three joints, stopped if its maximum is at most
+    ``floor``: ``(status, value)``, the maximiser in ``w.y`` (UNSETTLED: a lower bound)."""
     nr = plane_rows(code, g.rows, w.t0, w.E, m, w.planes.rows)
     status, lb, _ = plane_max(w.planes, nr, m, floor, atol, w.y, False)
     return status, lb
@@ -95,6 +119,13 @@ def _basis_of(code, g, w, d):
     """``t0`` and the basis of ``F_a`` of a factored state (``d``: its Directions); ``m = dim F_a``."""
     generators(code, d, w.t0, w.F, False)
     return basis(g, w.f, w.E, w.F)
+
+
+@inline
+def _line_basis_of(code, g, w, d):
+    """:func:`_basis_of` of a hand of at most one joint (:func:`robustness.kernels.factor.line_basis`)."""
+    generators(code, d, w.t0, w.F, False)
+    return line_basis(g, w.f, w.E, w.F)
 
 
 @inline
@@ -112,25 +143,81 @@ def _decode(s, code):
     return level
 
 
-@jit
 def solve_state(code, grasp, atol):
     """One state's maps and inner problem (``grasp``: :func:`robustness.kernels.grasp.packed`):
     ``(status, sigma, m, value, y, t0, E)``, y (3,) and E (3n, 3) zero beyond ``m = dim F_a``.
     ``status``: ``SINGULAR`` (eq. 12 fails; sigma NaN), ``OK``, ``UNBOUNDED`` (no constraint
-    bounds the internal force) or ``UNSETTLED`` (value is then only a lower bound)."""
+    bounds the internal force) or ``UNSETTLED`` (value is then only a lower bound).
+
+    The kernel of the grasp's number of joints (:func:`state_solver`), so that a hand of one joint
+    never compiles the cutting planes; from compiled code, call that kernel."""
+    return state_solver(grasp[3].shape[1])(code, grasp, atol)
+
+
+def state_solver(q):
+    """The compiled :func:`solve_state` of a hand of ``q`` joints: :func:`solve_line_state` for
+    at most one, else :func:`solve_plane_state`."""
+    return solve_line_state if q <= 1 else solve_plane_state
+
+
+@jit
+def _state_maps(code, level, g, w):
+    """Eq. 5 of the state ``code`` (factored from contact ``level`` on, :func:`factor`), then ``t0``
+    and the basis of ``F_a`` into ``w``: ``(ok, m)``, ``ok`` False when ``G K G^T`` has no
+    Cholesky factor (``m = 0`` then).
+
+    Compiled once and called by the kernels that evaluate a few states (:func:`solve_line_state`,
+    :func:`solve_plane_state`, :func:`_line_exact`); the searches inline the same helpers in their
+    per-state loops, where a call would reference-count the arrays of the grasp and the Factor."""
+    if not factor(code, level, g, w.f):
+        return False, 0
+    return True, _basis_of(code, g, w, directions(g, w.f))
+
+
+@jit
+def _state_sigma(g, f):
+    """:func:`robustness.kernels.factor.sigma` compiled once, for the kernels of :func:`_state_maps`."""
+    return sigma(g, f)
+
+
+@inline
+def _factored_state(code, g, w):
+    """:func:`solve_state` up to the inner problem: ``(ok, sigma, m)``, ``ok`` False when eq. 12
+    fails (sigma NaN, or the state has no Cholesky factor: then also ``m = 0``)."""
+    ok, m = _state_maps(code, np.int64(0), g, w)  # not the literal 0: one compiled _state_maps, not two
+    if not ok:
+        return False, np.nan, 0
+    s = _state_sigma(g, w.f)
+    return math.isfinite(s), s, m
+
+
+@jit
+def solve_line_state(code, grasp, atol):
+    """:func:`solve_state` of a hand of at most one joint (its inner problem a line, :mod:`.line`)."""
     g = unpacked(grasp)
-    n = code.shape[0]
-    w = state_work(n, g.J.shape[1], g.rows.contact.shape[0])
-    if not factor(code, 0, g, w.f):
-        return SINGULAR, np.nan, 0, np.nan, w.y, w.t0, w.E
-    m = _basis_of(code, g, w, directions(g, w.f))
-    s = sigma(g, w.f)
-    if not math.isfinite(s):
+    w = state_work(code.shape[0], g.J.shape[1], g.rows.contact.shape[0])
+    ok, s, m = _factored_state(code, g, w)
+    if not ok:
         return SINGULAR, s, m, np.nan, w.y, w.t0, w.E
-    status, nr = _bound(code, g, w, m, -np.inf, atol)
+    status, nr = _line_bound_of(code, g, w, -np.inf)
     if status != OK:
         return status, s, m, np.nan, w.y, w.t0, w.E
-    status, value = _solve(code, g, w, m, nr, -np.inf, atol)
+    status, value = _line_solve(w, nr, -np.inf, atol)
+    return status, s, m, value, w.y, w.t0, w.E
+
+
+@jit
+def solve_plane_state(code, grasp, atol):
+    """:func:`solve_state` of a hand of two or three joints (cutting planes, :mod:`.planes`)."""
+    g = unpacked(grasp)
+    w = state_work(code.shape[0], g.J.shape[1], g.rows.contact.shape[0])
+    ok, s, m = _factored_state(code, g, w)
+    if not ok:
+        return SINGULAR, s, m, np.nan, w.y, w.t0, w.E
+    status, _ = _plane_bound_of(code, g, w, m, -np.inf, atol)
+    if status != OK:
+        return status, s, m, np.nan, w.y, w.t0, w.E
+    status, value = _plane_solve(code, g, w, m, -np.inf, atol)
     return status, s, m, value, w.y, w.t0, w.E
 
 
@@ -172,8 +259,8 @@ def scan(order, ranges, shared, ub, rmin, dmin, grasp, atol):
     A state whose bound beats the incumbent meets, in order of cost, the reasons it cannot beat
     it: (with a non-negative incumbent) the Gram test (:func:`robustness.kernels.bounds.gram_below`,
     before the state is factored), the normal-force certificate (:mod:`.certificates`) and
-    :func:`_bound` with ``sigma_lb``; the caps bound with the exact ``sigma``; and its inner
-    problem (:func:`_solve`), stopped at the incumbent. Factorisations keep the sums of the
+    :func:`_plane_bound_of` with ``sigma_lb``; the caps bound with the exact ``sigma``; and its
+    inner problem (:func:`_plane_solve`), stopped at the incumbent. Factorisations keep the sums of the
     contacts whose state did not change since the previous state.
 
     Returns ``(status, best, code, checked, feasible, solved, unsettled, factored)``: the best
@@ -221,7 +308,7 @@ def scan(order, ranges, shared, ub, rmin, dmin, grasp, atol):
                 if program_below(prog, nn, q, bases, cert, tau, vx, lp):
                     continue
             m = _basis_of(code, g, w, d)
-            status, nr = _bound(code, g, w, m, best * sig_lb if best >= 0.0 else -np.inf, atol)
+            status, _ = _plane_bound_of(code, g, w, m, best * sig_lb if best >= 0.0 else -np.inf, atol)
             if status == UNBOUNDED:
                 return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
             if status == PRUNED:
@@ -233,7 +320,7 @@ def scan(order, ranges, shared, ub, rmin, dmin, grasp, atol):
             feasible += 1
             if not ub[s] * sig_lb / sig > best:
                 continue  # the caps bound D(C) / sigma with the exact sigma
-            status, lb = _solve(code, g, w, m, nr, best * sig if best > -np.inf else -np.inf, atol)
+            status, lb = _plane_solve(code, g, w, m, best * sig if best > -np.inf else -np.inf, atol)
             solved += 1
             if status == UNBOUNDED:
                 return UNBOUNDED, best_in, no_code, checked, feasible, solved, no_codes, factored
@@ -282,18 +369,22 @@ def bucket_order(ub, best_in):
     return order, edge
 
 
-@inline
+@jit
 def _line_exact(code, level, g, w, best, atol, counts):
     """Eq. 12, sigma and (if the grid bound ``UB / sigma`` of its line beats ``best``) the exact
     line of the state ``code`` (factored from contact ``level`` on): its value, or ``-inf``.
-    Counts into ``counts`` as :func:`line_search` does."""
+    Counts into ``counts`` as :func:`line_search` does.
+
+    A compiled call, not inlined: :func:`line_search` calls it from two places for the few states
+    it solves, and a copy of the factorisation, the basis and sigma inlined at each tripled the
+    code numba compiles for the search (most of a first run's compile time)."""
     counts[0] += 1
-    if not factor(code, level, g, w.f):
+    ok, _ = _state_maps(code, level, g, w)
+    if not ok:
         return -np.inf
-    _basis_of(code, g, w, directions(g, w.f))
     nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
     line_bound(w.coef, nr, w.st)  # bounded: the grading pass bracketed this line
-    sig = sigma(g, w.f)
+    sig = _state_sigma(g, w.f)
     if not math.isfinite(sig):
         return -np.inf
     counts[1] += 1
@@ -354,7 +445,7 @@ def line_search(ub, rmin, best_in, grasp, atol):
         if best >= 0.0 and line_below(code, d, cert, best * sig_lb):  # value <= best sigma_lb
             done[k] = True
             continue
-        _basis_of(code, g, w, d)
+        _line_basis_of(code, g, w, d)
         nr = line_rows(code, g.rows, w.t0, w.E[:, 0], w.coef)
         if line_bound(w.coef, nr, w.st) == UNBOUNDED:
             return UNBOUNDED, best_in, np.empty(0, dtype=np.int8), 0, 0, 0, np.empty((0, n), dtype=np.int8), factored

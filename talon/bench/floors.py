@@ -176,7 +176,7 @@ def core_timings(snap: Any, clock: MjStepClock) -> dict[str, Any]:
 
     model = GraspModel(snap)
     grasp = model.kernel_data
-    solve = kernels.solve_state
+    solve = kernels.state_solver(model.q)  # compiled: called from the compiled loop below
     search = kernels.line_search
 
     @njit
