@@ -13,6 +13,7 @@ with ``processes=1``, everything compiles here, one kernel after the other.
 from __future__ import annotations
 
 import os
+import warnings
 
 import numpy as np
 
@@ -48,7 +49,9 @@ def search_kernels(model: GraspModel) -> None:
 def _search_child(model: GraspModel) -> int:
     """Fork a child that runs :func:`search_kernels` and exits (0 on success); its pid. The child
     never writes to the standard streams (a thread of this process may hold their locks)."""
-    pid = os.fork()
+    with warnings.catch_warnings():  # Python >= 3.12 warns of fork with threads: see above
+        warnings.simplefilter("ignore", DeprecationWarning)
+        pid = os.fork()
     if pid:
         return pid
     status = 1

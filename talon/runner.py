@@ -236,9 +236,7 @@ def run_scenario(scenario: Scenario, options: RunOptions | None = None, /, **cha
     plan = RunPlan.tabulate(sc, sim.dt)
     held = settle(sim, plan)
     monitor = Monitor(sim.pad_names, analysis_every=period_steps(sc.analysis_period, plan.dt), measures=opts.measures)
-    if opts.measures is None:
-        _compile_kernels(opts.progress)
-    sim.warm_up()  # the simulator's own compiled readouts
+    _compile_kernels(opts.progress, sim, engine=opts.measures is None)
     batch = opts.batch
     if batch is None:
         batch = max(1, int(round((SPAWN_FLUSH_PERIOD if opts.spawn else RRD_FLUSH_PERIOD) / plan.dt)))
@@ -410,22 +408,21 @@ def _open_sinks(
     return sinks
 
 
-COMPILE_NOTICE_S = 1.0
-"""A warm-up analysis longer than this [s] was numba compiling the kernels: say so."""
+def _compile_kernels(progress: bool, sim: Simulator, *, engine: bool) -> None:
+    """Compile (or load from numba's cache) what the timed loop runs compiled, before it starts, so
+    that the first run after installation compiles here rather than inside the loop, its progress
+    bar and its real-time factor: with ``engine``, the engine's kernels by analysing the paper's
+    grasp (:func:`robustness.warm.warm_kernels`, on two cores where there are two; the simulator
+    and its sensor noise are left alone), then the simulator's own readouts (``sim.warm_up``).
 
+    While numba compiles, :func:`talon.compile_notice.compile_notice` says so on stderr from the
+    first moment, and how long so far at least every ``TICK_S`` (a redrawn line on a terminal
+    with ``progress``, else lines); a run whose kernels are all in the cache prints nothing."""
+    from .compile_notice import compile_notice
 
-def _compile_kernels(progress: bool) -> None:
-    """Analyse the paper's grasp (a data file of the engine; the simulator and its sensor noise
-    are left alone) once before the timed loop, so that the first run after installation
-    compiles the engine's kernels here (numba caches them on disk) rather than inside the loop,
-    its progress bar and its real-time factor."""
-    import robustness as rb
+    with compile_notice(sys.stderr, bar=progress):
+        if engine:
+            from robustness.warm import warm_kernels
 
-    t0 = time.perf_counter()
-    rb.analyze(rb.load_snapshot(rb.paper_grasp_path()))
-    took = time.perf_counter() - t0
-    if progress and took > COMPILE_NOTICE_S:
-        print(
-            f"compiled the robustness kernels in {took:.0f} s (first run after installation; cached now)",
-            file=sys.stderr,
-        )
+            warm_kernels()
+        sim.warm_up()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -20,6 +21,7 @@ from .memory import bench_rss, rss_child
 from .realtime import bench_realtime, realtime_child
 from .report import build_report
 from .scaling import bench_scaling
+from .startup import bench_startup
 from .table import format_table
 
 
@@ -60,6 +62,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         type=_positive_float,
         metavar="S",
         help="simulated time of each run with --compare-tree [s] (default: the scenario's)",
+    )
+    p.add_argument(
+        "--startup",
+        action="store_true",
+        help="only the start-up figures (cold and warm, in subprocesses; about a minute of CPU): print them as JSON",
     )
     # Internal: the real-time measurement's own subprocess.
     p.add_argument("--realtime-child", metavar="OUT", help=argparse.SUPPRESS)
@@ -134,6 +141,7 @@ def run(cfg: Config) -> dict[str, Any]:
     realtime = bench_realtime(cfg)
     mj_end = [] if clock is None else clock.sample(cfg.mj_step_samples)
     rss = bench_rss(cfg)
+    startup = None if cfg.quick else bench_startup()
     return build_report(
         cfg,
         talon=talon,
@@ -149,6 +157,7 @@ def run(cfg: Config) -> dict[str, Any]:
         git_start=git_start,
         mj_step=None if clock is None else clock.summary(mj_start, mj_end),
         rss=rss,
+        startup=startup,
     )
 
 
@@ -165,6 +174,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.profile is not None:
         print(profile(args.profile, args.profile_calls))
+        return 0
+    if args.startup:
+        result = bench_startup()
+        print(json.dumps(result, indent=1))
+        if args.json is not None:
+            write_json(result, args.json)
         return 0
     if args.compare_tree is not None:
         result = compare_trees(Path(args.compare_tree), args.compare_blocks, args.compare_duration)

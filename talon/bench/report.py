@@ -63,6 +63,9 @@ REQUIRED_KEYS = (
     "realtime_sim_duration_s",
     "realtime_wall_s",
     "realtime",
+    "cold_start_s",
+    "warm_start_s",
+    "startup",
     "targets",
     "targets_missed",
     "timings",
@@ -88,6 +91,7 @@ def build_report(
     notes: dict[str, str] | None = None,
     mj_step: dict[str, Any] | None = None,
     rss: dict[str, Any] | None = None,
+    startup: dict[str, Any] | None = None,
     load_start: list[float] | None = None,
     git_start: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
@@ -216,6 +220,7 @@ def build_report(
             f"{RSS_SCENARIO}, {rss['sim_duration_s']:g} s simulated, measures every {RSS_ANALYSIS_PERIOD:g} s: "
             f"least-squares slope of the RSS after {rss['warmup_s']:g} s simulated [MiB per simulated minute]",
         )
+    _startup_figures(r, startup, notes)
     r["mj_step"] = mj_step
     unit = None if mj_step is None else mj_step.get("median_us")
     r["mj_step_us"] = unit
@@ -289,3 +294,31 @@ def _paired_steps(timings: dict[str, Any], rt: dict[str, Any], scaling: dict[str
     if n12 and all(x is not None for x in n12):
         out["pgr_n12_steps"] = max(n12)
     return out
+
+
+STARTUP_KEYS = {"start_s": "start_s", "cpu_s": "start_cpu_s", "peak_rss_mb": "start_peak_rss_mb"}
+"""Figure of a start-up run (:mod:`.startup`) -> the report's key after ``cold_`` or ``warm_``."""
+
+
+def _startup_figures(r: dict[str, Any], startup: dict[str, Any] | None, notes: dict[str, str]) -> None:
+    """``cold_start_s``, ``warm_start_s`` and their CPU times, peak RSS and the cold run's longest
+    silence into the report (``None`` with a note when not measured)."""
+    r["startup"] = startup
+    for kind in ("cold", "warm"):
+        run = (startup or {}).get(kind) or {}
+        for src, key in STARTUP_KEYS.items():
+            r[f"{kind}_{key}"] = run.get(src)
+        if startup is None:
+            notes.setdefault(f"{kind}_start_s", "not measured (full run only)")
+        elif "error" in run:
+            notes[f"{kind}_start_s"] = f"start-up run failed: {run['error']}"
+    cold = (startup or {}).get("cold") or {}
+    r["cold_start_max_silence_s"] = cold.get("max_silence_s")
+    r["cold_start_first_output_s"] = cold.get("first_output_s")
+    if startup is not None:
+        notes.setdefault(
+            "cold_start_s",
+            f"{startup['command']} in a subprocess, empty NUMBA_CACHE_DIR: wall time to its first simulated step "
+            "(the process's wall time minus its loop's); warm_start_s: the same again with the cache it filled; "
+            "*_cpu_s: user + system of the process and its children; *_peak_rss_mb: the largest process's",
+        )

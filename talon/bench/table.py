@@ -84,6 +84,12 @@ def format_table(r: dict[str, Any]) -> str:
     row("realtime_sim_duration_s", "s", ".2f")
     row("realtime_wall_s", "s", ".2f")
     row("peak_rss_mb", "MiB")
+    for kind in ("cold", "warm"):
+        row(f"{kind}_start_s", "s", ".2f")
+        row(f"{kind}_start_cpu_s", "s", ".2f")
+        row(f"{kind}_start_peak_rss_mb", "MiB")
+    if r.get("cold_start_s") is not None or r.get("warm_start_s") is not None:
+        lines.append(f"  (start-up beside mj_step_us = {_num(r.get('mj_step_us'), '.2f')} µs)")
     rss = r.get("rss") or {}
     if rss.get("rss_at_end_mb") is not None:
         lines.append(
