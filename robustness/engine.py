@@ -97,7 +97,7 @@ class GraspModel:
         y, t0, E)`` with y (m,) and E (3n, m), from :func:`robustness.kernels.search.solve_state`
         (``status`` one of its codes)."""
         code = np.ascontiguousarray(codes, dtype=np.int8)
-        status, sigma, m, value, y, t0, E = kernels.solve_state(code, self.kernel_data, INNER_ATOL)
+        status, sigma, m, value, y, t0, E = kernels.state_solver(self.q)(code, self.kernel_data, INNER_ATOL)
         return status, sigma, m, value, y[:m].copy(), t0, np.ascontiguousarray(E[:, :m])
 
     @functools.cached_property

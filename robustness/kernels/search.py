@@ -151,7 +151,7 @@ def solve_state(code, grasp, atol):
 
     The kernel of the grasp's number of joints (:func:`state_solver`), so that a hand of one joint
     never compiles the cutting planes; from compiled code, call that kernel."""
-    return state_solver(grasp[3].shape[1])(code, grasp, atol)
+    return (solve_line_state if grasp[3].shape[1] <= 1 else solve_plane_state)(code, grasp, atol)
 
 
 def state_solver(q):
