@@ -68,7 +68,9 @@ class _KernelCacheLocator(caching.InTreeCacheLocator):
 
     def __init__(self, py_func, py_file):
         super().__init__(py_func, py_file)
-        self._base = base = Path(config.CACHE_DIR) / "robustness" if config.CACHE_DIR else _PACKAGE / "__pycache__"
+        # Under NUMBA_CACHE_DIR, a folder of this package's own (named as it is), so that the stale
+        # stamps removed below are never another copy's (a test's package holding this module).
+        self._base = base = Path(config.CACHE_DIR) / _PACKAGE.name if config.CACHE_DIR else _PACKAGE / "__pycache__"
         self._cache_path = str(base / f"kernels-{source_stamp()[:16]}")
 
     def ensure_cache_path(self):

@@ -101,11 +101,15 @@ def value():
 
 
 def _kernel_value(pkg) -> int:
+    import os
     import subprocess
     import sys
 
     code = "import importlib; print(importlib.import_module('pkg.kernel').value())"
-    out = subprocess.run([sys.executable, "-c", code], cwd=pkg.parent, capture_output=True, text=True, check=True)
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}  # the package's own __pycache__
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=pkg.parent, env=env, capture_output=True, text=True, check=True
+    )
     return int(out.stdout.strip())
 
 
