@@ -54,9 +54,9 @@ def startup_figures(*, process_wall: float, loop_wall: float, user: float, syste
     }
 
 
-def run_startup(cache_dir: Path, workdir: Path) -> dict[str, Any]:
-    """One start-up run with ``NUMBA_CACHE_DIR=cache_dir``, recording into ``workdir``."""
-    cmd = [sys.executable, "-c", _MAIN, *STARTUP_ARGS, "--rrd", str(workdir / "startup.rrd")]
+def run_startup(cache_dir: Path, workdir: Path, args: tuple[str, ...] = STARTUP_ARGS) -> dict[str, Any]:
+    """One start-up run of ``talon args`` with ``NUMBA_CACHE_DIR=cache_dir``, recording into ``workdir``."""
+    cmd = [sys.executable, "-c", _MAIN, *args, "--rrd", str(workdir / "startup.rrd")]
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
     lines: list[tuple[float, str]] = []
     with open(workdir / "stdout.txt", "w+", encoding="utf-8") as out:
