@@ -10,6 +10,7 @@ Run it as ``scripts/bench.py`` (or ``python -m talon.bench``); its modules:
 * :mod:`.scaling`: PGR on the random grasps, each in a child process with a cap;
 * :mod:`.realtime`: the monitored step of ``paper-disturbances`` in a subprocess;
 * :mod:`.memory`: the resident set size and its growth over a long ``hold`` run;
+* :mod:`.startup`: the start of a first run (empty numba cache) and of a later one, in subprocesses;
 * :mod:`.compare`: the monitored step of two source trees, interleaved in one process;
 * :mod:`.machine`: the machine and the git state; :mod:`.targets` (data: ``targets.toml``);
 * :mod:`.report`, :mod:`.jsonio`, :mod:`.table`: the JSON report and the table; :mod:`.cli`: the command;
@@ -45,6 +46,10 @@ Measures in one run, with warm-up and medians over many repetitions:
 * ``rss_growth_mb_per_sim_min`` (full run only): ``hold`` for 10 simulated minutes with the measures
   every 10 ms, in a subprocess; the slope of its resident set size over simulated time after the
   first simulated minute;
+* ``cold_start_s``, ``warm_start_s`` (full run only, or alone with ``--startup``): ``talon run hold
+  --duration 0.05 --no-progress`` in a subprocess with an empty ``NUMBA_CACHE_DIR``, then again
+  with the cache it filled: wall time to the first step, with their CPU time, peak RSS and the
+  cold run's longest silence on stderr (:mod:`.startup`);
 * ``pgr_n12_factored_fraction``: the largest fraction of the ``3^12`` states whose ``G K G^T`` the
   search factored, over the 12-contact random grasps (``PGRResult.states_factored``).
 
