@@ -3,7 +3,8 @@
 Numba's own cache judges each function by the file it is defined in, but a kernel's machine code
 also holds the code of the kernels it calls in other files and the constants it reads from
 :mod:`robustness.tolerances`. So every kernel here is cached under one stamp: a hash of every
-kernel file (a module of this package or of its subpackages that imports this one), of this one
+kernel file (a module of this package or of its subpackages that imports this one, or numba's
+``njit``), of this one
 and of every module of the package they import from, transitively. Edit any of them and every
 kernel is recompiled on its next use, with no manual step; the cache lives in
 ``robustness/__pycache__/kernels-<hash>`` (or under ``NUMBA_CACHE_DIR`` if that is set), and the
@@ -24,7 +25,8 @@ from numba.core import caching, config
 
 _PACKAGE = Path(__file__).resolve().parent
 _RELATIVE_IMPORT = re.compile(r"^from (\.+)([\w.]*) import", re.MULTILINE)
-_IMPORTS_JIT = re.compile(r"^from \.+jit import", re.MULTILINE)
+_IMPORTS_JIT = re.compile(r"^(from \.+jit import|from numba import [\w, ]*\bnjit\b)", re.MULTILINE)
+"""A kernel file: it imports this module's decorators, or numba's own (:mod:`robustness.scaling`)."""
 
 
 def _module_file(path: Path, dots: str, name: str) -> Path:
@@ -66,7 +68,9 @@ class _KernelCacheLocator(caching.InTreeCacheLocator):
 
     def __init__(self, py_func, py_file):
         super().__init__(py_func, py_file)
-        self._base = base = Path(config.CACHE_DIR) / "robustness" if config.CACHE_DIR else _PACKAGE / "__pycache__"
+        # Under NUMBA_CACHE_DIR, a folder of this package's own (named as it is), so that the stale
+        # stamps removed below are never another copy's (a test's package holding this module).
+        self._base = base = Path(config.CACHE_DIR) / _PACKAGE.name if config.CACHE_DIR else _PACKAGE / "__pycache__"
         self._cache_path = str(base / f"kernels-{source_stamp()[:16]}")
 
     def ensure_cache_path(self):
