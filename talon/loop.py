@@ -39,6 +39,7 @@ if TYPE_CHECKING:
     from robustness.snapshot import GraspSnapshot
 
     from .contacts import PadContactArrays
+    from .outputs.sinks import Sink
     from .simulator import Simulator
 
 __all__ = ["Controller", "Hook", "Loop", "Step", "Guard", "settle", "GRASP_CHECK_INTERVAL"]
@@ -109,12 +110,6 @@ class Controller(Protocol):
         ...
 
 
-class Sink(Protocol):
-    """An output: one record per step."""
-
-    def write(self, record: StepRecord) -> None: ...
-
-
 class Guard(Protocol):
     """The stop request of :func:`talon.interrupts.deferred`: writing a record is never cut short."""
 
@@ -129,7 +124,8 @@ class Loop:
         hooks: The configuration's hooks, called in this order in every phase.
         monitor: Evaluates CR, PCR and PGR on the steps a hook asks to analyse.
         controller: Updates the grip on the steps a hook asks to control.
-        sinks: Record every step (``write(record)``); ``None`` records nothing.
+        sinks: Record every step (a :class:`talon.outputs.Sink`'s ``write``; the caller closes
+            it); ``None`` records nothing. Needs ``sense``.
         sense: Read the sensed contacts and the object's position every step (settling does not).
         held: The position displacements are measured from (default: where the object is
             when the loop is made; unused when the loop does not sense). Shape (3,) [m].
@@ -156,6 +152,8 @@ class Loop:
         self.sim = sim
         self.hooks = tuple(hooks)
         self.monitor, self.controller, self.sinks = monitor, controller, sinks
+        if sinks is not None and not sense:
+            raise ValueError("Loop: a loop with sinks must sense (each record holds the step's contacts)")
         self.sense = sense
         self.position = position if position is not None else sim.block_position
         self.held = None if not sense else np.array(self.position() if held is None else held, dtype=float)

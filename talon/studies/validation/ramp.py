@@ -32,12 +32,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ...loop import Controller, Hook, Loop, Sink, Step
+from ...loop import Controller, Hook, Loop, Step
 from .design import CONE_RTOL, LOSS_ANGLE, LOSS_DISTANCE, RAMP_CAP, RAMP_RATE, SLIDE_SPEED
 
 if TYPE_CHECKING:
     from robustness.snapshot import GraspSnapshot
 
+    from ...outputs.sinks import Sink
     from ...simulator import Simulator
 
 __all__ = ["PoseTracker", "RampDetector", "RampEvents", "RampLoad", "ramp_events"]
