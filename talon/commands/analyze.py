@@ -45,8 +45,12 @@ EXIT_BAD_INPUT = 2
 def run(args: argparse.Namespace) -> int:
     import robustness as rb
 
+    from ..compile_notice import compile_notice
+
     snapshot = rb.load_snapshot(args.file)
-    analysis = rb.analyze(snapshot, solver=args.solver)
+    # The first analysis after installation compiles the engine's kernels: say so while it lasts.
+    with compile_notice(sys.stderr, bar=sys.stderr.isatty()):
+        analysis = rb.analyze(snapshot, solver=args.solver)
     classical = rb.classical_metrics(snapshot)
     if args.json:
         text = json.dumps({**analysis.to_dict(), **classical.to_dict()}, indent=1)
