@@ -459,8 +459,26 @@ def bench_scaling(docs_dir: Path) -> str:
     return _table(head, rows)
 
 
+def paper_sensing(docs_dir: Path) -> str:
+    """The paper's experiment under ground truth and under the paper's sensing, beside the paper's
+    numbers (from ``docs/data/paper-sensing.json``, written by ``scripts/paper_sensing.py``)."""
+    path = docs_dir / "data" / "paper-sensing.json"
+    if not path.is_file():
+        return f"{NOT_MEASURED}: run `scripts/paper_sensing.py` (it writes `docs/data/paper-sensing.json`).\n"
+    r = json.loads(path.read_text())
+    paper = r["paper"]
+    rows = [["paper (section 4)", _g(paper["pcr"]), _g(paper["pgr"], 4), f"≈ {_g(paper['pgr_over_pcr'])}", "—"]]
+    for label, run in r["runs"].items():
+        dips = ", ".join(f"{k} {v:+.3g}" for k, v in run["min_pgr_per_disturbance"].items())
+        rest = [_g(run["pcr_rest"]), _g(run["pgr_rest"], 4), _g(run["pgr_over_pcr"])]
+        rows.append([f"{label} (`{run['scenario']}`)", *rest, dips])
+    head = ["run", "PCR at rest [N]", "PGR at rest [N]", "PGR/PCR", "least PGR under each disturbance [N]"]
+    return _table(head, rows)
+
+
 GENERATORS = {
     "cli": cli,
+    "paper-sensing": paper_sensing,
     "validate-run": validate_run,
     "validate-overview": validate_overview,
     "validate-grasps": validate_grasps,

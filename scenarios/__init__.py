@@ -41,6 +41,7 @@ __all__ = [
 SCENARIO_MODULES = {
     "hold": "scenarios.hold",
     "paper-disturbances": "scenarios.paper_disturbances",
+    "paper-disturbances-sensed": "scenarios.paper_disturbances_sensed",
     "squeeze": "scenarios.squeeze",
     "pull-out": "scenarios.pull_out",
 }

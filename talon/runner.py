@@ -251,12 +251,15 @@ def run_scenario(scenario: Scenario, options: RunOptions | None = None, /, **cha
 
 
 def make_sim(sc: Scenario, sim_factory: Callable[..., Simulator] | None = None) -> Simulator:
-    """The simulator of a scenario: its sensing options and its seed."""
+    """The simulator of a scenario: its sensing options (the wrench estimated from the sensed
+    contacts if they say so) and its seed."""
     sensor = None if sc.sensing.ground_truth else sc.sensing
     if sim_factory is None:
         from .sim import TalonSim
 
         sim_factory = TalonSim
+    if sc.sensing.estimate_wrench:
+        return sim_factory(sensor=sensor, seed=sc.seed, wrench_source=sc.sensing.wrench_source)
     return sim_factory(sensor=sensor, seed=sc.seed)
 
 

@@ -21,8 +21,17 @@ and can be combined with the others:
     force and position of each pad are the mean of its last ``moving_average`` samples, one
     sample per simulation step (a pad's mean is over the steps it was touching in the window;
     a pad is reported only while it touches). 1 means no averaging.
+``estimate_wrench``
+    The paper "processed [sensor measurements] at a faster rate to estimate the external
+    wrench": the wrench the measures see is ``w = -G t`` of the *sensed* contacts (the
+    simulator's ``wrench_source = "estimated"``), not the known gravity plus disturbance.
 ``seed``
     Seed of the noise generator, for reproducible runs (``None``: the simulator's seed).
+
+:meth:`SensorModel.paper` combines them as the paper's instrument: in-plane forces, noise,
+averaging and the estimated wrench. The paper gives neither the noise level nor the averaging
+window; :data:`PAPER_FORCE_NOISE` and :data:`PAPER_MOVING_AVERAGE` are this project's
+assumptions (stated where they are defined).
 
 Normals, friction and stiffness are reported as simulated: the pad's orientation is known to
 the instrument from its kinematics.
@@ -44,7 +53,16 @@ from .errors import ConfigError
 if TYPE_CHECKING:
     from .contacts import PadContact
 
-__all__ = ["SensorModel", "Sensor"]
+__all__ = ["PAPER_FORCE_NOISE", "PAPER_MOVING_AVERAGE", "SensorModel", "Sensor"]
+
+PAPER_FORCE_NOISE = 0.05
+"""Noise of each force component of :meth:`SensorModel.paper` [N]: 1 % of the largest pad force of
+the paper's grasp, about 5 N (an assumption: the paper gives no figure)."""
+
+PAPER_MOVING_AVERAGE = 50
+"""Steps averaged by :meth:`SensorModel.paper` [steps]: 50 ms at the 1 ms step, short beside the
+0.4 s rise of a disturbance (an assumption: the paper says only that its measures were "obtained
+through averaging because of sensor noise")."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +75,8 @@ class SensorModel:
         force_noise: Standard deviation of the noise on each force component [N].
         position_noise: Standard deviation of the noise along each pad tangent [m].
         moving_average: Number of simulation steps averaged [steps], >= 1.
+        estimate_wrench: The measures' wrench is ``-G t`` of the sensed contacts instead of the
+            known gravity plus disturbance (see :attr:`wrench_source`).
         seed: Seed of the noise generator, or ``None`` (the simulator's: a scenario's seed).
     """
 
@@ -65,7 +85,21 @@ class SensorModel:
     force_noise: float = 0.0
     position_noise: float = 0.0
     moving_average: int = 1
+    estimate_wrench: bool = False
     seed: int | None = None
+
+    @classmethod
+    def paper(cls, **changes: object) -> SensorModel:
+        """The paper's instrument (section 4): forces in the finger plane only, with noise
+        (:data:`PAPER_FORCE_NOISE`), averaged (:data:`PAPER_MOVING_AVERAGE`), and the wrench
+        estimated from them; ``changes`` override any option."""
+        options: dict[str, object] = dict(
+            in_plane_only=True,
+            force_noise=PAPER_FORCE_NOISE,
+            moving_average=PAPER_MOVING_AVERAGE,
+            estimate_wrench=True,
+        )
+        return cls(**{**options, **changes})
 
     def __post_init__(self) -> None:
         for name in ("force_noise", "position_noise"):
@@ -76,13 +110,21 @@ class SensorModel:
         avg = self.moving_average
         if isinstance(avg, bool) or not isinstance(avg, (int, np.integer)) or avg < 1:
             raise ConfigError("sensor.moving_average", avg, "must be an integer >= 1 (steps)")
+        if not isinstance(self.estimate_wrench, bool):
+            raise ConfigError("sensor.estimate_wrench", self.estimate_wrench, "must be true or false")
         normal = np.asarray(self.plane_normal, dtype=float)
         if normal.shape != (3,) or not np.all(np.isfinite(normal)) or np.linalg.norm(normal) == 0:
             raise ConfigError("sensor.plane_normal", self.plane_normal, "must be 3 finite numbers, not all 0")
 
     @property
+    def wrench_source(self) -> str:
+        """The simulator's ``wrench_source`` for this sensor: ``"estimated"`` or ``"known"``."""
+        return "estimated" if self.estimate_wrench else "known"
+
+    @property
     def ground_truth(self) -> bool:
-        """True when the sensor reports the simulated contacts unchanged."""
+        """True when the sensor reports the simulated contacts unchanged (the wrench may still
+        be estimated from them: :attr:`wrench_source`)."""
         return (
             not self.in_plane_only
             and self.force_noise == 0.0
