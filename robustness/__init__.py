@@ -4,6 +4,7 @@ Pure numerics: numpy, scipy and the conic solvers; never MuJoCo or Rerun. The in
 :class:`GraspSnapshot`; the outputs are frozen result objects that explain themselves.
 """
 
+from .anchored import AnchoredResult, anchored_pcr, anchored_pgr
 from .classical import ClassicalMetrics, classical_metrics
 from .distances import CONSTRAINT_NAMES, constraint_distances
 from .engine import GraspModel
@@ -33,6 +34,9 @@ from .snapshot import FRICTION_MODELS, GraspSnapshot
 from .snapshot_file import load_snapshot, paper_grasp_path
 
 __all__ = [
+    "AnchoredResult",
+    "anchored_pcr",
+    "anchored_pgr",
     "Binding",
     "CONSTRAINT_NAMES",
     "CRResult",

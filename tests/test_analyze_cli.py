@@ -212,3 +212,19 @@ def test_empty_contact_list(tmp_path):
     assert proc.returncode != 0
     assert "Traceback" not in proc.stderr + proc.stdout
     assert len([ln for ln in proc.stderr.splitlines() if ln.strip()]) <= 1
+
+
+@pytest.mark.slow
+def test_anchor_measured_adds_the_anchored_measures():
+    """``--anchor measured --json``: anchored PCR and PGR beside the paper's; at the measured
+    forces (y = 0) anchored PCR is at least CR, and anchored PGR at least anchored PCR."""
+    import robustness as rb
+
+    proc = run_cli(str(rb.paper_grasp_path()), "--json", "--anchor", "measured")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    a = out["anchored"]
+    assert a["pcr"] >= out["cr"] and a["pgr"] >= a["pcr"]
+    assert len(a["pgr_states"]) == 6 and a["preload_outside_fa"] > 0
+    proc = run_cli(str(rb.paper_grasp_path()), "--anchor", "nowhere")
+    assert proc.returncode == EXIT_BAD_INPUT and "--anchor" in proc.stderr

@@ -12,6 +12,7 @@ HELP = "analyse a grasp snapshot JSON file: CR, PCR, PGR, binding constraint and
 EXAMPLES = (
     "talon analyze robustness/data/paper_talon_grasp.json",
     "talon analyze my_grasp.json --json --solver socp",
+    "talon analyze my_grasp.json --anchor measured",
 )
 """Shown at the end of ``talon analyze --help``."""
 
@@ -30,6 +31,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         choices=("auto", "socp", "lp"),
         default="auto",
         help="inner solver: fastest exact path (auto), Clarabel SOCP for every case, or LP (pyramidal model only)",
+    )
+    parser.add_argument(
+        "--anchor",
+        choices=("model", "measured"),
+        default="model",
+        help="where PCR and PGR place the forces: the paper's -G_K^R w + E y (model), or also the measured "
+        "forces + E y, which keeps the preload no motor can change (measured; docs/measures.md)",
     )
     parser.epilog = (
         "The grasp file's format: docs/grasp-file.md; an example: robustness/data/paper_talon_grasp.json "
@@ -52,10 +60,14 @@ def run(args: argparse.Namespace) -> int:
     with compile_notice(sys.stderr, bar=sys.stderr.isatty()):
         analysis = rb.analyze(snapshot, solver=args.solver)
     classical = rb.classical_metrics(snapshot)
+    anchored = anchored_measures(snapshot, args.solver) if args.anchor == "measured" else None
     if args.json:
-        text = json.dumps({**analysis.to_dict(), **classical.to_dict()}, indent=1)
+        extra = {} if anchored is None else {"anchored": anchored}
+        text = json.dumps({**analysis.to_dict(), **classical.to_dict(), **extra}, indent=1)
     else:
         text = format_table(analysis, snapshot) + "\n" + format_classical(classical)
+        if anchored is not None:
+            text += "\n" + format_anchored(anchored)
     if not _write_stdout(text + "\n"):
         return EXIT_BAD_INPUT
     if not analysis.cr.immobilised:
@@ -63,6 +75,31 @@ def run(args: argparse.Namespace) -> int:
             print(f"talon analyze: {analysis.cr.reason}", file=sys.stderr)
         return EXIT_NOT_IMMOBILISED
     return 0
+
+
+def anchored_measures(snapshot, solver: str) -> dict:
+    """PCR and PGR anchored at the measured forces (:mod:`robustness.anchored`), as plain data."""
+    from robustness.anchored import MAX_ANCHORED_PGR_CONTACTS, anchored_pcr, anchored_pgr
+
+    conic = "lp" if solver == "lp" else "socp"
+    pcr = anchored_pcr(snapshot, solver=conic)
+    pgr = anchored_pgr(snapshot, solver=conic) if snapshot.n_contacts <= MAX_ANCHORED_PGR_CONTACTS else None
+    return {
+        "pcr": pcr.value,
+        "pgr": None if pgr is None else pgr.value,
+        "pgr_states": None if pgr is None else list(pgr.states),
+        "preload_outside_fa": pcr.preload_outside_fa,
+    }
+
+
+def format_anchored(a: dict) -> str:
+    """The anchored measures in three lines."""
+    pgr = _fmt(a["pgr"]) + ("" if a["pgr_states"] is None else f"  states {', '.join(a['pgr_states'])}")
+    return (
+        f"\nAnchored at the measured forces (preload outside F_a: {a['preload_outside_fa']:.4g} N):\n"
+        f"  PCR = {_fmt(a['pcr'])}\n"
+        f"  PGR = {pgr}"
+    )
 
 
 def _write_stdout(text: str) -> bool:
