@@ -66,8 +66,9 @@ class GraspModel:
             if snapshot.max_force is not None
             else None
         )
-        self.compiled = self.q <= kernels.QMAX
-        """Whether PCR and PGR run in the compiled tier (:mod:`robustness.kernels`)."""
+        self.compiled = True
+        """Whether PCR and PGR run in the compiled tier (:mod:`robustness.kernels`): every grasp,
+        any number of joints (kept for the callers that choose a tier by it)."""
         self._uniform_k = uniform if snapshot.joint_stiffness is None else 0.0
 
     @functools.cached_property
@@ -109,8 +110,8 @@ class GraspModel:
     def reference_state(self, codes: np.ndarray) -> tuple[float, np.ndarray, np.ndarray] | None:
         """One state (n,) by the reference maps of :mod:`robustness.maps`: ``(sigma, t0, E)``
         with ``t0 = -G_K^R w`` (3n,) and E (3n, m) an orthonormal basis of ``F_a``; ``None``
-        when eq. 12 fails. Every grasp, any number of joints: the exhaustive baseline and the
-        hands the compiled kernels do not take use it."""
+        when eq. 12 fails. Every grasp, any number of joints: the exhaustive baseline, the
+        solvers "socp" and "lp", and the states the cutting planes leave unsettled use it."""
         snap = self.snapshot
         K = composite_stiffness(contact_stiffness(snap.stiffness, codes), self.J, snap.joint_stiffness)
         if not is_immobilising(self.G, K):

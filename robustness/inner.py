@@ -4,7 +4,7 @@ For any ``m = dim F_a`` (0 included) and either friction model: :func:`solve_con
 an SOCP in ``(y, s)`` with Clarabel; for the pyramidal model every constraint is linear and
 :func:`solve_lp` solves the LP through qpsolvers. Both polish the interior-point solution by
 Newton's method on its active rows (:func:`polish`). The compiled kernels solve the same problem
-exactly by other means (a certified 1-D method for ``m <= 1``, cutting planes for ``m <= 3``);
+exactly by other means (a certified 1-D method for ``m <= 1``, cutting planes for larger ``m``);
 the tests check that both agree.
 """
 

@@ -1,5 +1,5 @@
-"""The compiled tier (numba): the measures' per-state algebra and the PGR search for hands of at
-most :data:`QMAX` joints, one concept per module (the README's table lists them; caching:
+"""The compiled tier (numba): the measures' per-state algebra and the PGR search for hands of any
+number of joints, one concept per module (the README's table lists them; caching:
 :mod:`robustness.jit`).
 """
 
@@ -7,7 +7,6 @@ from .bounds import grasp_bounds, rayleigh_tables, state_bounds
 from .grasp import OK, SINGULAR, UNBOUNDED, UNSETTLED, Rows, Status, named, packed, table_width
 from .prepare import contact_tables, distances, prepare, state_forces
 from .search import (
-    QMAX,
     line_search,
     scan,
     solve_line_state,
@@ -19,7 +18,6 @@ from .search import (
 
 __all__ = [
     "OK",
-    "QMAX",
     "SINGULAR",
     "UNBOUNDED",
     "UNSETTLED",

@@ -7,7 +7,7 @@ S^-1 v)`` over a few unit directions v, since ``G_K(C)^R`` restricted to the act
 is a right inverse of ``G_C``. The tables of :func:`rayleigh_tables` make both outer sums over
 contacts, so :func:`state_bounds` costs no linear algebra per state.
 
-The scan of two and three joints then tightens the bound of each state it is about to factor
+The scan of two joints or more then tightens the bound of each state it is about to factor
 (its states cost most after their factorisation): with the exact ``lambda_min`` of the scaled
 ``G_C G_C^T`` in place of the few directions v, ``D(C) sqrt(lambda_min)`` still bounds the value,
 and whether it beats the incumbent takes one 6x6 Cholesky factor of the Gram matrix, summed per

@@ -5,8 +5,8 @@ normal component of the contact force: ``d_c = p_z``, ``d_f <= mu' p_z`` (``||p_
 ``d_max <= f - p_z`` (``||p|| >= p_z``) (:func:`normal_cert`). Over the state's affine set
 ``t0 + span(F_a)`` these bounds are affine in the generators' coordinates, so ``max d_min <= tau``
 follows from a linear program without square roots, ``E`` or ``sigma``: an interval test for one
-joint (:func:`line_below`), for two or three a dual simplex warm-started from the last
-optimal bases, and the primal simplex where no start applies (:func:`program_below`).
+joint (:func:`line_below`), for more a dual simplex warm-started from the last optimal bases,
+and the primal simplex where no start applies (:func:`program_below`).
 """
 
 from __future__ import annotations
@@ -36,16 +36,16 @@ class NormalProgram(NamedTuple):
     """The normal-component program of a state (:func:`normal_program`): rows
     ``s <= An_j . y + bn_j``, the constraint row of each (``rowid``) and the inverse map (``pos``)."""
 
-    An: np.ndarray  # (r, 3)
+    An: np.ndarray  # (r, q)
     bn: np.ndarray  # (r,) [N]
     rowid: np.ndarray  # (r,)
     pos: np.ndarray  # (r,), -1 where a constraint row does not apply
 
 
 @jit
-def program_scratch(r):
-    """A :class:`NormalProgram` for a grasp of ``r`` constraint rows."""
-    return NormalProgram(np.zeros((r, 3)), np.zeros(r), np.zeros(r, dtype=np.int64), np.full(r, -1, dtype=np.int64))
+def program_scratch(r, q=3):
+    """A :class:`NormalProgram` for a grasp of ``r`` constraint rows and ``q`` joints."""
+    return NormalProgram(np.zeros((r, q)), np.zeros(r), np.zeros(r, dtype=np.int64), np.full(r, -1, dtype=np.int64))
 
 
 @jit
@@ -76,7 +76,8 @@ def normal_cert(rows, n):
 def normal_program(code, t0, F, cert, prog):
     """The rows of the normal-component program into the :class:`NormalProgram` ``prog``, from the
     normal directions of ``t0`` and of the generators F (:func:`robustness.kernels.factor.generators`)
-    of every touching contact and the grasp's :class:`NormalCert` ``cert``. Returns how many rows."""
+    of every touching contact and the grasp's :class:`NormalCert` ``cert`` (``prog.An`` has at least
+    as many columns as F). Returns how many rows."""
     crow, ccount, slope, off, _ = cert
     An, bn, rowid, pos = prog
     pos[:] = -1
@@ -86,12 +87,13 @@ def normal_program(code, t0, F, cert, prog):
         if c == 2:
             continue
         a = 3 * i + 2
-        t, v0, v1, v2 = t0[a], F[a, 0], F[a, 1], F[a, 2]
+        t = t0[a]
         for h in range(ccount[i, c]):
             r = crow[i, c, h]
             k = slope[r]
             bn[nn] = k * t + off[r]
-            An[nn, 0], An[nn, 1], An[nn, 2] = k * v0, k * v1, k * v2
+            for j in range(F.shape[1]):
+                An[nn, j] = k * F[a, j]
             rowid[nn] = r
             pos[r] = nn
             nn += 1
@@ -137,7 +139,7 @@ def _dual_start(prog, nn, m, cert, act):
     act[0], act[1] = bp, bq
     # then, greedily, the row of another contact whose slope is farthest from the span of the
     # slopes taken (Gram-Schmidt in R^m, their orthonormal basis in Q): a well-conditioned vertex
-    Q = np.zeros((3, 3))
+    Q = np.zeros((m + 1, m))
     jb = bp
     for used in range(2, m + 2):
         nq = used - 2  # rows of Q done; row nq is the slope of act[0] (nq = 0) or of jb
@@ -255,7 +257,7 @@ def program_below(prog, nn, q, bases, cert, tau, vx, lp):
     from the ``nn`` rows of :func:`normal_program`: a linear program in the ``q`` generators
     (which need not be independent).
 
-    The dual simplex starts from the rows ``bases`` (BASES, 4) of the last optimal bases, most
+    The dual simplex starts from the rows ``bases`` (BASES, q + 1 or more) of the last optimal bases, most
     recent first (updated here); where none applies, the primal simplex :func:`.planes.lp_max`
     decides (``vx``, ``lp``: its scratch). With one generator :func:`line_below` is faster.
     """
@@ -279,7 +281,7 @@ def program_below(prog, nn, q, bases, cert, tau, vx, lp):
         h = nb
     for g in range(h - 1, 0, -1):  # the basis that worked (or the new one) first
         bases[g] = bases[g - 1]
-    for k in range(4):
+    for k in range(bases.shape[1]):
         bases[0, k] = rowid[act[k]] if k <= q else -1
     return verdict == 1
 

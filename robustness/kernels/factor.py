@@ -5,7 +5,7 @@ with the compliant joints' correction, factored by Cholesky (:func:`factor`); ``
 and the generators of ``F_a`` follow from two solves per column (:func:`generators`), an
 orthonormal basis of ``F_a`` from Gram-Schmidt with column pivoting (:func:`basis`), and eq. 12
 with ``sigma_max(G_K^R diag(s))`` from the eigenvalues of 6x6 matrices (:func:`sigma`). The same
-quantities as :mod:`robustness.maps` (the tests check that they agree), for 0 to 3 joints.
+quantities as :mod:`robustness.maps` (the tests check that they agree), for any number of joints.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ class Factor(NamedTuple):
     N: np.ndarray  # (q, q) J^T K_s J + R_q
     Ninv: np.ndarray  # (q, q) its inverse
     C: np.ndarray  # (q, q) N^-1 R_q (in basis)
-    W: np.ndarray  # (4, 5) scratch of inverse
+    W: np.ndarray  # (q, q + 1) scratch of inverse (of N)
     row: np.ndarray  # (q,) scratch of basis
     partial: np.ndarray  # (n + 1, table width) sums of the tables over the first contacts
 
@@ -80,7 +80,7 @@ def cho_solve(L, b, x):
 @jit
 def inverse(A, D, Ainv, W):
     """``Ainv = A^-1`` of the D x D matrix A (Gauss-Jordan with partial pivoting in the scratch
-    W (4, 5)); False if A is numerically singular."""
+    W, at least D x D); False if A is numerically singular."""
     for i in range(D):
         for j in range(D):
             W[i, j] = A[i, j]
@@ -253,14 +253,15 @@ def factor_scratch(n, q):
     """A :class:`Factor` for n contacts and q joints: views of one zeroed buffer (one
     allocation instead of fifteen, which :func:`robustness.kernels.search.solve_state` pays per call)."""
     pt = 21 + 6 * q + q * q
-    buf = np.zeros(3 * n + 98 + 18 * q + 4 * q * q + 2 * q + (n + 1) * pt)
+    buf = np.zeros(3 * n + 78 + 21 * q + 5 * q * q + (n + 1) * pt)
     o = 3 * n
     wts = buf[:o]
     M = buf[o : o + 36].reshape((6, 6))
     L = buf[o + 36 : o + 72].reshape((6, 6))
     x1 = buf[o + 72 : o + 78]
-    W = buf[o + 78 : o + 98].reshape((4, 5))
-    o += 98
+    o += 78
+    W = buf[o : o + q * (q + 1)].reshape((q, q + 1))
+    o += q * (q + 1)
     GKJ = buf[o : o + 6 * q].reshape((q, 6))
     P = buf[o + 6 * q : o + 12 * q].reshape((6, q))
     X = buf[o + 12 * q : o + 18 * q].reshape((q, 6))
@@ -294,7 +295,7 @@ def accumulate(code, level, T, partial):
 
 @inline
 def factor(code, level, g, f):
-    """Eq. 5 of one state up to the solves, with q = 0 to 3 joints: the fields of the
+    """Eq. 5 of one state up to the solves, with any number q of joints: the fields of the
     :class:`Factor` f, what ``t0`` and the generators of ``F_a`` need (:func:`generators`).
     ``K = K_s - K_s J N^-1 J^T K_s`` with ``N = J^T K_s J + R_q`` (``K = K_s`` when ``rigid``).
 
@@ -372,8 +373,8 @@ def _ptx(P, m, x):
 
 @inline
 def generators(code, d, t0, F, normals):
-    """After :func:`factor`: ``t0`` (3n,) and the generators F (3n, 3) of ``F_a`` (zero beyond
-    q, and for detached contacts), from the state's :class:`Directions` d: for direction a of
+    """After :func:`factor`: ``t0`` (3n,) and the generators F (3n, q) at least of ``F_a`` (zero
+    beyond q, and for detached contacts), from the state's :class:`Directions` d: for direction a of
     stiffness ``w_a`` (``g_a`` the column of G, a row of ``Gt``; ``J_a`` the row of J)
     ``t0[a] = -w_a (g_a . x1 - J_a . P^T x1)`` and ``F[a, j] = w_a (J_aj - g_a . X_j + J_a . (P^T X)_j)``.
     ``normals``: only the normal directions (3i + 2), which the certificates read."""
@@ -448,7 +449,7 @@ def line_basis(g, f, E, F):
 
 @inline
 def basis(g, f, E, F):
-    """An orthonormal basis E (3n, q) of ``F_a`` from the generators F of :func:`generators`
+    """An orthonormal basis E (3n, q) at least of ``F_a`` from the generators F of :func:`generators`
     (overwritten); returns ``m = dim F_a``.
 
     The generators are ``(I - G_K^R G) K_s J``, whose image is that of eq. 8's ``(I - G_K^R G) K J``

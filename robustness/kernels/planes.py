@@ -1,5 +1,5 @@
-"""The inner problem in R^m (m <= 3) by cutting planes: ``max_y min_k d_k(t0 + E y)`` for the
-states of hands of two or three joints.
+"""The inner problem in R^m by cutting planes: ``max_y min_k d_k(t0 + E y)`` for the states of
+hands of two joints or more (any number: every array is sized by the hand's joints q, m <= q).
 
 * The distances that are linear in ``t`` (``d_c``, pyramidal faces) are kept as they are, and
   every distance with a norm (the elliptic cone's ``d_f``, the force limit ``d_max``) is replaced
@@ -32,19 +32,19 @@ LP_OPT, LP_ABOVE, LP_RAY, LP_STALL = 0, 1, 2, 3
 class LPScratch(NamedTuple):
     """Scratch of the vertex simplex (:func:`lp_max`) and of the dual simplex of the certificates."""
 
-    W: np.ndarray  # (4, 5) of inverse
-    B: np.ndarray  # (4, 4) the basis rows
-    Bt: np.ndarray  # (4, 4) their inverse
-    lam: np.ndarray  # (4,)
-    rhs: np.ndarray  # (4,)
+    W: np.ndarray  # (D, D + 1) of inverse, D = q + 1
+    B: np.ndarray  # (D, D) the basis rows
+    Bt: np.ndarray  # (D, D) their inverse
+    lam: np.ndarray  # (D,)
+    rhs: np.ndarray  # (D,)
 
 
 class Vertex(NamedTuple):
     """A vertex of a linear program in (y, s): the point, its active rows, a direction."""
 
-    x: np.ndarray  # (4,)
-    act: np.ndarray  # (4,) int
-    d: np.ndarray  # (4,)
+    x: np.ndarray  # (q + 1,)
+    act: np.ndarray  # (q + 1,) int
+    d: np.ndarray  # (q + 1,)
 
 
 class PlaneRows(NamedTuple):
@@ -52,43 +52,47 @@ class PlaneRows(NamedTuple):
     ``al + be . y - c ||T0 + TE y||`` (``c = 0``: linear); the norm's unused components are zero."""
 
     al: np.ndarray  # (r,) [N]
-    be: np.ndarray  # (r, 3)
+    be: np.ndarray  # (r, q)
     c: np.ndarray  # (r,)
     T0: np.ndarray  # (r, 3) [N]
-    TE: np.ndarray  # (r, 3, 3)
+    TE: np.ndarray  # (r, 3, q)
 
 
 class PlaneWork(NamedTuple):
     """Scratch of :func:`plane_max`: the rows of the state and of its linear program."""
 
     rows: PlaneRows
-    A: np.ndarray  # (MAX_CUTS, 3) slopes of the program's rows
+    A: np.ndarray  # (MAX_CUTS, q) slopes of the program's rows
     b: np.ndarray  # (MAX_CUTS,) their offsets [N]
     lp: LPScratch
     vx: Vertex
 
 
 @inline
-def plane_work(r, cuts):
-    """A :class:`PlaneWork` for a grasp of ``r`` constraint rows, room for ``cuts`` planes: the
-    float arrays are views of one zeroed buffer (two allocations instead of fifteen)."""
-    buf = np.zeros(17 * r + 4 * cuts + 68)
+def plane_work(r, cuts, q=3):
+    """A :class:`PlaneWork` for a grasp of ``r`` constraint rows and ``q`` joints (inner problems
+    of at most q dimensions), room for ``cuts`` planes: the float arrays are views of one zeroed
+    buffer (two allocations instead of fifteen)."""
+    D = q + 1
+    buf = np.zeros(r * (5 + 4 * q) + cuts * (q + 1) + D * (D + 1) + 2 * D * D + 4 * D)
     rows = PlaneRows(
         buf[:r],
-        buf[r : 4 * r].reshape((r, 3)),
-        buf[4 * r : 5 * r],
-        buf[5 * r : 8 * r].reshape((r, 3)),
-        buf[8 * r : 17 * r].reshape((r, 3, 3)),
+        buf[r : r + r * q].reshape((r, q)),
+        buf[r + r * q : 2 * r + r * q],
+        buf[2 * r + r * q : 5 * r + r * q].reshape((r, 3)),
+        buf[5 * r + r * q : 5 * r + 4 * r * q].reshape((r, 3, q)),
     )
-    o = 17 * r
-    A = buf[o : o + 3 * cuts].reshape((cuts, 3))
-    b = buf[o + 3 * cuts : o + 4 * cuts]
-    o += 4 * cuts
-    W = buf[o : o + 20].reshape((4, 5))
-    B = buf[o + 20 : o + 36].reshape((4, 4))
-    Bt = buf[o + 36 : o + 52].reshape((4, 4))
-    lp = LPScratch(W, B, Bt, buf[o + 52 : o + 56], buf[o + 56 : o + 60])
-    vx = Vertex(buf[o + 60 : o + 64], np.zeros(4, dtype=np.int64), buf[o + 64 : o + 68])
+    o = r * (5 + 4 * q)
+    A = buf[o : o + q * cuts].reshape((cuts, q))
+    b = buf[o + q * cuts : o + (q + 1) * cuts]
+    o += (q + 1) * cuts
+    W = buf[o : o + D * (D + 1)].reshape((D, D + 1))
+    o += D * (D + 1)
+    B = buf[o : o + D * D].reshape((D, D))
+    Bt = buf[o + D * D : o + 2 * D * D].reshape((D, D))
+    o += 2 * D * D
+    lp = LPScratch(W, B, Bt, buf[o : o + D], buf[o + D : o + 2 * D])
+    vx = Vertex(buf[o + 2 * D : o + 3 * D], np.zeros(D, dtype=np.int64), buf[o + 3 * D : o + 4 * D])
     return PlaneWork(rows, A, b, lp, vx)
 
 
@@ -148,12 +152,12 @@ def _ratio(A, b, nc, m, x, act, na, d):
 @jit
 def lp_max(A, b, nc, m, vx, floor, lp):
     """``max s`` subject to ``s <= A_j . y + b_j`` (j < nc, y in R^m), from the point whose y is
-    ``x[:m]`` of the :class:`Vertex` vx (x (4,) receives ``(y, s)``, act its active rows): a move
+    ``x[:m]`` of the :class:`Vertex` vx (x (m + 1,) at least, receives ``(y, s)``, act its active rows): a move
     to a vertex, then the primal simplex over vertices (Bland's rule: it cannot cycle).
 
     Returns ``LP_OPT`` (x optimal), ``LP_ABOVE`` (x feasible with ``s > floor``: stopped early),
     ``LP_RAY`` (the objective grows without bound along d, or some direction changes nothing
-    while no row bounds it; d (4,) holds it) or ``LP_STALL`` (pivot cap). ``lp``: an :class:`LPScratch`.
+    while no row bounds it; d holds it) or ``LP_STALL`` (pivot cap). ``lp``: an :class:`LPScratch`.
     """
     x, act, d = vx
     Ws, B, Bt, lam, rhs = lp
@@ -271,18 +275,17 @@ def plane_rows(code, constraints, t0, E, m, rows):
         al[nr] = rb[r]
         for k in range(3):
             al[nr] += ra[r, k] * t0[3 * i + k]
-        for j in range(3):
+        for j in range(m):  # the program reads no slope beyond m
             v = 0.0
-            if j < m:
-                for k in range(3):
-                    v += ra[r, k] * E[3 * i + k, j]
+            for k in range(3):
+                v += ra[r, k] * E[3 * i + k, j]
             be[nr, j] = v
         cc[nr] = rc[r] if rnorm[r] != 0 else 0.0
         for k in range(3):
             on = rnorm[r] == 2 or (rnorm[r] == 1 and k < 2)
             T0[nr, k] = t0[3 * i + k] if on else 0.0
-            for j in range(3):
-                TE[nr, k, j] = E[3 * i + k, j] if (on and j < m) else 0.0
+            for j in range(m):
+                TE[nr, k, j] = E[3 * i + k, j] if on else 0.0
         nr += 1
     return nr
 
@@ -327,10 +330,10 @@ def _cut(rows, k, p, u, m, A, b, nc):
 
 @jit
 def plane_max(work, nr, m, floor, atol, y, pre):
-    """``max_y min_k d_k(y)`` over y in R^m (m <= 3) by tangent planes (Kelley's method; see the
+    """``max_y min_k d_k(y)`` over y in R^m by tangent planes (Kelley's method; see the
     module) on the ``nr`` rows :func:`plane_rows` filled into the :class:`PlaneWork` ``work``,
     stopped as soon as the upper bound is at most ``floor`` [N] (``-inf``: never); exact when the
-    bounds are within ``atol`` [N]. ``y`` (3,) receives the maximiser found. ``pre``: the search's
+    bounds are within ``atol`` [N]. ``y`` (m,) at least receives the maximiser found. ``pre``: the search's
     cheap certificate, which also starts with the planes of every friction row along the tangent
     axes and stops after :data:`PRE_ROUNDS` rounds.
 
@@ -342,14 +345,14 @@ def plane_max(work, nr, m, floor, atol, y, pre):
     cc, T0, TE = rows.c, rows.T0, rows.TE
     rounds = PRE_ROUNDS if pre else KELLEY_ROUNDS
     x, d = vx.x, vx.d
-    p, u, yk = np.zeros(3), np.zeros(3), np.zeros(3)
+    p, u, yk = np.zeros(3), np.zeros(3), np.zeros(max(m, 1))
     nc = 0
     for k in range(nr):  # linear rows as they are, normed ones tangent at y = 0
         _row_value(rows, k, yk, m, p)
         nc = _cut(rows, k, p, u, m, A, b, nc)
         if not pre or cc[k] == 0.0 or nc + 4 > A.shape[0]:
             continue
-        if T0[k, 2] != 0.0 or TE[k, 2, 0] != 0.0 or TE[k, 2, 1] != 0.0 or TE[k, 2, 2] != 0.0:
+        if _full_norm(TE, T0, k, m):
             continue  # a full norm (force limit): its tangent at y = 0 is kept alone
         for axis in range(2):
             for sign in (-1.0, 1.0):
@@ -357,8 +360,7 @@ def plane_max(work, nr, m, floor, atol, y, pre):
                 p[axis] = sign
                 nc = _cut(rows, k, p, u, m, A, b, nc)
     lb, ub = -np.inf, np.inf
-    for j in range(3):
-        y[j] = 0.0
+    y[:] = 0.0
     for _ in range(rounds):
         for j in range(m):
             x[j] = yk[j]
@@ -405,6 +407,17 @@ def plane_max(work, nr, m, floor, atol, y, pre):
                     return UNSETTLED, lb, ub
                 nc = _cut(rows, k, p, u, m, A, b, nc)
     return UNSETTLED, lb, ub
+
+
+@inline
+def _full_norm(TE, T0, k, m):
+    """Whether the norm of row k has a normal component (a force limit, not a friction row)."""
+    if T0[k, 2] != 0.0:
+        return True
+    for j in range(m):
+        if TE[k, 2, j] != 0.0:
+            return True
+    return False
 
 
 @inline

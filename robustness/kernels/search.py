@@ -1,13 +1,14 @@
-"""One contact state's evaluation, and the PGR branch-and-bound over states, for 0 to 3 joints.
+"""One contact state's evaluation, and the PGR branch-and-bound over states, for any number of joints.
 
 A state goes through the same steps in both: its factorisation (:mod:`.factor`), ``t0`` and the
 basis of ``F_a``, ``sigma``, and its inner problem: the exact line of :mod:`.line` for at most
-one joint (``dim F_a <= 1``), the cutting planes of :mod:`.planes` for two or three.
+one joint (``dim F_a <= 1``), the cutting planes of :mod:`.planes` for two or more.
 
-Each number of joints has kernels of its own (:func:`solve_line_state` and :func:`line_search`
-for at most one, :func:`solve_plane_state` and :func:`scan` for two or three), so that numba
-compiles the cutting planes only for a hand that uses them: a compiled function holds the code
-of both sides of every branch, whatever the shapes it is called with.
+The two have kernels of their own (:func:`solve_line_state` and :func:`line_search` for at most
+one joint, :func:`solve_plane_state` and :func:`scan` for more), so that numba compiles the
+cutting planes only for a hand that uses them: a compiled function holds the code of both sides
+of every branch, whatever the shapes it is called with. Every scratch array is sized by the
+hand's q at run time, so one compiled kernel serves every number of joints.
 """
 
 from __future__ import annotations
@@ -27,7 +28,6 @@ from .line import LB, UB, Y, line_bound, line_refine, line_rows
 from .planes import PlaneWork, plane_max, plane_rows, plane_work
 
 __all__ = [
-    "QMAX",
     "solve_state",
     "state_solver",
     "solve_line_state",
@@ -38,9 +38,6 @@ __all__ = [
     "line_search",
 ]
 
-QMAX = 3
-"""Most controllable joints the compiled tier takes (its linear programs have ``q + 1 <= 4`` unknowns) [-]."""
-
 
 class StateWork(NamedTuple):
     """Scratch of one state's evaluation."""
@@ -50,25 +47,28 @@ class StateWork(NamedTuple):
     coef: np.ndarray  # (r, 6) rows of the line (q <= 1)
     st: np.ndarray  # (11,) state of the line search
     t0: np.ndarray  # (3n,) [N]
-    F: np.ndarray  # (3n, 3) generators of F_a
-    E: np.ndarray  # (3n, 3) its orthonormal basis, zero beyond m
-    y: np.ndarray  # (3,) the maximiser
+    F: np.ndarray  # (3n, max(q, 1)) generators of F_a
+    E: np.ndarray  # (3n, max(q, 1)) its orthonormal basis, zero beyond m
+    y: np.ndarray  # (max(q, 1),) the maximiser
 
 
 @inline
 def state_work(n, q, r):
-    """A :class:`StateWork` for n contacts, q joints and r rows (views of one zeroed buffer)."""
-    buf = np.zeros(6 * r + 11 + 21 * n + 3)
+    """A :class:`StateWork` for n contacts, q joints and r rows (views of one zeroed buffer; the
+    basis has at least one column, which the line of a hand without joints reads as zero)."""
+    u = max(q, 1)
+    buf = np.zeros(6 * r + 11 + 3 * n * (1 + 2 * u) + u)
     o = 6 * r + 11
+    e = o + 3 * n * (1 + u)
     return StateWork(
         factor_scratch(n, q),
-        plane_work(r if q >= 2 else 0, MAX_CUTS if q >= 2 else 0),  # the 1-D problem of q <= 1 needs none
+        plane_work(r if q >= 2 else 0, MAX_CUTS if q >= 2 else 0, q),  # the 1-D problem of q <= 1 needs none
         buf[: 6 * r].reshape((r, 6)),
         buf[6 * r : o],
         buf[o : o + 3 * n],
-        buf[o + 3 * n : o + 12 * n].reshape((3 * n, 3)),
-        buf[o + 12 * n : o + 21 * n].reshape((3 * n, 3)),
-        buf[o + 21 * n : o + 21 * n + 3],
+        buf[o + 3 * n : e].reshape((3 * n, u)),
+        buf[e : e + 3 * n * u].reshape((3 * n, u)),
+        buf[e + 3 * n * u : e + 3 * n * u + u],
     )
 
 
@@ -96,7 +96,7 @@ def _line_solve(w, nr, floor, atol):
 
 @inline
 def _plane_bound_of(code, g, w, m, floor, atol):
-    """A first bound of the inner problem of a state of two or three joints, as
+    """A first bound of the inner problem of a state of two joints or more, as
     :func:`_line_bound_of`: a few rounds of planes (friction rows also along the tangents)."""
     if floor == -np.inf:
         return OK, 0
@@ -107,7 +107,7 @@ def _plane_bound_of(code, g, w, m, floor, atol):
 
 @inline
 def _plane_solve(code, g, w, m, floor, atol):
-    """The inner problem of a state of two or three joints, stopped if its maximum is at most
+    """The inner problem of a state of two joints or more, stopped if its maximum is at most
     ``floor``: ``(status, value)``, the maximiser in ``w.y`` (UNSETTLED: a lower bound)."""
     nr = plane_rows(code, g.rows, w.t0, w.E, m, w.planes.rows)
     status, lb, _ = plane_max(w.planes, nr, m, floor, atol, w.y, False)
@@ -145,7 +145,8 @@ def _decode(s, code):
 
 def solve_state(code, grasp, atol):
     """One state's maps and inner problem (``grasp``: :func:`robustness.kernels.grasp.packed`):
-    ``(status, sigma, m, value, y, t0, E)``, y (3,) and E (3n, 3) zero beyond ``m = dim F_a``.
+    ``(status, sigma, m, value, y, t0, E)``, y (max(q, 1),) and E (3n, max(q, 1)) zero beyond
+    ``m = dim F_a``.
     ``status``: ``SINGULAR`` (eq. 12 fails; sigma NaN), ``OK``, ``UNBOUNDED`` (no constraint
     bounds the internal force) or ``UNSETTLED`` (value is then only a lower bound).
 
@@ -208,7 +209,7 @@ def solve_line_state(code, grasp, atol):
 
 @jit
 def solve_plane_state(code, grasp, atol):
-    """:func:`solve_state` of a hand of two or three joints (cutting planes, :mod:`.planes`)."""
+    """:func:`solve_state` of a hand of two joints or more (cutting planes, :mod:`.planes`)."""
     g = unpacked(grasp)
     w = state_work(code.shape[0], g.J.shape[1], g.rows.contact.shape[0])
     ok, s, m = _factored_state(code, g, w)
@@ -245,7 +246,7 @@ def visiting_order(ub, best_in, n):
 
 @jit
 def scan(order, ranges, shared, ub, rmin, dmin, grasp, atol):
-    """The PGR branch-and-bound of a hand of two or three joints (:func:`line_search` takes
+    """The PGR branch-and-bound of a hand of two joints or more (:func:`line_search` takes
     fewer) after :func:`robustness.kernels.bounds.state_bounds`, over the states ``order[lo:hi]``
     for each row ``(lo, hi)`` of ``ranges`` (``order`` from :func:`visiting_order`; ``grasp``:
     :func:`robustness.kernels.grasp.packed`), with ``sigma >= 1 / sqrt(max(rmin, TINY))`` and the
@@ -276,8 +277,8 @@ def scan(order, ranges, shared, ub, rmin, dmin, grasp, atol):
     w = state_work(n, q, g.rows.contact.shape[0])
     gt = gram_test(g.Gt, g.scale)
     cert = normal_cert(g.rows, n)
-    prog = program_scratch(g.rows.contact.shape[0])
-    bases = np.full((BASES, 4), -1, dtype=np.int64)
+    prog = program_scratch(g.rows.contact.shape[0], q)
+    bases = np.full((BASES, q + 1), -1, dtype=np.int64)
     vx, lp = w.planes.vx, w.planes.lp
     d = directions(g, w.f)
     code = np.full(n, -1, dtype=np.int8)  # no state yet: the first is factored from contact 0
