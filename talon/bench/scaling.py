@@ -1,5 +1,7 @@
 """PGR on seeded random grasps of 4..12 contacts and 1..3 joints, each timed in a child process that is
-stopped when a call overruns its cap, with the pruned == exhaustive check on the small ones."""
+stopped when a call overruns its cap, with the pruned == exhaustive check on the small ones; and the
+joint rows (:func:`bench_joints`): PGR of hands of 3 to 16 joints in CPU time, interleaved in one
+process, with the speed-up of the compiled tier over the numpy tier."""
 
 from __future__ import annotations
 
@@ -22,6 +24,21 @@ GRASP_BUDGET_S = {False: 4.0, True: 1.0}
 
 EXHAUSTIVE_TIMEOUT_S = 60.0
 """Longest the exhaustive check of one small random grasp may take [s]."""
+
+JOINT_ROWS = ((8, 3), (8, 5), (8, 8), (10, 16), (12, 16))
+"""(contacts, joints) of the joint rows; those whose n the run's ``contacts`` lack are skipped [-]."""
+
+JOINT_RATIO = ((8, 8), (8, 3))
+"""The joint rows whose CPU time ratio the report gives (issue 24: at most 20) [-]."""
+
+JOINT_REPEAT = {False: 3, True: 2}
+"""Interleaved rounds of the joint rows (full, quick): each round times every grasp once [-]."""
+
+JOINT_TIMEOUT_S = {False: 900.0, True: 120.0}
+"""Longest the joint rows' child may take in all (full, quick) [s]."""
+
+NUMPY_TIER_JOINT_ROWS = ((8, 3), (8, 5), (8, 8))
+"""Joint rows on which the numpy tier (solver "socp") is timed once, in full runs only [-]."""
 
 
 def _scaling_child(conn, snap: Any, repeat: int, budget_s: float, exact: bool, clock: MjStepClock | None) -> None:
@@ -137,7 +154,8 @@ def warm_kernels() -> None:
 
 
 def bench_scaling(cfg: Config, clock: MjStepClock | None = None) -> dict[str, Any]:
-    """PGR time and states on seeded random grasps for every (n, q); per-(n, q) medians and worst.
+    """PGR time and states on seeded random grasps for every (n, q); per-(n, q) medians and worst;
+    the joint rows of :func:`bench_joints` under ``"joints"``.
 
     A grasp whose PGR call overruns the cap is stopped; the other seeds of that (n, q) are then
     skipped, and with ``--quick`` also the larger n of that q (to stay within a minute).
@@ -173,7 +191,7 @@ def bench_scaling(cfg: Config, clock: MjStepClock | None = None) -> dict[str, An
                     overran.setdefault(q, n)
                 grasps.append(g)
             rows.append(_scaling_row(n, q, grasps))
-    return {"rows": rows}
+    return {"rows": rows, "joints": bench_joints(cfg)}
 
 
 def _scaling_row(n: int, q: int, grasps: list[dict[str, Any]]) -> dict[str, Any]:
@@ -209,3 +227,101 @@ def exact_summary(scaling: dict[str, Any]) -> tuple[bool | None, float | None, i
         return None, None, 0
     diffs = [g["exact_rel_diff"] for g in checked if g["exact_rel_diff"] is not None]
     return all(g["exact_agree"] for g in checked), (max(diffs) if diffs else None), len(checked)
+
+
+def _cpu_ms(fn) -> tuple[float, Any]:
+    """CPU time of this process for one call of ``fn`` (time.process_time) [ms], and its result."""
+    t0 = time.process_time()
+    out = fn()
+    return 1e3 * (time.process_time() - t0), out
+
+
+def _joints_child(conn, grasps: list[tuple[tuple[int, int, int], Any, str, int]], rounds: int, numpy_tier: bool):
+    """Runs in a forked process: per grasp a first call (its value and counts), then ``rounds``
+    rounds timing every grasp once in turn, then the numpy tier once where asked; sends rows."""
+    import robustness as rb
+
+    try:
+        rows = {}
+        for key, snap, joints, used in grasps:
+            ms, r = _cpu_ms(lambda snap=snap: rb.potential_grasp_robustness(snap))
+            rows[key] = {
+                "n": key[0],
+                "q": key[1],
+                "seed": used,
+                "joints": joints,
+                "value": r.value,
+                "internal_dim": r.internal_dim,
+                "states_solved": r.states_solved,
+                "states_factored": r.states_factored,
+                "first_cpu_ms": ms,
+                "cpu_ms_samples": [],
+            }
+        for _ in range(rounds):
+            for key, snap, _, _ in grasps:
+                rows[key]["cpu_ms_samples"].append(_cpu_ms(lambda snap=snap: rb.potential_grasp_robustness(snap))[0])
+        for key, snap, _, _ in grasps:
+            row = rows[key]
+            row["cpu_ms"] = statistics.median(row["cpu_ms_samples"] or [row["first_cpu_ms"]])
+            if numpy_tier and key[:2] in NUMPY_TIER_JOINT_ROWS:
+                ms, r = _cpu_ms(lambda snap=snap: rb.potential_grasp_robustness(snap, solver="socp"))
+                row.update(numpy_cpu_ms=ms, numpy_value=r.value, numpy_rel_diff=rel_diff(row["value"], r.value))
+                row["speedup_vs_numpy"] = ms / row["cpu_ms"]
+            conn.send(("row", row))
+    except Exception as exn:  # reported, the benchmark goes on
+        conn.send(("error", f"{type(exn).__name__}: {exn}"))
+    finally:
+        conn.send(("end", None))
+        conn.close()
+
+
+def bench_joints(cfg: Config) -> dict[str, Any]:
+    """PGR of seeded random grasps of hands of 3 to 16 joints (:data:`JOINT_ROWS`, ``cfg.seeds``
+    grasps each) in one forked child: CPU time per call (``time.process_time``), the median of
+    :data:`JOINT_REPEAT` rounds that time every grasp once in turn, so that the ratio of two rows
+    is measured in one process under the same load; in full runs also the numpy tier's time on the
+    8-contact rows. Returns ``{"rows", "q8_over_q3", "method", "error"}``."""
+    todo = [(n, q) for n, q in JOINT_ROWS if n in cfg.contacts]
+    out: dict[str, Any] = {"rows": [], "q8_over_q3": None, "error": None}
+    out["method"] = (
+        f"CPU time (time.process_time) of one forked process, median of {JOINT_REPEAT[cfg.quick]} rounds "
+        "that call PGR once on every grasp in turn; q8_over_q3: median over seeds of (8, 8) over median of (8, 3)"
+    )
+    if not todo:
+        return out
+    grasps = []
+    for n, q in todo:
+        for k in range(cfg.seeds):
+            joints = scaling_joints(k, q)
+            snap, used = random_grasp(n, q, scaling_seed(n, q, k), joints)
+            grasps.append(((n, q, k), snap, joints, used))
+    progress(f"pgr_joints: {len(grasps)} random grasps of {', '.join(f'n={n} q={q}' for n, q in todo)}")
+    ctx = _mp_context()
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_joints_child, args=(child, grasps, JOINT_REPEAT[cfg.quick], not cfg.quick), daemon=True)
+    proc.start()
+    child.close()
+    deadline = time.monotonic() + JOINT_TIMEOUT_S[cfg.quick]
+    try:
+        while True:
+            if not parent.poll(max(deadline - time.monotonic(), 0.0)):
+                out["error"] = f"stopped: the joint rows overran {JOINT_TIMEOUT_S[cfg.quick]:g} s"
+                break
+            kind, payload = parent.recv()
+            if kind == "end":
+                break
+            if kind == "error":
+                out["error"] = payload
+            else:
+                out["rows"].append(payload)
+    except EOFError:
+        out["error"] = out["error"] or "worker exited without a result"
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
+        parent.close()
+    by = {key: [r["cpu_ms"] for r in out["rows"] if (r["n"], r["q"]) == key] for key in JOINT_RATIO}
+    if all(by.values()):
+        out["q8_over_q3"] = statistics.median(by[JOINT_RATIO[0]]) / statistics.median(by[JOINT_RATIO[1]])
+    return out
