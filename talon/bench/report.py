@@ -56,6 +56,7 @@ REQUIRED_KEYS = (
     "pgr_naive_agree",
     "pgr_scaling",
     "pgr_n12_ms",
+    "pgr_q8_over_q3",
     "pgr_exact_small_n_agree",
     "pgr_exact_small_n_max_rel_diff",
     "realtime_factor",
@@ -136,6 +137,10 @@ def build_report(
             r[key] = None
             notes.setdefault(key, "not measured")
     r["pgr_scaling"] = scaling
+    joints = (scaling or {}).get("joints") or {}
+    r["pgr_q8_over_q3"] = joints.get("q8_over_q3")
+    if r["pgr_q8_over_q3"] is None:
+        notes.setdefault("pgr_q8_over_q3", "not measured" + (f": {joints['error']}" if joints.get("error") else ""))
     r["pgr_n12_ms"], r["pgr_n12_is_lower_bound"] = None, False
     if scaling is not None:
         n12 = [row for row in scaling["rows"] if row["n"] == 12]

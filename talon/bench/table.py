@@ -79,6 +79,7 @@ def format_table(r: dict[str, Any]) -> str:
     row("pgr_naive_agree", "")
     row("pgr_naive_rel_diff", "", ".2e")
     row("pgr_n12_ms", "ms")
+    row("pgr_q8_over_q3", "x", ".1f")
     row("pgr_exact_small_n_agree", "")
     row("realtime_factor", "x", ".2f")
     row("realtime_sim_duration_s", "s", ".2f")
