@@ -1,0 +1,57 @@
+"""Statistics of a study across grasps that hold with few, dependent and censored samples.
+
+The package, one concept per module:
+
+* :mod:`.correlation`: Spearman's ρ with bootstrap intervals over grasps, the paired difference
+  of two measures' ρ, and the partial ρ given the design variables;
+* :mod:`.survival`: censored ``s_loss`` as survival data: Kaplan–Meier curves per tercile of a
+  measure and log-rank tests between them;
+
+Each function takes one value per unit (a grasp) and returns a frozen result with an
+``as_dict()`` for ``summary.json``. The methods, their assumptions and how to read the figures:
+``docs/statistics.md``. scipy does the statistics; matplotlib (the ``study`` extra) draws.
+"""
+
+from __future__ import annotations
+
+from .correlation import (
+    CONFIDENCE,
+    N_RESAMPLES,
+    IntervalEstimate,
+    design_matrix,
+    partial_rank_correlation,
+    rank_correlation,
+    rank_correlations,
+    rho_difference,
+)
+from .survival import (
+    LogRank,
+    SurvivalCurve,
+    TercileSurvival,
+    censored_fraction,
+    kaplan_meier,
+    least_event,
+    log_rank,
+    survival_by_tercile,
+    terciles,
+)
+
+__all__ = [
+    "CONFIDENCE",
+    "N_RESAMPLES",
+    "IntervalEstimate",
+    "LogRank",
+    "SurvivalCurve",
+    "TercileSurvival",
+    "censored_fraction",
+    "design_matrix",
+    "kaplan_meier",
+    "least_event",
+    "log_rank",
+    "partial_rank_correlation",
+    "rank_correlation",
+    "rank_correlations",
+    "rho_difference",
+    "survival_by_tercile",
+    "terciles",
+]
