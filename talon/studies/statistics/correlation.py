@@ -19,6 +19,7 @@ A unit with an undefined value (``None`` or NaN) in any variable of a statistic 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -152,11 +153,13 @@ def _bootstrap(
     """Bootstrap a statistic of unit indices: paired resampling of units, since the statistic
     indexes every variable with the same resampled indices. ``statistic`` maps indices of shape
     (..., m) to values of shape (...)."""
-    from scipy.stats import bootstrap
+    from scipy.stats import DegenerateDataWarning, bootstrap
 
     index = np.arange(n)
     value = float(statistic(index))
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        # BCa is undefined on a degenerate bootstrap distribution (scipy warns, gives NaN): see below.
+        warnings.simplefilter("ignore", DegenerateDataWarning)
         res = bootstrap(
             (index,),
             lambda i, axis=-1: statistic(i),
@@ -166,6 +169,9 @@ def _bootstrap(
             method=method,
             rng=np.random.default_rng(seed),
         )
+    dist = np.asarray(res.bootstrap_distribution)
+    if np.all(dist == value):  # every resample gives the statistic: the interval is that point
+        return IntervalEstimate(value, value, value, confidence, n, n_resamples, method, seed)
     ci = res.confidence_interval
     return IntervalEstimate(value, float(ci.low), float(ci.high), confidence, n, n_resamples, method, seed)
 

@@ -17,6 +17,7 @@ The tests assume independent units and censoring independent of the event (a fix
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
@@ -223,7 +224,9 @@ def kaplan_meier(
     sf = ecdf(_censored(t, e)).sf
     times, surv = np.asarray(sf.quantiles, dtype=float), np.asarray(sf.probabilities, dtype=float)
     if e.any():
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+            # scipy warns where the interval is undefined (S = 0 or 1 at the tail): NaN there, as documented.
+            warnings.filterwarnings("ignore", "The confidence interval is undefined", RuntimeWarning)
             ci = sf.confidence_interval(confidence_level=confidence, method=CI_METHOD)
             low, high = np.asarray(ci.low.evaluate(times)), np.asarray(ci.high.evaluate(times))
     else:  # no event: S = 1 throughout, with no sampling variance to speak of
