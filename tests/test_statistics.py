@@ -22,9 +22,13 @@ from talon.studies.statistics import (
     kaplan_meier,
     least_event,
     log_rank,
+    one_at_a_time,
     partial_rank_correlation,
     rank_correlation,
+    rank_correlations,
+    ranking,
     rho_difference,
+    sensitivity,
     survival_by_tercile,
     terciles,
 )
@@ -281,3 +285,69 @@ def test_least_event_is_the_least_loss_over_directions_as_one_censored_value():
     assert least_event([7.0, 3.0, 30.0], [True, True, False]) == (3.0, True)
     assert least_event([30.0, 30.0], [False, False]) == (30.0, False)
     assert least_event([5.0, 2.0, 9.0], [True, False, True]) == (2.0, False)
+
+
+# ---------------------------------------------------------------------- sensitivity
+def test_sensitivity_recomputes_the_conclusion_under_each_alternative_setting():
+    """A table built per setting, one setting changed at a time: the conclusion ('the best
+    predictor') holds where the target still follows measure A and is reported as not holding
+    where the setting makes it follow B; every table was built from the whole setting."""
+    rng = np.random.default_rng(15)
+    strength, other = rng.normal(size=40), rng.normal(size=40)
+    measures = {"A": strength + 0.3 * rng.normal(size=40), "B": other + 0.3 * rng.normal(size=40)}
+    built = []
+
+    def table_of(setting):
+        built.append(dict(setting))
+        driver = strength if setting["length"] < 0.1 else other  # a long L: moments dominate, B's business
+        return np.exp(driver) * setting["loss_distance"] / 2e-3
+
+    def conclude(target):
+        return ranking(rank_correlations(measures, target, n_resamples=RESAMPLES))[0]
+
+    baseline = {"loss_distance": 2e-3, "length": 0.05}
+    alternatives = one_at_a_time(baseline, {"loss_distance": [1e-3, 2e-3, 4e-3], "length": [0.2]})
+    assert list(alternatives) == ["loss_distance=0.001", "loss_distance=0.004", "length=0.2"]
+    report = sensitivity(table_of, conclude, baseline, alternatives)
+    assert report.conclusion == "A"
+    assert [a.conclusion for a in report.alternatives] == ["A", "A", "B"]
+    assert not report.robust and report.disagreeing == ("length=0.2",)
+    assert built == [baseline, *alternatives.values()]
+    with pytest.raises(ConfigError):
+        one_at_a_time(baseline, {"cone_rtol": [1e-2]})
+
+
+# ---------------------------------------------------------------------- figures
+def test_figures_are_written_headless_with_one_panel_per_measure(tmp_path):
+    """Each figure is a PNG drawn without a display; the grid figures have one panel per measure,
+    three to a row (so four measures make 3 x 2 panels)."""
+    from matplotlib.image import imread
+
+    from talon.studies.statistics.figures import (
+        DPI,
+        PANEL_SIZE,
+        plot_loss_against_measures,
+        plot_partial_correlations,
+        plot_rank_correlations,
+        plot_survival,
+    )
+
+    rng = np.random.default_rng(16)
+    m = {k: rng.uniform(size=30) for k in ("CR", "PCR", "PGR", "squeeze × μ")}
+    life = rng.exponential(np.exp(m["PGR"]))
+    t, e = np.minimum(life, 2.0), life <= 2.0
+    rho = rank_correlations(m, t, n_resamples=RESAMPLES)
+    part = {k: partial_rank_correlation(v, t, {"squeeze × μ": m["squeeze × μ"]}, n_resamples=RESAMPLES)
+            for k, v in m.items() if k != "squeeze × μ"}  # fmt: skip
+    paths = [
+        plot_rank_correlations({"least s_loss": rho}, tmp_path / "rho.png"),
+        plot_partial_correlations({"least s_loss": part}, tmp_path / "partial.png"),
+        plot_survival([survival_by_tercile(v, t, e, name=k) for k, v in m.items()], tmp_path / "km.png"),
+        plot_loss_against_measures(m, t, e, tmp_path / "scatter.png", rho=rho),
+    ]
+    grid = (round(2 * PANEL_SIZE[1] * DPI), round(3 * PANEL_SIZE[0] * DPI))  # rows x columns of pixels
+    for p in paths:
+        image = imread(p)
+        assert image.ndim == 3 and image.shape[0] > 100 and image.shape[1] > 100
+    assert imread(paths[2]).shape[:2] == grid
+    assert imread(paths[3]).shape[:2] == grid

@@ -6,6 +6,10 @@ The package, one concept per module:
   of two measures' ρ, and the partial ρ given the design variables;
 * :mod:`.survival`: censored ``s_loss`` as survival data: Kaplan–Meier curves per tercile of a
   measure and log-rank tests between them;
+* :mod:`.sensitivity`: a conclusion recomputed under alternative settings (loss definition,
+  thresholds, characteristic length);
+* :mod:`.figures`: the PNGs (ρ with intervals, partial ρ, Kaplan–Meier curves, ``s_loss``
+  against each measure), headless.
 
 Each function takes one value per unit (a grasp) and returns a frozen result with an
 ``as_dict()`` for ``summary.json``. The methods, their assumptions and how to read the figures:
@@ -24,6 +28,14 @@ from .correlation import (
     rank_correlations,
     rho_difference,
 )
+from .figures import (
+    plot_intervals,
+    plot_loss_against_measures,
+    plot_partial_correlations,
+    plot_rank_correlations,
+    plot_survival,
+)
+from .sensitivity import Alternative, SensitivityReport, one_at_a_time, ranking, sensitivity
 from .survival import (
     LogRank,
     SurvivalCurve,
@@ -39,8 +51,10 @@ from .survival import (
 __all__ = [
     "CONFIDENCE",
     "N_RESAMPLES",
+    "Alternative",
     "IntervalEstimate",
     "LogRank",
+    "SensitivityReport",
     "SurvivalCurve",
     "TercileSurvival",
     "censored_fraction",
@@ -48,10 +62,18 @@ __all__ = [
     "kaplan_meier",
     "least_event",
     "log_rank",
+    "one_at_a_time",
     "partial_rank_correlation",
+    "plot_intervals",
+    "plot_loss_against_measures",
+    "plot_partial_correlations",
+    "plot_rank_correlations",
+    "plot_survival",
     "rank_correlation",
     "rank_correlations",
+    "ranking",
     "rho_difference",
+    "sensitivity",
     "survival_by_tercile",
     "terciles",
 ]

@@ -169,11 +169,14 @@ def _bootstrap(
             method=method,
             rng=np.random.default_rng(seed),
         )
-    dist = np.asarray(res.bootstrap_distribution)
-    if np.all(dist == value):  # every resample gives the statistic: the interval is that point
-        return IntervalEstimate(value, value, value, confidence, n, n_resamples, method, seed)
     ci = res.confidence_interval
-    return IntervalEstimate(value, float(ci.low), float(ci.high), confidence, n, n_resamples, method, seed)
+    low, high = float(ci.low), float(ci.high)
+    if np.all(np.asarray(res.bootstrap_distribution) == value):  # every resample gives the statistic
+        low = high = value
+    return IntervalEstimate(
+        statistic=value, low=low, high=high, confidence=confidence, units=n, resamples=n_resamples, method=method,
+        seed=seed,
+    )  # fmt: skip
 
 
 def _defined(*arrays: np.ndarray) -> np.ndarray:

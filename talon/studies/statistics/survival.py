@@ -63,6 +63,7 @@ class SurvivalCurve:
         median: Least ``s`` with ``S(s) <= 0.5`` (``inf``: not reached).
         median_low, median_high: The median's interval, where the pointwise interval's bounds
             first reach 0.5 (``inf``: not reached).
+        censored_at: The magnitudes of the censored units, sorted [scaled units]. Shape (censored,).
     """
 
     label: str
@@ -77,6 +78,7 @@ class SurvivalCurve:
     median: float
     median_low: float
     median_high: float
+    censored_at: np.ndarray
 
     def at(self, s: float | np.ndarray) -> np.ndarray:
         """``S`` at magnitudes ``s`` (a step function, right-continuous; 1 before the first)."""
@@ -232,10 +234,20 @@ def kaplan_meier(
     else:  # no event: S = 1 throughout, with no sampling variance to speak of
         low, high = surv.copy(), surv.copy()
     return SurvivalCurve(
-        label, times, surv, low, high, confidence, len(t), int(e.sum()), int((~e).sum()),
-        _first_at_or_below(times, surv, 0.5), _first_at_or_below(times, low, 0.5),
-        _first_at_or_below(times, high, 0.5),
-    )  # fmt: skip
+        label=label,
+        times=times,
+        survival=surv,
+        low=low,
+        high=high,
+        confidence=confidence,
+        units=len(t),
+        events=int(e.sum()),
+        censored=int((~e).sum()),
+        median=_first_at_or_below(times, surv, 0.5),
+        median_low=_first_at_or_below(times, low, 0.5),
+        median_high=_first_at_or_below(times, high, 0.5),
+        censored_at=np.sort(t[~e]),
+    )
 
 
 def log_rank(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray], names: tuple[str, str]) -> LogRank:
@@ -244,7 +256,7 @@ def log_rank(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray],
 
     with np.errstate(invalid="ignore", divide="ignore"):
         res = logrank(_censored(*a), _censored(*b))
-    return LogRank(names[0], names[1], float(res.statistic), float(res.pvalue))
+    return LogRank(a=names[0], b=names[1], statistic=float(res.statistic), pvalue=float(res.pvalue))
 
 
 # ---------------------------------------------------------------------- terciles
@@ -301,4 +313,6 @@ def survival_by_tercile(
     finite = [p.pvalue for p in pairs if math.isfinite(p.pvalue)]
     pvalue = min(1.0, len(pairs) * min(finite)) if finite else math.nan
     ranges = tuple((float(m[g == k].min()), float(m[g == k].max())) for k in range(len(TERCILE_NAMES)))
-    return TercileSurvival(name, ranges, curves, pairs, pvalue, int((~keep).sum()))
+    return TercileSurvival(
+        measure=name, ranges=ranges, curves=curves, pairwise=pairs, pvalue=pvalue, left_out=int((~keep).sum())
+    )
