@@ -24,6 +24,7 @@ from talon.studies.statistics import (
     log_rank,
     one_at_a_time,
     partial_rank_correlation,
+    per_grasp,
     rank_correlation,
     rank_correlations,
     ranking,
@@ -351,3 +352,69 @@ def test_figures_are_written_headless_with_one_panel_per_measure(tmp_path):
         assert image.ndim == 3 and image.shape[0] > 100 and image.shape[1] > 100
     assert imread(paths[2]).shape[:2] == grid
     assert imread(paths[3]).shape[:2] == grid
+
+
+# ---------------------------------------------------------------------- a study's units and its statistics
+STUDY_CAP = 400.0
+"""Cap of the synthetic study's ramps [scaled units] (its firmest grasps reach it)."""
+
+
+def _study_rows(grasps: int = 24, directions: int = 5, cap: float = STUDY_CAP, seed: int = 17) -> list[dict]:
+    """Rows of a synthetic study: a grasp's loss rate falls with its squeeze; measure 'pgr' follows it."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for g in range(grasps):
+        squeeze, mu = rng.uniform(1, 5), rng.uniform(0.5, 1.0)
+        pgr = squeeze + rng.normal()
+        for d in range(directions):
+            life = np.exp(1.5 * squeeze) * rng.uniform(0.5, 1.5)
+            rows.append({"grasp": f"g{g}", "direction": d, "squeeze_deg": squeeze, "friction": mu,
+                         "object": ("box", "sphere")[g % 2], "pgr": pgr, "s_loss": life if life <= cap else None,
+                         "s_end": min(life, cap)})  # fmt: skip
+    return rows
+
+
+def test_per_grasp_reduces_each_grasps_directions_to_one_unit():
+    """One unit per grasp: its columns, its least loss (censored only if a cap comes first) and
+    its mean with censored ramps at the cap, as computed by hand from its rows."""
+    rows = _study_rows()
+    units = per_grasp(rows, ["pgr", "squeeze_deg", "object"])
+    assert len(units.grasps) == 24 and units.ramps == len(rows)
+    assert units.censored_ramps == sum(r["s_loss"] is None for r in rows)
+    for k, g in enumerate(units.grasps):
+        rs = [r for r in rows if r["grasp"] == g]
+        seen = [r["s_loss"] for r in rs if r["s_loss"] is not None]
+        assert units.least[k] == (min(seen) if seen else STUDY_CAP)
+        assert bool(units.least_observed[k]) == bool(seen)
+        assert units.mean_capped[k] == pytest.approx(np.mean([r["s_end"] for r in rs]))
+        assert units["object"][k] == rs[0]["object"] and units["pgr"][k] == rs[0]["pgr"]
+    rows[1] = {**rows[1], "pgr": rows[1]["pgr"] + 1.0}  # not one value per grasp any more
+    with pytest.raises(ConfigError) as err:
+        per_grasp(rows, ["pgr"])
+    assert err.value.field == "pgr of grasp 'g0'"
+    with pytest.raises(ConfigError):
+        per_grasp(rows, ["hand"])
+
+
+def test_analyse_gives_each_predictors_rho_partial_rho_difference_and_tercile_curves(tmp_path):
+    """Every estimate of the study in one call: ρ is scipy's Spearman ρ of the predictor and the
+    target, the difference is that of two ρs, one tercile analysis per predictor; the figures are
+    written."""
+    from talon.studies.statistics import FIGURES, TARGETS, analyse, write_figures
+
+    units = per_grasp(_study_rows(), ["pgr", "squeeze_deg", "friction", "object"])
+    predictors = {"pgr": units["pgr"], "squeeze": units["squeeze_deg"], "mu": units["friction"]}
+    stats = analyse(units, predictors, {"squeeze": units["squeeze_deg"], "object": units["object"]},
+                    reference="mu", n_resamples=RESAMPLES)  # fmt: skip
+    for target, y in zip(TARGETS, (units.least, units.mean_capped), strict=True):
+        for m, x in predictors.items():
+            assert stats.rho[target][m].statistic == pytest.approx(spearmanr(x, y).statistic, abs=IDENTITY_ATOL)
+        diff = stats.versus[target]["pgr"].statistic
+        assert diff == pytest.approx(stats.rho[target]["pgr"].statistic - stats.rho[target]["mu"].statistic)
+        assert set(stats.partial[target]) == set(predictors) and "mu" not in stats.versus[target]
+    assert [s.measure for s in stats.survival] == list(predictors)
+    assert stats.rho["least s_loss"]["squeeze"].low > 0  # the loss follows the squeeze by construction
+    assert stats.censored_fraction == units.censored_ramps / units.ramps
+    assert [p.name for p in write_figures(stats, units, predictors, tmp_path)] == list(FIGURES)
+    with pytest.raises(ConfigError):
+        analyse(units, predictors, {"squeeze": units["squeeze_deg"]}, reference="cr")

@@ -2,6 +2,9 @@
 
 The package, one concept per module:
 
+* :mod:`.units`: the study's rows (one per ramp) reduced to its units (one per grasp);
+* :mod:`.analysis`: every statistic below for a study in one call (:func:`analyse`), and its
+  figures (:func:`write_figures`);
 * :mod:`.correlation`: Spearman's ρ with bootstrap intervals over grasps, the paired difference
   of two measures' ρ, and the partial ρ given the design variables;
 * :mod:`.survival`: censored ``s_loss`` as survival data: Kaplan–Meier curves per tercile of a
@@ -18,6 +21,7 @@ Each function takes one value per unit (a grasp) and returns a frozen result wit
 
 from __future__ import annotations
 
+from .analysis import FIGURES, TARGETS, StudyStatistics, analyse, write_figures
 from .correlation import (
     CONFIDENCE,
     N_RESAMPLES,
@@ -47,16 +51,22 @@ from .survival import (
     survival_by_tercile,
     terciles,
 )
+from .units import GraspUnits, per_grasp
 
 __all__ = [
     "CONFIDENCE",
+    "FIGURES",
     "N_RESAMPLES",
+    "TARGETS",
     "Alternative",
+    "GraspUnits",
     "IntervalEstimate",
     "LogRank",
     "SensitivityReport",
+    "StudyStatistics",
     "SurvivalCurve",
     "TercileSurvival",
+    "analyse",
     "censored_fraction",
     "design_matrix",
     "kaplan_meier",
@@ -64,6 +74,7 @@ __all__ = [
     "log_rank",
     "one_at_a_time",
     "partial_rank_correlation",
+    "per_grasp",
     "plot_intervals",
     "plot_loss_against_measures",
     "plot_partial_correlations",
@@ -76,4 +87,5 @@ __all__ = [
     "sensitivity",
     "survival_by_tercile",
     "terciles",
+    "write_figures",
 ]

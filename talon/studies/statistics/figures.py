@@ -106,8 +106,8 @@ def plot_intervals(
     ax.set_xlabel(xlabel)
     ax.set_title(title, fontsize=10)
     ax.grid(True, axis="x", alpha=0.3)
-    if len(series) > 1:
-        ax.legend(fontsize=8, loc="best")
+    if len(series) > 1:  # below the axes: the bars may span the whole width
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=min(3, len(series)))
     return _save(fig, path)
 
 
