@@ -170,6 +170,21 @@ def test_rho_difference_of_a_measure_and_its_monotone_transform_is_zero():
     assert better.low > 0 and better.excludes(0.0)
 
 
+def test_resamples_that_leave_rho_undefined_are_counted_and_left_out():
+    """x is constant but for one unit: a resample without that unit (probability (1 − 1/n)^n) has
+    no ρ. They are counted, about as often as that probability says, and the interval is the
+    percentile interval of the others."""
+    n = 10
+    x = np.zeros(n)
+    x[3] = 1.0
+    y = np.random.default_rng(18).normal(size=n)
+    est = rank_correlation(x, y, n_resamples=RESAMPLES)
+    p_missing = (1 - 1 / n) ** n
+    expected, sd = RESAMPLES * p_missing, math.sqrt(RESAMPLES * p_missing * (1 - p_missing))
+    assert abs(est.undefined_resamples - expected) <= SAMPLING_SDS * sd
+    assert est.method == "percentile" and -1.0 <= est.low <= est.high <= 1.0
+
+
 def test_the_resampling_is_seeded():
     """The same seed gives the same interval; another seed another one."""
     x, y, _ = gaussian(30, 8)

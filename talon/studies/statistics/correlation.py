@@ -19,6 +19,7 @@ A unit with an undefined value (``None`` or NaN) in any variable of a statistic 
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -63,8 +64,12 @@ class IntervalEstimate:
         confidence: Its level [-], e.g. 0.95.
         units: Units (grasps) the statistic was computed on.
         resamples: Bootstrap resamples drawn.
-        method: The interval's method (``BCa``, ``percentile`` or ``basic``).
+        method: The interval's method (``BCa``, ``percentile`` or ``basic``): the one asked for,
+            or ``percentile`` where resamples left the statistic undefined or BCa was undefined.
         seed: Seed of the resampling.
+        undefined_resamples: Resamples where the statistic was undefined (a constant variable,
+            or a measure the design determines, in that resample); the interval is that of the
+            others, conditional on the statistic being defined.
     """
 
     statistic: float
@@ -75,6 +80,7 @@ class IntervalEstimate:
     resamples: int
     method: str
     seed: int
+    undefined_resamples: int = 0
 
     def excludes(self, value: float = 0.0) -> bool:
         """Whether ``value`` lies outside the interval (False when the interval is undefined)."""
@@ -91,6 +97,7 @@ class IntervalEstimate:
             "resamples": self.resamples,
             "method": self.method,
             "seed": self.seed,
+            "undefined_resamples": self.undefined_resamples,
         }
 
 
@@ -171,11 +178,18 @@ def _bootstrap(
         )
     ci = res.confidence_interval
     low, high = float(ci.low), float(ci.high)
-    if np.all(np.asarray(res.bootstrap_distribution) == value):  # every resample gives the statistic
+    dist = np.asarray(res.bootstrap_distribution)
+    defined = dist[np.isfinite(dist)]
+    if len(defined) and np.all(defined == value):  # every resample gives the statistic
         low = high = value
+    elif len(defined) and not (len(defined) == len(dist) and math.isfinite(low) and math.isfinite(high)):
+        # Some resamples leave the statistic undefined (a constant rank residual in a small design),
+        # or BCa's jackknife does: the percentile interval of the resamples where it is defined.
+        low, high = (float(q) for q in np.quantile(defined, [(1 - confidence) / 2, (1 + confidence) / 2]))
+        method = "percentile"
     return IntervalEstimate(
         statistic=value, low=low, high=high, confidence=confidence, units=n, resamples=n_resamples, method=method,
-        seed=seed,
+        seed=seed, undefined_resamples=int(len(dist) - len(defined)),
     )  # fmt: skip
 
 
