@@ -107,8 +107,10 @@ def analyse(
             μ as numbers; hand, object as strings).
         reference: A name of ``predictors`` every other one is compared with
             (:func:`.correlation.rho_difference`).
-        confidence, n_resamples, seed: Of every bootstrap (one seed: every predictor's interval
-            from the same resamples of grasps).
+        confidence: Level of every interval [-].
+        n_resamples: Resamples of every bootstrap.
+        seed: Seed of every bootstrap (one seed: every predictor's interval from the same
+            resamples of grasps).
     """
     if reference is not None and reference not in predictors:
         raise ConfigError("reference", reference, f"must be one of the predictors: {', '.join(predictors)}")

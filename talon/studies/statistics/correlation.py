@@ -216,8 +216,12 @@ def rank_correlation(
     """Spearman's ρ of ``x`` with ``y`` over the units, with its bootstrap interval.
 
     Args:
-        x, y: One value per unit (a grasp's measure, its least ``s_loss``). Shape (n,).
-        confidence, n_resamples, method, seed: Of the bootstrap (:func:`scipy.stats.bootstrap`).
+        x: One value per unit (a grasp's measure). Shape (n,).
+        y: One value per unit (its least ``s_loss``). Shape (n,).
+        confidence: Level of the interval [-].
+        n_resamples: Bootstrap resamples (:func:`scipy.stats.bootstrap`).
+        method: The interval's method (``BCa``, ``percentile``, ``basic``).
+        seed: Seed of the resampling.
     """
     _check_lengths({"x": x, "y": y})
     _check_options(confidence, n_resamples, method)
@@ -255,8 +259,13 @@ def rho_difference(
     (above 0) or worse (below 0) than ``b`` does.
 
     Args:
-        a, b: Two measures, one value per unit. Shape (n,).
+        a: A measure, one value per unit. Shape (n,).
+        b: The measure it is compared with, one value per unit. Shape (n,).
         y: The target (a grasp's least ``s_loss``). Shape (n,).
+        confidence: Level of the interval [-].
+        n_resamples: Bootstrap resamples.
+        method: The interval's method.
+        seed: Seed of the resampling.
     """
     _check_lengths({"a": a, "b": b, "y": y})
     _check_options(confidence, n_resamples, method)
@@ -322,9 +331,13 @@ def partial_rank_correlation(
     resample ranks and regresses again.
 
     Args:
-        x, y: A measure and the target, one value per unit. Shape (n,).
+        x: A measure, one value per unit. Shape (n,).
+        y: The target, one value per unit. Shape (n,).
         covariates: Name -> one value per unit (set-point, μ: numbers; hand, object: strings).
-        confidence, n_resamples, method, seed: Of the bootstrap.
+        confidence: Level of the interval [-].
+        n_resamples: Bootstrap resamples.
+        method: The interval's method.
+        seed: Seed of the resampling.
     """
     if not covariates:
         raise ConfigError("covariates", {}, "must name at least one design variable")

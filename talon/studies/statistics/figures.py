@@ -80,7 +80,8 @@ def plot_intervals(
         series: Series label (``"least s_loss"``, ``"partial | design"``) -> measure -> estimate.
             The measures' order is that of their first appearance.
         path: The PNG to write.
-        title, xlabel: Of the figure.
+        title: The figure's title.
+        xlabel: Its x-axis label.
         reference: A vertical line (0: no correlation); ``None``: none.
     """
     measures = list(dict.fromkeys(m for s in series.values() for m in s))
@@ -179,7 +180,11 @@ def plot_loss_against_measures(
 
     Args:
         measures: Name -> value per unit. Shapes (n,).
-        time, observed: The censored target per unit. Shapes (n,).
+        time: The target per unit, where censored its censoring magnitude. Shape (n,).
+        observed: Whether the unit's event was seen. Shape (n,).
+        path: The PNG to write.
+        ylabel: The y-axis label.
+        rho: Predictor -> its ρ, shown in its panel's title.
     """
     t = np.asarray(time, dtype=float)
     e = np.asarray(observed, dtype=bool)

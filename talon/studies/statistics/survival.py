@@ -285,7 +285,8 @@ def survival_by_tercile(
 
     Args:
         measure: The measure per unit (``None``/NaN: left out). Shape (n,).
-        time, observed: The censored ``s_loss`` per unit (see :func:`kaplan_meier`). Shape (n,).
+        time: The ``s_loss`` per unit, where censored its censoring magnitude. Shape (n,).
+        observed: Whether the unit's loss was seen. Shape (n,).
         name: The measure's name (the curves' labels).
     """
     m = np.array([np.nan if v is None else float(v) for v in measure], dtype=float)
