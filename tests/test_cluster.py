@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -27,6 +28,8 @@ REGISTER_TIMEOUT = 120.0
 """Longest wait for the scheduler file and for both workers to register [s] (the machine is shared)."""
 STUDY_TIMEOUT = 600.0
 """Longest one tiny study may take before the test gives up [s]."""
+POLL_PERIOD = 0.2
+"""Between two looks for the scheduler file [s]."""
 STOP_TIMEOUT = 20.0
 """Wait after SIGTERM before a process group is killed [s]."""
 TIMING_COLUMNS = frozenset({"wall_time", "wall_time_s", "compute_time_s"})
@@ -54,6 +57,20 @@ def _stop(proc: subprocess.Popen) -> None:
         pass
 
 
+def _scheduler_address(path: Path, scheduler: subprocess.Popen, log: Path) -> str:
+    """The address in the scheduler file, once the scheduler has written it (the workers wait for
+    the same file); fails with the scheduler's log if it exits or the wait times out."""
+    deadline = time.monotonic() + REGISTER_TIMEOUT
+    while time.monotonic() < deadline:
+        if scheduler.poll() is not None:
+            pytest.fail(f"the scheduler exited with status {scheduler.returncode}:\n{log.read_text()}")
+        try:
+            return json.loads(path.read_text())["address"]
+        except (FileNotFoundError, ValueError, KeyError):  # not written yet, or not whole yet
+            time.sleep(POLL_PERIOD)
+    pytest.fail(f"no scheduler file after {REGISTER_TIMEOUT} s:\n{log.read_text()}")
+
+
 @pytest.fixture
 def cluster(tmp_path: Path) -> Iterator[str]:
     """A scheduler on a free localhost port (the OS picks it: ``--port 0``) and two worker
@@ -79,10 +96,10 @@ def cluster(tmp_path: Path) -> Iterator[str]:
                     tmp_path / f"worker{k}.log",
                 )
             )  # fmt: skip
-        # The workers wait for the scheduler file themselves; the client does too (its timeout).
-        with Client(scheduler_file=str(scheduler_file), timeout=REGISTER_TIMEOUT) as client:
+        address = _scheduler_address(scheduler_file, procs[0], tmp_path / "scheduler.log")
+        with Client(address, timeout=REGISTER_TIMEOUT) as client:
             client.wait_for_workers(WORKERS, timeout=REGISTER_TIMEOUT)
-        yield json.loads(scheduler_file.read_text())["address"]
+        yield address
     finally:
         for p in reversed(procs):
             _stop(p)
