@@ -1,4 +1,4 @@
-"""Statistics of a study across grasps that hold with few, dependent and censored samples.
+"""Statistics across a study's grasps that stay honest with few units, dependent ramps and censored losses.
 
 The package, one concept per module:
 
