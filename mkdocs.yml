@@ -81,6 +81,7 @@ nav:
       - How the engine computes them: engine.md
   - Results:
       - The validation study: validation.md
+      - The study's statistics: statistics.md
       - The paper's experiment, its own way: paper-sensing.md
       - Performance: performance.md
   - For developers:
