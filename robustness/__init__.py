@@ -23,6 +23,7 @@ from .maps import (
     weighted_right_inverse,
 )
 from .measures import (
+    ANCHORS,
     analyze,
     contact_robustness,
     potential_contact_robustness,
@@ -34,6 +35,7 @@ from .snapshot import FRICTION_MODELS, GraspSnapshot
 from .snapshot_file import load_snapshot, paper_grasp_path
 
 __all__ = [
+    "ANCHORS",
     "AnchoredResult",
     "anchored_pcr",
     "anchored_pgr",

@@ -23,7 +23,10 @@ Where the preload lies in ``F_a`` (it is what a set-point change makes), ``p_C``
 cannot. y = 0 is the measured forces, so anchored PCR is never below CR.
 
 This module is the reference (numpy maps and Clarabel, every state solved, in SI units): exact,
-for any grasp, at a cost of one conic program per immobilising state.
+for any grasp, at a cost of one conic program per immobilising state. The compiled tier computes
+the same measures with ``anchor="measured"`` (:data:`robustness.measures.ANCHORS`) of
+:func:`robustness.potential_contact_robustness`, :func:`robustness.potential_grasp_robustness`
+and :func:`robustness.analyze`, its PGR pruned by the same bounds as the paper's.
 """
 
 from __future__ import annotations
@@ -49,13 +52,10 @@ from .maps import (
     to_contact_frame,
     weighted_right_inverse,
 )
+from .measures import ANCHORS  # the names of the anchors, kept importable from here
 from .snapshot import GraspSnapshot
 
 __all__ = ["ANCHORS", "AnchoredResult", "anchored_pcr", "anchored_pgr", "preload", "MAX_ANCHORED_PGR_CONTACTS"]
-
-ANCHORS = ("model", "measured")
-"""Where PCR and PGR place the contact forces: ``model``, the paper's ``-G_K^R w + E y``
-(eq. 10, 11); ``measured``, the measured forces plus ``E y`` (this module)."""
 
 MAX_ANCHORED_PGR_CONTACTS = 8
 """Most contacts :func:`anchored_pgr` takes: it solves every one of the ``3^n`` states (6561) [-]."""

@@ -70,10 +70,12 @@ class GraspModel:
         """Whether PCR and PGR run in the compiled tier (:mod:`robustness.kernels`): every grasp,
         any number of joints (kept for the callers that choose a tier by it)."""
         self._uniform_k = uniform if snapshot.joint_stiffness is None else 0.0
+        self._measured_data = None  # grasp_data(measured=True), made on first use
 
     @functools.cached_property
     def kernel_data(self) -> tuple:
-        """The grasp as the compiled kernels are called with it (:func:`robustness.kernels.grasp.packed`)."""
+        """The grasp as the compiled kernels are called with it (:func:`robustness.kernels.grasp.packed`),
+        anchored at the model (the paper's ``t0 = -G_K^R w``; :meth:`grasp_data` for either anchor)."""
         snap = self.snapshot
         rows = self.rows
         if rows is None:  # no force limits: the rows without them, for eq. 12 and sigma
@@ -93,12 +95,42 @@ class GraspModel:
             rows=rows.kernel,
         )
 
-    def solve_state(self, codes: np.ndarray) -> tuple:
+    @functools.cached_property
+    def prestrain(self) -> np.ndarray | None:
+        """``e0`` (3n,) [F / k0]: the pre-strain of the contact springs (all sticking) whose forces
+        are the internal part ``p = (I - G_K^R G) t`` of the measured forces, ``K e0 = p``, in the
+        engine's units and contact frames (the anchor "measured", :mod:`robustness.anchored`);
+        read-only. ``None`` when the all-stick state fails eq. 12 (then every state does)."""
+        if self.n == 0 or self.stick_solution[0] == kernels.SINGULAR:
+            return None
+        snap = self.snapshot
+        K = composite_stiffness(contact_stiffness(snap.stiffness), self.J, snap.joint_stiffness)
+        GKR = weighted_right_inverse(self.G, K)
+        p = self.t - GKR @ (self.G @ self.t)
+        if snap.joint_stiffness is None:  # K = K_s, diagonal and positive (all sticking)
+            e0 = p / np.diag(K)
+        else:  # as the reference tier solves it (K is singular only for a singular R_q)
+            e0 = np.linalg.lstsq(K, p, rcond=None)[0]
+        e0 = as_f64(e0)
+        e0.flags.writeable = False  # as kernels.NO_PRESTRAIN: one compiled type for both anchors
+        return e0
+
+    def grasp_data(self, *, measured: bool = False) -> tuple:
+        """:attr:`kernel_data` (``measured`` False) or the same grasp with the pre-strain
+        :attr:`prestrain` (``measured`` True; the grasp must pass eq. 12 all sticking)."""
+        if not measured:
+            return self.kernel_data
+        if self._measured_data is None:
+            self._measured_data = kernels.with_prestrain(self.kernel_data, self.prestrain)
+        return self._measured_data
+
+    def solve_state(self, codes: np.ndarray, *, measured: bool = False) -> tuple:
         """One state (n,) in compiled code (``compiled`` grasps only): ``(status, sigma, m, value,
         y, t0, E)`` with y (m,) and E (3n, m), from :func:`robustness.kernels.search.solve_state`
-        (``status`` one of its codes)."""
+        (``status`` one of its codes); ``measured``: anchored at the measured forces (:meth:`grasp_data`)."""
         code = np.ascontiguousarray(codes, dtype=np.int8)
-        status, sigma, m, value, y, t0, E = kernels.state_solver(self.q)(code, self.kernel_data, INNER_ATOL)
+        data = self.grasp_data(measured=measured)
+        status, sigma, m, value, y, t0, E = kernels.state_solver(self.q)(code, data, INNER_ATOL)
         return status, sigma, m, value, y[:m].copy(), t0, np.ascontiguousarray(E[:, :m])
 
     @functools.cached_property
@@ -106,10 +138,18 @@ class GraspModel:
         """:meth:`solve_state` of the all-stick state (compiled grasps), shared by CR and PCR."""
         return self.solve_state(np.zeros(self.n, dtype=np.int8))
 
+    @functools.cached_property
+    def measured_stick_solution(self) -> tuple:
+        """:meth:`solve_state` of the all-stick state anchored at the measured forces (anchored PCR)."""
+        return self.solve_state(np.zeros(self.n, dtype=np.int8), measured=True)
+
     @QUIET
-    def reference_state(self, codes: np.ndarray) -> tuple[float, np.ndarray, np.ndarray] | None:
+    def reference_state(
+        self, codes: np.ndarray, *, measured: bool = False
+    ) -> tuple[float, np.ndarray, np.ndarray] | None:
         """One state (n,) by the reference maps of :mod:`robustness.maps`: ``(sigma, t0, E)``
-        with ``t0 = -G_K^R w`` (3n,) and E (3n, m) an orthonormal basis of ``F_a``; ``None``
+        with ``t0 = -G_K^R w`` (3n,) (``measured``: ``-G_K^R (w + G K e0) + K e0``, ``e0`` the
+        :attr:`prestrain`) and E (3n, m) an orthonormal basis of ``F_a``; ``None``
         when eq. 12 fails. Every grasp, any number of joints: the exhaustive baseline, the
         solvers "socp" and "lp", and the states the cutting planes leave unsettled use it."""
         snap = self.snapshot
@@ -117,7 +157,12 @@ class GraspModel:
         if not is_immobilising(self.G, K):
             return None
         GKR = weighted_right_inverse(self.G, K)
-        return sigma_max(GKR, self.scale), -GKR @ self.w, internal_force_basis(self.G, K, self.J, GKR)
+        if measured:
+            Ke = K @ self.prestrain
+            t0 = -GKR @ (self.w + self.G @ Ke) + Ke
+        else:
+            t0 = -GKR @ self.w
+        return sigma_max(GKR, self.scale), t0, internal_force_basis(self.G, K, self.J, GKR)
 
 
 def as_f64(a: np.ndarray) -> np.ndarray:

@@ -34,6 +34,7 @@ __all__ = [
     "MAX_PGR_CONTACTS",
     "SOLVERS",
     "PGR_METHODS",
+    "ANCHORS",
 ]
 
 MAX_PGR_CONTACTS = 14
@@ -43,6 +44,11 @@ SOLVERS = ("auto", "socp", "lp")
 """Inner solvers: fastest exact path for the problem ("auto"), Clarabel SOCP, qpsolvers LP."""
 
 PGR_METHODS = ("pruned", "exhaustive")
+
+ANCHORS = ("model", "measured")
+"""Where PCR and PGR place the contact forces: "model", the paper's ``t0 = -G_K^R w + E y``
+(eq. 10, 11); "measured", the measured forces plus ``E y``, their preload kept as a pre-strain of
+the contact springs in every state (:mod:`robustness.anchored`, the reference tier)."""
 
 NOT_IMMOBILISED = "not immobilised: G K G^T is singular (H1 / eq. 12 fails: rank G K G^T < 6)"
 
@@ -61,6 +67,13 @@ def _in_si(measure):
         return model.scaling.to_si(measure(model, *args, **kwargs))
 
     return wrapper
+
+
+def _measured(anchor: str) -> bool:
+    """Whether ``anchor`` (one of :data:`ANCHORS`) is "measured"."""
+    if anchor not in ANCHORS:
+        raise RobustnessError(f"anchor: got {anchor!r}; allowed: {ANCHORS}")
+    return anchor == "measured"
 
 
 def _check_solver(solver: str, model: GraspModel) -> None:
@@ -162,7 +175,9 @@ def _need_max_force(model: GraspModel, who: str) -> None:
 
 
 @_in_si
-def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto") -> PCRResult:
+def potential_contact_robustness(
+    snapshot: GraspSnapshot | GraspModel, *, solver: str = "auto", anchor: str = "model"
+) -> PCRResult:
     """Potential contact robustness (eq. 10): CR at the best controllable internal forces.
 
     ``PCR = max_y d_min(t(y)) / sigma_max(G_K^R)``, ``t(y) = -G_K^R w + E y``, with ``d`` made of
@@ -172,18 +187,25 @@ def potential_contact_robustness(snapshot: GraspSnapshot | GraspModel, *, solver
         snapshot: The grasp (needs ``max_force``).
         solver: "auto" (closed form for dim F_a = 0, exact 1-D method for 1, SOCP/LP beyond),
             "socp" (Clarabel for every case) or "lp" (pyramidal friction model only).
+        anchor: One of :data:`ANCHORS`: "model" (the paper's ``t(y)``) or "measured"
+            (``t(y) = t0 + p + E y``, ``p = (I - G_K^R G) t`` the preload of the measured forces).
     """
     model = _model(snapshot)
     _need_max_force(model, "PCR")
     _check_solver(solver, model)
-    if model.n and solver == "auto" and model.compiled and model.stick_solution[0] != kernels.UNSETTLED:
-        status, sigma, _, _, y, t0, E = model.stick_solution  # without the batch around it
-        if status == kernels.SINGULAR:
-            return _empty(model, PCRResult, NOT_IMMOBILISED)
-        _check_bounded(status)
-        return _result_for_state(model, np.zeros(model.n, dtype=np.int8), sigma, t0, E, y, PCRResult)
+    measured = _measured(anchor)
+    if measured and model.prestrain is None:  # the all-stick state fails eq. 12
+        return _empty(model, PCRResult, NOT_IMMOBILISED)
+    if model.n and solver == "auto" and model.compiled:
+        stick = model.measured_stick_solution if measured else model.stick_solution
+        if stick[0] != kernels.UNSETTLED:
+            status, sigma, _, _, y, t0, E = stick  # without the batch around it
+            if status == kernels.SINGULAR:
+                return _empty(model, PCRResult, NOT_IMMOBILISED)
+            _check_bounded(status)
+            return _result_for_state(model, np.zeros(model.n, dtype=np.int8), sigma, t0, E, y, PCRResult)
     codes = np.zeros(model.n, dtype=np.int8)
-    ref = model.reference_state(codes)
+    ref = model.reference_state(codes, measured=measured)
     if ref is None:
         return _empty(model, PCRResult, NOT_IMMOBILISED)
     sigma, t0, E = ref
@@ -199,6 +221,7 @@ def potential_grasp_robustness(
     method: str = "pruned",
     solver: str = "auto",
     warm_start: Sequence[str] | None = None,
+    anchor: str = "model",
 ) -> PGRResult:
     """Potential grasp robustness (eq. 11-12): the best PCR over all ``3^n`` contact states.
 
@@ -210,6 +233,8 @@ def potential_grasp_robustness(
         warm_start: Contact states to try first (e.g. the previous step's arg-max): one per
             contact, as names ("stick", "slip", "detach") or codes 0, 1, 2 (anything else is a
             ``RobustnessError`` naming ``warm_start``); only affects speed.
+        anchor: One of :data:`ANCHORS`, as for :func:`potential_contact_robustness`: "measured"
+            keeps the preload of the measured forces as a pre-strain of the springs in every state.
     """
     model = _model(snapshot)
     _need_max_force(model, "PGR")
@@ -220,16 +245,19 @@ def potential_grasp_robustness(
         raise RobustnessError(
             f"contacts: got {model.n}; PGR searches 3^n states and accepts at most {MAX_PGR_CONTACTS} contacts"
         )
+    measured = _measured(anchor)
     if model.n == 0:
         return _empty(model, PGRResult, NOT_IMMOBILISED, states_total=1)
+    if measured and model.prestrain is None:  # the all-stick state fails eq. 12, so every state does
+        return _empty(model, PGRResult, NOT_IMMOBILISED, states_total=3**model.n)
     if method == "exhaustive":
-        return _pgr_exhaustive(model)
-    return _pgr_pruned(model, solver, warm_start)
+        return _pgr_exhaustive(model, measured)
+    return _pgr_pruned(model, solver, warm_start, measured)
 
 
-def _pgr_exhaustive(model: GraspModel) -> PGRResult:
+def _pgr_exhaustive(model: GraspModel, measured: bool) -> PGRResult:
     """Every state solved on its own with the single-state maps and Clarabel (the baseline)."""
-    search = _Search(model, "socp")
+    search = _Search(model, "socp", measured)
     search.reference(np.array(list(itertools.product(range(3), repeat=model.n)), dtype=np.int8))
     return search.result(3**model.n)
 
@@ -258,17 +286,19 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, dmin: np.ndarray, floor: float) -> tuple:
+def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, dmin: np.ndarray, floor: float, measured: bool) -> tuple:
     """The compiled search over every state whose bound beats ``floor``: with at most one joint
     :func:`robustness.kernels.search.line_search`; with more, :func:`robustness.kernels.search.scan`
     over the leading states (best bounds) first, then the rest, split over the cores when there
-    are more than :data:`PARALLEL_STATES` of them. Returns what ``scan`` returns, merged."""
+    are more than :data:`PARALLEL_STATES` of them; ``measured``: anchored at the measured forces
+    (the bounds ``ub``, ``dmin``, ``rmin`` hold for any ``t0``). Returns what ``scan`` returns, merged."""
+    data = model.grasp_data(measured=measured)
     if model.q <= 1:  # lines: graded first, then solved (one call, no threads)
-        return kernels.line_search(ub, rmin, floor, model.kernel_data, INNER_ATOL)
+        return kernels.line_search(ub, rmin, floor, data, INNER_ATOL)
     order, lead = kernels.visiting_order(ub, floor, model.n)
     S = order.shape[0]
     shared = np.array([floor])
-    args = (ub, rmin, dmin, model.kernel_data, INNER_ATOL)
+    args = (ub, rmin, dmin, data, INNER_ATOL)
     workers = min(_cores(), -(-(S - lead) // SCAN_BLOCK)) if S - lead > PARALLEL_STATES else 1
     if workers <= 1:  # one call: the leading states, then the rest
         parts = [kernels.scan(order, np.array([[0, lead], [lead, S]], dtype=np.int64), shared, *args)]
@@ -291,16 +321,17 @@ def _scan(model: GraspModel, ub: np.ndarray, rmin: np.ndarray, dmin: np.ndarray,
 class _Search:
     """Branch-and-bound over contact states: the incumbent and the counters."""
 
-    def __init__(self, model: GraspModel, solver: str) -> None:
+    def __init__(self, model: GraspModel, solver: str, measured: bool = False) -> None:
         self.model = model
         self.solver = solver
+        self.measured = measured  # anchored at the measured forces
         self.best_val = -math.inf
         self.best = None
         self.checked = self.feasible = self.solved = self.factored = 0
 
     def compiled_state(self, code: np.ndarray) -> None:
         """Evaluate one state fully in compiled code (``model.compiled``)."""
-        status, sigma, m, value, y, t0, e = self.model.solve_state(code)
+        status, sigma, m, value, y, t0, e = self.model.solve_state(code, measured=self.measured)
         self.factored += 1
         if status == kernels.UNSETTLED:
             self.reference(code[None])
@@ -325,7 +356,7 @@ class _Search:
         floors = [self.best_val] if self.best_val >= 0.0 else [0.0, self.best_val]
         for floor in floors:
             status, best, code, checked, feasible, solved, unsettled, factored = _scan(
-                self.model, ub, rmin, dmin, floor
+                self.model, ub, rmin, dmin, floor, self.measured
             )
             _check_bounded(status)
             u = unsettled.shape[0]  # what the cutting planes left: counted (and factored) again by reference()
@@ -348,7 +379,7 @@ class _Search:
         see :func:`pgr_bounds`) cannot beat the incumbent is not solved."""
         model = self.model
         for k, code in enumerate(codes):
-            ref = model.reference_state(code)
+            ref = model.reference_state(code, measured=self.measured)
             self.checked += 1
             self.factored += 1
             if ref is None:
@@ -375,17 +406,17 @@ class _Search:
             return _empty(self.model, PGRResult, NOT_IMMOBILISED, **counts)
         codes, sig, t0, E, y = self.best
         if t0 is None:  # found by the compiled kernels: the state's maps and maximiser again
-            _, sig, _, _, y, t0, E = self.model.solve_state(codes)
+            _, sig, _, _, y, t0, E = self.model.solve_state(codes, measured=self.measured)
         return _result_for_state(
             self.model, codes, sig, t0, E, y, PGRResult, states=tuple(STATES[c] for c in codes), **counts
         )
 
 
-def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
+def _pgr_pruned(model: GraspModel, solver: str, warm_start, measured: bool) -> PGRResult:
     n = model.n
     total = 3**n
-    ub, dmin, rmin = pgr_bounds(model)
-    search = _Search(model, solver)
+    ub, dmin, rmin = pgr_bounds(model)  # independent of t0: valid for either anchor
+    search = _Search(model, solver, measured)
     if warm_start is not None:  # its exact value is the first incumbent
         try:
             code = state_codes(warm_start, n)
@@ -410,17 +441,25 @@ def _pgr_pruned(model: GraspModel, solver: str, warm_start) -> PGRResult:
     return search.result(total)
 
 
-def analyze(snapshot: GraspSnapshot, *, warm_start: Sequence[str] | None = None, solver: str = "auto") -> GraspAnalysis:
+def analyze(
+    snapshot: GraspSnapshot,
+    *,
+    warm_start: Sequence[str] | None = None,
+    solver: str = "auto",
+    anchor: str = "model",
+) -> GraspAnalysis:
     """CR, PCR and PGR of one snapshot, sharing the preparation.
 
-    PCR and PGR are ``None`` (with a ``note``) when the snapshot has no ``max_force``.
+    PCR and PGR are ``None`` (with a ``note``) when the snapshot has no ``max_force``; ``anchor``
+    (one of :data:`ANCHORS`) places their forces as :func:`potential_contact_robustness` says.
     """
+    _measured(anchor)  # a bad anchor is an error even without max_force
     model = GraspModel(snapshot)
     cr = contact_robustness(model)
     if model.rows is None:
         return GraspAnalysis(
             cr, None, None, model.n, note="PCR and PGR need contacts[*].max_force, which the snapshot does not give"
         )
-    pcr = potential_contact_robustness(model, solver=solver)
-    pgr = potential_grasp_robustness(model, solver=solver, warm_start=warm_start)
+    pcr = potential_contact_robustness(model, solver=solver, anchor=anchor)
+    pgr = potential_grasp_robustness(model, solver=solver, warm_start=warm_start, anchor=anchor)
     return GraspAnalysis(cr, pcr, pgr, model.n)

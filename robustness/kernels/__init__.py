@@ -4,7 +4,19 @@ number of joints, one concept per module (the README's table lists them; caching
 """
 
 from .bounds import grasp_bounds, rayleigh_tables, state_bounds
-from .grasp import OK, SINGULAR, UNBOUNDED, UNSETTLED, Rows, Status, named, packed, table_width
+from .grasp import (
+    NO_PRESTRAIN,
+    OK,
+    SINGULAR,
+    UNBOUNDED,
+    UNSETTLED,
+    Rows,
+    Status,
+    named,
+    packed,
+    table_width,
+    with_prestrain,
+)
 from .prepare import contact_tables, distances, prepare, state_forces
 from .search import (
     line_search,
@@ -17,6 +29,7 @@ from .search import (
 )
 
 __all__ = [
+    "NO_PRESTRAIN",
     "OK",
     "SINGULAR",
     "UNBOUNDED",
@@ -40,4 +53,5 @@ __all__ = [
     "state_solver",
     "table_width",
     "visiting_order",
+    "with_prestrain",
 ]

@@ -293,7 +293,8 @@ def line_below(code, d, cert, tau):
     row j needs ``An_j0 y > tau - bn_j``, so each row keeps ``y`` on one side of a point, and the
     sides must meet."""
     crow, ccount, slope, off, _ = cert
-    Gt, J, wts, x1, X, PX, px1 = d
+    Gt, J, wts, x1, X, PX, px1, e0 = d
+    prestrained = e0.shape[0] > 0
     one = J.shape[1] == 1
     lo, hi = -np.inf, np.inf
     for i in range(code.shape[0]):
@@ -305,6 +306,8 @@ def line_below(code, d, cert, tau):
         for r in range(6):
             gx += Gt[a, r] * x1[r]
         t = -wts[a] * gx
+        if prestrained:
+            t += wts[a] * e0[a]
         v = 0.0
         if one:
             gv = 0.0

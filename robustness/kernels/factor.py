@@ -2,10 +2,12 @@
 
 ``G K G^T`` of a state is the sum of its contacts' tables (:func:`robustness.kernels.prepare.contact_tables`)
 with the compliant joints' correction, factored by Cholesky (:func:`factor`); ``t0 = -G_K^R w``
-and the generators of ``F_a`` follow from two solves per column (:func:`generators`), an
-orthonormal basis of ``F_a`` from Gram-Schmidt with column pivoting (:func:`basis`), and eq. 12
-with ``sigma_max(G_K^R diag(s))`` from the eigenvalues of 6x6 matrices (:func:`sigma`). The same
-quantities as :mod:`robustness.maps` (the tests check that they agree), for any number of joints.
+(with a pre-strain ``e0`` of the contact springs, the anchor "measured" of
+:mod:`robustness.anchored`, ``t0 = -G_K^R (w + G K e0) + K e0``) and the generators of ``F_a``
+follow from two solves per column (:func:`generators`), an orthonormal basis of ``F_a`` from
+Gram-Schmidt with column pivoting (:func:`basis`), and eq. 12 with ``sigma_max(G_K^R diag(s))``
+from the eigenvalues of 6x6 matrices (:func:`sigma`). The same quantities as
+:mod:`robustness.maps` (the tests check that they agree), for any number of joints.
 """
 
 from __future__ import annotations
@@ -28,15 +30,15 @@ class Factor(NamedTuple):
     L: np.ndarray  # (6, 6) its Cholesky factor
     GKJ: np.ndarray  # (q, 6) G K_s J, by columns
     P: np.ndarray  # (6, q) G K_s J N^-1 (zero with rigid joints)
-    x1: np.ndarray  # (6,) M^-1 w
+    x1: np.ndarray  # (6,) M^-1 w (M^-1 (w + G K e0) with a pre-strain e0)
     X: np.ndarray  # (q, 6) M^-1 G K_s J, by columns
     PX: np.ndarray  # (q, q) P^T X
-    px1: np.ndarray  # (q,) P^T x1
+    px1: np.ndarray  # (q,) P^T x1 (minus N^-1 J^T K_s e0 with a pre-strain e0)
     N: np.ndarray  # (q, q) J^T K_s J + R_q
     Ninv: np.ndarray  # (q, q) its inverse
     C: np.ndarray  # (q, q) N^-1 R_q (in basis)
     W: np.ndarray  # (q, q + 1) scratch of inverse (of N)
-    row: np.ndarray  # (q,) scratch of basis
+    row: np.ndarray  # (q,) scratch of factor (with a pre-strain) and of basis
     partial: np.ndarray  # (n + 1, table width) sums of the tables over the first contacts
 
 
@@ -240,12 +242,13 @@ class Directions(NamedTuple):
     X: np.ndarray  # (q, 6)
     PX: np.ndarray  # (q, q)
     px1: np.ndarray  # (q,)
+    e0: np.ndarray  # (3n,) or (0,): the grasp's pre-strain
 
 
 @inline
 def directions(g, f):
     """The :class:`Directions` of grasp g and Factor f."""
-    return Directions(g.Gt, g.J, f.wts, f.x1, f.X, f.PX, f.px1)
+    return Directions(g.Gt, g.J, f.wts, f.x1, f.X, f.PX, f.px1, g.e0)
 
 
 @inline
@@ -352,14 +355,49 @@ def factor(code, level, g, f):
             M[r, s] = M[s, r]
     if not cholesky(M, L):
         return False
-    cho_solve(L, w, x1)
+    prestrained = g.e0.shape[0] > 0
+    if prestrained:  # x1 = M^-1 (w + G K e0), with v = N^-1 J^T K_s e0 in f.row
+        _prestrain_wrench(g, f)
+        cho_solve(L, x1, x1)  # in place: each pass reads an entry before it writes it
+    else:
+        cho_solve(L, w, x1)
     for j in range(q):
         cho_solve(L, GKJ[j], X[j])
     for m in range(q):
         px1[m] = _ptx(P, m, x1)
+        if prestrained:
+            px1[m] -= f.row[m]
         for j in range(q):
             PX[m, j] = _ptx(P, m, X[j])
     return True
+
+
+@inline
+def _prestrain_wrench(g, f):
+    """``f.x1 = w + G K e0`` and ``f.row = v = N^-1 J^T K_s e0`` (zero with rigid joints), for
+    :func:`factor` of a grasp with a pre-strain ``e0``: ``K e0 = K_s (e0 - J v)`` (eq. 5), so
+    ``G K e0 = G K_s e0 - (G K_s J) v``."""
+    Gt, J, wts, e0, v, we = g.Gt, g.J, f.wts, g.e0, f.row, f.x1
+    q = J.shape[1]
+    v[:] = 0.0
+    if not g.rigid:
+        for j in range(q):  # u = J^T K_s e0 into the first row of W (the scratch of inverse, free now)
+            s = 0.0
+            for a in range(Gt.shape[0]):
+                s += J[a, j] * wts[a] * e0[a]
+            f.W[0, j] = s
+        for j in range(q):
+            s = 0.0
+            for k in range(q):
+                s += f.Ninv[j, k] * f.W[0, k]
+            v[j] = s
+    for r in range(6):
+        s = g.w[r]
+        for a in range(Gt.shape[0]):
+            s += Gt[a, r] * wts[a] * e0[a]
+        for j in range(q):
+            s -= f.GKJ[j, r] * v[j]
+        we[r] = s
 
 
 @inline
@@ -401,14 +439,19 @@ def _kgt_at(Gt, J, wts, x, px, a):
 
 @inline
 def t0_at(d, a):
-    """Direction ``a`` of ``t0 = -K G^T x1`` (``d`` the state's Directions)."""
-    return -_kgt_at(d.Gt, d.J, d.wts, d.x1, d.px1, a)
+    """Direction ``a`` of ``t0 = -K G^T x1`` (``d`` the state's Directions), with a pre-strain
+    ``e0`` ``t0 = -G_K^R (w + G K e0) + K e0`` (:func:`factor`: ``K e0 = K_s e0 - K_s J v``, whose
+    second part ``px1`` holds)."""
+    t = -_kgt_at(d.Gt, d.J, d.wts, d.x1, d.px1, a)
+    if d.e0.shape[0] > 0:
+        t += d.wts[a] * d.e0[a]
+    return t
 
 
 @inline
 def generator_at(d, a, j):
     """Direction ``a`` of column ``j`` of the generators of ``F_a`` (see :func:`generators`)."""
-    Gt, J, wts, _, X, PX, _ = d
+    Gt, J, wts, _, X, PX, _, _ = d
     v = J[a, j]
     for r in range(6):
         v -= Gt[a, r] * X[j, r]

@@ -11,7 +11,19 @@ import numpy as np
 
 from ..jit import inline, jit
 
-__all__ = ["Status", "Rows", "Grasp", "packed", "named", "unpacked", "table_width", "applies", "weights"]
+__all__ = [
+    "Status",
+    "Rows",
+    "Grasp",
+    "NO_PRESTRAIN",
+    "packed",
+    "with_prestrain",
+    "named",
+    "unpacked",
+    "table_width",
+    "applies",
+    "weights",
+]
 
 
 class Status(IntEnum):
@@ -69,13 +81,25 @@ class Grasp(NamedTuple):
     w: np.ndarray  # (6,) external wrench [N, N m]
     scale: np.ndarray  # (6,) wrench scale
     uniform_k: float  # the common stiffness of every direction with rigid joints, else 0 [N/m]
+    e0: np.ndarray  # (3n,) pre-strain of the contact springs (anchor "measured") [m], or (0,): none
     rows: Rows
 
 
-def packed(*, T, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows) -> tuple:
+NO_PRESTRAIN = np.zeros(0)
+NO_PRESTRAIN.flags.writeable = False
+"""The ``e0`` of a grasp without pre-strain (the paper's ``t0 = -G_K^R w``): the kernels skip the term."""
+
+
+def packed(*, T, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows, e0=NO_PRESTRAIN) -> tuple:
     """A :class:`Grasp` as the kernels are called with it: a plain tuple in the order of its fields
-    (``rows`` a plain tuple in the order of :class:`Rows`)."""
-    return (T, Gt, ks, J, Rq, rigid, w, scale, uniform_k, rows)
+    (``rows`` a plain tuple in the order of :class:`Rows`). ``e0`` (3n,): the pre-strain whose
+    forces ``t0`` carries (:func:`robustness.kernels.factor.factor`); by default none."""
+    return (T, Gt, ks, J, Rq, rigid, w, scale, uniform_k, e0, rows)
+
+
+def with_prestrain(data: tuple, e0: np.ndarray) -> tuple:
+    """The :func:`packed` grasp ``data`` with the pre-strain ``e0`` (3n,) in place of its own."""
+    return (*data[:9], e0, data[10])
 
 
 def named(data: tuple) -> Grasp:
@@ -86,7 +110,7 @@ def named(data: tuple) -> Grasp:
 @jit
 def unpacked(flat):
     """:func:`packed` named again, inside compiled code."""
-    return Grasp(*flat[:9], Rows(*flat[9]))
+    return Grasp(*flat[:10], Rows(*flat[10]))
 
 
 @inline
