@@ -103,14 +103,21 @@ class GraspModel:
         read-only. ``None`` when the all-stick state fails eq. 12 (then every state does)."""
         if self.n == 0 or self.stick_solution[0] == kernels.SINGULAR:
             return None
-        snap = self.snapshot
-        K = composite_stiffness(contact_stiffness(snap.stiffness), self.J, snap.joint_stiffness)
-        GKR = weighted_right_inverse(self.G, K)
-        p = self.t - GKR @ (self.G @ self.t)
-        if snap.joint_stiffness is None:  # K = K_s, diagonal and positive (all sticking)
-            e0 = p / np.diag(K)
-        else:  # as the reference tier solves it (K is singular only for a singular R_q)
-            e0 = np.linalg.lstsq(K, p, rcond=None)[0]
+        # K v = K_s v - K_s J N^-1 J^T K_s v (eq. 5, N = J^T K_s J + R_q) on vectors and 6 columns,
+        # never the (3n, 3n) K: G_K^R G t = K G^T M^-1 G t with M = G K G^T (6, 6).
+        G, J, t, ks = self.G, self.J, self.t, self.ks.reshape(-1)
+        Rq = self.snapshot.joint_stiffness
+        M = G @ (ks[:, None] * G.T)
+        if Rq is not None:
+            KsJ = ks[:, None] * J
+            N = J.T @ KsJ + Rq
+            GKsJ = G @ KsJ
+            M -= GKsJ @ np.linalg.solve(N, GKsJ.T)
+        u = G.T @ np.linalg.solve(M, G @ t)
+        Ku = ks * u if Rq is None else ks * u - KsJ @ np.linalg.solve(N, KsJ.T @ u)
+        p = t - Ku  # (I - G_K^R G) t
+        # K^-1 = K_s^-1 + J R_q^-1 J^T (Woodbury; K_s > 0 all sticking, R_q positive definite)
+        e0 = p / ks if Rq is None else p / ks + J @ np.linalg.solve(Rq, J.T @ p)
         e0 = as_f64(e0)
         e0.flags.writeable = False  # as kernels.NO_PRESTRAIN: one compiled type for both anchors
         return e0

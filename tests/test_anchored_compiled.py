@@ -9,12 +9,17 @@ import itertools
 import numpy as np
 import pytest
 from grasps import random_grasp, ref_frames, ref_state_quantities, ref_wrench, unit_normals, world_forces
+from numba import njit
 
 import robustness as rb
 from robustness import kernels
 from robustness.anchored import anchored_pcr, anchored_pgr
 from robustness.engine import GraspModel
+from robustness.kernels import certificates, search
+from robustness.kernels.factor import directions, factor, generators
+from robustness.kernels.grasp import unpacked
 from robustness.measures import pgr_bounds
+from robustness.tolerances import BASES
 
 VALUE_RTOL = 1e-6
 """Relative agreement of two exact solutions of the same inner problem [-] (Clarabel's tolerance
@@ -164,3 +169,86 @@ def test_anchor_model_is_the_default_and_bad_anchors_are_named():
     for call in (rb.potential_contact_robustness, rb.potential_grasp_robustness, rb.analyze):
         with pytest.raises(rb.RobustnessError, match=r"anchor: got 'preload'; allowed: \('model', 'measured'\)"):
             call(s, anchor="preload")
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if not c[4]], ids=str)
+def test_all_stick_t0_is_the_measured_forces(case):
+    """Forces that balance the wrench (none given): the anchored all-stick ``t0`` (y = 0) is the
+    measured forces themselves, in the engine's units and contact frames."""
+    model = GraspModel(snap(grasp(*case)))
+    status, _, _, _, _, t0, _ = model.solve_state(np.zeros(model.n, dtype=np.int8), measured=True)
+    assert status == kernels.OK
+    np.testing.assert_allclose(t0, model.t, atol=FORCE_ATOL * np.abs(model.t).max())
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c[1] <= 4], ids=str)
+def test_the_conic_solver_agrees(case):
+    """``solver="socp"`` (the engine's reference maps and Clarabel, every state it does not prune)
+    gives the compiled tier's anchored PCR and PGR."""
+    s = snap(grasp(*case))
+    for fn in (rb.potential_contact_robustness, rb.potential_grasp_robustness):
+        assert close(fn(s, anchor="measured", solver="socp").value, fn(s, anchor="measured").value)
+
+
+CERT_ATOL = 1e-9
+"""Soundness margin of the normal-force certificate [N] (as tests/test_kernels.py)."""
+
+
+@njit
+def _normals_and_line(code, data, f, t0, F, cert, tau):
+    """The search's factorisation of a state, ``t0`` and the generators at its normals (what the
+    normal-force program reads), and the one-joint interval test at ``tau``."""
+    g = unpacked(data)
+    if not factor(code, 0, g, f):
+        return False, False
+    d = directions(g, f)
+    generators(code, d, t0, F, True)
+    return True, certificates.line_below(code, d, cert, tau) if g.J.shape[1] <= 1 else False
+
+
+def test_the_normal_force_certificate_stays_sound():
+    """The certificates read ``t0`` at the normals straight from the factorisation (not from the
+    state's solve): with the pre-strain they see the anchored ``t0``, and whenever they say that
+    no force of a state reaches ``tau`` on every distance, its anchored value is at most ``tau``;
+    the interval test of one joint and the linear program agree; over the cases they both prune
+    and keep."""
+    pruned = kept = 0
+    for case in CASES:
+        p, k = _certificate_verdicts(GraspModel(snap(grasp(*case))))
+        pruned, kept = pruned + p, kept + k
+    assert pruned > 0 and kept > 0
+
+
+def _certificate_verdicts(model):
+    """(pruned, kept) of the certificates over every solved state of ``model`` anchored at the
+    measured forces, at four ``tau`` around each state's value, asserting soundness."""
+    data = model.grasp_data(measured=True)
+    n, q, R = model.n, model.q, data[-1][0].shape[0]
+    cert = certificates.normal_cert(data[-1], n)
+    prog = certificates.program_scratch(R, max(q, 1))
+    work = search.state_work(n, q, R)
+    bases = np.full((BASES, max(q, 1) + 1), -1, dtype=np.int64)
+    t0n, F = np.zeros(3 * n), np.zeros((3 * n, max(q, 1)))
+    pruned = kept = 0
+    for state in itertools.product(range(3), repeat=n):
+        code = np.array(state, dtype=np.int8)
+        status, _, _, value, _, t0, _ = model.solve_state(code, measured=True)
+        if status != kernels.OK:
+            continue
+        for tau in (value - 0.5, value - 1e-3, value + 1e-3, value + 0.5):
+            ok, line = _normals_and_line(code, data, work.f, t0n, F, cert, tau)
+            assert ok
+            touching = [3 * i + 2 for i in range(n) if code[i] != 2]
+            np.testing.assert_allclose(t0n[touching], t0[touching], rtol=1e-9, atol=1e-12)
+            if q == 0:  # no generator: the interval test alone (as the line search)
+                below = line
+            else:
+                nn = certificates.normal_program(code, t0n, F, cert, prog)
+                below = certificates.program_below(prog, nn, q, bases, cert, tau, work.planes.vx, work.planes.lp)
+                assert q > 1 or line == below  # one joint: the interval test gives the program's verdict
+            if below:
+                assert value <= tau + CERT_ATOL
+                pruned += 1
+            else:
+                kept += 1
+    return pruned, kept
