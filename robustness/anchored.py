@@ -55,7 +55,15 @@ from .maps import (
 from .measures import ANCHORS  # the names of the anchors, kept importable from here
 from .snapshot import GraspSnapshot
 
-__all__ = ["ANCHORS", "AnchoredResult", "anchored_pcr", "anchored_pgr", "preload", "MAX_ANCHORED_PGR_CONTACTS"]
+__all__ = [
+    "ANCHORS",
+    "AnchoredResult",
+    "anchored_pcr",
+    "anchored_pgr",
+    "preload",
+    "preload_outside_fa",
+    "MAX_ANCHORED_PGR_CONTACTS",
+]
 
 MAX_ANCHORED_PGR_CONTACTS = 8
 """Most contacts :func:`anchored_pgr` takes: it solves every one of the ``3^n`` states (6561) [-]."""
@@ -159,6 +167,13 @@ def preload(snapshot: GraspSnapshot) -> np.ndarray | None:
     (all sticking). Shape (n, 3) [N]; ``None`` when the grasp does not immobilise the object."""
     g = _Grasp(snapshot, "socp")
     return None if g.p is None else g.p.reshape(g.n, 3)
+
+
+def preload_outside_fa(snapshot: GraspSnapshot) -> float | None:
+    """``|p - E E^T p|``: the part of the preload no motor can change [N] (all sticking); ``None``
+    when the grasp does not immobilise the object. No inner problem is solved."""
+    g = _Grasp(snapshot, "socp")
+    return None if g.p is None else g.p_outside
 
 
 def anchored_pcr(snapshot: GraspSnapshot, *, solver: str = "socp") -> AnchoredResult:

@@ -78,17 +78,17 @@ def run(args: argparse.Namespace) -> int:
 
 
 def anchored_measures(snapshot, solver: str) -> dict:
-    """PCR and PGR anchored at the measured forces (:mod:`robustness.anchored`), as plain data."""
-    from robustness.anchored import MAX_ANCHORED_PGR_CONTACTS, anchored_pcr, anchored_pgr
+    """PCR and PGR anchored at the measured forces (``robustness.analyze(..., anchor="measured")``)
+    and the preload outside ``F_a`` (:func:`robustness.anchored.preload_outside_fa`), as plain data."""
+    import robustness as rb
+    from robustness.anchored import preload_outside_fa
 
-    conic = "lp" if solver == "lp" else "socp"
-    pcr = anchored_pcr(snapshot, solver=conic)
-    pgr = anchored_pgr(snapshot, solver=conic) if snapshot.n_contacts <= MAX_ANCHORED_PGR_CONTACTS else None
+    a = rb.analyze(snapshot, solver=solver, anchor="measured")
     return {
-        "pcr": pcr.value,
-        "pgr": None if pgr is None else pgr.value,
-        "pgr_states": None if pgr is None else list(pgr.states),
-        "preload_outside_fa": pcr.preload_outside_fa,
+        "pcr": a.pcr.value,
+        "pgr": a.pgr.value,
+        "pgr_states": None if a.pgr.value is None else list(a.pgr.states),
+        "preload_outside_fa": preload_outside_fa(snapshot),
     }
 
 
@@ -96,7 +96,7 @@ def format_anchored(a: dict) -> str:
     """The anchored measures in three lines."""
     pgr = _fmt(a["pgr"]) + ("" if a["pgr_states"] is None else f"  states {', '.join(a['pgr_states'])}")
     return (
-        f"\nAnchored at the measured forces (preload outside F_a: {a['preload_outside_fa']:.4g} N):\n"
+        f"\nAnchored at the measured forces (preload outside F_a: {_fmt(a['preload_outside_fa'], '.4g')} N):\n"
         f"  PCR = {_fmt(a['pcr'])}\n"
         f"  PGR = {pgr}"
     )
