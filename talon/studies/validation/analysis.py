@@ -22,7 +22,7 @@ from .design import (
     LOSS_DISTANCE,
     PROP1_ATOL,
     QUASI_STATIC_RTOL,
-    SETTLE_TIME,
+    SETTLE_MAX,
     SLIDE_SPEED,
 )
 
@@ -152,7 +152,7 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
             "rate_per_s": rows[0]["rate"],
             "prop1_atol": PROP1_ATOL,
             "cap": rows[0]["cap"],
-            "settle_s": SETTLE_TIME,
+            "settle_max_s": SETTLE_MAX,
             "fd_magnitude": FD_MAGNITUDE,
             "fd_rise_s": FD_RISE,
             "fd_hold_s": FD_HOLD,

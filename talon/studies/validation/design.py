@@ -21,6 +21,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ANALYSIS_PERIOD",
+    "BISECTION_TOL",
     "CONE_RTOL",
     "CONTACT_DEGREES",
     "FD_HOLD",
@@ -31,11 +32,22 @@ __all__ = [
     "GraspVariant",
     "LOSS_ANGLE",
     "LOSS_DISTANCE",
+    "NO_REST_TIME",
     "PROP1_ATOL",
+    "QUASI_STATIC_REFINEMENT",
     "QUASI_STATIC_RTOL",
+    "REST_ANGULAR_SPEED",
+    "REST_FORCE_RATE",
+    "REST_PAD_SPEED",
+    "REST_SPEED",
+    "REST_WINDOW",
+    "RISE_TIME",
     "RAMP_CAP",
     "RAMP_RATE",
-    "SETTLE_TIME",
+    "SETTLE_MAX",
+    "SETTLE_MIN",
+    "STEP_FLOOR",
+    "STEP_RATIO",
     "SLIDE_SPEED",
     "StudyConfig",
     "Task",
@@ -50,22 +62,52 @@ cone holds a sliding contact's force on the cone to solver precision)."""
 SLIDE_SPEED = 2e-3
 """A pad slides when the block's tangential speed against it at the contact exceeds this [m/s]."""
 LOSS_DISTANCE = 2e-3
-"""The block is lost when it has moved this far relative to the palm [m]."""
+"""``s_moved``: the block has moved this far relative to the palm [m] (a secondary event, not a loss) ..."""
 LOSS_ANGLE = math.radians(2.0)
 """... or turned this much relative to the palm [rad]."""
 RAMP_RATE = 10.0
-"""Growth rate of ``s`` along a ramp [scaled units/s]: a ramp to the cap lasts 3 s."""
+"""Largest rate of the load between two levels of the protocol [scaled units/s]: a step of
+``Δs`` rises over at least ``(π/2) Δs / RAMP_RATE`` (a half cosine, see :data:`RISE_TIME`)."""
 RAMP_CAP = 30.0
-"""Largest ``s`` of a ramp [scaled units: N, or L N·m]; beyond it every unseen event is censored."""
+"""Largest ``s`` of the protocol [scaled units: N, or L N·m]; beyond it every unseen event is censored."""
 ANALYSIS_PERIOD = 0.01
-"""Time between two online evaluations of CR, PCR and PGR along a ramp [s]."""
-SETTLE_TIME = 1.0
-"""Time the grasp is held undisturbed before the ramp [s]."""
+"""Time between two updates of a grip controller (policies other than ``fixed``) [s]; the
+measures are evaluated at every rest state of the protocol."""
+STEP_RATIO = 0.1
+"""The protocol raises ``s`` by ``max(STEP_FLOOR, STEP_RATIO s)`` per level [-]."""
+STEP_FLOOR = 0.02
+"""... and by at least this [scaled units]."""
+RISE_TIME = 0.02
+"""Shortest time over which the load moves from one level to the next (a half cosine) [s]:
+longer than the block's period on the pad springs (18 ms)."""
+BISECTION_TOL = 0.002
+"""Each event is located by bisection between two rest states to a bracket this wide; the
+reported ``s`` is its midpoint (within half of it) [scaled units]."""
+NO_REST_TIME = 0.5
+"""After the load stopped moving, the object must come to rest within this time, else it has no
+static equilibrium in the hand at that load: ``s_loss`` [s]."""
+REST_SPEED = 2e-5
+"""At rest: the object's centre moves slower than this relative to the palm [m/s] ..."""
+REST_ANGULAR_SPEED = 1e-3
+"""... it turns slower than this relative to the palm [rad/s] ..."""
+REST_PAD_SPEED = 2e-5
+"""... every pad moves slower than this [m/s] ..."""
+REST_FORCE_RATE = 0.05
+"""... every touching pad's force changes slower than this [N/s] ..."""
+REST_WINDOW = 0.02
+"""... each rate measured as the change over this window divided by it [s]."""
+SETTLE_MIN = 0.05
+"""The grasp is held undisturbed at least this long before the protocol starts [s] ..."""
+SETTLE_MAX = 3.0
+"""... until it is at rest (the same criterion), or at most this long (then ``settled`` is false) [s]."""
+QUASI_STATIC_REFINEMENT = 0.5
+"""The quasi-static check re-runs a subset with the step and the rest tolerances times this [-]."""
 PROP1_ATOL = 1e-6
 """A direction violates Proposition 1 when ``s_slip < CR − PROP1_ATOL`` [scaled units]: below it
 the shortfall is numerical (a pad on its cone at s = 0, where CR is 0 to rounding)."""
-QUASI_STATIC_RTOL = 0.05
-"""The ramp counts as quasi-static when halving its rate changes s_slip and s_loss by less [-]."""
+QUASI_STATIC_RTOL = 0.02
+"""The protocol counts as quasi-static when refining it (:data:`QUASI_STATIC_REFINEMENT`) changes
+every event by less than ``max(QUASI_STATIC_RTOL s, 2 BISECTION_TOL)`` [-]."""
 FD_MAGNITUDE = 0.05
 """``s`` of the force-distribution check's small disturbance [scaled units]."""
 FD_RISE = 0.05

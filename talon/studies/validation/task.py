@@ -24,7 +24,7 @@ import numpy as np
 from ... import loop
 from ...loop import Hook, Loop, Step
 from ..contact_check import predicted_force_change
-from .design import FD_HOLD, FD_MAGNITUDE, FD_RISE, SETTLE_TIME, GraspVariant, Task
+from .design import FD_HOLD, FD_MAGNITUDE, FD_RISE, SETTLE_MAX, GraspVariant, Task
 from .ramp import ramp_events
 
 if TYPE_CHECKING:
@@ -83,7 +83,7 @@ def settle(task: Task) -> tuple[Simulator, GraspSnapshot, np.ndarray, np.ndarray
     """The task's simulator, settled: ``(sim, snapshot, pads, wrench_scale)``."""
     sim = make_sim(task.variant, task.sim_factory)
     sim.set_disturbance(np.zeros(6))
-    loop.settle(sim, SETTLE_TIME)
+    loop.settle(sim, SETTLE_MAX)
     pads = np.array([c.index for c in sim.pad_contacts()], dtype=np.int64)
     snap = sim.snapshot()
     ws = study_wrench_scale(snap)
