@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import argparse
 
-HELP = "validation study: ramp disturbances on MuJoCo until slip and loss; compare with CR, PCR, PGR and epsilon"
+HELP = (
+    "validation study: raise disturbances quasi-statically on MuJoCo until slip and loss; compare with CR, PCR, "
+    "PGR, epsilon and the linear model"
+)
 
 EXAMPLES = (
     "talon validate --quick --out runs/validate-quick",
@@ -23,9 +26,17 @@ DEFAULT_OUT = "runs/validate"
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the command's options to ``parser``."""
     parser.add_argument(
-        "--quick", action="store_true", help="3 grasps x 2 directions, 1 quasi-static check (a few minutes)"
+        "--quick",
+        action="store_true",
+        help="3 grasps x (2 random + 3 adversarial directions), the quasi-static check on their worst directions",
     )
-    parser.add_argument("--directions", type=int, default=None, metavar="N", help="directions per grasp (default 64)")
+    parser.add_argument(
+        "--directions",
+        type=int,
+        default=None,
+        metavar="N",
+        help="random directions per grasp (default 64; 3 adversarial ones are added)",
+    )
     parser.add_argument(
         "--contact-model",
         default=None,
@@ -53,7 +64,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="ramps re-run at half the rate to check quasi-staticity (default 6, --quick 1)",
+        help="random directions re-run with the step and rest tolerances halved, beside every grasp's worst "
+        "directions, to check the protocol is quasi-static (default 6, --quick 0)",
     )
     parser.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output directory (default {DEFAULT_OUT})")
     parser.add_argument(
@@ -112,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--quasi-static", args.quasi_static, "must be an integer >= 0")
     if args.scheduler is not None and args.workers is not None:
         raise ConfigError("--workers", args.workers, "cannot be given with --scheduler (the cluster has its own)")
-    changes = {"seed": args.seed, "grip_policy": policy}
+    changes = {"seed": args.seed, "grip_policy": policy, "adversarial": True}
     if args.directions is not None:
         changes["n_directions"] = args.directions
     if args.quasi_static is not None:

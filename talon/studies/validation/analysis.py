@@ -14,53 +14,110 @@ from typing import Any
 import numpy as np
 
 from .design import (
+    BISECTION_TOL,
     CONE_RTOL,
     FD_HOLD,
     FD_MAGNITUDE,
     FD_RISE,
     LOSS_ANGLE,
     LOSS_DISTANCE,
+    NO_REST_TIME,
     PROP1_ATOL,
+    QUASI_STATIC_REFINEMENT,
     QUASI_STATIC_RTOL,
+    REST_ANGULAR_SPEED,
+    REST_FORCE_RATE,
+    REST_PAD_SPEED,
+    REST_SPEED,
+    REST_WINDOW,
     SETTLE_MAX,
     SLIDE_SPEED,
+    STEP_FLOOR,
+    STEP_RATIO,
 )
 
-__all__ = ["quasi_static_report", "summarise", "worst_row"]
+__all__ = ["QS_EVENTS", "first_violation", "linear_model_report", "quasi_static_report", "summarise", "worst_row"]
 
 
 def _ratio(a: float | None, b: float | None) -> float | None:
     return None if a is None or b is None or not b > 0 else a / b
 
 
-def quasi_static_report(base: Sequence[dict], half: Sequence[dict]) -> dict[str, Any]:
-    """Relative change of s_slip, s_detach and s_loss when the rate is halved, per checked ramp."""
+def first_violation(r: dict[str, Any]) -> float | None:
+    """``min(s_slip, s_detach)`` of a row (what Proposition 1 bounds below by CR), ``None`` when both are censored."""
+    s = [r[k] for k in ("s_slip", "s_detach") if r.get(k) is not None]
+    return min(s) if s else None
+
+
+QS_EVENTS = ("s_slip", "s_slide", "s_detach", "s_new_contact", "s_moved", "s_loss")
+"""The events the quasi-static check compares."""
+
+
+def quasi_static_report(base: Sequence[dict], refined: Sequence[dict]) -> dict[str, Any]:
+    """Change of every event when the protocol's step and rest tolerances are refined, per run
+    checked; an event passes when it changed by less than ``max(QUASI_STATIC_RTOL s, 2 BISECTION_TOL)``."""
     by_key = {(r["grasp"], r["direction"]): r for r in base}
     checks = []
     worst = 0.0
-    ok = True
-    for h in half:
+    failed = 0
+    for h in refined:
         b = by_key[(h["grasp"], h["direction"])]
-        entry: dict[str, Any] = {"grasp": h["grasp"], "direction": h["direction"]}
-        for name in ("s_slip", "s_detach", "s_loss"):
-            x, y = b[name], h[name]
+        entry: dict[str, Any] = {"grasp": h["grasp"], "direction": h["direction"],
+                                 "direction_kind": h.get("direction_kind") or "random"}  # fmt: skip
+        for name in QS_EVENTS:
+            x, y = b.get(name), h.get(name)
             if x is None and y is None:
-                entry[name] = None  # censored at both rates
-            elif x == 0.0 and y == 0.0:
-                entry[name] = 0.0  # present at s = 0 at both rates
-            elif x == 0.0 or y == 0.0:
-                entry[name] = "at s = 0 at one rate only"
-                ok = False
+                entry[name] = None  # censored in both
             elif x is None or y is None:
-                entry[name] = "censored at one rate only"
-                ok = False
+                entry[name] = "censored in one run only"
+                failed += 1
             else:
-                change = abs(y - x) / x
-                entry[name] = change
-                worst = max(worst, change)
-                ok = ok and change < QUASI_STATIC_RTOL
+                change = abs(y - x)
+                allowed = max(QUASI_STATIC_RTOL * abs(x), 2.0 * BISECTION_TOL)
+                entry[name] = change / x if x > 0 else change
+                worst = max(worst, change / max(abs(x), 2.0 * BISECTION_TOL / QUASI_STATIC_RTOL))
+                if not change < allowed:
+                    failed += 1
+                    entry.setdefault("failed", []).append(name)
         checks.append(entry)
-    return {"tolerance": QUASI_STATIC_RTOL, "quasi_static": ok, "max_relative_change": worst, "ramps": checks}
+    return {
+        "tolerance": QUASI_STATIC_RTOL,
+        "bisection_tol": BISECTION_TOL,
+        "refinement": QUASI_STATIC_REFINEMENT,
+        "quasi_static": failed == 0,
+        "failed_events": failed,
+        "max_relative_change": worst,
+        "ramps": checks,
+    }
+
+
+def _median(xs: Sequence[float]) -> float | None:
+    return float(np.median(xs)) if len(xs) else None
+
+
+def linear_model_report(rs: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Does the physics follow the stiffness model? ``s_event / s_lin(u)`` per direction, and how
+    well the random directions sample the linear model's worst one (one grasp's rows)."""
+    out: dict[str, Any] = {}
+    for name, get in (("slip", lambda r: r.get("s_slip")), ("first", first_violation)):
+        ratios = [get(r) / r["s_lin"] for r in rs if get(r) is not None and r.get("s_lin")]
+        out[f"{name}_over_lin"] = {
+            "median": _median(ratios),
+            "min": min(ratios) if ratios else None,
+            "max": max(ratios) if ratios else None,
+            "directions": len(ratios),
+        }
+    worst = [r for r in rs if r.get("direction_kind") == "min_s_lin" and r.get("s_lin") is not None]
+    randoms = [r for r in rs if (r.get("direction_kind") or "random") == "random" and r.get("s_lin") is not None]
+    out["min_s_lin"] = worst[0]["s_lin"] if worst else None
+    if worst and randoms:
+        u = np.array([worst[0][f"u{i}"] for i in range(6)])
+        U = np.array([[r[f"u{i}"] for i in range(6)] for r in randoms])
+        out["nearest_random_deg"] = float(np.degrees(np.arccos(np.clip(U @ u, -1.0, 1.0)).min()))
+        out["sampled_min_over_true"] = _ratio(min(r["s_lin"] for r in randoms), worst[0]["s_lin"])
+    else:
+        out["nearest_random_deg"] = out["sampled_min_over_true"] = None
+    return out
 
 
 def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = ()) -> dict[str, Any]:
@@ -80,10 +137,15 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
         losses_c = [r["s_end"] if r["s_loss"] is None else r["s_loss"] for r in rs]
         cr, pgr = r0["cr"], r0["pgr"]
         violations = [
-            {"direction": r["direction"], "s_slip": r["s_slip"], "cr": cr, "shortfall": cr - r["s_slip"],
-             "ratio": r["s_slip"] / cr}
+            {"direction": r["direction"], "s_slip": r["s_slip"], "s_detach": r.get("s_detach"), "cr": cr,
+             "shortfall": cr - first_violation(r), "ratio": first_violation(r) / cr}
             for r in rs
-            if r["s_slip"] is not None and cr is not None and r["s_slip"] < cr - PROP1_ATOL
+            if first_violation(r) is not None and cr is not None and first_violation(r) < cr - PROP1_ATOL
+        ]  # fmt: skip
+        firsts = [first_violation(r) for r in rs if first_violation(r) is not None]
+        moved_not_lost = [
+            r for r in rs
+            if r.get("s_moved") is not None and (r["s_loss"] is None or r["s_loss"] > r["s_moved"] + BISECTION_TOL)
         ]  # fmt: skip
         fd = [r["fd_rel_error"] for r in rs if r["fd_rel_error"] is not None and r["fd_rel_error"] == r["fd_rel_error"]]
         online = {
@@ -105,6 +167,18 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
                 "prop1_worst": min(violations, key=lambda v: v["ratio"]) if violations else None,
                 "violations": violations,
                 "min_slip_over_cr": _ratio(min(slips) if slips else None, cr),
+                "min_first_over_cr": _ratio(min(firsts) if firsts else None, cr),
+                "linear_model": linear_model_report(rs),
+                "moved_not_lost": len(moved_not_lost),
+                "moved": sum(1 for r in rs if r.get("s_moved") is not None),
+                "new_contact": sum(1 for r in rs if r.get("s_new_contact") is not None),
+                "not_settled": sum(1 for r in rs if r.get("settled") == 0),
+                "max_rest_distance_mm": max(
+                    (1e3 * r["rest_distance"] for r in rs if r.get("rest_distance") is not None), default=None
+                ),
+                "max_rest_angle_deg": max(
+                    (math.degrees(r["rest_angle"]) for r in rs if r.get("rest_angle") is not None), default=None
+                ),
                 "min_s_slip": min(slips) if slips else None,
                 "min_s_loss": min(losses) if losses else None,
                 "mean_s_loss": float(np.mean(losses)) if losses else None,
@@ -153,12 +227,22 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
             "prop1_atol": PROP1_ATOL,
             "cap": rows[0]["cap"],
             "settle_max_s": SETTLE_MAX,
+            "step_ratio": STEP_RATIO,
+            "step_floor": STEP_FLOOR,
+            "bisection_tol": BISECTION_TOL,
+            "no_rest_time_s": NO_REST_TIME,
+            "rest_speed_m_s": REST_SPEED,
+            "rest_angular_speed_rad_s": REST_ANGULAR_SPEED,
+            "rest_pad_speed_m_s": REST_PAD_SPEED,
+            "rest_force_rate_n_s": REST_FORCE_RATE,
+            "rest_window_s": REST_WINDOW,
             "fd_magnitude": FD_MAGNITUDE,
             "fd_rise_s": FD_RISE,
             "fd_hold_s": FD_HOLD,
         },
         "proposition_1": {
-            "claim": "every disturbance with |dw| < CR keeps every contact inside its friction cone",
+            "claim": "every disturbance with |dw| < CR keeps every contact inside its friction cone: "
+            "min(s_slip, s_detach) >= CR",
             "violations": n_viol,
             "directions": total_dirs,
             "holds": n_viol == 0,
@@ -173,6 +257,24 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
             "max_rel_error": float(np.max(fd_all)) if fd_all else None,
             "undefined": len(rows) - len(fd_all),
         },
+        "linear_model": {
+            "claim": "the simulated events follow the stiffness model: s_event / s_lin(u) near 1",
+            "slip_over_lin_median": _median(
+                [
+                    g["linear_model"]["slip_over_lin"]["median"]
+                    for g in per_grasp
+                    if g["linear_model"]["slip_over_lin"]["median"] is not None
+                ]
+            ),
+            "min_first_over_cr": min(
+                (g["min_first_over_cr"] for g in per_grasp if g["min_first_over_cr"] is not None), default=None
+            ),
+        },
+        "loss_vs_moved": {
+            "moved": sum(g["moved"] for g in per_grasp),
+            "moved_not_lost": sum(g["moved_not_lost"] for g in per_grasp),
+            "lost": sum(g["directions"] - g["loss_censored"] for g in per_grasp),
+        },
         "per_grasp": per_grasp,
         "spearman": corr,
         "quasi_static": quasi_static_report(rows, half) if half else None,
@@ -182,8 +284,8 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
 def worst_row(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """The direction that strains the paper's claims most.
 
-    The largest violation of Proposition 1 (``s_slip < CR − PROP1_ATOL``, smallest
-    ``s_slip / CR``); without one, the smallest ``s_loss / PGR``; without any loss, the
+    The largest violation of Proposition 1 (``min(s_slip, s_detach) < CR − PROP1_ATOL``,
+    smallest ratio to CR); without one, the smallest ``s_loss / PGR``; without any loss, the
     smallest ``s_slip / CR``.
     """
 
@@ -192,9 +294,10 @@ def worst_row(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         return math.inf if x is None else x
 
     violations = [
-        r for r in rows if r["s_slip"] is not None and r["cr"] is not None and r["s_slip"] < r["cr"] - PROP1_ATOL
-    ]
+        r for r in rows
+        if first_violation(r) is not None and r["cr"] is not None and first_violation(r) < r["cr"] - PROP1_ATOL
+    ]  # fmt: skip
     if violations:
-        return min(violations, key=lambda r: key(r, "s_slip", "cr"))
+        return min(violations, key=lambda r: first_violation(r) / r["cr"])
     loss = min(rows, key=lambda r: key(r, "s_loss", "pgr"))
     return loss if key(loss, "s_loss", "pgr") < math.inf else min(rows, key=lambda r: key(r, "s_slip", "cr"))

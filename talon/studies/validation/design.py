@@ -51,6 +51,8 @@ __all__ = [
     "SLIDE_SPEED",
     "StudyConfig",
     "Task",
+    "ADVERSARIAL",
+    "adversarial_index",
     "directions",
     "grasp_variants",
 ]
@@ -170,30 +172,49 @@ def directions(n: int, seed: int) -> np.ndarray:
     return out
 
 
+ADVERSARIAL = ("min_s_lin", "+sv1", "-sv1")
+"""The adversarial directions of every grasp, computed from its settled snapshot: the minimiser of
+the linear model's ``s_lin`` over the sphere (:func:`robustness.linear.worst_direction`) and ``±``
+the leading right singular vector of ``G_K^R diag(wrench_scale)``
+(:func:`robustness.linear.singular_directions`). Their direction indices are ``-1, -2, -3``."""
+
+
+def adversarial_index(kind: str) -> int:
+    """The direction index of an adversarial kind (``-1`` for the first of :data:`ADVERSARIAL`)."""
+    return -1 - ADVERSARIAL.index(kind)
+
+
 # ---------------------------------------------------------------------- tasks and the study
 @dataclass(frozen=True)
 class Task:
-    """One ramp: a grasp variant, a direction, a rate, the grip policy (all it needs to run anywhere,
-    picklable). ``grip_policy`` is one of :data:`talon.grip.GRIP_POLICIES`: ``fixed`` holds the
-    variant's set-point; ``optimal`` and ``optimal:pgr`` run :class:`talon.grip.GripController`
-    from the settled set-point during the force-distribution check and the ramp (see
-    :func:`talon.studies.validation.task.run_task`)."""
+    """One run of the protocol: a grasp variant, a direction, the protocol's rate, cap and
+    refinement, the grip policy (all it needs to run anywhere, picklable).
+
+    ``direction_kind`` is ``"random"`` (``direction`` given) or one of :data:`ADVERSARIAL`
+    (``direction`` computed from the settled grasp when ``None``). ``refinement`` multiplies the
+    protocol's step and rest tolerances (1: the study's; :data:`QUASI_STATIC_REFINEMENT`: the
+    quasi-static check's). ``grip_policy`` is one of :data:`talon.grip.GRIP_POLICIES`: ``fixed``
+    holds the variant's set-point; ``optimal`` and ``optimal:pgr`` run
+    :class:`talon.grip.GripController` from the settled set-point during the force-distribution
+    check and the protocol (see :func:`talon.studies.validation.task.run_task`)."""
 
     variant: GraspVariant
     direction_index: int
-    direction: tuple[float, ...]
+    direction: tuple[float, ...] | None
     rate: float = RAMP_RATE
     cap: float = RAMP_CAP
     analysis_period: float = ANALYSIS_PERIOD
     force_check: bool = True
     sim_factory: Callable[..., Simulator] | None = None
     grip_policy: str = "fixed"
+    direction_kind: str = "random"
+    refinement: float = 1.0
 
     @classmethod
     def of_row(cls, row: Mapping[str, Any]) -> Task:
-        """The ramp of one row of the results table (its grasp, direction, rate, cap, analysis
-        period and grip policy), on the default simulator; a contact model ``"default"`` or
-        missing is the simulator's default."""
+        """The run of one row of the results table (its grasp, direction, rate, cap, analysis
+        period, refinement and grip policy), on the default simulator; a contact model
+        ``"default"`` or missing is the simulator's default."""
         model = row.get("contact_model")
         variant = GraspVariant(row["squeeze_deg"], row["friction"], None if model in (None, "default") else model)
         u = tuple(float(row[f"u{i}"]) for i in range(6))
@@ -205,6 +226,8 @@ class Task:
             row["cap"],
             row["analysis_period"],
             grip_policy=row.get("grip_policy") or "fixed",
+            direction_kind=row.get("direction_kind") or "random",
+            refinement=row.get("refinement") or 1.0,
         )
 
 
@@ -214,13 +237,17 @@ class StudyConfig:
 
     Attributes:
         variants: The grasps.
-        n_directions: Directions per grasp (seeded, :func:`directions`).
+        n_directions: Random directions per grasp (seeded, :func:`directions`).
         seed: Seed of the directions.
-        rate, cap, analysis_period: Of every ramp (see :class:`Task`).
-        quasi_static: Number of (grasp, direction) ramps re-run at half the rate.
+        rate, cap, analysis_period: Of every run (see :class:`Task`).
+        quasi_static: Random directions re-run refined, beside every grasp's worst ones
+            (:meth:`quasi_static_tasks`).
         sim_factory: Simulator factory (default ``TalonSim``), see
             :func:`talon.studies.validation.task.make_sim`.
-        grip_policy: The grip controller of every ramp (see :class:`Task`).
+        grip_policy: The grip controller of every run (see :class:`Task`).
+        adversarial: Add the :data:`ADVERSARIAL` directions to every grasp's random ones (what
+            ``talon validate`` and :meth:`quick` do; off by default, so that a study of the API
+            runs the directions it names and no others).
     """
 
     variants: tuple[GraspVariant, ...] = field(default_factory=lambda: tuple(grasp_variants()))
@@ -232,44 +259,68 @@ class StudyConfig:
     quasi_static: int = 6
     sim_factory: Callable[..., Simulator] | None = None
     grip_policy: str = "fixed"
+    adversarial: bool = False
 
     @classmethod
     def quick(cls, **changes: Any) -> StudyConfig:
-        """Three grasps (light / paper / firm, with rising friction), two directions each."""
+        """Three grasps (light / paper / firm, with rising friction), two random directions each
+        (and the adversarial ones); the quasi-static check on every grasp's worst directions."""
         variants = (GraspVariant(1.0, 0.5), GraspVariant(2.5, 0.78), GraspVariant(5.0, 1.0))
-        return cls(**{"variants": variants, "n_directions": 2, "quasi_static": 1, **changes})
+        return cls(**{"variants": variants, "n_directions": 2, "quasi_static": 0, "adversarial": True, **changes})
 
     def on_contact_model(self, name: str | None) -> StudyConfig:
         """The same study with every grasp on contact model ``name`` (``None``: the simulator's default)."""
         return replace(self, variants=tuple(replace(v, contact_model=name) for v in self.variants))
 
-    def tasks(self) -> list[Task]:
-        """Every (grasp, direction) ramp, grasp-major."""
-        dirs = directions(self.n_directions, self.seed)
-        return [
-            Task(
-                v,
-                k,
-                tuple(float(x) for x in dirs[k]),
-                self.rate,
-                self.cap,
-                self.analysis_period,
-                True,
-                self.sim_factory,
-                self.grip_policy,
-            )
-            for v in self.variants
-            for k in range(self.n_directions)
-        ]
+    def _task(self, v: GraspVariant, index: int, u: tuple[float, ...] | None, kind: str = "random") -> Task:
+        return Task(v, index, u, self.rate, self.cap, self.analysis_period, True, self.sim_factory,
+                    self.grip_policy, kind)  # fmt: skip
 
-    def quasi_static_tasks(self) -> list[Task]:
-        """The subset re-run at half the rate: grasp ``i`` with direction ``i`` (mod N), spread."""
-        tasks = self.tasks()
-        n_g = len(self.variants)
-        picks = []
-        for j in range(min(self.quasi_static, len(tasks))):
-            g = j % n_g
-            k = (j * 7 + j // n_g) % self.n_directions
-            picks.append(g * self.n_directions + k)
-        picks = list(dict.fromkeys(picks))
-        return [replace(t, rate=t.rate / 2, force_check=False) for t in (tasks[i] for i in picks)]
+    def tasks(self) -> list[Task]:
+        """Every (grasp, direction) run, grasp-major: the random directions, then the adversarial ones."""
+        dirs = directions(self.n_directions, self.seed)
+        kinds = ADVERSARIAL if self.adversarial else ()
+        out = []
+        for v in self.variants:
+            out += [self._task(v, k, tuple(float(x) for x in dirs[k])) for k in range(self.n_directions)]
+            out += [self._task(v, adversarial_index(kind), None, kind) for kind in kinds]
+        return out
+
+    def quasi_static_tasks(self, rows: Sequence[Mapping[str, Any]]) -> list[Task]:
+        """The subset re-run with the step and the rest tolerances refined
+        (:data:`QUASI_STATIC_REFINEMENT`), from the rows of :meth:`tasks`: on every grasp, its
+        worst directions (the minimiser of ``s_lin``; the smallest ``min(s_slip, s_detach) / CR``;
+        the smallest ``s_loss``), and :attr:`quasi_static` random directions spread over the grasps."""
+        by_grasp: dict[str, list[Mapping[str, Any]]] = {}
+        for r in rows:
+            by_grasp.setdefault(r["grasp"], []).append(r)
+        picks: list[Mapping[str, Any]] = []
+        for rs in by_grasp.values():
+            picks += [r for r in rs if r.get("direction_kind") == "min_s_lin"]
+            for key in (_first_violation_over_cr, _loss):
+                scored = [(key(r), i) for i, r in enumerate(rs) if key(r) is not None]
+                if scored:
+                    picks.append(rs[min(scored)[1]])
+        names = list(by_grasp)
+        for j in range(self.quasi_static):
+            rs = by_grasp[names[j % len(names)]]
+            randoms = [r for r in rs if (r.get("direction_kind") or "random") == "random"]
+            if randoms:
+                picks.append(randoms[(j * 7 + j // len(names)) % len(randoms)])
+        unique = list({(r["grasp"], r["direction"]): r for r in picks}.values())
+        tasks = {(t.variant.name, t.direction_index): t for t in self.tasks()}
+        return [
+            replace(tasks[(r["grasp"], r["direction"])], direction=tuple(float(r[f"u{i}"]) for i in range(6)),
+                    force_check=False, refinement=QUASI_STATIC_REFINEMENT)
+            for r in unique
+        ]  # fmt: skip
+
+
+def _first_violation_over_cr(r: Mapping[str, Any]) -> float | None:
+    """``min(s_slip, s_detach) / CR`` of a row (``None`` when undefined or censored)."""
+    s = [r[k] for k in ("s_slip", "s_detach") if r.get(k) is not None]
+    return None if not s or r.get("cr") is None or not r["cr"] > 0 else min(s) / r["cr"]
+
+
+def _loss(r: Mapping[str, Any]) -> float | None:
+    return r.get("s_loss")

@@ -18,16 +18,19 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .analysis import first_violation
+
     out = Path(out)
+    rows = [{**r, "s_first": first_violation(r)} for r in rows]
     names = list(dict.fromkeys(r["grasp"] for r in rows))
     colours = {g: plt.get_cmap("viridis")(i / max(1, len(names) - 1)) for i, g in enumerate(names)}
     panels = (
-        ("cr", "s_slip", "CR at s = 0", "s_slip (first pad at its cone)"),
+        ("s_lin", "s_slip", "s_lin(u), the linear model's first violation", "s_slip (a pad of s = 0 at its cone)"),
+        ("cr", "s_first", "CR at s = 0", "min(s_slip, s_detach)"),
+        ("pgr", "s_loss", "PGR at s = 0", "s_loss (no static equilibrium)"),
+        ("s_cr0", "s_slip", "s where CR at rest reached 0", "s_slip"),
         ("pcr", "s_slip", "PCR at s = 0", "s_slip"),
-        ("pgr", "s_loss", "PGR at s = 0", "s_loss (block moved 2 mm / turned 2°)"),
-        ("s_cr0", "s_slip", "s where online CR reached 0", "s_slip"),
-        ("s_pcr0", "s_slip", "s where online PCR reached 0", "s_slip"),
-        ("s_pgr0", "s_loss", "s where online PGR reached 0", "s_loss"),
+        ("pgr", "s_moved", "PGR at s = 0", "s_moved (moved 2 mm / turned 2°, not a loss)"),
     )
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 

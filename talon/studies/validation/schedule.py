@@ -19,7 +19,7 @@ def execute(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: bool = True,
-    label: str = "ramps",
+    label: str = "runs",
 ) -> list[dict[str, Any]]:
     """Run the tasks and return their rows in task order.
 
@@ -31,8 +31,10 @@ def execute(
     from tqdm import tqdm
 
     tasks = list(tasks)
+    if not tasks:
+        return []
     rows: list[dict[str, Any] | None] = [None] * len(tasks)
-    bar = tqdm(total=len(tasks), desc=label, unit="ramp", disable=not progress, leave=False)
+    bar = tqdm(total=len(tasks), desc=label, unit="run", disable=not progress, leave=False)
     if scheduler is None and workers == 1:
         for i, t in enumerate(tasks):
             rows[i] = run_task(t)
@@ -51,7 +53,7 @@ def execute(
         )
     client = Client(scheduler if scheduler is not None else cluster)
     try:
-        keys = [f"ramp-{i}-{t.variant.name}-u{t.direction_index}-r{t.rate:g}" for i, t in enumerate(tasks)]
+        keys = [f"run-{i}-{t.variant.name}-u{t.direction_index}-x{t.refinement:g}" for i, t in enumerate(tasks)]
         futures = client.map(run_task, tasks, key=keys)
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in as_completed(futures):

@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
 __all__ = ["WORST_FIELDS", "record_ramp", "resummarise", "run_study"]
 
-WORST_FIELDS = ("grasp", "direction", "cr", "pgr", "s_slip", "s_loss")
+WORST_FIELDS = ("grasp", "direction", "direction_kind", "cr", "pgr", "s_lin", "s_slip", "s_detach", "s_loss")
 """Columns of the worst ramp's row that ``summary.json`` quotes under ``"worst"``."""
 
 TIMING_FIELDS = ("compute_time_s", "wall_time_s", "directions_seed")
@@ -30,7 +30,7 @@ TIMING_FIELDS = ("compute_time_s", "wall_time_s", "directions_seed")
 
 
 def record_ramp(task: Task, path: str | Path) -> dict[str, Any]:
-    """Run one ramp again in this process with a Rerun recording of it (``path``)."""
+    """Run one task again in this process with a Rerun recording of its continuation (``path``)."""
     from ...outputs import Recorder
 
     def factory(sim: Simulator) -> Recorder:
@@ -61,14 +61,16 @@ def run_study(
     record: bool = True,
 ) -> dict[str, Any]:
     """Run the study and write ``results.csv``, ``quasi_static.csv``, ``summary.json``, the PNGs
-    and ``worst.rrd`` in ``out``; returns the summary."""
+    and ``worst.rrd`` in ``out``; returns the summary. The quasi-static check's subset is chosen
+    from the study's own rows (every grasp's worst directions), so it runs after them."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     tasks = config.tasks()
-    qs = config.quasi_static_tasks()
-    rows = execute(tasks + qs, workers=workers, scheduler=scheduler, progress=progress)
-    base, half = rows[: len(tasks)], rows[len(tasks) :]
+    base = execute(tasks, workers=workers, scheduler=scheduler, progress=progress)
+    qs = config.quasi_static_tasks(base)  # every grasp's worst directions, known from its runs
+    half = execute(qs, workers=workers, scheduler=scheduler, progress=progress, label="quasi-static check")
+    rows = base + half
     write_table(base, out / "results.csv")
     if half:
         write_table(half, out / "quasi_static.csv")
@@ -78,7 +80,10 @@ def run_study(
     summary["directions_seed"] = config.seed
 
     def task_of(worst: dict[str, Any]) -> Task:  # the study's own task (its simulator factory included)
-        return next(t for t in tasks if t.variant.name == worst["grasp"] and t.direction_index == worst["direction"])
+        from dataclasses import replace
+
+        t = next(t for t in tasks if t.variant.name == worst["grasp"] and t.direction_index == worst["direction"])
+        return replace(t, direction=tuple(float(worst[f"u{i}"]) for i in range(6)))
 
     return _finish(out, base, summary, task_of if record else None)
 
@@ -108,7 +113,7 @@ def _finish(
     """The worst ramp in the summary (recorded again to ``worst.rrd`` when ``task_of`` gives its
     task), the figures and ``summary.json``; returns the summary."""
     worst = worst_row(base)
-    summary["worst"] = {k: worst[k] for k in WORST_FIELDS}
+    summary["worst"] = {k: worst.get(k) for k in WORST_FIELDS}
     if task_of is not None:
         record_ramp(task_of(worst), out / "worst.rrd")
         summary["worst"]["recording"] = "worst.rrd"

@@ -23,7 +23,7 @@ __all__ = ["COLUMN_TYPES", "TABLE_COLUMNS", "ResultRow", "read_table", "write_ta
 
 @dataclass(frozen=True)
 class ResultRow:
-    """One ramp of the study, one row of ``results.csv`` (the fields in column order).
+    """One run of the quasi-static protocol, one row of ``results.csv`` (the fields in column order).
 
     Magnitudes ``s_*`` are in the study's scaled units (1 N of force, ``L`` N·m of moment);
     ``None`` is a censored event or an undefined value.
@@ -31,23 +31,35 @@ class ResultRow:
     Attributes:
         grasp: Name of the grasp variant, e.g. ``grip2.5deg-mu0.78-lumped``.
         squeeze_deg: Grip set-point beyond contact [deg]; friction: pads' and block's [-].
-        contact_model: The contact model the ramp ran on (``"default"``: a factory that did not say).
-        direction: Index of the direction in the study's seeded sequence.
+        contact_model: The contact model the run was on (``"default"``: a factory that did not say).
+        direction: Index of the direction in the study's seeded sequence (``-1, -2, -3``: the
+            adversarial ones); direction_kind: ``random``, ``min_s_lin``, ``+sv1`` or ``-sv1``.
         u0, u1, u2, u3, u4, u5: The unit direction of the scaled wrench space [-].
-        rate: ``ds/dt`` [1/s]; cap: the largest ``s``; analysis_period: between two online
-            evaluations of the measures [s].
+        rate: Largest rate of the load between levels [1/s]; cap: the largest ``s``;
+            analysis_period: between two updates of a grip controller [s]; refinement: the
+            protocol's step and rest tolerances relative to the study's (1, or the quasi-static
+            check's 0.5).
+        settled: 1 when the grasp came to rest before the first level; settle_time: how long [s].
         length: ``L``, the grasp's characteristic length [m]; contacts: pads touching at s = 0.
         cr, pcr, pgr: The measures at s = 0 [scaled units] (``None``: undefined).
         epsilon_l1, sigma_min_g, isotropy_g: The classical metrics at s = 0.
+        s_lin, lin_contact, lin_kind: The linear model's first violation along the direction
+            (``"friction"``: cone exit, ``"unilateral"``: zero normal force) and its pad.
         fd_rel_error: The force-distribution check's relative error [-] (``None``: not run;
             NaN: a pad came or went during it).
-        s_slip, slip_pad: First pad at its friction cone; s_slide, slide_pad: first pad sliding;
-            s_detach, detach_pad: first pad lost; s_loss, loss_kind: the block lost
-            (``"moved"`` or ``"turned"``).
-        s_cr0, s_pcr0, s_pgr0: Where each measure, evaluated online, first reached zero.
-        s_end: Last ``s`` of the ramp; steps: its simulation steps.
+        s_slip, slip_pad: First pad present at s = 0 at its friction cone; s_slide, slide_pad:
+            first such pad the object slides against; s_detach, detach_pad: first such pad lost;
+            s_new_contact, new_contact_pad: first pad touching that did not at s = 0;
+            s_moved, moved_kind: moved 2 mm (``"moved"``) or turned 2° (``"turned"``);
+            s_loss, loss_kind: no static equilibrium (``"no_rest"``, ``"left"``).
+        s_rest, rest_distance, rest_angle: The largest level held at rest, and the object's
+            displacement [m] and rotation [rad] relative to the palm there.
+        s_cr0, s_pcr0, s_pgr0: Where each measure, evaluated at every rest state, first reached zero.
+        s_end: Last level run; levels, steps: levels and physics steps of the continuation;
+            bisection_steps, runs: of the bisections, and holds in all; total_steps: every
+            physics step of the task (settling and the force-distribution check included).
         grip_policy: The grip controller (``fixed``, ``optimal``, ``optimal:pgr``).
-        setpoint_min, setpoint_max: Range of the grip set-point over the ramp [rad].
+        setpoint_min, setpoint_max: Range of the grip set-point over the continuation [rad].
         grip_updates, grip_f_max_limited, grip_holds: The controller's updates, those limited
             by the force bound, those that held (``None`` with the fixed grip).
     """
@@ -57,6 +69,7 @@ class ResultRow:
     friction: float
     contact_model: str
     direction: int
+    direction_kind: str
     u0: float
     u1: float
     u2: float
@@ -66,6 +79,9 @@ class ResultRow:
     rate: float
     cap: float
     analysis_period: float
+    refinement: float
+    settled: int
+    settle_time: float
     length: float
     contacts: int
     cr: float | None
@@ -74,6 +90,9 @@ class ResultRow:
     epsilon_l1: float
     sigma_min_g: float
     isotropy_g: float
+    s_lin: float | None
+    lin_contact: int | None
+    lin_kind: str | None
     fd_rel_error: float | None
     s_slip: float | None
     slip_pad: int | None
@@ -81,13 +100,24 @@ class ResultRow:
     slide_pad: int | None
     s_detach: float | None
     detach_pad: int | None
+    s_new_contact: float | None
+    new_contact_pad: int | None
+    s_moved: float | None
+    moved_kind: str | None
     s_loss: float | None
     loss_kind: str | None
+    s_rest: float
+    rest_distance: float
+    rest_angle: float
     s_cr0: float | None
     s_pcr0: float | None
     s_pgr0: float | None
     s_end: float
+    levels: int
     steps: int
+    bisection_steps: int
+    runs: int
+    total_steps: int
     grip_policy: str
     setpoint_min: float
     setpoint_max: float

@@ -1,5 +1,6 @@
-"""One task of the validation study: settle the grasp, take the measures, check the force
-distribution, ramp the disturbance (:func:`run_task`, one row of the results table).
+"""One task of the validation study: settle the grasp, take the measures and the linear model,
+check the force distribution, run the quasi-static protocol (:func:`run_task`, one row of the
+results table).
 
 ``wrench_scale`` of the study is ``(1, 1, 1, L, L, L)`` with ``L`` the grasp's characteristic
 length (the largest contact distance from the block's centre, as for ε): a unit of ``s`` is 1 N
@@ -8,7 +9,7 @@ of force or ``L`` N·m of moment, the same scaling the classical ε uses.
 At ``s = 0`` the grasp's CR, PCR, PGR, ε (L1) and σ_min(G) are taken, and the force-distribution
 check (:func:`force_distribution_check`) compares the change of the pad forces under a small
 ``δw`` with the stiffness model's prediction ``δt = −G_K^R δw``. Every simulation here runs on
-the project's one loop (:mod:`talon.loop`); the ramp and its events are :mod:`.ramp`'s.
+the project's one loop (:mod:`talon.loop`); the protocol and its events are :mod:`.protocol`'s.
 """
 
 from __future__ import annotations
@@ -17,15 +18,14 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from ... import loop
 from ...loop import Hook, Loop, Step
 from ..contact_check import predicted_force_change
-from .design import FD_HOLD, FD_MAGNITUDE, FD_RISE, SETTLE_MAX, GraspVariant, Task
-from .ramp import ramp_events
+from .design import ADVERSARIAL, FD_HOLD, FD_MAGNITUDE, FD_RISE, SETTLE_MAX, SETTLE_MIN, GraspVariant, Task
+from .protocol import ProtocolSettings, quasi_static_events, settle_to_rest
 
 if TYPE_CHECKING:
     from robustness.snapshot import GraspSnapshot
@@ -35,6 +35,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "RampGrip",
+    "Settled",
+    "settle_task",
+    "task_direction",
     "force_distribution_check",
     "make_sim",
     "run_task",
@@ -79,15 +82,38 @@ def study_wrench_scale(snapshot: GraspSnapshot) -> np.ndarray:
     return np.array([1.0, 1.0, 1.0, L, L, L])
 
 
-def settle(task: Task) -> tuple[Simulator, GraspSnapshot, np.ndarray, np.ndarray]:
-    """The task's simulator, settled: ``(sim, snapshot, pads, wrench_scale)``."""
+class Settled(NamedTuple):
+    """A task's simulator settled by the protocol's rest criterion, and what was found there."""
+
+    sim: Simulator
+    snapshot: GraspSnapshot
+    """The snapshot at rest, with the study's ``wrench_scale``."""
+    pads: np.ndarray
+    """The pad of each contact at rest (pad order). Shape (n,) int."""
+    wrench_scale: np.ndarray
+    """``(1, 1, 1, L, L, L)`` [N, N·m]."""
+    at_rest: bool
+    """Whether it came to rest within :data:`~.design.SETTLE_MAX`."""
+    seconds: float
+    """How long it was held [s]."""
+
+
+def settle_task(task: Task) -> Settled:
+    """The task's simulator, held undisturbed until at rest (the protocol's criterion, at least
+    :data:`~.design.SETTLE_MIN`, at most :data:`~.design.SETTLE_MAX`)."""
     sim = make_sim(task.variant, task.sim_factory)
     sim.set_disturbance(np.zeros(6))
-    loop.settle(sim, SETTLE_MAX)
+    rest = ProtocolSettings().refined(task.refinement).rest
+    at_rest, seconds = settle_to_rest(sim, rest, SETTLE_MIN, SETTLE_MAX)
     pads = np.array([c.index for c in sim.pad_contacts()], dtype=np.int64)
     snap = sim.snapshot()
     ws = study_wrench_scale(snap)
-    return sim, snap.replace(wrench_scale=ws), pads, ws
+    return Settled(sim, snap.replace(wrench_scale=ws), pads, ws, at_rest, seconds)
+
+
+def settle(task: Task) -> tuple[Simulator, GraspSnapshot, np.ndarray, np.ndarray]:
+    """The task's simulator, settled (:func:`settle_task`): ``(sim, snapshot, pads, wrench_scale)``."""
+    return settle_task(task)[:4]
 
 
 class _SmoothRise(Hook):
@@ -219,18 +245,42 @@ class _UpdateEvery(Hook):
             self.grip.update()
 
 
+def task_direction(task: Task, snapshot: GraspSnapshot) -> tuple[np.ndarray, Any]:
+    """The task's unit direction and the snapshot's linear model (``None`` when not immobilised):
+    a random task's own direction, or the adversarial one computed from the snapshot."""
+    from robustness.linear import linear_grasp, singular_directions, worst_direction
+
+    try:
+        lin = linear_grasp(snapshot)
+    except ValueError:
+        lin = None
+    if task.direction is not None:
+        return np.asarray(task.direction, dtype=float), lin
+    if task.direction_kind not in ADVERSARIAL:
+        raise ValueError(f"direction_kind: got {task.direction_kind!r}; a task without a direction must be one of "
+                         f"{', '.join(ADVERSARIAL)}")  # fmt: skip
+    if lin is None:
+        raise ValueError(f"{task.variant.name}: not immobilised, no adversarial direction {task.direction_kind!r}")
+    if task.direction_kind == "min_s_lin":
+        return worst_direction(lin)[0], lin
+    return singular_directions(lin, 1)[ADVERSARIAL.index(task.direction_kind) - 1], lin
+
+
 def run_task(task: Task, *, recorder_factory: Callable[[Simulator], Any] | None = None) -> dict[str, Any]:
-    """Settle the grasp, take the measures at ``s = 0``, check the force distribution, ramp.
+    """Settle the grasp, take the measures and the linear model at ``s = 0``, check the force
+    distribution, run the protocol (:func:`~.protocol.quasi_static_events`).
 
     Args:
         task: What to run.
-        recorder_factory: ``f(sim) -> talon.outputs.Recorder`` to record the ramp (closed here).
+        recorder_factory: ``f(sim) -> talon.outputs.Recorder`` to record the protocol's
+            continuation (closed here).
 
     Returns:
         One row of the results table (plain numbers; ``None`` for a censored event).
     """
     import robustness as rb
     from robustness.classical import classical_metrics
+    from robustness.linear import first_violation
     from robustness.runtime import single_threaded_blas
 
     from ...grip import GRIP_POLICIES
@@ -240,21 +290,27 @@ def run_task(task: Task, *, recorder_factory: Callable[[Simulator], Any] | None 
     if task.grip_policy not in GRIP_POLICIES:
         raise ValueError(f"grip_policy: got {task.grip_policy!r}; must be one of {', '.join(GRIP_POLICIES)}")
     t_wall = time.perf_counter()
-    sim, snap, pads, ws = settle(task)
-    u = np.asarray(task.direction, dtype=float)
+    settled = settle_task(task)
+    sim, snap, pads, ws = settled.sim, settled.snapshot, settled.pads, settled.wrench_scale
+    u, lin = task_direction(task, snap)
     wrench_per_s = ws * u
     analysis = rb.analyze(snap)
     classical = classical_metrics(snap)
+    violation = None if lin is None else first_violation(lin, u)
     row: dict[str, Any] = {
         "grasp": task.variant.name,
         "squeeze_deg": task.variant.squeeze,
         "friction": task.variant.friction,
         "contact_model": study_contact_model(sim, task.variant),
         "direction": task.direction_index,
+        "direction_kind": task.direction_kind,
         **{f"u{i}": float(u[i]) for i in range(6)},
         "rate": task.rate,
         "cap": task.cap,
         "analysis_period": task.analysis_period,
+        "refinement": float(task.refinement),
+        "settled": int(settled.at_rest),
+        "settle_time": settled.seconds,
         "length": float(ws[3]),
         "contacts": int(len(pads)),
         "cr": _num(analysis.cr.value),
@@ -263,6 +319,11 @@ def run_task(task: Task, *, recorder_factory: Callable[[Simulator], Any] | None 
         "epsilon_l1": classical.epsilon_l1,
         "sigma_min_g": classical.sigma_min_g,
         "isotropy_g": classical.isotropy_g,
+        "s_lin": None if violation is None or not np.isfinite(violation.s[0]) else float(violation.s[0]),
+        "lin_contact": None if violation is None or violation.contact[0] < 0 else int(pads[violation.contact[0]]),
+        "lin_kind": None
+        if violation is None or violation.kind[0] < 0
+        else ("unilateral", "friction")[violation.kind[0]],
     }
     row["grip_policy"] = task.grip_policy
     every = period_steps(task.analysis_period, sim.dt)
@@ -278,22 +339,24 @@ def run_task(task: Task, *, recorder_factory: Callable[[Simulator], Any] | None 
     )
     grip = RampGrip(task.grip_policy, sim, ws) if active else None
     recorder = None if recorder_factory is None else recorder_factory(sim)
+    settings = ProtocolSettings(rate=task.rate, cap=task.cap).refined(task.refinement)
     try:
-        ev = ramp_events(
+        ev = quasi_static_events(
             sim,
             wrench_per_s,
-            rate=task.rate,
-            cap=task.cap,
+            settings,
             monitor=Monitor(sim.pad_names, analysis_every=every),
             snapshot=lambda: sim.snapshot().replace(wrench_scale=ws),
-            analysis_every=every,
             controller=grip,
+            control_every=every,
+            control=fd_control,
             sinks=recorder,
         )
     finally:
         if recorder is not None:
             recorder.close()
     row.update(asdict(ev))
+    row["total_steps"] = sim.steps  # since reset: the settling, the check, the continuation, the bisections
     q0 = float(task.variant.grip)
     row["setpoint_min"] = q0 if grip is None else grip.lowest
     row["setpoint_max"] = q0 if grip is None else grip.highest
