@@ -368,3 +368,65 @@ def replace_policy(config, policy):
     from dataclasses import replace
 
     return replace(config, grip_policy=policy)
+
+
+# ---------------------------------------------------------------------- the quasi-static protocol's study
+
+
+def _prow(grasp, direction, kind="random", **events):
+    row = _row(grasp, direction, cr=1.0, pgr=2.0, s_slip=events.pop("s_slip", 3.0), s_loss=events.pop("s_loss", 5.0))
+    row.update({"direction_kind": kind, **{f"u{i}": float(i == direction % 6) for i in range(6)}, **events})
+    return row
+
+
+def test_quasi_static_subset_has_every_grasp_and_its_worst_directions():
+    config = StudyConfig(variants=(GraspVariant(1.0, 0.5), GraspVariant(5.0, 1.0)), n_directions=4,
+                         adversarial=True, quasi_static=2)  # fmt: skip
+    names = [v.name for v in config.variants]
+    rows = []
+    for g in names:
+        rows += [
+            _prow(g, 0), _prow(g, 1, s_slip=1.5), _prow(g, 2, s_loss=2.5), _prow(g, 3, s_slip=None, s_detach=1.2),
+            _prow(g, -1, "min_s_lin", s_slip=2.0), _prow(g, -2, "+sv1"), _prow(g, -3, "-sv1"),
+        ]  # fmt: skip
+    picked = config.quasi_static_tasks(rows)
+    keys = {(t.variant.name, t.direction_index) for t in picked}
+    for g in names:
+        assert (g, -1) in keys  # the linear model's worst direction
+        assert (g, 3) in keys  # the smallest min(s_slip, s_detach) / CR: a detachment at 1.2
+        assert (g, 2) in keys  # the smallest s_loss
+    assert all(t.refinement == 0.5 and not t.force_check for t in picked)
+    assert len(keys) == len(picked)  # no run twice
+    assert len(picked) <= 2 * 3 + 2  # three worst per grasp, two random extras (one may be a worst one)
+    for t in picked:  # the direction run is the row's, adversarial ones included
+        r = next(r for r in rows if (r["grasp"], r["direction"]) == (t.variant.name, t.direction_index))
+        assert t.direction == tuple(r[f"u{i}"] for i in range(6))
+
+
+def test_proposition_1_counts_a_detachment_before_cr_and_moved_is_not_lost():
+    rows = [
+        _prow("a", 0, s_slip=None, s_detach=0.6, s_moved=0.8, s_loss=None),  # detached below CR = 1
+        _prow("a", 1, s_slip=1.5, s_moved=2.0, s_loss=4.0),  # moved at 2, lost at 4
+        _prow("a", 2, s_slip=1.5, s_moved=4.0, s_loss=4.0),  # moved as it was lost
+    ]
+    s = summarise(rows)
+    a = s["per_grasp"][0]
+    assert a["prop1_violations"] == 1 and a["violations"][0]["shortfall"] == pytest.approx(0.4)
+    assert a["min_first_over_cr"] == pytest.approx(0.6)
+    assert a["moved"] == 3 and a["moved_not_lost"] == 2
+    assert s["loss_vs_moved"] == {"moved": 3, "moved_not_lost": 2, "lost": 2}
+
+
+def test_quasi_static_check_allows_the_larger_of_2_percent_and_twice_the_bisection_tolerance():
+    from talon.studies.validation import BISECTION_TOL, quasi_static_report
+
+    small, large = 0.01, 10.0  # 2 % of 0.01 is below 2 BISECTION_TOL; 2 % of 10 is above
+    base = [_prow("a", 0, s_slip=small, s_loss=large)]
+    ok = [_prow("a", 0, s_slip=small + 1.9 * BISECTION_TOL, s_loss=large * 1.019)]
+    bad_slip = [_prow("a", 0, s_slip=small + 2.1 * BISECTION_TOL, s_loss=large)]
+    bad_loss = [_prow("a", 0, s_slip=small, s_loss=large * 1.021)]
+    assert quasi_static_report(base, ok)["quasi_static"]
+    assert not quasi_static_report(base, bad_slip)["quasi_static"]
+    assert not quasi_static_report(base, bad_loss)["quasi_static"]
+    censored = [_prow("a", 0, s_slip=small, s_loss=None)]
+    assert quasi_static_report(base, censored)["failed_events"] == 1
