@@ -85,9 +85,12 @@ longer than the block's period on the pad springs (18 ms)."""
 BISECTION_TOL = 0.002
 """Each event is located by bisection between two rest states to a bracket this wide; the
 reported ``s`` is its midpoint (within half of it) [scaled units]."""
-NO_REST_TIME = 0.5
+NO_REST_TIME = 2.0
 """After the load stopped moving, the object must come to rest within this time, else it has no
-static equilibrium in the hand at that load: ``s_loss`` [s]."""
+static equilibrium in the hand at that load: ``s_loss`` [s]. Well above the slowest settling of a
+study grasp with no load (1.0 s for 1°/μ 0.78, 1.2 s with the quasi-static check's halved rest
+tolerances; the ``settle_time`` column), so that a grasp that settles as slowly under load as it
+did at ``s = 0`` is not called lost: at 0.5 s it was, with no slip, detachment or motion."""
 REST_SPEED = 2e-5
 """At rest: the object's centre moves slower than this relative to the palm [m/s] ..."""
 REST_ANGULAR_SPEED = 1e-3
