@@ -29,6 +29,12 @@ def format_report(summary: dict[str, Any]) -> str:
             f"Moved 2 mm / 2 deg in {lm2['moved']} runs, of which {lm2['moved_not_lost']} came to rest (not a loss); "
             f"lost (no static equilibrium) in {lm2['lost']}"
         )
+    unsettled = sum(g.get("not_settled") or 0 for g in summary["per_grasp"])
+    if unsettled:
+        lines.append(
+            f"WARNING: {unsettled} runs did not come to rest before the first level (settled = 0): the rest criterion "
+            "is not met, their events are not those of a quasi-static protocol"
+        )
     ps = summary["pgr_safe"]
     lines.append(f"PGR below every loss magnitude in {ps['grasps_with_pgr_below_every_loss']} of {ps['grasps']} grasps")
     fd = summary["force_distribution"]
