@@ -21,7 +21,9 @@ def write_figures(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out: 
     from .analysis import first_violation
 
     out = Path(out)
-    rows = [{**r, "s_first": first_violation(r)} for r in rows]
+    # A table of the continuous ramps (before the protocol) lacks the protocol's columns: empty panels.
+    protocol = ("s_lin", "s_moved")
+    rows = [{**{k: None for k in protocol}, **r, "s_first": first_violation(r)} for r in rows]
     names = list(dict.fromkeys(r["grasp"] for r in rows))
     colours = {g: plt.get_cmap("viridis")(i / max(1, len(names) - 1)) for i, g in enumerate(names)}
     panels = (
