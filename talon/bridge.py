@@ -1,12 +1,13 @@
-"""The bridge from a talon scene's MuJoCo state to a :class:`robustness.GraspSnapshot`.
+"""The bridge from a hand scene's MuJoCo state to a :class:`robustness.GraspSnapshot`.
 
 :class:`GraspBridge` tabulates once what the snapshot needs of the model (the joint couplings,
 the pads' springs, the servo's gain, the block's weight, the Jacobian's joint chains) and turns
 the state of one ``MjData`` and the step's contacts into the snapshot's fields:
 
-* ``hand_jacobian`` (3n, 1): the world velocity of each pad's material point at the contact per
-  unit velocity of the one coupled degree of freedom, ``J_q C`` with ``C`` the coupling column
-  of the joint equality constraints (thumb 1, fingers -1 in the paper's scene);
+* ``hand_jacobian`` (3n, q): the world velocity of each pad's material point at the contact per
+  unit velocity of each motor's coordinate, ``J_q C`` with ``C`` (nv, q) one column per motor:
+  1 on the motor's joint and the joint equality constraints' derivatives on the joints tied to
+  it (the talon's one motor: thumb 1, fingers -1);
 * ``stiffness``: ``[k_t, k_n]`` per pad. When the pads sit on spring-loaded slide joints (the
   ``lumped`` model), they are the model's own springs: ``k_n = n^T S n`` and
   ``k_t = (trace S - k_n) / 2`` with ``S = sum_j k_j a_j a_j^T`` over the pad's slides (stiffness
@@ -16,9 +17,10 @@ the state of one ``MjData`` and the step's contacts into the snapshot's fields:
   and ``k_t = k_n``: MuJoCo's friction has no tangential spring (a stuck contact creeps
   instead), so the bridge takes the paper's homogeneous ``K = k I``. ``pad_stiffness`` sets both
   to one value instead;
-* ``joint_stiffness`` (1, 1): the servo stiffness of the coupled DOF, from the position
-  actuator's gain (``kp``, 50 N m/rad in the paper's scene) plus any joint springs, or ``None``
-  when configured rigid (the paper's "very high" position-controller stiffness);
+* ``joint_stiffness`` (q, q): ``R_q = C^T diag(k_j) C + diag(kp_i gear_i^2)``, the servo
+  stiffness of the motors' coordinates from the position actuators' gains (``kp``, 50 N m/rad
+  for the talon's one motor) and the hand's joint springs, or ``None`` when configured rigid
+  (the paper's "very high" position-controller stiffness);
 * ``wrench``: the external wrench on the block about its centre of mass, either known (gravity
   plus the applied disturbance) or estimated from contact forces, ``w = -G t``.
 
@@ -39,7 +41,7 @@ from robustness.snapshot import GraspSnapshot
 
 from .contacts import PadContact, PadContactArrays
 from .errors import ConfigError, ModelError
-from .model import PAD_NAMES, TalonIds
+from .model import HandIds
 
 __all__ = ["DEFAULT_MAX_FORCE", "GraspBridge", "coupled_jacobian"]
 
@@ -70,15 +72,16 @@ def coupled_jacobian(
     Args:
         pads: Pad index of each contact. Shape (k,) int64.
         positions: Contact points. Shape (k, 3) [m].
-        C: Coupling column. Shape (nv,) [-].
+        C: Coupling matrix, one column per motor. Shape (nv, q) [-].
         chain, dof_joint, dof_hinge: See above (:attr:`GraspBridge.jacobian_chain`).
         xaxis, xanchor: MuJoCo's ``data.xaxis`` and ``data.xanchor``. Shape (njnt, 3).
 
     Returns:
-        ``(J, finite)``: shape (3k, 1) [m/rad], and whether every entry is finite.
+        ``(J, finite)``: shape (3k, q) [m/rad or m/m], and whether every entry is finite.
     """
     k = pads.shape[0]
-    out = np.zeros((3 * k, 1))
+    q = C.shape[1]
+    out = np.zeros((3 * k, q))
     finite = True
     for i in range(k):
         p = pads[i]
@@ -86,29 +89,30 @@ def coupled_jacobian(
             d = chain[p, c]
             if d < 0:
                 break
-            cd = C[d]
-            if cd == 0.0:
-                continue
             j = dof_joint[d]
             ax, ay, az = xaxis[j, 0], xaxis[j, 1], xaxis[j, 2]
             if dof_hinge[d]:
                 rx = positions[i, 0] - xanchor[j, 0]
                 ry = positions[i, 1] - xanchor[j, 1]
                 rz = positions[i, 2] - xanchor[j, 2]
-                out[3 * i, 0] += cd * (ay * rz - az * ry)
-                out[3 * i + 1, 0] += cd * (az * rx - ax * rz)
-                out[3 * i + 2, 0] += cd * (ax * ry - ay * rx)
+                vx, vy, vz = ay * rz - az * ry, az * rx - ax * rz, ax * ry - ay * rx
             else:
-                out[3 * i, 0] += cd * ax
-                out[3 * i + 1, 0] += cd * ay
-                out[3 * i + 2, 0] += cd * az
+                vx, vy, vz = ax, ay, az
+            for m in range(q):
+                cd = C[d, m]
+                if cd == 0.0:
+                    continue
+                out[3 * i, m] += cd * vx
+                out[3 * i + 1, m] += cd * vy
+                out[3 * i + 2, m] += cd * vz
         for r in range(3):
-            finite = finite and np.isfinite(out[3 * i + r, 0])
+            for m in range(q):
+                finite = finite and np.isfinite(out[3 * i + r, m])
     return out, finite
 
 
 class GraspBridge:
-    """The snapshot of one talon scene's state (see the module docstring).
+    """The snapshot of one hand scene's state (see the module docstring).
 
     Args:
         model, data: The MuJoCo scene; ``data`` is read at each call (never replaced).
@@ -126,7 +130,7 @@ class GraspBridge:
         self,
         model: mujoco.MjModel,
         data: mujoco.MjData,
-        ids: TalonIds,
+        ids: HandIds,
         *,
         pad_stiffness: float | None = None,
         rigid_joints: bool = False,
@@ -137,17 +141,14 @@ class GraspBridge:
         self.rigid_joints = rigid_joints
         self.max_force = max_force
         m = model
-        thumb = ids.joints[0]
-        # Joint equalities that tie a finger (joint1) to the thumb (joint2), in MuJoCo's order:
-        # (equality id, the finger's dof, polynomial coefficients c0..c4). Which are active is
-        # state (``data.eq_active``), read at each call.
-        self._thumb_couplings = [
-            (e, int(m.jnt_dofadr[m.eq_obj1id[e]]), m.eq_data[e, :5].copy())
-            for e in range(m.neq)
-            if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and m.eq_obj2id[e] == thumb
-        ]
-        a = ids.actuator
-        self._actuator_stiffness = -float(m.actuator_biasprm[a, 1]) * float(m.actuator_gear[a, 0]) ** 2
+        self.n_motors = len(ids.actuators)
+        """``q``: the hand's independent coordinates, one per motor (the columns of ``J``)."""
+        self._motor_dofs = [int(m.jnt_dofadr[j]) for j in ids.motor_joints]
+        self._couplings = self._find_couplings()
+        # kp gear^2 of each motor's position servo [N m/rad or N/m]
+        self._actuator_stiffness = np.array(
+            [-float(m.actuator_biasprm[a, 1]) * float(m.actuator_gear[a, 0]) ** 2 for a in ids.actuators]
+        )
         self._joint_springs = [(float(m.jnt_stiffness[j]), dof) for j, dof in zip(ids.joints, ids.dofs, strict=True)]
         self._block_weight = float(m.body_subtreemass[ids.block_body]) * m.opt.gravity  # (3,) [N]
         self._friction_model = "elliptic" if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
@@ -161,8 +162,8 @@ class GraspBridge:
         self.jacobian_chain = self._find_jacobian_chain()
         """What :func:`coupled_jacobian` needs of the model, ``(chain, dof_joint, dof_hinge)``, or
         ``None`` when a coupled dof is neither a hinge nor a slide (then ``mj_jac`` computes it)."""
-        self._linear_couplings = all(not np.any(c[2:]) for _, _, c in self._thumb_couplings)
-        self._coupling_cache: tuple[bytes, np.ndarray, float] | None = None
+        self._linear_couplings = all(not np.any(c[2:]) for _, _, _, _, c in self._couplings)
+        self._coupling_cache: tuple[bytes, np.ndarray, np.ndarray] | None = None
         self._isotropic_springs_readonly = None if self._isotropic_springs is None else self._isotropic_springs.copy()
         if self._isotropic_springs_readonly is not None:
             self._isotropic_springs_readonly.flags.writeable = False
@@ -210,7 +211,9 @@ class GraspBridge:
             "pyramid_sides": 4,
         }
         Rq = fields["joint_stiffness"]
-        if not (contacts.checked and jac_finite and wrench_checked) or (Rq is not None and not Rq[0, 0] > 0.0):
+        if not (contacts.checked and jac_finite and wrench_checked) or (
+            Rq is not None and not (Rq.diagonal() > 0.0).all()
+        ):
             return GraspSnapshot(**fields)
         for name in ("stiffness", "reference_point", "hand_jacobian", "wrench"):
             fields[name].flags.writeable = False
@@ -221,9 +224,12 @@ class GraspBridge:
             skip_checks=True,
         )
 
-    def _joint_stiffness(self, value: float) -> np.ndarray:
-        """``[[value]]``, read-only (the servo stiffness of one coupled DOF) [N m/rad]."""
-        return self._constant(("joint_stiffness", value), lambda: np.array([[value]]))
+    def _joint_stiffness(self, value: np.ndarray) -> np.ndarray:
+        """``R_q`` (q, q), a read-only copy kept per value (the servo stiffness of the coordinates)."""
+        if value.shape == (1, 1):
+            v = float(value[0, 0])
+            return self._constant(("joint_stiffness", v), lambda: np.array([[v]]))
+        return self._constant(("joint_stiffness", value.tobytes()), lambda: np.array(value, dtype=float))
 
     def _constant(self, key: Hashable, make: Callable[[], np.ndarray]) -> np.ndarray:
         """A read-only array made once per key (the snapshot's constants: they cannot be changed)."""
@@ -252,53 +258,91 @@ class GraspBridge:
         return w
 
     # ------------------------------------------------------------------ coupling and Jacobian
-    def coupling(self) -> tuple[np.ndarray, float]:
-        """:meth:`coupling_column` (read-only) and :meth:`servo_stiffness` [N m/rad]; kept while the
-        couplings are linear (``C`` does not depend on the angle) and the same equalities are active."""
+    def _find_couplings(self) -> list[tuple[int, int, int, int, np.ndarray]]:
+        """The joint equalities ``q1 = poly(q2)`` among the hand's joints, in the order that ties
+        each follower to a joint already reached from a motor (as :func:`talon.model.hand_joints`):
+        ``(equality id, joint1's dof, joint2's dof, joint2's qpos address, c0..c4)``. Which are
+        active is state (``data.eq_active``), read at each call."""
+        m = self.model
+        reached = set(self.ids.motor_joints)
+        hand = set(self.ids.joints)
+        out = []
+        grown = True
+        while grown:
+            grown = False
+            for e in range(m.neq):
+                if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT:
+                    continue
+                j1, j2 = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
+                if j2 in reached and j1 not in reached and j1 in hand:
+                    dofs = (int(m.jnt_dofadr[j1]), int(m.jnt_dofadr[j2]), int(m.jnt_qposadr[j2]))
+                    out.append((e, *dofs, m.eq_data[e, :5].copy()))
+                    reached.add(j1)
+                    grown = True
+        return out
+
+    def coupling(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`coupling_matrix` (read-only) and :meth:`servo_stiffness_matrix`; kept while the
+        couplings are linear (``C`` does not depend on the angles) and the same equalities are active."""
         if not self._linear_couplings:
-            C = self.coupling_column()
-            return C, self.servo_stiffness(C)
+            C = self.coupling_matrix()
+            return C, self.servo_stiffness_matrix(C)
         key = self.data.eq_active.tobytes()
         if self._coupling_cache is None or self._coupling_cache[0] != key:
-            C = self.coupling_column()
+            C = self.coupling_matrix()
             C.flags.writeable = False
-            self._coupling_cache = (key, C, self.servo_stiffness(C))
+            self._coupling_cache = (key, C, self.servo_stiffness_matrix(C))
         return self._coupling_cache[1], self._coupling_cache[2]
 
-    def coupling_column(self) -> np.ndarray:
-        """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
+    def coupling_matrix(self) -> np.ndarray:
+        """``C``: joint velocities per unit velocity of each motor's coordinate. Shape (nv, q).
 
-        Read from the active joint equality constraints ``q1 = c0 + c1 q2 + ...`` that tie a
-        finger (``joint1``) to the thumb (``joint2``): ``dq1/dq2 = c1 + 2 c2 q2 + ...``.
+        Column ``i`` is 1 at motor ``i``'s joint and, for each active joint equality
+        ``q1 = c0 + c1 q2 + ...`` that ties a joint (``joint1``) to one already in the column
+        (``joint2``), ``dq1/dq2 = c1 + 2 c2 q2 + ...`` times ``joint2``'s entry.
         """
         m, d = self.model, self.data
-        C = np.zeros(m.nv)
-        C[self.ids.dofs[0]] = 1.0
-        # MuJoCo's joint equality: q1 - q1_0 = poly(q2 - q2_0), offsets from the reference qpos0.
-        q2 = d.qpos[self.ids.qpos[0]] - m.qpos0[self.ids.qpos[0]]
-        for e, dof, c in self._thumb_couplings:
+        C = np.zeros((m.nv, self.n_motors))
+        for i, dof in enumerate(self._motor_dofs):
+            C[dof, i] = 1.0
+        for e, dof1, dof2, qpos2, c in self._couplings:
             if d.eq_active[e]:
-                C[dof] = c[1] + 2 * c[2] * q2 + 3 * c[3] * q2**2 + 4 * c[4] * q2**3
+                # MuJoCo's joint equality: q1 - q1_0 = poly(q2 - q2_0), offsets from the reference qpos0.
+                q2 = d.qpos[qpos2] - m.qpos0[qpos2]
+                C[dof1] = (c[1] + 2 * c[2] * q2 + 3 * c[3] * q2**2 + 4 * c[4] * q2**3) * C[dof2]
         return C
 
-    def servo_stiffness(self, C: np.ndarray | None = None) -> float:
-        """Stiffness of the coupled DOF from the position actuator and joint springs [N m/rad].
+    def coupling_column(self) -> np.ndarray:
+        """The first motor's column of :meth:`coupling_matrix` (the only one of a one-motor hand,
+        the talon's thumb: 1 on the thumb, -1 on the fingers). Shape (nv,)."""
+        return self.coupling_matrix()[:, 0]
 
-        A position actuator's force is ``kp (ctrl - length)`` with ``length = gear q``, so it
-        adds ``kp gear^2`` about the thumb; a joint spring ``k_j`` adds ``k_j C_j^2``.
+    def servo_stiffness_matrix(self, C: np.ndarray | None = None) -> np.ndarray:
+        """``R_q = C^T diag(k_j) C + diag(kp_i gear_i^2)``: the stiffness of the motors' coordinates
+        from the position actuators and the hand's joint springs. Shape (q, q) [N m/rad, N/m].
+
+        A position actuator's force is ``kp (ctrl - length)`` with ``length = gear q``, so it adds
+        ``kp gear^2`` on its coordinate; a joint spring ``k_j`` adds ``k_j C_j^T C_j``.
 
         Args:
-            C: The coupling column (default: :meth:`coupling_column` now). Shape (nv,).
+            C: The coupling matrix (default: :meth:`coupling_matrix` now). Shape (nv, q).
         """
-        C = self.coupling_column() if C is None else C
-        k = self._actuator_stiffness
+        C = self.coupling_matrix() if C is None else np.asarray(C).reshape(self.model.nv, -1)
+        R = np.diag(self._actuator_stiffness)
         for k_joint, dof in self._joint_springs:
-            k += k_joint * C[dof] ** 2
-        return k
+            if k_joint:
+                R += k_joint * np.outer(C[dof], C[dof])
+        return R
+
+    def servo_stiffness(self, C: np.ndarray | None = None) -> float:
+        """The first motor's diagonal entry of :meth:`servo_stiffness_matrix` [N m/rad] (the
+        talon's one coupled DOF: kp = 50 N m/rad plus any joint springs ``k_j C_j^2``)."""
+        return float(self.servo_stiffness_matrix(C)[0, 0])
 
     def hand_jacobian(self, pads: Any, positions: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
         """``J_q C`` of pads ``pads`` (k,) at points ``positions`` (k, 3) [m] with coupling ``C``
-        (nv,): shape (3k, 1) [m/rad], and whether it is finite (compiled, or ``mj_jac``)."""
+        (nv, q), or one column (nv,): shape (3k, q), and whether it is finite (compiled, or ``mj_jac``)."""
+        C = C.reshape(self.model.nv, -1)
         chain = self.jacobian_chain
         if chain is None:
             J = self.hand_jacobian_mj_jac(pads, positions, C)
@@ -309,7 +353,8 @@ class GraspBridge:
         )
 
     def hand_jacobian_mj_jac(self, pads: Any, positions: np.ndarray, C: np.ndarray) -> np.ndarray:
-        """:meth:`hand_jacobian` through ``mj_jac``, one call per contact (any joint type). Shape (3k, 1)."""
+        """:meth:`hand_jacobian` through ``mj_jac``, one call per contact (any joint type). Shape (3k, q)."""
+        C = C.reshape(self.model.nv, -1)
         k = len(pads)
         if k > self._jacp.shape[0]:  # more contacts than pads: only through TalonSim.hand_jacobian(contacts)
             self._jacp = np.zeros((k, 3, self.model.nv))
@@ -317,15 +362,15 @@ class GraspBridge:
         bodies = self.ids.pad_bodies
         for i, (pad, point) in enumerate(zip(pads, positions, strict=True)):
             mujoco.mj_jac(self.model, self.data, jacp[i], None, point, bodies[pad])
-        return (jacp @ C).reshape(3 * k, 1)
+        return (jacp @ C).reshape(3 * k, C.shape[1])
 
     def _find_jacobian_chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """What :func:`coupled_jacobian` needs: per pad, the dofs that move its body and may be
-        coupled (the thumb's and those of the joints tied to it), and of each dof its joint and
+        coupled (the motors' and those of the joints tied to them), and of each dof its joint and
         whether it is a hinge; ``None`` when one of them is neither a hinge nor a slide (then
         ``mj_jac`` computes the Jacobian)."""
         m = self.model
-        coupled = {int(self.ids.dofs[0])} | {dof for _, dof, _ in self._thumb_couplings}
+        coupled = set(self._motor_dofs) | {dof for _, dof, _, _, _ in self._couplings}
         hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
         chains = []
         for body in self.ids.pad_bodies:
@@ -393,7 +438,7 @@ class GraspBridge:
         m = self.model
         slide = mujoco.mjtJoint.mjJNT_SLIDE
         springs = []
-        for name, body in zip(PAD_NAMES, self.ids.pad_bodies, strict=True):
+        for name, body in zip(self.ids.pad_names, self.ids.pad_bodies, strict=True):
             first, count = int(m.body_jntadr[body]), int(m.body_jntnum[body])
             joints = [j for j in range(first, first + count) if m.jnt_type[j] == slide] if count > 0 else []
             S = np.zeros((3, 3))

@@ -1,4 +1,4 @@
-"""The visual geometry of a talon scene: what a viewer draws and where it is at each step.
+"""The visual geometry of a hand scene: what a viewer draws and where it is at each step.
 
 :class:`VisualGeometry` lists a model's visible geoms (alpha > 0) once, with their static
 description (:meth:`~VisualGeometry.describe`), and gives their world poses at any state in one
@@ -14,7 +14,7 @@ import mujoco
 import numba
 import numpy as np
 
-from .model import TalonIds
+from .model import HandIds
 
 __all__ = ["GEOM_TYPES", "VisualGeometry", "geom_quats"]
 
@@ -58,10 +58,10 @@ class VisualGeometry:
 
     Args:
         model: The MuJoCo model.
-        ids: The talon's named elements (for the pad index of each geom).
+        ids: The hand's elements in the model (for the pad index of each geom).
     """
 
-    def __init__(self, model: mujoco.MjModel, ids: TalonIds) -> None:
+    def __init__(self, model: mujoco.MjModel, ids: HandIds) -> None:
         self.model = model
         self.ids = ids
         self.geoms = np.flatnonzero(model.geom_rgba[:, 3] > 0.0)

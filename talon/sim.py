@@ -36,14 +36,13 @@ from .bridge import DEFAULT_MAX_FORCE, GraspBridge
 from .contacts import PadContact, PadContactArrays, PadContactReader
 from .errors import ConfigError, GraspLostError, SimulationError
 from .geometry import VisualGeometry
+from .hand import HandDescription, load_hand
 from .loop import GRASP_CHECK_INTERVAL
 from .model import (
     CONTACT_MODELS,
     DEFAULT_CONTACT_MODEL,
     DEFAULT_MODEL,
-    PAD_NAMES,
-    TalonIds,
-    contact_model_path,
+    HandIds,
     find_ids,
     load_model,
 )
@@ -73,13 +72,18 @@ act, warm start, ctrl, applied forces, mocap, user data, equality activations)."
 
 
 class TalonSim:
-    """The talon scene in MuJoCo, one coupled degree of freedom, one block.
+    """A hand scene in MuJoCo (by default the talon's: one coupled degree of freedom, one block).
 
     Args:
-        model_path: MJCF scene (default: the paper's scene of ``contact_model``).
-        contact_model: Name of the paper's scene to load, a key of
-            :data:`talon.model.CONTACT_MODELS` (``"lumped"``, the default, or ``"soft"``); not
-            together with ``model_path``.
+        model_path: MJCF scene (default: the hand's scene of ``contact_model``).
+        contact_model: The contact model, a key of :data:`talon.model.CONTACT_MODELS`
+            (``"lumped"``, the default, or ``"soft"``); not together with ``model_path``.
+        hand: The hand description (:mod:`talon.hand`): a :class:`~talon.hand.HandDescription`,
+            a shipped hand's name or a ``.toml`` file (default: the talon). Its names are looked
+            up in the model.
+        object: An object description (a shipped object's name or a ``.toml`` file) placed at
+            the hand's ``object.pose`` instead of the model's own object (see :mod:`talon.scene`);
+            not together with ``model_path``.
         sensor: Sensor model (default: ground truth).
         pad_stiffness: Contact stiffness ``k_t = k_n`` of every pad [N/m]; ``None`` reads the
             pads' slide springs, or measures MuJoCo's normal stiffness each step when the pads
@@ -107,6 +111,8 @@ class TalonSim:
         rigid_joints: bool = False,
         max_force: float = DEFAULT_MAX_FORCE,
         wrench_source: WrenchSource = "known",
+        hand: HandDescription | str | Path | None = None,
+        object: Any = None,  # noqa: A002 (the option's name)
     ) -> None:
         if pad_stiffness is not None and not (np.isfinite(pad_stiffness) and pad_stiffness > 0):
             raise ConfigError("pad_stiffness", pad_stiffness, "must be a finite number > 0 N/m, or None")
@@ -118,18 +124,31 @@ class TalonSim:
             raise ConfigError("sensor", type(sensor).__name__, "must be a talon.sensing.SensorModel")
         if model_path is not None and contact_model is not None:
             raise ConfigError("contact_model", contact_model, "must not be given together with model_path (pick one)")
+        if model_path is not None and object is not None:
+            raise ConfigError("object", str(object), "must not be given together with model_path (pick one)")
+        self.hand: HandDescription = load_hand(hand)
+        """The hand's description (:mod:`talon.hand`)."""
+        object_body = None
         if model_path is None:
+            from .scene import build_scene
+
             contact_model = DEFAULT_CONTACT_MODEL if contact_model is None else contact_model
-            model_path = contact_model_path(contact_model)
+            scene = build_scene(self.hand, object, contact_model)
+            model_path, self.model, object_body = scene.path, scene.model, scene.object_body
+            self.object = scene.object
+            """The object description placed in the scene, or ``None`` (the model's own object)."""
+        else:
+            self.model = load_model(model_path)
+            self.object = None
         self._contact_model: str | None = contact_model
         self.model_path = Path(model_path)
-        self.model: mujoco.MjModel = load_model(self.model_path)
-        self.ids: TalonIds = find_ids(self.model)
+        self.model: mujoco.MjModel
+        self.ids: HandIds = find_ids(self.model, self.hand, object_body=object_body)
         self.data: mujoco.MjData = mujoco.MjData(self.model)
         self.sensor_model = sensor if sensor is not None else SensorModel()
         self.wrench_source: WrenchSource = wrench_source
         self._sensor = Sensor(self.sensor_model, seed=seed)
-        self._reader = PadContactReader(self.model, self.ids.pads, self.ids.block_geoms, PAD_NAMES)
+        self._reader = PadContactReader(self.model, self.ids.pads, self.ids.block_geoms, self.ids.pad_names)
         self.bridge = GraspBridge(
             self.model,
             self.data,
@@ -141,13 +160,25 @@ class TalonSim:
         """The snapshot's bridge (:mod:`talon.bridge`): Jacobian, stiffness, wrench, constants."""
         self.visual_geometry = VisualGeometry(self.model, self.ids)
         """The visible geoms (:mod:`talon.geometry`)."""
-        self._joint_qpos = np.array(self.ids.qpos, dtype=np.int64)  # (3,) qpos address of each joint
+        self._joint_qpos = np.array(self.ids.qpos, dtype=np.int64)  # (joints,) qpos address of each joint
         self._pad_bodies = np.asarray(self.ids.pad_bodies, dtype=np.int64)  # (pads,) body id of each pad
         self._friction_geoms = list(self.ids.pads) + list(self.ids.block_geoms)
-        lo, hi = self.model.actuator_ctrlrange[self.ids.actuator]
-        limited = self.model.actuator_ctrllimited[self.ids.actuator]
-        self._setpoint_range = SetpointRange(float(lo), float(hi)) if limited else None
+        self._actuators = np.asarray(self.ids.actuators, dtype=np.int64)  # (q,) the motors' actuators
+        self._synergy = self.hand.synergy
+        # the synergy value is read back through the first motor the synergy moves
+        self._lead = next(i for i, c in enumerate(self._synergy.close) if c != 0.0)
+        self._setpoint_range = self._synergy_range()
         self.reset()
+
+    def _synergy_range(self) -> SetpointRange | None:
+        """The synergy values every motor's control range allows, or ``None`` when none is limited."""
+        m, low, high, limited = self.model, -math.inf, math.inf, False
+        for a, c, o in zip(self.ids.actuators, self._synergy.close, self._synergy.open, strict=True):
+            if c == 0.0 or not m.actuator_ctrllimited[a]:
+                continue
+            lo, hi = sorted(((float(m.actuator_ctrlrange[a, 0]) - o) / c, (float(m.actuator_ctrlrange[a, 1]) - o) / c))
+            low, high, limited = max(low, lo), min(high, hi), True
+        return SetpointRange(low, high) if limited else None
 
     # ------------------------------------------------------------------ options
     @property
@@ -157,8 +188,24 @@ class TalonSim:
 
     @property
     def pad_names(self) -> tuple[str, ...]:
-        """Name of each pad, in pad-index order (:data:`talon.model.PAD_NAMES`)."""
-        return PAD_NAMES
+        """Name of each pad (contact geom), in pad-index order (the hand description's contacts)."""
+        return self.ids.pad_names
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Label of each of :meth:`joint_angles`' joints (the description's ``joint_labels``, or
+        the model's joint names)."""
+        labels = self.hand.joint_labels
+        if labels is not None and len(labels) == len(self.ids.joints):
+            return labels
+        return tuple(
+            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in self.ids.joints
+        )
+
+    @property
+    def n_motors(self) -> int:
+        """``q``, the hand's motors (columns of the hand Jacobian)."""
+        return len(self.ids.actuators)
 
     @property
     def pad_stiffness(self) -> float | None:
@@ -306,22 +353,52 @@ class TalonSim:
     # ------------------------------------------------------------------ control and load
     @property
     def grip_setpoint(self) -> float:
-        """Thumb joint set-point of the position actuator [rad]."""
-        return float(self.data.ctrl[self.ids.actuator])
+        """The synergy value of the motors' set-points now (the talon's: the thumb's [rad]).
+
+        Read through the first motor the synergy moves: ``(ctrl - open) / close``.
+        """
+        i = self._lead
+        return (float(self.data.ctrl[self.ids.actuators[i]]) - self._synergy.open[i]) / self._synergy.close[i]
 
     @property
     def setpoint_range(self) -> SetpointRange | None:
-        """The actuator's control range ``(low, high)`` [rad], or ``None`` when it is not limited."""
+        """The synergy values the actuators' control ranges allow ``(low, high)`` (the talon's:
+        its servo's range [rad]), or ``None`` when no motor is limited."""
         return self._setpoint_range
 
     def set_grip(self, q: float) -> None:
-        """Set the thumb joint set-point [rad]; the fingers follow through the coupling."""
+        """Set the grip synergy to ``q``: every motor's set-point ``open + close q`` (the talon's:
+        the thumb joint set-point [rad]; the fingers follow through the coupling)."""
         if not math.isfinite(q):
             raise ConfigError("grip", q, "must be a finite angle [rad]")
         limits = self._setpoint_range
         if limits is not None and not (limits.low <= q <= limits.high):
             raise ConfigError("grip", q, f"must be within the actuator's range [{limits.low}, {limits.high}] rad")
-        self.data.ctrl[self.ids.actuator] = q
+        ctrl = self.data.ctrl
+        for a, c, o in zip(self.ids.actuators, self._synergy.close, self._synergy.open, strict=True):
+            ctrl[a] = o + c * q
+
+    @property
+    def motor_setpoints(self) -> np.ndarray:
+        """Every motor's set-point now, in motor order (ctrl units: rad or m). Shape (q,)."""
+        return self.data.ctrl[self._actuators]
+
+    def set_motor_setpoints(self, values: Any) -> None:
+        """Set every motor's set-point (ctrl units), each within its actuator's range.
+
+        Raises:
+            ConfigError: not ``q`` finite numbers, or one outside its actuator's range.
+        """
+        v = np.asarray(values, dtype=float)
+        if v.shape != self._actuators.shape or not np.isfinite(v).all():
+            raise ConfigError("motor set-points", values, f"must be {self._actuators.size} finite numbers")
+        m = self.model
+        for a, x in zip(self.ids.actuators, v, strict=True):
+            lo, hi = m.actuator_ctrlrange[a]
+            if m.actuator_ctrllimited[a] and not (lo <= x <= hi):
+                name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a)
+                raise ConfigError(f"set-point of '{name}'", float(x), f"must be within its range [{lo}, {hi}]")
+        self.data.ctrl[self._actuators] = v
 
     def set_friction(self, mu: float) -> None:
         """Set the sliding friction coefficient of every pad and of the block's geoms [-].
@@ -354,7 +431,8 @@ class TalonSim:
 
     # ------------------------------------------------------------------ kinematics
     def joint_angles(self) -> np.ndarray:
-        """Thumb, finger A, finger B joint angles. Shape (3,) [rad]."""
+        """The hand's joint angles (:attr:`joint_names`; the talon's thumb, finger A, finger B).
+        Shape (joints,) [rad or m]."""
         return self.data.qpos[self._joint_qpos]  # indexing with an array copies
 
     def block_pose(self) -> Pose:
@@ -440,11 +518,19 @@ class TalonSim:
         return self.bridge.pad_spring_stiffness(pads, normals)
 
     def coupling_column(self) -> np.ndarray:
-        """``C``: joint velocities per unit velocity of the coupled DOF (the thumb). Shape (nv,).
+        """``C``'s first column: joint velocities per unit velocity of the first motor's
+        coordinate (the talon's thumb). Shape (nv,).
 
         See :meth:`talon.bridge.GraspBridge.coupling_column`.
         """
         return self.bridge.coupling_column()
+
+    def coupling_matrix(self) -> np.ndarray:
+        """``C``: joint velocities per unit velocity of each motor's coordinate. Shape (nv, q).
+
+        See :meth:`talon.bridge.GraspBridge.coupling_matrix`.
+        """
+        return self.bridge.coupling_matrix()
 
     def hand_jacobian(self, contacts: list[PadContact] | None = None) -> np.ndarray:
         """World velocity of each pad's material point at its contact per unit coupled velocity.
@@ -453,19 +539,25 @@ class TalonSim:
             contacts: Pads and points (default: the true active contacts).
 
         Returns:
-            ``J_q C`` stacked per contact. Shape (3n, 1) [m/rad].
+            ``J_q C`` stacked per contact. Shape (3n, q) [m/rad].
         """
         contacts = self.pad_contacts() if contacts is None else contacts
         pads = [c.index for c in contacts]
         positions = np.array([c.position for c in contacts], dtype=float).reshape(len(contacts), 3)
-        return self.bridge.hand_jacobian(pads, positions, self.coupling_column())[0]
+        return self.bridge.hand_jacobian(pads, positions, self.coupling_matrix())[0]
 
     def servo_stiffness(self) -> float:
-        """Stiffness of the coupled DOF from the position actuator and joint springs [N m/rad].
+        """Stiffness of the first motor's coordinate from its position actuator and the joint
+        springs [N m/rad] (the talon's one coupled DOF).
 
         See :meth:`talon.bridge.GraspBridge.servo_stiffness`.
         """
         return self.bridge.servo_stiffness()
+
+    def servo_stiffness_matrix(self) -> np.ndarray:
+        """``R_q`` of the motors' coordinates. Shape (q, q). See
+        :meth:`talon.bridge.GraspBridge.servo_stiffness_matrix`."""
+        return self.bridge.servo_stiffness_matrix()
 
     # ------------------------------------------------------------------ contacts and wrench
     def pad_contacts(self) -> list[PadContact]:

@@ -1,0 +1,1 @@
+"""The shipped hand descriptions (``*.toml``, package data; see :mod:`talon.hand`)."""
