@@ -168,6 +168,7 @@ class TalonSim:
         # the synergy value is read back through the first motor the synergy moves
         self._lead = next(i for i, c in enumerate(self._synergy.close) if c != 0.0)
         self._setpoint_range = self._synergy_range()
+        self._acquired: np.ndarray | None = None  # the state the closing procedure ended in
         self.reset()
 
     def _synergy_range(self) -> SetpointRange | None:
@@ -251,18 +252,38 @@ class TalonSim:
         return self._steps
 
     def reset(self) -> None:
-        """Put the hand and the block in the grasp pose (keyframe ``grasp``) with no load.
+        """Put the hand and the object in the grasp pose with no load: the description's
+        keyframe (the talon's ``grasp``: the paper's grasp plus the default squeeze), or the
+        grasp its closing procedure acquired (:mod:`talon.acquire`; run at the first reset,
+        then restored).
 
-        The grip set-point is the keyframe's (the paper's grasp plus the default squeeze), the
-        disturbance is cleared and the sensor restarts.
+        The grip set-point is the grasp's, the disturbance is cleared, the sensor restarts and
+        :attr:`time` and :attr:`steps` are 0.
         """
         m, d = self.model, self.data
         if self.ids.keyframe >= 0:
             mujoco.mj_resetDataKeyframe(m, d, self.ids.keyframe)
+        elif self._acquired is not None:
+            mujoco.mj_setState(m, d, self._acquired, _STATE_SPEC)
         else:
             mujoco.mj_resetData(m, d)
+            d.ctrl[self._actuators] = self._synergy.open
         d.xfrc_applied[:] = 0.0
         mujoco.mj_forward(m, d)
+        self._restart()
+        if self.ids.keyframe < 0 and self._acquired is None:
+            from .acquire import acquire_grasp
+
+            acquire_grasp(self)
+            d.time = 0.0
+            d.xfrc_applied[:] = 0.0
+            self._acquired = self.get_state()
+            mujoco.mj_forward(m, d)
+            self._restart()
+
+    def _restart(self) -> None:
+        """Step count, reference pose and sensor from the state now (the end of :meth:`reset`)."""
+        d = self.data
         self._steps = 0
         self._reference_position = d.xipos[self.ids.block_body].copy()
         self._sensor.reset()

@@ -1,0 +1,182 @@
+"""The scene builder: a hand description, an object and a contact model -> one ``MjModel``.
+
+:func:`build_scene` loads the hand's MJCF, and
+
+* with no object given and a hand-written scene for the contact model (the talon's
+  ``talon_scene.xml`` / ``talon_lumped_scene.xml``), compiles that file as it is;
+* otherwise edits the soft scene with ``mujoco.MjSpec``: the object (``--object``, or the hand's
+  ``object.default_object`` when the model has none) replaces the model's object body, placed
+  at the hand's ``object.pose`` in the palm frame (:func:`talon.objects.insert_object`; the
+  model's keyframes, which do not know the new object, are dropped: the grasp is then acquired
+  by the closing procedure, :mod:`talon.acquire`); for the ``lumped`` contact model without a
+  hand-written scene, the pads are put on slide springs (:func:`talon.lumped.lumped_spec`).
+
+Every problem is one :class:`~talon.errors.ModelError` or :class:`~talon.errors.ConfigError`
+line naming the description's field and what the model has.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from .errors import ConfigError, ModelError
+from .hand import Contacts, HandDescription, load_hand
+from .model import CONTACT_MODELS, contact_geoms, load_model
+
+__all__ = ["Scene", "build_scene", "load_spec", "compile_spec", "DEFAULT_OBJECT_BODY"]
+
+DEFAULT_OBJECT_BODY = "object"
+"""The name of an inserted object's body when the hand's model has none of its own."""
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled scene and what was made of the description.
+
+    Attributes:
+        model: The compiled model.
+        path: The MJCF file it was made from.
+        hand: The description, with ``contacts.bodies`` resolved into the geoms' names (so that
+            it names the same geoms in the generated lumped model, where they sit on pad bodies).
+        object_body: The object body's name in ``model``.
+        object: The inserted object's description, or ``None`` (the model's own object).
+        generated: Whether the model was edited through ``MjSpec`` (not a file as written).
+    """
+
+    model: mujoco.MjModel
+    path: Path
+    hand: HandDescription
+    object_body: str | None
+    object: Any = None
+    generated: bool = False
+
+
+def load_spec(path: Path, field: str = "model") -> mujoco.MjSpec:
+    """``MjSpec.from_file``, with MuJoCo's complaint as one line.
+
+    Raises:
+        ModelError: the file cannot be parsed.
+    """
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except Exception as exn:  # mujoco raises ValueError for XML errors
+        raise ModelError(field, str(path), f"must be a valid MJCF file ({_first_line(exn)})") from exn
+
+
+def compile_spec(spec: mujoco.MjSpec, field: str, path: Path) -> mujoco.MjModel:
+    """``spec.compile()``, with MuJoCo's complaint as one line naming ``field`` and ``path``.
+
+    Raises:
+        ModelError: the scene does not compile.
+    """
+    try:
+        return spec.compile()
+    except Exception as exn:
+        raise ModelError(field, str(path), f"must compile ({_first_line(exn)})") from exn
+
+
+def _first_line(exn: BaseException) -> str:
+    text = str(exn).strip()
+    return text.splitlines()[0] if text else type(exn).__name__
+
+
+def build_scene(
+    hand: HandDescription | str | Path | None = None, object: Any = None, contact_model: str = "lumped"
+) -> Scene:
+    """The scene of ``hand`` (description, shipped name or ``.toml``; ``None``: the talon) holding
+    ``object`` (an object description, a shipped object's name or a ``.toml`` file; ``None``:
+    the model's own object, or the hand's ``default_object``) under ``contact_model``.
+
+    Raises:
+        ConfigError: an unknown contact model, hand or object.
+        ModelError: the MJCF does not compile, or lacks a part the description names.
+    """
+    hand = load_hand(hand)
+    if contact_model not in CONTACT_MODELS:
+        raise ConfigError("contact_model", contact_model, f"must be one of: {', '.join(CONTACT_MODELS)}")
+    if object is None and hand.object.body is None:
+        if hand.object.default_object is None:
+            raise ConfigError(
+                "object",
+                "none",
+                f"the {hand.name} hand's model has no object: give --object (a shipped object or a .toml)",
+            )
+        object = hand.object.default_object
+    written = hand.scene_path(contact_model)
+    if object is None and written is not None:
+        return Scene(load_model(written), written, hand, hand.object.body)
+
+    spec = load_spec(hand.model)
+    soft = compile_spec(spec, "model", hand.model)
+    hand = _resolve_contacts(hand, soft, spec)
+    body = hand.object.body
+    description = None
+    if object is not None:
+        description, body = _insert(spec, soft, hand, object)
+    if contact_model == "lumped" and (written is None or description is not None):
+        from .lumped import lumped_spec
+
+        lumped_spec(spec, hand.contacts.geoms or (), object_body=body)
+    model = compile_spec(spec, "model", hand.model)
+    return Scene(model, hand.model, hand, body, description, generated=True)
+
+
+def _resolve_contacts(hand: HandDescription, model: mujoco.MjModel, spec: mujoco.MjSpec) -> HandDescription:
+    """``hand`` with its contacts as geom names (``contacts.bodies`` resolved in ``model``; an
+    unnamed geom is named ``<body>#<k>`` in ``spec``, so the edited scene keeps naming it)."""
+    ids, names = contact_geoms(model, hand)
+    if hand.contacts.geoms is not None:
+        return hand
+    for g, name in zip(ids, names, strict=True):
+        if not mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g):
+            body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.geom_bodyid[g]))
+            rank = int(name.rsplit("#", 1)[1])
+            spec.body(body).geoms[rank].name = name
+    return replace(hand, contacts=Contacts(geoms=names))
+
+
+def _insert(spec: mujoco.MjSpec, soft: mujoco.MjModel, hand: HandDescription, object: Any) -> tuple[Any, str]:
+    """Put the object description ``object`` into ``spec`` at the hand's ``object.pose``; its
+    description and body name. The model's own object body (if any) and keyframes go."""
+    from .objects import insert_object, load_object
+
+    description = load_object(object)
+    if hand.object.pose is None:
+        raise ConfigError(
+            f"{hand.source or hand.name}: object.pose",
+            "missing",
+            "must say where an object from --object goes (7 numbers: palm-frame position [m], quaternion wxyz)",
+        )
+    name = hand.object.body or DEFAULT_OBJECT_BODY
+    old = spec.body(name)
+    if old is not None:
+        spec.delete(old)
+    for key in list(spec.keys):
+        spec.delete(key)
+    position, quaternion = _palm_to_world(soft, hand, hand.object.pose)
+    insert_object(spec, description, body=name, position=position, quaternion=quaternion)
+    return description, name
+
+
+def _palm_to_world(
+    model: mujoco.MjModel, hand: HandDescription, pose: tuple[float, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """A palm-frame pose ``(x, y, z, qw, qx, qy, qz)`` in world coordinates at the model's
+    reference configuration (``qpos0``; the palm is fixed to the world)."""
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.palm)
+    if palm < 0:
+        raise ModelError(f"body '{hand.palm}'", "missing", f"the {hand.name} hand's palm names it")
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    R = data.xmat[palm].reshape(3, 3)
+    position = data.xpos[palm] + R @ np.asarray(pose[:3], dtype=float)
+    local = np.asarray(pose[3:], dtype=float)
+    local = local / np.linalg.norm(local)
+    quaternion = np.empty(4)
+    mujoco.mju_mulQuat(quaternion, data.xquat[palm], local)
+    return position, quaternion
