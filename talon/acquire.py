@@ -5,8 +5,10 @@ the description's ``[grasp]`` table says (:class:`talon.hand.GraspAcquisition`):
 
 1. from the open hand (synergy 0, every motor at ``synergy.open``), close the synergy at
    ``close_speed`` while the object is held in place (its free joint pinned at its pose: the
-   weld of the design), until every described contact touches the object (the first pose where
-   it is held); beyond ``max_close`` (or the motors' range) the hand never touched it: an error;
+   weld of the design), until the object is held: every described contact touches it, or some
+   do and every motor has stalled on it (:data:`STALL_FRACTION`: a hand whose contacts cannot
+   all reach this object); beyond ``max_close`` (or the motors' range) the hand never touched
+   it: an error;
 2. squeeze: the set-point goes to ``squeeze`` synergy units beyond where the hand is when it
    first holds (the lead motor's actual position: the servos lag their closing set-point), the
    object still pinned, for :data:`SQUEEZE_HOLD` (the servos reach it);
@@ -30,7 +32,7 @@ from .loop import Hook, Loop, Step, settle
 if TYPE_CHECKING:
     from .sim import TalonSim
 
-__all__ = ["REST_SPEED", "REST_ANGULAR_SPEED", "SQUEEZE_HOLD", "MIN_SETTLE", "acquire_grasp"]
+__all__ = ["REST_SPEED", "REST_ANGULAR_SPEED", "SQUEEZE_HOLD", "STALL_FRACTION", "MIN_SETTLE", "acquire_grasp"]
 
 REST_SPEED = 1e-4
 """The object is at rest below this speed of its centre of mass [m/s]."""
@@ -38,6 +40,8 @@ REST_ANGULAR_SPEED = 1e-3
 """... and below this angular speed [rad/s]."""
 SQUEEZE_HOLD = 0.1
 """Time the squeezed set-point is held, object pinned, before the object is freed [s]."""
+STALL_FRACTION = 0.05
+"""A motor has stalled on the object when its speed is below this fraction of the closing speed [-]."""
 MIN_SETTLE = 0.05
 """Shortest settling before the object may count as at rest (it starts at rest, pinned) [s]."""
 
@@ -70,14 +74,23 @@ class _Close(Hook):
         self.held = False
         self.steps_at_limit = 0
 
+    def _stalled(self) -> bool:
+        """Whether every motor the synergy moves has (nearly) stopped: the object blocks the hand."""
+        speed = self.sim.data.actuator_velocity
+        return all(
+            abs(speed[a]) < STALL_FRACTION * abs(c) * self.speed
+            for a, c in zip(self.sim.ids.actuators, self.sim.hand.synergy.close, strict=True)
+            if c != 0.0
+        )
+
     def before_step(self, k: int) -> None:
         self.setpoint = min(self.start + self.speed * (k + 1) * self.sim.dt, self.limit)
         self.sim.set_grip(self.setpoint)
 
     def after_step(self, step: Step) -> None:
         if self.until_held:
-            touching = {c.index for c in self.sim.pad_contacts()}
-            if len(touching) == self.n_pads:
+            touching = len(self.sim.pad_contacts())
+            if touching == self.n_pads or (touching and self._stalled()):
                 self.held = step.stop = True
                 return
         if self.setpoint >= self.limit:
@@ -104,8 +117,8 @@ def acquire_grasp(sim: TalonSim) -> float:
     docstring); the sim ends holding the object, settled. Returns the final synergy set-point.
 
     Raises:
-        ModelError: the hand closes to ``max_close`` (or the motors' range) without every
-            contact touching the object (names those that did).
+        ModelError: the hand closes to ``max_close`` (or the motors' range) without holding
+            the object (names the contacts that touched).
         GraspLostError: the object fell out while settling.
     """
     hand, grasp = sim.hand, sim.hand.grasp
@@ -121,7 +134,7 @@ def acquire_grasp(sim: TalonSim) -> float:
         raise ModelError(
             f"{hand.source or hand.name}: grasp.max_close",
             top,
-            f"the hand never touches the object with every contact (closed to {top:g}; touching: "
+            f"the hand never holds the object (closed to {top:g}; touching: "
             f"{touching or 'none'} of {list(sim.pad_names)})",
         )
     # Squeeze from where the hand is when it holds (the servos lag their closing set-point):

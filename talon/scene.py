@@ -7,8 +7,8 @@
 * otherwise edits the soft scene with ``mujoco.MjSpec``: the object (``--object``, or the hand's
   ``object.default_object`` when the model has none) replaces the model's object body, placed
   at the hand's ``object.pose`` in the palm frame (:func:`talon.objects.insert_object`; the
-  model's keyframes, which do not know the new object, are dropped: the grasp is then acquired
-  by the closing procedure, :mod:`talon.acquire`); for the ``lumped`` contact model without a
+  model's keyframes, made for its own object, are dropped: the grasp is then acquired by the
+  closing procedure, :mod:`talon.acquire`); for the ``lumped`` contact model without a
   hand-written scene, the pads are put on slide springs (:func:`talon.lumped.lumped_spec`).
 
 Every problem is one :class:`~talon.errors.ModelError` or :class:`~talon.errors.ConfigError`
@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 import mujoco
-import numpy as np
 
 from .errors import ConfigError, ModelError
 from .hand import Contacts, HandDescription, load_hand
@@ -117,7 +116,7 @@ def build_scene(
     body = hand.object.body
     description = None
     if object is not None:
-        description, body = _insert(spec, soft, hand, object)
+        description, body = _insert(spec, hand, object)
     if contact_model == "lumped" and (written is None or description is not None):
         from .lumped import lumped_spec
 
@@ -140,9 +139,11 @@ def _resolve_contacts(hand: HandDescription, model: mujoco.MjModel, spec: mujoco
     return replace(hand, contacts=Contacts(geoms=names))
 
 
-def _insert(spec: mujoco.MjSpec, soft: mujoco.MjModel, hand: HandDescription, object: Any) -> tuple[Any, str]:
-    """Put the object description ``object`` into ``spec`` at the hand's ``object.pose``; its
-    description and body name. The model's own object body (if any) and keyframes go."""
+def _insert(spec: mujoco.MjSpec, hand: HandDescription, object: Any) -> tuple[Any, str]:
+    """Put the object description ``object`` into ``spec`` at the hand's ``object.pose`` (palm
+    frame); its description and body name. The model's own object body, if any, takes the new
+    geometry (keeping its contact parameters: :func:`talon.objects.insert_object`); the
+    model's keyframes, made for its own object, go (the closing procedure acquires the grasp)."""
     from .objects import insert_object, load_object
 
     description = load_object(object)
@@ -153,30 +154,7 @@ def _insert(spec: mujoco.MjSpec, soft: mujoco.MjModel, hand: HandDescription, ob
             "must say where an object from --object goes (7 numbers: palm-frame position [m], quaternion wxyz)",
         )
     name = hand.object.body or DEFAULT_OBJECT_BODY
-    old = spec.body(name)
-    if old is not None:
-        spec.delete(old)
     for key in list(spec.keys):
         spec.delete(key)
-    position, quaternion = _palm_to_world(soft, hand, hand.object.pose)
-    insert_object(spec, description, body=name, position=position, quaternion=quaternion)
+    insert_object(spec, description, body=name, pose=hand.object.pose, frame=hand.palm)
     return description, name
-
-
-def _palm_to_world(
-    model: mujoco.MjModel, hand: HandDescription, pose: tuple[float, ...]
-) -> tuple[np.ndarray, np.ndarray]:
-    """A palm-frame pose ``(x, y, z, qw, qx, qy, qz)`` in world coordinates at the model's
-    reference configuration (``qpos0``; the palm is fixed to the world)."""
-    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.palm)
-    if palm < 0:
-        raise ModelError(f"body '{hand.palm}'", "missing", f"the {hand.name} hand's palm names it")
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    R = data.xmat[palm].reshape(3, 3)
-    position = data.xpos[palm] + R @ np.asarray(pose[:3], dtype=float)
-    local = np.asarray(pose[3:], dtype=float)
-    local = local / np.linalg.norm(local)
-    quaternion = np.empty(4)
-    mujoco.mju_mulQuat(quaternion, data.xquat[palm], local)
-    return position, quaternion

@@ -201,7 +201,7 @@ def test_closing_procedure_holds_the_object_at_rest(two):
 def test_a_hand_that_never_touches_is_one_line(tmp_path):
     """Closing to max_close without touching: a ModelError naming grasp.max_close."""
     toml = TWO_FINGER_TOML.replace("max_close = 1.2", "max_close = 0.05")
-    with pytest.raises(ModelError, match=r"grasp\.max_close.*never touches") as info:
+    with pytest.raises(ModelError, match=r"grasp\.max_close.*never holds") as info:
         TalonSim(hand=_hand(tmp_path, toml), contact_model="soft")
     assert "\n" not in str(info.value)
 
