@@ -34,6 +34,7 @@ SUBCOMMANDS = {
     "compare-grip": "talon.commands.compare_grip",
     "validate": "talon.commands.validate",
     "schema": "talon.commands.schema",
+    "hands": "talon.commands.hands",
 }
 
 EXIT_OK = 0

@@ -144,9 +144,9 @@ def _insert(spec: mujoco.MjSpec, hand: HandDescription, object: Any) -> tuple[An
     frame); its description and body name. The model's own object body, if any, takes the new
     geometry (keeping its contact parameters: :func:`talon.objects.insert_object`); the
     model's keyframes, made for its own object, go (the closing procedure acquires the grasp)."""
-    from .objects import insert_object, load_object
+    from .objects import ObjectDescription, insert_object, load_object
 
-    description = load_object(object)
+    description = object if isinstance(object, ObjectDescription) else load_object(object)
     if hand.object.pose is None:
         raise ConfigError(
             f"{hand.source or hand.name}: object.pose",

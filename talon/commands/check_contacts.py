@@ -20,6 +20,8 @@ EXAMPLES = (
 
 FIELD_OPTIONS = {
     "contact_model": "--contact-model",
+    "hand": "--hand",
+    "object": "--object",
     "durations": "--durations",
     "force": "--force",
     "moment": "--moment",
@@ -35,8 +37,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--contact-model",
         metavar="NAME",
         default=None,
-        help="contact model of the paper's scene: lumped (default) or soft",
+        help="contact model of the hand's scene: lumped (default) or soft",
     )
+    from .run import add_hand_options
+
+    add_hand_options(parser)
     parser.add_argument(
         "--durations",
         type=float,
@@ -58,31 +63,38 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def given(value, default):
+    """``value``, or ``default`` when the option was not given (``None``)."""
+    return default if value is None else value
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the check and print its table; a ``TalonError`` propagates to the CLI (one line, status 2)."""
     from talon.errors import ConfigError
     from talon.model import DEFAULT_CONTACT_MODEL
     from talon.studies import contact_check as cc
 
-    from .run import contact_model_allowed
+    from .run import contact_model_allowed, contact_model_factory
 
     allowed = contact_model_allowed(args.contact_model)
     if allowed is not None:
         raise ConfigError("--contact-model", args.contact_model, allowed)
+    model = given(args.contact_model, DEFAULT_CONTACT_MODEL)
+    # another hand or object: a fresh simulation of it for each disturbance (None: the talon's)
+    other = args.hand is not None or args.object is not None
+    factory = contact_model_factory(model, args.hand, args.object) if other else None
 
     def progress(label: str) -> None:
         print(f"  {label} ...", file=sys.stderr, flush=True)
 
-    def given(value, default):
-        return default if value is None else value
-
     result = cc.check_contacts(
-        given(args.contact_model, DEFAULT_CONTACT_MODEL),
+        model,
         given(args.durations, cc.DEFAULT_DURATIONS),
         force=given(args.force, cc.DEFAULT_FORCE),
         moment=given(args.moment, cc.DEFAULT_MOMENT),
         settle=given(args.settle, cc.DEFAULT_SETTLE),
         progress=progress if sys.stderr.isatty() else None,
+        sim_factory=factory,
     )
     print(result.table())
     return 0

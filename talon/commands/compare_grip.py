@@ -34,9 +34,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--rrd-dir", metavar="DIR", default="runs", help="directory of the two recordings NAME-<policy>.rrd"
     )
     parser.add_argument("--json", metavar="PATH", default=None, help="also write both run summaries as JSON")
-    from .run import add_scenario_options
+    from .run import add_hand_options, add_scenario_options
 
     add_scenario_options(parser, analysis="the measures and grip updates")
+    add_hand_options(parser)
 
 
 def _num(v: float | None, spec: str) -> str:
@@ -157,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
             k: v for k, v in (("duration", duration), ("seed", seed), ("analysis_period", period)) if v is not None
         }
         scenario = scenario.with_options(**overrides) if overrides else scenario
-        sim_factory = contact_model_factory(args.contact_model)
+        sim_factory = contact_model_factory(args.contact_model, args.hand, args.object)
     except (UsageError, ValueError) as exn:
         print(f"{prog}: error: {error_message(exn, FIELD_OPTIONS)}", file=sys.stderr)
         return EXIT_USAGE

@@ -31,6 +31,8 @@ FIELD_OPTIONS = {
     "analysis_period": "--analysis-period",
     "contact_model": "--contact-model",
     "grip_policy": "--grip-policy",
+    "hand": "--hand",
+    "object": "--object",
 }
 """The scenario's and the runner's parameter names -> the options of ``talon run`` (and of
 ``talon compare-grip``), for the one-line errors (:func:`talon.cli.error_message`)."""
@@ -64,6 +66,7 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
         "keep every step); makes long recordings smaller (default: every step)",
     )
     add_scenario_options(parser, analysis="the measures")
+    add_hand_options(parser)
     add_grip_policy(parser)
 
 
@@ -87,8 +90,25 @@ def add_scenario_options(parser: argparse.ArgumentParser, *, analysis: str) -> N
         "--contact-model",
         metavar="NAME",
         default=None,
-        help="contact model of the talon scene: lumped (default, the paper's lumped springs) or soft "
-        "(MuJoCo's soft contacts)",
+        help="contact model of the scene: lumped (default, the paper's lumped springs; generated for a hand "
+        "without a hand-written lumped scene) or soft (MuJoCo's soft contacts)",
+    )
+
+
+def add_hand_options(parser: argparse.ArgumentParser) -> None:
+    """``--hand NAME|FILE`` and ``--object NAME|FILE`` (checked by :func:`contact_model_factory`)."""
+    parser.add_argument(
+        "--hand",
+        metavar="NAME|FILE",
+        default=None,
+        help="the hand: a shipped one (see talon hands; default talon) or a hand description .toml file",
+    )
+    parser.add_argument(
+        "--object",
+        metavar="NAME|FILE",
+        default=None,
+        help="the object, placed at the hand's object pose: a shipped one or an object description .toml file "
+        "(default: the hand's own object)",
     )
 
 
@@ -151,18 +171,35 @@ def _check_outputs(rrd: str | None, jsonl: str | None) -> None:
         raise UsageError(problems[0].message)
 
 
-def contact_model_factory(contact_model: str | None):
-    """``TalonSim`` of the named contact model for the runner, or ``None`` for the default scene."""
-    if contact_model is None:
+def contact_model_factory(contact_model: str | None, hand: str | None = None, object: str | None = None):  # noqa: A002
+    """``TalonSim`` of the named contact model, hand and object for the runner, or ``None`` for
+    the default scene (the talon's, its own block, the lumped model).
+
+    The hand's and the object's descriptions are read here (a bad one is a one-line error before
+    anything runs); the scene is built by the factory.
+
+    Raises:
+        UsageError: an unknown contact model.
+        talon.errors.ConfigError: an unknown or invalid hand or object description.
+    """
+    if contact_model is None and hand is None and object is None:
         return None
     allowed = contact_model_allowed(contact_model)
     if allowed is not None:
         raise UsageError(f"--contact-model: got {contact_model!r}; {allowed}")
     import functools
 
+    from ..hand import load_hand
     from ..sim import TalonSim
 
-    return functools.partial(TalonSim, contact_model=contact_model)
+    options: dict = {} if contact_model is None else {"contact_model": contact_model}
+    if hand is not None:
+        options["hand"] = load_hand(hand)
+    if object is not None:
+        from ..objects import load_object
+
+        options["object"] = load_object(object)
+    return functools.partial(TalonSim, **options)
 
 
 def spawn_problem(rrd: str, environ: dict | None = None, platform: str | None = None) -> str | None:
@@ -225,7 +262,9 @@ def run(args: argparse.Namespace) -> int:
         if name is None:
             raise UsageError(f"give a scenario NAME (available: {', '.join(scenario_names())}) or --list")
         scenario = get_scenario(name)  # unknown name: lists the available ones
-        sim_factory = contact_model_factory(getattr(args, "contact_model", None))
+        sim_factory = contact_model_factory(
+            getattr(args, "contact_model", None), getattr(args, "hand", None), getattr(args, "object", None)
+        )
 
         from ..runner import default_rrd_path, with_overrides
 

@@ -17,6 +17,8 @@ EXAMPLES = (
 FIELD_OPTIONS = {
     "model_path": "--model",
     "contact_model": "--contact-model",
+    "hand": "--hand",
+    "object": "--object",
     "seconds": "--settle",
     "grip": "--grip",
     "pad_stiffness": ("--pad-stiffness", "must be a finite number > 0 N/m"),
@@ -52,13 +54,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--model",
         metavar="PATH",
         default=None,
-        help="the MJCF scene (default: the paper's scene of --contact-model)",
+        help="the MJCF scene, its parts named as --hand says (default: the hand's scene of --contact-model)",
     )
+    from .run import add_hand_options
+
+    add_hand_options(parser)
     parser.add_argument(
         "--contact-model",
         metavar="NAME",
         default=None,
-        help="contact model of the paper's scene: lumped (default, the paper's lumped springs) or soft "
+        help="contact model of the hand's scene: lumped (default, the paper's lumped springs) or soft "
         "(MuJoCo's soft contacts); not with --model",
     )
     parser.add_argument(
@@ -66,7 +71,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         metavar="RAD",
-        help="thumb set-point of the grip servo [rad] (default: the scene's keyframe)",
+        help="grip synergy set-point, the talon's thumb angle [rad] (default: the grasp's, from the keyframe "
+        "or the closing procedure)",
     )
     parser.add_argument(
         "--rigid-joints",
@@ -134,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--contact-model", args.contact_model, allowed)
     if args.model is not None and args.contact_model is not None:
         raise ConfigError("--contact-model", args.contact_model, "cannot be given with --model (pick one)")
+    if args.model is not None and args.object is not None:
+        raise ConfigError("--object", args.object, "cannot be given with --model (pick one)")
     if args.seed is not None and args.seed < 0:
         raise ConfigError("--seed", args.seed, "must be an integer >= 0")
     sensor = SensorModel(
@@ -143,9 +151,14 @@ def run(args: argparse.Namespace) -> int:
         moving_average=args.moving_average,
         seed=args.seed,
     )
+    from talon.hand import load_hand
+
+    hand = load_hand(args.hand)
     sim = TalonSim(
         args.model,
         contact_model=args.contact_model,
+        hand=hand,
+        object=args.object,
         sensor=sensor,
         pad_stiffness=args.pad_stiffness,
         rigid_joints=args.rigid_joints,
@@ -167,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"wrote {args.output}: {snap.n_contacts} contacts at t = {sim.time:.3f} s, "
         f"q = ({', '.join(f'{v:+.2f}' for v in q * 180 / 3.141592653589793)}) deg, "
-        f"block drift {1000 * sim.block_drift():.3f} mm",
+        f"object drift {1000 * sim.block_drift():.3f} mm",
         file=sys.stderr,
     )
     return 0
