@@ -59,7 +59,12 @@ never makes the hand close).
 When there is no contact, the grasp is not immobilised or ``y*`` is undefined the controller
 holds its last set-point and reports it (:attr:`GripStep.status` ``"hold"`` and an event).
 
-Only ``q = 1`` (the talon's one coupled motor) is driven; the map itself is general.
+Several motors
+--------------
+The controller commands one scalar, the hand's grip synergy ``s`` (every motor's set-point moves
+together, ``dq_r = c ds`` with ``c`` (q,) the synergy's joint-coordinate change per unit ``s``:
+:attr:`talon.sim.TalonSim.synergy_direction`), so the law above is applied to ``b = B c`` (m,)
+and the limits to ``a = A c`` (3n,): the talon's one motor is ``c = (1)``.
 """
 
 from __future__ import annotations
@@ -282,6 +287,8 @@ class GripController:
         initial_setpoint: The set-point the grasp was settled with [rad].
         setpoint_range: The actuator's range ``(low, high)`` [rad], or ``None``.
         config: Tuning (:class:`GripConfig`).
+        synergy: ``c``: each motor's joint-coordinate change per unit set-point, shape (q,)
+            (default ``(1,)``: one motor, the set-point is its own).
 
     Attributes:
         setpoint: The current command [rad].
@@ -297,6 +304,7 @@ class GripController:
         *,
         setpoint_range: tuple[float, float] | None = None,
         config: GripConfig | None = None,
+        synergy: Any = None,
     ) -> None:
         if policy not in GRIP_POLICIES:
             raise ValueError(f"grip policy: got {policy!r}; must be one of {', '.join(GRIP_POLICIES)}")
@@ -306,6 +314,9 @@ class GripController:
         self.config = config or GripConfig()
         self.setpoint = float(initial_setpoint)
         self.range = None if setpoint_range is None else (float(setpoint_range[0]), float(setpoint_range[1]))
+        self.synergy = None if synergy is None else np.asarray(synergy, dtype=float).reshape(-1)
+        if self.synergy is not None and not (np.isfinite(self.synergy).all() and np.any(self.synergy)):
+            raise ValueError(f"synergy: got {synergy!r}; must be finite numbers, not all zero")
         self.last: GripStep | None = None
         self.events: list[dict[str, Any]] = []
         self._t_last: float | None = None
@@ -391,8 +402,11 @@ class GripController:
         if result is None or getattr(result, "value", None) is None or getattr(result, "y_star", None) is None:
             why = getattr(result, "reason", None) or "y* undefined"
             return f"{'PGR' if pgr else 'PCR'} has no y* ({why})"
-        if snapshot.n_joints != 1:
-            return f"the controller drives one motor; the grasp has {snapshot.n_joints} joints"
+        motors = 1 if self.synergy is None else self.synergy.size
+        if snapshot.n_joints != motors:
+            return (
+                f"the controller drives {motors} motor(s) through the synergy; the grasp has {snapshot.n_joints} joints"
+            )
         states = tuple(getattr(result, "states", ()) or ()) if pgr else ()
         source = model if model is not None and getattr(model, "snapshot", None) is snapshot else snapshot
         smap = setpoint_map(source, states or None)
@@ -401,10 +415,14 @@ class GripController:
         y_star = np.asarray(result.y_star, dtype=float).reshape(-1)
         if smap.m == 0 or y_star.shape != (smap.m,):
             return f"no controllable internal force (dim F_a = {smap.m})"
-        b = smap.B[:, 0]  # (m,) [N/rad]
+        b = self._along_synergy(smap.B)  # (m,) [N/rad]
         if not math.sqrt(float(b @ b)) > GAIN_MIN:
             return "the motor cannot move the internal force (E^T A = 0)"
         return smap, y_star, b
+
+    def _along_synergy(self, M: np.ndarray) -> np.ndarray:
+        """``M c``: a map per motor (k, q) along the synergy (k,); the one motor's column when q = 1."""
+        return M[:, 0] if self.synergy is None else M @ self.synergy
 
     def _interval(self, snapshot: Any, smap: SetpointMap, dt: float) -> tuple[float, float, str, str]:
         """The allowed set-point step ``[lo, hi]`` [rad] and the limit giving each end.
@@ -424,7 +442,7 @@ class GripController:
             _narrow(iv, self.range[0] - self.setpoint, self.range[1] - self.setpoint, "range")
         n = snapshot.n_contacts
         t = smap.t.reshape(n, 3)
-        a = smap.A[:, 0].reshape(n, 3)  # force change per rad of set-point, contact frames
+        a = self._along_synergy(smap.A).reshape(n, 3)  # force change per rad of set-point, contact frames
         if snapshot.max_force is not None:
             for i in range(n):
                 s_lo, s_hi = _ball_interval(t[i], a[i], float(snapshot.max_force[i]) - cfg.force_margin)

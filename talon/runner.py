@@ -212,11 +212,13 @@ def run_scenario(scenario: Scenario, options: RunOptions | None = None, /, **cha
         TypeError: a keyword that is not a field of :class:`RunOptions`.
     """
     from robustness.runtime import single_threaded_blas
+    from scenarios.adapt import adapt
 
     from .errors import ConfigError
     from .grip import GRIP_POLICIES, GripController
     from .monitor import Monitor, period_steps
     from .outputs import output_problems
+    from .scenario_run import grasp_scale
 
     opts = replace(options or RunOptions(), **changes)
     single_threaded_blas()
@@ -233,6 +235,7 @@ def run_scenario(scenario: Scenario, options: RunOptions | None = None, /, **cha
         raise ConfigError("--frame-period", frame_period, "must be a number of seconds > 0")
 
     sim = make_sim(sc, opts.sim_factory)
+    sc = adapt(sc, grasp_scale(sim))  # the scenario's numbers for this hand and object
     plan = RunPlan.tabulate(sc, sim.dt)
     held = settle(sim, plan)
     monitor = Monitor(sim.pad_names, analysis_every=period_steps(sc.analysis_period, plan.dt), measures=opts.measures)
@@ -244,7 +247,11 @@ def run_scenario(scenario: Scenario, options: RunOptions | None = None, /, **cha
     # The grip controller starts from the settled set-point; with the fixed policy it only
     # observes y_now and y* (on the steps written to the JSON lines and on the last one).
     controller = GripController(
-        opts.grip_policy, plan.initial_grip, setpoint_range=sim.setpoint_range, config=opts.grip_config
+        opts.grip_policy,
+        plan.initial_grip,
+        setpoint_range=sim.setpoint_range,
+        config=opts.grip_config,
+        synergy=getattr(sim, "synergy_direction", None),
     )
     parts = _Parts(plan, sim, monitor, held, rrd, ScenarioGrip(controller), recording)
     return _run(parts, opts, observe_grip=controller.active or opts.jsonl_path is not None)
@@ -386,6 +393,7 @@ def _open_sinks(
                         "grip policy": grip_policy,
                     },
                     gravity=sim.gravity,
+                    joint_names=getattr(sim, "joint_names", None),
                     **recording,
                 )
             )

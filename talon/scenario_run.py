@@ -148,3 +148,43 @@ class ScenarioHooks(Hook):
             self.bar.update(self.stats.steps - self.bar.n)
             self.bar.close()
             self.bar = None
+
+
+def grasp_scale(sim: Any) -> Any:
+    """The :class:`scenarios.adapt.GraspScale` of the grasp ``sim`` holds now (after its reset):
+    its grasp frame (x along gravity, y from the palm towards the object), the object's weight
+    and size, the held set-point and the hand's squeeze. The talon's own scene and block (or a
+    simulator that is not a :class:`~talon.sim.TalonSim`) is the reference grasp.
+    """
+    import numpy as np
+
+    from scenarios.adapt import GraspScale
+
+    from .hand import load_hand
+
+    hand = getattr(sim, "hand", None)
+    if hand is None or (hand == load_hand(None) and getattr(sim, "object", None) is None):
+        return GraspScale(rotation=tuple(map(tuple, np.eye(3))), weight=0.0, size=0.0, hold_grip=0.0,
+                          squeeze=0.0, is_reference=True)  # fmt: skip
+    m, d, ids = sim.model, sim.data, sim.ids
+    com = d.xipos[ids.block_body]
+    palm_axes = d.xmat[ids.palm_body].reshape(3, 3)
+    g = np.array(m.opt.gravity, dtype=float)
+    x = g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else palm_axes[:, 0]
+    y = com - d.xpos[ids.palm_body]
+    y = y - (y @ x) * x
+    if np.linalg.norm(y) < 1e-9 * max(1.0, float(np.linalg.norm(com))):  # palm and object on the gravity line
+        y = palm_axes[:, 1] - (palm_axes[:, 1] @ x) * x
+        if np.linalg.norm(y) < 1e-9:
+            y = palm_axes[:, 2] - (palm_axes[:, 2] @ x) * x
+    y = y / np.linalg.norm(y)
+    R = np.stack([x, y, np.cross(x, y)], axis=1)
+    geoms = list(ids.block_geoms)
+    size = max(float(np.linalg.norm(d.geom_xpos[g_] - com) + m.geom_rbound[g_]) for g_ in geoms)
+    return GraspScale(
+        rotation=tuple(map(tuple, R)),
+        weight=float(m.body_subtreemass[ids.block_body] * np.linalg.norm(g)),
+        size=size,
+        hold_grip=float(sim.grip_setpoint),
+        squeeze=float(hand.grasp.squeeze),
+    )

@@ -204,6 +204,15 @@ class TalonSim:
         )
 
     @property
+    def synergy_direction(self) -> np.ndarray | None:
+        """Each motor's joint-coordinate change per unit grip synergy, ``close_i / gear_i`` (the
+        set-point law's ``c``, :mod:`talon.grip`), shape (q,); ``None`` for one motor moved one
+        for one (the talon's: the synergy is its thumb angle)."""
+        gear = self.model.actuator_gear[self._actuators, 0]
+        c = np.asarray(self._synergy.close, dtype=float) / gear
+        return None if c.shape == (1,) and c[0] == 1.0 else c
+
+    @property
     def n_motors(self) -> int:
         """``q``, the hand's motors (columns of the hand Jacobian)."""
         return len(self.ids.actuators)

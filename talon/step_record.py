@@ -26,11 +26,12 @@ class StepRecord:
     Attributes:
         step: Control step index, 0 at the first recorded step [-].
         t: Simulated time at the end of the step, from the recording's start [s].
-        grip_setpoint: Grip set-point commanded for this step (the thumb's angle) [rad].
+        grip_setpoint: Grip synergy set-point commanded for this step (the talon's: its thumb's angle) [rad].
         disturbance: External wrench applied at the block's centre of mass. Shape (6,) [N, N·m].
         block_position: Block's centre of mass. Shape (3,) [m].
         displacement: Block's distance from its held pose [m].
-        joint_angles: Thumb, finger A, finger B. Shape (3,) [rad].
+        joint_angles: The hand's joints (``TalonSim.joint_names``; the talon's thumb, finger A,
+            finger B). Shape (j,) [rad].
         geom_positions: World position of each drawn geom. Shape (g, 3) [m].
         geom_quats_wxyz: World orientation of each drawn geom (MuJoCo's w, x, y, z). Shape (g, 4).
         contact_pads: Pad index of each sensed contact, increasing. Shape (k,).

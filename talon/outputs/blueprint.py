@@ -23,7 +23,6 @@ from .layout import (
     EYE_TARGET,
     FORCE_ARROW_SCALE,
     GUIDE_ENTITY,
-    JOINT_COLORS,
     JOINT_NAMES,
     MEASURE_COLORS,
     MEASURE_ENTITIES,
@@ -37,6 +36,7 @@ from .layout import (
     TIMELINE_TIME,
     entity_list_markdown,
     hex_color,
+    joint_series_colors,
     pad_series_colors,
 )
 
@@ -212,7 +212,7 @@ def log_shapes(
             rec.log(path, arch, static=True)
 
 
-def log_styles(rr: Any, rec: Any, pad_names: Sequence[str]) -> None:
+def log_styles(rr: Any, rec: Any, pad_names: Sequence[str], joint_names: Sequence[str] = JOINT_NAMES) -> None:
     """The radii, colours and series names of the per-step entities (see :mod:`talon.outputs.layout`)."""
     rec.log("/world/forces", rr.Arrows3D.from_fields(radii=ARROW_RADIUS, show_labels=False), static=True)
     rec.log(STAR_ENTITY, rr.Arrows3D.from_fields(radii=STAR_RADIUS, colors=[STAR_COLOR]), static=True)
@@ -236,7 +236,8 @@ def log_styles(rr: Any, rec: Any, pad_names: Sequence[str]) -> None:
     )
     rec.log("/disturbance/force", rr.SeriesLines(names="|force| [N]", colors=[DISTURBANCE_COLOR]), static=True)
     rec.log("/disturbance/moment", rr.SeriesLines(names="|moment| [N·m]", colors=[MOMENT_COLOR]), static=True)
-    rec.log("/joints/angles", rr.SeriesLines(names=list(JOINT_NAMES), colors=list(JOINT_COLORS)), static=True)
+    joints = list(joint_names)
+    rec.log("/joints/angles", rr.SeriesLines(names=joints, colors=joint_series_colors(len(joints))), static=True)
     rec.log("/joints/setpoint", rr.SeriesLines(names="grip set-point", colors=[SETPOINT_COLOR]), static=True)
     rec.log("/block/displacement", rr.SeriesLines(names="displacement [mm]", colors=[DISPLACEMENT_COLOR]), static=True)
 

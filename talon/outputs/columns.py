@@ -42,7 +42,7 @@ class StepColumns:
         displacement: Block's distance from its held pose [m]. Shape (rows,).
         block_position: Block's centre of mass [m]. Shape (rows, 3).
         disturbance: Applied wrench [N, N·m]. Shape (rows, 6).
-        joint_angles: Thumb, finger A, finger B [rad]. Shape (rows, 3).
+        joint_angles: The hand's joints (the talon's thumb, finger A, finger B) [rad]. Shape (rows, joints).
         body_position: Each body's position (that of its reference geom) [m]. Shape (rows, nb, 3).
         body_quat_wxyz: Each body's orientation (w, x, y, z). Shape (rows, nb, 4).
         in_contact: Whether each pad touches. Shape (rows, P) bool.
@@ -66,8 +66,8 @@ class StepColumns:
     contact_force: np.ndarray
 
     @classmethod
-    def allocate(cls, rows: int, bodies: int, pads: int) -> StepColumns:
-        """Empty columns for ``rows`` steps of a hand of ``bodies`` bodies and ``pads`` pads."""
+    def allocate(cls, rows: int, bodies: int, pads: int, joints: int) -> StepColumns:
+        """Empty columns for ``rows`` steps of a hand of ``bodies`` bodies, ``pads`` pads and ``joints`` joints."""
         return cls(
             step=_filled(rows, dtype=np.int64),
             t=_filled(rows),
@@ -75,7 +75,7 @@ class StepColumns:
             displacement=_filled(rows),
             block_position=_filled((rows, 3)),
             disturbance=_filled((rows, 6)),
-            joint_angles=_filled((rows, 3)),
+            joint_angles=_filled((rows, joints)),
             body_position=_filled((rows, bodies, 3)),
             body_quat_wxyz=_filled((rows, bodies, 4)),
             in_contact=_filled((rows, pads), False, bool),

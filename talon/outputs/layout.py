@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..hand import load_hand
 from ..monitor import STATE_DETACH, STATE_NONE, STATE_SLIP, STATE_STICK, STATE_UNKNOWN
 
 __all__ = [
@@ -108,10 +109,11 @@ MOMENT_COLOR = (140, 40, 230, 255)
 """Colour of the disturbance moment, arrow and series (RGBA)."""
 SETPOINT_COLOR = (235, 235, 235)
 """Colour of the grip set-point's series: near-white, seen on the viewer's dark plots (RGB)."""
-JOINT_NAMES = ("thumb", "finger A", "finger B")
-"""Names of the series of ``/joints/angles``, in the order of :attr:`StepRecord.joint_angles`."""
+JOINT_NAMES: tuple[str, ...] = load_hand(None).joint_labels or ()
+"""Default names of the series of ``/joints/angles``, in the order of :attr:`StepRecord.joint_angles`:
+the default hand's ``joint_labels`` (a recorder is given its hand's own, ``TalonSim.joint_names``)."""
 JOINT_COLORS = ((255, 200, 90), (120, 200, 255), (200, 160, 255))
-"""Colour of each series of ``/joints/angles`` (RGB)."""
+"""Colour of the first series of ``/joints/angles`` (RGB); more joints take the pads' palette."""
 DISPLACEMENT_COLOR = (255, 200, 90)
 """Colour of ``/block/displacement`` (RGB)."""
 
@@ -132,6 +134,12 @@ def entity_name(text: str) -> str:
 def pad_series_colors(n: int) -> list[tuple[int, int, int]]:
     """The series colour of each of ``n`` pads (:data:`PAD_SERIES_COLORS`, repeated past six)."""
     return [PAD_SERIES_COLORS[i % len(PAD_SERIES_COLORS)] for i in range(n)]
+
+
+def joint_series_colors(n: int) -> list[tuple[int, int, int]]:
+    """The series colour of each of ``n`` joints (:data:`JOINT_COLORS`, then the pads' palette)."""
+    palette = PAD_SERIES_COLORS
+    return [JOINT_COLORS[i] if i < len(JOINT_COLORS) else palette[i % len(palette)] for i in range(n)]
 
 
 def hex_color(rgb: tuple[int, ...]) -> str:

@@ -24,7 +24,7 @@ from ..step_record import StepRecord
 from . import send
 from .blueprint import build_blueprint, log_geom_poses, log_guide, log_run_properties, log_shapes, log_styles
 from .columns import GripColumns, SampleColumns, StepColumns, put_body_poses, put_contacts, shown_pad_states
-from .layout import entity_name
+from .layout import JOINT_NAMES, entity_name
 
 __all__ = ["DEFAULT_BATCH", "RERUN_LOG_FILTER", "Recorder"]
 
@@ -95,6 +95,7 @@ class Recorder:
         properties: dict[str, Any] | None = None,
         gravity: Sequence[float] | None = None,
         frame_every: int = 1,
+        joint_names: Sequence[str] | None = None,
     ) -> None:
         os.environ.setdefault("RUST_LOG", RERUN_LOG_FILTER)
         import rerun as rr
@@ -103,6 +104,7 @@ class Recorder:
         self.path = Path(rrd_path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.pad_names = tuple(pad_names)
+        self.joint_names = tuple(JOINT_NAMES if joint_names is None else joint_names)
         self.geometry = list(geometry)
         # Geoms move with their body: one per-step transform per body (that of its first geom),
         # and each geom's constant pose relative to it, logged once (static) at the first step.
@@ -156,7 +158,7 @@ class Recorder:
         self._alloc()
         self._warm_up()
         log_shapes(rr, self.rec, self.geometry, self.geom_paths, gravity)
-        log_styles(rr, self.rec, self.pad_names)
+        log_styles(rr, self.rec, self.pad_names, self.joint_names)
         log_run_properties(rr, self.rec, properties or {})
         log_guide(rr, self.rec)
 
@@ -173,7 +175,7 @@ class Recorder:
     def _alloc(self) -> None:
         """New, empty buffers (those sent are Rerun's until it has encoded them)."""
         B = self.batch
-        self._steps = StepColumns.allocate(B, len(self.body_paths), len(self.pad_names))
+        self._steps = StepColumns.allocate(B, len(self.body_paths), len(self.pad_names), len(self.joint_names))
         self._samples = SampleColumns.allocate(B, len(self.pad_names))
         self._grip = GripColumns.allocate(B, self._grip_coordinates)
         self._n = self._m = self._g = 0
