@@ -18,7 +18,8 @@ pass for static friction. :func:`lumped_spec` makes the same construction for an
   (MuJoCo's parent filter hid those from the geom on its old body);
 * the contact geoms and the object's geoms get the near-rigid ``solref`` / ``solimp`` of the
   talon's lumped scene (MuJoCo mixes the two geoms' parameters, so both sides are set, as the
-  talon's scene does); the options get its ``noslip_iterations`` / ``noslip_tolerance``;
+  talon's scene does); the options get its ``noslip_tolerance`` and enough NoSlip iterations
+  (:data:`NOSLIP_ITERATIONS`);
 * every keyframe gains the new slides at rest (0): its other coordinates are kept.
 
 The talon's numbers are the defaults (see ``models/README.md``, "The lumped contact model").
@@ -65,8 +66,11 @@ CONTACT_SOLREF = (0.002, 1.0)
 """The near-rigid contact's ``solref`` [s, 1] (the talon's lumped scene)."""
 CONTACT_SOLIMP = (0.99, 0.99, 0.001, 0.5, 2.0)
 """The near-rigid contact's ``solimp`` (impedance 0.99; the talon's lumped scene)."""
-NOSLIP_ITERATIONS = 20
-"""MuJoCo's NoSlip iterations (static friction; the talon's lumped scene)."""
+NOSLIP_ITERATIONS = 100
+"""MuJoCo's NoSlip iterations (static friction). The talon's hand-written scene has 20 for its six
+contact points; the generated talon scene has twelve (the block's box edges on the box pads, two
+points per pad), and at 20 to 80 iterations it never settles (the block turns at ~1e-2 rad/s
+after 2 s); from 100 on it comes to rest (6e-9 m/s) in the same state at 100, 150 and 300."""
 NOSLIP_TOLERANCE = 1e-12
 """MuJoCo's NoSlip tolerance (so that the pass runs all its iterations; the talon's)."""
 SLIDE_SUFFIXES = ("_t1", "_n", "_t2")
