@@ -190,3 +190,26 @@ def test_bad_poses_and_bodies_are_refused() -> None:
         insert_object(spec, load_object("sphere"), body="thumb", pose=[0, 0, 0, 1, 0, 0, 0])
     with pytest.raises(ModelError, match="frame"):
         insert_object(spec, load_object("sphere"), body="block", pose=[0, 0, 0, 1, 0, 0, 0], frame="no_palm")
+
+
+def test_the_object_friction_wins_at_the_contacts() -> None:
+    """The pads' friction is 0.78; a contact takes the inserted object's (MuJoCo would take the larger)."""
+    block = load_object("block-1kg")
+    slippery = ObjectDescription(name="s", shape="box", size=block.size, friction=0.3, mass=1.0)
+    spec = mujoco.MjSpec.from_file(str(SOFT_MODEL))
+    insert_object(spec, slippery, body="block", pose=[0, 0.0805, 0, 1, 0, 0, 0], frame="palm")
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    assert data.ncon > 0
+    np.testing.assert_allclose(data.contact.friction[:, 0], 0.3)
+
+
+def test_a_new_free_body_takes_the_contact_parameters_of_like_geom() -> None:
+    spec = mujoco.MjSpec.from_file(str(SOFT_MODEL))
+    insert_object(spec, load_object("sphere"), body="ball", pose=[0, 0.3, 0, 1, 0, 0, 0], like_geom="thumb_inner_pad")
+    model = spec.compile()
+    np.testing.assert_allclose(model.geom("ball").solref, model.geom("thumb_inner_pad").solref)
+    np.testing.assert_allclose(model.geom("ball").solimp, model.geom("thumb_inner_pad").solimp)
+    assert model.body_mass[model.body("ball").id] == pytest.approx(1100.0 * VOLUMES["sphere"]((0.035,)), rel=MASS_RTOL)

@@ -93,15 +93,22 @@ def insert_object(
     body: str,
     pose: Sequence[float],
     frame: str | None = None,
+    like_geom: str | None = None,
 ) -> mujoco.MjSpec:
     """Put ``obj`` into ``spec`` (modified in place and returned) with its centre of mass at ``pose``.
 
     If ``body`` exists (it must have a free joint) its geoms are replaced by the object's, keeping
     the contact parameters of its first colliding geom (contype, conaffinity, condim, solref,
-    solimp, margin, gap, priority; friction's torsional and rolling parts); its inertia then
-    comes from the new geom. Otherwise a free body ``body`` (free joint ``body``) is added to the
-    world. The geom is named ``body``. Every keyframe's free-joint coordinates of ``body`` are
-    set to the new pose (their other coordinates are kept).
+    solimp, margin, gap, rgba; friction's torsional and rolling parts); its inertia then comes
+    from the new geom. Otherwise a free body ``body`` (free joint ``body``) is added to the
+    world, with the contact parameters of ``like_geom`` (say, a contact pad) or MuJoCo's
+    defaults. The geom is named ``body``; its priority is above every other geom's, so that its
+    contacts take the object's friction (MuJoCo would otherwise take the larger of the two
+    geoms' friction). Every keyframe's free-joint coordinates of ``body`` are set to the new pose
+    (their other coordinates are kept).
+
+    Insert the object before generating the lumped model (:func:`talon.lumped.lumped_spec`):
+    that sets the near-rigid contact parameters on the object's geoms.
 
     Args:
         spec: The scene.
@@ -110,6 +117,8 @@ def insert_object(
         pose: ``[x, y, z, qw, qx, qy, qz]`` of the object's centre of mass [m] in ``frame``.
         frame: A body of ``spec`` whose frame (at the model's reference configuration) ``pose``
             is in (the hand's palm), or ``None`` for the world frame.
+        like_geom: A geom whose contact parameters a new body's geom takes (ignored when
+            ``body`` exists).
 
     Raises:
         ConfigError: a bad pose.
@@ -132,7 +141,14 @@ def insert_object(
     target = spec.body(body)
     like: dict[str, Any] = {}
     friction = [obj.friction, TORSIONAL_FRICTION, ROLLING_FRICTION]
+    top = max((g.priority for g in spec.geoms), default=0)
     if target is None:
+        if like_geom is not None:
+            source = spec.geom(like_geom)
+            if source is None:
+                raise ModelError("like_geom", like_geom, "a geom of the model")
+            like = {f: np.array(getattr(source, f)).tolist() for f in _CONTACT_FIELDS if f != "rgba"}
+            friction[1:] = [float(source.friction[1]), float(source.friction[2])]
         target = spec.worldbody.add_body(name=body)
         target.add_freejoint(name=body)
     else:
@@ -149,6 +165,7 @@ def insert_object(
         for g in geoms:
             spec.delete(g)
         target.explicitinertial = False
+    like["priority"] = top + 1
     _add_geom(spec, target, obj, like, friction)
     target.pos, target.quat = pos.tolist(), quat.tolist()
     _place_in_keyframes(spec, body, pos, quat)
