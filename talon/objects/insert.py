@@ -142,7 +142,8 @@ def insert_object(
     like: dict[str, Any] = {}
     friction = [obj.friction, TORSIONAL_FRICTION, ROLLING_FRICTION]
     top = max((g.priority for g in spec.geoms), default=0)
-    if target is None:
+    added = target is None
+    if added:
         if like_geom is not None:
             source = spec.geom(like_geom)
             if source is None:
@@ -168,25 +169,37 @@ def insert_object(
     like["priority"] = top + 1
     _add_geom(spec, target, obj, like, friction)
     target.pos, target.quat = pos.tolist(), quat.tolist()
-    _place_in_keyframes(spec, body, pos, quat)
+    _place_in_keyframes(spec, body, pos, quat, added)
     return spec
 
 
-def _place_in_keyframes(spec: mujoco.MjSpec, body: str, pos: np.ndarray, quat: np.ndarray) -> None:
-    keys = [k for k in spec.keys if len(k.qpos)]
+def _place_in_keyframes(spec: mujoco.MjSpec, body: str, pos: np.ndarray, quat: np.ndarray, added: bool) -> None:
+    """Set ``body``'s free-joint coordinates in every keyframe to the pose (inserting them, and
+    zero velocities, when the body was ``added``)."""
+    keys = [k for k in spec.keys if len(k.qpos) or len(k.qvel)]
     if not keys:
         return
-    saved = [np.array(k.qpos) for k in keys]
+    saved = [(np.array(k.qpos), np.array(k.qvel)) for k in keys]
     for k in keys:
-        k.qpos = []
+        k.qpos, k.qvel = [], []
     try:
         m = spec.compile()
     except ValueError as exc:
         raise ModelError("model with the object", str(exc).splitlines()[0], "a scene that compiles") from exc
-    jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
-    qa = int(m.jnt_qposadr[m.body_jntadr[jid]])
-    for k, qpos in zip(keys, saved, strict=True):
-        if len(qpos) != m.nq:
-            raise ModelError(f"keyframe '{k.name}'", f"{len(qpos)} coordinates", f"{m.nq} (the model's nq)")
-        qpos[qa : qa + 7] = np.concatenate([pos, quat])
-        k.qpos = qpos.tolist()
+    joint = m.body_jntadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)]
+    qa, da = int(m.jnt_qposadr[joint]), int(m.jnt_dofadr[joint])
+    for k, (qpos, qvel) in zip(keys, saved, strict=True):
+        if len(qpos):
+            if added:
+                qpos = np.concatenate([qpos[:qa], np.zeros(7), qpos[qa:]])
+            if len(qpos) != m.nq:
+                raise ModelError(f"keyframe '{k.name}'", f"{len(qpos)} coordinates", f"{m.nq} (the model's nq)")
+            qpos[qa : qa + 7] = np.concatenate([pos, quat])
+            k.qpos = qpos.tolist()
+        if len(qvel):
+            if added:
+                qvel = np.concatenate([qvel[:da], np.zeros(6), qvel[da:]])
+            if len(qvel) != m.nv:
+                raise ModelError(f"keyframe '{k.name}'", f"{len(qvel)} velocities", f"{m.nv} (the model's nv)")
+            qvel[da : da + 6] = 0.0
+            k.qvel = qvel.tolist()
