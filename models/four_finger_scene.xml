@@ -20,8 +20,10 @@
   hexagon circumscribing the can's section grown by the capsules' radius (each phalanx tangent to
   the can at its middle, exactly); set-points 0.1 rad beyond. Settled (1 s): 13 contacts,
   0.26-3.8 N each. Contacts: condim 3, solref 0.005 1, solimp 0.95 0.99 0.001 (as the talon's).
-  Written by a short generator (the numbers below: vertex distance = phalanx length =
-  2 (R + r) tan 30 deg, R = 3 cm, r = 7 mm); see docs/hands-shipped.md.
+  The numbers: vertex distance from the can's axis = phalanx length = 2 (R + r) tan 30 deg
+  = 42.72 mm (R = 3 cm, r = 7 mm), the can's axis 37 mm under the palm's frame, the finger bases
+  at the hexagon's vertices at 60 deg (fingers) and -60 deg (thumb) from the palm normal; see
+  docs/hands-shipped.md.
 -->
 <mujoco model="four_finger_scene">
   <compiler angle="radian"/>
