@@ -93,15 +93,22 @@ def insert_object(
     body: str,
     pose: Sequence[float],
     frame: str | None = None,
+    like_geom: str | None = None,
 ) -> mujoco.MjSpec:
     """Put ``obj`` into ``spec`` (modified in place and returned) with its centre of mass at ``pose``.
 
     If ``body`` exists (it must have a free joint) its geoms are replaced by the object's, keeping
     the contact parameters of its first colliding geom (contype, conaffinity, condim, solref,
-    solimp, margin, gap, priority; friction's torsional and rolling parts); its inertia then
-    comes from the new geom. Otherwise a free body ``body`` (free joint ``body``) is added to the
-    world. The geom is named ``body``. Every keyframe's free-joint coordinates of ``body`` are
-    set to the new pose (their other coordinates are kept).
+    solimp, margin, gap, rgba; friction's torsional and rolling parts); its inertia then comes
+    from the new geom. Otherwise a free body ``body`` (free joint ``body``) is added to the
+    world, with the contact parameters of ``like_geom`` (say, a contact pad) or MuJoCo's
+    defaults. The geom is named ``body``; its priority is above every other geom's, so that its
+    contacts take the object's friction (MuJoCo would otherwise take the larger of the two
+    geoms' friction). Every keyframe's free-joint coordinates of ``body`` are set to the new pose
+    (their other coordinates are kept).
+
+    Insert the object before generating the lumped model (:func:`talon.lumped.lumped_spec`):
+    that sets the near-rigid contact parameters on the object's geoms.
 
     Args:
         spec: The scene.
@@ -110,6 +117,8 @@ def insert_object(
         pose: ``[x, y, z, qw, qx, qy, qz]`` of the object's centre of mass [m] in ``frame``.
         frame: A body of ``spec`` whose frame (at the model's reference configuration) ``pose``
             is in (the hand's palm), or ``None`` for the world frame.
+        like_geom: A geom whose contact parameters a new body's geom takes (ignored when
+            ``body`` exists).
 
     Raises:
         ConfigError: a bad pose.
@@ -132,7 +141,15 @@ def insert_object(
     target = spec.body(body)
     like: dict[str, Any] = {}
     friction = [obj.friction, TORSIONAL_FRICTION, ROLLING_FRICTION]
-    if target is None:
+    top = max((g.priority for g in spec.geoms), default=0)
+    added = target is None
+    if added:
+        if like_geom is not None:
+            source = spec.geom(like_geom)
+            if source is None:
+                raise ModelError("like_geom", like_geom, "a geom of the model")
+            like = {f: np.array(getattr(source, f)).tolist() for f in _CONTACT_FIELDS if f != "rgba"}
+            friction[1:] = [float(source.friction[1]), float(source.friction[2])]
         target = spec.worldbody.add_body(name=body)
         target.add_freejoint(name=body)
     else:
@@ -149,27 +166,40 @@ def insert_object(
         for g in geoms:
             spec.delete(g)
         target.explicitinertial = False
+    like["priority"] = top + 1
     _add_geom(spec, target, obj, like, friction)
     target.pos, target.quat = pos.tolist(), quat.tolist()
-    _place_in_keyframes(spec, body, pos, quat)
+    _place_in_keyframes(spec, body, pos, quat, added)
     return spec
 
 
-def _place_in_keyframes(spec: mujoco.MjSpec, body: str, pos: np.ndarray, quat: np.ndarray) -> None:
-    keys = [k for k in spec.keys if len(k.qpos)]
+def _place_in_keyframes(spec: mujoco.MjSpec, body: str, pos: np.ndarray, quat: np.ndarray, added: bool) -> None:
+    """Set ``body``'s free-joint coordinates in every keyframe to the pose (inserting them, and
+    zero velocities, when the body was ``added``)."""
+    keys = [k for k in spec.keys if len(k.qpos) or len(k.qvel)]
     if not keys:
         return
-    saved = [np.array(k.qpos) for k in keys]
+    saved = [(np.array(k.qpos), np.array(k.qvel)) for k in keys]
     for k in keys:
-        k.qpos = []
+        k.qpos, k.qvel = [], []
     try:
         m = spec.compile()
     except ValueError as exc:
         raise ModelError("model with the object", str(exc).splitlines()[0], "a scene that compiles") from exc
-    jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
-    qa = int(m.jnt_qposadr[m.body_jntadr[jid]])
-    for k, qpos in zip(keys, saved, strict=True):
-        if len(qpos) != m.nq:
-            raise ModelError(f"keyframe '{k.name}'", f"{len(qpos)} coordinates", f"{m.nq} (the model's nq)")
-        qpos[qa : qa + 7] = np.concatenate([pos, quat])
-        k.qpos = qpos.tolist()
+    joint = m.body_jntadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)]
+    qa, da = int(m.jnt_qposadr[joint]), int(m.jnt_dofadr[joint])
+    for k, (qpos, qvel) in zip(keys, saved, strict=True):
+        if len(qpos):
+            if added:
+                qpos = np.concatenate([qpos[:qa], np.zeros(7), qpos[qa:]])
+            if len(qpos) != m.nq:
+                raise ModelError(f"keyframe '{k.name}'", f"{len(qpos)} coordinates", f"{m.nq} (the model's nq)")
+            qpos[qa : qa + 7] = np.concatenate([pos, quat])
+            k.qpos = qpos.tolist()
+        if len(qvel):
+            if added:
+                qvel = np.concatenate([qvel[:da], np.zeros(6), qvel[da:]])
+            if len(qvel) != m.nv:
+                raise ModelError(f"keyframe '{k.name}'", f"{len(qvel)} velocities", f"{m.nv} (the model's nv)")
+            qvel[da : da + 6] = 0.0
+            k.qvel = qvel.tolist()
