@@ -425,7 +425,8 @@ class GraspBridge:
         return np.stack([k_t, k_n], axis=1)
 
     def _find_pad_springs(self) -> np.ndarray | None:
-        """Each pad's spring matrix in its body frame, from the slide joints of the pad's body.
+        """Each pad's spring matrix in its body frame, from the slide joints of the pad's body
+        (those that are not the hand's own joints: a parallel jaw's fingers slide).
 
         ``S = sum_j k_j a_j a_j^T`` (``k_j`` the joint stiffness [N/m], ``a_j`` its unit axis in the
         body frame). Shape (pads, 3, 3), or ``None`` when no pad body has a slide joint (the pads
@@ -437,10 +438,11 @@ class GraspBridge:
         """
         m = self.model
         slide = mujoco.mjtJoint.mjJNT_SLIDE
+        hand = set(self.ids.joints)  # the hand's coordinates (a slide finger) are no pad springs
         springs = []
         for name, body in zip(self.ids.pad_names, self.ids.pad_bodies, strict=True):
             first, count = int(m.body_jntadr[body]), int(m.body_jntnum[body])
-            joints = [j for j in range(first, first + count) if m.jnt_type[j] == slide] if count > 0 else []
+            joints = [j for j in range(first, first + count) if m.jnt_type[j] == slide and j not in hand]
             S = np.zeros((3, 3))
             for j in joints:
                 a = m.jnt_axis[j] / np.linalg.norm(m.jnt_axis[j])

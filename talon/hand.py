@@ -37,6 +37,7 @@ __all__ = [
     "Synergy",
     "ObjectPlacement",
     "GraspAcquisition",
+    "Attachment",
     "HandDescription",
     "parse_hand",
     "load_hand",
@@ -125,6 +126,22 @@ class GraspAcquisition:
 
 
 @dataclass(frozen=True)
+class Attachment:
+    """A hand model shipped without a world (no options, object or actuators: dm_control's Jaco)
+    runs attached to a scene file that has them (:func:`talon.attach.attach_hand`).
+
+    Attributes:
+        file: The scene MJCF, resolved.
+        frame: The scene's frame the hand's top-level bodies are attached to.
+        prefix: Prefixed to every name of the hand (the description names the prefixed ones).
+    """
+
+    file: Path
+    frame: str
+    prefix: str
+
+
+@dataclass(frozen=True)
 class HandDescription:
     """One hand (see the module docstring; the fields mirror the TOML keys).
 
@@ -136,6 +153,7 @@ class HandDescription:
         contacts, motors, synergy, object, grasp: See their classes.
         joint_labels: Display names of the hand's joints in recordings (motor joints then the
             joints coupled to them), or ``None`` (the model's joint names).
+        scene: The scene :attr:`model` is attached to, or ``None`` (:attr:`model` is the scene).
         source: The description file, or ``None`` (made in code).
     """
 
@@ -150,12 +168,16 @@ class HandDescription:
     grasp: GraspAcquisition = GraspAcquisition()
     lumped_model: Path | None = None
     joint_labels: tuple[str, ...] | None = None
+    scene: Attachment | None = None
     source: Path | None = None
 
     def scene_path(self, contact_model: str) -> Path | None:
         """The hand-written scene file of ``contact_model`` (``"soft"``: :attr:`model`,
-        ``"lumped"``: :attr:`lumped_model`), or ``None`` when it must be generated."""
-        return self.model if contact_model == "soft" else self.lumped_model
+        ``"lumped"``: :attr:`lumped_model`), or ``None`` when it must be made (generated, or
+        :attr:`model` attached to its :attr:`scene`)."""
+        if contact_model == "soft":
+            return self.model if self.scene is None else None
+        return self.lumped_model
 
 
 # ---------------------------------------------------------------------- paths
@@ -277,7 +299,7 @@ def _list(item: Callable[[Any, str], Any], what: str, length: int | None = None,
     return check
 
 
-_TOP = ("schema", "name", "summary", "model", "lumped_model", "palm", "joint_labels",
+_TOP = ("schema", "name", "summary", "model", "lumped_model", "palm", "joint_labels", "scene",
         "contacts", "motors", "synergy", "object", "grasp")  # fmt: skip
 _GRASP = ("keyframe", "close_speed", "squeeze", "max_close", "settle_time", "gravity_on_after_close")
 
@@ -349,6 +371,12 @@ def parse_hand(data: Mapping[str, Any], source: str | Path = "<hand>", base: Pat
             settle_time=grasp.get("settle_time", _number(0.0, False), DEFAULT_SETTLE_TIME),
             gravity_on_after_close=grasp.get("gravity_on_after_close", _bool, True),
         )
+    scene = top.sub("scene", ("file", "frame", "prefix"), required=False)
+    attachment = None
+    if scene is not None:
+        attachment = Attachment(
+            file=scene.get("file", path), frame=scene.get("frame", _string), prefix=scene.get("prefix", _string)
+        )
     return HandDescription(
         name=top.get("name", _string),
         summary=top.get("summary", _string, ""),
@@ -361,6 +389,7 @@ def parse_hand(data: Mapping[str, Any], source: str | Path = "<hand>", base: Pat
         object=placement,
         grasp=acquisition,
         joint_labels=top.get("joint_labels", _list(_string, "joint labels"), None),
+        scene=attachment,
         source=None if isinstance(source, str) and source.startswith("<") else Path(source),
     )
 

@@ -27,7 +27,7 @@ from .errors import ConfigError, ModelError
 from .hand import Contacts, HandDescription, load_hand
 from .model import CONTACT_MODELS, contact_geoms, load_model
 
-__all__ = ["Scene", "build_scene", "load_spec", "compile_spec", "DEFAULT_OBJECT_BODY"]
+__all__ = ["Scene", "build_scene", "hand_spec", "soft_model", "load_spec", "compile_spec", "DEFAULT_OBJECT_BODY"]
 
 DEFAULT_OBJECT_BODY = "object"
 """The name of an inserted object's body when the hand's model has none of its own."""
@@ -65,6 +65,32 @@ def load_spec(path: Path, field: str = "model") -> mujoco.MjSpec:
         return mujoco.MjSpec.from_file(str(path))
     except Exception as exn:  # mujoco raises ValueError for XML errors
         raise ModelError(field, str(path), f"must be a valid MJCF file ({_first_line(exn)})") from exn
+
+
+def hand_spec(hand: HandDescription) -> mujoco.MjSpec:
+    """The hand's soft scene as an ``MjSpec``: its model, or its model attached to its scene
+    (:func:`talon.attach.load_attached`).
+
+    Raises:
+        ModelError: a file does not parse, or the attached scene does not compile.
+    """
+    if hand.scene is None:
+        return load_spec(hand.model)
+    from .attach import load_attached
+
+    return load_attached(hand.scene.file, hand.model, frame=hand.scene.frame, prefix=hand.scene.prefix)
+
+
+def soft_model(hand: HandDescription | str | Path | None = None) -> mujoco.MjModel:
+    """The hand's soft scene compiled as its files say (no object inserted, nothing generated).
+
+    Raises:
+        ModelError: the scene does not compile.
+    """
+    hand = load_hand(hand)
+    if hand.scene is None:
+        return load_model(hand.model)
+    return compile_spec(hand_spec(hand), "model", hand.model)
 
 
 def compile_spec(spec: mujoco.MjSpec, field: str, path: Path) -> mujoco.MjModel:
@@ -110,7 +136,7 @@ def build_scene(
     if object is None and written is not None:
         return Scene(load_model(written), written, hand, hand.object.body)
 
-    spec = load_spec(hand.model)
+    spec = hand_spec(hand)
     soft = compile_spec(spec, "model", hand.model)
     hand = _resolve_contacts(hand, soft, spec)
     body = hand.object.body

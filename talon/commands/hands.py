@@ -35,9 +35,10 @@ def describe(hand: Any) -> dict[str, Any]:
     """
     import mujoco
 
-    from ..model import contact_geoms, hand_joints, load_model
+    from ..model import contact_geoms, hand_joints
+    from ..scene import soft_model
 
-    model = load_model(hand.model)
+    model = soft_model(hand)
     _, pads = contact_geoms(model, hand)
     motors, motor_joints = [], []
     for i, motor in enumerate(hand.motors):
