@@ -8,7 +8,7 @@ the description's ``[grasp]`` table says (:class:`talon.hand.GraspAcquisition`):
    weld of the design), until the object is held: every described contact touches it, or some
    do and every motor has stalled on it (:data:`STALL_FRACTION`: a hand whose contacts cannot
    all reach this object); beyond ``max_close`` (or the motors' range) the hand never touched
-   it: an error;
+   it (after :data:`CLOSE_HOLD` there for the servos to catch up): an error;
 2. squeeze: the set-point goes to ``squeeze`` synergy units beyond where the hand is when it
    first holds (the lead motor's actual position: the servos lag their closing set-point), the
    object still pinned, for :data:`SQUEEZE_HOLD` (the servos reach it);
@@ -32,7 +32,15 @@ from .loop import Hook, Loop, Step, settle
 if TYPE_CHECKING:
     from .sim import TalonSim
 
-__all__ = ["REST_SPEED", "REST_ANGULAR_SPEED", "SQUEEZE_HOLD", "STALL_FRACTION", "MIN_SETTLE", "acquire_grasp"]
+__all__ = [
+    "REST_SPEED",
+    "REST_ANGULAR_SPEED",
+    "SQUEEZE_HOLD",
+    "CLOSE_HOLD",
+    "STALL_FRACTION",
+    "MIN_SETTLE",
+    "acquire_grasp",
+]
 
 REST_SPEED = 1e-4
 """The object is at rest below this speed of its centre of mass [m/s]."""
@@ -40,6 +48,8 @@ REST_ANGULAR_SPEED = 1e-3
 """... and below this angular speed [rad/s]."""
 SQUEEZE_HOLD = 0.1
 """Time the squeezed set-point is held, object pinned, before the object is freed [s]."""
+CLOSE_HOLD = 0.5
+"""Time the closing set-point is held at ``max_close`` for the servos to reach it [s]."""
 STALL_FRACTION = 0.05
 """A motor has stalled on the object when its speed is below this fraction of the closing speed [-]."""
 MIN_SETTLE = 0.05
@@ -127,8 +137,9 @@ def acquire_grasp(sim: TalonSim) -> float:
     top = grasp.max_close if limits is None else min(grasp.max_close, limits.high)
     start = sim.grip_setpoint
     pin = _Pin(sim)
-    close = _Close(sim, start, grasp.close_speed, top, until_held=True, hold=0)
-    Loop(sim, (pin, close), sense=False).run(int(math.ceil((top - start) / (grasp.close_speed * dt))) + 1)
+    lag = int(round(CLOSE_HOLD / dt))  # at the limit, the servos still catch up with their set-point
+    close = _Close(sim, start, grasp.close_speed, top, until_held=True, hold=lag)
+    Loop(sim, (pin, close), sense=False).run(int(math.ceil((top - start) / (grasp.close_speed * dt))) + lag + 2)
     if not close.held:
         touching = [sim.pad_names[c.index] for c in sim.pad_contacts()]
         raise ModelError(
