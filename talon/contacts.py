@@ -46,8 +46,8 @@ class PadContact:
     """One pad's contact with the block, in the paper's conventions (world frame, SI units).
 
     Attributes:
-        pad: Pad geom name, e.g. ``"thumb_inner_pad"``.
-        index: Pad index 0..5 in the paper's contact order.
+        pad: Pad (contact geom) name, e.g. the talon's ``"thumb_inner_pad"``.
+        index: Pad index in the hand description's contact order (the talon's 0..5: the paper's).
         position: Contact point, normal-force-weighted centroid. Shape (3,) [m].
         normal: Unit normal pointing into the block. Shape (3,) [-].
         force: Force of the hand on the block (summed over points). Shape (3,) [N].

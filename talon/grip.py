@@ -63,7 +63,7 @@ Several motors
 --------------
 The controller commands one scalar, the hand's grip synergy ``s`` (every motor's set-point moves
 together, ``dq_r = c ds`` with ``c`` (q,) the synergy's joint-coordinate change per unit ``s``:
-:attr:`talon.sim.TalonSim.synergy_direction`), so the law above is applied to ``b = B c`` (m,)
+:attr:`talon.synergy.MotorSynergy.direction`), so the law above is applied to ``b = B c`` (m,)
 and the limits to ``a = A c`` (3n,): the talon's one motor is ``c = (1)``.
 """
 

@@ -1,7 +1,11 @@
-"""Loading the talon's MJCF and finding the elements the bridge needs by name.
+"""Loading a hand's MJCF and finding the elements its description names (:mod:`talon.hand`).
 
-The names are the model's interface (see ``models/README.md``): a model that lacks one of them
-is rejected with :class:`~talon.errors.ModelError` listing the names it does have.
+A hand description's names are the model's interface: :func:`find_ids` looks them up (the
+contact geoms, the motors' actuators and joints, the joints coupled to them, the palm, the
+object body, the keyframe); a model that lacks one is rejected with one
+:class:`~talon.errors.ModelError` line listing the names it does have. The talon's constants
+here (:data:`PAD_NAMES`, :data:`CONTACT_MODELS`) are read from its description,
+``talon/hands/talon.toml``.
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ __all__ = [
     "TalonIds",
     "load_model",
     "find_ids",
+    "contact_geoms",
+    "hand_joints",
 ]
 
 
@@ -111,6 +117,7 @@ class HandIds:
     palm_body: int
     keyframe: int  # -1 when the model has no such keyframe (or the description names none)
     pad_names: tuple[str, ...] = ()  # name of each pad geom (the contact's label)
+    joint_names: tuple[str, ...] = ()  # label of each joint: the description's joint_labels, or the model's names
 
     @property
     def actuator(self) -> int:
@@ -288,4 +295,12 @@ def find_ids(
         palm_body=palm,
         keyframe=keyframe,
         pad_names=pad_names,
+        joint_names=_joint_labels(model, hand, joints),
     )
+
+
+def _joint_labels(model: mujoco.MjModel, hand: HandDescription, joints: tuple[int, ...]) -> tuple[str, ...]:
+    """The description's ``joint_labels`` when it labels every joint, else the model's names."""
+    if hand.joint_labels is not None and len(hand.joint_labels) == len(joints):
+        return hand.joint_labels
+    return tuple(mujoco.mj_id2name(model, _JOINT, j) or f"joint{j}" for j in joints)

@@ -251,7 +251,7 @@ def run_scenario(scenario: Scenario, options: RunOptions | None = None, /, **cha
         plan.initial_grip,
         setpoint_range=sim.setpoint_range,
         config=opts.grip_config,
-        synergy=getattr(sim, "synergy_direction", None),
+        synergy=sim.synergy.direction if hasattr(sim, "synergy") else None,
     )
     parts = _Parts(plan, sim, monitor, held, rrd, ScenarioGrip(controller), recording)
     return _run(parts, opts, observe_grip=controller.active or opts.jsonl_path is not None)

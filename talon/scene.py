@@ -25,9 +25,18 @@ import mujoco
 
 from .errors import ConfigError, ModelError
 from .hand import Contacts, HandDescription, load_hand
-from .model import CONTACT_MODELS, contact_geoms, load_model
+from .model import CONTACT_MODELS, DEFAULT_CONTACT_MODEL, contact_geoms, load_model
 
-__all__ = ["Scene", "build_scene", "hand_spec", "soft_model", "load_spec", "compile_spec", "DEFAULT_OBJECT_BODY"]
+__all__ = [
+    "Scene",
+    "open_scene",
+    "build_scene",
+    "hand_spec",
+    "soft_model",
+    "load_spec",
+    "compile_spec",
+    "DEFAULT_OBJECT_BODY",
+]
 
 DEFAULT_OBJECT_BODY = "object"
 """The name of an inserted object's body when the hand's model has none of its own."""
@@ -45,6 +54,7 @@ class Scene:
         object_body: The object body's name in ``model``.
         object: The inserted object's description, or ``None`` (the model's own object).
         generated: Whether the model was edited through ``MjSpec`` (not a file as written).
+        contact_model: The contact model's name, or ``None`` (a file given as it is).
     """
 
     model: mujoco.MjModel
@@ -53,6 +63,7 @@ class Scene:
     object_body: str | None
     object: Any = None
     generated: bool = False
+    contact_model: str | None = None
 
 
 def load_spec(path: Path, field: str = "model") -> mujoco.MjSpec:
@@ -110,6 +121,29 @@ def _first_line(exn: BaseException) -> str:
     return text.splitlines()[0] if text else type(exn).__name__
 
 
+def open_scene(
+    hand: HandDescription | str | Path | None = None,
+    object: Any = None,
+    contact_model: str | None = None,
+    model_path: str | Path | None = None,
+) -> Scene:
+    """:func:`build_scene`, or with ``model_path`` that MJCF file compiled as it is (the hand's
+    names are looked up in it; no object may be inserted, no contact model chosen).
+
+    Raises:
+        ConfigError: ``model_path`` with ``contact_model`` or ``object``; see :func:`build_scene`.
+        ModelError: see :func:`build_scene` and :func:`talon.model.load_model`.
+    """
+    hand = load_hand(hand)
+    if model_path is None:
+        return build_scene(hand, object, DEFAULT_CONTACT_MODEL if contact_model is None else contact_model)
+    if contact_model is not None:
+        raise ConfigError("contact_model", contact_model, "must not be given together with model_path (pick one)")
+    if object is not None:
+        raise ConfigError("object", str(object), "must not be given together with model_path (pick one)")
+    return Scene(load_model(model_path), Path(model_path), hand, hand.object.body)
+
+
 def build_scene(
     hand: HandDescription | str | Path | None = None, object: Any = None, contact_model: str = "lumped"
 ) -> Scene:
@@ -134,7 +168,7 @@ def build_scene(
         object = hand.object.default_object
     written = hand.scene_path(contact_model)
     if object is None and written is not None:
-        return Scene(load_model(written), written, hand, hand.object.body)
+        return Scene(load_model(written), written, hand, hand.object.body, contact_model=contact_model)
 
     spec = hand_spec(hand)
     soft = compile_spec(spec, "model", hand.model)
@@ -148,7 +182,7 @@ def build_scene(
 
         lumped_spec(spec, hand.contacts.geoms or (), object_body=body)
     model = compile_spec(spec, "model", hand.model)
-    return Scene(model, hand.model, hand, body, description, generated=True)
+    return Scene(model, hand.model, hand, body, description, generated=True, contact_model=contact_model)
 
 
 def _resolve_contacts(hand: HandDescription, model: mujoco.MjModel, spec: mujoco.MjSpec) -> HandDescription:

@@ -36,7 +36,7 @@ from .bridge import DEFAULT_MAX_FORCE, GraspBridge
 from .contacts import PadContact, PadContactArrays, PadContactReader
 from .errors import ConfigError, GraspLostError, SimulationError
 from .geometry import VisualGeometry
-from .hand import HandDescription, load_hand
+from .hand import HandDescription
 from .loop import GRASP_CHECK_INTERVAL
 from .model import (
     CONTACT_MODELS,
@@ -44,10 +44,10 @@ from .model import (
     DEFAULT_MODEL,
     HandIds,
     find_ids,
-    load_model,
 )
 from .sensing import Sensor, SensorModel
 from .simulator import Pose, SetpointRange
+from .synergy import MotorSynergy
 
 __all__ = [
     "CONTACT_MODELS",
@@ -95,8 +95,9 @@ class TalonSim:
             the sensed forces) for ``GraspSnapshot.wrench``.
 
     Raises:
-        ModelError: missing or invalid model file, or a model without the talon's named
-            elements (pads, joints, block, actuator, palm).
+        ModelError: missing or invalid model file, a model without the elements the hand's
+            description names (contacts, motors, object, palm), or a hand that never holds the
+            object (its closing procedure).
         ConfigError: an invalid option.
     """
 
@@ -122,28 +123,17 @@ class TalonSim:
             raise ConfigError("wrench_source", wrench_source, f"must be one of {_WRENCH_SOURCES}")
         if sensor is not None and not isinstance(sensor, SensorModel):
             raise ConfigError("sensor", type(sensor).__name__, "must be a talon.sensing.SensorModel")
-        if model_path is not None and contact_model is not None:
-            raise ConfigError("contact_model", contact_model, "must not be given together with model_path (pick one)")
-        if model_path is not None and object is not None:
-            raise ConfigError("object", str(object), "must not be given together with model_path (pick one)")
-        self.hand: HandDescription = load_hand(hand)
-        """The hand's description (:mod:`talon.hand`)."""
-        object_body = None
-        if model_path is None:
-            from .scene import build_scene
+        from .scene import open_scene
 
-            contact_model = DEFAULT_CONTACT_MODEL if contact_model is None else contact_model
-            scene = build_scene(self.hand, object, contact_model)
-            model_path, self.model, object_body = scene.path, scene.model, scene.object_body
-            self.object = scene.object
-            """The object description placed in the scene, or ``None`` (the model's own object)."""
-        else:
-            self.model = load_model(model_path)
-            self.object = None
-        self._contact_model: str | None = contact_model
-        self.model_path = Path(model_path)
-        self.model: mujoco.MjModel
-        self.ids: HandIds = find_ids(self.model, self.hand, object_body=object_body)
+        scene = open_scene(hand, object, contact_model, model_path)  # one-line errors of bad input
+        self.hand: HandDescription = scene.hand
+        """The hand's description (:mod:`talon.hand`; ``contacts.bodies`` resolved into geoms)."""
+        self.object = scene.object
+        """The object description placed in the scene, or ``None`` (the model's own object)."""
+        self.model: mujoco.MjModel = scene.model
+        self.model_path = scene.path
+        self._contact_model: str | None = None if model_path is not None else scene.contact_model
+        self.ids: HandIds = find_ids(self.model, self.hand, object_body=scene.object_body)
         self.data: mujoco.MjData = mujoco.MjData(self.model)
         self.sensor_model = sensor if sensor is not None else SensorModel()
         self.wrench_source: WrenchSource = wrench_source
@@ -163,23 +153,10 @@ class TalonSim:
         self._joint_qpos = np.array(self.ids.qpos, dtype=np.int64)  # (joints,) qpos address of each joint
         self._pad_bodies = np.asarray(self.ids.pad_bodies, dtype=np.int64)  # (pads,) body id of each pad
         self._friction_geoms = list(self.ids.pads) + list(self.ids.block_geoms)
-        self._actuators = np.asarray(self.ids.actuators, dtype=np.int64)  # (q,) the motors' actuators
-        self._synergy = self.hand.synergy
-        # the synergy value is read back through the first motor the synergy moves
-        self._lead = next(i for i, c in enumerate(self._synergy.close) if c != 0.0)
-        self._setpoint_range = self._synergy_range()
+        self.synergy = MotorSynergy(self.model, self.data, self.ids.actuators, self.hand.synergy)
+        """The grip synergy of the hand's motors (:mod:`talon.synergy`)."""
         self._acquired: np.ndarray | None = None  # the state the closing procedure ended in
         self.reset()
-
-    def _synergy_range(self) -> SetpointRange | None:
-        """The synergy values every motor's control range allows, or ``None`` when none is limited."""
-        m, low, high, limited = self.model, -math.inf, math.inf, False
-        for a, c, o in zip(self.ids.actuators, self._synergy.close, self._synergy.open, strict=True):
-            if c == 0.0 or not m.actuator_ctrllimited[a]:
-                continue
-            lo, hi = sorted(((float(m.actuator_ctrlrange[a, 0]) - o) / c, (float(m.actuator_ctrlrange[a, 1]) - o) / c))
-            low, high, limited = max(low, lo), min(high, hi), True
-        return SetpointRange(low, high) if limited else None
 
     # ------------------------------------------------------------------ options
     @property
@@ -194,28 +171,8 @@ class TalonSim:
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        """Label of each of :meth:`joint_angles`' joints (the description's ``joint_labels``, or
-        the model's joint names)."""
-        labels = self.hand.joint_labels
-        if labels is not None and len(labels) == len(self.ids.joints):
-            return labels
-        return tuple(
-            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in self.ids.joints
-        )
-
-    @property
-    def synergy_direction(self) -> np.ndarray | None:
-        """Each motor's joint-coordinate change per unit grip synergy, ``close_i / gear_i`` (the
-        set-point law's ``c``, :mod:`talon.grip`), shape (q,); ``None`` for one motor moved one
-        for one (the talon's: the synergy is its thumb angle)."""
-        gear = self.model.actuator_gear[self._actuators, 0]
-        c = np.asarray(self._synergy.close, dtype=float) / gear
-        return None if c.shape == (1,) and c[0] == 1.0 else c
-
-    @property
-    def n_motors(self) -> int:
-        """``q``, the hand's motors (columns of the hand Jacobian)."""
-        return len(self.ids.actuators)
+        """Label of each of :meth:`joint_angles`' joints (:attr:`talon.model.HandIds.joint_names`)."""
+        return self.ids.joint_names
 
     @property
     def pad_stiffness(self) -> float | None:
@@ -276,7 +233,7 @@ class TalonSim:
             mujoco.mj_setState(m, d, self._acquired, _STATE_SPEC)
         else:
             mujoco.mj_resetData(m, d)
-            d.ctrl[self._actuators] = self._synergy.open
+            self.synergy.reset()
         d.xfrc_applied[:] = 0.0
         mujoco.mj_forward(m, d)
         self._restart()
@@ -383,52 +340,29 @@ class TalonSim:
     # ------------------------------------------------------------------ control and load
     @property
     def grip_setpoint(self) -> float:
-        """The synergy value of the motors' set-points now (the talon's: the thumb's [rad]).
-
-        Read through the first motor the synergy moves: ``(ctrl - open) / close``.
-        """
-        i = self._lead
-        return (float(self.data.ctrl[self.ids.actuators[i]]) - self._synergy.open[i]) / self._synergy.close[i]
+        """The synergy value of the motors' set-points now (the talon's: the thumb's [rad])."""
+        return self.synergy.value
 
     @property
     def setpoint_range(self) -> SetpointRange | None:
         """The synergy values the actuators' control ranges allow ``(low, high)`` (the talon's:
         its servo's range [rad]), or ``None`` when no motor is limited."""
-        return self._setpoint_range
+        return self.synergy.range
 
     def set_grip(self, q: float) -> None:
         """Set the grip synergy to ``q``: every motor's set-point ``open + close q`` (the talon's:
         the thumb joint set-point [rad]; the fingers follow through the coupling)."""
-        if not math.isfinite(q):
-            raise ConfigError("grip", q, "must be a finite angle [rad]")
-        limits = self._setpoint_range
-        if limits is not None and not (limits.low <= q <= limits.high):
-            raise ConfigError("grip", q, f"must be within the actuator's range [{limits.low}, {limits.high}] rad")
-        ctrl = self.data.ctrl
-        for a, c, o in zip(self.ids.actuators, self._synergy.close, self._synergy.open, strict=True):
-            ctrl[a] = o + c * q
+        self.synergy.set(q)
 
     @property
     def motor_setpoints(self) -> np.ndarray:
         """Every motor's set-point now, in motor order (ctrl units: rad or m). Shape (q,)."""
-        return self.data.ctrl[self._actuators]
+        return self.synergy.setpoints
 
     def set_motor_setpoints(self, values: Any) -> None:
-        """Set every motor's set-point (ctrl units), each within its actuator's range.
-
-        Raises:
-            ConfigError: not ``q`` finite numbers, or one outside its actuator's range.
-        """
-        v = np.asarray(values, dtype=float)
-        if v.shape != self._actuators.shape or not np.isfinite(v).all():
-            raise ConfigError("motor set-points", values, f"must be {self._actuators.size} finite numbers")
-        m = self.model
-        for a, x in zip(self.ids.actuators, v, strict=True):
-            lo, hi = m.actuator_ctrlrange[a]
-            if m.actuator_ctrllimited[a] and not (lo <= x <= hi):
-                name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a)
-                raise ConfigError(f"set-point of '{name}'", float(x), f"must be within its range [{lo}, {hi}]")
-        self.data.ctrl[self._actuators] = v
+        """Set every motor's set-point (ctrl units), each within its actuator's range
+        (:meth:`talon.synergy.MotorSynergy.set_setpoints`)."""
+        self.synergy.set_setpoints(values)
 
     def set_friction(self, mu: float) -> None:
         """Set the sliding friction coefficient of every pad and of the block's geoms [-].
