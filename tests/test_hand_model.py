@@ -223,3 +223,14 @@ def test_the_talon_without_its_keyframe_closes_to_the_keyframes_grasp(tmp_path, 
         np.degrees(closed.joint_angles()), np.degrees(keyed.joint_angles()), atol=KEYFRAME_ANGLE_TOL
     )
     assert [c.pad for c in closed.pad_contacts()] == list(closed.pad_names)
+
+
+def test_contacts_by_bodies_in_a_generated_lumped_scene(tmp_path):
+    """``contacts.bodies`` names the fingers' distal bodies; in the generated lumped scene their
+    pads sit on new spring bodies, and the contacts are still those geoms, on 2e4 N/m springs."""
+    toml = TWO_FINGER_TOML.replace('geoms = ["left_pad", "right_pad"]', 'bodies = ["left_distal", "right_distal"]')
+    sim = TalonSim(hand=_hand(tmp_path, toml), contact_model="lumped")
+    assert sim.pad_names == ("left_pad", "right_pad")
+    assert sim.pads_on_springs
+    assert [c.pad for c in sim.pad_contacts()] == ["left_pad", "right_pad"]
+    np.testing.assert_allclose(sim.snapshot().stiffness, 2e4)

@@ -189,3 +189,20 @@ def test_the_controller_steps_along_the_synergy():
     assert one.last.status == "hold" and "2 joints" in one.last.reason
     with pytest.raises(ValueError, match="synergy"):
         GripController("optimal", 0.0, synergy=[0.0, 0.0])
+
+
+@pytest.mark.parametrize("object_name", ["box-small", "sphere"])
+@pytest.mark.parametrize("hand", ["three-finger", "parallel-jaw"])
+def test_shipped_hands_close_on_shipped_objects(hand, object_name):
+    """The closing procedure on another hand and object: every described contact touches, and
+    the object stays held over 0.5 s (drift < 1 mm) under both contact models."""
+    from talon.hand import shipped_hands
+    from talon.sim import TalonSim
+
+    if hand not in shipped_hands():
+        pytest.skip(f"{hand} is not shipped in this checkout")
+    for contact_model in ("lumped", "soft"):
+        sim = TalonSim(hand=hand, object=object_name, contact_model=contact_model)
+        assert [c.pad for c in sim.pad_contacts()] == list(sim.pad_names)
+        sim.settle(0.5)
+        assert sim.block_drift() < 1e-3
