@@ -86,7 +86,7 @@ def hand_spec(hand: HandDescription) -> mujoco.MjSpec:
         ModelError: a file does not parse, or the attached scene does not compile.
     """
     if hand.scene is None:
-        return load_spec(hand.model)
+        return load_spec(hand.model, _where(hand, "model"))
     from .attach import load_attached
 
     return load_attached(hand.scene.file, hand.model, frame=hand.scene.frame, prefix=hand.scene.prefix)
@@ -101,7 +101,7 @@ def soft_model(hand: HandDescription | str | Path | None = None) -> mujoco.MjMod
     hand = load_hand(hand)
     if hand.scene is None:
         return load_model(hand.model)
-    return compile_spec(hand_spec(hand), "model", hand.model)
+    return compile_spec(hand_spec(hand), _where(hand, "model"), hand.model)
 
 
 def compile_spec(spec: mujoco.MjSpec, field: str, path: Path) -> mujoco.MjModel:
@@ -168,10 +168,11 @@ def build_scene(
         object = hand.object.default_object
     written = hand.scene_path(contact_model)
     if object is None and written is not None:
-        return Scene(load_model(written), written, hand, hand.object.body, contact_model=contact_model)
+        key = "model" if written == hand.model else "lumped_model"
+        return Scene(_load_file(hand, written, key), written, hand, hand.object.body, contact_model=contact_model)
 
     spec = hand_spec(hand)
-    soft = compile_spec(spec, "model", hand.model)
+    soft = compile_spec(spec, _where(hand, "model"), hand.model)
     hand = _resolve_contacts(hand, soft, spec)
     body = hand.object.body
     description = None
@@ -181,8 +182,21 @@ def build_scene(
         from .lumped import lumped_spec
 
         lumped_spec(spec, hand.contacts.geoms or (), object_body=body)
-    model = compile_spec(spec, "model", hand.model)
+    model = compile_spec(spec, _where(hand, "model"), hand.model)
     return Scene(model, hand.model, hand, body, description, generated=True, contact_model=contact_model)
+
+
+def _load_file(hand: HandDescription, path: Path, key: str) -> mujoco.MjModel:
+    """:func:`talon.model.load_model` of the description's file ``key``, its error naming that key."""
+    try:
+        return load_model(path)
+    except ModelError as exn:
+        raise ModelError(_where(hand, key), str(path), exn.allowed) from exn
+
+
+def _where(hand: HandDescription, key: str) -> str:
+    """An error's field: the description file and its key (``my_hand.toml: model``)."""
+    return f"{hand.source}: {key}" if hand.source is not None else key
 
 
 def _resolve_contacts(hand: HandDescription, model: mujoco.MjModel, spec: mujoco.MjSpec) -> HandDescription:

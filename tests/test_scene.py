@@ -68,9 +68,11 @@ def test_scene_errors_are_one_line(tmp_path):
         '[[motors]]\nactuator = "m"\n[synergy]\nclose = [1.0]\n[object]\nbody = "b"\n',
         encoding="utf-8",
     )
-    with pytest.raises(ModelError) as info:
-        build_scene(tmp_path / "h.toml", None, "lumped")
-    assert "\n" not in str(info.value) and "broken.xml" in str(info.value)
+    for contact_model in ("lumped", "soft"):  # generated from the file; the file as it is
+        with pytest.raises(ModelError) as info:
+            build_scene(tmp_path / "h.toml", None, contact_model)
+        message = str(info.value)
+        assert "\n" not in message and "h.toml: model" in message and "broken.xml" in message, message
 
 
 # ---------------------------------------------------------------------- command line
