@@ -7,15 +7,16 @@ each pad on three damped slide springs, a near-rigid contact with the block, and
 pass for static friction. :func:`lumped_spec` makes the same construction for any soft scene:
 
 * each contact geom is moved onto a new child body of its body (the *pad body*, named as the
-  geom); the geom keeps its pose and every attribute. The pad body's frame is its parent's
-  (so every attribute of the geom, a mesh's offset included, means what it meant before); its
+  geom, or ``<geom>_pad`` when a body has that name); the geom keeps its pose and every
+  attribute. The pad body's frame is its parent's (so every attribute of the geom, a mesh's
+  offset included, means what it meant before); its
   three slide joints ``<geom>_t1``, ``<geom>_n``, ``<geom>_t2`` run along the geom's own x, y, z
   axes, each a spring of stiffness ``k`` [N/m] with a damper ``c`` [N s/m] (``talon/bridge.py``
   reads ``K_s`` from them: with three equal springs ``K_s = k I`` whatever the axes); the pad's
   mass sits at the geom's centre;
 * the pad body collides with what the geom collided with before: the excludes of its parent
-  are copied to it, and it is excluded from its grandparent and its parent's other children
-  (MuJoCo's parent filter hid those from the geom on its old body);
+  are copied to it, and it is excluded from its parent and every body MuJoCo's collision filter
+  kept from the geom on its old body (same weld body, weld parent or child);
 * the contact geoms and the object's geoms get the near-rigid ``solref`` / ``solimp`` of the
   talon's lumped scene (MuJoCo mixes the two geoms' parameters, so both sides are set, as the
   talon's scene does); the options get its ``noslip_tolerance`` and enough NoSlip iterations
@@ -49,6 +50,7 @@ __all__ = [
     "SLIDE_SUFFIXES",
     "lumped_spec",
     "object_body_name",
+    "pad_body_name",
 ]
 
 PAD_STIFFNESS = 2.0e4
@@ -96,6 +98,19 @@ def object_body_name(spec: mujoco.MjSpec) -> str:
     return free[0]
 
 
+def pad_body_name(spec: mujoco.MjSpec, geom: str) -> str:
+    """The name of the pad body generated for contact geom ``geom``: the geom's name, or (when a
+    body already has it, as a phalanx whose geom is named like its body) ``<geom>_pad``,
+    ``<geom>_pad1``, ... (the first free one)."""
+    taken = {b.name for b in spec.bodies}
+    if geom not in taken:
+        return geom
+    name, k = f"{geom}_pad", 1
+    while name in taken:
+        name, k = f"{geom}_pad{k}", k + 1
+    return name
+
+
 def _copy_geom(old: mujoco.MjsGeom, body: mujoco.MjsBody) -> mujoco.MjsGeom:
     """A copy of ``old`` (every attribute that defines it, not its name) on ``body``."""
     new = body.add_geom()
@@ -108,19 +123,16 @@ def _copy_geom(old: mujoco.MjsGeom, body: mujoco.MjsBody) -> mujoco.MjsGeom:
 
 
 def _check_names(spec: mujoco.MjSpec, contact_geoms: Sequence[str]) -> None:
-    """Every contact geom exists, once, and no body or joint name the generator needs is taken."""
+    """Every contact geom exists, once, and no joint name the generator needs is taken."""
     if len(set(contact_geoms)) != len(contact_geoms):
         raise ModelError("contact geoms", list(contact_geoms), "each geom once")
     if not contact_geoms:
         raise ModelError("contact geoms", "[]", "at least one geom name")
     geoms = {g.name for g in spec.geoms if g.name}
-    bodies = {b.name for b in spec.bodies}
     joints = {j.name for j in spec.joints}
     for name in contact_geoms:
         if name not in geoms:
             raise ModelError(f"contact geom '{name}'", "not in the model", f"one of: {', '.join(sorted(geoms))}")
-        if name in bodies:
-            raise ModelError(f"pad body '{name}'", "a body of that name exists", "a geom name no body has")
         taken = [name + s for s in SLIDE_SUFFIXES if name + s in joints]
         if taken:
             raise ModelError(f"pad slides of '{name}'", f"joints {taken} exist", "names no joint has")
@@ -184,7 +196,7 @@ def lumped_spec(
         rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, model.geom_quat[gid])
         axes = rot.reshape(3, 3).T  # rows: the geom's x, y, z axes in the parent's frame
-        pad = parent.add_body(name=name, pos=[0, 0, 0], quat=[1, 0, 0, 0])
+        pad = parent.add_body(name=pad_body_name(spec, name), pos=[0, 0, 0], quat=[1, 0, 0, 0])
         pad.explicitinertial = True
         pad.mass = pad_mass
         pad.ipos = model.geom_pos[gid].copy()
@@ -203,7 +215,7 @@ def lumped_spec(
         spec.delete(geom)
         new.name = name
         new.solref, new.solimp = list(solref), list(solimp)
-        _exclude_like_parent(spec, pad, parent)
+        _exclude_like_parent(spec, model, pad, pid)
     for g in spec.body(obj).geoms:
         g.solref, g.solimp = list(solref), list(solimp)
     spec.option.noslip_iterations = noslip_iterations
@@ -225,15 +237,34 @@ def _freeze_inertia(body: mujoco.MjsBody, model: mujoco.MjModel, bid: int) -> No
     body.fullinertia = [np.nan] * 6
 
 
-def _exclude_like_parent(spec: mujoco.MjSpec, pad: mujoco.MjsBody, parent: mujoco.MjsBody) -> None:
-    """Exclude the pad body from what the geom could not touch on its old body."""
-    others = {e.bodyname2 for e in spec.excludes if e.bodyname1 == parent.name}
-    others |= {e.bodyname1 for e in spec.excludes if e.bodyname2 == parent.name}
-    grand = parent.parent
-    if grand is not None and grand.name != "world" and parent.name != "world":
-        others.add(grand.name)
-    others |= {c.name for c in parent.bodies if c.name != pad.name}
-    for other in sorted(others - {pad.name, parent.name}):
+def _parent_filtered(model: mujoco.MjModel, body: int) -> list[int]:
+    """The bodies whose geoms MuJoCo's collision filter keeps from touching a geom of ``body``
+    (same weld body, or, neither welded to the world, one's weld body the other's weld parent;
+    ``filterBodyPair`` in MuJoCo's collision driver)."""
+    weld = model.body_weldid
+    parent = weld[model.body_parentid[weld]]  # each body's weld parent
+    filterparent = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
+    w = weld[body]
+    out = []
+    for other in range(model.nbody):
+        wo = weld[other]
+        same = w == wo
+        related = filterparent and w != 0 and wo != 0 and (w == parent[other] or wo == parent[body])
+        if other != body and (same or related):
+            out.append(other)
+    return out
+
+
+def _exclude_like_parent(spec: mujoco.MjSpec, model: mujoco.MjModel, pad: mujoco.MjsBody, parent: int) -> None:
+    """Exclude the pad body from every body the geom could not touch on its old body: the
+    parent's explicit excludes, and what the collision filter kept from it (the new pad body is
+    its own weld body, so the filter no longer does)."""
+    name = model.body(parent).name
+    others = {e.bodyname2 for e in spec.excludes if e.bodyname1 == name}
+    others |= {e.bodyname1 for e in spec.excludes if e.bodyname2 == name}
+    others |= {model.body(b).name for b in _parent_filtered(model, parent)}
+    others.add(name)
+    for other in sorted(others - {pad.name}):
         spec.add_exclude(bodyname1=pad.name, bodyname2=other)
 
 

@@ -169,5 +169,15 @@ def test_bad_contact_geoms_are_refused() -> None:
         lumped_spec(mujoco.MjSpec.from_file(str(SOFT_MODEL)), ["no_such_pad"])
     with pytest.raises(ModelError, match="once"):
         lumped_spec(mujoco.MjSpec.from_file(str(SOFT_MODEL)), ["thumb_inner_pad", "thumb_inner_pad"])
-    with pytest.raises(ModelError, match="body"):
-        lumped_spec(mujoco.MjSpec.from_file(str(SOFT_MODEL)), ["block"])
+    with pytest.raises(ModelError, match="thumb_inner_pad_n"):
+        spec = mujoco.MjSpec.from_file(str(SOFT_MODEL))
+        spec.body("thumb").add_joint(name="thumb_inner_pad_n", type=mujoco.mjtJoint.mjJNT_SLIDE)
+        lumped_spec(spec, ["thumb_inner_pad"])
+
+
+def test_a_pad_body_takes_a_free_name() -> None:
+    spec = mujoco.MjSpec.from_file(str(SOFT_MODEL))
+    spec.geom("thumb_inner_pad").name = "thumb"  # a geom named as its body
+    model = lumped_spec(spec, ["thumb"]).compile()
+    assert model.body(model.geom("thumb").bodyid[0]).name == "thumb_pad"
+    assert model.joint("thumb_n").bodyid[0] == model.body("thumb_pad").id

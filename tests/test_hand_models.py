@@ -1,0 +1,173 @@
+"""The shipped hands' models (models/*_scene.xml, dm_control's Jaco) against their descriptions
+(talon/hands/*.toml): they compile, have the described elements and the right joint and motor
+counts, and, stepped in plain MuJoCo from their grasp keyframe, hold the object at rest with
+every described contact touching, under the soft and the generated lumped contact model."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+import talon
+from talon.attach import load_attached
+from talon.lumped import lumped_spec
+from talon.objects import resolve_path
+
+HANDS_DIR = Path(talon.__file__).parent / "hands"
+HOLD_TIME = 1.0
+"""Stepping from the keyframe [s]."""
+REST_SPEED = 1e-4
+"""The object at rest: its speed [m/s] (the design's settled criterion)."""
+REST_SPIN = 1e-3
+"""The object at rest: its angular speed [rad/s] (the design's settled criterion)."""
+MAX_DRIFT = 2e-3
+"""The object held: its displacement from the keyframe [m]."""
+MIN_FORCE = 1e-3
+"""A contact touching: its summed normal force [N]."""
+
+# name: (joints other than the object's free joint, their type, motors, least contact geoms)
+EXPECTED = {
+    "parallel-jaw": (2, mujoco.mjtJoint.mjJNT_SLIDE, 1, 2),
+    "three-finger": (6, mujoco.mjtJoint.mjJNT_HINGE, 3, 3),
+    "four-finger": (16, mujoco.mjtJoint.mjJNT_HINGE, 4, 10),
+    "jaco": (3, mujoco.mjtJoint.mjJNT_HINGE, 3, 4),
+}
+
+
+def _description(name: str) -> dict:
+    path = HANDS_DIR / f"{name}.toml"
+    return tomllib.loads(path.read_text()), path
+
+
+def _spec(name: str) -> mujoco.MjSpec:
+    table, path = _description(name)
+    model = resolve_path(table["model"], path.parent, str(path), "model")
+    if "scene" in table:
+        scene = table["scene"]
+        file = resolve_path(scene["file"], path.parent, str(path), "scene.file")
+        return load_attached(file, model, frame=scene["frame"], prefix=scene["prefix"])
+    return mujoco.MjSpec.from_file(str(model))
+
+
+def _contact_geoms(name: str, model: mujoco.MjModel) -> list[str]:
+    contacts = _description(name)[0]["contacts"]
+    if "geoms" in contacts:
+        return list(contacts["geoms"])
+    names = []
+    for body in contacts["bodies"]:
+        b = model.body(body).id
+        names += [
+            model.geom(g).name
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] == b and (model.geom_contype[g] or model.geom_conaffinity[g])
+        ]
+    return names
+
+
+@pytest.fixture(params=sorted(EXPECTED))
+def hand(request) -> str:
+    if request.param == "jaco":
+        pytest.importorskip("dm_control")
+    return request.param
+
+
+def test_the_model_has_the_described_elements(hand: str) -> None:
+    table, _ = _description(hand)
+    model = _spec(hand).compile()
+    n_joints, kind, n_motors, n_contacts = EXPECTED[hand]
+    joints = [j for j in range(model.njnt) if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
+    assert len(joints) == n_joints and all(model.jnt_type[j] == kind for j in joints)
+    motors = [m["actuator"] for m in table["motors"]]
+    assert len(motors) == n_motors == model.nu
+    assert len(table["synergy"]["close"]) == len(table["synergy"]["open"]) == n_motors
+    geoms = _contact_geoms(hand, model)
+    assert len(geoms) >= n_contacts and len(set(geoms)) == len(geoms)
+    for g in geoms:
+        assert model.geom(g).id >= 0
+    assert model.body(table["palm"]).id >= 0
+    obj = model.body(table["object"]["body"])
+    assert model.jnt_type[model.body_jntadr[obj.id]] == mujoco.mjtJoint.mjJNT_FREE
+    assert model.key(table["grasp"]["keyframe"]).id >= 0
+    # Every joint is a motor's, or follows one through a joint equality (one coordinate per motor).
+    driven = {int(model.actuator_trnid[a, 0]) for a in range(model.nu)}
+    assert all(model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT for a in range(model.nu))
+    assert all(model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE for a in range(model.nu))
+    joint_eq = [e for e in range(model.neq) if model.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT]
+    followers = {int(model.eq_obj1id[e]): int(model.eq_obj2id[e]) for e in joint_eq}
+    for j in joints:
+        assert j in driven or followers.get(j) in driven, model.joint(j).name
+    # The object's pose in the palm frame, as described, is where the model's own object starts.
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    palm = model.body(table["palm"]).id
+    rot = data.xmat[palm].reshape(3, 3)
+    pose = np.asarray(table["object"]["pose"], dtype=float)
+    np.testing.assert_allclose(data.xpos[palm] + rot @ pose[:3], data.xpos[obj.id], atol=1e-9)
+
+
+def _hold(model: mujoco.MjModel, hand: str) -> None:
+    table, _ = _description(hand)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(table["grasp"]["keyframe"]).id)
+    mujoco.mj_forward(model, data)
+    obj = model.body(table["object"]["body"]).id
+    start = data.xpos[obj].copy()
+    while data.time < HOLD_TIME:
+        mujoco.mj_step(model, data)
+    dof = model.jnt_dofadr[model.body_jntadr[obj]]
+    assert np.linalg.norm(data.qvel[dof : dof + 3]) < REST_SPEED
+    assert np.linalg.norm(data.qvel[dof + 3 : dof + 6]) < REST_SPIN
+    assert np.linalg.norm(data.xpos[obj] - start) < MAX_DRIFT
+    force = dict.fromkeys(_contact_geoms(hand, model), 0.0)
+    f6 = np.zeros(6)
+    for i, c in enumerate(data.contact):
+        names = model.geom(c.geom1).name, model.geom(c.geom2).name
+        bodies = model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]
+        if obj in bodies:
+            mujoco.mj_contactForce(model, data, i, f6)
+            for n in names:
+                if n in force:
+                    force[n] += f6[0]
+    assert all(f > MIN_FORCE for f in force.values()), force
+
+
+def test_the_keyframe_grasp_holds_the_object(hand: str) -> None:
+    _hold(_spec(hand).compile(), hand)
+
+
+def test_the_generated_lumped_model_holds_the_object(hand: str) -> None:
+    spec = _spec(hand)
+    model = lumped_spec(spec, _contact_geoms(hand, spec.compile())).compile()
+    _hold(model, hand)
+
+
+NEAR = 0.05
+"""A collision margin that takes in every geom pair of a hand [m]."""
+POSE_TOL = 1e-12
+"""A geom's world position [m] and rotation [-] before and after the lumped construction."""
+
+
+def test_the_lumped_construction_keeps_poses_and_collision_pairs(hand: str) -> None:
+    """With a large margin MuJoCo reports every pair its filters let through: the generated pad
+    bodies must collide with exactly what their geoms collided with before (excludes, parent filter)."""
+    table, _ = _description(hand)
+    soft = _spec(hand)
+    geoms = _contact_geoms(hand, soft.compile())
+    lumped = lumped_spec(_spec(hand), geoms)
+    results = []
+    for spec in (soft, lumped):
+        for geom in spec.geoms:
+            geom.margin = NEAR
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, model.key(table["grasp"]["keyframe"]).id)
+        mujoco.mj_forward(model, data)
+        pairs = {tuple(sorted((model.geom(c.geom1).name, model.geom(c.geom2).name))) for c in data.contact}
+        poses = np.array([np.concatenate([data.geom(g).xpos, data.geom(g).xmat]) for g in geoms])
+        results.append((pairs, poses))
+    assert results[0][0] == results[1][0]
+    np.testing.assert_allclose(results[1][1], results[0][1], atol=POSE_TOL)
