@@ -168,6 +168,13 @@ def test_the_lumped_construction_keeps_poses_and_collision_pairs(hand: str) -> N
         mujoco.mj_forward(model, data)
         pairs = {tuple(sorted((model.geom(c.geom1).name, model.geom(c.geom2).name))) for c in data.contact}
         poses = np.array([np.concatenate([data.geom(g).xpos, data.geom(g).xmat]) for g in geoms])
-        results.append((pairs, poses))
+        inertia = {
+            model.body(b).name: np.concatenate([[model.body_mass[b]], model.body_inertia[b]])
+            for b in range(model.nbody)
+        }
+        results.append((pairs, poses, inertia))
     assert results[0][0] == results[1][0]
     np.testing.assert_allclose(results[1][1], results[0][1], atol=POSE_TOL)
+    # The hand's bodies keep their mass and inertia (a geom that carried mass leaves it behind).
+    for body, before in results[0][2].items():
+        np.testing.assert_allclose(results[1][2][body], before, rtol=1e-12, err_msg=body)
