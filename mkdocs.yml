@@ -72,6 +72,9 @@ nav:
       - Running scenarios: running.md
       - The simulated talon and snapshots: simulated-talon.md
       - Contact models: contact-models.md
+      - Bring your own hand: hands.md
+      - The shipped hands: hands-shipped.md
+      - Objects: objects.md
       - The grip controller: grip.md
       - The grasp snapshot file: grasp-file.md
       - Input limits: input-limits.md
