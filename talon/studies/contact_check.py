@@ -34,7 +34,7 @@ from robustness import maps
 
 from .. import loop
 from ..errors import ConfigError
-from ..model import DEFAULT_CONTACT_MODEL, PAD_NAMES
+from ..model import DEFAULT_CONTACT_MODEL
 
 if TYPE_CHECKING:
     from robustness.snapshot import GraspSnapshot
@@ -255,7 +255,7 @@ def check_disturbance(
                 duration=duration,
                 error=float(np.linalg.norm(measured - predicted) / np.linalg.norm(predicted)),
                 residual=float(np.linalg.norm(G @ measured + w) / np.linalg.norm(w)),
-                lost=tuple(PAD_NAMES[i] for i in pads if i not in now),
+                lost=tuple(sim.pad_names[i] for i in pads if i not in now),
                 measured=measured,
                 predicted=predicted,
             )
