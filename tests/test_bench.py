@@ -509,3 +509,19 @@ def test_targets_are_read_from_the_data_file():
         load_targets(bad)
     with pytest.raises(ValueError, match="target 0 lacks limit"):
         load_targets('[[target]]\nkey = "x"\ncomparison = "<="\nunit = "-"\n')
+
+
+@pytest.mark.slow
+def test_hand_rows_are_in_steps_of_the_hands_own_scene():
+    """A per-hand row (``scripts/bench.py --hands``): its measures are those of the hand's settled
+    grasp, and the monitored step, which contains one ``mj_step`` of the scene, costs more than one."""
+    from talon.bench.config import Config
+    from talon.bench.hands import bench_hands, format_hands
+
+    result = bench_hands(Config.make(True), names=("three-finger", "no-such-hand"))
+    row, bad = result["rows"]
+    assert row["hand"] == "three-finger" and row["motors"] == 3 and row["internal_dim"] >= 2
+    assert row["mj_step_us"] > 0 and all(row[f"{k}_steps"] > 0 for k in ("cr", "pcr", "pgr"))
+    assert row["monitor_step_steps"] > 1.0
+    assert "error" in bad and "no-such-hand" in bad["error"]
+    assert "three-finger" in format_hands(result) and "no-such-hand" in format_hands(result)

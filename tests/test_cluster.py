@@ -35,7 +35,8 @@ STOP_TIMEOUT = 20.0
 TIMING_COLUMNS = frozenset({"wall_time", "wall_time_s", "compute_time_s"})
 """Columns that measure where and how fast a ramp ran, not what it found (left out of the comparison)."""
 TINY_STUDY = ("--quick", "--directions", "1", "--quasi-static", "0", "--no-recording", "--no-progress")
-"""The smallest study the CLI runs: three grasps, one direction each, no quasi-static re-runs."""
+"""The smallest study the CLI runs: three grasps, one random direction each (and the three
+adversarial ones the protocol adds), no quasi-static re-runs."""
 
 
 def _start(args: list[str], log: Path) -> subprocess.Popen:
@@ -129,6 +130,7 @@ def test_a_study_on_a_two_worker_cluster_gives_the_table_of_one_process(cluster,
     on_cluster = _validate(tmp_path / "cluster", "--scheduler", cluster)
     ran = {w: n - before[w] for w, n in _executed(cluster).items()}
     in_process = _validate(tmp_path / "local", "--workers", "1")
-    assert len(in_process) == 3  # three grasps x one direction
+    assert len({r["grasp"] for r in in_process}) == 3  # three grasps, each in its directions
+    assert len(in_process) >= 3
     assert sum(ran.values()) == len(on_cluster)  # every ramp ran on the cluster's workers
     assert on_cluster == in_process

@@ -64,6 +64,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="simulated time of each run with --compare-tree [s] (default: the scenario's)",
     )
     p.add_argument(
+        "--hands",
+        action="store_true",
+        help="only the per-hand rows (CR, PCR, PGR and the monitored step of every shipped hand, in mj_step of "
+        "its own scene): print them as a table (and JSON with --json)",
+    )
+    p.add_argument(
         "--startup",
         action="store_true",
         help="only the start-up figures (cold and warm, in subprocesses; about a minute of CPU): print them as JSON",
@@ -174,6 +180,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.profile is not None:
         print(profile(args.profile, args.profile_calls))
+        return 0
+    if args.hands:
+        from .hands import bench_hands, format_hands
+
+        result = bench_hands(Config.make(args.quick))
+        print(format_hands(result), file=sys.stderr if args.json == "-" else sys.stdout)
+        if args.json is not None:
+            write_json(result, args.json)
         return 0
     if args.startup:
         result = bench_startup()
