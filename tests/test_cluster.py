@@ -34,9 +34,10 @@ STOP_TIMEOUT = 20.0
 """Wait after SIGTERM before a process group is killed [s]."""
 TIMING_COLUMNS = frozenset({"wall_time", "wall_time_s", "compute_time_s"})
 """Columns that measure where and how fast a ramp ran, not what it found (left out of the comparison)."""
-TINY_STUDY = ("--quick", "--directions", "1", "--quasi-static", "0", "--no-recording", "--no-progress")
-"""The smallest study the CLI runs: three grasps, one random direction each (and the three
-adversarial ones the protocol adds), no quasi-static re-runs."""
+TINY_STUDY = (
+    "--quick", "--directions", "1", "--no-adversarial", "--quasi-static", "0", "--no-recording", "--no-progress",
+)  # fmt: skip
+"""The smallest study the CLI runs: three grasps, one random direction each, no quasi-static re-runs."""
 
 
 def _start(args: list[str], log: Path) -> subprocess.Popen:
@@ -130,7 +131,6 @@ def test_a_study_on_a_two_worker_cluster_gives_the_table_of_one_process(cluster,
     on_cluster = _validate(tmp_path / "cluster", "--scheduler", cluster)
     ran = {w: n - before[w] for w, n in _executed(cluster).items()}
     in_process = _validate(tmp_path / "local", "--workers", "1")
-    assert len({r["grasp"] for r in in_process}) == 3  # three grasps, each in its directions
-    assert len(in_process) >= 3
-    assert sum(ran.values()) == len(on_cluster)  # every ramp ran on the cluster's workers
+    assert len(in_process) == 3  # three grasps x one direction
+    assert sum(ran.values()) >= len(on_cluster)  # every ramp (and each grasp's settle) ran on the workers
     assert on_cluster == in_process

@@ -50,6 +50,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="the grip controller during each ramp: fixed (the grasp's set-point held, default), optimal (track "
         "PCR's y*), optimal:pgr (track the y* of PGR's arg-max state)",
     )
+    parser.add_argument(
+        "--no-adversarial",
+        action="store_true",
+        help="random directions only: leave out the 3 adversarial ones (the linear model's worst and +/- the leading "
+        "singular vector)",
+    )
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the directions (default 0)")
     parser.add_argument("--scheduler", default=None, metavar="ADDR", help="run on an existing Dask scheduler")
     parser.add_argument(
@@ -124,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--quasi-static", args.quasi_static, "must be an integer >= 0")
     if args.scheduler is not None and args.workers is not None:
         raise ConfigError("--workers", args.workers, "cannot be given with --scheduler (the cluster has its own)")
-    changes = {"seed": args.seed, "grip_policy": policy, "adversarial": True}
+    changes = {"seed": args.seed, "grip_policy": policy, "adversarial": not args.no_adversarial}
     if args.directions is not None:
         changes["n_directions"] = args.directions
     if args.quasi_static is not None:
