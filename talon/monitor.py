@@ -128,6 +128,9 @@ class Monitor:
         analysis_every: Analyse one step in this many (>= 1; 1 = every control step).
         measures: ``(cr, pcr, pgr)`` functions to use instead of the engine's (tests, studies).
             ``pgr`` must accept ``warm_start=``.
+        anchor: Where the engine's PCR and PGR place the forces (:data:`robustness.ANCHORS`):
+            ``model``, the paper's ``-G_K^R w + E y``; ``measured``, the measured forces plus
+            ``E y`` (the preload kept; docs/measures.md). Not with ``measures``.
     """
 
     def __init__(
@@ -136,7 +139,15 @@ class Monitor:
         *,
         analysis_every: int = 1,
         measures: tuple[Callable, Callable, Callable] | None = None,
+        anchor: str = "model",
     ) -> None:
+        from robustness import ANCHORS
+
+        if anchor not in ANCHORS:
+            raise ValueError(f"anchor: got {anchor!r}; allowed: {ANCHORS}")
+        if measures is not None and anchor != "model":
+            raise ValueError("anchor: only the engine's measures are anchored (measures= was given)")
+        self.anchor = anchor
         if isinstance(analysis_every, bool) or int(analysis_every) != analysis_every or analysis_every < 1:
             raise ValueError(f"analysis_every: got {analysis_every!r}; must be an integer >= 1")
         self.pad_names = tuple(pad_names)
@@ -151,6 +162,11 @@ class Monitor:
             )
 
             measures = (contact_robustness, potential_contact_robustness, potential_grasp_robustness)
+            if anchor != "model":
+                import functools
+
+                pcr, pgr = (functools.partial(f, anchor=anchor) for f in measures[1:])
+                measures = (contact_robustness, pcr, pgr)
             self._prepare = GraspModel  # the three measures share one preparation per step
         self._cr, self._pcr, self._pgr = measures
         self._prev_pads: tuple[int, ...] | None = None

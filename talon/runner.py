@@ -171,6 +171,8 @@ class RunOptions:
         grip_config: A :class:`talon.grip.GripConfig` (the controller's tuning), or ``None``.
         sim_factory: ``f(sensor=..., seed=...) -> Simulator`` (default :class:`~talon.sim.TalonSim`).
         measures: ``(cr, pcr, pgr)`` functions instead of the engine's (see :class:`~talon.monitor.Monitor`).
+        anchor: Where PCR and PGR place the forces: ``model`` (the paper's) or ``measured`` (the
+            measured forces plus ``E y``; see :class:`~talon.monitor.Monitor`).
         sinks: More outputs, each with ``write(record)`` and ``close()``, closed with the files.
         report: Called with the summary once the outputs are closed, on every exit path (an
             error, a stop signal, the end), before the exception if any propagates.
@@ -189,6 +191,7 @@ class RunOptions:
     grip_config: Any = None
     sim_factory: Callable[..., Simulator] | None = None
     measures: tuple[Callable, Callable, Callable] | None = None
+    anchor: str = "model"
     sinks: tuple[Any, ...] = ()
     report: Callable[[RunSummary], None] | None = None
 
@@ -238,7 +241,12 @@ def run_scenario(scenario: Scenario, options: RunOptions | None = None, /, **cha
     sc = adapt(sc, grasp_scale(sim))  # the scenario's numbers for this hand and object
     plan = RunPlan.tabulate(sc, sim.dt)
     held = settle(sim, plan)
-    monitor = Monitor(sim.pad_names, analysis_every=period_steps(sc.analysis_period, plan.dt), measures=opts.measures)
+    monitor = Monitor(
+        sim.pad_names,
+        analysis_every=period_steps(sc.analysis_period, plan.dt),
+        measures=opts.measures,
+        anchor=opts.anchor,
+    )
     _compile_kernels(opts.progress, sim, engine=opts.measures is None)
     batch = opts.batch
     if batch is None:
@@ -347,6 +355,7 @@ def _run(parts: _Parts, opts: RunOptions, *, observe_grip: bool) -> RunSummary:
                 rrd_path=str(parts.rrd),
                 jsonl_path=None if opts.jsonl_path is None else str(opts.jsonl_path),
             )
+            summary = replace(summary, anchor=opts.anchor)
             if opts.report is not None and (ran or stats.steps):
                 opts.report(summary)
     if summary.interrupted and stop.requested:

@@ -110,6 +110,8 @@ class RunSummary:
         rrd_path, jsonl_path: Files written.
         grip_policy: How the grip set-point was decided (:data:`talon.grip.GRIP_POLICIES`).
         grip: The grip controller's figures (:class:`GripStats`), ``None`` if no step ran.
+        anchor: Where PCR and PGR placed the forces (``model`` or ``measured``; see
+            :class:`talon.monitor.Monitor`).
         peak_pad_force: Largest sensed force of any pad over the run [N]; max_force: the pads'
             force limit ``f_max`` [N] (``None`` if the snapshots have none).
         lost_force: Disturbance force when the run stopped because the block was lost [N]
@@ -138,6 +140,7 @@ class RunSummary:
     jsonl_path: str | None = None
     grip_policy: str = "fixed"
     grip: GripStats | None = None
+    anchor: str = "model"
     peak_pad_force: float = 0.0
     max_force: float | None = None
     lost_force: float | None = None
@@ -384,6 +387,8 @@ def format_summary(s: RunSummary) -> str:
     for m in MEASURES:
         ms = s.measures[m]
         lines.append(f"{m.upper():<8}{_fmt_measure(ms.minimum):>12}{_fmt_measure(ms.final):>12}{ms.valued_steps:>14}")
+    if s.anchor != "model":
+        lines.append("(PCR and PGR anchored at the measured forces: --anchor measured)")
     lines += [
         "",
         f"peak disturbance      {s.peak_force:.3f} N, {s.peak_moment:.4f} N·m",

@@ -87,6 +87,21 @@ def test_values_equal_fresh_engine_calls(paper_snapshot):
         np.testing.assert_allclose(s.y_star, fresh.pgr.y_star, rtol=1e-6, atol=1e-9)
 
 
+def test_anchored_monitor_equals_the_reference_tier(paper_snapshot):
+    """With ``anchor="measured"`` the monitor's PCR and PGR are the anchored measures of the
+    reference tier (robustness.anchored, every state by Clarabel); CR is unchanged."""
+    from robustness.anchored import anchored_pcr, anchored_pgr
+
+    mon = Monitor(PADS, anchor="measured")
+    s = mon.analyse(paper_snapshot, range(6), step=0, t=0.0)
+    assert s.cr == pytest.approx(rb.contact_robustness(paper_snapshot).value, rel=MEASURE_RTOL)
+    assert s.pcr == pytest.approx(anchored_pcr(paper_snapshot).value, rel=1e-6)
+    assert s.pgr == pytest.approx(anchored_pgr(paper_snapshot).value, rel=1e-6)
+    assert s.pcr >= s.cr  # y = 0 is the measured forces
+    with pytest.raises(ValueError, match="anchor"):
+        Monitor(PADS, anchor="sensed")
+
+
 def test_per_pad_data_follow_the_snapshot(paper_snapshot):
     """Normal forces, distances, states and optimised forces land on the right pads; others NaN."""
     mon = Monitor(PADS)

@@ -68,6 +68,13 @@ def configure(parser: argparse.ArgumentParser, *, with_name: bool = True) -> Non
     add_scenario_options(parser, analysis="the measures")
     add_hand_options(parser)
     add_grip_policy(parser)
+    parser.add_argument(
+        "--anchor",
+        choices=("model", "measured"),
+        default="model",
+        help="where PCR and PGR place the forces: the paper's -G_K^R w + E y (model, default) or the measured "
+        "forces + E y, keeping the preload no motor can change (measured; see docs/measures.md)",
+    )
 
 
 def add_scenario_options(parser: argparse.ArgumentParser, *, analysis: str) -> None:
@@ -294,6 +301,7 @@ def run(args: argparse.Namespace) -> int:
             frame_period=frame_period,
             sim_factory=sim_factory,
             grip_policy=getattr(args, "grip_policy", "fixed"),
+            anchor=getattr(args, "anchor", "model"),
         )
     except RunInterrupted as exn:
         print(f"{prog}: interrupted; the recording so far is in {exn.summary.rrd_path}", file=sys.stderr)
