@@ -160,6 +160,7 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
                 "friction": r0["friction"],
                 "contacts": r0["contacts"],
                 **{k: r0[k] for k in ("cr", "pcr", "pgr", "epsilon_l1", "sigma_min_g", "isotropy_g", "length")},
+                **{k: r0.get(k) for k in ("pcr_anchored", "pgr_anchored")},  # absent from older tables
                 "directions": len(rs),
                 "slip_censored": len(rs) - len(slips),
                 "loss_censored": len(rs) - len(losses),
@@ -195,7 +196,7 @@ def summarise(rows: Sequence[dict[str, Any]], half: Sequence[dict[str, Any]] = (
                 **{f"{k}_median": (float(np.median(v)) if v else None) for k, v in online.items()},
             }
         )
-    metrics = ("cr", "pcr", "pgr", "epsilon_l1", "sigma_min_g", "isotropy_g")
+    metrics = ("cr", "pcr", "pgr", "pcr_anchored", "pgr_anchored", "epsilon_l1", "sigma_min_g", "isotropy_g")
     targets = ("min_s_loss_capped", "mean_s_loss_capped", "min_s_slip_capped", "mean_s_slip_capped")
     corr: dict[str, dict[str, Any]] = {}
     for m in metrics:

@@ -42,6 +42,8 @@ class ResultRow:
         settled: 1 when the grasp came to rest before the first level; settle_time: how long [s].
         length: ``L``, the grasp's characteristic length [m]; contacts: pads touching at s = 0.
         cr, pcr, pgr: The measures at s = 0 [scaled units] (``None``: undefined).
+        pcr_anchored, pgr_anchored: PCR and PGR anchored at the measured forces at s = 0
+            (``robustness.analyze(..., anchor="measured")``: the preload kept) [scaled units].
         epsilon_l1, sigma_min_g, isotropy_g: The classical metrics at s = 0.
         s_lin, lin_contact, lin_kind: The linear model's first violation along the direction
             (``"friction"``: cone exit, ``"unilateral"``: zero normal force) and its pad.
@@ -87,6 +89,8 @@ class ResultRow:
     cr: float | None
     pcr: float | None
     pgr: float | None
+    pcr_anchored: float | None
+    pgr_anchored: float | None
     epsilon_l1: float
     sigma_min_g: float
     isotropy_g: float

@@ -295,6 +295,7 @@ def run_task(task: Task, *, recorder_factory: Callable[[Simulator], Any] | None 
     u, lin = task_direction(task, snap)
     wrench_per_s = ws * u
     analysis = rb.analyze(snap)
+    anchored = rb.analyze(snap, anchor="measured")  # the preload kept (robustness.anchored)
     classical = classical_metrics(snap)
     violation = None if lin is None else first_violation(lin, u)
     row: dict[str, Any] = {
@@ -316,6 +317,8 @@ def run_task(task: Task, *, recorder_factory: Callable[[Simulator], Any] | None 
         "cr": _num(analysis.cr.value),
         "pcr": _num(None if analysis.pcr is None else analysis.pcr.value),
         "pgr": _num(None if analysis.pgr is None else analysis.pgr.value),
+        "pcr_anchored": _num(None if anchored.pcr is None else anchored.pcr.value),
+        "pgr_anchored": _num(None if anchored.pgr is None else anchored.pgr.value),
         "epsilon_l1": classical.epsilon_l1,
         "sigma_min_g": classical.sigma_min_g,
         "isotropy_g": classical.isotropy_g,
