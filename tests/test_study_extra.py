@@ -90,14 +90,16 @@ def test_no_module_but_the_study_imports_the_extra_when_imported():
         "import robustness, scenarios, talon\n"
         "packages = (robustness, scenarios, talon)\n"
         "names = [m.name for p in packages for m in pkgutil.walk_packages(p.__path__, p.__name__ + '.')]\n"
+        "assert any(n.endswith('.__main__') for n in names)  # imported too: they must run nothing\n"
         "for n in names:\n"
         "    importlib.import_module(n)\n"
         f"bad = sorted(m for m in sys.modules if m.split('.')[0] in {STUDY_ONLY!r})\n"
-        "print(len(names), bad)\n"
+        "print(len(names), bad, 'imported every module')\n"
         "sys.exit(1 if bad or len(names) < 20 else 0)\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 0, proc.stdout + proc.stderr[-2000:]
+    assert "imported every module" in proc.stdout  # no module ended the walk early (SystemExit at import)
 
 
 def test_the_check_passes_with_the_extra_and_its_error_names_the_extra():

@@ -2,4 +2,5 @@
 
 from talon.bench.cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # importing the module (the docs, a test walking every module) runs nothing
+    raise SystemExit(main())
