@@ -31,7 +31,7 @@ MIN_FORCE = 1e-3
 
 # name: (joints other than the object's free joint, their type, motors, least contact geoms)
 EXPECTED = {
-    "parallel-jaw": (2, mujoco.mjtJoint.mjJNT_SLIDE, 1, 2),
+    "parallel-jaw": (2, mujoco.mjtJoint.mjJNT_SLIDE, 1, 4),
     "three-finger": (6, mujoco.mjtJoint.mjJNT_HINGE, 3, 3),
     "four-finger": (16, mujoco.mjtJoint.mjJNT_HINGE, 4, 10),
     "jaco": (3, mujoco.mjtJoint.mjJNT_HINGE, 3, 4),
