@@ -6,8 +6,8 @@ the description's ``[grasp]`` table says (:class:`talon.hand.GraspAcquisition`):
 1. from the open hand (synergy 0, every motor at ``synergy.open``), close the synergy at
    ``close_speed`` while the object is held in place (its free joint pinned at its pose: the
    weld of the design), until the object is held: every described contact touches it, or some
-   do and every motor has stalled on it (:data:`STALL_FRACTION`: a hand whose contacts cannot
-   all reach this object); beyond ``max_close`` (or the motors' range) the hand never touched
+   do and every motor has stalled on it (:data:`STALL_FRACTION`, :data:`STALL_LEAD`: a hand
+   whose contacts cannot all reach this object); beyond ``max_close`` (or the motors' range) the hand never touched
    it (after :data:`CLOSE_HOLD` there for the servos to catch up): an error;
 2. squeeze: the set-point goes to ``squeeze`` synergy units beyond where the hand is when it
    first holds (the lead motor's actual position: the servos lag their closing set-point), the
@@ -38,6 +38,7 @@ __all__ = [
     "SQUEEZE_HOLD",
     "CLOSE_HOLD",
     "STALL_FRACTION",
+    "STALL_LEAD",
     "MIN_SETTLE",
     "acquire_grasp",
 ]
@@ -52,6 +53,12 @@ CLOSE_HOLD = 0.5
 """Time the closing set-point is held at ``max_close`` for the servos to reach it [s]."""
 STALL_FRACTION = 0.05
 """A motor has stalled on the object when its speed is below this fraction of the closing speed [-]."""
+STALL_LEAD = 0.2
+"""... while its set-point leads its position by more than this much closing time [s] (times the
+motor's closing speed): a motor is stalled when it is held back, not when it has not started yet
+(at the first steps every servo is slow; a free servo lags by about ``kv / kp``, 25-55 ms for the
+shipped hands). Without it a contact touching from the start (the four-finger hand's palm pad on
+its can) ended the closing at once."""
 MIN_SETTLE = 0.05
 """Shortest settling before the object may count as at rest (it starts at rest, pinned) [s]."""
 
@@ -86,10 +93,12 @@ class _Close(Hook):
 
     def _stalled(self) -> bool:
         """Whether every motor the synergy moves has (nearly) stopped: the object blocks the hand."""
-        speed = self.sim.data.actuator_velocity
+        data, synergy = self.sim.data, self.sim.hand.synergy
         return all(
-            abs(speed[a]) < STALL_FRACTION * abs(c) * self.speed
-            for a, c in zip(self.sim.ids.actuators, self.sim.hand.synergy.close, strict=True)
+            abs(data.actuator_velocity[a]) < STALL_FRACTION * abs(c) * self.speed
+            and (o + c * self.setpoint - data.actuator_length[a]) * math.copysign(1.0, c)
+            > STALL_LEAD * abs(c) * self.speed
+            for a, c, o in zip(self.sim.ids.actuators, synergy.close, synergy.open, strict=True)
             if c != 0.0
         )
 
