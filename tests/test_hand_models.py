@@ -178,3 +178,40 @@ def test_the_lumped_construction_keeps_poses_and_collision_pairs(hand: str) -> N
     # The hand's bodies keep their mass and inertia (a geom that carried mass leaves it behind).
     for body, before in results[0][2].items():
         np.testing.assert_allclose(results[1][2][body], before, rtol=1e-12, err_msg=body)
+
+
+# ---------------------------------------------------------------------- through the scene builder
+OBJECT_HOLD_TIME = 0.5
+"""Stepping after the closing procedure settled [s]."""
+OBJECT_MAX_DRIFT = 1e-3
+"""The object held over OBJECT_HOLD_TIME: its displacement [m]."""
+
+# hand: the two shipped objects it holds with every described contact touching (closing
+# procedure, talon/acquire.py); see docs/hands-shipped.md. The Jaco is not here: with --object
+# its closing procedure drops the cube and holds the sphere with 3 of 4 contacts only.
+HELD_OBJECTS = {
+    "parallel-jaw": ("sphere", "cylinder"),
+    "three-finger": ("sphere", "capsule"),
+    "four-finger": ("cylinder", "bottle"),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("contact_model", ["lumped", "soft"])
+@pytest.mark.parametrize(("hand", "object_name"), [(h, o) for h, objs in HELD_OBJECTS.items() for o in objs])
+def test_shipped_hands_acquire_and_immobilise_their_objects(hand, object_name, contact_model):
+    """The real scene builder and closing procedure: every described contact touches, the object
+    stays held and at rest, and the snapshot immobilises it (H1: CR is a number, not None)."""
+    from robustness import contact_robustness
+    from talon.sim import TalonSim
+
+    sim = TalonSim(hand=hand, object=object_name, contact_model=contact_model)
+    sim.settle(OBJECT_HOLD_TIME)
+    assert [c.pad for c in sim.pad_contacts()] == list(sim.pad_names)
+    assert sim.block_drift() < OBJECT_MAX_DRIFT
+    m = sim.model
+    dof = int(m.jnt_dofadr[m.body_jntadr[sim.ids.block_body]])
+    v = sim.data.qvel[dof : dof + 6]
+    assert np.linalg.norm(v[:3]) < REST_SPEED and np.linalg.norm(v[3:]) < REST_SPIN
+    cr = contact_robustness(sim.snapshot())
+    assert cr.immobilised and cr.value is not None, cr.reason
