@@ -6,11 +6,14 @@
   Two fingers on slide joints: `left` (axis +x) and `right` (axis -x), both closing for
   increasing q; the equality `couple_right` ties right = left (one coupled degree of freedom,
   like the talon's fingers); the one motor `grip` is a position servo on `left` (kp 1000 N/m,
-  kv 20 N s/m). Each finger carries two flat pads, boxes 3 x 30 x 13 mm one above the other
-  (4 mm apart, their centres 17 mm apart), whose inner faces touch the cube: `left_pad_upper`,
+  kv 20 N s/m). Each finger carries two pads, hemispherical bumps (spheres of radius 3 mm) one
+  above the other, 17 mm apart, whose innermost points touch the cube: `left_pad_upper`,
   `left_pad_lower`, `right_pad_upper`, `right_pad_lower` (the described contacts). Two pads per
   jaw, not one: the snapshot has one point contact per pad, and two contacts cannot immobilise
-  the object (rank G = 5: it turns freely about the line through them); four can (rank G = 6). At q = 0 the pads' faces are 2 cm
+  the object (rank G = 5: it turns freely about the line through them); four can (rank G = 6).
+  Bumps, not flat pads: a bump touches any convex object at one point, the paper's hard-finger
+  point contact; a flat pad on a cube's face is a patch of several points that carries moments
+  the point-contact model has no term for. At q = 0 the pads' faces are 2 cm
   from the cube's faces; they touch at q = 0.02 m.
 
   Keyframe `grasp`: q = 0.02 m (the pads on the cube's faces), set-point 0.03 m: the servo's
@@ -27,7 +30,7 @@
       <geom contype="0" conaffinity="0" rgba="0.55 0.57 0.6 1"/>
       <joint type="slide" armature="0.05" damping="5" limited="true" range="0 0.04"/>
       <default class="pad">
-        <geom type="box" size="0.0015 0.015 0.0065" contype="1" conaffinity="1" condim="3"
+        <geom type="sphere" size="0.003" contype="1" conaffinity="1" condim="3"
               friction="0.8 0.005 0.0001" solref="0.005 1" solimp="0.95 0.99 0.001"
               rgba="0.85 0.45 0.15 1"/>
       </default>
@@ -46,15 +49,15 @@
         <joint name="left" axis="1 0 0"/>
         <inertial pos="0 0 -0.04" mass="0.1" diaginertia="1e-4 1e-4 1e-5"/>
         <geom name="left_link" type="box" pos="-0.004 0 -0.04" size="0.0025 0.015 0.04"/>
-        <geom name="left_pad_upper" class="pad" pos="0 0 -0.0515"/>
-        <geom name="left_pad_lower" class="pad" pos="0 0 -0.0685"/>
+        <geom name="left_pad_upper" class="pad" pos="-0.0015 0 -0.0515"/>
+        <geom name="left_pad_lower" class="pad" pos="-0.0015 0 -0.0685"/>
       </body>
       <body name="right_finger" pos="0.0465 0 -0.01">
         <joint name="right" axis="-1 0 0"/>
         <inertial pos="0 0 -0.04" mass="0.1" diaginertia="1e-4 1e-4 1e-5"/>
         <geom name="right_link" type="box" pos="0.004 0 -0.04" size="0.0025 0.015 0.04"/>
-        <geom name="right_pad_upper" class="pad" pos="0 0 -0.0515"/>
-        <geom name="right_pad_lower" class="pad" pos="0 0 -0.0685"/>
+        <geom name="right_pad_upper" class="pad" pos="0.0015 0 -0.0515"/>
+        <geom name="right_pad_lower" class="pad" pos="0.0015 0 -0.0685"/>
       </body>
     </body>
 
