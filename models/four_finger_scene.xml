@@ -10,7 +10,10 @@
   Each finger: hinge `<f>_abduction` (axis x: sideways) and `<f>_mcp` (axis y) on the proximal
   phalanx, `<f>_pip` on the middle, `<f>_dip` on the distal phalanx (axis y); phalanges are
   capsules of radius 7 mm, 42.7 mm long, and are the contact geoms (with the palm's pad
-  `palm_pad`): describe them by bodies, `bodies = ["palm", "index_proximal", ...]`.
+  `palm_pad`, a capsule of radius 3 mm along x whose lowest line is the palm's face: it crosses
+  the can's axis, so it touches the can at one point, as the phalanges do; a flat pad along the
+  can would touch it along a line, two contact points carrying moments the point-contact model
+  has no term for): describe them by bodies, `bodies = ["palm", "index_proximal", ...]`.
   Coupling: `<f>_pip_coupled` and `<f>_dip_coupled` tie pip = dip = mcp; `<f>_abduction_fixed`
   ties abduction = 0 x mcp (the abduction is held at 0: a zero column of the coupling). One
   position servo per finger on its mcp (`index`, `middle`, `ring`, `thumb`; kp 2 N m/rad,
@@ -53,7 +56,7 @@
     <light pos="0 -0.6 0.9" dir="0 0.6 -0.9"/>
     <body name="palm" pos="0 0 0.3" childclass="hand">
       <geom name="palm_plate" type="box" pos="0 0 0.004" size="0.055 0.06 0.01"/>
-      <geom name="palm_pad" class="phalanx" type="box" pos="0 0 -0.0055" size="0.02 0.05 0.0015"/>
+      <geom name="palm_pad" class="phalanx" size="0.003" fromto="-0.02 0 -0.004 0.02 0 -0.004"/>
       <body name="index_proximal" pos="0.037 -0.04 -0.01563804004" quat="0.8660254038 0 -0.5 0">
         <joint name="index_abduction" axis="1 0 0" range="-0.3 0.3"/>
         <joint name="index_mcp"/>
