@@ -187,27 +187,34 @@ OBJECT_MAX_DRIFT = 1e-3
 """The object held over OBJECT_HOLD_TIME: its displacement [m]."""
 
 # hand: the two shipped objects it holds with every described contact touching (closing
-# procedure, talon/acquire.py); see docs/hands-shipped.md. The Jaco is not here: with --object
-# its closing procedure drops the cube and holds the sphere with 3 of 4 contacts only.
+# procedure, talon/acquire.py), under both contact models; see docs/hands-shipped.md.
 HELD_OBJECTS = {
     "parallel-jaw": ("sphere", "cylinder"),
     "three-finger": ("sphere", "capsule"),
     "four-finger": ("cylinder", "bottle"),
 }
+# The documented subsets (docs/hands-shipped.md): the Jaco holds the ball with its three tips
+# (the knuckle never reaches a ball), at rest under the lumped model only (under the soft one it
+# creeps at 4e-4 m/s); with --object it drops the cube (not held: not here).
+SUBSET_CASES = [
+    ("jaco", "sphere", "lumped", ("jaco/finger_tip_1", "jaco/finger_tip_2", "jaco/finger_tip_3")),
+]
+CASES = [(h, o, m, None) for h, objs in HELD_OBJECTS.items() for o in objs for m in ("lumped", "soft")]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("contact_model", ["lumped", "soft"])
-@pytest.mark.parametrize(("hand", "object_name"), [(h, o) for h, objs in HELD_OBJECTS.items() for o in objs])
-def test_shipped_hands_acquire_and_immobilise_their_objects(hand, object_name, contact_model):
-    """The real scene builder and closing procedure: every described contact touches, the object
-    stays held and at rest, and the snapshot immobilises it (H1: CR is a number, not None)."""
+@pytest.mark.parametrize(("hand", "object_name", "contact_model", "touching"), CASES + SUBSET_CASES)
+def test_shipped_hands_acquire_and_immobilise_their_objects(hand, object_name, contact_model, touching):
+    """The real scene builder and closing procedure: every described contact (or the documented
+    subset) touches, the object stays held and at rest, and the snapshot immobilises it (H1: CR
+    is a number, not None)."""
     from robustness import contact_robustness
     from talon.sim import TalonSim
 
     sim = TalonSim(hand=hand, object=object_name, contact_model=contact_model)
     sim.settle(OBJECT_HOLD_TIME)
-    assert [c.pad for c in sim.pad_contacts()] == list(sim.pad_names)
+    expected = list(sim.pad_names) if touching is None else list(touching)
+    assert [c.pad for c in sim.pad_contacts()] == expected
     assert sim.block_drift() < OBJECT_MAX_DRIFT
     m = sim.model
     dof = int(m.jnt_dofadr[m.body_jntadr[sim.ids.block_body]])
