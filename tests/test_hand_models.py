@@ -193,10 +193,11 @@ HELD_OBJECTS = {
     "three-finger": ("sphere", "capsule"),
     "four-finger": ("cylinder", "bottle"),
 }
-# The documented subsets (docs/hands-shipped.md): the Jaco holds the ball with its three tips
-# (the knuckle never reaches a ball), at rest under the lumped model only (under the soft one it
-# creeps at 4e-4 m/s); with --object it drops the cube (not held: not here).
+# The Jaco under the lumped model only (docs/hands-shipped.md: under the soft one it drops the
+# cube, and the ball creeps at 1.6e-4 m/s): the cube with every contact, the ball with the
+# documented subset, its three tips (the knuckle never reaches a ball).
 SUBSET_CASES = [
+    ("jaco", "box-small", "lumped", None),
     ("jaco", "sphere", "lumped", ("jaco/finger_tip_1", "jaco/finger_tip_2", "jaco/finger_tip_3")),
 ]
 CASES = [(h, o, m, None) for h, objs in HELD_OBJECTS.items() for o in objs for m in ("lumped", "soft")]
