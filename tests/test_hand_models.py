@@ -31,7 +31,7 @@ MIN_FORCE = 1e-3
 
 # name: (joints other than the object's free joint, their type, motors, least contact geoms)
 EXPECTED = {
-    "parallel-jaw": (2, mujoco.mjtJoint.mjJNT_SLIDE, 1, 2),
+    "parallel-jaw": (2, mujoco.mjtJoint.mjJNT_SLIDE, 1, 4),
     "three-finger": (6, mujoco.mjtJoint.mjJNT_HINGE, 3, 3),
     "four-finger": (16, mujoco.mjtJoint.mjJNT_HINGE, 4, 10),
     "jaco": (3, mujoco.mjtJoint.mjJNT_HINGE, 3, 4),
@@ -178,3 +178,48 @@ def test_the_lumped_construction_keeps_poses_and_collision_pairs(hand: str) -> N
     # The hand's bodies keep their mass and inertia (a geom that carried mass leaves it behind).
     for body, before in results[0][2].items():
         np.testing.assert_allclose(results[1][2][body], before, rtol=1e-12, err_msg=body)
+
+
+# ---------------------------------------------------------------------- through the scene builder
+OBJECT_HOLD_TIME = 0.5
+"""Stepping after the closing procedure settled [s]."""
+OBJECT_MAX_DRIFT = 1e-3
+"""The object held over OBJECT_HOLD_TIME: its displacement [m]."""
+
+# hand: the two shipped objects it holds with every described contact touching (closing
+# procedure, talon/acquire.py), under both contact models; see docs/hands-shipped.md.
+HELD_OBJECTS = {
+    "parallel-jaw": ("sphere", "cylinder"),
+    "three-finger": ("sphere", "capsule"),
+    "four-finger": ("cylinder", "bottle"),
+}
+# The Jaco under the lumped model only (docs/hands-shipped.md: under the soft one it drops the
+# cube, and the ball creeps at 1.6e-4 m/s): the cube with every contact, the ball with the
+# documented subset, its three tips (the knuckle never reaches a ball).
+SUBSET_CASES = [
+    ("jaco", "box-small", "lumped", None),
+    ("jaco", "sphere", "lumped", ("jaco/finger_tip_1", "jaco/finger_tip_2", "jaco/finger_tip_3")),
+]
+CASES = [(h, o, m, None) for h, objs in HELD_OBJECTS.items() for o in objs for m in ("lumped", "soft")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("hand", "object_name", "contact_model", "touching"), CASES + SUBSET_CASES)
+def test_shipped_hands_acquire_and_immobilise_their_objects(hand, object_name, contact_model, touching):
+    """The real scene builder and closing procedure: every described contact (or the documented
+    subset) touches, the object stays held and at rest, and the snapshot immobilises it (H1: CR
+    is a number, not None)."""
+    from robustness import contact_robustness
+    from talon.sim import TalonSim
+
+    sim = TalonSim(hand=hand, object=object_name, contact_model=contact_model)
+    sim.settle(OBJECT_HOLD_TIME)
+    expected = list(sim.pad_names) if touching is None else list(touching)
+    assert [c.pad for c in sim.pad_contacts()] == expected
+    assert sim.block_drift() < OBJECT_MAX_DRIFT
+    m = sim.model
+    dof = int(m.jnt_dofadr[m.body_jntadr[sim.ids.block_body]])
+    v = sim.data.qvel[dof : dof + 6]
+    assert np.linalg.norm(v[:3]) < REST_SPEED and np.linalg.norm(v[3:]) < REST_SPIN
+    cr = contact_robustness(sim.snapshot())
+    assert cr.immobilised and cr.value is not None, cr.reason
