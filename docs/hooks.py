@@ -476,8 +476,42 @@ def paper_sensing(docs_dir: Path) -> str:
     return _table(head, rows)
 
 
+def hand_rows(result: dict[str, Any]) -> list[list[str]]:
+    """The per-hand rows of ``scripts/bench.py --hands`` as table cells (shared with the README's test)."""
+    rows = []
+    for r in result["rows"]:
+        if "error" in r:
+            rows.append([f"`{r['hand']}`", "—", "—", "—", "—", "—", "—", "—", "—", r["error"]])
+            continue
+        speedup = r.get("pgr_exhaustive_speedup")
+        rows.append(
+            [f"`{r['hand']}`", str(r["n_contacts"]), str(r["n_joints"]), _g(r["internal_dim"]),
+             _g(r["mj_step_us"]), _g(r["cr_steps"]), _g(r["pcr_steps"]), _g(r["pgr_steps"]),
+             _g(r["monitor_step_steps"]), "—" if speedup is None else f"{speedup:.0f}×"]
+        )  # fmt: skip
+    return rows
+
+
+HAND_HEAD = ["hand", "n", "q", "dim F_a", "mj_step [µs]", "CR", "PCR", "PGR", "monitored step", "exhaustive PGR"]
+"""Columns of the per-hand table (CR to the monitored step in mj_step of the hand's own scene)."""
+
+
+def hand_table(result: dict[str, Any]) -> str:
+    """The per-hand table of a ``scripts/bench.py --hands`` result (the docs' and the README's)."""
+    return _table(HAND_HEAD, hand_rows(result))
+
+
+def bench_hands(docs_dir: Path) -> str:
+    """The per-hand rows (``docs/data/bench-hands.json``, written by ``scripts/bench.py --hands``)."""
+    path = docs_dir / "data" / "bench-hands.json"
+    if not path.is_file():
+        return f"{NOT_MEASURED}: run `scripts/bench.py --hands --json docs/data/bench-hands.json`.\n"
+    return hand_table(json.loads(path.read_text()))
+
+
 GENERATORS = {
     "cli": cli,
+    "bench-hands": bench_hands,
     "paper-sensing": paper_sensing,
     "validate-run": validate_run,
     "validate-overview": validate_overview,

@@ -65,3 +65,21 @@ def test_python_example_runs(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert "PGR" in proc.stdout
     assert (tmp_path / "runs" / "hold.rrd").stat().st_size > 0
+
+
+def test_readme_hand_rows_are_the_committed_benchmark():
+    """The README's per-hand table is the one the docs generate from ``docs/data/bench-hands.json``
+    (``scripts/bench.py --hands``): regenerate both together."""
+    import json
+    import sys
+
+    sys.path.insert(0, str(ROOT / "docs"))
+    try:
+        import hooks
+    finally:
+        sys.path.pop(0)
+    result = json.loads((ROOT / "docs" / "data" / "bench-hands.json").read_text())
+    expected = hooks.hand_table(result).strip()
+    readme = (ROOT / "README.md").read_text()
+    shown = readme.split("<!-- bench-hands -->", 1)[1].strip().split("\n\n", 1)[0].strip()
+    assert shown == expected

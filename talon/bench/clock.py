@@ -50,13 +50,7 @@ class MjStepClock:
 
     def sample(self, count: int, per_sample: int = MJSTEP_PER_SAMPLE) -> list[float]:
         """``count`` samples of ``per_sample`` calls each; per-call times [µs] (also kept)."""
-        mj_step, m, d = self._mj.mj_step, self.model, self.data
-        out = []
-        for _ in range(count):
-            t0 = time.perf_counter_ns()
-            for _ in range(per_sample):
-                mj_step(m, d)
-            out.append((time.perf_counter_ns() - t0) / per_sample / 1e3)
+        out = step_samples(self.model, self.data, count, per_sample)
         self.samples += out
         return out
 
@@ -76,3 +70,18 @@ class MjStepClock:
             "timestep_s": float(self.model.opt.timestep),
             "contacts_at_end": int(self.data.ncon),
         }
+
+
+def step_samples(model: Any, data: Any, count: int, per_sample: int) -> list[float]:
+    """``count`` samples of ``per_sample`` plain ``mujoco.mj_step`` calls on ``data``; per-call wall
+    times [µs]."""
+    import mujoco
+
+    mj_step = mujoco.mj_step
+    out = []
+    for _ in range(count):
+        t0 = time.perf_counter_ns()
+        for _ in range(per_sample):
+            mj_step(model, data)
+        out.append((time.perf_counter_ns() - t0) / per_sample / 1e3)
+    return out

@@ -19,16 +19,33 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from .clock import step_samples
 from .config import Config, progress
 from .timing import timeit
 
-__all__ = ["HAND_SETTLE_S", "HAND_HOLD_S", "EXHAUSTIVE_MAX_CONTACTS", "SceneClock", "bench_hands", "format_hands"]
+__all__ = [
+    "HAND_SETTLE_S",
+    "HAND_HOLD_S",
+    "HOLD_BUDGET_S",
+    "HOLD_MIN_STEPS",
+    "EXHAUSTIVE_MAX_CONTACTS",
+    "SceneClock",
+    "bench_hands",
+    "format_hands",
+]
 
 HAND_SETTLE_S = 1.0
 """Simulated time each hand's scene settles from its grasp before it is timed [s]."""
 
 HAND_HOLD_S = 0.2
-"""Simulated time of the monitored ``hold`` run of each hand [s] (``--quick``: half)."""
+"""Longest simulated time of the monitored ``hold`` run of each hand [s] (``--quick``: half)."""
+
+HOLD_BUDGET_S = 20.0
+"""Wall time the monitored run of a hand should take at most [s]: a hand whose PGR costs seconds
+(the four-finger hand's 13 contacts) runs fewer steps (at least :data:`HOLD_MIN_STEPS`)."""
+
+HOLD_MIN_STEPS = 3
+"""Fewest steps of a monitored run [-]."""
 
 EXHAUSTIVE_MAX_CONTACTS = 6
 """Most contacts for which the exhaustive PGR (3^n conic programs) is timed [-]."""
@@ -41,21 +58,11 @@ class SceneClock:
     """``mj_step`` of one settled scene, on a private copy of its data (the unit of one hand's row)."""
 
     def __init__(self, model: Any, data: Any) -> None:
-        import mujoco
-
-        self._step = mujoco.mj_step
         self.model, self.data = model, copy.copy(data)
 
     def sample(self, count: int, per_sample: int = UNIT_STEPS) -> list[float]:
         """``count`` samples of ``per_sample`` calls; per-call wall times [µs]."""
-        step, m, d = self._step, self.model, self.data
-        out = []
-        for _ in range(count):
-            t0 = time.perf_counter_ns()
-            for _ in range(per_sample):
-                step(m, d)
-            out.append((time.perf_counter_ns() - t0) / per_sample / 1e3)
-        return out
+        return step_samples(self.model, self.data, count, per_sample)
 
 
 def _hand_row(name: str, cfg: Config, exhaustive: bool) -> dict[str, Any]:
@@ -98,7 +105,10 @@ def _hand_row(name: str, cfg: Config, exhaustive: bool) -> dict[str, Any]:
         t0 = time.perf_counter()
         rb.potential_grasp_robustness(snap, method="exhaustive")
         row["pgr_exhaustive_speedup"] = (time.perf_counter() - t0) * 1e6 / row["pgr_us"]
-    hold = HAND_HOLD_S / (2 if cfg.quick else 1)
+    dt = float(sim.model.opt.timestep)
+    steps = min(HAND_HOLD_S / (2 if cfg.quick else 1) / dt, HOLD_BUDGET_S / max(row["pgr_us"] * 1e-6, dt))
+    hold = max(HOLD_MIN_STEPS, int(steps)) * dt
+    row["monitor_steps_run"] = int(round(hold / dt))
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_scenario(
             get_scenario("hold"),
