@@ -405,6 +405,7 @@ def _open_sinks(
                         "grip policy": grip_policy,
                     },
                     gravity=sim.gravity,
+                    look_at=sim.block_pose().position,  # the camera on this hand's object
                     joint_names=getattr(sim, "joint_names", None),
                     **recording,
                 )

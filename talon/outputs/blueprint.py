@@ -110,19 +110,24 @@ def _series_view(origin: str, name: str, legend: str = "RightTop") -> Any:
     return rrb.TimeSeriesView(origin=origin, name=name, **_whole_run(), plot_legend=rrb.PlotLegend(corner=legend))
 
 
-def build_blueprint(gravity: Sequence[float] | None = None) -> Any:
+def build_blueprint(gravity: Sequence[float] | None = None, look_at: Sequence[float] | None = None) -> Any:
     """The default layout: the 3D view over the guide (left), the measures and plots (right), on
     the ``sim_time`` timeline, every plot over the whole run; PGR's optimised forces hidden.
 
     Args:
         gravity: The world's gravity vector (3,) [m/s²]: the camera's "up" is opposite it (+z if
-            ``None`` or zero); it starts at :data:`EYE_POSITION` looking at :data:`EYE_TARGET`.
+            ``None`` or zero).
+        look_at: Where the camera looks (3,) [m], the object's position at the start; it starts
+            :data:`EYE_POSITION` - :data:`EYE_TARGET` away from it. ``None``: at
+            :data:`EYE_TARGET` from :data:`EYE_POSITION` (the talon's scene).
     """
     import rerun.blueprint as rrb
 
     g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float)
     up = -g / np.linalg.norm(g) if np.any(g) else np.array([0.0, 0.0, 1.0])
-    eye = rrb.EyeControls3D(position=EYE_POSITION, look_target=EYE_TARGET, eye_up=up)
+    target = np.asarray(EYE_TARGET if look_at is None else look_at, dtype=float)
+    position = target + np.subtract(EYE_POSITION, EYE_TARGET)
+    eye = rrb.EyeControls3D(position=position, look_target=target, eye_up=up)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(

@@ -63,7 +63,9 @@ EYE_POSITION = (0.0, 0.16, 0.20)
 """Where the 3D view's camera starts, in the hand frame of the talon's models [m]: beside the
 finger plane (+z) and out of the claw (+y), the claws, pads and force arrows in sight."""
 EYE_TARGET = (0.0, 0.065, 0.0)
-"""The point the 3D view's camera looks at: between the palm and the pads [m]."""
+"""The point the 3D view's camera looks at without a ``look_at``: between the talon's palm and
+pads [m]. A run looks at its object's start position instead, from the same offset
+(``EYE_POSITION - EYE_TARGET``), so that any hand's scene is in sight."""
 DISPLACEMENT_SCALE = 1e3
 """``/block/displacement`` is in millimetres: metres times this [mm/m]."""
 

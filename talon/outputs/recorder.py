@@ -77,6 +77,7 @@ class Recorder:
         properties: Extra static text shown under ``/run`` (scenario description, options).
         gravity: The world's gravity vector; the 3D view's "up" is the world axis closest to
             its opposite (default: +z up).
+        look_at: Where the 3D view's camera looks at the start (the object's position) [m].
         frame_every: Record the 3D state (body poses, contact points, force and disturbance
             arrows) at one step in this many, and at the last step; the time series keep every
             step. The 3D state is most of a recording's size.
@@ -94,6 +95,7 @@ class Recorder:
         recording_name: str | None = None,
         properties: dict[str, Any] | None = None,
         gravity: Sequence[float] | None = None,
+        look_at: Sequence[float] | None = None,
         frame_every: int = 1,
         joint_names: Sequence[str] | None = None,
     ) -> None:
@@ -128,7 +130,7 @@ class Recorder:
         self.rec = rr.RecordingStream(application_id)
         if recording_name:
             self.rec.send_recording_name(recording_name)
-        blueprint = build_blueprint(gravity)
+        blueprint = build_blueprint(gravity, look_at)
         self.spawned = False
         if spawn:
             try:
