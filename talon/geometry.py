@@ -75,7 +75,8 @@ class VisualGeometry:
         Each dict: ``body`` and ``name`` (MuJoCo names), ``type`` (``"box"``, ``"capsule"``,
         ``"cylinder"``, ...), ``size`` (MuJoCo's size: box half-extents; capsule/cylinder
         radius and half-length along the geom's z axis) [m], ``rgba``, ``geom_id`` and ``pad``
-        (the pad index 0..5 or ``None``).
+        (the pad index 0..5 or ``None``); a mesh also ``vertices`` (v, 3) [m, in the geom's frame,
+        as MuJoCo stores them] and ``faces`` (f, 3) int (vertex indices of each triangle).
         """
         m = self.model
         pads = {g: i for i, g in enumerate(self.ids.pads)}
@@ -93,6 +94,12 @@ class VisualGeometry:
                     "pad": pads.get(g),
                 }
             )
+            mesh = int(m.geom_dataid[g])
+            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and mesh >= 0:
+                v0, nv = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+                f0, nf = int(m.mesh_faceadr[mesh]), int(m.mesh_facenum[mesh])
+                out[-1]["vertices"] = np.array(m.mesh_vert[v0 : v0 + nv], dtype=np.float32)
+                out[-1]["faces"] = np.array(m.mesh_face[f0 : f0 + nf], dtype=np.uint32)
         return out
 
     def poses(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:

@@ -223,3 +223,22 @@ def test_shipped_hands_acquire_and_immobilise_their_objects(hand, object_name, c
     assert np.linalg.norm(v[:3]) < REST_SPEED and np.linalg.norm(v[3:]) < REST_SPIN
     cr = contact_robustness(sim.snapshot())
     assert cr.immobilised and cr.value is not None, cr.reason
+
+
+def test_mesh_geoms_are_described_for_the_viewer():
+    """The Jaco's links are meshes: the visual description carries each mesh's triangles, in the
+    geom's frame (inside the bounding sphere MuJoCo computes for the geom), so the recording can draw
+    them; primitive geoms carry none."""
+    pytest.importorskip("dm_control")
+    from talon.sim import TalonSim
+
+    sim = TalonSim(hand="jaco")
+    m = sim.model
+    meshes = [g for g in sim.geometry() if g["type"] == "mesh"]
+    assert meshes, "the Jaco has mesh geoms"
+    for g in meshes:
+        v, f = g["vertices"], g["faces"]
+        assert v.ndim == 2 and v.shape[1] == 3 and f.ndim == 2 and f.shape[1] == 3 and len(f) > 0
+        assert f.max() < len(v)
+        assert np.linalg.norm(v, axis=1).max() <= m.geom_rbound[g["geom_id"]] * (1 + 1e-6)
+    assert all("vertices" not in g for g in sim.geometry() if g["type"] != "mesh")

@@ -60,8 +60,9 @@ def _swatch(name: str, rgb: tuple[int, ...]) -> str:
 
 GUIDE_TEXT = f"""# Reading this recording
 
-**3D view.** The talon (grey links, ivory pads) holds the block. Each touching pad's force on the
-block is an arrow ending at its contact point (yellow dot), {FORCE_ARROW_SCALE * 1e3:g} mm per newton,
+**3D view.** The hand (grey links, ivory pads; the talon's claws in the paper's scene) holds the
+object (the block). Each touching pad's force on the object is an arrow ending at its contact
+point (yellow dot), {FORCE_ARROW_SCALE * 1e3:g} mm per newton,
 coloured by the state
 PGR's best assignment gives that pad: {_swatch("green", STATE_COLORS[STATE_STICK])} stick,
 {_swatch("orange", STATE_COLORS[STATE_SLIP])} slip, {_swatch("grey", STATE_COLORS[STATE_DETACH])} detach,
@@ -69,7 +70,7 @@ PGR's best assignment gives that pad: {_swatch("green", STATE_COLORS[STATE_STICK
 immobilised). The {_swatch("magenta", DISTURBANCE_COLOR)} arrow is the disturbance force at the
 block's centre, the {_swatch("violet", MOMENT_COLOR)} one its moment. PGR's optimised forces
 t(y*) (`{STAR_ENTITY}`, thin translucent white arrows) are hidden: to show them, open the
-blueprint panel (the first of the panel buttons at the top right), unfold *Talon and block*
+blueprint panel (the first of the panel buttons at the top right), unfold *Hand and object*
 and click the eye beside `forces_star`.
 
 **The measures** (right, top) are sizes of a disturbance wrench on the block, in newtons (the
@@ -133,7 +134,7 @@ def build_blueprint(gravity: Sequence[float] | None = None, look_at: Sequence[fl
             rrb.Vertical(
                 rrb.Spatial3DView(
                     origin="/world",
-                    name="Talon and block",
+                    name="Hand and object",
                     eye_controls=eye,
                     overrides={STAR_ENTITY: rrb.EntityBehavior(visible=False)},
                 ),
@@ -203,6 +204,8 @@ def _geom_archetype(rr: Any, geom: dict[str, Any]) -> Any | None:
         return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
     if kind == "ellipsoid":
         return rr.Ellipsoids3D(half_sizes=[size[:3]], colors=[color], fill_mode="solid")
+    if kind == "mesh" and geom.get("vertices") is not None:
+        return rr.Mesh3D(vertex_positions=geom["vertices"], triangle_indices=geom["faces"], albedo_factor=color)
     return None
 
 
