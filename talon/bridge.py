@@ -41,7 +41,7 @@ from robustness.snapshot import GraspSnapshot
 
 from .contacts import PadContact, PadContactArrays
 from .errors import ConfigError, ModelError
-from .model import HandIds
+from .model import HandIds, joint_couplings
 
 __all__ = ["DEFAULT_MAX_FORCE", "GraspBridge", "coupled_jacobian"]
 
@@ -264,22 +264,10 @@ class GraspBridge:
         ``(equality id, joint1's dof, joint2's dof, joint2's qpos address, c0..c4)``. Which are
         active is state (``data.eq_active``), read at each call."""
         m = self.model
-        reached = set(self.ids.motor_joints)
-        hand = set(self.ids.joints)
-        out = []
-        grown = True
-        while grown:
-            grown = False
-            for e in range(m.neq):
-                if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT:
-                    continue
-                j1, j2 = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
-                if j2 in reached and j1 not in reached and j1 in hand:
-                    dofs = (int(m.jnt_dofadr[j1]), int(m.jnt_dofadr[j2]), int(m.jnt_qposadr[j2]))
-                    out.append((e, *dofs, m.eq_data[e, :5].copy()))
-                    reached.add(j1)
-                    grown = True
-        return out
+        return [
+            (e, int(m.jnt_dofadr[j1]), int(m.jnt_dofadr[j2]), int(m.jnt_qposadr[j2]), m.eq_data[e, :5].copy())
+            for e, j1, j2 in joint_couplings(m, self.ids.motor_joints)
+        ]
 
     def coupling(self) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`coupling_matrix` (read-only) and :meth:`servo_stiffness_matrix`; kept while the

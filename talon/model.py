@@ -39,6 +39,7 @@ __all__ = [
     "find_ids",
     "contact_geoms",
     "hand_joints",
+    "joint_couplings",
 ]
 
 
@@ -212,10 +213,12 @@ def contact_geoms(model: mujoco.MjModel, hand: HandDescription) -> tuple[tuple[i
     return tuple(geoms), tuple(names)
 
 
-def hand_joints(model: mujoco.MjModel, motor_joints: tuple[int, ...]) -> tuple[int, ...]:
-    """The motor joints, then every joint a joint equality ties to one of them (``joint2`` in
-    the set, ``joint1`` not yet), directly or through another, in equality order."""
-    joints = list(motor_joints)
+def joint_couplings(model: mujoco.MjModel, motor_joints: tuple[int, ...]) -> tuple[tuple[int, int, int], ...]:
+    """The joint equalities ``q1 = poly(q2)`` that tie a joint to a motor's, directly or through
+    another: ``(equality id, joint1, joint2)`` with ``joint2`` reached before ``joint1``, in the
+    order they are reached (equality order within each round)."""
+    reached = set(motor_joints)
+    out = []
     grown = True
     while grown:
         grown = False
@@ -223,10 +226,17 @@ def hand_joints(model: mujoco.MjModel, motor_joints: tuple[int, ...]) -> tuple[i
             if model.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT:
                 continue
             j1, j2 = int(model.eq_obj1id[e]), int(model.eq_obj2id[e])
-            if j2 in joints and j1 not in joints:
-                joints.append(j1)
+            if j2 in reached and j1 not in reached:
+                out.append((e, j1, j2))
+                reached.add(j1)
                 grown = True
-    return tuple(joints)
+    return tuple(out)
+
+
+def hand_joints(model: mujoco.MjModel, motor_joints: tuple[int, ...]) -> tuple[int, ...]:
+    """The motor joints, then every joint a joint equality ties to one of them, directly or
+    through another, in the order :func:`joint_couplings` reaches them."""
+    return tuple(motor_joints) + tuple(j1 for _, j1, _ in joint_couplings(model, motor_joints))
 
 
 def find_ids(
