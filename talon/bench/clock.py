@@ -36,7 +36,6 @@ class MjStepClock:
 
         import mujoco
 
-        self._mj = mujoco
         self.scene = Path(scene)
         self.model = mujoco.MjModel.from_xml_path(str(self.scene))
         self.data = mujoco.MjData(self.model)

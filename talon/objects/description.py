@@ -19,13 +19,13 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import ConfigError
+from ..hand import resolve_path as hand_path
 
 __all__ = [
     "OBJECTS_DIR",
@@ -102,24 +102,13 @@ def _number(source: str, key: str, value: Any, *, positive: bool = True) -> floa
 
 def resolve_path(text: str, base: Path | None, source: str, key: str) -> Path:
     """A path of a description: ``package:<dist>/<path>`` (a file inside an installed package),
-    absolute, or relative to the folder ``base`` of the description.
+    absolute, or relative to the folder ``base`` of the description (:func:`talon.hand.resolve_path`,
+    the hands' and the objects' one rule).
 
     Raises:
         ConfigError: the package is not installed or the file does not exist.
     """
-    if text.startswith("package:"):
-        dist, _, rest = text[len("package:") :].partition("/")
-        try:
-            path = Path(str(resources.files(dist))) / rest
-        except ModuleNotFoundError as exc:
-            raise _fail(source, key, text, f"package '{dist}' is not installed") from exc
-    else:
-        path = Path(text)
-        if not path.is_absolute() and base is not None:
-            path = base / path
-    if not path.is_file():
-        raise _fail(source, key, text, f"must name an existing file (looked for {path})")
-    return path
+    return hand_path(text, base, f"{source}: {key}")
 
 
 def parse_object(table: dict[str, Any], source: str = "<object>", base: Path | None = None) -> ObjectDescription:
