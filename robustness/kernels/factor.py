@@ -423,6 +423,10 @@ def generators(code, d, t0, F, normals):
         t0[a] = t0_at(d, a)
         for j in range(q):  # columns q.. stay zero (scratch zeroed when made, never written)
             F[a, j] = generator_at(d, a, j)
+    if d.e0.shape[0] > 0:  # the pre-strain's own forces K_s e0, outside the loop above (its hot path)
+        for a in range(2 if normals else 0, 3 * code.shape[0], 3 if normals else 1):
+            if not (normals and code[a // 3] == 2):
+                t0[a] += d.wts[a] * d.e0[a]
 
 
 @inline
@@ -439,13 +443,10 @@ def _kgt_at(Gt, J, wts, x, px, a):
 
 @inline
 def t0_at(d, a):
-    """Direction ``a`` of ``t0 = -K G^T x1`` (``d`` the state's Directions), with a pre-strain
-    ``e0`` ``t0 = -G_K^R (w + G K e0) + K e0`` (:func:`factor`: ``K e0 = K_s e0 - K_s J v``, whose
-    second part ``px1`` holds)."""
-    t = -_kgt_at(d.Gt, d.J, d.wts, d.x1, d.px1, a)
-    if d.e0.shape[0] > 0:
-        t += d.wts[a] * d.e0[a]
-    return t
+    """Direction ``a`` of ``t0 = -K G^T x1`` (``d`` the state's Directions). With a pre-strain
+    ``e0``, ``t0 = -G_K^R (w + G K e0) + K e0`` (:func:`factor`: ``K e0 = K_s e0 - K_s J v``, whose
+    second part ``px1`` holds): this is all of it but ``K_s e0``, which :func:`generators` adds."""
+    return -_kgt_at(d.Gt, d.J, d.wts, d.x1, d.px1, a)
 
 
 @inline
